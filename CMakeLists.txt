@@ -15,6 +15,15 @@ option(GRAINFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(GRAINFLOW_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(GRAINFLOW_TESTS "Build the tests in tests/" ON)
 option(GRAINFLOW_NATIVE "Optimise for the building machine (-march=native)" OFF)
+option(GRAINFLOW_FUZZ
+       "Instrument for libFuzzer (ASan + UBSan) and build the fuzz targets in tests/fuzz (clang)"
+       OFF)
+if(GRAINFLOW_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "GRAINFLOW_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+endif()
+if(GRAINFLOW_FUZZ AND GRAINFLOW_SANITIZE)
+  message(FATAL_ERROR "GRAINFLOW_FUZZ already builds with ASan and UBSan; leave GRAINFLOW_SANITIZE off")
+endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GrainflowWarnings)

@@ -16,3 +16,11 @@ if(GRAINFLOW_SANITIZE)
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(grainflow_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(GRAINFLOW_FUZZ)
+  # Coverage instrumentation for libFuzzer in every grainflow target; only the fuzz
+  # targets themselves link libFuzzer's main (-fsanitize=fuzzer, tests/fuzz).
+  target_compile_options(grainflow_options INTERFACE
+    -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(grainflow_options INTERFACE -fsanitize=address,undefined)
+endif()

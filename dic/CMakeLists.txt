@@ -11,6 +11,7 @@ add_library(grainflow_dic
   src/image_output.cpp
   src/image_series.cpp
   src/integration_matrix.cpp
+  src/lagrangian.cpp
   src/motion.cpp
   src/plot.cpp
   src/result_file.cpp

@@ -1,6 +1,7 @@
-# The `grainflow` program: one thin main.cpp and one file per subcommand.
-add_executable(grainflow
-  main.cpp
+# The `grainflow` program: one thin main.cpp and one file per subcommand. The subcommands
+# are a library of their own so that tests/fuzz can resolve configurations against the
+# program's real schemas.
+add_library(grainflow_commands STATIC
   cmd_compare.cpp
   cmd_correlate.cpp
   cmd_info.cpp
@@ -10,6 +11,13 @@ add_executable(grainflow
   cmd_synth.cpp
   speckle_keys.cpp
 )
+add_library(grainflow::commands ALIAS grainflow_commands)
+target_include_directories(grainflow_commands PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(grainflow_commands
+  PUBLIC grainflow::common grainflow::dic grainflow::sph grainflow::compare CLI11::CLI11
+         grainflow::options
+  PRIVATE grainflow::warnings)
+
+add_executable(grainflow main.cpp)
 target_link_libraries(grainflow PRIVATE
-  grainflow::common grainflow::dic grainflow::sph grainflow::compare
-  CLI11::CLI11 grainflow::warnings grainflow::options)
+  grainflow::commands grainflow::warnings grainflow::options)

@@ -62,11 +62,24 @@ struct Scratch {
 
 }  // namespace
 
+IcgnReference::IcgnReference(const BsplineImage& reference)
+    : width(reference.width()), height(reference.height()) {
+  reference.pixel_values_gradients(values, grad_x, grad_y);
+}
+
 IcgnRefiner::IcgnRefiner(const BsplineImage& reference, const BsplineImage& target,
                          const IcgnParams& params)
-    : reference_(reference), target_(target), params_(params) {
+    : own_reference_(std::make_unique<const IcgnReference>(reference)),
+      reference_(*own_reference_),
+      target_(target),
+      params_(params) {
   CV_Assert(reference.width() == target.width() && reference.height() == target.height());
-  reference_.pixel_values_gradients(ref_values_, grad_x_, grad_y_);
+}
+
+IcgnRefiner::IcgnRefiner(const IcgnReference& reference, const BsplineImage& target,
+                         const IcgnParams& params)
+    : reference_(reference), target_(target), params_(params) {
+  CV_Assert(reference.width == target.width() && reference.height == target.height());
 }
 
 IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
@@ -86,7 +99,7 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
   auto& sd = scratch.sd;
   double f_mean = 0;
   for (int r = 0; r < height; ++r) {
-    const float* v = ref_values_.ptr<float>(y0 + r) + x0;
+    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
     for (int c = 0; c < width; ++c)
       f_mean += v[c];
   }
@@ -94,9 +107,9 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
   double f_norm_sq = 0;
   Matrix6 hessian = Matrix6::Zero();
   for (int r = 0, k = 0; r < height; ++r) {
-    const float* v = ref_values_.ptr<float>(y0 + r) + x0;
-    const float* gx = grad_x_.ptr<float>(y0 + r) + x0;
-    const float* gy = grad_y_.ptr<float>(y0 + r) + x0;
+    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
+    const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
+    const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
     const double dy = y0 + r - cy;
     for (int c = 0; c < width; ++c, ++k) {
       const double dx = x0 + c - cx;

@@ -6,15 +6,16 @@
 
 namespace grainflow::dic {
 
-StrainField fit_strain(int nx, int ny, const std::vector<double>& x, const std::vector<double>& y,
-                       const std::vector<double>& vx, const std::vector<double>& vy,
-                       const std::vector<std::uint8_t>& usable, const StrainParams& params) {
+GradientField fit_gradient(int nx, int ny, const std::vector<double>& x,
+                           const std::vector<double>& y, const std::vector<double>& vx,
+                           const std::vector<double>& vy, const std::vector<std::uint8_t>& usable,
+                           const StrainParams& params) {
   const std::size_t n = static_cast<std::size_t>(nx) * ny;
-  StrainField out;
-  out.exx.assign(n, 0.0);
-  out.eyy.assign(n, 0.0);
-  out.exy.assign(n, 0.0);
-  out.vorticity.assign(n, 0.0);
+  GradientField out;
+  out.dudx.assign(n, 0.0);
+  out.dudy.assign(n, 0.0);
+  out.dvdx.assign(n, 0.0);
+  out.dvdy.assign(n, 0.0);
   out.defined.assign(n, 0);
   const int m = std::max(1, params.half_window);
   for (int iy = 0; iy < ny; ++iy) {
@@ -55,13 +56,31 @@ StrainField fit_strain(int nx, int ny, const std::vector<double>& x, const std::
       if (solver.info() != Eigen::Success || solver.vectorD().minCoeff() <= 1e-9 * count)
         continue;
       const Eigen::Vector3d gu = solver.solve(atu) / extent, gv = solver.solve(atv) / extent;
-      out.exx[i] = gu(1);
-      out.eyy[i] = gv(2);
-      out.exy[i] = 0.5 * (gu(2) + gv(1));
-      out.vorticity[i] = gv(1) - gu(2);
+      out.dudx[i] = gu(1);
+      out.dudy[i] = gu(2);
+      out.dvdx[i] = gv(1);
+      out.dvdy[i] = gv(2);
       out.defined[i] = 1;
     }
   }
+  return out;
+}
+
+StrainField fit_strain(int nx, int ny, const std::vector<double>& x, const std::vector<double>& y,
+                       const std::vector<double>& vx, const std::vector<double>& vy,
+                       const std::vector<std::uint8_t>& usable, const StrainParams& params) {
+  GradientField g = fit_gradient(nx, ny, x, y, vx, vy, usable, params);
+  const std::size_t n = g.defined.size();
+  StrainField out;
+  out.exx = std::move(g.dudx);
+  out.eyy = std::move(g.dvdy);
+  out.exy.resize(n);
+  out.vorticity.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    out.exy[i] = 0.5 * (g.dudy[i] + g.dvdx[i]);
+    out.vorticity[i] = g.dvdx[i] - g.dudy[i];
+  }
+  out.defined = std::move(g.defined);
   return out;
 }
 

@@ -31,3 +31,5 @@ grainflow_add_test(NAME dic_challenge_test SOURCES dic_challenge_test.cpp LIBS g
 grainflow_add_test(NAME dic_interrupt_test SOURCES interrupt_test.cpp LIBS grainflow::dic
                    LABELS integration TIMEOUT 120)
 add_dependencies(dic_interrupt_test grainflow)
+grainflow_add_test(NAME dic_lagrangian_test SOURCES lagrangian_test.cpp LIBS grainflow::dic
+                   LABELS integration TIMEOUT 600)

@@ -17,6 +17,7 @@
 // concurrently (it allocates its own small buffers).
 
 #include <array>
+#include <memory>
 
 #include <opencv2/core.hpp>
 
@@ -38,21 +39,32 @@ struct IcgnResult {
   bool left_image = false;  // the warped facet reached past the target's pixel centres
 };
 
+// The reference side of IC-GN: the interpolant's values and exact gradients at every pixel
+// centre of a reference image. Computed once per reference image; a tracker whose
+// reference stays for many stages keeps it and builds a cheap refiner per target.
+struct IcgnReference {
+  explicit IcgnReference(const BsplineImage& reference);
+  int width = 0, height = 0;
+  cv::Mat values, grad_x, grad_y;  // CV_32F
+};
+
 class IcgnRefiner {
  public:
   // `reference` and `target` must outlive the refiner. Gradients of the reference
   // interpolant are computed here (once per reference image).
   IcgnRefiner(const BsplineImage& reference, const BsplineImage& target, const IcgnParams& params);
+  // With the reference gradients computed beforehand; `reference` must outlive the refiner.
+  IcgnRefiner(const IcgnReference& reference, const BsplineImage& target, const IcgnParams& params);
 
   // Refines the facet of w x h pixels with top-left pixel (x0, y0) from `initial`.
   IcgnResult refine(int x0, int y0, int width, int height,
                     const std::array<double, 6>& initial) const;
 
  private:
-  const BsplineImage& reference_;
+  std::unique_ptr<const IcgnReference> own_reference_;  // when built from a BsplineImage
+  const IcgnReference& reference_;
   const BsplineImage& target_;
   IcgnParams params_;
-  cv::Mat ref_values_, grad_x_, grad_y_;
 };
 
 }  // namespace grainflow::dic

@@ -25,6 +25,19 @@ struct StrainField {
   std::vector<std::uint8_t> defined;             // 1 where the fit was possible
 };
 
+struct GradientField {
+  std::vector<double> dudx, dudy, dvdx, dvdy;  // slopes of the two fitted planes
+  std::vector<std::uint8_t> defined;           // 1 where the fit was possible
+};
+
+// The plane fit itself: the gradients of the fields `u`, `v` over the coordinates `x`,
+// `y` (for a tracked facet field: the current positions over the reference positions
+// give the deformation gradient). All nx * ny, row-major.
+GradientField fit_gradient(int nx, int ny, const std::vector<double>& x,
+                           const std::vector<double>& y, const std::vector<double>& u,
+                           const std::vector<double>& v, const std::vector<std::uint8_t>& usable,
+                           const StrainParams& params);
+
 // `x`, `y`: grid point coordinates; `vx`, `vy`: the field; `usable`: non-zero where the
 // point may be used. All nx * ny, row-major.
 StrainField fit_strain(int nx, int ny, const std::vector<double>& x, const std::vector<double>& y,

@@ -1,0 +1,120 @@
+#pragma once
+// The Lagrangian mode (paper A, section 3 and figures 10-13): facets defined on the
+// reference stage follow the material through the series. Stage n of facet i is matched
+// against the facet's current reference stage r by IC-GN with the first-order shape
+// function (icgn.h), starting from the predicted warp (the last stage's motion applied
+// once more); the displacement of the facet's material point accumulates through the
+// reference updates.
+//
+// Per facet the tracker keeps: the reference stage r, the facet's pixel rectangle in that
+// image, the tracked material point (the facet centre of stage 0) as an offset from the
+// rectangle's centre, the deformation gradient F_r accumulated from stage 0 to r and the
+// affine warp A (reference image -> stage n image). The total deformation gradient is
+// F = grad(A) F_r, the current position x = A (c + offset).
+//
+// Reference updating: after a facet is matched at stage n its reference moves to n when
+// its correlation is below `update_zncc`, when the largest principal Green-Lagrange
+// strain of its warp (the distortion relative to the reference) exceeds `update_strain`,
+// or every `update_every` stages; per facet, or for the whole field once at least
+// `update_fraction` of the tracked facets ask for it. The new reference facet is the
+// rectangle nearest to the material point in image n, undeformed.
+//
+// A facet that fails (IC-GN not converged, correlation below the validation limit, warp
+// leaving the image) is retried from an FFT cross-correlation search around the
+// prediction, then from a reference moved to stage n - 1; when all fail it is lost for
+// good. A lost facet whose overlapping neighbours (facets of the reference grid whose
+// rectangles overlapped it) are tracked gets its position and deformation from the
+// affine least-squares fit of their motion (paper A fig. 12) and is flagged recovered,
+// but only where the recovered facet lies wholly inside the image: material that has
+// left the field of view stays lost and carries no values.
+//
+// Fields per stage: current positions, accumulated displacement, the deformation
+// gradient, Green-Lagrange strain E = (F^T F - I) / 2 and engineering strain (fibre
+// stretch minus one along x and y, and the engineering shear: the decrease of the right
+// angle between the x and y fibres) from either IC-GN's gradients or a local plane fit of
+// the current positions over the reference positions (strain.h), the velocity between
+// stages n - 1 and n at the mid-positions with its strain rate and vorticity, and the
+// k x k integration matrix over the output fields (never over the tracking state).
+//
+// Threading: the tracker is used from one thread; each stage's facet loops run with
+// OpenMP. Results do not depend on the thread count.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "grainflow/dic/correlator.h"
+#include "grainflow/dic/eulerian.h"
+#include "grainflow/dic/facet_grid.h"
+#include "grainflow/dic/field.h"
+#include "grainflow/dic/strain.h"
+
+namespace grainflow::dic {
+
+struct TrackingParams {
+  enum class Scope { facet, field };
+  enum class StrainSource { fit, icgn };
+  Scope scope = Scope::facet;
+  double update_zncc = 0.9;       // reference update below this correlation [-]
+  double update_strain = 0.1;     // ... or above this distortion from the reference [-]
+  int update_every = 0;           // ... or every N stages (0: never on a count)
+  double update_fraction = 0.05;  // field scope: share of tracked facets that must ask
+  int max_references = 16;        // reference images kept at once (facet scope)
+  bool recover = true;            // rebuild lost facets from overlapping neighbours
+  int recover_min_neighbours = 3;
+  StrainSource strain_source = StrainSource::fit;
+};
+TrackingParams::Scope tracking_scope_from_name(const std::string& name);  // ConfigError
+std::string tracking_scope_name(TrackingParams::Scope scope);
+TrackingParams::StrainSource strain_source_from_name(const std::string& name);  // ConfigError
+std::string strain_source_name(TrackingParams::StrainSource source);
+
+// One stage of a tracked field, row-major ny x nx like the reference facet grid. Status:
+// valid (tracked), recovered, lost, or masked (never active). Values of lost and masked
+// facets are zero; velocity and strain rate are NaN where they are not defined (stage 0,
+// a facet not tracked at both stages, no plane fit).
+struct TrackedStage {
+  int stage = 0;              // position in the image series
+  double time = 0;            // [s]
+  double dt = 0;              // time since the previous stage [s] (0 at stage 0)
+  int reference_updates = 0;  // facets whose reference moved to this stage
+  std::vector<FacetStatus> status;
+  std::vector<double> x, y;                       // current position of the material point [px]
+  std::vector<double> ux, uy;                     // accumulated displacement since stage 0 [px]
+  std::vector<double> fxx, fxy, fyx, fyy;         // deformation gradient since stage 0 [-]
+  std::vector<double> exx, eyy, exy;              // Green-Lagrange strain [-]
+  std::vector<double> eng_xx, eng_yy, eng_shear;  // engineering strain [-]
+  std::vector<double> vx, vy;                     // velocity (n-1, n) [m/s], physical axes
+  std::vector<double> rate_xx, rate_yy, rate_xy, vorticity;  // [1/s]
+  std::vector<float> zncc;
+  std::vector<std::int32_t> reference_stage;  // the facet's reference image (-1: none)
+  std::size_t count(FacetStatus s) const;
+};
+
+class LagrangianTracker {
+ public:
+  // `grid` must outlive the tracker. ConfigError for inconsistent parameters (refinement
+  // other than IC-GN, even integration_k, limits out of range).
+  LagrangianTracker(const FacetGrid& grid, const CorrelationParams& correlation,
+                    const TrackingParams& tracking, const PhysicalParams& physical,
+                    const StrainParams& strain);
+  ~LagrangianTracker();
+  LagrangianTracker(const LagrangianTracker&) = delete;
+  LagrangianTracker& operator=(const LagrangianTracker&) = delete;
+
+  // The reference stage: frame `position` of the series (CV_32F of the grid's size).
+  TrackedStage start(const cv::Mat& frame, int position);
+  // The next stage (positions must increase). Requires start() first.
+  TrackedStage track(const cv::Mat& frame, int position);
+
+  const FacetGrid& grid() const { return grid_; }
+
+ private:
+  struct Impl;
+  const FacetGrid& grid_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace grainflow::dic

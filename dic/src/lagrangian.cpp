@@ -1,0 +1,666 @@
+#include "grainflow/dic/lagrangian.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "grainflow/common/error.h"
+#include "grainflow/dic/bspline.h"
+#include "grainflow/dic/fft_correlator.h"
+#include "grainflow/dic/icgn.h"
+#include "grainflow/dic/integration_matrix.h"
+
+namespace grainflow::dic {
+
+TrackingParams::Scope tracking_scope_from_name(const std::string& name) {
+  if (name == "facet")
+    return TrackingParams::Scope::facet;
+  if (name == "field")
+    return TrackingParams::Scope::field;
+  throw ConfigError("unknown reference update scope '" + name + "' (choose facet or field)");
+}
+
+std::string tracking_scope_name(TrackingParams::Scope scope) {
+  return scope == TrackingParams::Scope::field ? "field" : "facet";
+}
+
+TrackingParams::StrainSource strain_source_from_name(const std::string& name) {
+  if (name == "fit")
+    return TrackingParams::StrainSource::fit;
+  if (name == "icgn")
+    return TrackingParams::StrainSource::icgn;
+  throw ConfigError("unknown strain source '" + name + "' (choose fit or icgn)");
+}
+
+std::string strain_source_name(TrackingParams::StrainSource source) {
+  return source == TrackingParams::StrainSource::icgn ? "icgn" : "fit";
+}
+
+std::size_t TrackedStage::count(FacetStatus s) const {
+  return static_cast<std::size_t>(std::count(status.begin(), status.end(), s));
+}
+
+namespace {
+
+using Mat2 = Eigen::Matrix2d;
+using Mat3 = Eigen::Matrix3d;
+using Vec2 = Eigen::Vector2d;
+using Params6 = std::array<double, 6>;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Mat3 translation(const Vec2& t) {
+  Mat3 m = Mat3::Identity();
+  m(0, 2) = t.x();
+  m(1, 2) = t.y();
+  return m;
+}
+
+// IC-GN's parameters (about the facet centre c) as an affine map of absolute pixel
+// coordinates, and back.
+Mat3 absolute_warp(const Params6& p, const Vec2& c) {
+  Mat3 w;
+  w << 1.0 + p[1], p[2], p[0], p[4], 1.0 + p[5], p[3], 0.0, 0.0, 1.0;
+  return translation(c) * w * translation(-c);
+}
+
+Params6 relative_params(const Mat3& absolute, const Vec2& c) {
+  const Mat3 w = translation(-c) * absolute * translation(c);
+  return {w(0, 2), w(0, 0) - 1.0, w(0, 1), w(1, 2), w(1, 0), w(1, 1) - 1.0};
+}
+
+Mat2 green_lagrange(const Mat2& f) {
+  return 0.5 * (f.transpose() * f - Mat2::Identity());
+}
+
+// The distortion of a facet relative to its reference: the largest principal
+// Green-Lagrange strain in magnitude.
+double distortion(const Mat2& f) {
+  const Eigen::SelfAdjointEigenSolver<Mat2> solver(green_lagrange(f));
+  return solver.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+struct Frame {
+  int position = 0;
+  cv::Mat image;
+  BsplineImage spline;
+  std::unique_ptr<IcgnReference> gradients;  // made when the frame becomes a reference
+
+  Frame(const cv::Mat& frame, int pos) : position(pos), image(frame), spline(frame) {}
+  const IcgnReference& reference() {
+    if (!gradients)
+      gradients = std::make_unique<IcgnReference>(spline);
+    return *gradients;
+  }
+};
+
+enum class State : std::uint8_t { inactive, tracked, lost };
+
+struct FacetState {
+  State state = State::inactive;
+  int reference = 0;           // series position of the reference image
+  int x0 = 0, y0 = 0;          // top-left pixel of the facet rectangle in the reference image
+  Vec2 offset = Vec2::Zero();  // material point - rectangle centre [px]
+  Mat2 f_reference = Mat2::Identity();  // deformation gradient, stage 0 -> reference
+  Mat3 warp = Mat3::Identity();         // reference image -> last tracked stage
+  Mat3 increment = Mat3::Identity();    // the last stage's motion (absolute coordinates)
+  Vec2 position = Vec2::Zero();         // material point at the last tracked stage [px]
+  double zncc = 1;
+  int stages_on_reference = 0;
+};
+
+struct Match {
+  bool ok = false;
+  Params6 p{};
+  double zncc = 0;
+};
+
+}  // namespace
+
+struct LagrangianTracker::Impl {
+  const FacetGrid& grid;
+  CorrelationParams correlation;
+  TrackingParams tracking;
+  PhysicalParams physical;
+  StrainParams strain;
+  FftCorrelator search;
+  int width = 0, height = 0;  // facet size
+  std::vector<Vec2> origin;   // material points at stage 0 [px]
+  std::vector<FacetState> facets;
+  std::map<int, std::shared_ptr<Frame>> references;
+  std::shared_ptr<Frame> previous;
+  std::vector<Vec2> previous_position;
+  std::vector<std::uint8_t> previous_tracked;
+  int stages = 0;  // stages tracked so far, the reference stage included
+  int field_stages_since_update = 0;
+
+  Impl(const FacetGrid& g, const CorrelationParams& c, const TrackingParams& t,
+       const PhysicalParams& ph, const StrainParams& s)
+      : grid(g),
+        correlation(c),
+        tracking(t),
+        physical(ph),
+        strain(s),
+        search(CorrelatorParams{g.params().facet_width, g.params().facet_height, c.search_margin,
+                                c.subpixel}),
+        width(g.params().facet_width),
+        height(g.params().facet_height) {}
+
+  Vec2 rectangle_centre(const FacetState& f) const {
+    return {f.x0 + 0.5 * (width - 1), f.y0 + 0.5 * (height - 1)};
+  }
+
+  bool rectangle_inside(int x0, int y0) const {
+    const cv::Size size = grid.image_size();
+    return x0 >= 0 && y0 >= 0 && x0 + width <= size.width && y0 + height <= size.height;
+  }
+
+  double stage_time(int position) const {
+    return physical.start_time + position * physical.stride / physical.fps;
+  }
+
+  // Makes the facet's current state (at the stage whose image is `frame`) its new
+  // reference: the pixel rectangle nearest to the material point, undeformed. False (and
+  // nothing changed) when that rectangle would reach outside the image.
+  bool rereference(FacetState& f, int frame) const {
+    const int x0 = static_cast<int>(std::lround(f.position.x() - 0.5 * (width - 1)));
+    const int y0 = static_cast<int>(std::lround(f.position.y() - 0.5 * (height - 1)));
+    if (!rectangle_inside(x0, y0))
+      return false;
+    f.f_reference = f.warp.topLeftCorner<2, 2>() * f.f_reference;
+    f.x0 = x0;
+    f.y0 = y0;
+    f.offset = f.position - rectangle_centre(f);
+    f.warp = Mat3::Identity();
+    f.reference = frame;
+    f.stages_on_reference = 0;
+    return true;
+  }
+
+  bool acceptable(const IcgnResult& r) const {
+    return r.ok && r.converged && r.zncc >= correlation.validation.min_zncc;
+  }
+
+  // Matches the facets `which` (all with `reference` as their reference image) in
+  // `target`: IC-GN from the predicted warp, then for the failures IC-GN from an FFT
+  // cross-correlation search around the prediction.
+  void match(Frame& reference, const Frame& target, const std::vector<std::size_t>& which,
+             std::vector<Match>& out) const {
+    if (which.empty())
+      return;
+    const IcgnRefiner refiner(reference.reference(), target.spline, correlation.icgn);
+    const auto count = static_cast<std::ptrdiff_t>(which.size());
+    std::vector<Params6> predicted(which.size());
+    std::vector<std::uint8_t> failed(which.size(), 0);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      const FacetState& f = facets[which[k]];
+      predicted[k] = relative_params(f.increment * f.warp, rectangle_centre(f));
+      const IcgnResult r = refiner.refine(f.x0, f.y0, width, height, predicted[k]);
+      if (acceptable(r)) {
+        out[which[k]] = {true, r.p, r.zncc};
+      } else {
+        failed[k] = 1;
+      }
+    }
+    std::vector<std::size_t> retry;
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      if (failed[k])
+        retry.push_back(k);
+    }
+    if (retry.empty())
+      return;
+    std::vector<cv::Point2d> centres, shifts;
+    std::vector<unsigned char> active(retry.size(), 1);
+    for (std::size_t k : retry) {
+      const Vec2 c = rectangle_centre(facets[which[k]]);
+      centres.emplace_back(c.x(), c.y());
+      shifts.emplace_back(predicted[k][0], predicted[k][3]);
+    }
+    const auto peaks = search.correlate(reference.image, target.image, centres, active, &shifts);
+    const auto retries = static_cast<std::ptrdiff_t>(retry.size());
+#pragma omp parallel for schedule(dynamic, 4)
+    for (std::ptrdiff_t j = 0; j < retries; ++j) {
+      const PeakResult& peak = peaks[j];
+      if (peak.status != FacetStatus::valid || peak.at_search_edge)
+        continue;
+      const std::size_t k = retry[j];
+      const FacetState& f = facets[which[k]];
+      Params6 start = predicted[k];
+      start[0] = peak.u;
+      start[3] = peak.v;
+      IcgnResult r = refiner.refine(f.x0, f.y0, width, height, start);
+      if (!acceptable(r))  // the predicted deformation may be what misleads it
+        r = refiner.refine(f.x0, f.y0, width, height, {peak.u, 0, 0, peak.v, 0, 0});
+      if (acceptable(r))
+        out[which[k]] = {true, r.p, r.zncc};
+    }
+  }
+
+  std::shared_ptr<Frame> reference_frame(int position) {
+    if (previous && previous->position == position)
+      return previous;
+    return references.at(position);
+  }
+
+  // Facets of the reference grid whose rectangles overlap facet i's.
+  template <typename Visit>
+  void for_overlapping(std::size_t i, Visit visit) const {
+    const int ix = static_cast<int>(i % grid.nx()), iy = static_cast<int>(i / grid.nx());
+    const int rx = (width - 1) / grid.params().step_x, ry = (height - 1) / grid.params().step_y;
+    for (int jy = std::max(0, iy - ry); jy <= std::min(grid.ny() - 1, iy + ry); ++jy) {
+      for (int jx = std::max(0, ix - rx); jx <= std::min(grid.nx() - 1, ix + rx); ++jx) {
+        const std::size_t j = grid.index(jx, jy);
+        if (j != i)
+          visit(j);
+      }
+    }
+  }
+
+  // Paper A fig. 12: a lost facet's motion from the affine least-squares fit of the
+  // motion of the tracked facets that overlapped it. False when too few, collinear, or
+  // when the recovered facet would not lie wholly inside the image.
+  bool recover(std::size_t i, const std::vector<std::uint8_t>& tracked, Vec2& position,
+               Mat2& f) const {
+    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+    Eigen::Matrix<double, 3, 2> atb = Eigen::Matrix<double, 3, 2>::Zero();
+    int count = 0;
+    const double extent = std::max(width, height);
+    for_overlapping(i, [&](std::size_t j) {
+      if (!tracked[j])
+        return;
+      const Vec2 d = (origin[j] - origin[i]) / extent;
+      const Eigen::Vector3d row(1.0, d.x(), d.y());
+      ata += row * row.transpose();
+      atb += row * facets[j].position.transpose();
+      ++count;
+    });
+    if (count < std::max(3, tracking.recover_min_neighbours))
+      return false;
+    const Eigen::LDLT<Eigen::Matrix3d> solver(ata);
+    if (solver.info() != Eigen::Success || solver.vectorD().minCoeff() <= 1e-9 * count)
+      return false;
+    const Eigen::Matrix<double, 3, 2> coeff = solver.solve(atb);
+    position = coeff.row(0).transpose();
+    f = coeff.bottomRows<2>().transpose() / extent;
+    const cv::Size size = grid.image_size();
+    for (double dx : {-0.5 * (width - 1), 0.5 * (width - 1)}) {
+      for (double dy : {-0.5 * (height - 1), 0.5 * (height - 1)}) {
+        const Vec2 corner = position + f * Vec2(dx, dy);
+        if (!(corner.x() >= 0 && corner.y() >= 0 && corner.x() <= size.width - 1.0 &&
+              corner.y() <= size.height - 1.0)) {
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
+  TrackedStage make_stage(int position, double dt, const std::vector<std::uint8_t>& tracked,
+                          const std::vector<std::uint8_t>& recovered,
+                          const std::vector<Vec2>& recovered_position,
+                          const std::vector<Mat2>& recovered_f) const;
+};
+
+LagrangianTracker::LagrangianTracker(const FacetGrid& grid, const CorrelationParams& correlation,
+                                     const TrackingParams& tracking, const PhysicalParams& physical,
+                                     const StrainParams& strain)
+    : grid_(grid) {
+  if (correlation.refinement != Refinement::icgn)
+    throw ConfigError("Lagrangian tracking needs IC-GN refinement (the facet shape)");
+  if (correlation.integration_k <= 0 || correlation.integration_k % 2 == 0) {
+    throw ConfigError("integration matrix size " + std::to_string(correlation.integration_k) +
+                      ": must be odd and positive");
+  }
+  if (!(tracking.update_zncc >= -1 && tracking.update_zncc <= 1))
+    throw ConfigError("reference update correlation must lie in [-1, 1]");
+  if (!(tracking.update_strain > 0))
+    throw ConfigError("reference update strain must be positive");
+  if (tracking.update_every < 0)
+    throw ConfigError("reference update interval must not be negative");
+  if (!(tracking.update_fraction > 0 && tracking.update_fraction <= 1))
+    throw ConfigError("reference update fraction must lie in (0, 1]");
+  if (tracking.max_references < 1)
+    throw ConfigError("at least one reference image must be kept");
+  if (!(physical.fps > 0) || !(physical.metres_per_px > 0))
+    throw ConfigError("frame rate and scale must be positive");
+  const auto& gp = grid.params();
+  const cv::Size size = grid.image_size();
+  const int window_x = search_window_size(gp.facet_width, correlation.search_margin);
+  const int window_y = search_window_size(gp.facet_height, correlation.search_margin);
+  if (window_x > size.width || window_y > size.height) {
+    throw ConfigError("the search window (facet plus twice the search margin) is larger than the " +
+                      std::to_string(size.width) + "x" + std::to_string(size.height) +
+                      " px images");
+  }
+  impl_ = std::make_unique<Impl>(grid, correlation, tracking, physical, strain);
+}
+
+LagrangianTracker::~LagrangianTracker() = default;
+
+TrackedStage LagrangianTracker::start(const cv::Mat& frame, int position) {
+  CV_Assert(frame.size() == grid_.image_size());
+  auto& m = *impl_;
+  const std::size_t n = grid_.size();
+  m.origin.resize(n);
+  m.facets.assign(n, FacetState{});
+  std::vector<std::uint8_t> tracked(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    m.origin[i] = Vec2(grid_.centre_x(i), grid_.centre_y(i));
+    if (!grid_.active(i))
+      continue;
+    FacetState& f = m.facets[i];
+    f.state = State::tracked;
+    f.reference = position;
+    f.x0 = static_cast<int>(std::lround(m.origin[i].x() - 0.5 * (m.width - 1)));
+    f.y0 = static_cast<int>(std::lround(m.origin[i].y() - 0.5 * (m.height - 1)));
+    f.position = m.origin[i];
+    tracked[i] = 1;
+  }
+  m.references.clear();
+  m.previous = std::make_shared<Frame>(frame, position);
+  m.references[position] = m.previous;
+  m.stages = 1;
+  m.field_stages_since_update = 0;
+  TrackedStage stage =
+      m.make_stage(position, 0.0, tracked, std::vector<std::uint8_t>(n, 0), {}, {});
+  m.previous_position = m.origin;
+  m.previous_tracked = tracked;
+  return stage;
+}
+
+TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
+  auto& m = *impl_;
+  if (!m.previous)
+    throw std::logic_error("LagrangianTracker::track before start");
+  if (position <= m.previous->position)
+    throw std::logic_error("LagrangianTracker::track: stages must advance");
+  CV_Assert(frame.size() == grid_.image_size());
+  const std::size_t n = grid_.size();
+  auto current = std::make_shared<Frame>(frame, position);
+
+  // Matches against each facet's own reference, grouped by reference image.
+  std::vector<Match> matches(n);
+  std::map<int, std::vector<std::size_t>> groups;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (m.facets[i].state == State::tracked)
+      groups[m.facets[i].reference].push_back(i);
+  }
+  for (auto& [reference, which] : groups)
+    m.match(*m.reference_frame(reference), *current, which, matches);
+
+  // The failures once more from a reference moved to the previous stage.
+  std::vector<std::size_t> retry;
+  for (std::size_t i = 0; i < n; ++i) {
+    FacetState& f = m.facets[i];
+    if (f.state != State::tracked || matches[i].ok)
+      continue;
+    if (f.reference != m.previous->position && m.rereference(f, m.previous->position)) {
+      retry.push_back(i);
+    } else {
+      f.state = State::lost;
+    }
+  }
+  m.match(*m.previous, *current, retry, matches);
+
+  std::vector<std::uint8_t> tracked(n, 0);
+  std::vector<std::uint8_t> wants_update(n, 0);
+  std::size_t tracked_count = 0, asking = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    FacetState& f = m.facets[i];
+    if (f.state != State::tracked)
+      continue;
+    if (!matches[i].ok) {
+      f.state = State::lost;
+      continue;
+    }
+    const Mat3 warp = absolute_warp(matches[i].p, m.rectangle_centre(f));
+    f.increment = warp * f.warp.inverse();
+    f.warp = warp;
+    f.position = (warp * (m.rectangle_centre(f) + f.offset).homogeneous()).head<2>();
+    f.zncc = matches[i].zncc;
+    ++f.stages_on_reference;
+    tracked[i] = 1;
+    ++tracked_count;
+    const bool ask =
+        f.zncc < m.tracking.update_zncc ||
+        distortion(warp.topLeftCorner<2, 2>()) > m.tracking.update_strain ||
+        (m.tracking.update_every > 0 && f.stages_on_reference >= m.tracking.update_every);
+    wants_update[i] = ask ? 1 : 0;
+    asking += ask ? 1 : 0;
+  }
+
+  // Reference updates to this stage.
+  int updates = 0;
+  const bool field_scope = m.tracking.scope == TrackingParams::Scope::field;
+  ++m.field_stages_since_update;
+  const bool field_update =
+      field_scope && tracked_count > 0 &&
+      (static_cast<double>(asking) >=
+           m.tracking.update_fraction * static_cast<double>(tracked_count) ||
+       (m.tracking.update_every > 0 && m.field_stages_since_update >= m.tracking.update_every));
+  if (field_update)
+    m.field_stages_since_update = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!tracked[i] || !(field_scope ? field_update : wants_update[i] != 0))
+      continue;
+    updates += m.rereference(m.facets[i], position) ? 1 : 0;
+  }
+  // Bounded memory: the facets of the oldest references move to this stage.
+  for (;;) {
+    std::map<int, std::size_t> in_use;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (m.facets[i].state == State::tracked)
+        ++in_use[m.facets[i].reference];
+    }
+    if (static_cast<int>(in_use.size()) <= m.tracking.max_references)
+      break;
+    const int oldest = in_use.begin()->first;
+    for (std::size_t i = 0; i < n; ++i) {
+      FacetState& f = m.facets[i];
+      if (f.state != State::tracked || f.reference != oldest)
+        continue;
+      if (m.rereference(f, position)) {
+        ++updates;
+      } else {
+        f.state = State::lost;  // its reference image is dropped: it cannot go on
+        tracked[i] = 0;
+      }
+    }
+  }
+  // Frames still referenced, and this one for the next stage.
+  std::map<int, std::shared_ptr<Frame>> kept;
+  for (std::size_t i = 0; i < n; ++i) {
+    const FacetState& f = m.facets[i];
+    if (f.state != State::tracked || kept.count(f.reference))
+      continue;
+    kept[f.reference] = f.reference == position ? current : m.reference_frame(f.reference);
+  }
+  m.references = std::move(kept);
+
+  // Recovery of lost facets from their tracked neighbours.
+  std::vector<std::uint8_t> recovered(n, 0);
+  std::vector<Vec2> recovered_position(n, Vec2::Zero());
+  std::vector<Mat2> recovered_f(n, Mat2::Identity());
+  if (m.tracking.recover) {
+    const auto count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
+      if (m.facets[i].state != State::lost)
+        continue;
+      recovered[i] =
+          m.recover(static_cast<std::size_t>(i), tracked, recovered_position[i], recovered_f[i])
+              ? 1
+              : 0;
+    }
+  }
+
+  const double dt = (position - m.previous->position) * m.physical.stride / m.physical.fps;
+  TrackedStage stage =
+      m.make_stage(position, dt, tracked, recovered, recovered_position, recovered_f);
+  stage.reference_updates = updates;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (tracked[i])
+      m.previous_position[i] = m.facets[i].position;
+  }
+  m.previous_tracked = tracked;
+  m.previous = current;
+  ++m.stages;
+  return stage;
+}
+
+TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
+                                                 const std::vector<std::uint8_t>& tracked,
+                                                 const std::vector<std::uint8_t>& recovered,
+                                                 const std::vector<Vec2>& recovered_position,
+                                                 const std::vector<Mat2>& recovered_f) const {
+  const std::size_t n = grid.size();
+  TrackedStage s;
+  s.stage = position;
+  s.time = stage_time(position);
+  s.dt = dt;
+  s.status.assign(n, FacetStatus::masked);
+  for (auto* v : {&s.x,   &s.y,   &s.ux,      &s.uy,      &s.fxx,     &s.fxy,      &s.fyx,
+                  &s.fyy, &s.exx, &s.eyy,     &s.exy,     &s.eng_xx,  &s.eng_yy,   &s.eng_shear,
+                  &s.vx,  &s.vy,  &s.rate_xx, &s.rate_yy, &s.rate_xy, &s.vorticity}) {
+    v->assign(n, kNaN);
+  }
+  s.zncc.assign(n, 0.0f);
+  s.reference_stage.assign(n, -1);
+
+  // Positions and the facets' own deformation gradients.
+  for (std::size_t i = 0; i < n; ++i) {
+    const FacetState& f = facets[i];
+    Vec2 x;
+    Mat2 grad;
+    if (tracked[i]) {
+      s.status[i] = FacetStatus::valid;
+      x = f.position;
+      grad = f.warp.topLeftCorner<2, 2>() * f.f_reference;
+      s.zncc[i] = static_cast<float>(f.zncc);
+      s.reference_stage[i] = f.reference;
+    } else if (!recovered.empty() && recovered[i]) {
+      s.status[i] = FacetStatus::recovered;
+      x = recovered_position[i];
+      grad = recovered_f[i];
+    } else {
+      if (f.state != State::inactive)
+        s.status[i] = FacetStatus::lost;
+      continue;
+    }
+    s.ux[i] = x.x() - origin[i].x();
+    s.uy[i] = x.y() - origin[i].y();
+    s.fxx[i] = grad(0, 0);
+    s.fxy[i] = grad(0, 1);
+    s.fyx[i] = grad(1, 0);
+    s.fyy[i] = grad(1, 1);
+  }
+
+  // Velocity between the previous stage and this one, for facets tracked at both.
+  std::vector<std::uint8_t> moving(n, 0);
+  std::vector<double> mid_x(n, 0.0), mid_y(n, 0.0);
+  if (dt > 0) {
+    const double to_velocity = physical.metres_per_px / dt;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!tracked[i] || !previous_tracked[i])
+        continue;
+      const Vec2 d = facets[i].position - previous_position[i];
+      const Vec2 mid = 0.5 * (facets[i].position + previous_position[i]);
+      s.vx[i] = d.x() * to_velocity;
+      s.vy[i] = (physical.y_up ? -d.y() : d.y()) * to_velocity;
+      mid_x[i] = (mid.x() - physical.origin_x) * physical.metres_per_px;
+      const double my = (mid.y() - physical.origin_y) * physical.metres_per_px;
+      mid_y[i] = physical.y_up ? -my : my;
+      moving[i] = 1;
+    }
+  }
+
+  // The integration matrix over the output fields, each over the facets where it is
+  // defined.
+  if (correlation.integration_k > 1) {
+    Field defined(grid.nx(), grid.ny());
+    for (std::size_t i = 0; i < n; ++i)
+      defined.status[i] = std::isnan(s.ux[i]) ? FacetStatus::lost : FacetStatus::valid;
+    for (auto* v : {&s.ux, &s.uy, &s.fxx, &s.fxy, &s.fyx, &s.fyy})
+      apply_integration_matrix(*v, defined, correlation.integration_k);
+    for (std::size_t i = 0; i < n; ++i)
+      defined.status[i] = moving[i] ? FacetStatus::valid : FacetStatus::lost;
+    for (auto* v : {&s.vx, &s.vy})
+      apply_integration_matrix(*v, defined, correlation.integration_k);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(s.ux[i]))
+      continue;
+    s.x[i] = origin[i].x() + s.ux[i];
+    s.y[i] = origin[i].y() + s.uy[i];
+  }
+
+  // Strain: the facets' own gradients, or the plane fit of the current positions over
+  // the reference positions (tracked facets only: recovered ones are already a fit).
+  std::vector<double> gxx = s.fxx, gxy = s.fxy, gyx = s.fyx, gyy = s.fyy;
+  if (tracking.strain_source == TrackingParams::StrainSource::fit) {
+    std::vector<double> x0(n), y0(n), xs(n, 0.0), ys(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      x0[i] = origin[i].x();
+      y0[i] = origin[i].y();
+      if (tracked[i]) {
+        xs[i] = s.x[i];
+        ys[i] = s.y[i];
+      }
+    }
+    const GradientField g = fit_gradient(grid.nx(), grid.ny(), x0, y0, xs, ys, tracked, strain);
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool use = g.defined[i] != 0;
+      if (!use && s.status[i] != FacetStatus::recovered) {
+        gxx[i] = kNaN;
+        continue;
+      }
+      if (use) {
+        gxx[i] = g.dudx[i];
+        gxy[i] = g.dudy[i];
+        gyx[i] = g.dvdx[i];
+        gyy[i] = g.dvdy[i];
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(gxx[i]))
+      continue;
+    Mat2 f;
+    f << gxx[i], gxy[i], gyx[i], gyy[i];
+    const Mat2 e = green_lagrange(f);
+    s.exx[i] = e(0, 0);
+    s.eyy[i] = e(1, 1);
+    s.exy[i] = e(0, 1);
+    const double stretch_x = std::sqrt(1.0 + 2.0 * e(0, 0));
+    const double stretch_y = std::sqrt(1.0 + 2.0 * e(1, 1));
+    s.eng_xx[i] = stretch_x - 1.0;
+    s.eng_yy[i] = stretch_y - 1.0;
+    s.eng_shear[i] = std::asin(std::clamp(2.0 * e(0, 1) / (stretch_x * stretch_y), -1.0, 1.0));
+  }
+
+  // Strain rate and vorticity from the velocities at the mid-positions.
+  if (dt > 0) {
+    std::vector<double> vx(n, 0.0), vy(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (moving[i]) {
+        vx[i] = s.vx[i];
+        vy[i] = s.vy[i];
+      }
+    }
+    const StrainField rate = fit_strain(grid.nx(), grid.ny(), mid_x, mid_y, vx, vy, moving, strain);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!rate.defined[i])
+        continue;
+      s.rate_xx[i] = rate.exx[i];
+      s.rate_yy[i] = rate.eyy[i];
+      s.rate_xy[i] = rate.exy[i];
+      s.vorticity[i] = rate.vorticity[i];
+    }
+  }
+  return s;
+}
+
+}  // namespace grainflow::dic

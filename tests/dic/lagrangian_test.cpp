@@ -1,0 +1,366 @@
+// Lagrangian tracking on synthetic speckle series with exact truth (dic/synth.h): long
+// steady flows (simple shear, a shear band), homogeneous stretches, material leaving the
+// image, and the Eulerian mode on the same series. The figures behind each bound are
+// printed so the test log reads as an accuracy report.
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numeric>
+
+#include "grainflow/dic/correlator.h"
+#include "grainflow/dic/facet_grid.h"
+#include "grainflow/dic/lagrangian.h"
+#include "grainflow/dic/motion.h"
+#include "grainflow/dic/speckle_pattern.h"
+#include "grainflow/dic/synth.h"
+
+using namespace grainflow::dic;
+
+namespace {
+
+constexpr int kWidth = 256, kHeight = 224;
+
+const SpecklePattern& pattern() {
+  static const SpecklePattern p([] {
+    SpeckleParams s;
+    s.width = kWidth;
+    s.height = kHeight;
+    s.radius_min = 1.5;
+    s.radius_max = 3.0;
+    s.margin = 160;  // material flows in from beyond the image
+    s.seed = 5;
+    return s;
+  }());
+  return p;
+}
+
+cv::Mat frame(const Motion& motion, int n) {
+  CameraParams camera;
+  camera.width = kWidth;
+  camera.height = kHeight;
+  camera.bit_depth = 16;
+  cv::Mat out;
+  render_frame(pattern(), motion, n, camera).convertTo(out, CV_32F);
+  return out;
+}
+
+FacetGrid make_grid(int facet, int step) {
+  FacetGridParams p;
+  p.facet_width = p.facet_height = facet;
+  p.step_x = p.step_y = step;
+  return FacetGrid(cv::Size(kWidth, kHeight), p);
+}
+
+const FacetGrid& grid() {
+  static const FacetGrid g = make_grid(21, 10);
+  return g;
+}
+
+// Smaller facets for the shear band: a first-order shape function fitted to a curved
+// displacement profile misplaces the facet centre by about u'' w^2 / 24 (w the facet
+// size), so the band must be wide against the facet for the 0.5 % bound to be reachable.
+const FacetGrid& small_grid() {
+  static const FacetGrid g = make_grid(13, 8);
+  return g;
+}
+
+CorrelationParams correlation() {
+  CorrelationParams c;
+  c.search_margin = 12;
+  c.validation.min_zncc = 0.8;
+  return c;
+}
+
+PhysicalParams physical() {
+  PhysicalParams p;
+  p.fps = 1000;
+  p.metres_per_px = 1e-4;
+  return p;
+}
+
+struct Run {
+  std::vector<TrackedStage> stages;
+};
+
+Run track(const MotionParams& motion_params, int frames, const TrackingParams& tracking = {},
+          const std::function<void(const TrackedStage&)>& each = {},
+          const FacetGrid& facets = grid()) {
+  const Motion motion(motion_params);
+  LagrangianTracker tracker(facets, correlation(), tracking, physical(), StrainParams{});
+  Run run;
+  run.stages.push_back(tracker.start(frame(motion, 0), 0));
+  for (int n = 1; n < frames; ++n) {
+    run.stages.push_back(tracker.track(frame(motion, n), n));
+    if (each)
+      each(run.stages.back());
+  }
+  return run;
+}
+
+struct DisplacementErrors {
+  std::size_t valid = 0, within = 0;
+  double worst_excess = -1e9;  // largest |error| - (0.05 + 0.005 |truth|) [px]
+  double rms = 0;
+};
+
+// Accumulated displacement of the valid facets against the truth: |error| within
+// 0.05 px + 0.5 % of the true displacement.
+DisplacementErrors displacement_errors(const TrackedStage& s, const Motion& motion,
+                                       const FacetGrid& facets = grid()) {
+  DisplacementErrors e;
+  double sum_sq = 0;
+  for (std::size_t i = 0; i < s.status.size(); ++i) {
+    if (s.status[i] != FacetStatus::valid)
+      continue;
+    const auto truth = motion.displacement(facets.centre_x(i), facets.centre_y(i), s.stage);
+    const double error = std::hypot(s.ux[i] - truth[0], s.uy[i] - truth[1]);
+    const double bound = 0.05 + 0.005 * std::hypot(truth[0], truth[1]);
+    ++e.valid;
+    e.within += error <= bound ? 1 : 0;
+    e.worst_excess = std::max(e.worst_excess, error - bound);
+    sum_sq += error * error;
+  }
+  e.rms = e.valid > 0 ? std::sqrt(sum_sq / static_cast<double>(e.valid)) : 0.0;
+  return e;
+}
+
+int stages_with_updates(const Run& run) {
+  return static_cast<int>(
+      std::count_if(run.stages.begin(), run.stages.end(),
+                    [](const TrackedStage& s) { return s.reference_updates > 0; }));
+}
+
+}  // namespace
+
+TEST_CASE("200 frames of steady simple shear: accumulated displacement to 0.05 px + 0.5 %",
+          "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::affine;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.centre_y = 0.5 * (kHeight - 1);
+  mp.dudy = 0.0015;  // a shear of 0.3 after 200 frames
+  const Motion motion(mp);
+  const Run run = track(mp, 200);
+  const TrackedStage& last = run.stages.back();
+  const DisplacementErrors e = displacement_errors(last, motion);
+  std::printf(
+      "simple shear: %zu valid of %zu active at frame 199, %zu lost; rms %.4f px, worst "
+      "excess over the bound %.4f px; reference updated at %d stages\n",
+      e.valid, grid().active_count(), last.count(FacetStatus::lost), e.rms, e.worst_excess,
+      stages_with_updates(run));
+  CHECK(e.valid > grid().active_count() / 2);
+  CHECK(e.within == e.valid);
+  // The distortion limit (0.1) is passed near a shear of 0.2: the references moved, and
+  // the record says to which stage.
+  CHECK(stages_with_updates(run) > 0);
+  const auto newest = *std::max_element(last.reference_stage.begin(), last.reference_stage.end());
+  CHECK(newest > 100);
+  // Green-Lagrange strain of a simple shear gamma: Exy = gamma / 2, Eyy = gamma^2 / 2.
+  const double gamma = 0.0015 * 199;
+  double exy = 0, eyy = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < last.status.size(); ++i) {
+    if (last.status[i] != FacetStatus::valid || std::isnan(last.exy[i]))
+      continue;
+    exy += last.exy[i];
+    eyy += last.eyy[i];
+    ++count;
+  }
+  REQUIRE(count > 0);
+  CHECK(exy / static_cast<double>(count) == Approx(0.5 * gamma).epsilon(0.02));
+  CHECK(eyy / static_cast<double>(count) == Approx(0.5 * gamma * gamma).epsilon(0.05));
+}
+
+TEST_CASE("200 frames of a shear band: valid facets keep the accumulated displacement",
+          "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::shear_band;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.plug_velocity = 0.12;  // the plug moves 24 px down
+  mp.plug_width = 96;
+  mp.band_width = 90;  // 10-90 % rise of the velocity across each band
+  const Motion motion(mp);
+  const Run run = track(mp, 200, {}, {}, small_grid());
+  const TrackedStage& last = run.stages.back();
+  const DisplacementErrors e = displacement_errors(last, motion, small_grid());
+  std::size_t plug = 0;
+  for (std::size_t i = 0; i < last.status.size(); ++i) {
+    if (last.status[i] == FacetStatus::valid &&
+        std::abs(small_grid().centre_x(i) - mp.centre_x) < 20)
+      ++plug;
+  }
+  std::printf(
+      "shear band: %zu valid (%zu in the plug), %zu recovered, %zu lost; rms %.4f px, "
+      "worst excess %.4f px; reference updated at %d stages\n",
+      e.valid, plug, last.count(FacetStatus::recovered), last.count(FacetStatus::lost), e.rms,
+      e.worst_excess, stages_with_updates(run));
+  CHECK(plug > 10);
+  CHECK(e.within == e.valid);
+  CHECK(stages_with_updates(run) > 0);
+}
+
+TEST_CASE("homogeneous stretch of 1, 5 and 20 % over 50 frames: Green-Lagrange strain to 2 %",
+          "[lagrangian]") {
+  for (const double strain : {0.01, 0.05, 0.20}) {
+    for (const auto source :
+         {TrackingParams::StrainSource::fit, TrackingParams::StrainSource::icgn}) {
+      MotionParams mp;
+      mp.type = MotionParams::Type::affine;
+      mp.centre_x = 0.5 * (kWidth - 1);
+      mp.centre_y = 0.5 * (kHeight - 1);
+      mp.dudx = strain / 49;  // F_xx = 1 + strain at frame 49
+      TrackingParams tp;
+      tp.strain_source = source;
+      const Run run = track(mp, 50, tp);
+      const TrackedStage& last = run.stages.back();
+      const double truth = strain + 0.5 * strain * strain;  // E_xx = (F_xx^2 - 1) / 2
+      double worst = 0, worst_other = 0, sum = 0;
+      std::size_t count = 0;
+      for (std::size_t i = 0; i < last.status.size(); ++i) {
+        if (last.status[i] != FacetStatus::valid || std::isnan(last.exx[i]))
+          continue;
+        worst = std::max(worst, std::abs(last.exx[i] - truth) / truth);
+        worst_other = std::max({worst_other, std::abs(last.eyy[i]), std::abs(last.exy[i])});
+        sum += last.exx[i];
+        ++count;
+      }
+      std::printf(
+          "stretch %.0f %% (%s): %zu facets, mean Exx %.5f (truth %.5f), worst relative "
+          "error %.4f, worst |Eyy|, |Exy| %.5f, engineering xx %.5f\n",
+          100 * strain, strain_source_name(source).c_str(), count, sum / static_cast<double>(count),
+          truth, worst, worst_other, last.eng_xx[grid().index(grid().nx() / 2, grid().ny() / 2)]);
+      REQUIRE(count > 20);
+      // The plane fit (the default) holds every facet to 2 %; a single facet's own IC-GN
+      // gradient scatters more (about 4e-4 on these 21 px facets), so there the bound
+      // holds for the field mean.
+      if (source == TrackingParams::StrainSource::fit)
+        CHECK(worst < 0.02);
+      CHECK(sum / static_cast<double>(count) == Approx(truth).epsilon(0.02));
+      CHECK(worst_other < 0.02 * truth);
+      // Engineering strain: the stretch of an x fibre minus one, the applied strain itself.
+      CHECK(last.eng_xx[grid().index(grid().nx() / 2, grid().ny() / 2)] ==
+            Approx(strain).epsilon(0.02));
+    }
+  }
+}
+
+TEST_CASE("material that leaves the image: its facets are lost and carry no values",
+          "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::translation;
+  mp.ux = 1.5;
+  mp.uy = 0.25;
+  const Motion motion(mp);
+  const Run run = track(mp, 60);
+  const TrackedStage& last = run.stages.back();
+  std::size_t outside = 0, lost_outside = 0;
+  for (std::size_t i = 0; i < last.status.size(); ++i) {
+    const auto u = motion.displacement(grid().centre_x(i), grid().centre_y(i), last.stage);
+    // The facet rectangle's right edge beyond the last pixel column: not in the image.
+    const double right = grid().centre_x(i) + u[0] + 10;
+    if (right > kWidth - 1) {
+      ++outside;
+      lost_outside += last.status[i] == FacetStatus::lost ? 1 : 0;
+      CHECK(last.status[i] == FacetStatus::lost);
+      CHECK(std::isnan(last.ux[i]));
+      CHECK(std::isnan(last.x[i]));
+      CHECK(std::isnan(last.exx[i]));
+    }
+  }
+  const DisplacementErrors e = displacement_errors(last, motion);
+  std::printf(
+      "leaving the image: %zu of %zu facets carried out, %zu of them lost; %zu valid, "
+      "rms %.4f px\n",
+      outside, grid().active_count(), lost_outside, e.valid, e.rms);
+  CHECK(outside > 0);
+  CHECK(e.within == e.valid);
+  // The lost ones never come back: once lost, lost (or recovered inside the image).
+  for (std::size_t k = 1; k < run.stages.size(); ++k) {
+    for (std::size_t i = 0; i < last.status.size(); ++i) {
+      if (run.stages[k - 1].status[i] == FacetStatus::lost)
+        CHECK(run.stages[k].status[i] != FacetStatus::valid);
+    }
+  }
+}
+
+TEST_CASE("Lagrangian and Eulerian velocities agree on the same series", "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::affine;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.centre_y = 0.5 * (kHeight - 1);
+  mp.dudy = 0.01;  // steady simple shear
+  mp.dvdx = 0.004;
+  const Motion motion(mp);
+  const PairCorrelator eulerian(grid(), correlation());
+  const double px_per_frame = 1.0 / (physical().metres_per_px * physical().fps);
+  double worst = 0;
+  std::size_t compared = 0;
+  cv::Mat previous = frame(motion, 0);
+  track(mp, 12, {}, [&](const TrackedStage& s) {
+    const cv::Mat current = frame(motion, s.stage);
+    const Field field = eulerian.correlate(previous, current);
+    previous = current;
+    // The Eulerian displacement field of the pair (facets on the fixed grid of the first
+    // frame), bilinear between facet centres, at the Lagrangian facets' positions in the
+    // first frame.
+    for (std::size_t i = 0; i < s.status.size(); ++i) {
+      if (std::isnan(s.vx[i]))
+        continue;
+      const double vx = s.vx[i] * px_per_frame, vy = s.vy[i] * px_per_frame;
+      const double mx = s.x[i] - vx, my = s.y[i] - vy;
+      const double gx = (mx - grid().x(0)) / 10, gy = (my - grid().y(0)) / 10;
+      const int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
+      if (ix < 0 || iy < 0 || ix + 1 >= grid().nx() || iy + 1 >= grid().ny())
+        continue;
+      const double tx = gx - ix, ty = gy - iy;
+      double u = 0, v = 0;
+      bool usable = true;
+      for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+          const std::size_t j = grid().index(ix + dx, iy + dy);
+          usable = usable && field.usable(j);
+          const double w = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
+          u += w * field.u[j];
+          v += w * field.v[j];
+        }
+      }
+      if (!usable)
+        continue;
+      worst = std::max(worst, std::hypot(u - vx, v - vy));
+      ++compared;
+    }
+  });
+  std::printf(
+      "Lagrangian vs Eulerian: %zu facet-stages compared, largest difference %.4f "
+      "px/frame\n",
+      compared, worst);
+  REQUIRE(compared > 1000);
+  CHECK(worst < 0.02);
+}
+
+TEST_CASE("field-scope updates move every reference together", "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::translation;
+  mp.ux = 0.3;
+  mp.uy = -0.2;
+  TrackingParams tp;
+  tp.scope = TrackingParams::Scope::field;
+  tp.update_every = 5;
+  const Run run = track(mp, 16, tp);
+  for (const auto& s : run.stages) {
+    if (s.stage > 0 && s.stage % 5 == 0)
+      CHECK(s.reference_updates == static_cast<int>(s.count(FacetStatus::valid)));
+    else
+      CHECK(s.reference_updates == 0);
+  }
+  const TrackedStage& last = run.stages.back();
+  for (std::size_t i = 0; i < last.status.size(); ++i) {
+    if (last.status[i] == FacetStatus::valid)
+      CHECK(last.reference_stage[i] == 15);
+  }
+  const DisplacementErrors e = displacement_errors(last, Motion(mp));
+  CHECK(e.within == e.valid);
+}
