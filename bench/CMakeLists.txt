@@ -8,3 +8,7 @@ target_link_libraries(dic_bench PRIVATE grainflow::dic grainflow::openmp grainfl
 add_executable(sph_bench sph_bench.cpp)
 target_link_libraries(sph_bench PRIVATE grainflow::sph grainflow::openmp grainflow::warnings
                                         grainflow::options)
+
+add_executable(dic_tracking_bench dic_tracking_bench.cpp)
+target_link_libraries(dic_tracking_bench PRIVATE grainflow::dic grainflow::openmp
+                                                 grainflow::warnings grainflow::options)

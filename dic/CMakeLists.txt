@@ -21,6 +21,7 @@ add_library(grainflow_dic
   src/subpixel.cpp
   src/synth.cpp
   src/synth_series.cpp
+  src/tracking_file.cpp
   src/validation.cpp
 )
 add_library(grainflow::dic ALIAS grainflow_dic)

@@ -97,6 +97,12 @@ void check_panel_data(const PanelData& data) {
   if (!data.arrow_u.empty() && (data.arrow_u.size() != n || data.arrow_v.size() != n)) {
     throw std::invalid_argument("plot: arrow vectors do not match the facet grid");
   }
+  if (!data.x.empty()) {
+    for (const auto* v : {&data.x, &data.y, &data.fxx, &data.fxy, &data.fyx, &data.fyy}) {
+      if (v->size() != n)
+        throw std::invalid_argument("plot: tracked positions do not match the facet grid");
+    }
+  }
 }
 
 cv::Vec3b blend(const cv::Vec3b& under, const cv::Vec3b& over, double alpha) {
@@ -308,6 +314,73 @@ double automatic_arrow_scale(const PanelData& data, int arrows_every) {
   return 0.9 * arrows_every * std::min(data.grid.step_x, data.grid.step_y) / longest;
 }
 
+namespace {
+
+// cv:: drawing works on a 1/16 px fixed-point grid (shift 4).
+constexpr int kShift = 4;
+cv::Point fixed_point(double x, double y) {
+  constexpr double unit = 1 << kShift;
+  return {static_cast<int>(std::lround(x * unit)), static_cast<int>(std::lround(y * unit))};
+}
+
+// The facet centre i moved by F applied to the offset (dx, dy).
+cv::Point deformed(const PanelData& data, std::size_t i, double dx, double dy) {
+  return fixed_point(data.x[i] + data.fxx[i] * dx + data.fxy[i] * dy,
+                     data.y[i] + data.fyx[i] * dx + data.fyy[i] * dy);
+}
+
+bool deformable(const PanelData& data, std::size_t i) {
+  return usable(data, i) && std::isfinite(data.x[i]) && std::isfinite(data.y[i]) &&
+         std::isfinite(data.fxx[i]) && std::isfinite(data.fxy[i]) && std::isfinite(data.fyx[i]) &&
+         std::isfinite(data.fyy[i]);
+}
+
+void draw_deformed_cells(cv::Mat& out, const PanelData& data, const ColourScale& scale,
+                         const PanelParams& params) {
+  const GridGeometry& g = data.grid;
+  const double hx = 0.5 * g.step_x, hy = 0.5 * g.step_y;
+  if (params.alpha > 0) {
+    cv::Mat colours = out.clone();
+    cv::Mat mask = cv::Mat::zeros(out.size(), CV_8U);
+    for (std::size_t i = 0; i < data.values.size(); ++i) {
+      if (!deformable(data, i))
+        continue;
+      const cv::Point quad[4] = {deformed(data, i, -hx, -hy), deformed(data, i, hx, -hy),
+                                 deformed(data, i, hx, hy), deformed(data, i, -hx, hy)};
+      const cv::Vec3b c = scale.colour(data.values[i]);
+      cv::fillConvexPoly(colours, quad, 4, cv::Scalar(c[0], c[1], c[2]), cv::LINE_8, kShift);
+      cv::fillConvexPoly(mask, quad, 4, cv::Scalar(255), cv::LINE_8, kShift);
+    }
+    for (int y = 0; y < out.rows; ++y) {
+      auto* row = out.ptr<cv::Vec3b>(y);
+      const auto* over = colours.ptr<cv::Vec3b>(y);
+      const auto* m = mask.ptr<unsigned char>(y);
+      for (int x = 0; x < out.cols; ++x) {
+        if (m[x])
+          row[x] = blend(row[x], over[x], params.alpha);
+      }
+    }
+  }
+  if (params.arrows_every > 0 && data.facet_width > 0 && data.facet_height > 0) {
+    const double fx = 0.5 * (data.facet_width - 1), fy = 0.5 * (data.facet_height - 1);
+    const cv::Scalar colour(params.arrow_colour[0], params.arrow_colour[1], params.arrow_colour[2]);
+    for (int iy = 0; iy < g.ny; iy += params.arrows_every) {
+      for (int ix = 0; ix < g.nx; ix += params.arrows_every) {
+        const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
+                              static_cast<std::size_t>(ix);
+        if (!deformable(data, i))
+          continue;
+        const std::vector<cv::Point> outline{deformed(data, i, -fx, -fy),
+                                             deformed(data, i, fx, -fy), deformed(data, i, fx, fy),
+                                             deformed(data, i, -fx, fy)};
+        cv::polylines(out, outline, true, colour, 1, cv::LINE_AA, kShift);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
                            const PanelParams& params, cv::Size size_if_empty) {
   validate(params);
@@ -315,6 +388,9 @@ cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const Co
   cv::Mat out = display_image(image, params.stretch_percent, size_if_empty);
   const GridGeometry& g = data.grid;
   const auto nx = static_cast<std::size_t>(g.nx);
+  const bool tracked = !data.x.empty();
+  if (tracked)
+    draw_deformed_cells(out, data, scale, params);
 
   // Per column and row: the facet cell it falls in, and for bilinear the left/top facet
   // of the interpolation interval and the weight of the right/bottom one.
@@ -339,7 +415,7 @@ cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const Co
     interval(y, g.y0, g.step_y, g.ny, top[k], wy[k]);
   }
 
-  if (params.alpha > 0) {
+  if (params.alpha > 0 && !tracked) {
     for (int y = 0; y < out.rows; ++y) {
       const int iy = cell_y[static_cast<std::size_t>(y)];
       if (iy < 0)
@@ -394,16 +470,13 @@ cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const Co
           const double length = std::hypot(dx, dy);
           if (length < 4.0)
             continue;  // shorter, the head and the halo would draw a blot, not an arrow
-          // cv:: drawing works on a 1/16 px fixed-point grid (shift 4).
-          constexpr int shift = 4;
-          constexpr double unit = 1 << shift;
-          const cv::Point from(static_cast<int>(std::lround((g.x0 + ix * g.step_x) * unit)),
-                               static_cast<int>(std::lround((g.y0 + iy * g.step_y) * unit)));
-          const cv::Point to(static_cast<int>(std::lround((g.x0 + ix * g.step_x + dx) * unit)),
-                             static_cast<int>(std::lround((g.y0 + iy * g.step_y + dy) * unit)));
+          const double x0 = tracked ? data.x[i] : g.x0 + ix * g.step_x;
+          const double y0 = tracked ? data.y[i] : g.y0 + iy * g.step_y;
+          if (!std::isfinite(x0) || !std::isfinite(y0))
+            continue;
           const double tip = std::clamp(5.0 / length, 0.15, 0.5);
-          cv::arrowedLine(out, from, to, pass == 0 ? halo : colour, pass == 0 ? 3 : 1, cv::LINE_AA,
-                          shift, tip);
+          cv::arrowedLine(out, fixed_point(x0, y0), fixed_point(x0 + dx, y0 + dy),
+                          pass == 0 ? halo : colour, pass == 0 ? 3 : 1, cv::LINE_AA, kShift, tip);
         }
       }
     }

@@ -303,3 +303,42 @@ TEST_CASE("bad plot parameters are configuration errors", "[plot]") {
   params.arrows_every = -1;
   CHECK_THROWS_AS(validate(params), ConfigError);
 }
+
+TEST_CASE("a tracked field is drawn where the material went, cells deformed by F", "[plot]") {
+  const cv::Mat image = ramp_image();
+  PanelData data = grid_4x4(1.0);
+  const std::size_t n = data.values.size();
+  // Every facet moved 8 px right; facet 5 (ix 1, iy 1) sheared: F = (1 0.5; 0 1).
+  data.x.resize(n);
+  data.y.resize(n);
+  data.fxx.assign(n, 1.0);
+  data.fxy.assign(n, 0.0);
+  data.fyx.assign(n, 0.0);
+  data.fyy.assign(n, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    data.x[i] = 7.5 + 16.0 * static_cast<double>(i % 4) + 8.0;
+    data.y[i] = 7.5 + 16.0 * static_cast<double>(i / 4);
+  }
+  data.valid.assign(n, 0);
+  data.valid[5] = 1;
+  data.fxy[5] = 0.5;
+  const ColourScale scale{Colormap::viridis, 0.0, 1.0};
+  PanelParams params;
+  params.alpha = 1.0;
+  params.arrows_every = 0;
+  params.stretch_percent = 0;
+  const cv::Mat base = display_image(image, 0);
+  const cv::Mat panel = render_field_panel(image, data, scale, params);
+  const cv::Vec3b top = colormap_lut(Colormap::viridis).back();
+  // The cell centre (31.5, 23.5): the facet's new position. Its sheared cell leans right
+  // with y: at the bottom row (y 30) it covers x = 31.5 + 0.5 * 6.5 +- 8.
+  CHECK(panel.at<cv::Vec3b>(23, 31) == top);
+  CHECK(panel.at<cv::Vec3b>(30, 41) == top);
+  CHECK(panel.at<cv::Vec3b>(30, 25) == base.at<cv::Vec3b>(30, 25));
+  // The old, undeformed position of the cell is the image.
+  CHECK(panel.at<cv::Vec3b>(23, 17) == base.at<cv::Vec3b>(23, 17));
+  // Lost facets (not valid, or no finite position) draw nothing.
+  data.x[5] = std::nan("");
+  const cv::Mat none = render_field_panel(image, data, scale, params);
+  CHECK(cv::norm(none, base, cv::NORM_INF) == 0);
+}

@@ -69,6 +69,13 @@ struct PanelData {
   std::vector<std::uint8_t> valid;       // non-zero: draw this facet; zero: transparent
   std::vector<double> arrow_u, arrow_v;  // arrow vectors in image axes (v down); empty: none
   std::string title;                     // drawn in the panel's top-left corner; may be empty
+  // A tracked (Lagrangian) field, drawn where the material carried it (paper A fig. 11):
+  // with `x`, `y` given (current facet centres [px]) each facet's step cell is drawn as
+  // the quadrilateral its deformation gradient F = (fxx fxy; fyx fyy) makes of it, and the
+  // outline of every arrows_every-th facet (facet_width x facet_height px, deformed) is
+  // traced; arrows start at the current centres. `grid` then only gives nx, ny and steps.
+  std::vector<double> x, y, fxx, fxy, fyx, fyy;
+  double facet_width = 0, facet_height = 0;
 };
 
 enum class Interpolation {

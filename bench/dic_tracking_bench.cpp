@@ -1,0 +1,117 @@
+// Stages per second of the Lagrangian mode on the geometry of paper A's test 8 (table 2:
+// the 100 mm/s fill shoe, 25x25 px facets at step 1 over a 420x268 px facet field, 2000
+// frames/s): a synthetic speckle series of that field moving at 0.5 px/frame with a
+// shear across it, tracked with 1 and 2 threads, and the Eulerian mode (sliding pairs,
+// same facets, IC-GN) over the same frames as the peer measured in the same run.
+// Rendering the frames is not timed. Prints figures; never fails on a time.
+//
+//   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_tracking_bench [stages]
+
+#include <omp.h>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "grainflow/dic/correlator.h"
+#include "grainflow/dic/facet_grid.h"
+#include "grainflow/dic/lagrangian.h"
+#include "grainflow/dic/motion.h"
+#include "grainflow/dic/speckle_pattern.h"
+#include "grainflow/dic/synth.h"
+
+using namespace grainflow::dic;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+double peak_memory_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int stages = argc > 1 ? std::max(2, std::atoi(argv[1])) : 8;
+  // The facet field with a 50 px margin of material around it.
+  constexpr int field_w = 420, field_h = 268, margin = 50;
+  constexpr int width = field_w + 2 * margin, height = field_h + 2 * margin;
+  SpeckleParams sp;
+  sp.width = width;
+  sp.height = height;
+  sp.radius_min = 1.5;
+  sp.radius_max = 3.0;
+  sp.seed = 3;
+  const SpecklePattern pattern(sp);
+  MotionParams mp;
+  mp.type = MotionParams::Type::affine;
+  // A drift of 0.5 px/frame at mid-height with a shear across the field: 0.77 px/frame at
+  // the top row of facets, 0.23 px/frame at the bottom one.
+  mp.centre_x = 0.5 * width;
+  mp.centre_y = 0.5 * height + 250;
+  mp.dudy = -0.002;
+  const Motion motion(mp);
+  CameraParams camera;
+  camera.width = width;
+  camera.height = height;
+  camera.noise_sigma = 0.005;
+  std::vector<cv::Mat> frames;
+  for (int n = 0; n < stages; ++n) {
+    cv::Mat f;
+    render_frame(pattern, motion, n, camera).convertTo(f, CV_32F);
+    frames.push_back(f);
+  }
+
+  FacetGridParams gp;
+  gp.facet_width = gp.facet_height = 25;
+  gp.step_x = gp.step_y = 1;
+  gp.roi = cv::Rect(margin, margin, field_w, field_h);
+  const FacetGrid grid(cv::Size(width, height), gp);
+  CorrelationParams cp;
+  cp.search_margin = 8;
+  PhysicalParams physical;
+  physical.fps = 2000;
+  physical.metres_per_px = 1e-4;
+  std::printf(
+      "paper A test 8: %dx%d px facet field, 25x25 px facets at step 1: %zu facets, %d "
+      "stages\n",
+      field_w, field_h, grid.active_count(), stages);
+
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    LagrangianTracker tracker(grid, cp, TrackingParams{}, physical, StrainParams{});
+    const auto start = Clock::now();
+    TrackedStage last = tracker.start(frames[0], 0);
+    for (int n = 1; n < stages; ++n)
+      last = tracker.track(frames[static_cast<std::size_t>(n)], n);
+    const double lagrangian = seconds_since(start);
+
+    const PairCorrelator eulerian(grid, cp);
+    const auto e_start = Clock::now();
+    for (int n = 1; n < stages; ++n) {
+      const Field field = eulerian.correlate(frames[static_cast<std::size_t>(n - 1)],
+                                             frames[static_cast<std::size_t>(n)]);
+      (void)field;
+    }
+    const double eulerian_s = seconds_since(e_start);
+    const double per_stage = lagrangian / (stages - 1);
+    std::printf(
+        "%d thread(s): Lagrangian %.2f stages/s (%.0f facets/s, %zu valid at the end), "
+        "Eulerian pairs %.2f/s, Lagrangian/Eulerian time %.2f; peak memory %.0f MiB\n",
+        threads, 1.0 / per_stage, static_cast<double>(grid.active_count()) / per_stage,
+        last.count(FacetStatus::valid), (stages - 1) / eulerian_s, lagrangian / eulerian_s,
+        peak_memory_mib());
+  }
+  return 0;
+}

@@ -1,0 +1,300 @@
+#include "grainflow/dic/tracking_file.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "grainflow/common/atomic_file.h"
+#include "grainflow/common/h5.h"
+#include "grainflow/common/xdmf.h"
+
+namespace grainflow::dic {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kFormatVersion = 1;
+
+struct FloatField {
+  const char* name;
+  h5::Meta meta;
+  std::vector<double> TrackedStage::*values;
+};
+
+// The single-precision stacks, in file order.
+const std::vector<FloatField>& float_fields() {
+  static const std::vector<FloatField> fields{
+      {"fxx", {"-", "deformation gradient dx/dX since stage 0"}, &TrackedStage::fxx},
+      {"fxy", {"-", "deformation gradient dx/dY since stage 0"}, &TrackedStage::fxy},
+      {"fyx", {"-", "deformation gradient dy/dX since stage 0"}, &TrackedStage::fyx},
+      {"fyy", {"-", "deformation gradient dy/dY since stage 0"}, &TrackedStage::fyy},
+      {"E_xx", {"-", "Green-Lagrange strain xx"}, &TrackedStage::exx},
+      {"E_yy", {"-", "Green-Lagrange strain yy"}, &TrackedStage::eyy},
+      {"E_xy", {"-", "Green-Lagrange strain xy (tensor component)"}, &TrackedStage::exy},
+      {"eng_xx", {"-", "engineering strain xx (stretch - 1)"}, &TrackedStage::eng_xx},
+      {"eng_yy", {"-", "engineering strain yy (stretch - 1)"}, &TrackedStage::eng_yy},
+      {"eng_shear",
+       {"rad", "engineering shear strain (decrease of the right angle)"},
+       &TrackedStage::eng_shear},
+      {"vx", {"m/s", "velocity since the previous stage, physical x"}, &TrackedStage::vx},
+      {"vy", {"m/s", "velocity since the previous stage, physical y"}, &TrackedStage::vy},
+      {"exx", {"1/s", "strain rate xx"}, &TrackedStage::rate_xx},
+      {"eyy", {"1/s", "strain rate yy"}, &TrackedStage::rate_yy},
+      {"exy", {"1/s", "strain rate xy (tensor component)"}, &TrackedStage::rate_xy},
+      {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}, &TrackedStage::vorticity},
+  };
+  return fields;
+}
+
+}  // namespace
+
+struct TrackingResultWriter::Impl {
+  fs::path path, xmf;
+  h5::File file;
+  const FacetGrid& grid;
+  PhysicalParams physical;
+  std::vector<hsize_t> dims;
+  h5::Stack<double> x, y, x_m, y_m, u, v;
+  std::vector<h5::Stack<float>> floats;
+  h5::Stack<float> zncc;
+  h5::Stack<std::uint8_t> status;
+  h5::Stack<std::int32_t> reference;
+  h5::Stack<std::int64_t> frame_a, frame_b, updates, valid, recovered, lost;
+  h5::Stack<double> dt, time;  // time last: its length is the number of finished stages
+  std::vector<double> times;
+  std::vector<double> mesh_x, mesh_y;  // last known positions [px], for the XDMF mesh
+  int previous_frame = 0;
+
+  static h5::File open(const fs::path& p) {
+    if (p.has_parent_path())
+      fs::create_directories(p.parent_path());
+    check_output_folder(p);
+    return h5::File(p, h5::File::Mode::create);
+  }
+
+  Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info)
+      : path(p),
+        xmf(fs::path(p).replace_extension(".xmf")),
+        file(open(p)),
+        grid(g),
+        physical(info.physical),
+        dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
+        x(file.id(), "/fields/x", dims, {"px", "current position, column"}, info.compress),
+        y(file.id(), "/fields/y", dims, {"px", "current position, row (down)"}, info.compress),
+        x_m(file.id(), "/fields/x_m", dims,
+            {"m", "mesh node x: current position, lost facets where last seen"}, info.compress),
+        y_m(file.id(), "/fields/y_m", dims,
+            {"m", "mesh node y: current position, lost facets where last seen"}, info.compress),
+        u(file.id(), "/fields/u", dims, {"px", "accumulated displacement since stage 0, x"},
+          info.compress),
+        v(file.id(), "/fields/v", dims, {"px", "accumulated displacement since stage 0, y (down)"},
+          info.compress),
+        zncc(file.id(), "/fields/zncc", dims, {"-", "zero-normalised cross-correlation"},
+             info.compress),
+        status(file.id(), "/fields/status", dims, {"-", "facet status: " + status_legend()},
+               info.compress),
+        reference(file.id(), "/fields/reference_stage", dims,
+                  {"-", "series position of the facet's reference image (-1: none)"},
+                  info.compress),
+        frame_a(file.id(), "/stages/frame_a", {}, {"-", "previous stage (series position)"}),
+        frame_b(file.id(), "/stages/frame_b", {}, {"-", "this stage (series position)"}),
+        updates(file.id(), "/stages/reference_updates", {},
+                {"-", "facets whose reference moved to this stage"}),
+        valid(file.id(), "/stages/valid", {}, {"-", "facets tracked at this stage"}),
+        recovered(file.id(), "/stages/recovered", {},
+                  {"-", "lost facets recovered from their neighbours"}),
+        lost(file.id(), "/stages/lost", {}, {"-", "facets lost and not recovered"}),
+        dt(file.id(), "/stages/dt", {}, {"s", "time since the previous stage"}),
+        time(file.id(), "/stages/time", {}, {"s", "time of the stage"}) {
+    file.write_header("dic", kFormatVersion, info.config_toml);
+    const hid_t root = file.id();
+    h5::write_attribute(root, "mode", std::string("lagrangian"));
+    h5::write_attribute(root, "complete", std::int64_t{0});
+    h5::write_attribute(root, "images", info.images);
+    h5::write_attribute(root, "fps", info.physical.fps);
+    h5::write_attribute(root, "frame_stride", static_cast<std::int64_t>(info.physical.stride));
+    h5::write_attribute(root, "scale", info.physical.metres_per_px);
+    h5::write_attribute(root, "origin",
+                        std::vector<double>{info.physical.origin_x, info.physical.origin_y});
+    h5::write_attribute(root, "y_axis", std::string(info.physical.y_up ? "up" : "down"));
+    h5::write_attribute(root, "start_time", info.physical.start_time);
+    const auto& gp = g.params();
+    h5::write_attribute(root, "facet_size",
+                        std::vector<double>{static_cast<double>(gp.facet_width),
+                                            static_cast<double>(gp.facet_height)});
+    h5::write_attribute(
+        root, "step",
+        std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
+    h5::write_attribute(root, "reference_update_scope", tracking_scope_name(info.tracking.scope));
+    h5::write_attribute(root, "strain_source", strain_source_name(info.tracking.strain_source));
+
+    std::vector<double> gx(g.size()), gy(g.size()), gx_m, gy_m;
+    std::vector<std::uint8_t> active(g.size());
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      gx[i] = g.centre_x(i);
+      gy[i] = g.centre_y(i);
+      active[i] = g.active(i) ? 1 : 0;
+    }
+    physical_coordinates(g, info.physical, gx_m, gy_m);
+    h5::write_dataset(root, "/grid/x", gx.data(), dims, {"px", "reference position, column"});
+    h5::write_dataset(root, "/grid/y", gy.data(), dims, {"px", "reference position, row (down)"});
+    h5::write_dataset(root, "/grid/x_m", gx_m.data(), dims, {"m", "reference position, x"});
+    h5::write_dataset(root, "/grid/y_m", gy_m.data(), dims, {"m", "reference position, y"});
+    h5::write_dataset(root, "/grid/active", active.data(), dims,
+                      {"-", "1 where the facet holds enough material"});
+    const std::vector<float> zeros(g.size(), 0.0f);
+    h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+    for (const auto& f : float_fields()) {
+      floats.emplace_back(root, std::string("/fields/") + f.name, dims, f.meta, info.compress);
+    }
+    mesh_x = gx;
+    mesh_y = gy;
+    file.flush();
+  }
+
+  void write_xdmf() {
+    const auto n = static_cast<unsigned long long>(times.size());
+    const std::vector<unsigned long long> d{dims[0], dims[1]};
+    auto ref = [&](const std::string& dataset, long long entry, const char* type = "Float",
+                   int precision = 4) {
+      xdmf::DataRef r;
+      r.dataset = dataset;
+      r.dims = d;
+      r.number_type = type;
+      r.precision = precision;
+      r.entry = entry;
+      r.stack_size = entry >= 0 ? n : 0;
+      return r;
+    };
+    std::vector<xdmf::Grid> grids;
+    for (unsigned long long e = 0; e < n; ++e) {
+      const auto entry = static_cast<long long>(e);
+      xdmf::Grid g;
+      g.time = times[e];
+      g.nx = d[1];
+      g.ny = d[0];
+      g.x = ref("/fields/x_m", entry, "Float", 8);
+      g.y = ref("/fields/y_m", entry, "Float", 8);
+      auto vector = [&](const std::string& name, const char* vx, const char* vy, int precision) {
+        xdmf::Attribute a;
+        a.name = name;
+        a.type = xdmf::Attribute::Type::vector;
+        a.components = {ref(std::string("/fields/") + vx, entry, "Float", precision),
+                        ref(std::string("/fields/") + vy, entry, "Float", precision),
+                        ref("/xdmf/zeros", -1)};
+        g.attributes.push_back(a);
+      };
+      vector("displacement", "u", "v", 8);
+      vector("velocity", "vx", "vy", 4);
+      for (const char* name : {"E_xx", "E_yy", "E_xy", "eng_xx", "eng_yy", "eng_shear", "exx",
+                               "eyy", "exy", "vorticity", "zncc"}) {
+        g.attributes.push_back({name,
+                                xdmf::Attribute::Type::scalar,
+                                xdmf::Attribute::Center::node,
+                                {ref(std::string("/fields/") + name, entry)}});
+      }
+      g.attributes.push_back({"reference_stage",
+                              xdmf::Attribute::Type::scalar,
+                              xdmf::Attribute::Center::node,
+                              {ref("/fields/reference_stage", entry, "Int", 4)}});
+      g.attributes.push_back({"status",
+                              xdmf::Attribute::Type::scalar,
+                              xdmf::Attribute::Center::node,
+                              {ref("/fields/status", entry, "UChar", 1)}});
+      grids.push_back(std::move(g));
+    }
+    xdmf::write_time_series(xmf, path.filename().string(), grids);
+  }
+};
+
+TrackingResultWriter::TrackingResultWriter(const fs::path& path, const FacetGrid& grid,
+                                           const TrackingFileInfo& info)
+    : impl_(std::make_unique<Impl>(path, grid, info)) {}
+
+TrackingResultWriter::~TrackingResultWriter() = default;
+
+void TrackingResultWriter::append(const TrackedStage& s) {
+  auto& m = *impl_;
+  const std::size_t n = m.grid.size();
+  std::vector<double> xm(n), ym(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isnan(s.x[i])) {
+      m.mesh_x[i] = s.x[i];
+      m.mesh_y[i] = s.y[i];
+    }
+    xm[i] = (m.mesh_x[i] - m.physical.origin_x) * m.physical.metres_per_px;
+    const double dy = (m.mesh_y[i] - m.physical.origin_y) * m.physical.metres_per_px;
+    ym[i] = m.physical.y_up ? -dy : dy;
+  }
+  m.x.append(s.x.data());
+  m.y.append(s.y.data());
+  m.x_m.append(xm.data());
+  m.y_m.append(ym.data());
+  m.u.append(s.ux.data());
+  m.v.append(s.uy.data());
+  std::vector<float> buffer(n);
+  const auto& fields = float_fields();
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    const auto& values = s.*(fields[k].values);
+    for (std::size_t i = 0; i < n; ++i)
+      buffer[i] = static_cast<float>(values[i]);
+    m.floats[k].append(buffer.data());
+  }
+  m.zncc.append(s.zncc.data());
+  std::vector<std::uint8_t> status(n);
+  for (std::size_t i = 0; i < n; ++i)
+    status[i] = static_cast<std::uint8_t>(s.status[i]);
+  m.status.append(status.data());
+  m.reference.append(s.reference_stage.data());
+  const std::int64_t a = m.times.empty() ? s.stage : m.previous_frame, b = s.stage;
+  const std::int64_t updates = s.reference_updates;
+  const auto valid = static_cast<std::int64_t>(s.count(FacetStatus::valid));
+  const auto recovered = static_cast<std::int64_t>(s.count(FacetStatus::recovered));
+  const auto lost = static_cast<std::int64_t>(s.count(FacetStatus::lost));
+  m.frame_a.append(&a);
+  m.frame_b.append(&b);
+  m.updates.append(&updates);
+  m.valid.append(&valid);
+  m.recovered.append(&recovered);
+  m.lost.append(&lost);
+  m.dt.append(&s.dt);
+  m.time.append(&s.time);
+  m.file.flush();
+  m.times.push_back(s.time);
+  m.previous_frame = s.stage;
+  m.write_xdmf();
+}
+
+void TrackingResultWriter::finish() {
+  h5::write_attribute(impl_->file.id(), "complete", std::int64_t{1});
+  impl_->file.flush();
+  impl_->write_xdmf();
+}
+
+std::size_t TrackingResultWriter::stages_written() const {
+  return impl_->times.size();
+}
+
+const fs::path& TrackingResultWriter::xdmf_path() const {
+  return impl_->xmf;
+}
+
+void write_stage_csv(const fs::path& path, const FacetGrid& grid, const TrackedStage& s) {
+  std::string text =
+      "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-], vx [m/s], "
+      "vy [m/s], zncc [-], reference [-], status [-]\n";
+  text.reserve(text.size() + grid.size() * 160);
+  char line[512];
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    std::snprintf(
+        line, sizeof line,
+        "%.1f, %.1f, %.4f, %.4f, %.4f, %.4f, %.6g, %.6g, %.6g, %.9g, %.9g, %.5f, %d, %d\n",
+        grid.centre_x(i), grid.centre_y(i), s.x[i], s.y[i], s.ux[i], s.uy[i], s.exx[i], s.eyy[i],
+        s.exy[i], s.vx[i], s.vy[i], static_cast<double>(s.zncc[i]), s.reference_stage[i],
+        static_cast<int>(s.status[i]));
+    text += line;
+  }
+  write_text_file_atomic(path, text);
+}
+
+}  // namespace grainflow::dic
