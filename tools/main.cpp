@@ -2,6 +2,7 @@
 // configuration strictly, and reports errors on one line with a documented exit code.
 
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -150,13 +151,20 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    const int code = app.exit(error);
-    return code == 0 ? 0 : static_cast<int>(grainflow::ExitCode::usage);
+    if (error.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success))
+      return app.exit(error);  // --help, --version
+    // One line like every other error; CLI11's message names the option.
+    std::fprintf(stderr, "grainflow: error: %s (see --help)\n", error.what());
+    return static_cast<int>(grainflow::ExitCode::usage);
   }
   grainflow::log::set_level(quiet           ? grainflow::log::Level::warning
                             : verbosity > 0 ? grainflow::log::Level::debug
                                             : grainflow::log::Level::info);
   grainflow::install_interrupt_handler();
+  // Past a file-size limit (ulimit -f) write() then fails with EFBIG, which is reported as
+  // an output error naming the file (exit code 4), instead of SIGXFSZ killing the run
+  // with a half-written file and no message.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     for (auto& b : bound) {
       if (b->app->parsed())

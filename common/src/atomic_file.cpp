@@ -14,10 +14,13 @@ namespace fs = std::filesystem;
 namespace grainflow {
 
 void check_output_folder(const fs::path& path) {
+  std::error_code ec;
+  const fs::file_status existing = fs::status(path, ec);
+  if (fs::exists(existing) && !fs::is_regular_file(existing) && !fs::is_directory(existing))
+    return;  // a device or pipe, written in place: its folder need not be writable
   fs::path folder = path.parent_path();
   if (folder.empty())
     folder = ".";
-  std::error_code ec;
   if (!fs::exists(folder, ec)) {
     // Missing folders are made, as `mkdir -p` would; failing that is the error.
     fs::create_directories(folder, ec);
@@ -37,6 +40,18 @@ void check_output_folder(const fs::path& path) {
 }
 
 AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) {
+  std::error_code ec;
+  const fs::file_status existing = fs::status(final_, ec);
+  if (fs::is_directory(existing)) {
+    throw OutputError("cannot write '" + final_.string() + "': it is a folder");
+  }
+  if (fs::exists(existing) && !fs::is_regular_file(existing)) {
+    // A device or a pipe (/dev/null, /dev/stdout, a FIFO) is written in place: renaming a
+    // temporary over it would replace the device node with a plain file.
+    temp_ = final_;
+    direct_ = true;
+    return;
+  }
   check_output_folder(final_);
   // Same folder, so that the rename cannot cross filesystems; the pid keeps two
   // concurrent runs from sharing a temporary.
@@ -46,13 +61,17 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
 }
 
 AtomicOutput::~AtomicOutput() {
-  if (!committed_) {
+  if (!committed_ && !direct_) {
     std::error_code ec;
     fs::remove(temp_, ec);
   }
 }
 
 void AtomicOutput::commit() {
+  if (direct_) {
+    committed_ = true;
+    return;
+  }
   std::error_code ec;
   fs::rename(temp_, final_, ec);
   if (ec) {
@@ -62,14 +81,39 @@ void AtomicOutput::commit() {
   committed_ = true;
 }
 
+void AtomicOutput::rethrow_named(const Error& error) const {
+  std::string message = error.what();
+  const std::string temp = temp_.string(), final = final_.string();
+  for (auto at = message.find(temp); !direct_ && at != std::string::npos;
+       at = message.find(temp, at + final.size())) {
+    message.replace(at, temp.size(), final);
+  }
+  switch (error.code()) {
+    case ExitCode::usage:
+      throw ConfigError(message);
+    case ExitCode::input:
+      throw InputError(message);
+    case ExitCode::output:
+      throw OutputError(message);
+    case ExitCode::interrupted:
+      throw Interrupted(message);
+    default:
+      throw Error(error.code(), message);
+  }
+}
+
 void write_text_file_atomic(const fs::path& path, const std::string& text) {
   AtomicOutput out(path);
   {
+    errno = 0;
     std::ofstream file(out.temp_path(), std::ios::binary);
     file << text;
     file.flush();
-    if (!file)
-      throw OutputError("cannot write '" + path.string() + "': write failed");
+    if (!file) {
+      const int error = errno;
+      throw OutputError("cannot write '" + path.string() +
+                        "': " + (error != 0 ? std::strerror(error) : "write failed"));
+    }
   }
   out.commit();
 }

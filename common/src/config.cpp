@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -143,8 +144,18 @@ std::string check_number(const Key& key, double v) {
 
 std::string check_value(const Key& key, const Value& value) {
   switch (key.kind) {
-    case Kind::integer:
-      return check_number(key, static_cast<double>(std::get<std::int64_t>(value)));
+    case Kind::integer: {
+      const std::int64_t v = std::get<std::int64_t>(value);
+      if (auto problem = check_number(key, static_cast<double>(v)); !problem.empty())
+        return problem;
+      // The commands read their integers as int: a larger value would wrap silently
+      // (a stride of 2^32 + 1 would become 1).
+      if (!key.max && v > std::numeric_limits<std::int32_t>::max())
+        return "must be at most " + std::to_string(std::numeric_limits<std::int32_t>::max());
+      if (!key.min && v < std::numeric_limits<std::int32_t>::min())
+        return "must be at least " + std::to_string(std::numeric_limits<std::int32_t>::min());
+      return {};
+    }
     case Kind::real:
       return check_number(key, std::get<double>(value));
     case Kind::string: {

@@ -28,6 +28,19 @@ std::string library_message() {
       },
       &message);
   H5Eclear2(H5E_DEFAULT);
+  // The file driver's entries carry the system's reason among call details spanning
+  // several lines ("file write failed: time = ..., error message = 'No space left on
+  // device', buf = ..."): keep the reason, on one line.
+  const std::string marker = "error message = '";
+  if (const auto at = message.find(marker); at != std::string::npos) {
+    const auto begin = at + marker.size();
+    const auto end = message.find('\'', begin);
+    message = message.substr(0, message.find(':')) + ": " + message.substr(begin, end - begin);
+  }
+  for (char& c : message) {
+    if (c == '\n' || c == '\r')
+      c = ' ';
+  }
   return message.empty() ? "HDF5 error" : message;
 }
 
@@ -106,7 +119,12 @@ std::string dtype_name(hid_t type) {
 
 void silence_library_errors() {
   static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  std::call_once(once, [] {
+    // No clean-up at exit: HDF5's would try again to close a file whose close failed (a
+    // full disk) and crash in H5F__close_cb. Every file is closed by its Handle.
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
 }
 
 Handle& Handle::operator=(Handle&& other) noexcept {
@@ -278,21 +296,21 @@ void write_attribute(hid_t obj, const std::string& name, const std::string& valu
   Handle attr = replace_attribute(obj, name, type.get(), space.get());
   const std::string padded = value.empty() ? std::string(1, '\0') : value;
   if (H5Awrite(attr.get(), type.get(), padded.data()) < 0)
-    fail_write("cannot write attribute " + name);
+    fail_write("cannot write attribute '" + name + "' in " + file_name_of(obj));
 }
 
 void write_attribute(hid_t obj, const std::string& name, double value) {
   Handle space(H5Screate(H5S_SCALAR));
   Handle attr = replace_attribute(obj, name, H5T_NATIVE_DOUBLE, space.get());
   if (H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0)
-    fail_write("cannot write attribute " + name);
+    fail_write("cannot write attribute '" + name + "' in " + file_name_of(obj));
 }
 
 void write_attribute(hid_t obj, const std::string& name, std::int64_t value) {
   Handle space(H5Screate(H5S_SCALAR));
   Handle attr = replace_attribute(obj, name, H5T_NATIVE_INT64, space.get());
   if (H5Awrite(attr.get(), H5T_NATIVE_INT64, &value) < 0)
-    fail_write("cannot write attribute " + name);
+    fail_write("cannot write attribute '" + name + "' in " + file_name_of(obj));
 }
 
 void write_attribute(hid_t obj, const std::string& name, const std::vector<double>& value) {
@@ -300,7 +318,7 @@ void write_attribute(hid_t obj, const std::string& name, const std::vector<doubl
   Handle space(H5Screate_simple(1, &n, nullptr));
   Handle attr = replace_attribute(obj, name, H5T_NATIVE_DOUBLE, space.get());
   if (H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, value.data()) < 0) {
-    fail_write("cannot write attribute " + name);
+    fail_write("cannot write attribute '" + name + "' in " + file_name_of(obj));
   }
 }
 
@@ -330,7 +348,7 @@ std::string read_string_attribute(hid_t obj, const std::string& name) {
     Handle memtype(H5Tcopy(H5T_C_S1));
     H5Tset_size(memtype.get(), H5T_VARIABLE);
     if (H5Aread(attr.get(), memtype.get(), &text) < 0)
-      fail_read("cannot read attribute " + name);
+      fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
     std::string out = text ? text : "";
     H5free_memory(text);
     return out;
@@ -338,7 +356,7 @@ std::string read_string_attribute(hid_t obj, const std::string& name) {
   const std::size_t size = H5Tget_size(type.get());
   std::string out(size, '\0');
   if (H5Aread(attr.get(), type.get(), out.data()) < 0)
-    fail_read("cannot read attribute " + name);
+    fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
   out.resize(std::strlen(out.c_str()));
   return out;
 }
@@ -347,7 +365,7 @@ double read_real_attribute(hid_t obj, const std::string& name) {
   Handle attr = open_attribute(obj, name);
   double value = 0;
   if (H5Aread(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0)
-    fail_read("cannot read attribute " + name);
+    fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
   return value;
 }
 
@@ -355,7 +373,7 @@ std::int64_t read_integer_attribute(hid_t obj, const std::string& name) {
   Handle attr = open_attribute(obj, name);
   std::int64_t value = 0;
   if (H5Aread(attr.get(), H5T_NATIVE_INT64, &value) < 0)
-    fail_read("cannot read attribute " + name);
+    fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
   return value;
 }
 
@@ -365,7 +383,7 @@ std::vector<double> read_reals_attribute(hid_t obj, const std::string& name) {
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
   std::vector<double> out(static_cast<std::size_t>(std::max<hssize_t>(0, n)));
   if (!out.empty() && H5Aread(attr.get(), H5T_NATIVE_DOUBLE, out.data()) < 0) {
-    fail_read("cannot read attribute " + name);
+    fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
   }
   return out;
 }
@@ -586,7 +604,7 @@ std::vector<ObjectInfo> list_objects(hid_t file) {
 }
 
 File open_grainflow_file(const fs::path& path, const std::string& expected_kind,
-                         int* format_version) {
+                         int* format_version, int newest_version) {
   File file(path, File::Mode::read);
   if (!has_attribute(file.id(), "grainflow_kind")) {
     throw InputError(path.string() + ": not a grainflow file (no grainflow_kind attribute)");
@@ -596,9 +614,15 @@ File open_grainflow_file(const fs::path& path, const std::string& expected_kind,
     throw InputError(path.string() + ": is a '" + kind + "' file, expected a '" + expected_kind +
                      "' file");
   }
-  if (format_version) {
-    *format_version =
-        static_cast<int>(read_integer_attribute(file.id(), "grainflow_format_version"));
+  if (format_version || newest_version > 0) {
+    const std::int64_t version = read_integer_attribute(file.id(), "grainflow_format_version");
+    if (newest_version > 0 && (version < 1 || version > newest_version)) {
+      throw InputError(path.string() + ": format version " + std::to_string(version) + " of a '" +
+                       kind + "' file; this grainflow (" + version_string +
+                       ") reads versions 1 to " + std::to_string(newest_version));
+    }
+    if (format_version)
+      *format_version = static_cast<int>(version);
   }
   return file;
 }

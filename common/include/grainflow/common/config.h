@@ -35,7 +35,8 @@ struct Key {
   std::string help;
   std::optional<Value> default_value;    // none and !optional: the key is required
   bool optional = false;                 // may be left unset (no default, not required)
-  std::optional<double> min, max;        // numeric bounds, inclusive (also for list elements)
+  std::optional<double> min, max;        // numeric bounds, inclusive (also for list elements);
+                                         // integers without one stay within 32 bits
   bool min_exclusive = false;            // min is a strict bound ("> 0")
   std::vector<std::string> choices;      // allowed strings, if not empty
   std::string units;                     // for help and --print-config ("px", "m/s", ...)

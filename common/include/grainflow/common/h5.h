@@ -147,8 +147,10 @@ std::vector<ObjectInfo> list_objects(hid_t file);
 
 // Opens a grainflow file for reading and checks its kind ("dic", "sph", ...): an
 // InputError names the file and what it is instead. Returns the format version.
+// With `newest_version` > 0 the file's format version must be 1 to newest_version (the
+// layouts the reader knows); a file of a newer grainflow is an InputError naming both.
 File open_grainflow_file(const std::filesystem::path& path, const std::string& expected_kind,
-                         int* format_version = nullptr);
+                         int* format_version = nullptr, int newest_version = 0);
 
 // Switches HDF5's automatic error printing off (done once; harmless to repeat).
 void silence_library_errors();
