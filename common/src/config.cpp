@@ -655,4 +655,37 @@ std::string Config::to_toml() const {
   return out.str();
 }
 
+std::optional<Difference> first_difference(
+    const Config& a, const Config& b, const std::function<bool(const std::string&)>& compared) {
+  // Compared as TOML text, which writes reals in their shortest exact form: equal text,
+  // equal value.
+  auto text = [](const Config& c, const Key& key) -> std::string {
+    if (!c.has(key.name))
+      return "(unset)";
+    switch (key.kind) {
+      case Kind::boolean:
+        return to_toml_value(c.boolean(key.name));
+      case Kind::integer:
+        return to_toml_value(c.integer(key.name));
+      case Kind::real:
+        return to_toml_value(c.real(key.name));
+      case Kind::string:
+        return to_toml_value(c.string(key.name));
+      case Kind::real_list:
+        return to_toml_value(c.reals(key.name));
+      case Kind::string_list:
+        return to_toml_value(c.strings(key.name));
+    }
+    return {};
+  };
+  for (const Key& key : a.schema().keys()) {
+    if (!compared(key.name))
+      continue;
+    std::string value = text(a, key), other = text(b, key);
+    if (value != other)
+      return Difference{key.name, std::move(value), std::move(other)};
+  }
+  return std::nullopt;
+}
+
 }  // namespace grainflow::config

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -120,6 +121,18 @@ class Config {
   std::shared_ptr<const Schema> schema_;  // a copy: the Config never dangles
   std::vector<Entry> entries_;            // in schema order
 };
+
+// A key whose value differs between two configurations of one schema.
+struct Difference {
+  std::string key;
+  std::string value, other_value;  // as TOML text; "(unset)" for a key without a value
+};
+
+// The first key, in schema order, whose value differs between `a` and `b` (both resolved
+// from the same schema), among the keys `compared` accepts; nullopt when they agree. For
+// checking that a restart or a resumed run continues the run that wrote a file.
+std::optional<Difference> first_difference(const Config& a, const Config& b,
+                                           const std::function<bool(const std::string&)>& compared);
 
 std::string kind_name(Kind kind);
 // A value as TOML source text ("1.5", "\"a\"", "[1, 2]").
