@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <string>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 
 namespace grainflow::dic {
@@ -37,6 +41,37 @@ FftwBuffer<T> fftw_alloc(std::size_t n) {
 }
 
 }  // namespace
+
+std::string export_fft_wisdom() {
+  std::lock_guard lock(planner_mutex());
+  char* text = fftwf_export_wisdom_to_string();
+  if (text == nullptr)
+    return {};
+  std::string out(text);
+  std::free(text);  // FFTW allocates it with malloc
+  return out;
+}
+
+bool import_fft_wisdom(const std::string& wisdom) {
+  std::lock_guard lock(planner_mutex());
+  return fftwf_import_wisdom_from_string(wisdom.c_str()) != 0;
+}
+
+void import_fft_wisdom_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    return;
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof())
+    throw InputError(path.string() + ": cannot read the FFTW wisdom file");
+  if (!import_fft_wisdom(text))
+    throw InputError(path.string() + ": not FFTW wisdom of this FFTW build");
+}
+
+void export_fft_wisdom_file(const std::filesystem::path& path) {
+  write_text_file_atomic(path, export_fft_wisdom());
+}
 
 struct FftCorrelator::Plans {
   int width = 0, height = 0;  // window size

@@ -18,8 +18,16 @@
 // window size for the whole process and shared; the FFTW planner is serialised by a
 // process-wide mutex, executing a plan is thread-safe. An FftCorrelator is immutable
 // after construction and correlate() may be called from several threads.
+//
+// Plans are measured (FFTW_MEASURE): FFTW times candidate algorithms and keeps the
+// fastest, so two processes may pick different plans for one size, and results then
+// differ in the last bits. What FFTW measured (its "wisdom") can be exported as text and
+// imported into another process before it plans: plans made after the import are the
+// exporting process's, and results repeat bit for bit.
 
+#include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -47,6 +55,16 @@ struct PeakResult {
 // The window size along one axis for a facet size and search margin: facet + 2 margin
 // rounded up to a size with prime factors 2, 3, 5, 7 only (FFTW is slow on large primes).
 int search_window_size(int facet, int margin);
+
+// FFTW's wisdom of this process (every plan measured so far) as text.
+std::string export_fft_wisdom();
+// Adds exported wisdom; plans made afterwards for its sizes are the ones it records.
+// False when FFTW rejects the text (not wisdom, or from another FFTW build).
+bool import_fft_wisdom(const std::string& wisdom);
+// The same through a file: importing a missing file does nothing, one FFTW rejects is an
+// InputError naming it; exporting writes every plan measured so far (atomically).
+void import_fft_wisdom_file(const std::filesystem::path& path);
+void export_fft_wisdom_file(const std::filesystem::path& path);
 
 class FftCorrelator {
  public:
