@@ -95,6 +95,17 @@ Kinematics kinematics(const Field& field, const FacetGrid& grid, const FramePair
   return k;
 }
 
+namespace {
+// The pairs of `series`; a series that makes none is named in the message.
+std::vector<FramePair> pairs_of(const ImageSeries& series, const PairingParams& pairing) {
+  try {
+    return make_pairs(series.size(), pairing);
+  } catch (const ConfigError& error) {
+    throw ConfigError("image series from '" + series.name(0) + "': " + error.what());
+  }
+}
+}  // namespace
+
 struct EulerianAnalysis::Frame {
   int position = 0;
   cv::Mat image;
@@ -107,7 +118,7 @@ EulerianAnalysis::EulerianAnalysis(ImageSeries& series, const FacetGrid& grid,
     : series_(series),
       grid_(grid),
       correlator_(grid, params),
-      pairs_(make_pairs(series.size(), pairing)),
+      pairs_(pairs_of(series, pairing)),
       physical_(physical),
       strain_(strain),
       splines_(params.refinement == Refinement::icgn) {
@@ -115,6 +126,8 @@ EulerianAnalysis::EulerianAnalysis(ImageSeries& series, const FacetGrid& grid,
     throw ConfigError("frame rate must be positive");
   if (!(physical.metres_per_px > 0))
     throw ConfigError("scale must be positive");
+  frame(pairs_.front().first);
+  frame(pairs_.front().second);
 }
 
 EulerianAnalysis::~EulerianAnalysis() = default;

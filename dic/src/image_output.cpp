@@ -92,6 +92,7 @@ struct ImageSeriesWriter::Impl {
   std::unique_ptr<AtomicOutput> single;  // multipage or video
   std::vector<cv::Mat> pages;            // multi-page TIFF is encoded at the end
   cv::VideoWriter video;
+  bool finished = false;
 };
 
 ImageSeriesWriter::ImageSeriesWriter(const ImageOutputParams& params)
@@ -111,7 +112,14 @@ ImageSeriesWriter::ImageSeriesWriter(const ImageOutputParams& params)
   }
 }
 
-ImageSeriesWriter::~ImageSeriesWriter() = default;
+ImageSeriesWriter::~ImageSeriesWriter() {
+  if (impl_->finished || impl_->format != ImageOutputParams::Format::series)
+    return;  // a multi-page TIFF or video is still under its temporary name, removed by `single`
+  for (const fs::path& file : files_) {
+    std::error_code ec;
+    fs::remove(file, ec);
+  }
+}
 
 void ImageSeriesWriter::write(const cv::Mat& frame) {
   using F = ImageOutputParams::Format;
@@ -173,6 +181,7 @@ void ImageSeriesWriter::finish() {
     impl_->single->commit();
     files_.push_back(impl_->params.path);
   }
+  impl_->finished = true;
 }
 
 std::string ImageSeriesWriter::describe() const {

@@ -268,6 +268,13 @@ cv::Mat ImageSeries::read(int i) {
     throw InputError("image '" + name + "' is " + size_text(raw.size()) + " px, the first frame '" +
                      names_.front() + "' is " + size_text(size_) + " px");
   }
+  // Grey levels of 8- and 16-bit frames differ by a factor of 256: a series that mixes
+  // them is not one recording.
+  if (!size_.empty() && depth_bits(raw) != bit_depth_) {
+    throw InputError("image '" + name + "' is " + std::to_string(depth_bits(raw)) +
+                     "-bit, the first frame '" + names_.front() + "' is " +
+                     std::to_string(bit_depth_) + "-bit");
+  }
   if (size_.empty())
     bit_depth_ = depth_bits(raw);
   return to_grey_float(raw);

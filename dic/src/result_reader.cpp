@@ -6,8 +6,14 @@
 
 namespace grainflow::dic {
 
+namespace {
+// The newest layout of a "dic" file this reader knows (the writer's kFormatVersion in
+// result_file.cpp; docs/formats.md).
+constexpr int kNewestFormatVersion = 1;
+}  // namespace
+
 DicResultReader::DicResultReader(const std::filesystem::path& path)
-    : path_(path), file_(h5::open_grainflow_file(path, "dic")) {
+    : path_(path), file_(h5::open_grainflow_file(path, "dic", nullptr, kNewestFormatVersion)) {
   const hid_t root = file_.id();
   const auto x = h5::read_dataset<double>(root, "/grid/x");
   if (x.dims.size() != 2)

@@ -39,83 +39,87 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
 
   ImageSeriesWriter images(p.images);
   AtomicOutput truth_out(p.truth_path);
-  h5::File truth(truth_out.temp_path(), h5::File::Mode::create);
-  truth.write_header("synth_truth", truth_format_version, config_toml);
-  h5::write_attribute(truth.id(), "fps", p.fps);
-  h5::write_attribute(truth.id(), "scale", p.scale_m_per_px);
-  h5::write_attribute(truth.id(), "width", static_cast<std::int64_t>(w));
-  h5::write_attribute(truth.id(), "height", static_cast<std::int64_t>(h));
-  h5::write_attribute(truth.id(), "frames", static_cast<std::int64_t>(p.frames));
-  h5::write_attribute(truth.id(), "motion_type", motion_type_name(p.motion.type));
-  h5::write_attribute(truth.id(), "images", p.images.path);
-
-  const std::vector<hsize_t> image_dims{static_cast<hsize_t>(h), static_cast<hsize_t>(w)};
-  std::optional<h5::Stack<float>> u_stack, v_stack;
-  if (p.truth_per_pixel) {
-    std::vector<float> gx(static_cast<std::size_t>(w) * h), gy(gx.size()), zeros(gx.size(), 0.f);
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        gx[static_cast<std::size_t>(y) * w + x] = static_cast<float>(x);
-        gy[static_cast<std::size_t>(y) * w + x] = static_cast<float>(y);
-      }
-    }
-    h5::write_dataset(truth.id(), "/grid/x", gx.data(), image_dims,
-                      {"px", "reference pixel column"}, true);
-    h5::write_dataset(truth.id(), "/grid/y", gy.data(), image_dims, {"px", "reference pixel row"},
-                      true);
-    h5::write_dataset(truth.id(), "/xdmf/zeros", zeros.data(), image_dims, {"-", "zeros"}, true);
-    u_stack.emplace(truth.id(), "/truth/u", image_dims,
-                    h5::Meta{"px", "horizontal displacement of the reference pixel"}, true);
-    v_stack.emplace(truth.id(), "/truth/v", image_dims,
-                    h5::Meta{"px", "vertical displacement of the reference pixel"}, true);
-  }
-  const hsize_t n_points = p.truth_points.size();
-  std::optional<h5::Stack<double>> pu_stack, pv_stack;
-  if (n_points > 0) {
-    std::vector<double> xy;
-    for (const auto& point : p.truth_points)
-      xy.insert(xy.end(), point.begin(), point.end());
-    h5::write_dataset(truth.id(), "/points/xy", xy.data(), {n_points, 2},
-                      {"px", "reference position of each point (x, y)"});
-    pu_stack.emplace(truth.id(), "/points/u", std::vector<hsize_t>{n_points},
-                     h5::Meta{"px", "horizontal displacement of each point"});
-    pv_stack.emplace(truth.id(), "/points/v", std::vector<hsize_t>{n_points},
-                     h5::Meta{"px", "vertical displacement of each point"});
-  }
-  h5::Stack<double> time_stack(truth.id(), "/frames/time", {}, {"s", "time of the frame"});
-
   Progress progress("synth", p.frames, "frames");
-  std::vector<float> u(static_cast<std::size_t>(w) * h), v(u.size());
-  std::vector<double> pu(n_points), pv(n_points);
-  for (int n = 0; n < p.frames; ++n) {
-    images.write(render_frame(pattern, motion, n, p.camera));
+  try {
+    h5::File truth(truth_out.temp_path(), h5::File::Mode::create);
+    truth.write_header("synth_truth", truth_format_version, config_toml);
+    h5::write_attribute(truth.id(), "fps", p.fps);
+    h5::write_attribute(truth.id(), "scale", p.scale_m_per_px);
+    h5::write_attribute(truth.id(), "width", static_cast<std::int64_t>(w));
+    h5::write_attribute(truth.id(), "height", static_cast<std::int64_t>(h));
+    h5::write_attribute(truth.id(), "frames", static_cast<std::int64_t>(p.frames));
+    h5::write_attribute(truth.id(), "motion_type", motion_type_name(p.motion.type));
+    h5::write_attribute(truth.id(), "images", p.images.path);
+
+    const std::vector<hsize_t> image_dims{static_cast<hsize_t>(h), static_cast<hsize_t>(w)};
+    std::optional<h5::Stack<float>> u_stack, v_stack;
     if (p.truth_per_pixel) {
-#pragma omp parallel for schedule(static)
+      std::vector<float> gx(static_cast<std::size_t>(w) * h), gy(gx.size()), zeros(gx.size(), 0.f);
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
-          const auto d = motion.displacement(x, y, n);
-          u[static_cast<std::size_t>(y) * w + x] = static_cast<float>(d[0]);
-          v[static_cast<std::size_t>(y) * w + x] = static_cast<float>(d[1]);
+          gx[static_cast<std::size_t>(y) * w + x] = static_cast<float>(x);
+          gy[static_cast<std::size_t>(y) * w + x] = static_cast<float>(y);
         }
       }
-      u_stack->append(u.data());
-      v_stack->append(v.data());
+      h5::write_dataset(truth.id(), "/grid/x", gx.data(), image_dims,
+                        {"px", "reference pixel column"}, true);
+      h5::write_dataset(truth.id(), "/grid/y", gy.data(), image_dims, {"px", "reference pixel row"},
+                        true);
+      h5::write_dataset(truth.id(), "/xdmf/zeros", zeros.data(), image_dims, {"-", "zeros"}, true);
+      u_stack.emplace(truth.id(), "/truth/u", image_dims,
+                      h5::Meta{"px", "horizontal displacement of the reference pixel"}, true);
+      v_stack.emplace(truth.id(), "/truth/v", image_dims,
+                      h5::Meta{"px", "vertical displacement of the reference pixel"}, true);
     }
-    for (hsize_t i = 0; i < n_points; ++i) {
-      const auto d = motion.displacement(p.truth_points[i][0], p.truth_points[i][1], n);
-      pu[i] = d[0];
-      pv[i] = d[1];
-    }
+    const hsize_t n_points = p.truth_points.size();
+    std::optional<h5::Stack<double>> pu_stack, pv_stack;
     if (n_points > 0) {
-      pu_stack->append(pu.data());
-      pv_stack->append(pv.data());
+      std::vector<double> xy;
+      for (const auto& point : p.truth_points)
+        xy.insert(xy.end(), point.begin(), point.end());
+      h5::write_dataset(truth.id(), "/points/xy", xy.data(), {n_points, 2},
+                        {"px", "reference position of each point (x, y)"});
+      pu_stack.emplace(truth.id(), "/points/u", std::vector<hsize_t>{n_points},
+                       h5::Meta{"px", "horizontal displacement of each point"});
+      pv_stack.emplace(truth.id(), "/points/v", std::vector<hsize_t>{n_points},
+                       h5::Meta{"px", "vertical displacement of each point"});
     }
-    const double t = n / p.fps;
-    time_stack.append(&t);
-    progress.advance();
+    h5::Stack<double> time_stack(truth.id(), "/frames/time", {}, {"s", "time of the frame"});
+
+    std::vector<float> u(static_cast<std::size_t>(w) * h), v(u.size());
+    std::vector<double> pu(n_points), pv(n_points);
+    for (int n = 0; n < p.frames; ++n) {
+      images.write(render_frame(pattern, motion, n, p.camera));
+      if (p.truth_per_pixel) {
+#pragma omp parallel for schedule(static)
+        for (int y = 0; y < h; ++y) {
+          for (int x = 0; x < w; ++x) {
+            const auto d = motion.displacement(x, y, n);
+            u[static_cast<std::size_t>(y) * w + x] = static_cast<float>(d[0]);
+            v[static_cast<std::size_t>(y) * w + x] = static_cast<float>(d[1]);
+          }
+        }
+        u_stack->append(u.data());
+        v_stack->append(v.data());
+      }
+      for (hsize_t i = 0; i < n_points; ++i) {
+        const auto d = motion.displacement(p.truth_points[i][0], p.truth_points[i][1], n);
+        pu[i] = d[0];
+        pv[i] = d[1];
+      }
+      if (n_points > 0) {
+        pu_stack->append(pu.data());
+        pv_stack->append(pv.data());
+      }
+      const double t = n / p.fps;
+      time_stack.append(&t);
+      progress.advance();
+    }
+    truth.close();  // before the images are final: a truth file that fails takes them back
+    images.finish();
+  } catch (const Error& error) {
+    truth_out.rethrow_named(error);
   }
-  images.finish();
-  truth.close();
   truth_out.commit();
 
   if (p.truth_per_pixel) {

@@ -75,6 +75,8 @@ struct PairResult {
 class EulerianAnalysis {
  public:
   // `series` and `grid` must outlive the analysis. Throws ConfigError for bad params.
+  // Reads the two frames of the first pair, so that an unreadable or mismatched one is an
+  // InputError here, before the caller makes any output file.
   EulerianAnalysis(ImageSeries& series, const FacetGrid& grid, const CorrelationParams& params,
                    const PairingParams& pairing, const PhysicalParams& physical,
                    const StrainParams& strain);

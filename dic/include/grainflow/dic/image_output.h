@@ -1,7 +1,9 @@
 #pragma once
 // Writing an image series: a printf-pattern series of PNG/TIFF files (8 or 16 bit), one
 // multi-page TIFF, or a video file. Every file appears under its final name only when it
-// is complete (temporary name, then rename), so a failed run leaves no half-written image.
+// is complete (temporary name, then rename), so a failed run leaves no half-written image;
+// the frames of a series that was not finished (an error or interrupt before finish())
+// are removed again when the writer goes, so a failed run leaves no partial series either.
 //
 // Threading: one writer per thread; OpenCV's encoders are called from the caller's thread.
 
@@ -36,7 +38,7 @@ class ImageSeriesWriter {
  public:
   // Checks the output folder (OutputError) and the format (ConfigError).
   explicit ImageSeriesWriter(const ImageOutputParams& params);
-  ~ImageSeriesWriter();
+  ~ImageSeriesWriter();  // removes the frames written unless finish() succeeded
   ImageSeriesWriter(const ImageSeriesWriter&) = delete;
   ImageSeriesWriter& operator=(const ImageSeriesWriter&) = delete;
 

@@ -8,8 +8,8 @@
 //   - a multi-page TIFF (one file, pages as frames);
 //   - a video file (.avi, .mp4, .mov, .mkv), frames decoded in order.
 // 8- and 16-bit grey are kept at full precision (CV_32F grey levels, 0..255 or 0..65535);
-// colour is converted to grey (BT.601). A missing or corrupt frame, or one whose size
-// differs from the first, is an InputError naming the file (and page or frame).
+// colour is converted to grey (BT.601). A missing or corrupt frame, or one whose size or
+// bit depth differs from the first, is an InputError naming the file (and page or frame).
 //
 // Threading: not thread-safe (file and decoder state); read from one thread.
 
