@@ -1,11 +1,16 @@
 #include "grainflow/dic/result_file.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "grainflow/common/atomic_file.h"
+#include "grainflow/common/error.h"
 #include "grainflow/common/h5.h"
+#include "grainflow/common/log.h"
 #include "grainflow/common/xdmf.h"
+#include "grainflow/dic/fft_correlator.h"
 
 namespace grainflow::dic {
 
@@ -20,6 +25,23 @@ struct FieldStack {
   h5::Stack<float> stack;
 };
 
+const std::pair<const char*, h5::Meta> kFieldSpecs[] = {
+    {"u", {"px", "horizontal displacement"}},
+    {"v", {"px", "vertical displacement (down)"}},
+    {"vx", {"m/s", "velocity, physical x"}},
+    {"vy", {"m/s", "velocity, physical y"}},
+    {"dudx", {"-", "displacement gradient du/dx (IC-GN, image axes)"}},
+    {"dudy", {"-", "displacement gradient du/dy (IC-GN, image axes)"}},
+    {"dvdx", {"-", "displacement gradient dv/dx (IC-GN, image axes)"}},
+    {"dvdy", {"-", "displacement gradient dv/dy (IC-GN, image axes)"}},
+    {"exx", {"1/s", "strain rate xx"}},
+    {"eyy", {"1/s", "strain rate yy"}},
+    {"exy", {"1/s", "strain rate xy (tensor component)"}},
+    {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}},
+    {"zncc", {"-", "zero-normalised cross-correlation"}},
+    {"peak_ratio", {"-", "highest / second correlation peak"}},
+};
+
 }  // namespace
 
 struct DicResultWriter::Impl {
@@ -27,31 +49,28 @@ struct DicResultWriter::Impl {
   h5::File file;
   const FacetGrid& grid;
   std::vector<hsize_t> dims;
+  bool pair_csv = false;
+  bool complete = false;  // resumed a file that was already complete
   std::vector<FieldStack> fields;
-  h5::Stack<std::uint8_t> status;
-  h5::Stack<std::int32_t> iterations;
-  h5::Stack<std::int64_t> frame_a, frame_b;
-  h5::Stack<double> dt, time;  // time last: its length is the number of finished pairs
+  std::optional<h5::Stack<std::uint8_t>> status;
+  std::optional<h5::Stack<std::int32_t>> iterations;
+  std::optional<h5::Stack<std::int64_t>> frame_a, frame_b;
+  std::optional<h5::Stack<double>> dt, time;  // time last: its length counts finished pairs
   std::vector<double> times;
 
+  // A new file.
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info)
       : path(p),
         xmf(fs::path(p).replace_extension(".xmf")),
-        file(open(p)),
+        file(create(p)),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
-        status(file.id(), "/fields/status", dims, {"-", "facet status: " + status_legend()},
-               info.compress),
-        iterations(file.id(), "/fields/iterations", dims, {"-", "IC-GN iterations"}, info.compress),
-        frame_a(file.id(), "/stages/frame_a", {},
-                {"-", "first frame of the pair (series position)"}),
-        frame_b(file.id(), "/stages/frame_b", {},
-                {"-", "second frame of the pair (series position)"}),
-        dt(file.id(), "/stages/dt", {}, {"s", "time between the frames of the pair"}),
-        time(file.id(), "/stages/time", {}, {"s", "time of the pair (midpoint)"}) {
+        pair_csv(info.pair_csv) {
     file.write_header("dic", kFormatVersion, info.config_toml);
     const hid_t root = file.id();
     h5::write_attribute(root, "complete", std::int64_t{0});
+    h5::write_attribute(root, "resumed", std::int64_t{0});
+    h5::write_attribute(root, "fft_wisdom", info.fft_wisdom);
     h5::write_attribute(root, "images", info.images);
     h5::write_attribute(root, "fps", info.physical.fps);
     h5::write_attribute(root, "frame_stride", static_cast<std::int64_t>(info.physical.stride));
@@ -69,12 +88,11 @@ struct DicResultWriter::Impl {
         std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
 
     std::vector<double> x(g.size()), y(g.size()), x_m, y_m;
-    std::vector<std::uint8_t> active(g.size());
     for (std::size_t i = 0; i < g.size(); ++i) {
       x[i] = g.centre_x(i);
       y[i] = g.centre_y(i);
-      active[i] = g.active(i) ? 1 : 0;
     }
+    const std::vector<std::uint8_t> active = active_flags(g);
     physical_coordinates(g, info.physical, x_m, y_m);
     h5::write_dataset(root, "/grid/x", x.data(), dims, {"px", "facet centre, column"});
     h5::write_dataset(root, "/grid/y", y.data(), dims, {"px", "facet centre, row (down)"});
@@ -85,34 +103,202 @@ struct DicResultWriter::Impl {
     const std::vector<float> zeros(g.size(), 0.0f);
     h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
 
-    const std::pair<const char*, h5::Meta> specs[] = {
-        {"u", {"px", "horizontal displacement"}},
-        {"v", {"px", "vertical displacement (down)"}},
-        {"vx", {"m/s", "velocity, physical x"}},
-        {"vy", {"m/s", "velocity, physical y"}},
-        {"dudx", {"-", "displacement gradient du/dx (IC-GN, image axes)"}},
-        {"dudy", {"-", "displacement gradient du/dy (IC-GN, image axes)"}},
-        {"dvdx", {"-", "displacement gradient dv/dx (IC-GN, image axes)"}},
-        {"dvdy", {"-", "displacement gradient dv/dy (IC-GN, image axes)"}},
-        {"exx", {"1/s", "strain rate xx"}},
-        {"eyy", {"1/s", "strain rate yy"}},
-        {"exy", {"1/s", "strain rate xy (tensor component)"}},
-        {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}},
-        {"zncc", {"-", "zero-normalised cross-correlation"}},
-        {"peak_ratio", {"-", "highest / second correlation peak"}},
-    };
-    for (const auto& [name, meta] : specs) {
+    for (const auto& [name, meta] : kFieldSpecs) {
       fields.push_back({name, h5::Stack<float>(root, std::string("/fields/") + name, dims, meta,
                                                info.compress)});
     }
+    status.emplace(root, "/fields/status", dims, h5::Meta{"-", "facet status: " + status_legend()},
+                   info.compress);
+    iterations.emplace(root, "/fields/iterations", dims, h5::Meta{"-", "IC-GN iterations"},
+                       info.compress);
+    frame_a.emplace(root, "/stages/frame_a", std::vector<hsize_t>{},
+                    h5::Meta{"-", "first frame of the pair (series position)"});
+    frame_b.emplace(root, "/stages/frame_b", std::vector<hsize_t>{},
+                    h5::Meta{"-", "second frame of the pair (series position)"});
+    dt.emplace(root, "/stages/dt", std::vector<hsize_t>{},
+               h5::Meta{"s", "time between the frames of the pair"});
+    time.emplace(root, "/stages/time", std::vector<hsize_t>{},
+                 h5::Meta{"s", "time of the pair (midpoint)"});
     file.flush();
   }
 
-  static h5::File open(const fs::path& p) {
+  // An existing file, to continue (DicResultWriter::resume).
+  Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info, const ResumeCheck& check)
+      : path(p),
+        xmf(fs::path(p).replace_extension(".xmf")),
+        file(open_existing(p)),
+        grid(g),
+        dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
+        pair_csv(info.pair_csv) {
+    const hid_t root = file.id();
+    check_configuration(check);
+    check_grid();
+    for (const auto& [name, meta] : kFieldSpecs)
+      fields.push_back({name, open_stack<float>(std::string("/fields/") + name, dims)});
+    status.emplace(open_stack<std::uint8_t>("/fields/status", dims));
+    iterations.emplace(open_stack<std::int32_t>("/fields/iterations", dims));
+    frame_a.emplace(open_stack<std::int64_t>("/stages/frame_a", {}));
+    frame_b.emplace(open_stack<std::int64_t>("/stages/frame_b", {}));
+    dt.emplace(open_stack<double>("/stages/dt", {}));
+    time.emplace(open_stack<double>("/stages/time", {}));
+
+    // /stages/time is appended last: every other stack holds at least its entries, and
+    // any entry beyond them is a pair the kill interrupted.
+    hsize_t finished = time->size();
+    auto check_length = [&](hsize_t size, const std::string& name) {
+      if (size < finished) {
+        throw InputError(path.string() + ": " + name + " holds " + std::to_string(size) +
+                         " entries, /stages/time " + std::to_string(finished) +
+                         ": the file is corrupt and cannot be resumed");
+      }
+    };
+    for (const auto& f : fields)
+      check_length(f.stack.size(), "/fields/" + f.name);
+    check_length(status->size(), "/fields/status");
+    check_length(iterations->size(), "/fields/iterations");
+    check_length(frame_a->size(), "/stages/frame_a");
+    check_length(frame_b->size(), "/stages/frame_b");
+    check_length(dt->size(), "/stages/dt");
+    if (finished > check.pairs.size()) {
+      throw InputError(path.string() + " holds " + std::to_string(finished) +
+                       " pairs, this run has " + std::to_string(check.pairs.size()) +
+                       ": the image series changed");
+    }
+    const auto a = h5::read_dataset<std::int64_t>(root, "/stages/frame_a").data;
+    const auto b = h5::read_dataset<std::int64_t>(root, "/stages/frame_b").data;
+    for (hsize_t k = 0; k < finished; ++k) {
+      if (a[k] != check.pairs[k].first || b[k] != check.pairs[k].second) {
+        throw InputError(path.string() + ": pair " + std::to_string(k) + " is frames " +
+                         std::to_string(a[k]) + "+" + std::to_string(b[k]) + " there, " +
+                         std::to_string(check.pairs[k].first) + "+" +
+                         std::to_string(check.pairs[k].second) + " here: the image series changed");
+      }
+    }
+    complete = h5::read_integer_attribute(root, "complete") != 0;
+    if (complete && finished == check.pairs.size()) {
+      const auto stored = h5::read_dataset<double>(root, "/stages/time").data;
+      times.assign(stored.begin(), stored.end());
+      return;  // nothing to do, nothing to change
+    }
+    complete = false;
+    // A pair counts as finished once everything it writes exists; its CSV comes last.
+    while (pair_csv && finished > 0 && !fs::exists(pair_csv_path(path, finished - 1)))
+      --finished;
+
+    for (auto& f : fields)
+      f.stack.truncate(finished);
+    status->truncate(finished);
+    iterations->truncate(finished);
+    frame_a->truncate(finished);
+    frame_b->truncate(finished);
+    dt->truncate(finished);
+    time->truncate(finished);
+    const auto stored = h5::read_dataset<double>(root, "/stages/time").data;
+    times.assign(stored.begin(), stored.end());
+    h5::write_attribute(root, "complete", std::int64_t{0});
+    const std::int64_t resumed =
+        h5::has_attribute(root, "resumed") ? h5::read_integer_attribute(root, "resumed") : 0;
+    h5::write_attribute(root, "resumed", resumed + 1);
+    file.flush();
+    write_xdmf();
+    restore_fft_plans();
+  }
+
+  static h5::File create(const fs::path& p) {
     if (p.has_parent_path())
       fs::create_directories(p.parent_path());
     check_output_folder(p);
     return h5::File(p, h5::File::Mode::create);
+  }
+
+  static h5::File open_existing(const fs::path& p) {
+    h5::File f(p, h5::File::Mode::read_write);  // InputError: missing, not HDF5, locked
+    const hid_t root = f.id();
+    if (!h5::has_attribute(root, "grainflow_kind") ||
+        h5::read_string_attribute(root, "grainflow_kind") != "dic") {
+      throw InputError(p.string() +
+                       ": not a DIC result file (grainflow correlate), cannot resume it");
+    }
+    const std::int64_t version = h5::read_integer_attribute(root, "grainflow_format_version");
+    if (version != kFormatVersion) {
+      throw InputError(p.string() + ": DIC result format " + std::to_string(version) +
+                       ", this grainflow writes format " + std::to_string(kFormatVersion) +
+                       ": cannot resume it");
+    }
+    for (const char* name : {"config", "complete"}) {
+      if (!h5::has_attribute(root, name)) {
+        throw InputError(p.string() + ": no root attribute '" + name +
+                         "': the file is corrupt and cannot be resumed");
+      }
+    }
+    return f;
+  }
+
+  void check_configuration(const ResumeCheck& check) const {
+    const config::Config& now = *check.config;
+    const std::string stored_toml = h5::read_string_attribute(file.id(), "config");
+    config::Config stored;
+    try {
+      stored = config::Config::resolve_text(now.schema(), stored_toml, path.string() + ":config");
+    } catch (const ConfigError& e) {
+      throw ConfigError(path.string() + " was written with a configuration this run cannot " +
+                        "compare with its own (" + e.what() + "): cannot resume it");
+    }
+    const auto& skip = check.run_only_keys;
+    const auto difference = config::first_difference(now, stored, [&](const std::string& key) {
+      return std::find(skip.begin(), skip.end(), key) == skip.end();
+    });
+    if (difference) {
+      const std::string then = difference->other_value == "(unset)"
+                                   ? "without " + difference->key
+                                   : "with " + difference->key + " = " + difference->other_value;
+      now.fail(difference->key, path.string() + " was written " + then +
+                                    ": a run continues only with the configuration it was "
+                                    "started with");
+    }
+  }
+
+  void check_grid() const {
+    const auto active = h5::read_dataset<std::uint8_t>(file.id(), "/grid/active");
+    if (active.dims != dims || active.data != active_flags(grid)) {
+      throw InputError(path.string() + ": its facet grid differs from this run's (" +
+                       std::to_string(active.dims.size() == 2 ? active.dims[1] : 0) + "x" +
+                       std::to_string(active.dims.size() == 2 ? active.dims[0] : 0) +
+                       " facets there, " + std::to_string(grid.nx()) + "x" +
+                       std::to_string(grid.ny()) +
+                       " here, or other active facets): the images or the mask changed");
+    }
+  }
+
+  template <class T>
+  h5::Stack<T> open_stack(const std::string& name, const std::vector<hsize_t>& frame_dims) const {
+    if (!h5::exists(file.id(), name)) {
+      throw InputError(path.string() + ": no " + name +
+                       ": the file is corrupt and cannot be resumed");
+    }
+    h5::Stack<T> stack = h5::Stack<T>::open(file.id(), name);
+    if (stack.frame_dims() != frame_dims) {
+      throw InputError(path.string() + ": " + name +
+                       " does not have the grid's shape: the file is corrupt");
+    }
+    return stack;
+  }
+
+  void restore_fft_plans() const {
+    const std::string wisdom = h5::has_attribute(file.id(), "fft_wisdom")
+                                   ? h5::read_string_attribute(file.id(), "fft_wisdom")
+                                   : std::string();
+    if (wisdom.empty() || !import_fft_wisdom(wisdom)) {
+      log::warn(path.string(), ": the FFT plans of the first run cannot be restored here; the ",
+                "pairs added now may differ from an uninterrupted run in the last bits");
+    }
+  }
+
+  static std::vector<std::uint8_t> active_flags(const FacetGrid& g) {
+    std::vector<std::uint8_t> active(g.size());
+    for (std::size_t i = 0; i < g.size(); ++i)
+      active[i] = g.active(i) ? 1 : 0;
+    return active;
   }
 
   const std::vector<double>& values_of(const std::string& name, const PairResult& r) const {
@@ -196,7 +382,16 @@ DicResultWriter::DicResultWriter(const fs::path& path, const FacetGrid& grid,
                                  const ResultFileInfo& info)
     : impl_(std::make_unique<Impl>(path, grid, info)) {}
 
+DicResultWriter::DicResultWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+DicResultWriter DicResultWriter::resume(const fs::path& path, const FacetGrid& grid,
+                                        const ResultFileInfo& info, const ResumeCheck& check) {
+  return DicResultWriter(std::make_unique<Impl>(path, grid, info, check));
+}
+
 DicResultWriter::~DicResultWriter() = default;
+DicResultWriter::DicResultWriter(DicResultWriter&&) noexcept = default;
+DicResultWriter& DicResultWriter::operator=(DicResultWriter&&) noexcept = default;
 
 void DicResultWriter::append(const PairResult& result) {
   auto& m = *impl_;
@@ -219,16 +414,18 @@ void DicResultWriter::append(const PairResult& result) {
   std::vector<std::uint8_t> status(n);
   for (std::size_t i = 0; i < n; ++i)
     status[i] = static_cast<std::uint8_t>(result.field.status[i]);
-  m.status.append(status.data());
-  m.iterations.append(result.field.iterations.data());
+  m.status->append(status.data());
+  m.iterations->append(result.field.iterations.data());
   const std::int64_t a = result.pair.first, b = result.pair.second;
-  m.frame_a.append(&a);
-  m.frame_b.append(&b);
-  m.dt.append(&result.kinematics.dt);
-  m.time.append(&result.kinematics.time);
+  m.frame_a->append(&a);
+  m.frame_b->append(&b);
+  m.dt->append(&result.kinematics.dt);
+  m.time->append(&result.kinematics.time);
   m.file.flush();
   m.times.push_back(result.kinematics.time);
   m.write_xdmf();
+  if (m.pair_csv)
+    write_pair_csv(pair_csv_path(m.path, m.times.size() - 1), m.grid, result);
 }
 
 void DicResultWriter::finish() {
@@ -239,6 +436,9 @@ void DicResultWriter::finish() {
 
 std::size_t DicResultWriter::pairs_written() const {
   return impl_->times.size();
+}
+bool DicResultWriter::complete() const {
+  return impl_->complete;
 }
 const fs::path& DicResultWriter::xdmf_path() const {
   return impl_->xmf;
