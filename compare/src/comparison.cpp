@@ -255,6 +255,13 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
       throw ConfigError("profile '" + line.name + "': needs at least 2 samples");
   }
 
+  // The outputs are checked before the work (OutputError naming the path): a maps folder
+  // under a file fails now, not after the comparison has been computed.
+  if (!params.maps.folder.empty())
+    check_output_folder(params.maps.folder / "stage_0000.png");
+  if (!params.maps.video.empty())
+    check_output_folder(params.maps.video);
+
   // Which stages the simulation covers in time.
   std::vector<std::size_t> stages;
   for (std::size_t p = 0; p < dic.pairs(); ++p) {
@@ -279,7 +286,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
   }
 
   AtomicOutput out(output);
-  {
+  try {
     h5::File file(out.temp_path(), h5::File::Mode::create);
     file.write_header("compare", compare_format_version, config_toml);
     const hid_t root = file.id();
@@ -418,47 +425,8 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     }
     h5::write_attribute(root, "complete", std::int64_t{1});
     file.close();
-  }
-
-  // XDMF sidecar of the comparison grid.
-  {
-    std::vector<xdmf::Grid> grids;
-    const std::vector<unsigned long long> dims{static_cast<unsigned long long>(dic.ny()),
-                                               static_cast<unsigned long long>(dic.nx())};
-    for (std::size_t s = 0; s < summary.stages.size(); ++s) {
-      xdmf::Grid grid;
-      grid.time = summary.stages[s].time;
-      grid.nx = dims[1];
-      grid.ny = dims[0];
-      grid.x = {"/grid/x", dims, "Float", 8};
-      grid.y = {"/grid/y", dims, "Float", 8};
-      auto entry = [&](const std::string& name) {
-        return xdmf::DataRef{"/fields/" + name,    dims, "Float", 4, static_cast<long long>(s),
-                             summary.stages.size()};
-      };
-      const xdmf::DataRef zeros{"/xdmf/zeros", dims};
-      grid.attributes.push_back({"dic_velocity",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("dic_vx"), entry("dic_vy"), zeros}});
-      grid.attributes.push_back({"sph_velocity",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("sph_vx"), entry("sph_vy"), zeros}});
-      grid.attributes.push_back({"difference",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("diff_vx"), entry("diff_vy"), zeros}});
-      auto both = entry("both");
-      both.number_type = "UChar";
-      both.precision = 1;
-      grid.attributes.push_back(
-          {"both", xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node, {both}});
-      grids.push_back(std::move(grid));
-    }
-    fs::path xmf = output;
-    xmf.replace_extension(".xmf");
-    xdmf::write_time_series(xmf, output.filename().string(), grids);
+  } catch (const Error& error) {
+    out.rethrow_named(error);
   }
 
   // Maps, with colour limits fixed over the series (read back from the finished file).
@@ -499,8 +467,6 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     } catch (const Error& error) {
       log::warn("maps are drawn without the camera image: ", error.what());
     }
-    if (!params.maps.folder.empty())
-      fs::create_directories(params.maps.folder);
     const cv::Size image_size(static_cast<int>(layout.centre_x.back() + layout.facet_width),
                               static_cast<int>(layout.centre_y.back() + layout.facet_height));
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
@@ -576,6 +542,47 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
   }
 
   out.commit();
+
+  // XDMF sidecar of the comparison grid, once the file it points into is in place.
+  {
+    std::vector<xdmf::Grid> grids;
+    const std::vector<unsigned long long> dims{static_cast<unsigned long long>(dic.ny()),
+                                               static_cast<unsigned long long>(dic.nx())};
+    for (std::size_t s = 0; s < summary.stages.size(); ++s) {
+      xdmf::Grid grid;
+      grid.time = summary.stages[s].time;
+      grid.nx = dims[1];
+      grid.ny = dims[0];
+      grid.x = {"/grid/x", dims, "Float", 8};
+      grid.y = {"/grid/y", dims, "Float", 8};
+      auto entry = [&](const std::string& name) {
+        return xdmf::DataRef{"/fields/" + name,    dims, "Float", 4, static_cast<long long>(s),
+                             summary.stages.size()};
+      };
+      const xdmf::DataRef zeros{"/xdmf/zeros", dims};
+      grid.attributes.push_back({"dic_velocity",
+                                 xdmf::Attribute::Type::vector,
+                                 xdmf::Attribute::Center::node,
+                                 {entry("dic_vx"), entry("dic_vy"), zeros}});
+      grid.attributes.push_back({"sph_velocity",
+                                 xdmf::Attribute::Type::vector,
+                                 xdmf::Attribute::Center::node,
+                                 {entry("sph_vx"), entry("sph_vy"), zeros}});
+      grid.attributes.push_back({"difference",
+                                 xdmf::Attribute::Type::vector,
+                                 xdmf::Attribute::Center::node,
+                                 {entry("diff_vx"), entry("diff_vy"), zeros}});
+      auto both = entry("both");
+      both.number_type = "UChar";
+      both.precision = 1;
+      grid.attributes.push_back(
+          {"both", xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node, {both}});
+      grids.push_back(std::move(grid));
+    }
+    fs::path xmf = output;
+    xmf.replace_extension(".xmf");
+    xdmf::write_time_series(xmf, output.filename().string(), grids);
+  }
   fs::path json = output;
   json.replace_extension(".json");
   write_text_file_atomic(json, summary_json(summary, output));

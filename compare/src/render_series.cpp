@@ -50,7 +50,7 @@ RenderSummary render_series(const SimulationSeries& sim, const RenderParams& p,
 
   dic::ImageSeriesWriter images(p.images);
   AtomicOutput truth_out(p.truth_path);
-  {
+  try {
     h5::File truth(truth_out.temp_path(), h5::File::Mode::create);
     truth.write_header("render_truth", render_format_version, config_toml);
     const hid_t root = truth.id();
@@ -98,8 +98,10 @@ RenderSummary render_series(const SimulationSeries& sim, const RenderParams& p,
       time_stack.append(&t);
       progress.advance();
     }
+    truth.close();  // before the images are final: a truth file that fails takes them back
     images.finish();
-    truth.close();
+  } catch (const Error& error) {
+    truth_out.rethrow_named(error);
   }
   truth_out.commit();
 

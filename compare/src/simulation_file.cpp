@@ -15,7 +15,7 @@ SimulationSeries open_simulation(const std::filesystem::path& path) {
   sim.name = path.string();
   std::string config_toml;
   {
-    h5::File file = h5::open_grainflow_file(path, "sph");
+    h5::File file = h5::open_grainflow_file(path, "sph", nullptr, sph::kResultFormatVersion);
     // The length of /snapshots/time is the number of finished snapshots.
     if (!h5::exists(file.id(), "/snapshots/time")) {
       throw InputError(path.string() + ": holds no snapshot");
