@@ -181,6 +181,43 @@ void fill_block(Particles& p, double x0, double y0, double w, double h, double d
             m.density * dx * dx, m.density, 0, static_cast<std::int64_t>(p.size()));
 }
 
+// Far more particles than one machine can step is a slip in particles.spacing or in a
+// size (millimetres for metres), not a run to start: filling would exhaust the memory.
+constexpr double kMaxParticles = 2e7;
+
+void check_particle_count(const Config& c, const std::string& size_key, double w, double h,
+                          double dx) {
+  const double n = std::floor(w / dx + 1e-9) * std::floor(h / dx + 1e-9);
+  if (n > kMaxParticles) {
+    c.fail("particles.spacing", "would fill " + size_key + " with " + number(n) +
+                                    " particles, more than " + number(kMaxParticles) +
+                                    " (are the lengths in metres?)");
+  }
+}
+
+// Walls are lined with particles found on the lattice dx over each wall's bounding box: a
+// box of kilometres would take hours before the first step.
+constexpr double kMaxWallLattice = 1e8;
+
+void check_wall_extent(const Config& c, const Scenario& s) {
+  const double dx = s.setup.params.spacing;
+  for (const Wall& w : s.setup.walls) {
+    Eigen::Vector2d lo = w.points.front(), hi = w.points.front();
+    for (const auto& q : w.points) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    const Eigen::Vector2d size = hi - lo;
+    const double sites = (size.x() / dx + 8) * (size.y() / dx + 8);
+    if (sites > kMaxWallLattice) {
+      c.fail("particles.spacing", "the wall '" + w.name + "' spans " + number(size.x()) + " x " +
+                                      number(size.y()) + " m, " + number(sites) +
+                                      " lattice sites to line with wall particles, more than " +
+                                      number(kMaxWallLattice) + " (are the lengths in metres?)");
+    }
+  }
+}
+
 Wall wall(std::string name, std::vector<Eigen::Vector2d> points, double friction) {
   Wall w;
   w.name = std::move(name);
@@ -249,6 +286,7 @@ Scenario build_scenario(const Config& c) {
       c.fail("particles.spacing", "needs at least 4 particles across the column");
     s.setup.walls = {
         wall("back wall and floor", {{0.0, 2.0 * ht + 0.1}, {0.0, 0.0}, {floor, 0.0}}, mu)};
+    check_particle_count(c, "column.width", w, ht, dx);
     fill_block(s.particles, 0.0, 0.0, w, ht, dx, m);
     s.setup.domain = {-0.1 * floor, 1.2 * floor, -0.2 * ht - 0.05, 3.0 * ht + 0.2};
     fill_key = "column.width";
@@ -287,6 +325,7 @@ Scenario build_scenario(const Config& c) {
       shoe.motion.passes.push_back(back);
     }
     s.setup.walls.push_back(shoe);
+    check_particle_count(c, "die.fill_height", sw, fill, dx);
     fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m);
     s.setup.domain = {-0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
     s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
@@ -306,6 +345,7 @@ Scenario build_scenario(const Config& c) {
                      wall("right wall and floor", {{right, 0.0}, {w, 0.0}, {w, wall_h}}, mu)};
     // Particles are removed a few smoothing lengths below the slot.
     s.setup.outlets = {{-0.5 * w, 1.5 * w, -3.0 * h}};
+    check_particle_count(c, "silo.fill_height", w, fill, dx);
     fill_block(s.particles, 0.0, 0.0, w, fill, dx, m);
     s.setup.domain = {-0.5 * w, 1.5 * w, -6.0 * h - 0.1, wall_h + 0.1};
     fill_key = "silo.fill_height";
@@ -313,6 +353,7 @@ Scenario build_scenario(const Config& c) {
   }
   if (s.particles.size() == 0)
     c.fail("particles.spacing", "no particle fits the geometry");
+  check_wall_extent(c, s);
   check_overlap(c, s, fill_key);
 
   if (c.string("initial.stress") == "geostatic") {
