@@ -3,3 +3,6 @@ add_dependencies(cli_test grainflow)
 grainflow_add_test(NAME pipeline_test SOURCES pipeline_test.cpp LIBS grainflow::common
                    LABELS integration TIMEOUT 600)
 add_dependencies(pipeline_test grainflow)
+grainflow_add_test(NAME bad_input_test SOURCES bad_input_test.cpp LIBS grainflow::dic
+                   LABELS integration TIMEOUT 120)
+add_dependencies(bad_input_test grainflow)
