@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <exception>
+#include <limits>
 #include <mutex>
 
 #include "grainflow/common/atomic_file.h"
@@ -62,6 +64,50 @@ std::string file_name_of(hid_t obj) {
 
 std::string where(hid_t loc, const std::string& path) {
   return file_name_of(loc) + ":" + path;
+}
+
+// A corrupt dataspace can claim any extent, and a reader sizes its buffer from it. The
+// values must come from the file, so a dataset holds at most its storage (never more
+// than the file) expanded by deflate's best ratio, 1032:1; a claim beyond that is refused
+// before anything is allocated. Small datasets are always allowed (unwritten ones read
+// as fill values).
+constexpr hsize_t kMaxInflation = 1032;
+constexpr hsize_t kAlwaysAllowedBytes = 64 * 1024;
+
+hsize_t file_size_of(hid_t obj) {
+  Handle file(H5Iget_file_id(obj));
+  hsize_t size = 0;
+  if (!file.valid() || H5Fget_filesize(file.get(), &size) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return 0;
+  }
+  return size;
+}
+
+// The number of values of a dataspace of `dims`; an InputError when it overflows.
+hsize_t element_count(const std::vector<hsize_t>& dims, const std::string& what) {
+  hsize_t total = 1;
+  for (const hsize_t d : dims) {
+    if (d != 0 && total > std::numeric_limits<hsize_t>::max() / d)
+      throw InputError(what + ": dataset dimensions overflow");
+    total *= d;
+  }
+  return total;
+}
+
+void check_dataset_size(hid_t dataset, hsize_t count, const std::string& what) {
+  Handle type(H5Dget_type(dataset));
+  const hsize_t value_bytes = std::max<hsize_t>(1, H5Tget_size(type.get()));
+  const hsize_t stored = std::min(H5Dget_storage_size(dataset), file_size_of(dataset));
+  H5Eclear2(H5E_DEFAULT);
+  const hsize_t most = std::numeric_limits<hsize_t>::max();
+  const hsize_t limit = stored > (most - kAlwaysAllowedBytes) / kMaxInflation
+                            ? most
+                            : stored * kMaxInflation + kAlwaysAllowedBytes;
+  if (count > limit / value_bytes) {
+    throw InputError(what + ": the dataset claims " + std::to_string(count) +
+                     " values, more than the file can hold (corrupt file)");
+  }
 }
 
 void write_meta(hid_t dataset, const Meta& meta) {
@@ -335,10 +381,23 @@ Handle open_attribute(hid_t obj, const std::string& name) {
     fail_read(file_name_of(obj) + ": missing attribute '" + name + "'");
   return Handle(id);
 }
+
+// An attribute read into one value: any other number of values would overrun it.
+Handle open_single_attribute(hid_t obj, const std::string& name) {
+  Handle attr = open_attribute(obj, name);
+  Handle space(H5Aget_space(attr.get()));
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n != 1) {
+    H5Eclear2(H5E_DEFAULT);
+    throw InputError(file_name_of(obj) + ": attribute '" + name + "' holds " + std::to_string(n) +
+                     " values, expected one");
+  }
+  return attr;
+}
 }  // namespace
 
 std::string read_string_attribute(hid_t obj, const std::string& name) {
-  Handle attr = open_attribute(obj, name);
+  Handle attr = open_single_attribute(obj, name);
   Handle type(H5Aget_type(attr.get()));
   if (H5Tget_class(type.get()) != H5T_STRING) {
     throw InputError(file_name_of(obj) + ": attribute '" + name + "' is not a string");
@@ -362,7 +421,7 @@ std::string read_string_attribute(hid_t obj, const std::string& name) {
 }
 
 double read_real_attribute(hid_t obj, const std::string& name) {
-  Handle attr = open_attribute(obj, name);
+  Handle attr = open_single_attribute(obj, name);
   double value = 0;
   if (H5Aread(attr.get(), H5T_NATIVE_DOUBLE, &value) < 0)
     fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
@@ -370,7 +429,7 @@ double read_real_attribute(hid_t obj, const std::string& name) {
 }
 
 std::int64_t read_integer_attribute(hid_t obj, const std::string& name) {
-  Handle attr = open_attribute(obj, name);
+  Handle attr = open_single_attribute(obj, name);
   std::int64_t value = 0;
   if (H5Aread(attr.get(), H5T_NATIVE_INT64, &value) < 0)
     fail_read(file_name_of(obj) + ": cannot read attribute '" + name + "'");
@@ -437,11 +496,12 @@ template <class T>
 Array<T> read_dataset(hid_t loc, const std::string& path) {
   Array<T> out;
   out.dims = dataset_dims(loc, path);
-  hsize_t total = 1;
-  for (const hsize_t d : out.dims)
-    total *= d;
-  out.data.resize(total);
   Handle dataset(H5Dopen2(loc, path.c_str(), H5P_DEFAULT));
+  if (!dataset.valid())
+    fail_read("cannot open dataset " + where(loc, path));
+  const hsize_t total = element_count(out.dims, where(loc, path));
+  check_dataset_size(dataset.get(), total, where(loc, path));
+  out.data.resize(total);
   if (total > 0 && H5Dread(dataset.get(), native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
                            out.data.data()) < 0) {
     fail_read("cannot read dataset " + where(loc, path));
@@ -465,9 +525,8 @@ Array<T> read_stack_entry(hid_t loc, const std::string& path, hsize_t index) {
                       nullptr);
   Array<T> out;
   out.dims.assign(dims.begin() + 1, dims.end());
-  hsize_t total = 1;
-  for (const hsize_t d : out.dims)
-    total *= d;
+  const hsize_t total = element_count(out.dims, where(loc, path));
+  check_dataset_size(dataset.get(), total, where(loc, path));
   out.data.resize(total);
   Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
   if (H5Dread(dataset.get(), native_type<T>(), mem_space.get(), file_space.get(), H5P_DEFAULT,
@@ -568,39 +627,56 @@ void Stack<T>::truncate(hsize_t n) {
 }
 
 std::vector<ObjectInfo> list_objects(hid_t file) {
-  std::vector<ObjectInfo> out;
-  H5Ovisit2(
+  // The visitor runs inside HDF5's C code: an exception must not unwind through it (that
+  // would skip HDF5's own clean-up and leave its state broken), so it is kept and
+  // rethrown once the visit has returned.
+  struct Visit {
+    std::vector<ObjectInfo> list;
+    std::exception_ptr error;
+  } visit;
+  const herr_t status = H5Ovisit2(
       file, H5_INDEX_NAME, H5_ITER_INC,
       [](hid_t obj, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-        auto* list = static_cast<std::vector<ObjectInfo>*>(data);
-        if (std::strcmp(name, ".") == 0)
-          return 0;
-        ObjectInfo item;
-        item.path = std::string("/") + name;
-        if (info->type == H5O_TYPE_GROUP) {
-          item.is_group = true;
-        } else if (info->type == H5O_TYPE_DATASET) {
-          Handle dataset(H5Dopen2(obj, name, H5P_DEFAULT));
-          Handle type(H5Dget_type(dataset.get()));
-          item.dtype = dtype_name(type.get());
-          Handle space(H5Dget_space(dataset.get()));
-          const int rank = H5Sget_simple_extent_ndims(space.get());
-          item.dims.resize(static_cast<std::size_t>(std::max(0, rank)));
-          H5Sget_simple_extent_dims(space.get(), item.dims.data(), nullptr);
-          if (has_attribute(dataset.get(), "units")) {
-            item.units = read_string_attribute(dataset.get(), "units");
+        auto* state = static_cast<Visit*>(data);
+        try {
+          if (std::strcmp(name, ".") == 0)
+            return 0;
+          ObjectInfo item;
+          item.path = std::string("/") + name;
+          if (info->type == H5O_TYPE_GROUP) {
+            item.is_group = true;
+          } else if (info->type == H5O_TYPE_DATASET) {
+            Handle dataset(H5Dopen2(obj, name, H5P_DEFAULT));
+            Handle type(H5Dget_type(dataset.get()));
+            item.dtype = dtype_name(type.get());
+            Handle space(H5Dget_space(dataset.get()));
+            const int rank = H5Sget_simple_extent_ndims(space.get());
+            item.dims.resize(static_cast<std::size_t>(std::max(0, rank)));
+            H5Sget_simple_extent_dims(space.get(), item.dims.data(), nullptr);
+            if (has_attribute(dataset.get(), "units")) {
+              item.units = read_string_attribute(dataset.get(), "units");
+            }
+            if (has_attribute(dataset.get(), "long_name")) {
+              item.long_name = read_string_attribute(dataset.get(), "long_name");
+            }
+          } else {
+            return 0;
           }
-          if (has_attribute(dataset.get(), "long_name")) {
-            item.long_name = read_string_attribute(dataset.get(), "long_name");
-          }
-        } else {
-          return 0;
+          state->list.push_back(std::move(item));
+        } catch (...) {
+          state->error = std::current_exception();
+          return -1;
         }
-        list->push_back(std::move(item));
         return 0;
       },
-      &out, H5O_INFO_BASIC);
-  return out;
+      &visit, H5O_INFO_BASIC);
+  if (visit.error) {
+    H5Eclear2(H5E_DEFAULT);
+    std::rethrow_exception(visit.error);
+  }
+  if (status < 0)
+    fail_read("cannot list the objects of " + file_name_of(file));
+  return std::move(visit.list);
 }
 
 File open_grainflow_file(const fs::path& path, const std::string& expected_kind,

@@ -22,9 +22,16 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
   nx_ = static_cast<int>(x.dims[1]);
   x_ = x.data;
   y_ = h5::read_dataset<double>(root, "/grid/y").data;
+  if (y_.size() != x_.size())
+    throw InputError(path.string() + ": /grid/y does not match /grid/x");
   const auto facet = h5::read_reals_attribute(root, "facet_size");
   if (facet.size() != 2)
     throw InputError(path.string() + ": attribute facet_size needs 2 values");
+  for (const double f : facet) {
+    if (!(f >= 1 && f <= 65536))
+      throw InputError(path.string() + ": attribute facet_size holds " + std::to_string(f) +
+                       ", not a facet size in px");
+  }
   facet_width_ = static_cast<int>(facet[0]);
   facet_height_ = static_cast<int>(facet[1]);
   physical_.fps = h5::read_real_attribute(root, "fps");
@@ -73,6 +80,9 @@ std::vector<double> DicResultReader::field(const std::string& name, std::size_t 
                      std::to_string(pairs()) + " pairs)");
   }
   const auto entry = h5::read_stack_entry<float>(file_.id(), dataset, pair);
+  // Every caller indexes a field by the grid; a stack of another shape is a corrupt file.
+  if (entry.size() != size())
+    throw InputError(path_.string() + ": " + dataset + " does not match the grid");
   return std::vector<double>(entry.data.begin(), entry.data.end());
 }
 
@@ -82,6 +92,8 @@ std::vector<FacetStatus> DicResultReader::status(std::size_t pair) const {
                      std::to_string(pairs()) + " pairs)");
   }
   const auto entry = h5::read_stack_entry<std::uint8_t>(file_.id(), "/fields/status", pair);
+  if (entry.size() != size())
+    throw InputError(path_.string() + ": /fields/status does not match the grid");
   std::vector<FacetStatus> out(entry.data.size());
   for (std::size_t i = 0; i < out.size(); ++i)
     out[i] = static_cast<FacetStatus>(entry.data[i]);

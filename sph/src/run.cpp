@@ -248,7 +248,8 @@ Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
   Snapshot s;
   if (!h5::exists(file.id(), "/snapshots/time"))
     throw InputError(path.string() + ": holds no snapshot");
-  s.count = static_cast<std::size_t>(h5::dataset_dims(file.id(), "/snapshots/time")[0]);
+  const auto time_dims = h5::dataset_dims(file.id(), "/snapshots/time");
+  s.count = time_dims.size() == 1 ? static_cast<std::size_t>(time_dims[0]) : 0;
   if (s.count == 0)
     throw InputError(path.string() + ": holds no snapshot");
   const std::int64_t last = static_cast<std::int64_t>(s.count) - 1;
