@@ -125,6 +125,12 @@ config::Schema correlate_schema() {
   s.boolean("output.compress", false, "Deflate-compress the field stacks");
   s.integer("run.threads", 0, "Threads for the facet loops (0: OpenMP's default, all cores)").min =
       0;
+  s.boolean("run.resume", false,
+            "Continue output.file after its last finished pair (a killed or interrupted run "
+            "with the same configuration); without the file, start it");
+  s.string("run.fft_wisdom", "",
+           "FFTW wisdom file: plans are read from it and measured ones added, so that repeated "
+           "runs use the same plans and give bit-identical results (empty: off)");
   return s;
 }
 
@@ -168,7 +174,18 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
          },
          "Also write one CSV file per pair (sets output.csv)")
       ->group("Shorthands");
+  app.add_flag_callback(
+         "--resume",
+         [&overrides] {
+           overrides.push_back({"run.resume", "true", "--resume"});
+         },
+         "Continue an interrupted run in its output file (sets run.resume)")
+      ->group("Shorthands");
 }
+
+// Keys that do not change what a run computes: a resumed run may set them otherwise.
+const std::vector<std::string> kRunOnlyKeys = {"run.threads", "run.resume", "run.fft_wisdom",
+                                               "output.file"};
 
 struct Setup {
   dic::ImageSeriesParams series;
@@ -309,44 +326,68 @@ void run_correlate(const config::Config& c) {
     throw InputError(std::string(error.what()) +
                      (setup.mask ? " (mask '" + *setup.mask + "')" : std::string()));
   }
-  dic::EulerianAnalysis analysis(series, *grid, setup.correlation, setup.pairing, setup.physical,
-                                 setup.strain);
-
   const std::filesystem::path output = c.string("output.file");
   dic::ResultFileInfo info;
   info.config_toml = c.to_toml();
   info.images = setup.series.source;
   info.physical = setup.physical;
   info.compress = c.boolean("output.compress");
-  dic::DicResultWriter writer(output, *grid, info);
-  const bool csv = c.boolean("output.csv");
+  info.pair_csv = c.boolean("output.csv");
 
+  // Plans from a wisdom file first, then, when resuming, those stored in the result file,
+  // so that the correlators made below repeat the first run's plans.
+  const std::filesystem::path wisdom_file = c.string("run.fft_wisdom");
+  if (!wisdom_file.empty())
+    dic::import_fft_wisdom_file(wisdom_file);
+  std::optional<dic::DicResultWriter> writer;
+  if (c.boolean("run.resume") && std::filesystem::exists(output)) {
+    writer.emplace(dic::DicResultWriter::resume(
+        output, *grid, info,
+        {&c, kRunOnlyKeys, dic::make_pairs(static_cast<int>(series.size()), setup.pairing)}));
+    if (writer->complete()) {
+      std::cout << output.string() << " is complete (" << writer->pairs_written()
+                << " pairs): nothing to resume\n";
+      return;
+    }
+  }
+  dic::EulerianAnalysis analysis(series, *grid, setup.correlation, setup.pairing, setup.physical,
+                                 setup.strain);
+  if (!wisdom_file.empty())
+    dic::export_fft_wisdom_file(wisdom_file);
+  if (!writer) {
+    info.fft_wisdom = dic::export_fft_wisdom();
+    writer.emplace(output, *grid, info);
+  }
+
+  const std::size_t first = writer->pairs_written(), pairs = analysis.pairs().size();
   log::info("correlate: ", series.size(), " frames of ", series.frame_size().width, "x",
             series.frame_size().height, " px, ", grid->nx(), "x", grid->ny(), " facets (",
-            grid->active_count(), " active), ", analysis.pairs().size(), " pairs");
-  Progress progress("correlate", static_cast<std::int64_t>(analysis.pairs().size()), "pairs");
+            grid->active_count(), " active), ", pairs, " pairs",
+            first > 0 ? ", resuming after pair " + std::to_string(first - 1) : std::string());
+  Progress progress("correlate", static_cast<std::int64_t>(pairs - first), "pairs");
   std::size_t valid = 0, total = 0;
-  for (std::size_t k = 0; k < analysis.pairs().size(); ++k) {
+  for (std::size_t k = first; k < pairs; ++k) {
     if (interrupt_requested()) {
       throw Interrupted("interrupted after " + std::to_string(k) + " pairs; " + output.string() +
-                        " holds them");
+                        " holds them; rerun with --resume to continue");
     }
     const dic::PairResult result = analysis.run(k);
-    writer.append(result);
-    if (csv)
-      dic::write_pair_csv(dic::pair_csv_path(output, k), *grid, result);
+    writer->append(result);
     valid += result.field.count(dic::FacetStatus::valid);
     total += grid->active_count();
-    progress.update(static_cast<std::int64_t>(k + 1),
+    progress.update(static_cast<std::int64_t>(k + 1 - first),
                     std::to_string(result.field.count(dic::FacetStatus::valid)) + " valid");
   }
-  writer.finish();
+  writer->finish();
   progress.finish();
   const double share =
       total > 0 ? 100.0 * static_cast<double>(valid) / static_cast<double>(total) : 0.0;
-  std::cout << "wrote " << output.string() << " (" << writer.pairs_written() << " pairs, "
-            << grid->nx() << "x" << grid->ny() << " facets, " << std::fixed << std::setprecision(1)
-            << share << " % of active facets valid) and " << writer.xdmf_path().string() << "\n";
+  std::cout << "wrote " << output.string() << " (" << writer->pairs_written() << " pairs";
+  if (first > 0)
+    std::cout << ", " << pairs - first << " of them now";
+  std::cout << ", " << grid->nx() << "x" << grid->ny() << " facets, " << std::fixed
+            << std::setprecision(1) << share << " % of active facets valid) and "
+            << writer->xdmf_path().string() << "\n";
 }
 
 }  // namespace
@@ -361,7 +402,9 @@ Subcommand make_correlate_command() {
       "then validated (correlation, peak ratio, normalised median test). Velocities are\n"
       "displacement * scale * fps / delta. Example:\n"
       "  grainflow correlate --images 'img_%04d.tif' --facet 32 --step 16 --fps 4000 \\\n"
-      "      --scale 0.1 -o run.h5";
+      "      --scale 0.1 -o run.h5\n"
+      "A killed or interrupted run continues where it stopped with the same command line\n"
+      "and --resume.";
   command.schema = correlate_schema;
   command.add_shorthands = add_shorthands;
   command.run = run_correlate;
