@@ -11,6 +11,8 @@
 # out-of-memory, so that one run collects every finding.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+./scripts/install-deps.sh
+command -v clang++ >/dev/null || apt-get install -y -qq --no-install-recommends clang >/dev/null
 seconds=${1:-600}
 shift || true
 targets=("$@")
@@ -20,7 +22,9 @@ CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWit
   -DGRAINFLOW_FUZZ=ON -DGRAINFLOW_OPENMP=OFF -DGRAINFLOW_BENCHMARKS=OFF >/dev/null
 cmake --build build-fuzz --parallel 2 --target "${targets[@]/#/fuzz_}"
 
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=0
+# Full malloc stacks: HDF5 has no frame pointers, and the leak suppressions name frames
+# below it (tests/fuzz/lsan.supp).
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0"
 status=0
