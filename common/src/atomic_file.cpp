@@ -13,11 +13,16 @@ namespace fs = std::filesystem;
 
 namespace grainflow {
 
-void check_output_folder(const fs::path& path) {
+bool is_device_or_pipe(const fs::path& path) {
   std::error_code ec;
-  const fs::file_status existing = fs::status(path, ec);
-  if (fs::exists(existing) && !fs::is_regular_file(existing) && !fs::is_directory(existing))
-    return;  // a device or pipe, written in place: its folder need not be writable
+  const fs::file_status status = fs::status(path, ec);
+  return fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status);
+}
+
+void check_output_folder(const fs::path& path) {
+  if (is_device_or_pipe(path))
+    return;  // written in place: its folder need not be writable
+  std::error_code ec;
   fs::path folder = path.parent_path();
   if (folder.empty())
     folder = ".";
@@ -45,7 +50,7 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
   if (fs::is_directory(existing)) {
     throw OutputError("cannot write '" + final_.string() + "': it is a folder");
   }
-  if (fs::exists(existing) && !fs::is_regular_file(existing)) {
+  if (is_device_or_pipe(final_)) {
     // A device or a pipe (/dev/null, /dev/stdout, a FIFO) is written in place: renaming a
     // temporary over it would replace the device node with a plain file.
     temp_ = final_;

@@ -543,6 +543,9 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
 
   out.commit();
 
+  if (is_device_or_pipe(output))
+    return summary;  // no sidecar or summary beside a device
+
   // XDMF sidecar of the comparison grid, once the file it points into is in place.
   {
     std::vector<xdmf::Grid> grids;

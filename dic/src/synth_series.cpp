@@ -122,7 +122,7 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
   }
   truth_out.commit();
 
-  if (p.truth_per_pixel) {
+  if (p.truth_per_pixel && !is_device_or_pipe(p.truth_path)) {
     std::vector<xdmf::Grid> grids;
     const auto stack = static_cast<unsigned long long>(p.frames);
     const std::vector<unsigned long long> dims{static_cast<unsigned long long>(h),

@@ -709,14 +709,24 @@ TEST_CASE("bad input awaiting a fix", "[bad_input][!mayfail]") {
   }
 }
 
-TEST_CASE("bad input: /dev/full is still a device and nothing was made beside it", "[bad_input]") {
+// Devices are written in place: nothing is renamed over them and no sidecar goes beside
+// them into /dev.
+TEST_CASE("bad input: /dev/full and /dev/null are still devices, nothing was made beside them",
+          "[bad_input]") {
   (void)outcomes();
-  if (!fs::exists("/dev/full"))
+  if (!fs::is_character_file("/dev/full") || !fs::is_character_file("/dev/null"))
     return;
+  const fs::path dir = scratch() / "dev_null";
+  const auto r =
+      grainflow::test::run_grainflow("synth -q --image.width 32 --image.height 32 -n 2 -o '" +
+                                     (dir / "f_%02d.png").string() + "' --truth /dev/null");
+  CHECK(r.exit_code == kOk);
   CHECK(fs::is_character_file("/dev/full"));
+  CHECK(fs::is_character_file("/dev/null"));
   for (const auto& entry : fs::directory_iterator("/dev")) {
     const std::string name = entry.path().filename().string();
     CHECK_FALSE(name.rfind("full.", 0) == 0);
+    CHECK_FALSE(name.rfind("null.", 0) == 0);
   }
 }
 

@@ -35,6 +35,10 @@ class AtomicOutput {
   bool direct_ = false;  // writing straight into a device or pipe
 };
 
+// True when `path` is a device or pipe, which AtomicOutput writes in place: the files that
+// go beside an output (an XDMF sidecar, a summary) are not written for it, into /dev.
+bool is_device_or_pipe(const std::filesystem::path& path);
+
 // Writes `text` to `path` atomically.
 void write_text_file_atomic(const std::filesystem::path& path, const std::string& text);
 
