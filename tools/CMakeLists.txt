@@ -9,6 +9,7 @@ add_library(grainflow_commands STATIC
   cmd_render.cpp
   cmd_simulate.cpp
   cmd_synth.cpp
+  correlate_tracking.cpp
   speckle_keys.cpp
 )
 add_library(grainflow::commands ALIAS grainflow_commands)

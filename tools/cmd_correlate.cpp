@@ -7,6 +7,7 @@
 #include <iostream>
 #include <optional>
 
+#include "correlate_tracking.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
@@ -125,6 +126,7 @@ config::Schema correlate_schema() {
   s.boolean("output.compress", false, "Deflate-compress the field stacks");
   s.integer("run.threads", 0, "Threads for the facet loops (0: OpenMP's default, all cores)").min =
       0;
+  add_tracking_keys(s);
   s.boolean("run.resume", false,
             "Continue output.file after its last finished pair (a killed or interrupted run "
             "with the same configuration); without the file, start it");
@@ -326,6 +328,10 @@ void run_correlate(const config::Config& c) {
     throw InputError(std::string(error.what()) +
                      (setup.mask ? " (mask '" + *setup.mask + "')" : std::string()));
   }
+  if (lagrangian_mode(c)) {
+    run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain);
+    return;
+  }
   const std::filesystem::path output = c.string("output.file");
   dic::ResultFileInfo info;
   info.config_toml = c.to_toml();
@@ -404,7 +410,9 @@ Subcommand make_correlate_command() {
       "  grainflow correlate --images 'img_%04d.tif' --facet 32 --step 16 --fps 4000 \\\n"
       "      --scale 0.1 -o run.h5\n"
       "A killed or interrupted run continues where it stopped with the same command line\n"
-      "and --resume.";
+      "and --resume. With --mode lagrangian the facets of the first frame follow the\n"
+      "material through the series instead (reference updates, lost and recovered facets,\n"
+      "accumulated displacement and strain); see the tracking.* keys.";
   command.schema = correlate_schema;
   command.add_shorthands = add_shorthands;
   command.run = run_correlate;

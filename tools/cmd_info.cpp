@@ -32,6 +32,8 @@ void run_info(const config::Config& config) {
   if (h5::has_attribute(root, "created")) {
     out << "  created         " << h5::read_string_attribute(root, "created") << "\n";
   }
+  if (h5::has_attribute(root, "mode"))
+    out << "  mode            " << h5::read_string_attribute(root, "mode") << "\n";
   if (h5::has_attribute(root, "complete")) {
     out << "  complete        "
         << (h5::read_integer_attribute(root, "complete") ? "yes" : "no (interrupted run)") << "\n";

@@ -41,8 +41,13 @@ namespace {
 namespace fs = std::filesystem;
 using config::Kind;
 
-const std::vector<std::string> kQuantities{"speed", "u",   "v",   "vx",       "vy",
-                                           "exx",   "eyy", "exy", "vorticity"};
+const std::vector<std::string> kQuantities{"speed", "u",    "v",      "vx",        "vy",
+                                           "exx",   "eyy",  "exy",    "vorticity", "E_xx",
+                                           "E_yy",  "E_xy", "eng_xx", "eng_yy",    "eng_shear"};
+// Fields only a Lagrangian (tracked) result holds.
+bool tracking_only(const std::string& quantity) {
+  return quantity.rfind("E_", 0) == 0 || quantity.rfind("eng_", 0) == 0;
+}
 
 config::Schema plot_schema() {
   config::Schema s;
@@ -53,7 +58,8 @@ config::Schema plot_schema() {
   s.boolean("plot.all", false, "Draw every stage (output.file is then a printf pattern)");
   s.choice("plot.quantity", "speed", kQuantities,
            "Quantity in colour: speed |v|, displacement u/v, velocity vx/vy, strain rate, "
-           "vorticity")
+           "vorticity; of a Lagrangian result also Green-Lagrange E_* and engineering eng_* "
+           "strain")
       .cli_alias = "--quantity";
   std::vector<std::string> maps{"auto"};
   for (const auto& name : dic::colormap_names())
@@ -143,6 +149,7 @@ class ResultReader {
   }
 
   std::size_t stages() const { return file_.pairs(); }
+  bool lagrangian() const { return file_.lagrangian(); }
   bool complete() const { return file_.complete(); }
   cv::Size extent() const { return extent_; }
   const std::string& images() const { return file_.images(); }
@@ -166,17 +173,40 @@ class ResultReader {
                         status[i] == dic::FacetStatus::replaced ||
                         status[i] == dic::FacetStatus::recovered;
     }
-    s.data.arrow_u = file_.field("u", index);
-    s.data.arrow_v = file_.field("v", index);
+    if (tracking_only(quantity) && !file_.lagrangian()) {
+      throw InputError(path().string() + ": '" + quantity +
+                       "' is a field of Lagrangian results; this one is Eulerian");
+    }
+    if (file_.lagrangian()) {
+      // Drawn where the material went, over the stage's own frame; the arrows show the
+      // last stage's motion (velocity * dt, back in pixels).
+      s.data.x = file_.field("x", index);
+      s.data.y = file_.field("y", index);
+      s.data.fxx = file_.field("fxx", index);
+      s.data.fxy = file_.field("fxy", index);
+      s.data.fyx = file_.field("fyx", index);
+      s.data.fyy = file_.field("fyy", index);
+      s.data.facet_width = file_.facet_width();
+      s.data.facet_height = file_.facet_height();
+      const double to_px = file_.dt()[index] / file_.physical().metres_per_px;
+      const double flip = file_.physical().y_up ? -1.0 : 1.0;
+      s.data.arrow_u = file_.field("vx", index);
+      s.data.arrow_v = file_.field("vy", index);
+      for (std::size_t i = 0; i < s.data.arrow_u.size(); ++i) {
+        s.data.arrow_u[i] *= to_px;
+        s.data.arrow_v[i] *= flip * to_px;
+      }
+    } else {
+      s.data.arrow_u = file_.field("u", index);
+      s.data.arrow_v = file_.field("v", index);
+    }
     if (quantity == "speed") {
       const auto vx = file_.field("vx", index), vy = file_.field("vy", index);
       s.data.values.resize(vx.size());
       for (std::size_t i = 0; i < vx.size(); ++i)
         s.data.values[i] = std::hypot(vx[i], vy[i]);
-    } else if (quantity == "u") {
-      s.data.values = s.data.arrow_u;
-    } else if (quantity == "v") {
-      s.data.values = s.data.arrow_v;
+    } else if (quantity == "u" || quantity == "v") {
+      s.data.values = file_.field(quantity, index);
     } else {
       s.data.values = file_.field(quantity, index);
     }
@@ -456,7 +486,9 @@ void run_plot(const config::Config& c) {
     }
     const std::size_t k = stages[n];
     const Stage s = result.read(k, quantity);
-    const cv::Mat image = frames.frame(s.frame_a);
+    // A pair is drawn over its first frame (the facets' grid), a tracked stage over its
+    // own frame (where the facets are now).
+    const cv::Mat image = frames.frame(result.lagrangian() ? s.frame_b : s.frame_a);
     figure.title = input.filename().string() + "  stage " + std::to_string(k) + "  frames " +
                    std::to_string(s.frame_a) + "-" + std::to_string(s.frame_b) +
                    "  t = " + format_time(s.time);
@@ -492,10 +524,13 @@ Subcommand make_plot_command() {
   command.description =
       "Draws one stage (frame pair) of a `grainflow correlate` result over its first frame:\n"
       "a semi-transparent colour map of one quantity (invalid facets transparent), quiver\n"
-      "arrows of the displacement and a colour bar with units. --all writes every stage,\n"
+      "arrows of the displacement and a colour bar with units. A Lagrangian result is drawn\n"
+      "over each stage's own frame with every facet cell where the material carried it and\n"
+      "deformed with it, the outlines of every n-th facet traced. --all writes every stage,\n"
       "--video one MP4/AVI of the whole series on one colour scale. Examples:\n"
       "  grainflow plot run.h5 --stage 12 --quantity speed -o stage12.png\n"
-      "  grainflow plot run.h5 --all --quantity u -o frames/stage_%04d.png --video run.mp4";
+      "  grainflow plot run.h5 --all --quantity u -o frames/stage_%04d.png --video run.mp4\n"
+      "  grainflow plot track.h5 --stage 30 --quantity E_xy -o strain30.png";
   command.schema = plot_schema;
   command.positional_key = "input.file";
   command.add_shorthands = add_shorthands;

@@ -47,6 +47,8 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
   images_ = h5::read_string_attribute(root, "images");
   config_ = h5::read_string_attribute(root, "config");
   complete_ = h5::read_integer_attribute(root, "complete") != 0;
+  lagrangian_ = h5::has_attribute(root, "mode") &&
+                h5::read_string_attribute(root, "mode") == "lagrangian";
   // The integration matrix the run applied is part of its resolved configuration.
   try {
     const toml::table config = toml::parse(config_);

@@ -267,3 +267,62 @@ TEST_CASE("a failed run leaves an earlier result intact", "[cli][dic]") {
   h5::File file = h5::open_grainflow_file(out, "dic");
   CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
 }
+
+TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plots it",
+          "[cli][dic][lagrangian]") {
+  const fs::path dir = scratch("lagrangian");
+  write_series(dir, 12);
+  const fs::path out = dir / "track.h5";
+  auto r = run_grainflow("correlate --mode lagrangian --images " + q(dir / "f_%03d.png") +
+                         " --facet 25 --step 12 --fps 200 --scale 0.5 --tracking.update_every 4 "
+                         "--csv -o " +
+                         q(out));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("12 stages"));
+  {
+    h5::File file = h5::open_grainflow_file(out, "dic");
+    CHECK(h5::read_string_attribute(file.id(), "mode") == "lagrangian");
+    CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
+    const auto updates = h5::read_dataset<std::int64_t>(file.id(), "/stages/reference_updates");
+    REQUIRE(updates.size() == 12);
+    CHECK(updates.data[4] > 0);  // every 4 stages: stages 4 and 8
+    CHECK(updates.data[3] == 0);
+    const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", 11);
+    const auto u = h5::read_stack_entry<double>(file.id(), "/fields/u", 11);
+    const auto v = h5::read_stack_entry<double>(file.id(), "/fields/v", 11);
+    const auto x = h5::read_stack_entry<double>(file.id(), "/fields/x", 11);
+    const auto x0 = h5::read_dataset<double>(file.id(), "/grid/x");
+    const auto reference =
+        h5::read_stack_entry<std::int32_t>(file.id(), "/fields/reference_stage", 11);
+    std::size_t valid = 0;
+    for (std::size_t i = 0; i < status.size(); ++i) {
+      if (status.data[i] != 0)
+        continue;
+      ++valid;
+      CHECK(u.data[i] == Approx(11 * kUx).margin(0.05));
+      CHECK(v.data[i] == Approx(11 * kUy).margin(0.05));
+      CHECK(x.data[i] == Approx(x0.data[i] + u.data[i]).margin(1e-6));
+      CHECK(reference.data[i] == 8);
+    }
+    CHECK(valid >= 60);
+  }
+  std::ifstream xmf(dir / "track.xmf");
+  const std::string xml((std::istreambuf_iterator<char>(xmf)), std::istreambuf_iterator<char>());
+  CHECK_THAT(xml, Catch::Contains("track.h5:/fields/x_m"));
+  CHECK(fs::exists(dir / "track_stage_0011.csv"));
+
+  r = run_grainflow("plot " + q(out) + " --stage 11 --quantity E_xx -o " + q(dir / "e.png"));
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK(cv::imread((dir / "e.png").string()).cols > 192);
+
+  // The modes' own rules, each naming its key.
+  r = run_grainflow("correlate --mode lagrangian --refine none --images " + q(dir / "f_%03d.png") +
+                    " -o " + q(dir / "bad.h5"));
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("refine.method"));
+  CHECK_FALSE(fs::exists(dir / "bad.h5"));
+  r = run_grainflow("plot " + q(dir / "out" / "none.h5") + " -o " + q(dir / "x.png"));
+  CHECK(r.exit_code == 3);
+}

@@ -39,6 +39,9 @@ class DicResultReader {
   const ImageSeriesParams& series() const { return series_; }
   const std::string& config_toml() const { return config_; }
   bool complete() const { return complete_; }
+  // A Lagrangian run (tracking_file.h): the grid holds the reference positions, each
+  // stage the current ones; u, v are accumulated since stage 0 and frame_b() is the stage.
+  bool lagrangian() const { return lagrangian_; }
 
   std::size_t pairs() const { return time_.size(); }
   const std::vector<double>& time() const { return time_; }  // pair midpoints [s]
@@ -62,6 +65,7 @@ class DicResultReader {
   ImageSeriesParams series_;
   std::string images_, config_;
   bool complete_ = false;
+  bool lagrangian_ = false;
 };
 
 }  // namespace grainflow::dic

@@ -1,0 +1,139 @@
+#include "correlate_tracking.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "grainflow/common/error.h"
+#include "grainflow/common/interrupt.h"
+#include "grainflow/common/log.h"
+#include "grainflow/common/progress.h"
+#include "grainflow/dic/lagrangian.h"
+#include "grainflow/dic/tracking_file.h"
+
+namespace grainflow::tools {
+
+namespace fs = std::filesystem;
+
+void add_tracking_keys(config::Schema& s) {
+  s.choice("analysis.mode", "eulerian", {"eulerian", "lagrangian"},
+           "eulerian: velocity on the fixed grid from frame pairs; lagrangian: facets follow "
+           "the material from the first frame (paper A)")
+      .cli_alias = "--mode";
+  s.choice("tracking.scope", "facet", {"facet", "field"},
+           "Reference updates per facet, or for the whole field at once");
+  auto& zncc = s.real("tracking.update_zncc", 0.9,
+                      "A facet's reference moves to the current stage below this correlation");
+  zncc.min = -1;
+  zncc.max = 1;
+  auto& strain = s.real("tracking.update_strain", 0.1,
+                        "... or above this distortion from the reference (largest principal "
+                        "Green-Lagrange strain of the facet's warp)");
+  strain.min = 0;
+  strain.min_exclusive = true;
+  s.integer("tracking.update_every", 0, "... or every N stages (0: off)").min = 0;
+  auto& fraction = s.real("tracking.update_fraction", 0.05,
+                          "Field scope: share of tracked facets that must ask for an update");
+  fraction.min = 0;
+  fraction.min_exclusive = true;
+  fraction.max = 1;
+  auto& references = s.integer("tracking.max_references", 16,
+                               "Reference images kept at once (the oldest facets move on)");
+  references.min = 1;
+  references.max = 1024;
+  s.boolean("tracking.recover", true,
+            "Rebuild lost facets from their overlapping tracked neighbours (flagged recovered)");
+  s.integer("tracking.recover_min_neighbours", 3, "Tracked neighbours a recovery needs").min = 3;
+  s.choice("tracking.strain", "fit", {"fit", "icgn"},
+           "Strain from a plane fit of the tracked positions (strain.half_window) or from each "
+           "facet's IC-GN deformation");
+}
+
+bool lagrangian_mode(const config::Config& c) {
+  return c.string("analysis.mode") == "lagrangian";
+}
+
+namespace {
+
+dic::TrackingParams tracking_params(const config::Config& c) {
+  dic::TrackingParams t;
+  t.scope = dic::tracking_scope_from_name(c.string("tracking.scope"));
+  t.update_zncc = c.real("tracking.update_zncc");
+  t.update_strain = c.real("tracking.update_strain");
+  t.update_every = static_cast<int>(c.integer("tracking.update_every"));
+  t.update_fraction = c.real("tracking.update_fraction");
+  t.max_references = static_cast<int>(c.integer("tracking.max_references"));
+  t.recover = c.boolean("tracking.recover");
+  t.recover_min_neighbours = static_cast<int>(c.integer("tracking.recover_min_neighbours"));
+  t.strain_source = dic::strain_source_from_name(c.string("tracking.strain"));
+  return t;
+}
+
+// "run_stage_0007.csv" next to "run.h5" for stage 7.
+fs::path stage_csv_path(const fs::path& result_path, std::size_t stage) {
+  char suffix[32];
+  std::snprintf(suffix, sizeof suffix, "_stage_%04zu.csv", stage);
+  fs::path out = result_path;
+  out.replace_filename(result_path.stem().string() + suffix);
+  return out;
+}
+
+}  // namespace
+
+void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::FacetGrid& grid,
+                  const dic::CorrelationParams& correlation, const dic::PhysicalParams& physical,
+                  const dic::StrainParams& strain) {
+  if (correlation.refinement != dic::Refinement::icgn)
+    c.fail("refine.method", "the Lagrangian mode needs icgn (it tracks the facet's shape)");
+  if (c.string("pairs.scheme") != "sliding" || c.integer("pairs.delta") != 1)
+    c.fail("pairs.scheme", "the Lagrangian mode tracks every frame; use input.stride to skip");
+  if (c.boolean("run.resume"))
+    c.fail("run.resume", "not available in the Lagrangian mode: rerun from the first frame");
+  if (series.size() < 2)
+    throw InputError(c.string("input.images") + ": tracking needs at least two frames");
+  const dic::TrackingParams tracking = tracking_params(c);
+  dic::LagrangianTracker tracker(grid, correlation, tracking, physical, strain);
+
+  const fs::path output = c.string("output.file");
+  dic::TrackingFileInfo info;
+  info.config_toml = c.to_toml();
+  info.images = c.string("input.images");
+  info.physical = physical;
+  info.tracking = tracking;
+  info.compress = c.boolean("output.compress");
+  dic::TrackingResultWriter writer(output, grid, info);
+  const bool csv = c.boolean("output.csv");
+
+  const auto stages = static_cast<std::size_t>(series.size());
+  log::info("correlate (Lagrangian): ", stages, " frames of ", series.frame_size().width, "x",
+            series.frame_size().height, " px, ", grid.nx(), "x", grid.ny(), " facets (",
+            grid.active_count(), " active), reference updates per ",
+            dic::tracking_scope_name(tracking.scope));
+  Progress progress("track", static_cast<std::int64_t>(stages), "stages");
+  std::int64_t updates = 0;
+  dic::TrackedStage stage;
+  for (std::size_t k = 0; k < stages; ++k) {
+    if (interrupt_requested()) {
+      throw Interrupted("interrupted after " + std::to_string(k) + " stages; " + output.string() +
+                        " holds them");
+    }
+    const cv::Mat frame = series.read(static_cast<int>(k));
+    stage = k == 0 ? tracker.start(frame, 0) : tracker.track(frame, static_cast<int>(k));
+    writer.append(stage);
+    if (csv)
+      dic::write_stage_csv(stage_csv_path(output, k), grid, stage);
+    updates += stage.reference_updates;
+    progress.update(static_cast<std::int64_t>(k + 1),
+                    std::to_string(stage.count(dic::FacetStatus::valid)) + " tracked");
+  }
+  writer.finish();
+  progress.finish();
+  std::cout << "wrote " << output.string() << " (" << writer.stages_written() << " stages, "
+            << grid.nx() << "x" << grid.ny() << " facets; at the last stage "
+            << stage.count(dic::FacetStatus::valid) << " tracked, "
+            << stage.count(dic::FacetStatus::recovered) << " recovered, "
+            << stage.count(dic::FacetStatus::lost) << " lost; " << updates
+            << " reference updates) and " << writer.xdmf_path().string() << "\n";
+}
+
+}  // namespace grainflow::tools
