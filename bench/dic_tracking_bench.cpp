@@ -9,6 +9,7 @@
 
 #include <omp.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <chrono>
 #include <cstdio>
@@ -32,6 +33,14 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// CPU seconds of the whole process (all threads): on a shared machine the wall clock
+// measures the neighbours as much as this code.
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 double peak_memory_mib() {
@@ -92,26 +101,33 @@ int main(int argc, char** argv) {
     omp_set_num_threads(threads);
     LagrangianTracker tracker(grid, cp, TrackingParams{}, physical, StrainParams{});
     const auto start = Clock::now();
+    const double cpu_start = cpu_seconds();
     TrackedStage last = tracker.start(frames[0], 0);
     for (int n = 1; n < stages; ++n)
       last = tracker.track(frames[static_cast<std::size_t>(n)], n);
     const double lagrangian = seconds_since(start);
+    const double lagrangian_cpu = cpu_seconds() - cpu_start;
 
     const PairCorrelator eulerian(grid, cp);
     const auto e_start = Clock::now();
+    const double e_cpu_start = cpu_seconds();
     for (int n = 1; n < stages; ++n) {
       const Field field = eulerian.correlate(frames[static_cast<std::size_t>(n - 1)],
                                              frames[static_cast<std::size_t>(n)]);
       (void)field;
     }
     const double eulerian_s = seconds_since(e_start);
+    const double eulerian_cpu = cpu_seconds() - e_cpu_start;
     const double per_stage = lagrangian / (stages - 1);
     std::printf(
-        "%d thread(s): Lagrangian %.2f stages/s (%.0f facets/s, %zu valid at the end), "
-        "Eulerian pairs %.2f/s, Lagrangian/Eulerian time %.2f; peak memory %.0f MiB\n",
+        "%d thread(s): Lagrangian %.3f stages/s (%.0f facets/s; per CPU-second %.3f "
+        "stages, %.0f facets), %zu valid at the end; Eulerian %.3f pairs/s (per "
+        "CPU-second %.3f); Lagrangian/Eulerian CPU time %.2f; peak memory %.0f MiB\n",
         threads, 1.0 / per_stage, static_cast<double>(grid.active_count()) / per_stage,
-        last.count(FacetStatus::valid), (stages - 1) / eulerian_s, lagrangian / eulerian_s,
-        peak_memory_mib());
+        (stages - 1) / lagrangian_cpu,
+        static_cast<double>(grid.active_count()) * (stages - 1) / lagrangian_cpu,
+        last.count(FacetStatus::valid), (stages - 1) / eulerian_s, (stages - 1) / eulerian_cpu,
+        lagrangian_cpu / eulerian_cpu, peak_memory_mib());
   }
   return 0;
 }
