@@ -82,6 +82,12 @@ config::Schema compare_schema() {
 
 void run_compare(const config::Config& c) {
   const dic::DicResultReader dic(c.string("input.dic"));
+  if (dic.lagrangian()) {
+    // Its facets move with the material; the comparison resamples SPH onto a fixed grid.
+    throw InputError(c.string("input.dic") +
+                     ": a Lagrangian result; compare needs the Eulerian mode's fixed grid "
+                     "(correlate --mode eulerian)");
+  }
   const compare::SimulationSeries sim = compare::open_simulation(c.string("input.sph"));
   compare::ComparisonParams p;
   const auto& physical = dic.physical();
