@@ -4,6 +4,7 @@
 // printed so the test log reads as an accuracy report.
 
 #include <algorithm>
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -363,4 +364,42 @@ TEST_CASE("field-scope updates move every reference together", "[lagrangian]") {
   }
   const DisplacementErrors e = displacement_errors(last, Motion(mp));
   CHECK(e.within == e.valid);
+}
+
+TEST_CASE("tracking gives bit-identical fields for 1 and 2 threads", "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::shear_band;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.plug_velocity = 0.6;
+  mp.plug_width = 96;
+  mp.band_width = 40;
+  std::vector<Run> runs;
+  for (int threads : {1, 2}) {
+    set_facet_threads(threads);
+    TrackingParams tp;
+    tp.update_strain = 0.02;  // many reference updates, the paths that differ most
+    runs.push_back(track(mp, 16, tp));
+  }
+  set_facet_threads(0);
+  int updates = 0;
+  for (std::size_t k = 0; k < runs[0].stages.size(); ++k) {
+    const TrackedStage &a = runs[0].stages[k], &b = runs[1].stages[k];
+    CHECK(a.status == b.status);
+    CHECK(a.reference_stage == b.reference_stage);
+    CHECK(a.reference_updates == b.reference_updates);
+    updates += a.reference_updates;
+    // Bitwise: NaN where undefined in both, the same bits everywhere else.
+    for (const auto member : {&TrackedStage::x, &TrackedStage::ux, &TrackedStage::fxy,
+                              &TrackedStage::exy, &TrackedStage::vx, &TrackedStage::vorticity}) {
+      const auto &va = a.*member, &vb = b.*member;
+      REQUIRE(va.size() == vb.size());
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < va.size(); ++i) {
+        const bool same = std::isnan(va[i]) ? std::isnan(vb[i]) : va[i] == vb[i];
+        differ += same ? 0 : 1;
+      }
+      CHECK(differ == 0);
+    }
+  }
+  CHECK(updates > 0);
 }
