@@ -42,6 +42,10 @@ for target in "${targets[@]}"; do
     status=1
   fi
   grep -E '^#[0-9]+ +DONE|^stat::' "build-fuzz/fuzz-$target.log" >&2 || tail -3 "build-fuzz/fuzz-$target.log" >&2
-  ls "build-fuzz/findings/$target" >&2
+  if [ -n "$(ls -A "build-fuzz/findings/$target")" ]; then
+    echo "fuzz_$target: findings in build-fuzz/findings/$target:" >&2
+    ls "build-fuzz/findings/$target" >&2
+    status=1
+  fi
 done
 exit $status
