@@ -87,10 +87,9 @@ cv::Mat apply_camera(const cv::Mat& ideal, int frame, const CameraParams& camera
   const double full_scale = camera.bit_depth == 16 ? 65535.0 : 255.0;
   cv::Mat out(ideal.rows, ideal.cols, camera.bit_depth == 16 ? CV_16U : CV_8U);
   const std::uint64_t frame_seed = mix(camera.noise_seed ^ mix(static_cast<std::uint64_t>(frame)));
-#pragma omp parallel for schedule(static)
-  for (int row = 0; row < ideal.rows; ++row) {
+  auto draw_row = [&](int row) {
     // One generator per row, seeded from (seed, frame, row): the same noise for any
-    // number of threads.
+    // number of threads and in any order of rows.
     std::mt19937_64 rng(mix(frame_seed + static_cast<std::uint64_t>(row)));
     std::normal_distribution<double> read_noise(0.0, 1.0);
     const auto* in = ideal.ptr<double>(row);
@@ -110,6 +109,18 @@ cv::Mat apply_camera(const cv::Mat& ideal, int frame, const CameraParams& camera
         out.at<std::uint8_t>(row, col) = static_cast<std::uint8_t>(level);
       }
     }
+  };
+  // std::poisson_distribution calls lgamma, which stores the sign of the result in the
+  // global signgam (glibc: "MT-Unsafe race:signgam"), a data race when two threads draw
+  // shot noise at once. Rows with shot noise are therefore drawn one at a time; without
+  // it, in parallel.
+  if (camera.full_well > 0) {
+    for (int row = 0; row < ideal.rows; ++row)
+      draw_row(row);
+  } else {
+#pragma omp parallel for schedule(static)
+    for (int row = 0; row < ideal.rows; ++row)
+      draw_row(row);
   }
   return out;
 }
