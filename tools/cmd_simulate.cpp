@@ -2,6 +2,7 @@
 // snapshots, an XDMF sidecar and a CSV time series.
 #include <iostream>
 
+#include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
 #include "subcommand.h"
@@ -10,13 +11,33 @@ namespace grainflow::tools {
 
 namespace {
 
+void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
+  app.add_flag_callback(
+         "--resume",
+         [&overrides] {
+           overrides.push_back({"restart.resume", "true", "--resume"});
+         },
+         "Continue an interrupted run in its output file (sets restart.resume)")
+      ->group("Shorthands");
+}
+
 void run_simulate(const config::Config& config) {
   const sph::Scenario scenario = sph::build_scenario(config);
   const sph::RunOptions options = sph::run_options(config);
   std::cerr << "grainflow: " << scenario.type << ", " << scenario.particles.size()
             << " particles, dx = " << scenario.setup.params.spacing
             << " m, to t = " << scenario.end_time << " s\n";
-  const sph::RunSummary s = sph::run_simulation(scenario, config, options);
+  sph::RunSummary s;
+  try {
+    s = sph::run_simulation(scenario, config, options);
+  } catch (const Interrupted& e) {
+    throw Interrupted(std::string(e.what()) + "; rerun with --resume to continue");
+  }
+  if (s.already_complete) {
+    std::cout << options.output.string() << " is complete (" << s.snapshots << " snapshots, "
+              << s.steps << " steps to t = " << s.time << " s): nothing to resume\n";
+    return;
+  }
   std::cout << "wrote " << options.output.string() << " (" << s.snapshots << " snapshots, "
             << s.steps << " steps to t = " << s.time << " s, " << s.particles
             << " particles left)\n"
@@ -40,8 +61,11 @@ Subcommand make_simulate_command() {
       "Every key of the scenario file is also an option. Examples:\n"
       "  grainflow simulate --config data/scenarios/column_collapse.toml -o run.h5\n"
       "  grainflow simulate --config data/scenarios/silo_discharge.toml -o silo.h5 \\\n"
-      "      --restart.file silo_first.h5";
+      "      --restart.file silo_first.h5\n"
+      "A killed or interrupted run continues from its last snapshot with the same command\n"
+      "line and --resume.";
   command.schema = sph::scenario_schema;
+  command.add_shorthands = add_shorthands;
   command.run = run_simulate;
   return command;
 }

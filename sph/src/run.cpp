@@ -8,9 +8,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/interrupt.h"
@@ -54,13 +56,67 @@ std::vector<Field> fields(const Particles& p) {
            "most compressive volumetric strain reached"}};
 }
 
+// Why a snapshot was written (its `trigger` attribute). A resumed run continues from the
+// last snapshot that is not a failure; an interrupt snapshot is off the schedule, so it is
+// dropped once its state is read and the file continues as the uninterrupted run's.
+enum class Trigger { start, schedule, interrupt, failure, end };
+
+const char* trigger_name(Trigger t) {
+  switch (t) {
+    case Trigger::start:
+      return "start";
+    case Trigger::schedule:
+      return "schedule";
+    case Trigger::interrupt:
+      return "interrupt";
+    case Trigger::failure:
+      return "failure";
+    case Trigger::end:
+      return "end";
+  }
+  return "schedule";
+}
+
+xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n) {
+  const std::string group = snapshot_group(index);
+  xdmf::Grid grid;
+  grid.topology = xdmf::Grid::Topology::polyvertex;
+  grid.time = time;
+  grid.nx = n;
+  auto ref = [&](const std::string& name, const char* type = "Float", int precision = 8) {
+    xdmf::DataRef r;
+    r.dataset = group + "/" + name;
+    r.dims = {n};
+    r.number_type = type;
+    r.precision = precision;
+    return r;
+  };
+  grid.x = ref("x");
+  grid.y = ref("y");
+  xdmf::Attribute velocity{"velocity",
+                           xdmf::Attribute::Type::vector,
+                           xdmf::Attribute::Center::node,
+                           {ref("vx"), ref("vy"), ref("zeros", "Float", 4)}};
+  grid.attributes.push_back(velocity);
+  for (const char* name : {"density", "sxx", "syy", "sxy", "plastic_strain"})
+    grid.attributes.push_back(
+        {name, xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node, {ref(name)}});
+  grid.attributes.push_back({"material",
+                             xdmf::Attribute::Type::scalar,
+                             xdmf::Attribute::Center::node,
+                             {ref("material", "Int", 4)}});
+  return grid;
+}
+
 class ResultWriter {
  public:
+  // A new file.
   ResultWriter(const RunOptions& o, const Scenario& s, const config::Config& c)
       : file_(o.output, h5::File::Mode::create), xmf_(o.output) {
     xmf_.replace_extension(".xmf");
     file_.write_header("sph", kResultFormatVersion, c.to_toml());
     h5::write_attribute(file_.id(), "complete", std::int64_t{0});
+    h5::write_attribute(file_.id(), "resumed", std::int64_t{0});
     h5::create_group(file_.id(), "/snapshots");
     steps_.emplace(file_.id(), "/snapshots/step", std::vector<hsize_t>{},
                    h5::Meta{"-", "step number of each snapshot"});
@@ -89,7 +145,33 @@ class ResultWriter {
     file_.flush();
   }
 
-  void write(const Solver& solver) {
+  // An existing file, continued after its first `keep` snapshots: every later snapshot
+  // (and a partly written one) is removed and the sidecar rewritten to match.
+  ResultWriter(const RunOptions& o, std::size_t keep)
+      : file_(o.output, h5::File::Mode::read_write), xmf_(o.output), count_(keep) {
+    xmf_.replace_extension(".xmf");
+    const hid_t root = file_.id();
+    steps_.emplace(h5::Stack<std::int64_t>::open(root, "/snapshots/step"));
+    counts_.emplace(h5::Stack<std::int64_t>::open(root, "/snapshots/particles"));
+    times_.emplace(h5::Stack<double>::open(root, "/snapshots/time"));
+    steps_->truncate(keep);
+    counts_->truncate(keep);
+    times_->truncate(keep);
+    for (std::size_t k = keep; h5::exists(root, snapshot_group(k)); ++k)
+      H5Ldelete(root, snapshot_group(k).c_str(), H5P_DEFAULT);
+    h5::write_attribute(root, "complete", std::int64_t{0});
+    const std::int64_t resumed =
+        h5::has_attribute(root, "resumed") ? h5::read_integer_attribute(root, "resumed") : 0;
+    h5::write_attribute(root, "resumed", resumed + 1);
+    file_.flush();
+    const auto times = h5::read_dataset<double>(root, "/snapshots/time").data;
+    const auto counts = h5::read_dataset<std::int64_t>(root, "/snapshots/particles").data;
+    for (std::size_t k = 0; k < keep; ++k)
+      grids_.push_back(snapshot_grid(k, times[k], static_cast<hsize_t>(counts[k])));
+    xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
+  }
+
+  void write(const Solver& solver, Trigger trigger) {
     const Particles& p = solver.particles();
     const std::string group = snapshot_group(count_);
     h5::Handle g = h5::create_group(file_.id(), group);
@@ -107,6 +189,7 @@ class ResultWriter {
     h5::write_attribute(g.get(), "step", solver.step_count());
     h5::write_attribute(g.get(), "dt", solver.last_dt());
     h5::write_attribute(g.get(), "discharged_mass", solver.discharged_mass());
+    h5::write_attribute(g.get(), "trigger", std::string(trigger_name(trigger)));
     const std::int64_t step = solver.step_count(), particles = static_cast<std::int64_t>(n);
     const double time = solver.time();
     steps_->append(&step);
@@ -115,33 +198,7 @@ class ResultWriter {
     ++count_;
     file_.flush();
 
-    xdmf::Grid grid;
-    grid.topology = xdmf::Grid::Topology::polyvertex;
-    grid.time = solver.time();
-    grid.nx = n;
-    auto ref = [&](const std::string& name, const char* type = "Float", int precision = 8) {
-      xdmf::DataRef r;
-      r.dataset = group + "/" + name;
-      r.dims = {n};
-      r.number_type = type;
-      r.precision = precision;
-      return r;
-    };
-    grid.x = ref("x");
-    grid.y = ref("y");
-    xdmf::Attribute velocity{"velocity",
-                             xdmf::Attribute::Type::vector,
-                             xdmf::Attribute::Center::node,
-                             {ref("vx"), ref("vy"), ref("zeros", "Float", 4)}};
-    grid.attributes.push_back(velocity);
-    for (const char* name : {"density", "sxx", "syy", "sxy", "plastic_strain"})
-      grid.attributes.push_back(
-          {name, xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node, {ref(name)}});
-    grid.attributes.push_back({"material",
-                               xdmf::Attribute::Type::scalar,
-                               xdmf::Attribute::Center::node,
-                               {ref("material", "Int", 4)}});
-    grids_.push_back(grid);
+    grids_.push_back(snapshot_grid(count_ - 1, solver.time(), n));
     xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
 
@@ -184,43 +241,184 @@ SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   return r;
 }
 
-// The value of a key as TOML text, or "(unset)".
-std::string value_text(const config::Config& c, const config::Key& key) {
-  if (!c.has(key.name))
-    return "(unset)";
-  switch (key.kind) {
-    case config::Kind::boolean:
-      return config::to_toml_value(c.boolean(key.name));
-    case config::Kind::integer:
-      return config::to_toml_value(c.integer(key.name));
-    case config::Kind::real:
-      return config::to_toml_value(c.real(key.name));
-    case config::Kind::string:
-      return config::to_toml_value(c.string(key.name));
-    case config::Kind::real_list:
-      return config::to_toml_value(c.reals(key.name));
-    case config::Kind::string_list:
-      return config::to_toml_value(c.strings(key.name));
+config::Config stored_configuration(const config::Config& c, const std::string& stored_toml,
+                                    const std::filesystem::path& file, const std::string& key) {
+  try {
+    return config::Config::resolve_text(c.schema(), stored_toml, file.string());
+  } catch (const ConfigError& e) {
+    c.fail(key,
+           std::string("the configuration of ") + file.string() + " does not resolve: " + e.what());
   }
-  return {};
 }
 
 void check_same_scenario(const config::Config& c, const std::string& stored_toml,
                          const std::filesystem::path& file) {
-  config::Config stored;
-  try {
-    stored = config::Config::resolve_text(c.schema(), stored_toml, file.string());
-  } catch (const ConfigError& e) {
-    c.fail("restart.file", std::string("its configuration does not resolve: ") + e.what());
+  const config::Config stored = stored_configuration(c, stored_toml, file, "restart.file");
+  const auto d = config::first_difference(c, stored, is_physics_key);
+  if (d)
+    c.fail("restart.file", file.string() + " is a snapshot of another scenario: " + d->key + " = " +
+                               d->other_value + " there, " + d->value + " here");
+}
+
+// Keys that do not change what a run computes: a resumed run may set them otherwise.
+bool is_run_only_key(const std::string& key) {
+  return key == "solver.threads" || key == "restart.resume" || key == "output.file";
+}
+
+void check_same_run(const config::Config& c, const std::string& stored_toml,
+                    const std::filesystem::path& file) {
+  const config::Config stored = stored_configuration(c, stored_toml, file, "restart.resume");
+  const auto d = config::first_difference(
+      c, stored, [](const std::string& key) { return !is_run_only_key(key); });
+  if (d) {
+    const std::string then = d->other_value == "(unset)"
+                                 ? "without " + d->key
+                                 : "with " + d->key + " = " + d->other_value;
+    c.fail(d->key, file.string() + " was written " + then +
+                       ": a run continues only with the configuration it was started with");
   }
-  for (const config::Key& key : c.schema().keys()) {
-    if (!is_physics_key(key.name))
-      continue;
-    const std::string now = value_text(c, key), then = value_text(stored, key);
-    if (now != then)
-      c.fail("restart.file", file.string() + " is a snapshot of another scenario: " + key.name +
-                                 " = " + then + " there, " + now + " here");
+}
+
+// The first scheduled snapshot time after `time` when the run started at `start`: the
+// same sum of intervals the run loop forms, so that a resumed run snapshots at the same
+// steps as the uninterrupted one.
+double next_snapshot_time(double start, double time, double interval) {
+  if (interval <= 0.0)
+    return 0.0;
+  double next = (std::floor(start / interval + 1e-9) + 1.0) * interval;
+  while (next <= time + 1e-12 * interval)
+    next += interval;
+  return next;
+}
+
+// CSV rows of the time series up to and including step `step` of a run that started at
+// step `start_step`: the row of the start and one every `every` steps.
+std::size_t series_rows(std::int64_t start_step, std::int64_t step, std::int64_t every) {
+  return static_cast<std::size_t>(1 + step / every - start_step / every);
+}
+
+// Where a resumed run continues, read from its own output file.
+struct ResumePoint {
+  bool started = false;     // the file holds at least one finished snapshot
+  bool complete = false;    // the run had finished: nothing to do
+  std::size_t keep = 0;     // snapshots kept (0: none finished, start anew)
+  Snapshot state;           // the state the run continues from
+  bool state_kept = false;  // that state is snapshot keep - 1 (else it was dropped)
+  double start_time = 0.0;  // the run's first snapshot
+  std::int64_t start_step = 0;
+};
+
+Snapshot read_snapshot_from(const h5::File& file, const std::filesystem::path& path,
+                            std::size_t index);
+
+ResumePoint find_resume_point(const config::Config& c, const RunOptions& o,
+                              const Scenario& scenario) {
+  const std::filesystem::path& path = o.output;
+  h5::File file(path, h5::File::Mode::read);  // InputError: not HDF5, unreadable, locked
+  const hid_t root = file.id();
+  if (!h5::has_attribute(root, "grainflow_kind") ||
+      h5::read_string_attribute(root, "grainflow_kind") != "sph")
+    throw InputError(path.string() + ": not an SPH result file (grainflow simulate), cannot " +
+                     "resume it");
+  const std::int64_t version = h5::read_integer_attribute(root, "grainflow_format_version");
+  if (version != kResultFormatVersion)
+    throw InputError(path.string() + ": SPH result format " + std::to_string(version) +
+                     ", this grainflow writes format " + std::to_string(kResultFormatVersion) +
+                     ": cannot resume it");
+  for (const char* name : {"config", "complete"})
+    if (!h5::has_attribute(root, name))
+      throw InputError(path.string() + ": no root attribute '" + name +
+                       "': the file is corrupt and cannot be resumed");
+  check_same_run(c, h5::read_string_attribute(root, "config"), path);
+
+  ResumePoint r;
+  // The length of a 1-D stack; anything else is not what this program wrote.
+  auto length = [&](const char* name) {
+    if (!h5::exists(root, name))
+      throw InputError(path.string() + ": no " + name +
+                       ": the file is corrupt and cannot be resumed");
+    const auto dims = h5::dataset_dims(root, name);
+    if (dims.size() != 1)
+      throw InputError(path.string() + ": " + name +
+                       " is not a 1-D stack: the file is corrupt and cannot be resumed");
+    return static_cast<std::size_t>(dims[0]);
+  };
+  // /snapshots/time is appended last: its length counts the finished snapshots.
+  const std::size_t finished = length("/snapshots/time");
+  for (const char* name : {"/snapshots/step", "/snapshots/particles"})
+    if (length(name) < finished)
+      throw InputError(path.string() + ": " + name + " is shorter than /snapshots/time: the " +
+                       "file is corrupt and cannot be resumed");
+  if (finished == 0)
+    return r;
+  r.started = true;
+  r.complete = h5::read_integer_attribute(root, "complete") != 0;
+  const auto steps = h5::read_dataset<std::int64_t>(root, "/snapshots/step").data;
+  r.start_step = steps[0];
+  r.start_time = h5::read_dataset<double>(root, "/snapshots/time").data[0];
+  auto trigger = [&](std::size_t k) {
+    h5::Handle g = h5::open_group(root, snapshot_group(k));
+    return h5::has_attribute(g.get(), "trigger") ? h5::read_string_attribute(g.get(), "trigger")
+                                                 : std::string("schedule");
+  };
+  std::size_t from = finished - 1;
+  if (r.complete) {
+    r.keep = finished;
+    r.state = read_snapshot_from(file, path, from);
+    return r;
   }
+  // A failure snapshot holds the state the step broke down in: continue before it.
+  while (from > 0 && trigger(from) == "failure")
+    --from;
+  r.state = read_snapshot_from(file, path, from);
+  r.state_kept = trigger(from) != "interrupt" && trigger(from) != "failure";
+  r.keep = r.state_kept ? from + 1 : from;
+  for (std::int32_t m : r.state.particles.material)
+    if (m < 0 || static_cast<std::size_t>(m) >= scenario.setup.materials.size())
+      throw InputError(path.string() + ": a particle has an unknown material");
+  return r;
+}
+
+// Cuts the time series back to its first `rows` rows (after the header) and opens it for
+// appending; InputError when it holds fewer, since then it cannot be continued.
+std::ofstream continue_series(const std::filesystem::path& path, std::size_t rows) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw InputError(path.string() + ": the time series of the run is missing, cannot resume it");
+  std::string text, line;
+  std::size_t lines = 0;
+  while (lines < rows + 1 && std::getline(in, line)) {
+    if (in.eof())  // a last line without its newline was cut off by the kill
+      break;
+    text += line;
+    text += '\n';
+    ++lines;
+  }
+  if (lines < rows + 1)
+    throw InputError(path.string() + ": holds " + std::to_string(lines > 0 ? lines - 1 : 0) +
+                     " rows, the snapshot to continue from needs " + std::to_string(rows) +
+                     ": cannot resume it");
+  in.close();
+  write_text_file_atomic(path, text);
+  std::ofstream out(path, std::ios::app);
+  if (!out)
+    throw OutputError("cannot write the time series " + path.string());
+  return out;
+}
+
+// The largest value in the last column of the rows of a time series (the gauge's fall
+// speed), so that a resumed run reports the maximum over the whole run.
+double max_last_column(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  double best = 0.0;
+  while (std::getline(in, line)) {
+    const auto comma = line.rfind(',');
+    if (comma != std::string::npos)
+      best = std::max(best, std::strtod(line.c_str() + comma + 1, nullptr));
+  }
+  return best;
 }
 
 }  // namespace
@@ -239,27 +437,20 @@ RunOptions run_options(const config::Config& c) {
   if (c.has("restart.file"))
     o.restart_file = c.string("restart.file");
   o.restart_snapshot = c.integer("restart.snapshot");
+  o.resume = c.boolean("restart.resume");
   o.threads = static_cast<int>(c.integer("solver.threads"));
   return o;
 }
 
-Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
-  h5::File file = h5::open_grainflow_file(path, "sph");
+namespace {
+
+Snapshot read_snapshot_from(const h5::File& file, const std::filesystem::path& path,
+                            std::size_t index) {
   Snapshot s;
-  if (!h5::exists(file.id(), "/snapshots/time"))
-    throw InputError(path.string() + ": holds no snapshot");
   const auto time_dims = h5::dataset_dims(file.id(), "/snapshots/time");
   s.count = time_dims.size() == 1 ? static_cast<std::size_t>(time_dims[0]) : 0;
-  if (s.count == 0)
-    throw InputError(path.string() + ": holds no snapshot");
-  const std::int64_t last = static_cast<std::int64_t>(s.count) - 1;
-  if (index < 0)
-    index = last;
-  if (index > last)
-    throw InputError(path.string() + ": snapshot " + std::to_string(index) +
-                     " requested, the file holds 0.." + std::to_string(last));
   s.config_toml = h5::read_string_attribute(file.id(), "config");
-  const std::string group = snapshot_group(static_cast<std::size_t>(index));
+  const std::string group = snapshot_group(index);
   h5::Handle g = h5::open_group(file.id(), group);
   s.time = h5::read_real_attribute(g.get(), "time");
   s.step = h5::read_integer_attribute(g.get(), "step");
@@ -280,34 +471,89 @@ Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
   return s;
 }
 
+}  // namespace
+
+Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
+  h5::File file = h5::open_grainflow_file(path, "sph");
+  if (!h5::exists(file.id(), "/snapshots/time"))
+    throw InputError(path.string() + ": holds no snapshot");
+  const auto time_dims = h5::dataset_dims(file.id(), "/snapshots/time");
+  const std::size_t count = time_dims.size() == 1 ? static_cast<std::size_t>(time_dims[0]) : 0;
+  if (count == 0)
+    throw InputError(path.string() + ": holds no snapshot");
+  const std::int64_t last = static_cast<std::int64_t>(count) - 1;
+  if (index < 0)
+    index = last;
+  if (index > last)
+    throw InputError(path.string() + ": snapshot " + std::to_string(index) +
+                     " requested, the file holds 0.." + std::to_string(last));
+  return read_snapshot_from(file, path, static_cast<std::size_t>(index));
+}
+
 RunSummary run_simulation(const Scenario& scenario, const config::Config& config,
                           const RunOptions& o) {
 #ifdef _OPENMP
   if (o.threads > 0)
     omp_set_num_threads(o.threads);
 #endif
+  RunSummary summary;
+  std::optional<ResumePoint> resume;
+  if (o.resume && std::filesystem::exists(o.output)) {
+    resume = find_resume_point(config, o, scenario);
+    if (resume->complete) {
+      summary.already_complete = true;
+      summary.time = resume->state.time;
+      summary.steps = resume->state.step;
+      summary.snapshots = resume->keep;
+      summary.particles = resume->state.particles.size();
+      summary.discharged_mass = resume->state.discharged_mass;
+      return summary;
+    }
+    if (!resume->started)
+      resume.reset();  // not one snapshot finished: start anew
+  }
+
   std::optional<Solver> solver;
-  if (o.restart_file) {
-    Snapshot snap = read_snapshot(*o.restart_file, o.restart_snapshot);
-    check_same_scenario(config, snap.config_toml, *o.restart_file);
-    for (std::int32_t m : snap.particles.material)
-      if (m < 0 || static_cast<std::size_t>(m) >= scenario.setup.materials.size())
-        throw InputError(o.restart_file->string() + ": a particle has an unknown material");
-    log::info("restarting from ", o.restart_file->string(), " at t = ", snap.time, " s (step ",
-              snap.step, ")");
+  std::optional<ResultWriter> writer;
+  std::ofstream csv;
+  std::int64_t last_snapshot_step = -1;
+  double run_start = 0.0;
+  if (resume) {
+    Snapshot& snap = resume->state;
+    log::info("resuming ", o.output.string(), " at t = ", snap.time, " s (step ", snap.step,
+              ", snapshot ", resume->state_kept ? resume->keep - 1 : resume->keep, ")");
     solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
                    snap.discharged_mass, true);
+    writer.emplace(o, resume->keep);
+    csv = continue_series(o.series,
+                          series_rows(resume->start_step, solver->step_count(), o.series_every));
+    summary.max_gauge_fall_speed = max_last_column(o.series);
+    if (resume->state_kept)
+      last_snapshot_step = solver->step_count();
+    run_start = resume->start_time;
   } else {
-    solver.emplace(scenario.setup, scenario.particles);
+    if (o.restart_file) {
+      Snapshot snap = read_snapshot(*o.restart_file, o.restart_snapshot);
+      check_same_scenario(config, snap.config_toml, *o.restart_file);
+      for (std::int32_t m : snap.particles.material)
+        if (m < 0 || static_cast<std::size_t>(m) >= scenario.setup.materials.size())
+          throw InputError(o.restart_file->string() + ": a particle has an unknown material");
+      log::info("restarting from ", o.restart_file->string(), " at t = ", snap.time, " s (step ",
+                snap.step, ")");
+      solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
+                     snap.discharged_mass, true);
+    } else {
+      solver.emplace(scenario.setup, scenario.particles);
+    }
+    writer.emplace(o, scenario, config);
+    csv.open(o.series);
+    if (!csv)
+      throw OutputError("cannot write the time series " + o.series.string());
+    csv << "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
+           "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s]\n";
+    run_start = solver->time();
   }
-  ResultWriter writer(o, scenario, config);
-  std::ofstream csv(o.series);
-  if (!csv)
-    throw OutputError("cannot write the time series " + o.series.string());
-  csv << "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
-         "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s]\n";
   csv.precision(10);
-  RunSummary summary;
   auto write_row = [&] {
     const SeriesRow r = measure(*solver, scenario.gauge);
     const double fill = scenario.gauge.active ? r.gauge_mass / scenario.gauge.capacity_mass : 0.0;
@@ -318,22 +564,25 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
         << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << '\n';
     csv.flush();
   };
-  writer.write(*solver);
-  write_row();
+  // Each step writes its time-series row before its snapshot, so that a finished snapshot
+  // implies every row up to it (a resumed run cuts the series back to that row).
+  if (!resume) {
+    write_row();
+    writer->write(*solver, Trigger::start);
+    last_snapshot_step = solver->step_count();
+  }
   const double interval = o.snapshot_interval;
-  double next_time =
-      interval > 0.0 ? (std::floor(solver->time() / interval + 1e-9) + 1.0) * interval : 0.0;
+  double next_time = next_snapshot_time(run_start, solver->time(), interval);
   const auto total = static_cast<std::int64_t>(std::llround(scenario.end_time * 1e6));
   std::optional<Progress> progress;
   if (o.progress)
     progress.emplace("simulate", total, "us simulated");
-  std::int64_t last_snapshot_step = solver->step_count();
   const auto started = std::chrono::steady_clock::now();
   while (solver->time() < scenario.end_time) {
     try {
       solver->step();
     } catch (const std::runtime_error& e) {
-      writer.write(*solver);
+      writer->write(*solver, Trigger::failure);
       throw InputError(std::string("the simulation failed: ") + e.what() +
                        "; the state was written as the last snapshot");
     }
@@ -344,12 +593,12 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
       while (next_time <= solver->time() + 1e-12 * interval)
         next_time += interval;
     }
-    if (snap) {
-      writer.write(*solver);
-      last_snapshot_step = step;
-    }
     if (step % o.series_every == 0)
       write_row();
+    if (snap) {
+      writer->write(*solver, Trigger::schedule);
+      last_snapshot_step = step;
+    }
     if (step % 50 == 0) {
       std::ostringstream detail;
       detail << "t = " << solver->time() << " s, dt = " << solver->last_dt() << " s, "
@@ -360,23 +609,23 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     }
     if (interrupt_requested()) {
       if (last_snapshot_step != step)
-        writer.write(*solver);
+        writer->write(*solver, Trigger::interrupt);
       throw Interrupted("interrupted at t = " + std::to_string(solver->time()) +
                         " s; the state was written as snapshot " +
-                        std::to_string(writer.count() - 1) + " of " + o.output.string());
+                        std::to_string(writer->count() - 1) + " of " + o.output.string());
     }
   }
-  if (last_snapshot_step != solver->step_count())
-    writer.write(*solver);
   write_row();
-  writer.mark_complete();
+  if (last_snapshot_step != solver->step_count())
+    writer->write(*solver, Trigger::end);
+  writer->mark_complete();
   if (progress) {
     progress->update(total);
     progress->finish();
   }
   summary.time = solver->time();
   summary.steps = solver->step_count();
-  summary.snapshots = writer.count();
+  summary.snapshots = writer->count();
   summary.particles = solver->particles().size();
   summary.discharged_mass = solver->discharged_mass();
   summary.wall_seconds =

@@ -112,6 +112,9 @@ Schema scenario_schema() {
   s.integer("output.series_every", 20, "time-series row every N steps", "-").min = 1.0;
   s.optional("restart.file", Kind::string, "continue from a snapshot of this result file");
   s.integer("restart.snapshot", -1, "snapshot index to restart from (-1: the last)", "-");
+  s.boolean("restart.resume", false,
+            "continue output.file from its last snapshot (a killed or interrupted run with the "
+            "same configuration); without the file, start it");
   return s;
 }
 

@@ -4,6 +4,9 @@
 // animates the particles, a CSV time series, a progress line on stderr, and restart
 // from any snapshot. A restarted run reproduces the uninterrupted one bitwise: a
 // snapshot holds the complete state (including the accelerations of the last step).
+// A killed or interrupted run can also be resumed in its own output file: it continues
+// from the last snapshot there, appending to the same file and time series, which end
+// up as the uninterrupted run would have written them.
 //
 // Threading: one run per thread; the solver parallelises internally.
 
@@ -27,7 +30,10 @@ struct RunOptions {
   std::int64_t series_every = 20;   // steps between CSV rows
   std::optional<std::filesystem::path> restart_file;
   std::int64_t restart_snapshot = -1;  // -1: the last
-  int threads = 0;                     // 0: the OpenMP default
+  // Continue `output` from its last snapshot (restart.* are then not read); without the
+  // file, or with no finished snapshot in it, start anew.
+  bool resume = false;
+  int threads = 0;  // 0: the OpenMP default
   bool progress = true;
 };
 
@@ -41,14 +47,24 @@ struct RunSummary {
   double max_gauge_fall_speed = 0.0;  // largest downward speed in the gauge region [m/s]
   double wall_seconds = 0.0;
   std::int64_t wall_corrections = 0;
+  bool already_complete = false;  // resume found the run finished and did nothing
 };
 
 // Options from the output.* and restart.* keys of a scenario configuration.
 RunOptions run_options(const config::Config& config);
 
 // Runs `scenario` (built from `config`) and writes the outputs. Throws OutputError,
-// InputError (restart file), ConfigError (a restart of another scenario, naming the
-// first key that differs) or Interrupted (SIGINT, after writing a final snapshot).
+// InputError (restart file; with resume, an output file that is not an SPH result, is
+// corrupt or whose time series cannot be continued), ConfigError (a restart of another
+// scenario, or a resume of a run with another configuration, naming the first key that
+// differs) or Interrupted (SIGINT, after writing a final snapshot).
+//
+// Resume: the snapshot to continue from is the last one, or the one before a failure
+// snapshot; snapshots after it (and one a kill left half-written) are removed, and so
+// are the time-series rows after its step. A snapshot written on SIGINT is off the
+// schedule: its state is read and the snapshot removed, so that the file continues as
+// the uninterrupted run's. Every key but solver.threads, restart.resume and output.file
+// must have the value it had in the first run.
 RunSummary run_simulation(const Scenario& scenario, const config::Config& config,
                           const RunOptions& options);
 
