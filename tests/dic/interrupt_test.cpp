@@ -1,7 +1,8 @@
 // Ctrl-C during `grainflow correlate`: the run stops after the current pair with exit
-// code 130 and a result file that opens, holds every finished pair and says it is not
-// complete.
+// code 130, a message that says how to continue, and a result file that opens, holds
+// every finished pair and says it is not complete.
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -10,6 +11,8 @@
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <thread>
 
 #include <opencv2/imgcodecs.hpp>
@@ -47,8 +50,15 @@ TEST_CASE("SIGINT stops after the current pair and keeps the finished ones", "[c
   for (auto& a : args)
     argv.push_back(a.data());
   argv.push_back(nullptr);
+  const fs::path log = dir / "run.log";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = 0;
-  REQUIRE(posix_spawn(&pid, GRAINFLOW_BINARY, nullptr, nullptr, argv.data(), environ) == 0);
+  const int spawned = posix_spawn(&pid, GRAINFLOW_BINARY, &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  REQUIRE(spawned == 0);
 
   // The first pair's CSV appears once that pair is written: interrupt then.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -61,6 +71,10 @@ TEST_CASE("SIGINT stops after the current pair and keeps the finished ones", "[c
   REQUIRE(waitpid(pid, &status, 0) == pid);
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 130);
+  std::ifstream in(log);
+  const std::string message((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK_THAT(message, Catch::Contains("interrupted after"));
+  CHECK_THAT(message, Catch::Contains("rerun with --resume to continue"));
 
   h5::File file = h5::open_grainflow_file(out, "dic");
   CHECK(h5::read_integer_attribute(file.id(), "complete") == 0);
