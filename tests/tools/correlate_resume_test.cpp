@@ -1,0 +1,223 @@
+// `grainflow correlate --resume`: a run killed with SIGKILL leaves a file that opens and
+// holds every finished pair; resumed, it ends bit for bit equal to an uninterrupted run
+// (every field stack, the pair stacks, the CSV files and the XDMF sidecar). A file that
+// does not belong to the run is refused with the documented exit code and a message that
+// names the key or the file.
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+
+#include "background_program.h"
+#include "grainflow/common/h5.h"
+#include "grainflow/dic/result_file.h"
+#include "grainflow/dic/result_reader.h"
+#include "h5_compare.h"
+#include "run_program.h"
+
+namespace fs = std::filesystem;
+using namespace grainflow;
+using test::run_grainflow;
+
+namespace {
+
+const fs::path& scratch() {
+  static const fs::path dir = [] {
+    const fs::path d =
+        fs::temp_directory_path() / ("grainflow_correlate_resume_test_" + std::to_string(getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+constexpr int kFrames = 30;
+
+// 30 frames of a translating speckle pattern, made once.
+const fs::path& series() {
+  static const fs::path pattern = [] {
+    const fs::path p = scratch() / "img" / "f_%03d.png";
+    const auto r =
+        run_grainflow("synth -q --motion translation --ux 0.3 --uy -0.1 --frames " +
+                      std::to_string(kFrames) + " --image.width 160 --image.height 160 -o '" +
+                      p.string() + "' --truth '" + (scratch() / "img" / "truth.h5").string() + "'");
+    REQUIRE(r.exit_code == 0);
+    return p;
+  }();
+  return pattern;
+}
+
+// The run's arguments. The search margin makes 128 px FFT windows, a size for which
+// FFTW's measured plans vary between processes: the resumed run must restore the
+// first run's plans from the file to repeat its bits.
+std::vector<std::string> correlate_args(const fs::path& output, const std::string& facet = "32",
+                                        const std::string& threads = "1") {
+  return {"correlate",
+          "-q",
+          "--images",
+          series().string(),
+          "--facet",
+          facet,
+          "--step",
+          "16",
+          "--correlation.search_margin",
+          "48",
+          "--run.threads",
+          threads,
+          "--csv",
+          "-o",
+          output.string()};
+}
+
+std::string command_line(const std::vector<std::string>& args) {
+  std::string line;
+  for (const auto& a : args)
+    line.append(1, '\'').append(a).append("' ");
+  return line;
+}
+
+// The uninterrupted run, made once; its FFT plans go to a wisdom file that the run to be
+// killed loads, so that both use the same plans.
+const fs::path& full_run() {
+  static const fs::path out = [] {
+    const fs::path o = scratch() / "full" / "run.h5";
+    auto args = correlate_args(o);
+    args.insert(args.end(), {"--run.fft_wisdom", (scratch() / "plans.wisdom").string()});
+    const auto r = run_grainflow(command_line(args));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    return o;
+  }();
+  return out;
+}
+
+const char* const kFields[] = {"u",    "v",          "vx",     "vy",        "dudx", "dudy",
+                               "dvdx", "dvdy",       "exx",    "eyy",       "exy",  "vorticity",
+                               "zncc", "peak_ratio", "status", "iterations"};
+
+}  // namespace
+
+TEST_CASE("a correlate run killed mid-run resumes to the uninterrupted result",
+          "[cli][dic][resume]") {
+  const fs::path full = full_run();
+  const fs::path part = scratch() / "part" / "run.h5";
+  fs::create_directories(part.parent_path());
+  auto args = correlate_args(part);
+  args.insert(args.end(), {"--run.fft_wisdom", (scratch() / "plans.wisdom").string()});
+  const pid_t pid = test::start_grainflow(args, scratch() / "part.log");
+  REQUIRE(pid > 0);
+  // Pair 3's CSV is written after pair 3 is flushed to the file: kill then.
+  const bool started = test::wait_until([&] { return fs::exists(dic::pair_csv_path(part, 3)); },
+                                        std::chrono::seconds(60));
+  kill(pid, SIGKILL);
+  const test::ExitStatus status = test::wait_for_exit(pid);
+  REQUIRE(started);
+  REQUIRE(status.signal == SIGKILL);  // killed mid-run, not finished before
+
+  std::size_t finished = 0;
+  {
+    const dic::DicResultReader killed(part);
+    finished = killed.pairs();
+    CHECK_FALSE(killed.complete());
+  }
+  CHECK(finished >= 4);
+  CHECK(finished < static_cast<std::size_t>(kFrames - 1));
+  for (const char* name : kFields) {
+    INFO(name);
+    CHECK(test::same_first_entries(full, part, std::string("/fields/") + name, finished));
+  }
+  CHECK(test::same_first_entries(full, part, "/stages/time", finished));
+
+  // Resumed without the wisdom file: the plans come from the result file.
+  auto resume = correlate_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(command_line(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("of them now"));
+  CHECK(test::differing_datasets(full, part, "/fields").empty());
+  CHECK(test::differing_datasets(full, part, "/stages").empty());
+  CHECK(test::differing_datasets(full, part, "/grid").empty());
+  {
+    h5::File file(part, h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
+    CHECK(h5::read_integer_attribute(file.id(), "resumed") == 1);
+  }
+  for (std::size_t k = 0; k + 1 < static_cast<std::size_t>(kFrames); ++k) {
+    INFO("pair " << k);
+    CHECK(test::read_text(dic::pair_csv_path(full, k)) ==
+          test::read_text(dic::pair_csv_path(part, k)));
+  }
+  CHECK(test::read_text(scratch() / "full" / "run.xmf") ==
+        test::read_text(scratch() / "part" / "run.xmf"));
+}
+
+TEST_CASE("resume drops an entry beyond the last finished pair", "[cli][dic][resume]") {
+  const fs::path full = full_run();
+  const fs::path cut = scratch() / "cut" / "run.h5";
+  fs::create_directories(cut.parent_path());
+  fs::copy_file(full, cut, fs::copy_options::overwrite_existing);
+  for (std::size_t k = 0; k < 20; ++k)
+    fs::copy_file(dic::pair_csv_path(full, k), dic::pair_csv_path(cut, k),
+                  fs::copy_options::overwrite_existing);
+  {
+    // As a kill leaves it: 20 finished pairs, /fields/u one entry further (garbage), the
+    // run not complete.
+    h5::File file(cut, h5::File::Mode::read_write);
+    h5::write_attribute(file.id(), "complete", std::int64_t{0});
+    h5::Stack<double>::open(file.id(), "/stages/time").truncate(20);
+    auto u = h5::Stack<float>::open(file.id(), "/fields/u");
+    u.truncate(20);
+    const std::vector<float> junk(u.frame_size(), 1e30f);
+    u.append(junk.data());
+  }
+  auto resume = correlate_args(cut);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(command_line(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("(29 pairs, 9 of them now"));
+  CHECK(test::differing_datasets(full, cut, "/fields").empty());
+  CHECK(test::differing_datasets(full, cut, "/stages").empty());
+}
+
+TEST_CASE("resume refuses a file of another run and leaves a complete one alone",
+          "[cli][dic][resume]") {
+  const fs::path full = full_run();
+  auto resume = correlate_args(full);
+  resume.push_back("--resume");
+
+  auto r = run_grainflow(command_line(correlate_args(full, "32", "2")) +
+                         " --resume");  // threads: a run-only key
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("is complete (29 pairs): nothing to resume"));
+  {
+    h5::File file(full, h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(file.id(), "resumed") == 0);  // untouched
+  }
+
+  r = run_grainflow(command_line(correlate_args(full, "24")) + " --resume");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("facet.width = 24"));
+  CHECK_THAT(r.output, Catch::Contains("was written with facet.width = 32"));
+
+  r = run_grainflow(command_line(resume) + " --validation.median_test false");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("validation.median_test = true"));
+
+  const fs::path truth = scratch() / "img" / "truth.h5";  // a grainflow file, not DIC
+  r = run_grainflow(command_line(correlate_args(truth)) + " --resume");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains(truth.string() + ": not a DIC result file"));
+
+  const fs::path garbage = scratch() / "garbage.h5";
+  std::ofstream(garbage) << "not HDF5 at all";
+  r = run_grainflow(command_line(correlate_args(garbage)) + " --resume");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains(garbage.string()));
+
+  const fs::path missing = scratch() / "fresh" / "run.h5";  // no file yet: a new run
+  r = run_grainflow(command_line(correlate_args(missing)) + " --resume");
+  CHECK(r.exit_code == 0);
+  CHECK(fs::exists(missing));
+}

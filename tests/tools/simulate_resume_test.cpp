@@ -1,0 +1,206 @@
+// `grainflow simulate --resume`: a run killed with SIGKILL leaves a file that opens and
+// holds every finished snapshot; resumed, the snapshots, the time series and the XDMF
+// sidecar end bit for bit equal to an uninterrupted run's. Ctrl-C stops after the
+// current step with exit code 130, the state saved and the hint to resume; the resumed
+// run again equals the uninterrupted one (the snapshot written on SIGINT is off the
+// schedule and is dropped). A file of another run is refused naming the key.
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+
+#include "background_program.h"
+#include "grainflow/common/h5.h"
+#include "h5_compare.h"
+#include "run_program.h"
+
+namespace fs = std::filesystem;
+using namespace grainflow;
+using test::run_grainflow;
+
+namespace {
+
+const fs::path& scratch() {
+  static const fs::path dir = [] {
+    const fs::path d =
+        fs::temp_directory_path() / ("grainflow_simulate_resume_test_" + std::to_string(getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+// A 1600-particle column collapse, 1067 steps to 50 ms, a snapshot and a time-series row
+// every 20 steps (55 snapshots): about a second on one core.
+std::vector<std::string> simulate_args(const fs::path& output, const std::string& threads = "1",
+                                       const std::string& end = "0.05") {
+  const fs::path scenario =
+      fs::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "column_collapse.toml";
+  return {"simulate",
+          "-q",
+          "--config",
+          scenario.string(),
+          "--particles.spacing",
+          "0.0025",
+          "--column.width",
+          "0.1",
+          "--column.height",
+          "0.1",
+          "--time.end",
+          end,
+          "--output.snapshot_interval",
+          "0",
+          "--output.snapshot_every",
+          "20",
+          "--output.series_every",
+          "20",
+          "--solver.threads",
+          threads,
+          "-o",
+          output.string()};
+}
+
+std::string command_line(const std::vector<std::string>& args) {
+  std::string line;
+  for (const auto& a : args)
+    line.append(1, '\'').append(a).append("' ");
+  return line;
+}
+
+const fs::path& full_run() {
+  static const fs::path out = [] {
+    const fs::path o = scratch() / "full" / "run.h5";
+    const auto r = run_grainflow(command_line(simulate_args(o)));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    return o;
+  }();
+  return out;
+}
+
+std::string snapshot_group(std::size_t k) {
+  char name[48];
+  std::snprintf(name, sizeof name, "/snapshots/%06zu/", k);
+  return name;
+}
+
+std::size_t snapshots_in(const fs::path& file) {
+  h5::File f(file, h5::File::Mode::read);
+  return h5::dataset_dims(f.id(), "/snapshots/time")[0];
+}
+
+// Starts the run, waits until its time series has `rows` rows (a snapshot is written
+// right after each), then sends `signal`.
+test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t rows) {
+  fs::create_directories(output.parent_path());
+  const fs::path csv = fs::path(output).replace_extension(".csv");
+  const pid_t pid =
+      test::start_grainflow(simulate_args(output), fs::path(output).replace_extension(".log"));
+  REQUIRE(pid > 0);
+  const bool started =
+      test::wait_until([&] { return fs::exists(csv) && test::count_lines(csv) >= rows + 1; },
+                       std::chrono::seconds(60));
+  kill(pid, signal);
+  const test::ExitStatus status = test::wait_for_exit(pid);
+  REQUIRE(started);
+  return status;
+}
+
+void check_equal_to_full_run(const fs::path& resumed) {
+  const fs::path full = full_run();
+  CHECK(test::differing_datasets(full, resumed, "/snapshots").empty());
+  CHECK(test::differing_datasets(full, resumed, "/walls").empty());
+  CHECK(test::read_text(fs::path(full).replace_extension(".csv")) ==
+        test::read_text(fs::path(resumed).replace_extension(".csv")));
+  CHECK(test::read_text(fs::path(full).replace_extension(".xmf")) ==
+        test::read_text(fs::path(resumed).replace_extension(".xmf")));
+  h5::File file(resumed, h5::File::Mode::read);
+  CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
+}
+
+}  // namespace
+
+TEST_CASE("a simulate run killed mid-run resumes to the uninterrupted result",
+          "[cli][sph][resume]") {
+  const fs::path full = full_run();
+  const fs::path part = scratch() / "killed" / "run.h5";
+  const test::ExitStatus status = signal_mid_run(part, SIGKILL, 12);
+  REQUIRE(status.signal == SIGKILL);
+
+  const std::size_t finished = snapshots_in(part);
+  CHECK(finished >= 11);
+  CHECK(finished < snapshots_in(full));
+  for (std::size_t k = 0; k < finished; ++k) {
+    INFO("snapshot " << k);
+    CHECK(test::differing_datasets(full, part, snapshot_group(k)).empty());
+  }
+  CHECK(test::same_first_entries(full, part, "/snapshots/time", finished));
+
+  auto resume = simulate_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(command_line(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  check_equal_to_full_run(part);
+  h5::File file(part, h5::File::Mode::read);
+  CHECK(h5::read_integer_attribute(file.id(), "resumed") == 1);
+}
+
+TEST_CASE("Ctrl-C stops simulate after the current step with the hint to resume",
+          "[cli][sph][resume]") {
+  const fs::path part = scratch() / "interrupted" / "run.h5";
+  const test::ExitStatus status = signal_mid_run(part, SIGINT, 12);
+  REQUIRE(status.exited);
+  CHECK(status.code == 130);
+  const std::string log = test::read_text(scratch() / "interrupted" / "run.log");
+  CHECK_THAT(log, Catch::Contains("interrupted at t = "));
+  CHECK_THAT(log, Catch::Contains("rerun with --resume"));
+  {
+    h5::File file(part, h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(file.id(), "complete") == 0);
+    const std::size_t n = snapshots_in(part);
+    REQUIRE(n >= 11);
+    h5::Handle last = h5::open_group(file.id(), snapshot_group(n - 1));
+    const std::string trigger = h5::read_string_attribute(last.get(), "trigger");
+    CHECK((trigger == "interrupt" || trigger == "schedule"));
+  }
+  auto resume = simulate_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(command_line(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  check_equal_to_full_run(part);
+}
+
+TEST_CASE("simulate --resume refuses a file of another run and leaves a complete one alone",
+          "[cli][sph][resume]") {
+  const fs::path full = full_run();
+  auto resume = simulate_args(full);
+  resume.push_back("--resume");
+
+  auto r = run_grainflow(command_line(simulate_args(full, "2")) +
+                         " --resume");  // threads: a run-only key
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("is complete (55 snapshots"));
+  CHECK_THAT(r.output, Catch::Contains("nothing to resume"));
+
+  r = run_grainflow(command_line(resume) + " --material.friction_angle 35");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("material.friction_angle = 35.0"));
+  CHECK_THAT(r.output, Catch::Contains("was written with material.friction_angle = 30.0"));
+
+  r = run_grainflow(command_line(simulate_args(full, "1", "0.06")) + " --resume");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("was written with time.end = 0.05"));
+
+  // A DIC result or any other grainflow file is not an SPH run to continue.
+  const fs::path other = scratch() / "other.h5";
+  {
+    h5::File file(other, h5::File::Mode::create);
+    file.write_header("dic", 1, "");
+  }
+  r = run_grainflow(command_line(simulate_args(other)) + " --resume");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains(other.string() + ": not an SPH result file"));
+}
