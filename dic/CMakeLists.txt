@@ -15,6 +15,7 @@ add_library(grainflow_dic
   src/motion.cpp
   src/plot.cpp
   src/result_file.cpp
+  src/result_layout.cpp
   src/result_reader.cpp
   src/speckle_pattern.cpp
   src/strain.cpp

@@ -11,6 +11,7 @@
 #include "grainflow/common/log.h"
 #include "grainflow/common/xdmf.h"
 #include "grainflow/dic/fft_correlator.h"
+#include "result_layout.h"
 
 namespace grainflow::dic {
 
@@ -62,7 +63,7 @@ struct DicResultWriter::Impl {
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info)
       : path(p),
         xmf(fs::path(p).replace_extension(".xmf")),
-        file(create(p)),
+        file(p, h5::File::Mode::create),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
         pair_csv(info.pair_csv) {
@@ -71,37 +72,8 @@ struct DicResultWriter::Impl {
     h5::write_attribute(root, "complete", std::int64_t{0});
     h5::write_attribute(root, "resumed", std::int64_t{0});
     h5::write_attribute(root, "fft_wisdom", info.fft_wisdom);
-    h5::write_attribute(root, "images", info.images);
-    h5::write_attribute(root, "fps", info.physical.fps);
-    h5::write_attribute(root, "frame_stride", static_cast<std::int64_t>(info.physical.stride));
-    h5::write_attribute(root, "scale", info.physical.metres_per_px);
-    h5::write_attribute(root, "origin",
-                        std::vector<double>{info.physical.origin_x, info.physical.origin_y});
-    h5::write_attribute(root, "y_axis", std::string(info.physical.y_up ? "up" : "down"));
-    h5::write_attribute(root, "start_time", info.physical.start_time);
-    const auto& gp = g.params();
-    h5::write_attribute(root, "facet_size",
-                        std::vector<double>{static_cast<double>(gp.facet_width),
-                                            static_cast<double>(gp.facet_height)});
-    h5::write_attribute(
-        root, "step",
-        std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
-
-    std::vector<double> x(g.size()), y(g.size()), x_m, y_m;
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      x[i] = g.centre_x(i);
-      y[i] = g.centre_y(i);
-    }
-    const std::vector<std::uint8_t> active = active_flags(g);
-    physical_coordinates(g, info.physical, x_m, y_m);
-    h5::write_dataset(root, "/grid/x", x.data(), dims, {"px", "facet centre, column"});
-    h5::write_dataset(root, "/grid/y", y.data(), dims, {"px", "facet centre, row (down)"});
-    h5::write_dataset(root, "/grid/x_m", x_m.data(), dims, {"m", "facet centre, physical x"});
-    h5::write_dataset(root, "/grid/y_m", y_m.data(), dims, {"m", "facet centre, physical y"});
-    h5::write_dataset(root, "/grid/active", active.data(), dims,
-                      {"-", "1 where the facet holds enough material"});
-    const std::vector<float> zeros(g.size(), 0.0f);
-    h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+    layout::write_calibration(root, g, info.physical, info.images);
+    layout::write_grid(root, g, info.physical, "facet centre");
 
     for (const auto& [name, meta] : kFieldSpecs) {
       fields.push_back({name, h5::Stack<float>(root, std::string("/fields/") + name, dims, meta,
@@ -202,13 +174,6 @@ struct DicResultWriter::Impl {
     file.flush();
     write_xdmf();
     restore_fft_plans();
-  }
-
-  static h5::File create(const fs::path& p) {
-    if (p.has_parent_path())
-      fs::create_directories(p.parent_path());
-    check_output_folder(p);
-    return h5::File(p, h5::File::Mode::create);
   }
 
   static h5::File open_existing(const fs::path& p) {
@@ -380,7 +345,8 @@ struct DicResultWriter::Impl {
 
 DicResultWriter::DicResultWriter(const fs::path& path, const FacetGrid& grid,
                                  const ResultFileInfo& info)
-    : impl_(std::make_unique<Impl>(path, grid, info)) {}
+    : impl_(layout::removing_on_failure(
+          path, [&] { return std::make_unique<Impl>(path, grid, info); })) {}
 
 DicResultWriter::DicResultWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 

@@ -6,6 +6,7 @@
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/xdmf.h"
+#include "result_layout.h"
 
 namespace grainflow::dic {
 
@@ -65,17 +66,10 @@ struct TrackingResultWriter::Impl {
   std::vector<double> mesh_x, mesh_y;  // last known positions [px], for the XDMF mesh
   int previous_frame = 0;
 
-  static h5::File open(const fs::path& p) {
-    if (p.has_parent_path())
-      fs::create_directories(p.parent_path());
-    check_output_folder(p);
-    return h5::File(p, h5::File::Mode::create);
-  }
-
   Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info)
       : path(p),
         xmf(fs::path(p).replace_extension(".xmf")),
-        file(open(p)),
+        file(p, h5::File::Mode::create),
         grid(g),
         physical(info.physical),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
@@ -110,45 +104,20 @@ struct TrackingResultWriter::Impl {
     const hid_t root = file.id();
     h5::write_attribute(root, "mode", std::string("lagrangian"));
     h5::write_attribute(root, "complete", std::int64_t{0});
-    h5::write_attribute(root, "images", info.images);
-    h5::write_attribute(root, "fps", info.physical.fps);
-    h5::write_attribute(root, "frame_stride", static_cast<std::int64_t>(info.physical.stride));
-    h5::write_attribute(root, "scale", info.physical.metres_per_px);
-    h5::write_attribute(root, "origin",
-                        std::vector<double>{info.physical.origin_x, info.physical.origin_y});
-    h5::write_attribute(root, "y_axis", std::string(info.physical.y_up ? "up" : "down"));
-    h5::write_attribute(root, "start_time", info.physical.start_time);
-    const auto& gp = g.params();
-    h5::write_attribute(root, "facet_size",
-                        std::vector<double>{static_cast<double>(gp.facet_width),
-                                            static_cast<double>(gp.facet_height)});
-    h5::write_attribute(
-        root, "step",
-        std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
+    layout::write_calibration(root, g, info.physical, info.images);
     h5::write_attribute(root, "reference_update_scope", tracking_scope_name(info.tracking.scope));
     h5::write_attribute(root, "strain_source", strain_source_name(info.tracking.strain_source));
 
-    std::vector<double> gx(g.size()), gy(g.size()), gx_m, gy_m;
-    std::vector<std::uint8_t> active(g.size());
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      gx[i] = g.centre_x(i);
-      gy[i] = g.centre_y(i);
-      active[i] = g.active(i) ? 1 : 0;
-    }
-    physical_coordinates(g, info.physical, gx_m, gy_m);
-    h5::write_dataset(root, "/grid/x", gx.data(), dims, {"px", "reference position, column"});
-    h5::write_dataset(root, "/grid/y", gy.data(), dims, {"px", "reference position, row (down)"});
-    h5::write_dataset(root, "/grid/x_m", gx_m.data(), dims, {"m", "reference position, x"});
-    h5::write_dataset(root, "/grid/y_m", gy_m.data(), dims, {"m", "reference position, y"});
-    h5::write_dataset(root, "/grid/active", active.data(), dims,
-                      {"-", "1 where the facet holds enough material"});
-    const std::vector<float> zeros(g.size(), 0.0f);
-    h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+    layout::write_grid(root, g, info.physical, "reference position");
     for (const auto& f : float_fields()) {
       floats.emplace_back(root, std::string("/fields/") + f.name, dims, f.meta, info.compress);
     }
-    mesh_x = gx;
-    mesh_y = gy;
+    mesh_x.resize(g.size());
+    mesh_y.resize(g.size());
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      mesh_x[i] = g.centre_x(i);
+      mesh_y[i] = g.centre_y(i);
+    }
     file.flush();
   }
 
@@ -209,7 +178,8 @@ struct TrackingResultWriter::Impl {
 
 TrackingResultWriter::TrackingResultWriter(const fs::path& path, const FacetGrid& grid,
                                            const TrackingFileInfo& info)
-    : impl_(std::make_unique<Impl>(path, grid, info)) {}
+    : impl_(layout::removing_on_failure(
+          path, [&] { return std::make_unique<Impl>(path, grid, info); })) {}
 
 TrackingResultWriter::~TrackingResultWriter() = default;
 

@@ -503,11 +503,16 @@ std::vector<Case> bad_input_cases() {
   add(o, "DIC result under a regular file", regular_file,
       "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
       "'{ok}/f_%02d.png' -o '{d}/file/run.h5'",
-      kOutput, "'{d}/file'")
-      .pending_fix =
-      "dic/src/result_file.cpp DicResultWriter::Impl::open(): drop the "
-      "fs::create_directories() that throws std::filesystem_error (exit code 1); "
-      "check_output_folder() already makes the folder or names it";
+      kOutput, "'{d}/file'");
+  add(o, "Lagrangian result under a regular file", regular_file,
+      "correlate -q --mode lagrangian --facet 16 --step 16 --correlation.search_margin 4 "
+      "--images '{ok}/f_%02d.png' -o '{d}/file/track.h5'",
+      kOutput, "'{d}/file'");
+  add(o, "Lagrangian result past the file-size limit", none,
+      "correlate -q --mode lagrangian --facet 16 --step 16 --correlation.search_margin 4 "
+      "--images '{ok}/f_%02d.png' -o '{d}/track.h5'",
+      kOutput, "'{d}/track.h5' (file write failed: File too large)")
+      .shell_setup = "ulimit -f 8; ";
   add(
       o, "DIC result that is a folder",
       [](const fs::path& d) { fs::create_directories(d / "run.h5"); }, correlate_ok, kOutput,
@@ -517,12 +522,9 @@ std::vector<Case> bad_input_cases() {
       "'{ok}/f_%02d.png' -o /dev/full",
       kOutput, "'/dev/full' (file write failed: No space left on device)")
       .needs_dev_full = true;
-  Case& last = add(o, "DIC result past the file-size limit", none, correlate_ok, kOutput,
-                   "'{d}/run.h5' (file write failed: File too large)");
-  last.shell_setup = "ulimit -f 8; ";
-  last.pending_fix =
-      "dic/src/result_file.cpp: a result file whose header cannot be written is removed "
-      "again (DicResultWriter leaves the first bytes under the final name)";
+  add(o, "DIC result past the file-size limit", none, correlate_ok, kOutput,
+      "'{d}/run.h5' (file write failed: File too large)")
+      .shell_setup = "ulimit -f 8; ";
   add(o, "picture under a regular file", regular_file, "plot -q '{ok}/dic.h5' -o '{d}/file/p.png'",
       kOutput, "cannot write '{d}/file/p.png': '{d}/file' is not a folder");
   add(o, "rendered frames under a regular file", regular_file,
