@@ -20,6 +20,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench_clock.h"
 #include "grainflow/dic/correlator.h"
 #include "grainflow/dic/facet_grid.h"
 #include "grainflow/dic/fft_correlator.h"
@@ -27,32 +28,13 @@
 #include "grainflow/dic/synth.h"
 
 using namespace grainflow::dic;
+using namespace grainflow::bench;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// CPU seconds of the whole process (all threads): on a machine shared with other work the
-// wall clock measures the neighbours as much as this code.
-double cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 struct Rate {
   double wall = 0, cpu = 0;  // facets per wall-clock second, per CPU second
 };
-
-double peak_memory_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;
-}
 
 struct Pair {
   cv::Mat reference, target;

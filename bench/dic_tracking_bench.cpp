@@ -8,8 +8,6 @@
 //   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_tracking_bench [stages]
 
 #include <omp.h>
-#include <sys/resource.h>
-#include <time.h>
 
 #include <chrono>
 #include <cstdio>
@@ -18,6 +16,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "bench_clock.h"
 #include "grainflow/dic/correlator.h"
 #include "grainflow/dic/facet_grid.h"
 #include "grainflow/dic/lagrangian.h"
@@ -26,30 +25,7 @@
 #include "grainflow/dic/synth.h"
 
 using namespace grainflow::dic;
-
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// CPU seconds of the whole process (all threads): on a shared machine the wall clock
-// measures the neighbours as much as this code.
-double cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-double peak_memory_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;
-}
-
-}  // namespace
+using namespace grainflow::bench;
 
 int main(int argc, char** argv) {
   const int stages = argc > 1 ? std::max(2, std::atoi(argv[1])) : 8;

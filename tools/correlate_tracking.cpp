@@ -1,6 +1,5 @@
 #include "correlate_tracking.h"
 
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 
@@ -69,15 +68,6 @@ dic::TrackingParams tracking_params(const config::Config& c) {
   return t;
 }
 
-// "run_stage_0007.csv" next to "run.h5" for stage 7.
-fs::path stage_csv_path(const fs::path& result_path, std::size_t stage) {
-  char suffix[32];
-  std::snprintf(suffix, sizeof suffix, "_stage_%04zu.csv", stage);
-  fs::path out = result_path;
-  out.replace_filename(result_path.stem().string() + suffix);
-  return out;
-}
-
 }  // namespace
 
 void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::FacetGrid& grid,
@@ -121,7 +111,7 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
     stage = k == 0 ? tracker.start(frame, 0) : tracker.track(frame, static_cast<int>(k));
     writer.append(stage);
     if (csv)
-      dic::write_stage_csv(stage_csv_path(output, k), grid, stage);
+      dic::write_stage_csv(dic::stage_csv_path(output, k), grid, stage);
     updates += stage.reference_updates;
     progress.update(static_cast<std::int64_t>(k + 1),
                     std::to_string(stage.count(dic::FacetStatus::valid)) + " tracked");

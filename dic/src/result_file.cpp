@@ -9,7 +9,6 @@
 #include "grainflow/common/error.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/log.h"
-#include "grainflow/common/xdmf.h"
 #include "grainflow/dic/fft_correlator.h"
 #include "result_layout.h"
 
@@ -295,51 +294,13 @@ struct DicResultWriter::Impl {
   }
 
   void write_xdmf() {
-    const auto n = static_cast<unsigned long long>(times.size());
-    const std::vector<unsigned long long> d{dims[0], dims[1]};
-    auto ref = [&](const std::string& dataset, long long entry, const char* type = "Float",
-                   int precision = 4) {
-      xdmf::DataRef r;
-      r.dataset = dataset;
-      r.dims = d;
-      r.number_type = type;
-      r.precision = precision;
-      r.entry = entry;
-      r.stack_size = entry >= 0 ? n : 0;
-      return r;
-    };
-    std::vector<xdmf::Grid> grids;
-    for (unsigned long long e = 0; e < n; ++e) {
-      const auto entry = static_cast<long long>(e);
-      xdmf::Grid g;
-      g.time = times[e];
-      g.nx = d[1];
-      g.ny = d[0];
-      g.x = ref("/grid/x_m", -1, "Float", 8);
-      g.y = ref("/grid/y_m", -1, "Float", 8);
-      auto vector = [&](const std::string& name, const char* x, const char* y) {
-        xdmf::Attribute a;
-        a.name = name;
-        a.type = xdmf::Attribute::Type::vector;
-        a.components = {ref(std::string("/fields/") + x, entry),
-                        ref(std::string("/fields/") + y, entry), ref("/xdmf/zeros", -1)};
-        g.attributes.push_back(a);
-      };
-      vector("velocity", "vx", "vy");
-      vector("displacement", "u", "v");
-      for (const char* name : {"exx", "eyy", "exy", "vorticity", "zncc"}) {
-        g.attributes.push_back({name,
-                                xdmf::Attribute::Type::scalar,
-                                xdmf::Attribute::Center::node,
-                                {ref(std::string("/fields/") + name, entry)}});
-      }
-      g.attributes.push_back({"status",
-                              xdmf::Attribute::Type::scalar,
-                              xdmf::Attribute::Center::node,
-                              {ref("/fields/status", entry, "UChar", 1)}});
-      grids.push_back(std::move(g));
-    }
-    xdmf::write_time_series(xmf, path.filename().string(), grids);
+    static const layout::XdmfLayout sidecar{
+        "/grid/x_m",
+        "/grid/y_m",
+        false,
+        {{"velocity", "vx", "vy"}, {"displacement", "u", "v"}},
+        {{"exx"}, {"eyy"}, {"exy"}, {"vorticity"}, {"zncc"}, {"status", "UChar", 1}}};
+    layout::write_xdmf(xmf, path, grid, times, sidecar);
   }
 };
 
@@ -426,11 +387,7 @@ void write_pair_csv(const fs::path& path, const FacetGrid& grid, const PairResul
 }
 
 fs::path pair_csv_path(const fs::path& result_path, std::size_t pair) {
-  char suffix[32];
-  std::snprintf(suffix, sizeof suffix, "_pair_%04zu.csv", pair);
-  fs::path out = result_path;
-  out.replace_filename(result_path.stem().string() + suffix);
-  return out;
+  return layout::numbered_csv_path(result_path, "pair", pair);
 }
 
 }  // namespace grainflow::dic

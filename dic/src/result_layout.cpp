@@ -1,6 +1,9 @@
 #include "result_layout.h"
 
+#include <cstdio>
 #include <vector>
+
+#include "grainflow/common/xdmf.h"
 
 namespace grainflow::dic::layout {
 
@@ -41,6 +44,61 @@ void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physica
                     {"-", "1 where the facet holds enough material"});
   const std::vector<float> zeros(grid.size(), 0.0f);
   h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+}
+
+void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
+                const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout) {
+  const auto n = static_cast<unsigned long long>(times.size());
+  const std::vector<unsigned long long> dims{static_cast<unsigned long long>(grid.ny()),
+                                             static_cast<unsigned long long>(grid.nx())};
+  auto ref = [&](const std::string& dataset, long long entry, const std::string& type,
+                 int precision) {
+    xdmf::DataRef r;
+    r.dataset = dataset;
+    r.dims = dims;
+    r.number_type = type;
+    r.precision = precision;
+    r.entry = entry;
+    r.stack_size = entry >= 0 ? n : 0;
+    return r;
+  };
+  std::vector<xdmf::Grid> grids;
+  for (unsigned long long e = 0; e < n; ++e) {
+    const auto entry = static_cast<long long>(e);
+    const long long coordinates = layout.moving ? entry : -1;
+    xdmf::Grid g;
+    g.time = times[e];
+    g.nx = dims[1];
+    g.ny = dims[0];
+    g.x = ref(layout.x, coordinates, "Float", 8);
+    g.y = ref(layout.y, coordinates, "Float", 8);
+    for (const auto& v : layout.vectors) {
+      xdmf::Attribute a;
+      a.name = v.name;
+      a.type = xdmf::Attribute::Type::vector;
+      a.components = {ref("/fields/" + v.x, entry, "Float", v.precision),
+                      ref("/fields/" + v.y, entry, "Float", v.precision),
+                      ref("/xdmf/zeros", -1, "Float", 4)};
+      g.attributes.push_back(a);
+    }
+    for (const auto& s : layout.scalars) {
+      g.attributes.push_back({s.name,
+                              xdmf::Attribute::Type::scalar,
+                              xdmf::Attribute::Center::node,
+                              {ref("/fields/" + s.name, entry, s.number_type, s.precision)}});
+    }
+    grids.push_back(std::move(g));
+  }
+  xdmf::write_time_series(xmf, h5.filename().string(), grids);
+}
+
+std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,
+                                        std::size_t index) {
+  char suffix[48];
+  std::snprintf(suffix, sizeof suffix, "_%s_%04zu.csv", what, index);
+  std::filesystem::path out = result;
+  out.replace_filename(result.stem().string() + suffix);
+  return out;
 }
 
 }  // namespace grainflow::dic::layout

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/eulerian.h"
@@ -21,6 +22,32 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
 // ("facet centre", "reference position").
 void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                 const std::string& what);
+
+// The XDMF sidecar of a facet-grid result: one 2DSMesh per finished stage (`times`),
+// its node coordinates `x`, `y` (float64 [m]) fixed datasets or, with `moving`, stacks
+// with one entry per stage; vectors of /fields/<x>, /fields/<y> with a zero z; scalars
+// of /fields/<name>.
+struct XdmfVector {
+  std::string name, x, y;
+  int precision = 4;  // bytes of the float stacks
+};
+struct XdmfScalar {
+  std::string name;
+  std::string number_type = "Float";
+  int precision = 4;
+};
+struct XdmfLayout {
+  std::string x, y;
+  bool moving = false;
+  std::vector<XdmfVector> vectors;
+  std::vector<XdmfScalar> scalars;
+};
+void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
+                const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout);
+
+// "run_pair_0007.csv" next to "run.h5" for what = "pair", index 7.
+std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,
+                                        std::size_t index);
 
 // Runs `make`, which creates the file at `path`; when it throws, a regular file left at
 // `path` (the first bytes of a header, a truncated older result) is removed before the

@@ -5,7 +5,6 @@
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/h5.h"
-#include "grainflow/common/xdmf.h"
 #include "result_layout.h"
 
 namespace grainflow::dic {
@@ -122,57 +121,25 @@ struct TrackingResultWriter::Impl {
   }
 
   void write_xdmf() {
-    const auto n = static_cast<unsigned long long>(times.size());
-    const std::vector<unsigned long long> d{dims[0], dims[1]};
-    auto ref = [&](const std::string& dataset, long long entry, const char* type = "Float",
-                   int precision = 4) {
-      xdmf::DataRef r;
-      r.dataset = dataset;
-      r.dims = d;
-      r.number_type = type;
-      r.precision = precision;
-      r.entry = entry;
-      r.stack_size = entry >= 0 ? n : 0;
-      return r;
-    };
-    std::vector<xdmf::Grid> grids;
-    for (unsigned long long e = 0; e < n; ++e) {
-      const auto entry = static_cast<long long>(e);
-      xdmf::Grid g;
-      g.time = times[e];
-      g.nx = d[1];
-      g.ny = d[0];
-      g.x = ref("/fields/x_m", entry, "Float", 8);
-      g.y = ref("/fields/y_m", entry, "Float", 8);
-      auto vector = [&](const std::string& name, const char* vx, const char* vy, int precision) {
-        xdmf::Attribute a;
-        a.name = name;
-        a.type = xdmf::Attribute::Type::vector;
-        a.components = {ref(std::string("/fields/") + vx, entry, "Float", precision),
-                        ref(std::string("/fields/") + vy, entry, "Float", precision),
-                        ref("/xdmf/zeros", -1)};
-        g.attributes.push_back(a);
-      };
-      vector("displacement", "u", "v", 8);
-      vector("velocity", "vx", "vy", 4);
-      for (const char* name : {"E_xx", "E_yy", "E_xy", "eng_xx", "eng_yy", "eng_shear", "exx",
-                               "eyy", "exy", "vorticity", "zncc"}) {
-        g.attributes.push_back({name,
-                                xdmf::Attribute::Type::scalar,
-                                xdmf::Attribute::Center::node,
-                                {ref(std::string("/fields/") + name, entry)}});
-      }
-      g.attributes.push_back({"reference_stage",
-                              xdmf::Attribute::Type::scalar,
-                              xdmf::Attribute::Center::node,
-                              {ref("/fields/reference_stage", entry, "Int", 4)}});
-      g.attributes.push_back({"status",
-                              xdmf::Attribute::Type::scalar,
-                              xdmf::Attribute::Center::node,
-                              {ref("/fields/status", entry, "UChar", 1)}});
-      grids.push_back(std::move(g));
-    }
-    xdmf::write_time_series(xmf, path.filename().string(), grids);
+    static const layout::XdmfLayout sidecar{
+        "/fields/x_m",
+        "/fields/y_m",
+        true,
+        {{"displacement", "u", "v", 8}, {"velocity", "vx", "vy"}},
+        {{"E_xx"},
+         {"E_yy"},
+         {"E_xy"},
+         {"eng_xx"},
+         {"eng_yy"},
+         {"eng_shear"},
+         {"exx"},
+         {"eyy"},
+         {"exy"},
+         {"vorticity"},
+         {"zncc"},
+         {"reference_stage", "Int", 4},
+         {"status", "UChar", 1}}};
+    layout::write_xdmf(xmf, path, grid, times, sidecar);
   }
 };
 
@@ -265,6 +232,10 @@ void write_stage_csv(const fs::path& path, const FacetGrid& grid, const TrackedS
     text += line;
   }
   write_text_file_atomic(path, text);
+}
+
+fs::path stage_csv_path(const fs::path& result_path, std::size_t stage) {
+  return layout::numbered_csv_path(result_path, "stage", stage);
 }
 
 }  // namespace grainflow::dic

@@ -55,4 +55,7 @@ class TrackingResultWriter {
 void write_stage_csv(const std::filesystem::path& path, const FacetGrid& grid,
                      const TrackedStage& stage);
 
+// "run_stage_0007.csv" next to "run.h5" for stage 7.
+std::filesystem::path stage_csv_path(const std::filesystem::path& result_path, std::size_t stage);
+
 }  // namespace grainflow::dic
