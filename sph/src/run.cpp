@@ -474,7 +474,7 @@ Snapshot read_snapshot_from(const h5::File& file, const std::filesystem::path& p
 }  // namespace
 
 Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
-  h5::File file = h5::open_grainflow_file(path, "sph");
+  h5::File file = h5::open_grainflow_file(path, "sph", nullptr, kResultFormatVersion);
   if (!h5::exists(file.id(), "/snapshots/time"))
     throw InputError(path.string() + ": holds no snapshot");
   const auto time_dims = h5::dataset_dims(file.id(), "/snapshots/time");
@@ -545,6 +545,9 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     } else {
       solver.emplace(scenario.setup, scenario.particles);
     }
+    // Both folders first: a bad time-series path must not leave a result file behind.
+    check_output_folder(o.output);
+    check_output_folder(o.series);
     writer.emplace(o, scenario, config);
     csv.open(o.series);
     if (!csv)

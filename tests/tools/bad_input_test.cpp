@@ -456,10 +456,7 @@ std::vector<Case> bad_input_cases() {
       f, "restart file of a newer format",
       [](const fs::path& d) { copy_with_version(valid_folder() / "sim.h5", d / "v.h5", 2); },
       simulate_out + "--restart.file '{d}/v.h5'", kInput,
-      "{d}/v.h5: format version 2 of a 'sph' file")
-      .pending_fix =
-      "sph/src/run.cpp read_snapshot(): pass sph::kResultFormatVersion as "
-      "newest_version to h5::open_grainflow_file";
+      "{d}/v.h5: format version 2 of a 'sph' file");
   add(
       f, "DIC result without its stage times",
       [](const fs::path& d) {
@@ -543,10 +540,7 @@ std::vector<Case> bad_input_cases() {
       "'/dev/full' (file write failed: No space left on device)")
       .needs_dev_full = true;
   add(o, "time series under a regular file", regular_file,
-      simulate_out + "--output.series '{d}/file/sim.csv'", kOutput, "{d}/file/sim.csv")
-      .pending_fix =
-      "sph/src/run.cpp run_simulation(): check the series path (check_output_folder) "
-      "before ResultWriter creates the HDF5 file, which is left behind now";
+      simulate_out + "--output.series '{d}/file/sim.csv'", kOutput, "{d}/file");
   return t;
 }
 
