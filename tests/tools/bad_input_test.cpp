@@ -43,13 +43,7 @@ constexpr int kParallelRuns = 3;
 
 // The per-process scratch folder: other build trees may run this test at the same time.
 const fs::path& scratch() {
-  static const fs::path dir = [] {
-    const fs::path d =
-        fs::temp_directory_path() / ("grainflow_bad_input_test_" + std::to_string(getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
+  static const fs::path dir = grainflow::test::process_scratch("grainflow_bad_input_test");
   return dir;
 }
 

@@ -21,13 +21,7 @@ using test::run_grainflow;
 namespace {
 
 const fs::path& scratch() {
-  static const fs::path dir = [] {
-    const fs::path d =
-        fs::temp_directory_path() / ("grainflow_correlate_resume_test_" + std::to_string(getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-  }();
+  static const fs::path dir = grainflow::test::process_scratch("grainflow_correlate_resume_test");
   return dir;
 }
 

@@ -23,10 +23,7 @@ namespace {
 
 const fs::path& scratch() {
   static const fs::path dir = [] {
-    const fs::path d =
-        fs::temp_directory_path() / ("grainflow_determinism_test_" + std::to_string(getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
+    const fs::path d = grainflow::test::process_scratch("grainflow_determinism_test");
     // Idle OpenMP threads sleep instead of spinning, so that two threads on a busy
     // machine do not slow each other down.
     setenv("OMP_WAIT_POLICY", "passive", 1);

@@ -3,9 +3,11 @@
 // printed (stdout and stderr together) and its exit code.
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 namespace grainflow::test {
@@ -14,6 +16,16 @@ struct ProgramResult {
   int exit_code = -1;
   std::string output;
 };
+
+// A fresh, empty folder "<name>_<pid>" under the temporary folder, made once per process:
+// other build trees may run the same test at the same time.
+inline std::filesystem::path process_scratch(const std::string& name) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / (name + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
 
 inline ProgramResult run_grainflow(const std::string& arguments) {
   const std::string command = std::string("'") + GRAINFLOW_BINARY + "' " + arguments + " 2>&1";
