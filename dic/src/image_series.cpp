@@ -184,7 +184,10 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
     if (is_video(source)) {
       kind_ = Kind::video;
       video_ = std::make_unique<Video>();
-      if (!video_->capture.open(source)) {
+      // File backends only: with CAP_ANY OpenCV also tries camera backends on a file it
+      // cannot decode (gPhoto2 probes the USB bus, and leaks doing so).
+      if (!video_->capture.open(source, cv::CAP_FFMPEG) &&
+          !video_->capture.open(source, cv::CAP_OPENCV_MJPEG)) {
         throw InputError("video '" + source + "': cannot open (corrupt or unsupported codec)");
       }
       const int frames = static_cast<int>(video_->capture.get(cv::CAP_PROP_FRAME_COUNT));

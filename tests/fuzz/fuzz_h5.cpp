@@ -81,8 +81,10 @@ void read_simulation(const std::filesystem::path& path) {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  static NullBuffer null;
-  std::cout.rdbuf(&null);
+  // Never destroyed: std::cout is flushed after every static of this file is gone, and a
+  // destroyed buffer there crashes the process at exit.
+  static NullBuffer* const null = new NullBuffer;
+  std::cout.rdbuf(null);
   return 0;
 }
 
