@@ -133,7 +133,6 @@ struct LagrangianTracker::Impl {
   std::shared_ptr<Frame> previous;
   std::vector<Vec2> previous_position;
   std::vector<std::uint8_t> previous_tracked;
-  int stages = 0;  // stages tracked so far, the reference stage included
   int field_stages_since_update = 0;
 
   Impl(const FacetGrid& g, const CorrelationParams& c, const TrackingParams& t,
@@ -362,7 +361,6 @@ TrackedStage LagrangianTracker::start(const cv::Mat& frame, int position) {
   m.references.clear();
   m.previous = std::make_shared<Frame>(frame, position);
   m.references[position] = m.previous;
-  m.stages = 1;
   m.field_stages_since_update = 0;
   TrackedStage stage =
       m.make_stage(position, 0.0, tracked, std::vector<std::uint8_t>(n, 0), {}, {});
@@ -507,7 +505,6 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
   }
   m.previous_tracked = tracked;
   m.previous = current;
-  ++m.stages;
   return stage;
 }
 
