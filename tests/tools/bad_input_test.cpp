@@ -560,20 +560,6 @@ std::set<std::string> files_under(const fs::path& dir) {
   return out;
 }
 
-grainflow::test::ProgramResult run_shell(const std::string& command) {
-  grainflow::test::ProgramResult result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe)
-    return result;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    result.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return result;
-}
-
 fs::path case_folder(std::size_t index) {
   return scratch() / ("case_" + std::to_string(index));
 }
@@ -609,7 +595,8 @@ const std::vector<Outcome>& outcomes() {
       std::vector<std::pair<std::size_t, std::future<grainflow::test::ProgramResult>>> running;
       for (std::size_t i = first; i < std::min(table.size(), first + kParallelRuns); ++i) {
         if (!out[i].skipped)
-          running.emplace_back(i, std::async(std::launch::async, run_shell, out[i].command));
+          running.emplace_back(
+              i, std::async(std::launch::async, grainflow::test::run_shell, out[i].command));
       }
       for (auto& [i, future] : running) {
         const auto result = future.get();

@@ -63,13 +63,6 @@ std::vector<std::string> correlate_args(const fs::path& output, const std::strin
           output.string()};
 }
 
-std::string command_line(const std::vector<std::string>& args) {
-  std::string line;
-  for (const auto& a : args)
-    line.append(1, '\'').append(a).append("' ");
-  return line;
-}
-
 // The uninterrupted run, made once; its FFT plans go to a wisdom file that the run to be
 // killed loads, so that both use the same plans.
 const fs::path& full_run() {
@@ -77,7 +70,7 @@ const fs::path& full_run() {
     const fs::path o = scratch() / "full" / "run.h5";
     auto args = correlate_args(o);
     args.insert(args.end(), {"--run.fft_wisdom", (scratch() / "plans.wisdom").string()});
-    const auto r = run_grainflow(command_line(args));
+    const auto r = run_grainflow(grainflow::test::quoted_arguments(args));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     return o;
@@ -125,7 +118,7 @@ TEST_CASE("a correlate run killed mid-run resumes to the uninterrupted result",
   // Resumed without the wisdom file: the plans come from the result file.
   auto resume = correlate_args(part);
   resume.push_back("--resume");
-  const auto r = run_grainflow(command_line(resume));
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("of them now"));
@@ -167,7 +160,7 @@ TEST_CASE("resume drops an entry beyond the last finished pair", "[cli][dic][res
   }
   auto resume = correlate_args(cut);
   resume.push_back("--resume");
-  const auto r = run_grainflow(command_line(resume));
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("(29 pairs, 9 of them now"));
@@ -181,7 +174,7 @@ TEST_CASE("resume refuses a file of another run and leaves a complete one alone"
   auto resume = correlate_args(full);
   resume.push_back("--resume");
 
-  auto r = run_grainflow(command_line(correlate_args(full, "32", "2")) +
+  auto r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(full, "32", "2")) +
                          " --resume");  // threads: a run-only key
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("is complete (29 pairs): nothing to resume"));
@@ -190,28 +183,28 @@ TEST_CASE("resume refuses a file of another run and leaves a complete one alone"
     CHECK(h5::read_integer_attribute(file.id(), "resumed") == 0);  // untouched
   }
 
-  r = run_grainflow(command_line(correlate_args(full, "24")) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(full, "24")) + " --resume");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("facet.width = 24"));
   CHECK_THAT(r.output, Catch::Contains("was written with facet.width = 32"));
 
-  r = run_grainflow(command_line(resume) + " --validation.median_test false");
+  r = run_grainflow(grainflow::test::quoted_arguments(resume) + " --validation.median_test false");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("validation.median_test = true"));
 
   const fs::path truth = scratch() / "img" / "truth.h5";  // a grainflow file, not DIC
-  r = run_grainflow(command_line(correlate_args(truth)) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(truth)) + " --resume");
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.output, Catch::Contains(truth.string() + ": not a DIC result file"));
 
   const fs::path garbage = scratch() / "garbage.h5";
   std::ofstream(garbage) << "not HDF5 at all";
-  r = run_grainflow(command_line(correlate_args(garbage)) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(garbage)) + " --resume");
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.output, Catch::Contains(garbage.string()));
 
   const fs::path missing = scratch() / "fresh" / "run.h5";  // no file yet: a new run
-  r = run_grainflow(command_line(correlate_args(missing)) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(missing)) + " --resume");
   CHECK(r.exit_code == 0);
   CHECK(fs::exists(missing));
 }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace grainflow::test {
 
@@ -27,8 +28,9 @@ inline std::filesystem::path process_scratch(const std::string& name) {
   return dir;
 }
 
-inline ProgramResult run_grainflow(const std::string& arguments) {
-  const std::string command = std::string("'") + GRAINFLOW_BINARY + "' " + arguments + " 2>&1";
+// Runs `command` in a shell and captures what it printed to stdout (redirect stderr in the
+// command to get both).
+inline ProgramResult run_shell(const std::string& command) {
   ProgramResult result;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe)
@@ -40,6 +42,18 @@ inline ProgramResult run_grainflow(const std::string& arguments) {
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;
+}
+
+inline ProgramResult run_grainflow(const std::string& arguments) {
+  return run_shell(std::string("'") + GRAINFLOW_BINARY + "' " + arguments + " 2>&1");
+}
+
+// The arguments single-quoted for the shell, each followed by a space.
+inline std::string quoted_arguments(const std::vector<std::string>& args) {
+  std::string line;
+  for (const auto& a : args)
+    line.append(1, '\'').append(a).append("' ");
+  return line;
 }
 
 }  // namespace grainflow::test

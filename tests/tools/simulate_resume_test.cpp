@@ -55,17 +55,10 @@ std::vector<std::string> simulate_args(const fs::path& output, const std::string
           output.string()};
 }
 
-std::string command_line(const std::vector<std::string>& args) {
-  std::string line;
-  for (const auto& a : args)
-    line.append(1, '\'').append(a).append("' ");
-  return line;
-}
-
 const fs::path& full_run() {
   static const fs::path out = [] {
     const fs::path o = scratch() / "full" / "run.h5";
-    const auto r = run_grainflow(command_line(simulate_args(o)));
+    const auto r = run_grainflow(grainflow::test::quoted_arguments(simulate_args(o)));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     return o;
@@ -133,7 +126,7 @@ TEST_CASE("a simulate run killed mid-run resumes to the uninterrupted result",
 
   auto resume = simulate_args(part);
   resume.push_back("--resume");
-  const auto r = run_grainflow(command_line(resume));
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   check_equal_to_full_run(part);
@@ -161,7 +154,7 @@ TEST_CASE("Ctrl-C stops simulate after the current step with the hint to resume"
   }
   auto resume = simulate_args(part);
   resume.push_back("--resume");
-  const auto r = run_grainflow(command_line(resume));
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   check_equal_to_full_run(part);
@@ -173,18 +166,19 @@ TEST_CASE("simulate --resume refuses a file of another run and leaves a complete
   auto resume = simulate_args(full);
   resume.push_back("--resume");
 
-  auto r = run_grainflow(command_line(simulate_args(full, "2")) +
+  auto r = run_grainflow(grainflow::test::quoted_arguments(simulate_args(full, "2")) +
                          " --resume");  // threads: a run-only key
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("is complete (55 snapshots"));
   CHECK_THAT(r.output, Catch::Contains("nothing to resume"));
 
-  r = run_grainflow(command_line(resume) + " --material.friction_angle 35");
+  r = run_grainflow(grainflow::test::quoted_arguments(resume) + " --material.friction_angle 35");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("material.friction_angle = 35.0"));
   CHECK_THAT(r.output, Catch::Contains("was written with material.friction_angle = 30.0"));
 
-  r = run_grainflow(command_line(simulate_args(full, "1", "0.06")) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(simulate_args(full, "1", "0.06")) +
+                    " --resume");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("was written with time.end = 0.05"));
 
@@ -194,7 +188,7 @@ TEST_CASE("simulate --resume refuses a file of another run and leaves a complete
     h5::File file(other, h5::File::Mode::create);
     file.write_header("dic", 1, "");
   }
-  r = run_grainflow(command_line(simulate_args(other)) + " --resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(simulate_args(other)) + " --resume");
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.output, Catch::Contains(other.string() + ": not an SPH result file"));
 }
