@@ -46,6 +46,18 @@ void add_tracking_keys(config::Schema& s) {
   s.choice("tracking.strain", "fit", {"fit", "icgn"},
            "Strain from a plane fit of the tracked positions (strain.half_window) or from each "
            "facet's IC-GN deformation");
+  s.boolean("tracking.seed", false,
+            "Seed new facets (a new generation) into material no tracked facet covers: "
+            "material entering the view, regions whose facets were lost");
+  s.integer("tracking.seed_every", 10, "Look for uncovered material every N stages").min = 1;
+  auto& gap = s.real("tracking.seed_gap", 1.0,
+                     "A site is uncovered when no tracked material point lies within this many "
+                     "grid steps in x and y");
+  gap.min = 0.5;
+  gap.max = 100;
+  s.integer("tracking.seed_min_facets", 10,
+            "Fewer uncovered sites than this wait for the next look")
+      .min = 1;
 }
 
 bool lagrangian_mode(const config::Config& c) {
@@ -65,6 +77,10 @@ dic::TrackingParams tracking_params(const config::Config& c) {
   t.recover = c.boolean("tracking.recover");
   t.recover_min_neighbours = static_cast<int>(c.integer("tracking.recover_min_neighbours"));
   t.strain_source = dic::strain_source_from_name(c.string("tracking.strain"));
+  t.seed = c.boolean("tracking.seed");
+  t.seed_every = static_cast<int>(c.integer("tracking.seed_every"));
+  t.seed_gap = c.real("tracking.seed_gap");
+  t.seed_min_facets = static_cast<int>(c.integer("tracking.seed_min_facets"));
   return t;
 }
 
@@ -100,7 +116,7 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
             grid.active_count(), " active), reference updates per ",
             dic::tracking_scope_name(tracking.scope));
   Progress progress("track", static_cast<std::int64_t>(stages), "stages");
-  std::int64_t updates = 0;
+  std::int64_t updates = 0, seeded = 0;
   dic::TrackedStage stage;
   for (std::size_t k = 0; k < stages; ++k) {
     if (interrupt_requested()) {
@@ -111,19 +127,25 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
     stage = k == 0 ? tracker.start(frame, 0) : tracker.track(frame, static_cast<int>(k));
     writer.append(stage);
     if (csv)
-      dic::write_stage_csv(dic::stage_csv_path(output, k), grid, stage);
+      dic::write_stage_csv(dic::stage_csv_path(output, k), stage);
     updates += stage.reference_updates;
+    seeded += stage.seeded_facets;
     progress.update(static_cast<std::int64_t>(k + 1),
-                    std::to_string(stage.count(dic::FacetStatus::valid)) + " tracked");
+                    std::to_string(stage.count_all(dic::FacetStatus::valid)) + " tracked");
   }
   writer.finish();
   progress.finish();
   std::cout << "wrote " << output.string() << " (" << writer.stages_written() << " stages, "
             << grid.nx() << "x" << grid.ny() << " facets; at the last stage "
-            << stage.count(dic::FacetStatus::valid) << " tracked, "
-            << stage.count(dic::FacetStatus::recovered) << " recovered, "
-            << stage.count(dic::FacetStatus::lost) << " lost; " << updates
-            << " reference updates) and " << writer.xdmf_path().string() << "\n";
+            << stage.count_all(dic::FacetStatus::valid) << " tracked, "
+            << stage.count_all(dic::FacetStatus::recovered) << " recovered, "
+            << stage.count_all(dic::FacetStatus::lost) << " lost";
+  if (tracking.seed) {
+    std::cout << " in " << stage.generations.size() + 1 << " generations; " << seeded
+              << " facets seeded";
+  }
+  std::cout << "; " << updates << " reference updates) and " << writer.xdmf_path().string()
+            << "\n";
 }
 
 }  // namespace grainflow::tools

@@ -42,57 +42,85 @@ void write_item(std::ostream& out, const std::string& h5_name, const DataRef& re
   out << indent << "</DataItem>\n";
 }
 
+// One Uniform grid, its <Time> included when `with_time`.
+void write_grid(std::ostream& out, const std::string& h5_name, const Grid& grid,
+                const std::string& name, bool with_time, const std::string& outer) {
+  const std::string in = outer + "  ";
+  out << outer << "<Grid Name=\"" << name << "\" GridType=\"Uniform\">\n";
+  if (with_time)
+    out << in << "<Time Value=\"" << grid.time << "\"/>\n";
+  std::vector<unsigned long long> node_dims;
+  if (grid.topology == Grid::Topology::structured_2d) {
+    node_dims = {grid.ny, grid.nx};
+    out << in << "<Topology TopologyType=\"2DSMesh\" Dimensions=\"" << grid.ny << " " << grid.nx
+        << "\"/>\n";
+  } else {
+    node_dims = {grid.nx};
+    out << in << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << grid.nx
+        << "\" NodesPerElement=\"1\"/>\n";
+  }
+  out << in << "<Geometry GeometryType=\"X_Y\">\n";
+  write_item(out, h5_name, grid.x, in + "  ");
+  write_item(out, h5_name, grid.y, in + "  ");
+  out << in << "</Geometry>\n";
+  for (const Attribute& attribute : grid.attributes) {
+    const bool vector = attribute.type == Attribute::Type::vector;
+    out << in << "<Attribute Name=\"" << attribute.name << "\" AttributeType=\""
+        << (vector ? "Vector" : "Scalar") << "\" Center=\""
+        << (attribute.center == Attribute::Center::node ? "Node" : "Cell") << "\">\n";
+    if (vector) {
+      std::vector<unsigned long long> dims = node_dims;
+      dims.push_back(3);
+      out << in << "  <DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, $2)\" Dimensions=\""
+          << join_dims(dims) << "\">\n";
+      for (const DataRef& component : attribute.components) {
+        write_item(out, h5_name, component, in + "    ");
+      }
+      out << in << "  </DataItem>\n";
+    } else {
+      write_item(out, h5_name, attribute.components.at(0), in + "  ");
+    }
+    out << in << "</Attribute>\n";
+  }
+  out << outer << "</Grid>\n";
+}
+
 }  // namespace
 
 void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
-                       const std::vector<Grid>& grids) {
+                       const std::vector<std::vector<Grid>>& steps) {
   std::ostringstream out;
   out << "<?xml version=\"1.0\" ?>\n"
       << "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
       << "<Xdmf Version=\"3.0\">\n  <Domain>\n"
       << "    <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t g = 0; g < grids.size(); ++g) {
-    const Grid& grid = grids[g];
-    const std::string in = "        ";
-    out << "      <Grid Name=\"t" << g << "\" GridType=\"Uniform\">\n";
-    out << in << "<Time Value=\"" << grid.time << "\"/>\n";
-    std::vector<unsigned long long> node_dims;
-    if (grid.topology == Grid::Topology::structured_2d) {
-      node_dims = {grid.ny, grid.nx};
-      out << in << "<Topology TopologyType=\"2DSMesh\" Dimensions=\"" << grid.ny << " " << grid.nx
-          << "\"/>\n";
-    } else {
-      node_dims = {grid.nx};
-      out << in << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << grid.nx
-          << "\" NodesPerElement=\"1\"/>\n";
+  const std::string outer(6, ' ');
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const std::vector<Grid>& grids = steps[k];
+    std::string name = std::to_string(k);
+    name.insert(name.begin(), 't');
+    if (grids.size() == 1) {
+      write_grid(out, h5_name, grids.front(), name, true, outer);
+      continue;
     }
-    out << in << "<Geometry GeometryType=\"X_Y\">\n";
-    write_item(out, h5_name, grid.x, std::string(10, ' '));
-    write_item(out, h5_name, grid.y, std::string(10, ' '));
-    out << in << "</Geometry>\n";
-    for (const Attribute& attribute : grid.attributes) {
-      const bool vector = attribute.type == Attribute::Type::vector;
-      out << in << "<Attribute Name=\"" << attribute.name << "\" AttributeType=\""
-          << (vector ? "Vector" : "Scalar") << "\" Center=\""
-          << (attribute.center == Attribute::Center::node ? "Node" : "Cell") << "\">\n";
-      if (vector) {
-        std::vector<unsigned long long> dims = node_dims;
-        dims.push_back(3);
-        out << in << "  <DataItem ItemType=\"Function\" Function=\"JOIN($0, $1, $2)\" Dimensions=\""
-            << join_dims(dims) << "\">\n";
-        for (const DataRef& component : attribute.components) {
-          write_item(out, h5_name, component, std::string(12, ' '));
-        }
-        out << in << "  </DataItem>\n";
-      } else {
-        write_item(out, h5_name, attribute.components.at(0), std::string(10, ' '));
-      }
-      out << in << "</Attribute>\n";
-    }
-    out << "      </Grid>\n";
+    out << outer << "<Grid Name=\"" << name
+        << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
+    out << outer << "  <Time Value=\"" << (grids.empty() ? 0.0 : grids.front().time) << "\"/>\n";
+    for (std::size_t g = 0; g < grids.size(); ++g)
+      write_grid(out, h5_name, grids[g], name + "_" + std::to_string(g), false, outer + "  ");
+    out << outer << "</Grid>\n";
   }
   out << "    </Grid>\n  </Domain>\n</Xdmf>\n";
   write_text_file_atomic(xmf_path, out.str());
+}
+
+void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
+                       const std::vector<Grid>& grids) {
+  std::vector<std::vector<Grid>> steps;
+  steps.reserve(grids.size());
+  for (const Grid& g : grids)
+    steps.push_back({g});
+  write_time_series(xmf_path, h5_name, steps);
 }
 
 }  // namespace grainflow::xdmf

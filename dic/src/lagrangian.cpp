@@ -38,8 +38,15 @@ std::string strain_source_name(TrackingParams::StrainSource source) {
   return source == TrackingParams::StrainSource::icgn ? "icgn" : "fit";
 }
 
-std::size_t TrackedStage::count(FacetStatus s) const {
+std::size_t TrackedField::count(FacetStatus s) const {
   return static_cast<std::size_t>(std::count(status.begin(), status.end(), s));
+}
+
+std::size_t TrackedStage::count_all(FacetStatus s) const {
+  std::size_t total = count(s);
+  for (const TrackedField& g : generations)
+    total += g.count(s);
+  return total;
 }
 
 namespace {
@@ -111,6 +118,25 @@ struct FacetState {
   int stages_on_reference = 0;
 };
 
+// A generation of facets: the sites (ix0 .. ix0 + nx - 1, iy0 .. iy0 + ny - 1) of the
+// reference grid, seeded at series position `seeded`; its facets are the entries
+// begin .. begin + nx * ny - 1 of the tracker's flat facet arrays.
+struct Generation {
+  int id = 0;
+  int seeded = 0;
+  int ix0 = 0, iy0 = 0, nx = 0, ny = 0;
+  std::size_t begin = 0;
+  bool alive = true;  // some facet tracked or recovered at the last stage
+  std::size_t size() const { return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny); }
+};
+
+// No texture: constant grey levels up to rounding (the FFT correlator's rule).
+bool textured(const cv::Mat& image, const cv::Rect& rect) {
+  cv::Scalar mean, deviation;
+  cv::meanStdDev(image(rect), mean, deviation);
+  return deviation[0] * deviation[0] > 1e-8 * std::max(1.0, mean[0] * mean[0]);
+}
+
 struct Match {
   bool ok = false;
   Params6 p{};
@@ -127,13 +153,16 @@ struct LagrangianTracker::Impl {
   StrainParams strain;
   FftCorrelator search;
   int width = 0, height = 0;  // facet size
-  std::vector<Vec2> origin;   // material points at stage 0 [px]
+  // The facets of all generations, generation after generation (Generation::begin).
+  std::vector<Generation> generations;
+  std::vector<Vec2> origin;  // material points where their generation was seeded [px]
   std::vector<FacetState> facets;
   std::map<int, std::shared_ptr<Frame>> references;
   std::shared_ptr<Frame> previous;
   std::vector<Vec2> previous_position;
   std::vector<std::uint8_t> previous_tracked;
   int field_stages_since_update = 0;
+  int stages_since_seeding = 0;
 
   Impl(const FacetGrid& g, const CorrelationParams& c, const TrackingParams& t,
        const PhysicalParams& ph, const StrainParams& s)
@@ -149,6 +178,25 @@ struct LagrangianTracker::Impl {
 
   Vec2 rectangle_centre(const FacetState& f) const {
     return {f.x0 + 0.5 * (width - 1), f.y0 + 0.5 * (height - 1)};
+  }
+
+  // A facet that starts at `position` on the rectangle nearest to material point `at`.
+  FacetState placed(const Vec2& at, int position) const {
+    FacetState f;
+    f.state = State::tracked;
+    f.reference = position;
+    f.x0 = static_cast<int>(std::lround(at.x() - 0.5 * (width - 1)));
+    f.y0 = static_cast<int>(std::lround(at.y() - 0.5 * (height - 1)));
+    f.offset = at - rectangle_centre(f);
+    f.position = at;
+    return f;
+  }
+
+  const Generation& generation_of(std::size_t i) const {
+    const auto after = std::upper_bound(
+        generations.begin(), generations.end(), i,
+        [](std::size_t index, const Generation& g) { return index < g.begin; });
+    return *std::prev(after);
   }
 
   bool rectangle_inside(int x0, int y0) const {
@@ -244,14 +292,17 @@ struct LagrangianTracker::Impl {
     return references.at(position);
   }
 
-  // Facets of the reference grid whose rectangles overlap facet i's.
+  // Facets of facet i's generation whose rectangles overlapped facet i's where they were
+  // seeded.
   template <typename Visit>
   void for_overlapping(std::size_t i, Visit visit) const {
-    const int ix = static_cast<int>(i % grid.nx()), iy = static_cast<int>(i / grid.nx());
+    const Generation& g = generation_of(i);
+    const std::size_t k = i - g.begin;
+    const int ix = static_cast<int>(k % g.nx), iy = static_cast<int>(k / g.nx);
     const int rx = (width - 1) / grid.params().step_x, ry = (height - 1) / grid.params().step_y;
-    for (int jy = std::max(0, iy - ry); jy <= std::min(grid.ny() - 1, iy + ry); ++jy) {
-      for (int jx = std::max(0, ix - rx); jx <= std::min(grid.nx() - 1, ix + rx); ++jx) {
-        const std::size_t j = grid.index(jx, jy);
+    for (int jy = std::max(0, iy - ry); jy <= std::min(g.ny - 1, iy + ry); ++jy) {
+      for (int jx = std::max(0, ix - rx); jx <= std::min(g.nx - 1, ix + rx); ++jx) {
+        const std::size_t j = g.begin + static_cast<std::size_t>(jy) * g.nx + jx;
         if (j != i)
           visit(j);
       }
@@ -297,10 +348,23 @@ struct LagrangianTracker::Impl {
     return true;
   }
 
-  TrackedStage make_stage(int position, double dt, const std::vector<std::uint8_t>& tracked,
-                          const std::vector<std::uint8_t>& recovered,
-                          const std::vector<Vec2>& recovered_position,
-                          const std::vector<Mat2>& recovered_f) const;
+  // Per facet of all generations at one stage: tracked, or recovered with its position
+  // and deformation gradient.
+  struct Outcome {
+    std::vector<std::uint8_t> tracked, recovered;
+    std::vector<Vec2> recovered_position;
+    std::vector<Mat2> recovered_f;
+    void resize(std::size_t n) {
+      tracked.resize(n, 0);
+      recovered.resize(n, 0);
+      recovered_position.resize(n, Vec2::Zero());
+      recovered_f.resize(n, Mat2::Identity());
+    }
+  };
+
+  int seed(const Frame& frame, Outcome& outcome);
+  TrackedStage make_stage(int position, double dt, const Outcome& outcome);
+  TrackedField make_field(const Generation& g, double dt, const Outcome& outcome) const;
 };
 
 LagrangianTracker::LagrangianTracker(const FacetGrid& grid, const CorrelationParams& correlation,
@@ -343,29 +407,27 @@ TrackedStage LagrangianTracker::start(const cv::Mat& frame, int position) {
   CV_Assert(frame.size() == grid_.image_size());
   auto& m = *impl_;
   const std::size_t n = grid_.size();
+  m.generations.assign(1, Generation{0, position, 0, 0, grid_.nx(), grid_.ny(), 0, true});
   m.origin.resize(n);
   m.facets.assign(n, FacetState{});
-  std::vector<std::uint8_t> tracked(n, 0);
+  Impl::Outcome outcome;
+  outcome.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     m.origin[i] = Vec2(grid_.centre_x(i), grid_.centre_y(i));
     if (!grid_.active(i))
       continue;
-    FacetState& f = m.facets[i];
-    f.state = State::tracked;
-    f.reference = position;
-    f.x0 = static_cast<int>(std::lround(m.origin[i].x() - 0.5 * (m.width - 1)));
-    f.y0 = static_cast<int>(std::lround(m.origin[i].y() - 0.5 * (m.height - 1)));
-    f.position = m.origin[i];
-    tracked[i] = 1;
+    m.facets[i] = m.placed(m.origin[i], position);
+    outcome.tracked[i] = 1;
   }
   m.references.clear();
   m.previous = std::make_shared<Frame>(frame, position);
   m.references[position] = m.previous;
   m.field_stages_since_update = 0;
-  TrackedStage stage =
-      m.make_stage(position, 0.0, tracked, std::vector<std::uint8_t>(n, 0), {}, {});
+  m.stages_since_seeding = 0;
   m.previous_position = m.origin;
-  m.previous_tracked = tracked;
+  m.previous_tracked.assign(n, 0);
+  TrackedStage stage = m.make_stage(position, 0.0, outcome);
+  m.previous_tracked = outcome.tracked;
   return stage;
 }
 
@@ -376,7 +438,7 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
   if (position <= m.previous->position)
     throw std::logic_error("LagrangianTracker::track: stages must advance");
   CV_Assert(frame.size() == grid_.image_size());
-  const std::size_t n = grid_.size();
+  const std::size_t n = m.facets.size();
   auto current = std::make_shared<Frame>(frame, position);
 
   // Matches against each facet's own reference, grouped by reference image.
@@ -403,7 +465,9 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
   }
   m.match(*m.previous, *current, retry, matches);
 
-  std::vector<std::uint8_t> tracked(n, 0);
+  Impl::Outcome outcome;
+  outcome.resize(n);
+  std::vector<std::uint8_t>& tracked = outcome.tracked;
   std::vector<std::uint8_t> wants_update(n, 0);
   std::size_t tracked_count = 0, asking = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -479,46 +543,167 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
   m.references = std::move(kept);
 
   // Recovery of lost facets from their tracked neighbours.
-  std::vector<std::uint8_t> recovered(n, 0);
-  std::vector<Vec2> recovered_position(n, Vec2::Zero());
-  std::vector<Mat2> recovered_f(n, Mat2::Identity());
   if (m.tracking.recover) {
     const auto count = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel for schedule(dynamic, 16)
     for (std::ptrdiff_t i = 0; i < count; ++i) {
       if (m.facets[i].state != State::lost)
         continue;
-      recovered[i] =
-          m.recover(static_cast<std::size_t>(i), tracked, recovered_position[i], recovered_f[i])
-              ? 1
-              : 0;
+      outcome.recovered[i] = m.recover(static_cast<std::size_t>(i), tracked,
+                                       outcome.recovered_position[i], outcome.recovered_f[i])
+                                 ? 1
+                                 : 0;
+    }
+  }
+
+  // New facets where the material carries none.
+  int seeded = 0;
+  if (m.tracking.seed && ++m.stages_since_seeding >= m.tracking.seed_every) {
+    seeded = m.seed(*current, outcome);
+    if (seeded > 0) {
+      m.stages_since_seeding = 0;
+      m.references[position] = current;
     }
   }
 
   const double dt = (position - m.previous->position) * m.physical.stride / m.physical.fps;
-  TrackedStage stage =
-      m.make_stage(position, dt, tracked, recovered, recovered_position, recovered_f);
+  TrackedStage stage = m.make_stage(position, dt, outcome);
   stage.reference_updates = updates;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (tracked[i])
+  stage.seeded_facets = seeded;
+  for (std::size_t i = 0; i < m.facets.size(); ++i) {
+    if (outcome.tracked[i])
       m.previous_position[i] = m.facets[i].position;
   }
-  m.previous_tracked = tracked;
+  m.previous_tracked = outcome.tracked;
   m.previous = current;
   return stage;
 }
 
+int LagrangianTracker::Impl::seed(const Frame& frame, Outcome& outcome) {
+  // Sites with a tracked or recovered material point within seed_gap steps.
+  const int nx = grid.nx(), ny = grid.ny();
+  const double sx = grid.params().step_x, sy = grid.params().step_y;
+  const double cx = grid.centre_x(0), cy = grid.centre_y(0);
+  const double gap = tracking.seed_gap;
+  std::vector<std::uint8_t> covered(grid.size(), 0);
+  for (std::size_t i = 0; i < facets.size(); ++i) {
+    if (!outcome.tracked[i] && !outcome.recovered[i])
+      continue;
+    const Vec2& p = outcome.tracked[i] ? facets[i].position : outcome.recovered_position[i];
+    const double gx = (p.x() - cx) / sx, gy = (p.y() - cy) / sy;
+    const int x_from = std::max(0, static_cast<int>(std::ceil(gx - gap)));
+    const int x_to = std::min(nx - 1, static_cast<int>(std::floor(gx + gap)));
+    const int y_from = std::max(0, static_cast<int>(std::ceil(gy - gap)));
+    const int y_to = std::min(ny - 1, static_cast<int>(std::floor(gy + gap)));
+    for (int iy = y_from; iy <= y_to; ++iy) {
+      for (int ix = x_from; ix <= x_to; ++ix)
+        covered[grid.index(ix, iy)] = 1;
+    }
+  }
+  std::vector<std::size_t> sites;
+  int ix0 = nx, iy0 = ny, ix1 = -1, iy1 = -1;
+  for (int iy = 0; iy < ny; ++iy) {
+    for (int ix = 0; ix < nx; ++ix) {
+      const std::size_t site = grid.index(ix, iy);
+      if (covered[site] || !grid.active(site))
+        continue;
+      const FacetState f = placed(Vec2(grid.centre_x(site), grid.centre_y(site)), frame.position);
+      if (!rectangle_inside(f.x0, f.y0) ||
+          !textured(frame.image, cv::Rect(f.x0, f.y0, width, height))) {
+        continue;
+      }
+      sites.push_back(site);
+      ix0 = std::min(ix0, ix);
+      ix1 = std::max(ix1, ix);
+      iy0 = std::min(iy0, iy);
+      iy1 = std::max(iy1, iy);
+    }
+  }
+  if (sites.empty() || static_cast<int>(sites.size()) < tracking.seed_min_facets)
+    return 0;
+
+  Generation g{static_cast<int>(generations.back().id + 1),
+               frame.position,
+               ix0,
+               iy0,
+               ix1 - ix0 + 1,
+               iy1 - iy0 + 1,
+               facets.size(),
+               true};
+  const std::size_t end = g.begin + g.size();
+  origin.resize(end);
+  facets.resize(end);
+  previous_position.resize(end, Vec2::Zero());
+  previous_tracked.resize(end, 0);  // no velocity at the stage a facet is seeded
+  outcome.resize(end);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const int ix = g.ix0 + static_cast<int>(k % g.nx), iy = g.iy0 + static_cast<int>(k / g.nx);
+    const std::size_t site = grid.index(ix, iy);
+    origin[g.begin + k] = Vec2(grid.centre_x(site), grid.centre_y(site));
+  }
+  for (std::size_t site : sites) {
+    const int ix = static_cast<int>(site % nx), iy = static_cast<int>(site / nx);
+    const std::size_t i = g.begin + static_cast<std::size_t>(iy - g.iy0) * g.nx + (ix - g.ix0);
+    facets[i] = placed(origin[i], frame.position);
+    outcome.tracked[i] = 1;
+  }
+  generations.push_back(g);
+  return static_cast<int>(sites.size());
+}
+
 TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
-                                                 const std::vector<std::uint8_t>& tracked,
-                                                 const std::vector<std::uint8_t>& recovered,
-                                                 const std::vector<Vec2>& recovered_position,
-                                                 const std::vector<Mat2>& recovered_f) const {
-  const std::size_t n = grid.size();
+                                                 const Outcome& outcome) {
   TrackedStage s;
+  static_cast<TrackedField&>(s) = make_field(generations.front(), dt, outcome);
   s.stage = position;
   s.time = stage_time(position);
   s.dt = dt;
+  for (std::size_t k = 1; k < generations.size(); ++k) {
+    Generation& g = generations[k];
+    if (!g.alive)
+      continue;
+    const std::size_t end = g.begin + g.size();
+    g.alive = false;
+    for (std::size_t i = g.begin; i < end && !g.alive; ++i)
+      g.alive = outcome.tracked[i] || outcome.recovered[i];
+    if (g.alive)
+      s.generations.push_back(make_field(g, dt, outcome));
+  }
+  return s;
+}
+
+TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double dt,
+                                                 const Outcome& outcome) const {
+  const std::size_t n = gen.size();
+  // This generation's entries of the flat per-facet arrays.
+  const auto slice = [&](const std::vector<std::uint8_t>& all) {
+    return std::vector<std::uint8_t>(all.begin() + static_cast<std::ptrdiff_t>(gen.begin),
+                                     all.begin() + static_cast<std::ptrdiff_t>(gen.begin + n));
+  };
+  const std::vector<std::uint8_t> tracked = slice(outcome.tracked);  // fit_gradient's mask
+  const std::uint8_t* recovered = outcome.recovered.data() + gen.begin;
+  const Vec2* recovered_position = outcome.recovered_position.data() + gen.begin;
+  const Mat2* recovered_f = outcome.recovered_f.data() + gen.begin;
+  const Vec2* seeded_at = origin.data() + gen.begin;
+  const FacetState* state = facets.data() + gen.begin;
+  const Vec2* last_position = previous_position.data() + gen.begin;
+  const std::uint8_t* last_tracked = previous_tracked.data() + gen.begin;
+
+  TrackedField s;
+  s.generation = gen.id;
+  s.seeded = gen.seeded;
+  s.ix0 = gen.ix0;
+  s.iy0 = gen.iy0;
+  s.nx = gen.nx;
+  s.ny = gen.ny;
   s.status.assign(n, FacetStatus::masked);
+  s.x0.resize(n);
+  s.y0.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s.x0[i] = seeded_at[i].x();
+    s.y0[i] = seeded_at[i].y();
+  }
+
   for (auto* v : {&s.x,   &s.y,   &s.ux,      &s.uy,      &s.fxx,     &s.fxy,      &s.fyx,
                   &s.fyy, &s.exx, &s.eyy,     &s.exy,     &s.eng_xx,  &s.eng_yy,   &s.eng_shear,
                   &s.vx,  &s.vy,  &s.rate_xx, &s.rate_yy, &s.rate_xy, &s.vorticity}) {
@@ -529,7 +714,7 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
 
   // Positions and the facets' own deformation gradients.
   for (std::size_t i = 0; i < n; ++i) {
-    const FacetState& f = facets[i];
+    const FacetState& f = state[i];
     Vec2 x;
     Mat2 grad;
     if (tracked[i]) {
@@ -538,7 +723,7 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
       grad = f.warp.topLeftCorner<2, 2>() * f.f_reference;
       s.zncc[i] = static_cast<float>(f.zncc);
       s.reference_stage[i] = f.reference;
-    } else if (!recovered.empty() && recovered[i]) {
+    } else if (recovered[i]) {
       s.status[i] = FacetStatus::recovered;
       x = recovered_position[i];
       grad = recovered_f[i];
@@ -547,8 +732,8 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
         s.status[i] = FacetStatus::lost;
       continue;
     }
-    s.ux[i] = x.x() - origin[i].x();
-    s.uy[i] = x.y() - origin[i].y();
+    s.ux[i] = x.x() - seeded_at[i].x();
+    s.uy[i] = x.y() - seeded_at[i].y();
     s.fxx[i] = grad(0, 0);
     s.fxy[i] = grad(0, 1);
     s.fyx[i] = grad(1, 0);
@@ -561,10 +746,10 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
   if (dt > 0) {
     const double to_velocity = physical.metres_per_px / dt;
     for (std::size_t i = 0; i < n; ++i) {
-      if (!tracked[i] || !previous_tracked[i])
+      if (!tracked[i] || !last_tracked[i])
         continue;
-      const Vec2 d = facets[i].position - previous_position[i];
-      const Vec2 mid = 0.5 * (facets[i].position + previous_position[i]);
+      const Vec2 d = state[i].position - last_position[i];
+      const Vec2 mid = 0.5 * (state[i].position + last_position[i]);
       s.vx[i] = d.x() * to_velocity;
       s.vy[i] = (physical.y_up ? -d.y() : d.y()) * to_velocity;
       mid_x[i] = (mid.x() - physical.origin_x) * physical.metres_per_px;
@@ -577,7 +762,7 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
   // The integration matrix over the output fields, each over the facets where it is
   // defined.
   if (correlation.integration_k > 1) {
-    Field defined(grid.nx(), grid.ny());
+    Field defined(gen.nx, gen.ny);
     for (std::size_t i = 0; i < n; ++i)
       defined.status[i] = std::isnan(s.ux[i]) ? FacetStatus::lost : FacetStatus::valid;
     for (auto* v : {&s.ux, &s.uy, &s.fxx, &s.fxy, &s.fyx, &s.fyy})
@@ -590,8 +775,8 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
   for (std::size_t i = 0; i < n; ++i) {
     if (std::isnan(s.ux[i]))
       continue;
-    s.x[i] = origin[i].x() + s.ux[i];
-    s.y[i] = origin[i].y() + s.uy[i];
+    s.x[i] = seeded_at[i].x() + s.ux[i];
+    s.y[i] = seeded_at[i].y() + s.uy[i];
   }
 
   // Strain: the facets' own gradients, or the plane fit of the current positions over
@@ -600,14 +785,14 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
   if (tracking.strain_source == TrackingParams::StrainSource::fit) {
     std::vector<double> x0(n), y0(n), xs(n, 0.0), ys(n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
-      x0[i] = origin[i].x();
-      y0[i] = origin[i].y();
+      x0[i] = seeded_at[i].x();
+      y0[i] = seeded_at[i].y();
       if (tracked[i]) {
         xs[i] = s.x[i];
         ys[i] = s.y[i];
       }
     }
-    const GradientField g = fit_gradient(grid.nx(), grid.ny(), x0, y0, xs, ys, tracked, strain);
+    const GradientField g = fit_gradient(gen.nx, gen.ny, x0, y0, xs, ys, tracked, strain);
     for (std::size_t i = 0; i < n; ++i) {
       const bool use = g.defined[i] != 0;
       if (!use && s.status[i] != FacetStatus::recovered) {
@@ -647,7 +832,7 @@ TrackedStage LagrangianTracker::Impl::make_stage(int position, double dt,
         vy[i] = s.vy[i];
       }
     }
-    const StrainField rate = fit_strain(grid.nx(), grid.ny(), mid_x, mid_y, vx, vy, moving, strain);
+    const StrainField rate = fit_strain(gen.nx, gen.ny, mid_x, mid_y, vx, vy, moving, strain);
     for (std::size_t i = 0; i < n; ++i) {
       if (!rate.defined[i])
         continue;

@@ -25,71 +25,91 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
       std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
 }
 
+void write_grid(hid_t root, const std::string& group, int nx, int ny, const std::vector<double>& x,
+                const std::vector<double>& y, const std::vector<std::uint8_t>& active,
+                const PhysicalParams& physical, const std::string& what) {
+  const std::vector<hsize_t> dims{static_cast<hsize_t>(ny), static_cast<hsize_t>(nx)};
+  std::vector<double> x_m(x.size()), y_m(y.size());
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x_m[i] = (x[i] - physical.origin_x) * physical.metres_per_px;
+    const double dy = (y[i] - physical.origin_y) * physical.metres_per_px;
+    y_m[i] = physical.y_up ? -dy : dy;
+  }
+  h5::write_dataset(root, group + "/grid/x", x.data(), dims, {"px", what + ", column"});
+  h5::write_dataset(root, group + "/grid/y", y.data(), dims, {"px", what + ", row (down)"});
+  h5::write_dataset(root, group + "/grid/x_m", x_m.data(), dims, {"m", what + ", physical x"});
+  h5::write_dataset(root, group + "/grid/y_m", y_m.data(), dims, {"m", what + ", physical y"});
+  h5::write_dataset(root, group + "/grid/active", active.data(), dims,
+                    {"-", "1 where the facet holds enough material"});
+  const std::vector<float> zeros(x.size(), 0.0f);
+  h5::write_dataset(root, group + "/xdmf/zeros", zeros.data(), dims,
+                    {"-", "zeros (XDMF z component)"});
+}
+
 void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                 const std::string& what) {
-  const std::vector<hsize_t> dims{static_cast<hsize_t>(grid.ny()), static_cast<hsize_t>(grid.nx())};
-  std::vector<double> x(grid.size()), y(grid.size()), x_m, y_m;
+  std::vector<double> x(grid.size()), y(grid.size());
   std::vector<std::uint8_t> active(grid.size());
   for (std::size_t i = 0; i < grid.size(); ++i) {
     x[i] = grid.centre_x(i);
     y[i] = grid.centre_y(i);
     active[i] = grid.active(i) ? 1 : 0;
   }
-  physical_coordinates(grid, physical, x_m, y_m);
-  h5::write_dataset(root, "/grid/x", x.data(), dims, {"px", what + ", column"});
-  h5::write_dataset(root, "/grid/y", y.data(), dims, {"px", what + ", row (down)"});
-  h5::write_dataset(root, "/grid/x_m", x_m.data(), dims, {"m", what + ", physical x"});
-  h5::write_dataset(root, "/grid/y_m", y_m.data(), dims, {"m", what + ", physical y"});
-  h5::write_dataset(root, "/grid/active", active.data(), dims,
-                    {"-", "1 where the facet holds enough material"});
-  const std::vector<float> zeros(grid.size(), 0.0f);
-  h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+  write_grid(root, "", grid.nx(), grid.ny(), x, y, active, physical, what);
+}
+
+void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
+                const std::vector<XdmfMesh>& meshes, const std::vector<double>& times,
+                const XdmfLayout& layout) {
+  std::vector<std::vector<xdmf::Grid>> steps(times.size());
+  for (const XdmfMesh& mesh : meshes) {
+    const std::vector<unsigned long long> dims{static_cast<unsigned long long>(mesh.ny),
+                                               static_cast<unsigned long long>(mesh.nx)};
+    const auto stages = static_cast<unsigned long long>(mesh.stages);
+    auto ref = [&](const std::string& dataset, long long entry, const std::string& type,
+                   int precision) {
+      xdmf::DataRef r;
+      r.dataset = mesh.group + dataset;
+      r.dims = dims;
+      r.number_type = type;
+      r.precision = precision;
+      r.entry = entry;
+      r.stack_size = entry >= 0 ? stages : 0;
+      return r;
+    };
+    for (std::size_t e = 0; e < mesh.stages && mesh.first_stage + e < times.size(); ++e) {
+      const auto entry = static_cast<long long>(e);
+      const long long coordinates = layout.moving ? entry : -1;
+      xdmf::Grid g;
+      g.time = times[mesh.first_stage + e];
+      g.nx = dims[1];
+      g.ny = dims[0];
+      g.x = ref(layout.x, coordinates, "Float", 8);
+      g.y = ref(layout.y, coordinates, "Float", 8);
+      for (const auto& v : layout.vectors) {
+        xdmf::Attribute a;
+        a.name = v.name;
+        a.type = xdmf::Attribute::Type::vector;
+        a.components = {ref("/fields/" + v.x, entry, "Float", v.precision),
+                        ref("/fields/" + v.y, entry, "Float", v.precision),
+                        ref("/xdmf/zeros", -1, "Float", 4)};
+        g.attributes.push_back(a);
+      }
+      for (const auto& s : layout.scalars) {
+        g.attributes.push_back({s.name,
+                                xdmf::Attribute::Type::scalar,
+                                xdmf::Attribute::Center::node,
+                                {ref("/fields/" + s.name, entry, s.number_type, s.precision)}});
+      }
+      steps[mesh.first_stage + e].push_back(std::move(g));
+    }
+  }
+  xdmf::write_time_series(xmf, h5.filename().string(), steps);
 }
 
 void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
                 const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout) {
-  const auto n = static_cast<unsigned long long>(times.size());
-  const std::vector<unsigned long long> dims{static_cast<unsigned long long>(grid.ny()),
-                                             static_cast<unsigned long long>(grid.nx())};
-  auto ref = [&](const std::string& dataset, long long entry, const std::string& type,
-                 int precision) {
-    xdmf::DataRef r;
-    r.dataset = dataset;
-    r.dims = dims;
-    r.number_type = type;
-    r.precision = precision;
-    r.entry = entry;
-    r.stack_size = entry >= 0 ? n : 0;
-    return r;
-  };
-  std::vector<xdmf::Grid> grids;
-  for (unsigned long long e = 0; e < n; ++e) {
-    const auto entry = static_cast<long long>(e);
-    const long long coordinates = layout.moving ? entry : -1;
-    xdmf::Grid g;
-    g.time = times[e];
-    g.nx = dims[1];
-    g.ny = dims[0];
-    g.x = ref(layout.x, coordinates, "Float", 8);
-    g.y = ref(layout.y, coordinates, "Float", 8);
-    for (const auto& v : layout.vectors) {
-      xdmf::Attribute a;
-      a.name = v.name;
-      a.type = xdmf::Attribute::Type::vector;
-      a.components = {ref("/fields/" + v.x, entry, "Float", v.precision),
-                      ref("/fields/" + v.y, entry, "Float", v.precision),
-                      ref("/xdmf/zeros", -1, "Float", 4)};
-      g.attributes.push_back(a);
-    }
-    for (const auto& s : layout.scalars) {
-      g.attributes.push_back({s.name,
-                              xdmf::Attribute::Type::scalar,
-                              xdmf::Attribute::Center::node,
-                              {ref("/fields/" + s.name, entry, s.number_type, s.precision)}});
-    }
-    grids.push_back(std::move(g));
-  }
-  xdmf::write_time_series(xmf, h5.filename().string(), grids);
+  write_xdmf(xmf, h5, {XdmfMesh{"", grid.nx(), grid.ny(), 0, times.size()}}, times, layout);
 }
 
 std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,

@@ -22,6 +22,10 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
 // ("facet centre", "reference position").
 void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                 const std::string& what);
+// The same datasets under `group` ("/generations/1") for nx x ny points at (x, y) [px].
+void write_grid(hid_t root, const std::string& group, int nx, int ny, const std::vector<double>& x,
+                const std::vector<double>& y, const std::vector<std::uint8_t>& active,
+                const PhysicalParams& physical, const std::string& what);
 
 // The XDMF sidecar of a facet-grid result: one 2DSMesh per finished stage (`times`),
 // its node coordinates `x`, `y` (float64 [m]) fixed datasets or, with `moving`, stacks
@@ -44,6 +48,19 @@ struct XdmfLayout {
 };
 void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
                 const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout);
+
+// Several meshes of that layout in one sidecar (a tracked run's facet generations): mesh
+// m's datasets are those of `layout` under `group` ("" for the root, "/generations/1"),
+// its stacks hold the stages first_stage .. first_stage + stages - 1, and each stage
+// shows the meshes that hold it.
+struct XdmfMesh {
+  std::string group;
+  int nx = 0, ny = 0;
+  std::size_t first_stage = 0, stages = 0;
+};
+void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
+                const std::vector<XdmfMesh>& meshes, const std::vector<double>& times,
+                const XdmfLayout& layout);
 
 // "run_pair_0007.csv" next to "run.h5" for what = "pair", index 7.
 std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/h5.h"
@@ -18,51 +19,125 @@ constexpr int kFormatVersion = 1;
 struct FloatField {
   const char* name;
   h5::Meta meta;
-  std::vector<double> TrackedStage::*values;
+  std::vector<double> TrackedField::*values;
 };
 
 // The single-precision stacks, in file order.
 const std::vector<FloatField>& float_fields() {
   static const std::vector<FloatField> fields{
-      {"fxx", {"-", "deformation gradient dx/dX since stage 0"}, &TrackedStage::fxx},
-      {"fxy", {"-", "deformation gradient dx/dY since stage 0"}, &TrackedStage::fxy},
-      {"fyx", {"-", "deformation gradient dy/dX since stage 0"}, &TrackedStage::fyx},
-      {"fyy", {"-", "deformation gradient dy/dY since stage 0"}, &TrackedStage::fyy},
-      {"E_xx", {"-", "Green-Lagrange strain xx"}, &TrackedStage::exx},
-      {"E_yy", {"-", "Green-Lagrange strain yy"}, &TrackedStage::eyy},
-      {"E_xy", {"-", "Green-Lagrange strain xy (tensor component)"}, &TrackedStage::exy},
-      {"eng_xx", {"-", "engineering strain xx (stretch - 1)"}, &TrackedStage::eng_xx},
-      {"eng_yy", {"-", "engineering strain yy (stretch - 1)"}, &TrackedStage::eng_yy},
+      {"fxx", {"-", "deformation gradient dx/dX since stage 0"}, &TrackedField::fxx},
+      {"fxy", {"-", "deformation gradient dx/dY since stage 0"}, &TrackedField::fxy},
+      {"fyx", {"-", "deformation gradient dy/dX since stage 0"}, &TrackedField::fyx},
+      {"fyy", {"-", "deformation gradient dy/dY since stage 0"}, &TrackedField::fyy},
+      {"E_xx", {"-", "Green-Lagrange strain xx"}, &TrackedField::exx},
+      {"E_yy", {"-", "Green-Lagrange strain yy"}, &TrackedField::eyy},
+      {"E_xy", {"-", "Green-Lagrange strain xy (tensor component)"}, &TrackedField::exy},
+      {"eng_xx", {"-", "engineering strain xx (stretch - 1)"}, &TrackedField::eng_xx},
+      {"eng_yy", {"-", "engineering strain yy (stretch - 1)"}, &TrackedField::eng_yy},
       {"eng_shear",
        {"rad", "engineering shear strain (decrease of the right angle)"},
-       &TrackedStage::eng_shear},
-      {"vx", {"m/s", "velocity since the previous stage, physical x"}, &TrackedStage::vx},
-      {"vy", {"m/s", "velocity since the previous stage, physical y"}, &TrackedStage::vy},
-      {"exx", {"1/s", "strain rate xx"}, &TrackedStage::rate_xx},
-      {"eyy", {"1/s", "strain rate yy"}, &TrackedStage::rate_yy},
-      {"exy", {"1/s", "strain rate xy (tensor component)"}, &TrackedStage::rate_xy},
-      {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}, &TrackedStage::vorticity},
+       &TrackedField::eng_shear},
+      {"vx", {"m/s", "velocity since the previous stage, physical x"}, &TrackedField::vx},
+      {"vy", {"m/s", "velocity since the previous stage, physical y"}, &TrackedField::vy},
+      {"exx", {"1/s", "strain rate xx"}, &TrackedField::rate_xx},
+      {"eyy", {"1/s", "strain rate yy"}, &TrackedField::rate_yy},
+      {"exy", {"1/s", "strain rate xy (tensor component)"}, &TrackedField::rate_xy},
+      {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}, &TrackedField::vorticity},
   };
   return fields;
 }
 
 }  // namespace
 
-struct TrackingResultWriter::Impl {
-  fs::path path, xmf;
-  h5::File file;
-  const FacetGrid& grid;
-  PhysicalParams physical;
+// The per-stage stacks of one facet generation: the reference grid's under the root,
+// a seeded generation's under /generations/<id>.
+struct GenerationStacks {
+  std::string group;
+  int nx = 0, ny = 0;
+  std::size_t first_stage = 0;  // index in /stages of its first entry
   std::vector<hsize_t> dims;
   h5::Stack<double> x, y, x_m, y_m, u, v;
   std::vector<h5::Stack<float>> floats;
   h5::Stack<float> zncc;
   h5::Stack<std::uint8_t> status;
   h5::Stack<std::int32_t> reference;
-  h5::Stack<std::int64_t> frame_a, frame_b, updates, valid, recovered, lost;
+  std::vector<double> mesh_x, mesh_y;  // last known positions [px], for the XDMF mesh
+  std::size_t stages = 0;
+
+  GenerationStacks(hid_t root, const std::string& g, const TrackedField& field,
+                   std::size_t first, bool compress)
+      : group(g),
+        nx(field.nx),
+        ny(field.ny),
+        first_stage(first),
+        dims{static_cast<hsize_t>(field.ny), static_cast<hsize_t>(field.nx)},
+        x(root, g + "/fields/x", dims, {"px", "current position, column"}, compress),
+        y(root, g + "/fields/y", dims, {"px", "current position, row (down)"}, compress),
+        x_m(root, g + "/fields/x_m", dims,
+            {"m", "mesh node x: current position, lost facets where last seen"}, compress),
+        y_m(root, g + "/fields/y_m", dims,
+            {"m", "mesh node y: current position, lost facets where last seen"}, compress),
+        u(root, g + "/fields/u", dims, {"px", "accumulated displacement since seeded, x"}, compress),
+        v(root, g + "/fields/v", dims, {"px", "accumulated displacement since seeded, y (down)"},
+          compress),
+        zncc(root, g + "/fields/zncc", dims, {"-", "zero-normalised cross-correlation"}, compress),
+        status(root, g + "/fields/status", dims, {"-", "facet status: " + status_legend()},
+               compress),
+        reference(root, g + "/fields/reference_stage", dims,
+                  {"-", "series position of the facet's reference image (-1: none)"}, compress),
+        mesh_x(field.x0),
+        mesh_y(field.y0) {
+    for (const auto& f : float_fields())
+      floats.emplace_back(root, g + "/fields/" + f.name, dims, f.meta, compress);
+  }
+
+  void append(const TrackedField& s, const PhysicalParams& physical) {
+    const std::size_t n = s.size();
+    std::vector<double> xm(n), ym(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isnan(s.x[i])) {
+        mesh_x[i] = s.x[i];
+        mesh_y[i] = s.y[i];
+      }
+      xm[i] = (mesh_x[i] - physical.origin_x) * physical.metres_per_px;
+      const double dy = (mesh_y[i] - physical.origin_y) * physical.metres_per_px;
+      ym[i] = physical.y_up ? -dy : dy;
+    }
+    x.append(s.x.data());
+    y.append(s.y.data());
+    x_m.append(xm.data());
+    y_m.append(ym.data());
+    u.append(s.ux.data());
+    v.append(s.uy.data());
+    std::vector<float> buffer(n);
+    const auto& fields = float_fields();
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      const auto& values = s.*(fields[k].values);
+      for (std::size_t i = 0; i < n; ++i)
+        buffer[i] = static_cast<float>(values[i]);
+      floats[k].append(buffer.data());
+    }
+    zncc.append(s.zncc.data());
+    std::vector<std::uint8_t> codes(n);
+    for (std::size_t i = 0; i < n; ++i)
+      codes[i] = static_cast<std::uint8_t>(s.status[i]);
+    status.append(codes.data());
+    reference.append(s.reference_stage.data());
+    ++stages;
+  }
+};
+
+struct TrackingResultWriter::Impl {
+  fs::path path, xmf;
+  h5::File file;
+  const FacetGrid& grid;
+  PhysicalParams physical;
+  bool compress = false;
+  std::vector<GenerationStacks> generations;  // the reference grid first, then by id
+  std::map<int, std::size_t> by_id;
+  h5::Stack<std::int64_t> frame_a, frame_b, updates, seeded, valid, recovered, lost;
   h5::Stack<double> dt, time;  // time last: its length is the number of finished stages
   std::vector<double> times;
-  std::vector<double> mesh_x, mesh_y;  // last known positions [px], for the XDMF mesh
   int previous_frame = 0;
 
   Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info)
@@ -71,32 +146,17 @@ struct TrackingResultWriter::Impl {
         file(p, h5::File::Mode::create),
         grid(g),
         physical(info.physical),
-        dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
-        x(file.id(), "/fields/x", dims, {"px", "current position, column"}, info.compress),
-        y(file.id(), "/fields/y", dims, {"px", "current position, row (down)"}, info.compress),
-        x_m(file.id(), "/fields/x_m", dims,
-            {"m", "mesh node x: current position, lost facets where last seen"}, info.compress),
-        y_m(file.id(), "/fields/y_m", dims,
-            {"m", "mesh node y: current position, lost facets where last seen"}, info.compress),
-        u(file.id(), "/fields/u", dims, {"px", "accumulated displacement since stage 0, x"},
-          info.compress),
-        v(file.id(), "/fields/v", dims, {"px", "accumulated displacement since stage 0, y (down)"},
-          info.compress),
-        zncc(file.id(), "/fields/zncc", dims, {"-", "zero-normalised cross-correlation"},
-             info.compress),
-        status(file.id(), "/fields/status", dims, {"-", "facet status: " + status_legend()},
-               info.compress),
-        reference(file.id(), "/fields/reference_stage", dims,
-                  {"-", "series position of the facet's reference image (-1: none)"},
-                  info.compress),
+        compress(info.compress),
         frame_a(file.id(), "/stages/frame_a", {}, {"-", "previous stage (series position)"}),
         frame_b(file.id(), "/stages/frame_b", {}, {"-", "this stage (series position)"}),
         updates(file.id(), "/stages/reference_updates", {},
                 {"-", "facets whose reference moved to this stage"}),
-        valid(file.id(), "/stages/valid", {}, {"-", "facets tracked at this stage"}),
+        seeded(file.id(), "/stages/seeded", {}, {"-", "facets seeded at this stage"}),
+        valid(file.id(), "/stages/valid", {}, {"-", "facets tracked at this stage (all generations)"}),
         recovered(file.id(), "/stages/recovered", {},
-                  {"-", "lost facets recovered from their neighbours"}),
-        lost(file.id(), "/stages/lost", {}, {"-", "facets lost and not recovered"}),
+                  {"-", "lost facets recovered from their neighbours (all generations)"}),
+        lost(file.id(), "/stages/lost", {},
+             {"-", "facets lost and not recovered (generations still tracked)"}),
         dt(file.id(), "/stages/dt", {}, {"s", "time since the previous stage"}),
         time(file.id(), "/stages/time", {}, {"s", "time of the stage"}) {
     file.write_header("dic", kFormatVersion, info.config_toml);
@@ -106,18 +166,42 @@ struct TrackingResultWriter::Impl {
     layout::write_calibration(root, g, info.physical, info.images);
     h5::write_attribute(root, "reference_update_scope", tracking_scope_name(info.tracking.scope));
     h5::write_attribute(root, "strain_source", strain_source_name(info.tracking.strain_source));
-
+    h5::write_attribute(root, "seeding", std::int64_t{info.tracking.seed ? 1 : 0});
     layout::write_grid(root, g, info.physical, "reference position");
-    for (const auto& f : float_fields()) {
-      floats.emplace_back(root, std::string("/fields/") + f.name, dims, f.meta, info.compress);
-    }
-    mesh_x.resize(g.size());
-    mesh_y.resize(g.size());
+    TrackedField whole;
+    whole.nx = g.nx();
+    whole.ny = g.ny();
     for (std::size_t i = 0; i < g.size(); ++i) {
-      mesh_x[i] = g.centre_x(i);
-      mesh_y[i] = g.centre_y(i);
+      whole.x0.push_back(g.centre_x(i));
+      whole.y0.push_back(g.centre_y(i));
     }
+    generations.emplace_back(root, "", whole, 0, compress);
+    by_id[0] = 0;
     file.flush();
+  }
+
+  GenerationStacks& stacks_of(const TrackedField& field) {
+    const auto known = by_id.find(field.generation);
+    if (known != by_id.end())
+      return generations[known->second];
+    // A generation seeded at this stage: its grid, then its stacks.
+    const hid_t root = file.id();
+    const std::string group = "/generations/" + std::to_string(field.generation);
+    std::vector<std::uint8_t> active(field.size());
+    for (std::size_t i = 0; i < field.size(); ++i)
+      active[i] = field.status[i] != FacetStatus::masked ? 1 : 0;
+    layout::write_grid(root, group, field.nx, field.ny, field.x0, field.y0, active, physical,
+                       "reference position (where seeded)");
+    const h5::Handle g(H5Gopen2(root, group.c_str(), H5P_DEFAULT));
+    h5::write_attribute(g.get(), "generation", std::int64_t{field.generation});
+    h5::write_attribute(g.get(), "seeded", std::int64_t{field.seeded});
+    h5::write_attribute(g.get(), "first_stage", static_cast<std::int64_t>(times.size()));
+    h5::write_attribute(g.get(), "sites",
+                        std::vector<double>{static_cast<double>(field.ix0),
+                                            static_cast<double>(field.iy0)});
+    by_id[field.generation] = generations.size();
+    generations.emplace_back(root, group, field, times.size(), compress);
+    return generations.back();
   }
 
   void write_xdmf() {
@@ -139,7 +223,10 @@ struct TrackingResultWriter::Impl {
          {"zncc"},
          {"reference_stage", "Int", 4},
          {"status", "UChar", 1}}};
-    layout::write_xdmf(xmf, path, grid, times, sidecar);
+    std::vector<layout::XdmfMesh> meshes;
+    for (const GenerationStacks& g : generations)
+      meshes.push_back({g.group, g.nx, g.ny, g.first_stage, g.stages});
+    layout::write_xdmf(xmf, path, meshes, times, sidecar);
   }
 };
 
@@ -152,45 +239,18 @@ TrackingResultWriter::~TrackingResultWriter() = default;
 
 void TrackingResultWriter::append(const TrackedStage& s) {
   auto& m = *impl_;
-  const std::size_t n = m.grid.size();
-  std::vector<double> xm(n), ym(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isnan(s.x[i])) {
-      m.mesh_x[i] = s.x[i];
-      m.mesh_y[i] = s.y[i];
-    }
-    xm[i] = (m.mesh_x[i] - m.physical.origin_x) * m.physical.metres_per_px;
-    const double dy = (m.mesh_y[i] - m.physical.origin_y) * m.physical.metres_per_px;
-    ym[i] = m.physical.y_up ? -dy : dy;
-  }
-  m.x.append(s.x.data());
-  m.y.append(s.y.data());
-  m.x_m.append(xm.data());
-  m.y_m.append(ym.data());
-  m.u.append(s.ux.data());
-  m.v.append(s.uy.data());
-  std::vector<float> buffer(n);
-  const auto& fields = float_fields();
-  for (std::size_t k = 0; k < fields.size(); ++k) {
-    const auto& values = s.*(fields[k].values);
-    for (std::size_t i = 0; i < n; ++i)
-      buffer[i] = static_cast<float>(values[i]);
-    m.floats[k].append(buffer.data());
-  }
-  m.zncc.append(s.zncc.data());
-  std::vector<std::uint8_t> status(n);
-  for (std::size_t i = 0; i < n; ++i)
-    status[i] = static_cast<std::uint8_t>(s.status[i]);
-  m.status.append(status.data());
-  m.reference.append(s.reference_stage.data());
+  m.generations.front().append(s, m.physical);
+  for (const TrackedField& g : s.generations)
+    m.stacks_of(g).append(g, m.physical);
   const std::int64_t a = m.times.empty() ? s.stage : m.previous_frame, b = s.stage;
-  const std::int64_t updates = s.reference_updates;
-  const auto valid = static_cast<std::int64_t>(s.count(FacetStatus::valid));
-  const auto recovered = static_cast<std::int64_t>(s.count(FacetStatus::recovered));
-  const auto lost = static_cast<std::int64_t>(s.count(FacetStatus::lost));
+  const std::int64_t updates = s.reference_updates, seeded = s.seeded_facets;
+  const auto valid = static_cast<std::int64_t>(s.count_all(FacetStatus::valid));
+  const auto recovered = static_cast<std::int64_t>(s.count_all(FacetStatus::recovered));
+  const auto lost = static_cast<std::int64_t>(s.count_all(FacetStatus::lost));
   m.frame_a.append(&a);
   m.frame_b.append(&b);
   m.updates.append(&updates);
+  m.seeded.append(&seeded);
   m.valid.append(&valid);
   m.recovered.append(&recovered);
   m.lost.append(&lost);
@@ -216,21 +276,29 @@ const fs::path& TrackingResultWriter::xdmf_path() const {
   return impl_->xmf;
 }
 
-void write_stage_csv(const fs::path& path, const FacetGrid& grid, const TrackedStage& s) {
+void write_stage_csv(const fs::path& path, const TrackedStage& stage) {
   std::string text =
       "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-], vx [m/s], "
-      "vy [m/s], zncc [-], reference [-], status [-]\n";
-  text.reserve(text.size() + grid.size() * 160);
+      "vy [m/s], zncc [-], reference [-], status [-], generation [-]\n";
+  std::size_t rows = stage.size();
+  for (const TrackedField& g : stage.generations)
+    rows += g.size();
+  text.reserve(text.size() + rows * 170);
   char line[512];
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    std::snprintf(
-        line, sizeof line,
-        "%.1f, %.1f, %.4f, %.4f, %.4f, %.4f, %.6g, %.6g, %.6g, %.9g, %.9g, %.5f, %d, %d\n",
-        grid.centre_x(i), grid.centre_y(i), s.x[i], s.y[i], s.ux[i], s.uy[i], s.exx[i], s.eyy[i],
-        s.exy[i], s.vx[i], s.vy[i], static_cast<double>(s.zncc[i]), s.reference_stage[i],
-        static_cast<int>(s.status[i]));
-    text += line;
-  }
+  const auto write = [&](const TrackedField& s) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      std::snprintf(
+          line, sizeof line,
+          "%.1f, %.1f, %.4f, %.4f, %.4f, %.4f, %.6g, %.6g, %.6g, %.9g, %.9g, %.5f, %d, %d, %d\n",
+          s.x0[i], s.y0[i], s.x[i], s.y[i], s.ux[i], s.uy[i], s.exx[i], s.eyy[i], s.exy[i],
+          s.vx[i], s.vy[i], static_cast<double>(s.zncc[i]), s.reference_stage[i],
+          static_cast<int>(s.status[i]), s.generation);
+      text += line;
+    }
+  };
+  write(stage);
+  for (const TrackedField& g : stage.generations)
+    write(g);
   write_text_file_atomic(path, text);
 }
 

@@ -403,3 +403,105 @@ TEST_CASE("tracking gives bit-identical fields for 1 and 2 threads", "[lagrangia
   }
   CHECK(updates > 0);
 }
+
+// Chebyshev distance in grid steps from site i of `facets` to the nearest tracked or
+// recovered material point of any generation at that stage.
+double nearest_material(const TrackedStage& s, const FacetGrid& facets, std::size_t site) {
+  double best = 1e9;
+  const auto visit = [&](const TrackedField& f) {
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      if (f.status[i] != FacetStatus::valid && f.status[i] != FacetStatus::recovered)
+        continue;
+      const double dx = std::abs(f.x[i] - facets.centre_x(site)) / facets.params().step_x;
+      const double dy = std::abs(f.y[i] - facets.centre_y(site)) / facets.params().step_y;
+      best = std::min(best, std::max(dx, dy));
+    }
+  };
+  visit(s);
+  for (const TrackedField& g : s.generations)
+    visit(g);
+  return best;
+}
+
+TEST_CASE("seeding: material entering the image gets new facets that track it",
+          "[lagrangian]") {
+  MotionParams mp;
+  mp.type = MotionParams::Type::translation;
+  mp.ux = 1.5;
+  mp.uy = 0.25;
+  const Motion motion(mp);
+  TrackingParams seeding;
+  seeding.seed = true;
+  seeding.seed_every = 5;
+  seeding.seed_min_facets = 3;
+  const Run run = track(mp, 60, seeding);
+  const Run plain = track(mp, 60);
+  const TrackedStage& last = run.stages.back();
+
+  // Coverage: every active site of the grid has tracked material within a step and a half
+  // (seeding brings it back below one step every five stages); without seeding the strip
+  // the material has vacated (about 88 px) has none.
+  std::size_t covered = 0, covered_plain = 0;
+  for (std::size_t site = 0; site < grid().size(); ++site) {
+    covered += nearest_material(last, grid(), site) <= 1.5 ? 1 : 0;
+    covered_plain += nearest_material(plain.stages.back(), grid(), site) <= 1.5 ? 1 : 0;
+  }
+  const double share = static_cast<double>(covered) / static_cast<double>(grid().size());
+  const double share_plain =
+      static_cast<double>(covered_plain) / static_cast<double>(grid().size());
+
+  // Seeded facets track their material from the stage they were seeded at.
+  std::size_t seeded_valid = 0, within = 0, seeded_total = 0;
+  double sum_sq = 0;
+  int generations_seen = 0;
+  for (const TrackedStage& s : run.stages) {
+    seeded_total += static_cast<std::size_t>(s.seeded_facets);
+    generations_seen = std::max(generations_seen, s.generations.empty()
+                                                      ? 0
+                                                      : s.generations.back().generation);
+  }
+  for (const TrackedField& g : last.generations) {
+    CHECK(g.seeded > 0);
+    CHECK(g.size() == static_cast<std::size_t>(g.nx * g.ny));
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      if (g.status[i] != FacetStatus::valid)
+        continue;
+      const auto at_seeding = motion.inverse(g.x0[i], g.y0[i], g.seeded);
+      const auto now = motion.displacement(at_seeding[0], at_seeding[1], last.stage);
+      const double tx = at_seeding[0] + now[0] - g.x0[i], ty = at_seeding[1] + now[1] - g.y0[i];
+      const double error = std::hypot(g.ux[i] - tx, g.uy[i] - ty);
+      ++seeded_valid;
+      within += error <= 0.05 + 0.005 * std::hypot(tx, ty) ? 1 : 0;
+      sum_sq += error * error;
+    }
+  }
+  std::printf(
+      "seeding: %zu facets seeded in %d generations (%zu generations still tracked at the "
+      "end, %zu valid seeded facets, rms %.4f px); sites with material within 1.5 steps: "
+      "%.1f %% (%.1f %% without seeding)\n",
+      seeded_total, generations_seen, last.generations.size(), seeded_valid,
+      seeded_valid > 0 ? std::sqrt(sum_sq / static_cast<double>(seeded_valid)) : 0.0,
+      100 * share, 100 * share_plain);
+  CHECK(generations_seen >= 5);
+  CHECK(seeded_valid > 50);
+  CHECK(within == seeded_valid);
+  CHECK(share >= 0.97);
+  CHECK(share_plain < 0.75);
+  // The first grid itself is tracked as without seeding.
+  for (std::size_t i = 0; i < last.size(); ++i)
+    CHECK(last.status[i] == plain.stages.back().status[i]);
+  // A generation starts from its sites: no displacement and no velocity at the stage it
+  // was seeded at.
+  for (std::size_t k = 1; k < run.stages.size(); ++k) {
+    for (const TrackedField& g : run.stages[k].generations) {
+      if (g.seeded != run.stages[k].stage)
+        continue;
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        if (g.status[i] == FacetStatus::masked)
+          continue;
+        CHECK(std::isnan(g.vx[i]));  // no velocity at the stage it was seeded
+        CHECK(g.ux[i] == 0.0);
+      }
+    }
+  }
+}

@@ -46,5 +46,10 @@ struct Grid {
 // HDF5 file name as seen from the XDMF file's folder.
 void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
                        const std::vector<Grid>& grids);
+// The same with several grids per time step (a spatial collection at each step, e.g.
+// the facet generations of a tracked run); every grid of a step shares the first one's
+// time.
+void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
+                       const std::vector<std::vector<Grid>>& steps);
 
 }  // namespace grainflow::xdmf

@@ -28,6 +28,17 @@
 // but only where the recovered facet lies wholly inside the image: material that has
 // left the field of view stays lost and carries no values.
 //
+// Seeding (optional, `seed`): material that enters the field of view, or a region whose
+// facets were lost, carries no facet. Every `seed_every` stages the sites of the reference
+// grid (ROI and mask as at stage 0) that no tracked or recovered facet lies near (no
+// material point within `seed_gap` grid steps in x and y) and whose facet rectangle has
+// texture in the current image become a new generation of facets, seeded at that stage:
+// their own reference grid (the bounding rectangle of the new sites), their displacement
+// and deformation counted from the stage they were seeded at. A generation is tracked,
+// updated and recovered like the first one (recovery from neighbours of its own
+// generation) and is dropped from the output once none of its facets is tracked or
+// recovered.
+//
 // Fields per stage: current positions, accumulated displacement, the deformation
 // gradient, Green-Lagrange strain E = (F^T F - I) / 2 and engineering strain (fibre
 // stretch minus one along x and y, and the engineering shear: the decrease of the right
@@ -65,32 +76,54 @@ struct TrackingParams {
   bool recover = true;            // rebuild lost facets from overlapping neighbours
   int recover_min_neighbours = 3;
   StrainSource strain_source = StrainSource::fit;
+  bool seed = false;         // seed new facets into material no facet covers
+  int seed_every = 10;       // look for such material every N stages
+  double seed_gap = 1.0;     // a site is uncovered when no material point is this near [steps]
+  int seed_min_facets = 10;  // fewer uncovered sites than this wait for the next look
 };
 TrackingParams::Scope tracking_scope_from_name(const std::string& name);  // ConfigError
 std::string tracking_scope_name(TrackingParams::Scope scope);
 TrackingParams::StrainSource strain_source_from_name(const std::string& name);  // ConfigError
 std::string strain_source_name(TrackingParams::StrainSource source);
 
-// One stage of a tracked field, row-major ny x nx like the reference facet grid. Status:
-// valid (tracked), recovered, lost, or masked (never active). Values of lost and masked
-// facets are zero; velocity and strain rate are NaN where they are not defined (stage 0,
-// a facet not tracked at both stages, no plane fit).
-struct TrackedStage {
-  int stage = 0;              // position in the image series
-  double time = 0;            // [s]
-  double dt = 0;              // time since the previous stage [s] (0 at stage 0)
-  int reference_updates = 0;  // facets whose reference moved to this stage
+// One generation of tracked facets at one stage, row-major ny x nx over the sites
+// (ix0 .. ix0 + nx - 1, iy0 .. iy0 + ny - 1) of the reference facet grid. Status: valid
+// (tracked), recovered, lost, or masked (never active: outside the ROI or mask, or a site
+// this generation did not seed). Displacement and deformation count from the stage the
+// generation was seeded at (`seeded`; the first stage for the reference grid). Values
+// of lost and masked facets are NaN, as are velocity and strain rate where they are not
+// defined (the first stage of a generation, a facet not tracked at both stages, no plane
+// fit).
+struct TrackedField {
+  int generation = 0;  // 0: the reference grid; then 1, 2, ... in seeding order
+  int seeded = 0;      // series position of the generation's first stage
+  int ix0 = 0, iy0 = 0, nx = 0, ny = 0;
   std::vector<FacetStatus> status;
+  std::vector<double> x0, y0;                     // reference position (the site) [px]
   std::vector<double> x, y;                       // current position of the material point [px]
-  std::vector<double> ux, uy;                     // accumulated displacement since stage 0 [px]
-  std::vector<double> fxx, fxy, fyx, fyy;         // deformation gradient since stage 0 [-]
+  std::vector<double> ux, uy;                     // accumulated displacement since seeded [px]
+  std::vector<double> fxx, fxy, fyx, fyy;         // deformation gradient since seeded [-]
   std::vector<double> exx, eyy, exy;              // Green-Lagrange strain [-]
   std::vector<double> eng_xx, eng_yy, eng_shear;  // engineering strain [-]
   std::vector<double> vx, vy;                     // velocity (n-1, n) [m/s], physical axes
   std::vector<double> rate_xx, rate_yy, rate_xy, vorticity;  // [1/s]
   std::vector<float> zncc;
   std::vector<std::int32_t> reference_stage;  // the facet's reference image (-1: none)
+  std::size_t size() const { return status.size(); }
   std::size_t count(FacetStatus s) const;
+};
+
+// A stage: the reference grid's field (the base, ny x nx like the facet grid) and the
+// seeded generations still tracked, oldest first.
+struct TrackedStage : TrackedField {
+  int stage = 0;              // position in the image series
+  double time = 0;            // [s]
+  double dt = 0;              // time since the previous stage [s] (0 at stage 0)
+  int reference_updates = 0;  // facets whose reference moved to this stage
+  int seeded_facets = 0;      // facets seeded at this stage
+  std::vector<TrackedField> generations;
+  // Facets with status `s` over all generations.
+  std::size_t count_all(FacetStatus s) const;
 };
 
 class LagrangianTracker {

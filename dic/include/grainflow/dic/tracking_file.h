@@ -6,7 +6,10 @@
 // extendible stacks and flushes, so a killed run keeps every finished stage. The XDMF
 // sidecar gives ParaView the deforming grid: its node coordinates are the current
 // positions of each stage (lost facets stay where they were last seen; filter them out by
-// their status).
+// their status). Seeded generations (lagrangian.h) get their own group,
+// /generations/<id>, with the same grid and field datasets, from the stage they were
+// seeded at to the last stage they were tracked; the XDMF shows them as further meshes
+// of those stages.
 //
 // Threading: HDF5 is not thread-safe; use a writer from one thread.
 
@@ -49,11 +52,11 @@ class TrackingResultWriter {
   std::unique_ptr<Impl> impl_;
 };
 
-// Writes one stage as CSV (atomically) with the header
-// "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-],
-//  vx [m/s], vy [m/s], zncc [-], reference [-], status [-]"; undefined values are "nan".
-void write_stage_csv(const std::filesystem::path& path, const FacetGrid& grid,
-                     const TrackedStage& stage);
+// Writes one stage as CSV (atomically), a row per facet of every generation, with the
+// header "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-],
+// vx [m/s], vy [m/s], zncc [-], reference [-], status [-], generation [-]"; undefined
+// values are "nan".
+void write_stage_csv(const std::filesystem::path& path, const TrackedStage& stage);
 
 // "run_stage_0007.csv" next to "run.h5" for stage 7.
 std::filesystem::path stage_csv_path(const std::filesystem::path& result_path, std::size_t stage);
