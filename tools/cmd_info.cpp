@@ -2,6 +2,8 @@
 
 #include <iostream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "grainflow/common/h5.h"
 #include "subcommand.h"
@@ -47,10 +49,28 @@ void run_info(const config::Config& config) {
           << "\n";
     }
   }
+  // Seeded facet generations of a tracked run all have the layout of the first: it is
+  // listed, the others counted.
+  const auto objects = h5::list_objects(root);
+  std::vector<std::string> generations;
+  for (const auto& object : objects) {
+    if (object.is_group && object.path.rfind("/generations/", 0) == 0 &&
+        object.path.find('/', 13) == std::string::npos) {
+      generations.push_back(object.path);
+    }
+  }
+  if (!generations.empty()) {
+    out << "  generations     " << generations.size() << " seeded (" << generations.front()
+        << (generations.size() > 1 ? " ... " + generations.back() : "") << ")\n";
+  }
   out << "  datasets:\n";
-  for (const auto& object : h5::list_objects(root)) {
+  for (const auto& object : objects) {
     if (object.is_group)
       continue;
+    if (!generations.empty() && object.path.rfind("/generations/", 0) == 0 &&
+        object.path.rfind(generations.front() + "/", 0) != 0) {
+      continue;
+    }
     std::string line = "    " + object.path;
     line.resize(std::max<std::size_t>(line.size() + 1, 30), ' ');
     line += object.dtype + " " + shape_text(object.dims);

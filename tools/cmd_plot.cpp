@@ -161,65 +161,112 @@ class ResultReader {
   }
 
   Stage read(std::size_t index, const std::string& quantity) const {
-    Stage s;
-    s.time = file_.time()[index];
-    s.frame_a = file_.frame_a()[index];
-    s.frame_b = file_.frame_b()[index];
-    s.data.grid = grid_;
-    const auto status = file_.status(index);
-    s.data.valid.resize(status.size());
-    for (std::size_t i = 0; i < status.size(); ++i) {
-      s.data.valid[i] = status[i] == dic::FacetStatus::valid ||
-                        status[i] == dic::FacetStatus::replaced ||
-                        status[i] == dic::FacetStatus::recovered;
-    }
     if (tracking_only(quantity) && !file_.lagrangian()) {
       throw InputError(path().string() + ": '" + quantity +
                        "' is a field of Lagrangian results; this one is Eulerian");
     }
-    if (file_.lagrangian()) {
-      // Drawn where the material went, over the stage's own frame; the arrows show the
-      // last stage's motion (velocity * dt, back in pixels).
-      s.data.x = file_.field("x", index);
-      s.data.y = file_.field("y", index);
-      s.data.fxx = file_.field("fxx", index);
-      s.data.fxy = file_.field("fxy", index);
-      s.data.fyx = file_.field("fyx", index);
-      s.data.fyy = file_.field("fyy", index);
-      s.data.facet_width = file_.facet_width();
-      s.data.facet_height = file_.facet_height();
-      const double to_px = file_.dt()[index] / file_.physical().metres_per_px;
-      const double flip = file_.physical().y_up ? -1.0 : 1.0;
-      s.data.arrow_u = file_.field("vx", index);
-      s.data.arrow_v = file_.field("vy", index);
-      for (std::size_t i = 0; i < s.data.arrow_u.size(); ++i) {
-        s.data.arrow_u[i] *= to_px;
-        s.data.arrow_v[i] *= flip * to_px;
-      }
-    } else {
-      s.data.arrow_u = file_.field("u", index);
-      s.data.arrow_v = file_.field("v", index);
-    }
-    if (quantity == "speed") {
-      const auto vx = file_.field("vx", index), vy = file_.field("vy", index);
-      s.data.values.resize(vx.size());
-      for (std::size_t i = 0; i < vx.size(); ++i)
-        s.data.values[i] = std::hypot(vx[i], vy[i]);
-    } else if (quantity == "u" || quantity == "v") {
-      s.data.values = file_.field(quantity, index);
-    } else {
-      s.data.values = file_.field(quantity, index);
-    }
-    const std::size_t n = file_.size();
-    if (s.data.values.size() != n || s.data.valid.size() != n || s.data.arrow_u.size() != n ||
-        s.data.arrow_v.size() != n) {
-      throw InputError(path().string() + ": stage " + std::to_string(index) + " of '" + quantity +
-                       "' does not match the facet grid");
+    Stage s;
+    s.time = file_.time()[index];
+    s.frame_a = file_.frame_a()[index];
+    s.frame_b = file_.frame_b()[index];
+    s.data = read_panel(index, quantity, nullptr);
+    s.data.grid = grid_;
+    // Seeded generations below the reference grid's rows, each padded to its width: a
+    // tracked panel draws every facet where its material is, whatever row holds it.
+    for (const auto& generation : file_.generations()) {
+      if (!generation.holds(index))
+        continue;
+      const dic::PanelData part = read_panel(index, quantity, &generation);
+      append_rows(s.data, part, generation);
     }
     return s;
   }
 
  private:
+  // One generation's panel data (the reference grid's when `generation` is null).
+  dic::PanelData read_panel(std::size_t index, const std::string& quantity,
+                            const dic::DicResultReader::Generation* generation) const {
+    const auto field = [&](const std::string& name) {
+      return generation ? file_.field(name, index, *generation) : file_.field(name, index);
+    };
+    dic::PanelData data;
+    const auto status = generation ? file_.status(index, *generation) : file_.status(index);
+    data.valid.resize(status.size());
+    for (std::size_t i = 0; i < status.size(); ++i) {
+      data.valid[i] = status[i] == dic::FacetStatus::valid ||
+                      status[i] == dic::FacetStatus::replaced ||
+                      status[i] == dic::FacetStatus::recovered;
+    }
+    if (file_.lagrangian()) {
+      // Drawn where the material went, over the stage's own frame; the arrows show the
+      // last stage's motion (velocity * dt, back in pixels).
+      data.x = field("x");
+      data.y = field("y");
+      data.fxx = field("fxx");
+      data.fxy = field("fxy");
+      data.fyx = field("fyx");
+      data.fyy = field("fyy");
+      data.facet_width = file_.facet_width();
+      data.facet_height = file_.facet_height();
+      const double to_px = file_.dt()[index] / file_.physical().metres_per_px;
+      const double flip = file_.physical().y_up ? -1.0 : 1.0;
+      data.arrow_u = field("vx");
+      data.arrow_v = field("vy");
+      for (std::size_t i = 0; i < data.arrow_u.size(); ++i) {
+        data.arrow_u[i] *= to_px;
+        data.arrow_v[i] *= flip * to_px;
+      }
+    } else {
+      data.arrow_u = field("u");
+      data.arrow_v = field("v");
+    }
+    if (quantity == "speed") {
+      const auto vx = field("vx"), vy = field("vy");
+      data.values.resize(vx.size());
+      for (std::size_t i = 0; i < vx.size(); ++i)
+        data.values[i] = std::hypot(vx[i], vy[i]);
+    } else {
+      data.values = field(quantity);
+    }
+    const std::size_t n = status.size();
+    if (data.values.size() != n || data.arrow_u.size() != n || data.arrow_v.size() != n) {
+      throw InputError(path().string() + ": stage " + std::to_string(index) + " of '" + quantity +
+                       "' does not match the facet grid");
+    }
+    return data;
+  }
+
+  // Appends `part` (a generation's nx x ny facets at columns ix0 ..) to `data` as ny more
+  // rows of data's width; the padding is invalid.
+  static void append_rows(dic::PanelData& data, const dic::PanelData& part,
+                          const dic::DicResultReader::Generation& generation) {
+    const int width = data.grid.nx;
+    const auto pad = [&](std::vector<double>& to, const std::vector<double>& from) {
+      for (int r = 0; r < generation.ny; ++r) {
+        for (int c = 0; c < width; ++c) {
+          const int k = c - generation.ix0;
+          to.push_back(k >= 0 && k < generation.nx
+                           ? from[static_cast<std::size_t>(r) * generation.nx + k]
+                           : std::nan(""));
+        }
+      }
+    };
+    for (auto member : {&dic::PanelData::values, &dic::PanelData::arrow_u, &dic::PanelData::arrow_v,
+                        &dic::PanelData::x, &dic::PanelData::y, &dic::PanelData::fxx,
+                        &dic::PanelData::fxy, &dic::PanelData::fyx, &dic::PanelData::fyy}) {
+      pad(data.*member, part.*member);
+    }
+    for (int r = 0; r < generation.ny; ++r) {
+      for (int c = 0; c < width; ++c) {
+        const int k = c - generation.ix0;
+        data.valid.push_back(k >= 0 && k < generation.nx
+                                 ? part.valid[static_cast<std::size_t>(r) * generation.nx + k]
+                                 : 0);
+      }
+    }
+    data.grid.ny += generation.ny;
+  }
+
   dic::DicResultReader file_;
   dic::GridGeometry grid_;
   cv::Size extent_;

@@ -2,6 +2,9 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
+#include <map>
+
 #include "grainflow/common/error.h"
 
 namespace grainflow::dic {
@@ -70,6 +73,95 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
   dt_.resize(n);
   frame_a_.resize(n);
   frame_b_.resize(n);
+  if (lagrangian_)
+    read_generations();
+}
+
+void DicResultReader::read_generations() {
+  const hid_t root = file_.id();
+  if (!h5::exists(root, "/generations"))
+    return;
+  const std::string prefix = "/generations/";
+  std::map<std::string, hsize_t> stack_lengths;
+  std::vector<std::string> groups;
+  for (const h5::ObjectInfo& o : h5::list_objects(root)) {
+    if (o.path.rfind(prefix, 0) != 0)
+      continue;
+    const std::string rest = o.path.substr(prefix.size());
+    if (o.is_group && rest.find('/') == std::string::npos)
+      groups.push_back(o.path);
+    if (!o.is_group && !o.dims.empty() && rest.size() > 14 &&
+        rest.compare(rest.size() - 14, 14, "/fields/status") == 0) {
+      stack_lengths[o.path.substr(0, o.path.size() - 14)] = o.dims[0];
+    }
+  }
+  for (const std::string& group : groups) {
+    const h5::Handle g(H5Gopen2(root, group.c_str(), H5P_DEFAULT));
+    if (!g.valid())
+      throw InputError(path_.string() + ": cannot open " + group);
+    Generation gen;
+    gen.id = static_cast<int>(h5::read_integer_attribute(g.get(), "generation"));
+    gen.seeded = static_cast<int>(h5::read_integer_attribute(g.get(), "seeded"));
+    const std::int64_t first = h5::read_integer_attribute(g.get(), "first_stage");
+    const auto sites = h5::read_reals_attribute(g.get(), "sites");
+    const auto x0 = h5::read_dataset<double>(root, group + "/grid/x");
+    if (first < 0 || sites.size() != 2 || x0.dims.size() != 2)
+      throw InputError(path_.string() + ": " + group + " is not a facet generation");
+    gen.first_stage = static_cast<std::size_t>(first);
+    gen.ix0 = static_cast<int>(sites[0]);
+    gen.iy0 = static_cast<int>(sites[1]);
+    gen.ny = static_cast<int>(x0.dims[0]);
+    gen.nx = static_cast<int>(x0.dims[1]);
+    if (gen.ix0 < 0 || gen.iy0 < 0 || gen.ix0 + gen.nx > nx_ || gen.iy0 + gen.ny > ny_)
+      throw InputError(path_.string() + ": " + group + " lies outside the facet grid");
+    gen.x0 = x0.data;
+    gen.y0 = h5::read_dataset<double>(root, group + "/grid/y").data;
+    if (gen.y0.size() != gen.x0.size())
+      throw InputError(path_.string() + ": " + group + "/grid/y does not match its grid/x");
+    // Finished stages only: a killed run may have appended to a generation past
+    // /stages/time.
+    const std::size_t held = stack_lengths.count(group) ? stack_lengths[group] : 0;
+    gen.stages = gen.first_stage >= pairs() ? 0 : std::min(held, pairs() - gen.first_stage);
+    generations_.push_back(std::move(gen));
+  }
+  std::sort(generations_.begin(), generations_.end(),
+            [](const Generation& a, const Generation& b) { return a.id < b.id; });
+}
+
+template <typename T>
+std::vector<T> DicResultReader::entry(const std::string& dataset, std::size_t index,
+                                      std::size_t points) const {
+  if (!h5::exists(file_.id(), dataset))
+    throw InputError(path_.string() + ": no dataset " + dataset);
+  const auto e = h5::read_stack_entry<T>(file_.id(), dataset, index);
+  // Every caller indexes a field by its grid; a stack of another shape is a corrupt file.
+  if (e.size() != points)
+    throw InputError(path_.string() + ": " + dataset + " does not match its grid");
+  return e.data;
+}
+
+std::vector<double> DicResultReader::field(const std::string& name, std::size_t pair,
+                                           const Generation& g) const {
+  if (!g.holds(pair)) {
+    throw InputError(path_.string() + ": generation " + std::to_string(g.id) +
+                     " holds no stage " + std::to_string(pair));
+  }
+  const auto values = entry<float>("/generations/" + std::to_string(g.id) + "/fields/" + name,
+                                   pair - g.first_stage, g.x0.size());
+  return std::vector<double>(values.begin(), values.end());
+}
+
+std::vector<FacetStatus> DicResultReader::status(std::size_t pair, const Generation& g) const {
+  if (!g.holds(pair)) {
+    throw InputError(path_.string() + ": generation " + std::to_string(g.id) +
+                     " holds no stage " + std::to_string(pair));
+  }
+  const auto codes = entry<std::uint8_t>("/generations/" + std::to_string(g.id) + "/fields/status",
+                                         pair - g.first_stage, g.x0.size());
+  std::vector<FacetStatus> out(codes.size());
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = static_cast<FacetStatus>(codes[i]);
+  return out;
 }
 
 std::vector<double> DicResultReader::field(const std::string& name, std::size_t pair) const {
@@ -81,11 +173,8 @@ std::vector<double> DicResultReader::field(const std::string& name, std::size_t 
     throw InputError(path_.string() + ": pair " + std::to_string(pair) + " does not exist (" +
                      std::to_string(pairs()) + " pairs)");
   }
-  const auto entry = h5::read_stack_entry<float>(file_.id(), dataset, pair);
-  // Every caller indexes a field by the grid; a stack of another shape is a corrupt file.
-  if (entry.size() != size())
-    throw InputError(path_.string() + ": " + dataset + " does not match the grid");
-  return std::vector<double>(entry.data.begin(), entry.data.end());
+  const auto values = entry<float>(dataset, pair, size());
+  return std::vector<double>(values.begin(), values.end());
 }
 
 std::vector<FacetStatus> DicResultReader::status(std::size_t pair) const {
@@ -93,12 +182,10 @@ std::vector<FacetStatus> DicResultReader::status(std::size_t pair) const {
     throw InputError(path_.string() + ": pair " + std::to_string(pair) + " does not exist (" +
                      std::to_string(pairs()) + " pairs)");
   }
-  const auto entry = h5::read_stack_entry<std::uint8_t>(file_.id(), "/fields/status", pair);
-  if (entry.size() != size())
-    throw InputError(path_.string() + ": /fields/status does not match the grid");
-  std::vector<FacetStatus> out(entry.data.size());
+  const auto codes = entry<std::uint8_t>("/fields/status", pair, size());
+  std::vector<FacetStatus> out(codes.size());
   for (std::size_t i = 0; i < out.size(); ++i)
-    out[i] = static_cast<FacetStatus>(entry.data[i]);
+    out[i] = static_cast<FacetStatus>(codes[i]);
   return out;
 }
 

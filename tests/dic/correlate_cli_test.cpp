@@ -317,6 +317,59 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   CHECK(r.exit_code == 0);
   CHECK(cv::imread((dir / "e.png").string()).cols > 192);
 
+  // Seeding: the material entering from the left gets new facet generations, each its own
+  // group, mesh in the XDMF, rows in the CSV, and drawn by plot.
+  r = run_grainflow("correlate --mode lagrangian --images " + q(dir / "f_%03d.png") +
+                    " --facet 17 --step 4 --fps 200 --scale 0.5 --tracking.seed true "
+                    "--tracking.seed_every 3 --tracking.seed_gap 0.5 --tracking.seed_min_facets 2 "
+                    "--csv -o " +
+                    q(dir / "seeded.h5"));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("facets seeded"));
+  {
+    h5::File file = h5::open_grainflow_file(dir / "seeded.h5", "dic");
+    REQUIRE(h5::exists(file.id(), "/generations/1/fields/u"));
+    const auto seeded = h5::read_dataset<std::int64_t>(file.id(), "/stages/seeded");
+    // The generations still tracked at the last stage: displacement since the stage they
+    // were seeded at. (Others seeded where material leaves the top edge are lost soon.)
+    std::size_t valid = 0;
+    for (int id = 1; h5::exists(file.id(), "/generations/" + std::to_string(id)); ++id) {
+      const std::string group = "/generations/" + std::to_string(id);
+      const h5::Handle g(H5Gopen2(file.id(), group.c_str(), H5P_DEFAULT));
+      const std::int64_t first = h5::read_integer_attribute(g.get(), "first_stage");
+      CHECK(h5::read_integer_attribute(g.get(), "seeded") == first);
+      CHECK(seeded.data[static_cast<std::size_t>(first)] > 0);
+      const auto status = h5::read_dataset<std::uint8_t>(file.id(), group + "/fields/status");
+      const auto u = h5::read_dataset<double>(file.id(), group + "/fields/u");
+      const std::size_t entries = status.dims[0], per = status.size() / entries;
+      if (first + static_cast<std::int64_t>(entries) != 12)
+        continue;
+      for (std::size_t i = 0; i < per; ++i) {
+        const std::size_t k = (entries - 1) * per + i;
+        if (status.data[k] != 0)
+          continue;
+        ++valid;
+        CHECK(u.data[k] == Approx(static_cast<double>(11 - first) * kUx).margin(0.05));
+      }
+    }
+    CHECK(valid > 20);
+  }
+  std::ifstream seeded_xmf(dir / "seeded.xmf");
+  const std::string seeded_xml((std::istreambuf_iterator<char>(seeded_xmf)),
+                               std::istreambuf_iterator<char>());
+  CHECK_THAT(seeded_xml, Catch::Contains("CollectionType=\"Spatial\""));
+  CHECK_THAT(seeded_xml, Catch::Contains("seeded.h5:/generations/1/fields/x_m"));
+  std::ifstream csv(dir / "seeded_stage_0011.csv");
+  std::string header;
+  std::getline(csv, header);
+  CHECK_THAT(header, Catch::EndsWith("generation [-]"));
+  r = run_grainflow("plot " + q(dir / "seeded.h5") + " --stage 11 -o " + q(dir / "s.png"));
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  r = run_grainflow("info " + q(dir / "seeded.h5"));
+  CHECK_THAT(r.output, Catch::Contains("seeded (/generations/1"));
+
   // The modes' own rules, each naming its key.
   r = run_grainflow("correlate --mode lagrangian --refine none --images " + q(dir / "f_%03d.png") +
                     " -o " + q(dir / "bad.h5"));

@@ -55,6 +55,22 @@ class DicResultReader {
   std::vector<FacetStatus> status(std::size_t pair) const;
   h5::Meta meta(const std::string& name) const;
 
+  // The seeded facet generations of a Lagrangian run (/generations/<id>), by id: the
+  // sites (ix0, iy0, nx x ny) of the grid they cover, their reference positions and the
+  // stages (pair indices) first_stage .. first_stage + stages - 1 they were tracked at.
+  struct Generation {
+    int id = 0;
+    int seeded = 0;  // series position of its first stage
+    int ix0 = 0, iy0 = 0, nx = 0, ny = 0;
+    std::size_t first_stage = 0, stages = 0;
+    std::vector<double> x0, y0;  // [px]
+    bool holds(std::size_t pair) const { return pair >= first_stage && pair < first_stage + stages; }
+  };
+  const std::vector<Generation>& generations() const { return generations_; }
+  // A field of a generation at a pair it holds (InputError otherwise).
+  std::vector<double> field(const std::string& name, std::size_t pair, const Generation& g) const;
+  std::vector<FacetStatus> status(std::size_t pair, const Generation& g) const;
+
  private:
   std::filesystem::path path_;
   h5::File file_;
@@ -66,6 +82,12 @@ class DicResultReader {
   std::string images_, config_;
   bool complete_ = false;
   bool lagrangian_ = false;
+  std::vector<Generation> generations_;
+
+  void read_generations();
+  // Entry `index` of the stack `dataset` (of `points` values per entry) as T.
+  template <typename T>
+  std::vector<T> entry(const std::string& dataset, std::size_t index, std::size_t points) const;
 };
 
 }  // namespace grainflow::dic
