@@ -600,54 +600,83 @@ int LagrangianTracker::Impl::seed(const Frame& frame, Outcome& outcome) {
         covered[grid.index(ix, iy)] = 1;
     }
   }
+  // The uncovered sites with texture, row by row.
   std::vector<std::size_t> sites;
-  int ix0 = nx, iy0 = ny, ix1 = -1, iy1 = -1;
   for (int iy = 0; iy < ny; ++iy) {
     for (int ix = 0; ix < nx; ++ix) {
       const std::size_t site = grid.index(ix, iy);
       if (covered[site] || !grid.active(site))
         continue;
       const FacetState f = placed(Vec2(grid.centre_x(site), grid.centre_y(site)), frame.position);
-      if (!rectangle_inside(f.x0, f.y0) ||
-          !textured(frame.image, cv::Rect(f.x0, f.y0, width, height))) {
-        continue;
+      if (rectangle_inside(f.x0, f.y0) &&
+          textured(frame.image, cv::Rect(f.x0, f.y0, width, height))) {
+        sites.push_back(site);
       }
-      sites.push_back(site);
-      ix0 = std::min(ix0, ix);
-      ix1 = std::max(ix1, ix);
-      iy0 = std::min(iy0, iy);
-      iy1 = std::max(iy1, iy);
     }
   }
   if (sites.empty() || static_cast<int>(sites.size()) < tracking.seed_min_facets)
     return 0;
 
-  Generation g{static_cast<int>(generations.back().id + 1),
-               frame.position,
-               ix0,
-               iy0,
-               ix1 - ix0 + 1,
-               iy1 - iy0 + 1,
-               facets.size(),
-               true};
-  const std::size_t end = g.begin + g.size();
-  origin.resize(end);
-  facets.resize(end);
-  previous_position.resize(end, Vec2::Zero());
-  previous_tracked.resize(end, 0);  // no velocity at the stage a facet is seeded
-  outcome.resize(end);
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    const int ix = g.ix0 + static_cast<int>(k % g.nx), iy = g.iy0 + static_cast<int>(k / g.nx);
-    const std::size_t site = grid.index(ix, iy);
-    origin[g.begin + k] = Vec2(grid.centre_x(site), grid.centre_y(site));
+  // One generation per band of rows whose bounding rectangle the sites fill at least half:
+  // material entering along two edges (an L) would otherwise make a generation the size
+  // of the whole grid, in memory and in the file.
+  struct Band {
+    int ix0, iy0, ix1, iy1;
+    std::size_t first, count;  // its entries of `sites`
+    double fill() const {
+      return static_cast<double>(count) / ((ix1 - ix0 + 1.0) * (iy1 - iy0 + 1.0));
+    }
+  };
+  std::vector<Band> bands;
+  for (std::size_t k = 0; k < sites.size();) {
+    const int iy = static_cast<int>(sites[k] / nx);
+    Band row{nx, iy, -1, iy, k, 0};
+    for (; k < sites.size() && static_cast<int>(sites[k] / nx) == iy; ++k, ++row.count) {
+      row.ix0 = std::min(row.ix0, static_cast<int>(sites[k] % nx));
+      row.ix1 = std::max(row.ix1, static_cast<int>(sites[k] % nx));
+    }
+    if (!bands.empty() && bands.back().iy1 == iy - 1) {
+      Band merged = bands.back();
+      merged.ix0 = std::min(merged.ix0, row.ix0);
+      merged.ix1 = std::max(merged.ix1, row.ix1);
+      merged.iy1 = iy;
+      merged.count += row.count;
+      if (merged.fill() >= 0.5) {
+        bands.back() = merged;
+        continue;
+      }
+    }
+    bands.push_back(row);
   }
-  for (std::size_t site : sites) {
-    const int ix = static_cast<int>(site % nx), iy = static_cast<int>(site / nx);
-    const std::size_t i = g.begin + static_cast<std::size_t>(iy - g.iy0) * g.nx + (ix - g.ix0);
-    facets[i] = placed(origin[i], frame.position);
-    outcome.tracked[i] = 1;
+
+  for (const Band& band : bands) {
+    const Generation g{generations.back().id + 1,
+                       frame.position,
+                       band.ix0,
+                       band.iy0,
+                       band.ix1 - band.ix0 + 1,
+                       band.iy1 - band.iy0 + 1,
+                       facets.size(),
+                       true};
+    const std::size_t end = g.begin + g.size();
+    origin.resize(end);
+    facets.resize(end);
+    previous_position.resize(end, Vec2::Zero());
+    previous_tracked.resize(end, 0);  // no velocity at the stage a facet is seeded
+    outcome.resize(end);
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const int ix = g.ix0 + static_cast<int>(k % g.nx), iy = g.iy0 + static_cast<int>(k / g.nx);
+      const std::size_t site = grid.index(ix, iy);
+      origin[g.begin + k] = Vec2(grid.centre_x(site), grid.centre_y(site));
+    }
+    for (std::size_t k = band.first; k < band.first + band.count; ++k) {
+      const int ix = static_cast<int>(sites[k] % nx), iy = static_cast<int>(sites[k] / nx);
+      const std::size_t i = g.begin + static_cast<std::size_t>(iy - g.iy0) * g.nx + (ix - g.ix0);
+      facets[i] = placed(origin[i], frame.position);
+      outcome.tracked[i] = 1;
+    }
+    generations.push_back(g);
   }
-  generations.push_back(g);
   return static_cast<int>(sites.size());
 }
 

@@ -454,8 +454,13 @@ TEST_CASE("seeding: material entering the image gets new facets that track it",
   std::size_t seeded_valid = 0, within = 0, seeded_total = 0;
   double sum_sq = 0;
   int generations_seen = 0;
+  std::size_t slots = 0;  // facets of the generations' rectangles, seeded or not
   for (const TrackedStage& s : run.stages) {
     seeded_total += static_cast<std::size_t>(s.seeded_facets);
+    for (const TrackedField& g : s.generations) {
+      if (g.seeded == s.stage)
+        slots += g.size();
+    }
     generations_seen = std::max(generations_seen, s.generations.empty()
                                                       ? 0
                                                       : s.generations.back().generation);
@@ -476,13 +481,15 @@ TEST_CASE("seeding: material entering the image gets new facets that track it",
     }
   }
   std::printf(
-      "seeding: %zu facets seeded in %d generations (%zu generations still tracked at the "
-      "end, %zu valid seeded facets, rms %.4f px); sites with material within 1.5 steps: "
-      "%.1f %% (%.1f %% without seeding)\n",
-      seeded_total, generations_seen, last.generations.size(), seeded_valid,
+      "seeding: %zu facets seeded in %d generations of %zu slots (%zu generations still "
+      "tracked at the end, %zu valid seeded facets, rms %.4f px); sites with material "
+      "within 1.5 steps: %.1f %% (%.1f %% without seeding)\n",
+      seeded_total, generations_seen, slots, last.generations.size(), seeded_valid,
       seeded_valid > 0 ? std::sqrt(sum_sq / static_cast<double>(seeded_valid)) : 0.0,
       100 * share, 100 * share_plain);
   CHECK(generations_seen >= 5);
+  // Material entering along two edges is stored as bands, not as whole-grid rectangles.
+  CHECK(slots <= 2 * seeded_total);
   CHECK(seeded_valid > 50);
   CHECK(within == seeded_valid);
   CHECK(share >= 0.97);

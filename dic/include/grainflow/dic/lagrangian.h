@@ -32,9 +32,10 @@
 // facets were lost, carries no facet. Every `seed_every` stages the sites of the reference
 // grid (ROI and mask as at stage 0) that no tracked or recovered facet lies near (no
 // material point within `seed_gap` grid steps in x and y) and whose facet rectangle has
-// texture in the current image become a new generation of facets, seeded at that stage:
-// their own reference grid (the bounding rectangle of the new sites), their displacement
-// and deformation counted from the stage they were seeded at. A generation is tracked,
+// texture in the current image become new generations of facets, seeded at that stage:
+// each its own reference grid (the bounding rectangle of a band of rows of new sites that
+// fills it at least half), its displacement and deformation counted from the stage it
+// was seeded at. A generation is tracked,
 // updated and recovered like the first one (recovery from neighbours of its own
 // generation) and is dropped from the output once none of its facets is tracked or
 // recovered.
