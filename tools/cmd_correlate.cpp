@@ -328,6 +328,11 @@ void run_correlate(const config::Config& c) {
     throw InputError(std::string(error.what()) +
                      (setup.mask ? " (mask '" + *setup.mask + "')" : std::string()));
   }
+  // Plans from a wisdom file first, then (Eulerian), when resuming, those stored in the
+  // result file, so that the correlators made below repeat the first run's plans.
+  const std::filesystem::path wisdom_file = c.string("run.fft_wisdom");
+  if (!wisdom_file.empty())
+    dic::import_fft_wisdom_file(wisdom_file);
   if (lagrangian_mode(c)) {
     run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain);
     return;
@@ -340,11 +345,6 @@ void run_correlate(const config::Config& c) {
   info.compress = c.boolean("output.compress");
   info.pair_csv = c.boolean("output.csv");
 
-  // Plans from a wisdom file first, then, when resuming, those stored in the result file,
-  // so that the correlators made below repeat the first run's plans.
-  const std::filesystem::path wisdom_file = c.string("run.fft_wisdom");
-  if (!wisdom_file.empty())
-    dic::import_fft_wisdom_file(wisdom_file);
   std::optional<dic::DicResultWriter> writer;
   if (c.boolean("run.resume") && std::filesystem::exists(output)) {
     writer.emplace(dic::DicResultWriter::resume(

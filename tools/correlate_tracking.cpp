@@ -7,6 +7,7 @@
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
 #include "grainflow/common/progress.h"
+#include "grainflow/dic/fft_correlator.h"
 #include "grainflow/dic/lagrangian.h"
 #include "grainflow/dic/tracking_file.h"
 
@@ -99,6 +100,10 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
     throw InputError(c.string("input.images") + ": tracking needs at least two frames");
   const dic::TrackingParams tracking = tracking_params(c);
   dic::LagrangianTracker tracker(grid, correlation, tracking, physical, strain);
+  // The tracker's FFT search plan (made with the wisdom imported by the caller) for the
+  // next run.
+  if (const fs::path wisdom = c.string("run.fft_wisdom"); !wisdom.empty())
+    dic::export_fft_wisdom_file(wisdom);
 
   const fs::path output = c.string("output.file");
   dic::TrackingFileInfo info;
