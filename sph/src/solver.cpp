@@ -337,14 +337,13 @@ void Solver::update_rates_and_stress(double dt) {
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double vxi = vx[i], vyi = vy[i];
-    double drho = 0.0, l00 = 0.0, l01 = 0.0, l10 = 0.0, l11 = 0.0;
+    double l00 = 0.0, l01 = 0.0, l10 = 0.0, l11 = 0.0;
     const std::size_t base = i * nb_.capacity, end = base + nb_.count[i];
     for (std::size_t c = base; c < end; ++c) {
       const std::uint32_t j = nb_.index[c];
       const double gx = nb_.gx[c], gy = nb_.gy[c];
       const double dvx = vx[j] - vxi, dvy = vy[j] - vyi;
       const double vol = mass[j] / rho[j];
-      drho -= mass[j] * (dvx * gx + dvy * gy);
       l00 += vol * dvx * gx;
       l01 += vol * dvx * gy;
       l10 += vol * dvy * gx;
@@ -356,7 +355,6 @@ void Solver::update_rates_and_stress(double dt) {
       const std::uint32_t k = wall_nb_.index[c];
       const double gx = wall_nb_.gx[c], gy = wall_nb_.gy[c];
       const double dvx = wvx_[k] - vxi, dvy = wvy_[k] - vyi;
-      drho -= rho_i * wall_volume * (dvx * gx + dvy * gy);
       l00 += wall_volume * dvx * gx;
       l01 += wall_volume * dvx * gy;
       l10 += wall_volume * dvy * gx;
@@ -384,9 +382,14 @@ void Solver::update_rates_and_stress(double dt) {
     p_.syy[i] = s.yy;
     p_.sxy[i] = s.xy;
     p_.szz[i] = s.zz;
-    // Neighbours read ρ in this loop, so the rate waits in ax (recomputed below) and the
-    // density is advanced after the loop.
-    p_.ax[i] = drho;
+    // Continuity as dρᵢ/dt = −ρᵢ tr Lᵢ, from the same velocity gradient (material and wall
+    // particles) that drives the stress, so density and stress see one volumetric strain
+    // rate. The mass-weighted sum −Σⱼ mⱼ vᵢⱼ·∇Wᵢⱼ next to a wall term weighted by ρᵢ let
+    // a particle on a wall whose neighbours are looser than itself gain density while its
+    // stress stayed at the tension cut-off (ρ 1540 → 5300 kg/m³ on the die plate, which
+    // then gave way when the shoe stopped). Neighbours read ρ in this loop, so the rate
+    // waits in ax (recomputed below) and the density is advanced after the loop.
+    p_.ax[i] = -rho_i * (l00 + l11);
     if (sp.artificial_stress > 0.0)
       artificial_stress(sp.artificial_stress, s.xx, s.yy, s.xy, rho_i, rxx_[i], ryy_[i], rxy_[i]);
     else

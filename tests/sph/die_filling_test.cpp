@@ -1,12 +1,16 @@
 // Fill-shoe die filling (paper A geometry: shoe 50 × 55 mm, die 20 × 24 mm) at shoe
-// speeds of 250 and 400 mm/s: the run completes with no NaN, no particle inside a wall
-// and the mass conserved, and material reaches the die (at least 30 % of its capacity
-// by mass). Coarse (dx = 2 mm, 375 particles, 10 across the die), stiffness × 0.01.
-// Known defect, not hidden: at 100 mm/s with this resolution and a 10 m/s² shoe
-// acceleration a particle blows up when the shoe comes to rest (t = 0.82 s), so that
-// speed is not run here; see docs/validation.md. The fill ratio does not fall with the
-// shoe speed as in paper A.
+// speeds of 100, 250 and 400 mm/s: the run completes with no NaN, no particle inside a
+// wall and the mass conserved, and material reaches the die (at least 30 % of its
+// capacity by mass). Coarse (dx = 2 mm, 375 particles, 10 across the die), stiffness
+// × 0.01, shoe acceleration 10 m/s².
+// Regression: at 100 mm/s a particle lying on the plate inside the shoe used to gain
+// density (to 3.4 ρ₀) while its stress stayed at the tension cut-off, and gave way when
+// the shoe came to rest (speeds of 200 m/s at t = 0.818 s, then "a particle left the
+// domain"). The density now follows the same volumetric strain rate as the stress; the
+// test bounds the density and the speed after the stop. The fill ratio does not fall
+// with the shoe speed as in paper A (docs/validation.md).
 #include <algorithm>
+#include <cmath>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <string>
@@ -20,6 +24,8 @@ namespace {
 
 struct FillResult {
   double fill_ratio = 0.0, max_fall_speed = 0.0;
+  double max_density = 0.0, density0 = 0.0;  // largest density of any particle [kg/m³]
+  double max_speed_at_rest = 0.0;            // largest speed once the shoe stopped [m/s]
 };
 
 FillResult fill_die(double speed) {
@@ -31,10 +37,12 @@ FillResult fill_die(double speed) {
                                                     {"die.shoe_acceleration", "10", ""}});
   const sph::Scenario s = sph::build_scenario(c);
   const auto& shoe = s.setup.walls[1].motion;
-  const double end = sph::pass_duration(shoe.passes[0]) + 0.1;  // and let it settle
+  const double stop = sph::pass_duration(shoe.passes[0]);
+  const double end = stop + 0.1;  // and let it settle
   const double mass0 = static_cast<double>(s.particles.size()) * s.particles.mass[0];
   sph::Solver solver(s.setup, s.particles);
   FillResult r;
+  r.density0 = s.particles.density[0];
   while (solver.time() < end) {
     solver.step();
     if (solver.step_count() % 200 == 0) {
@@ -42,9 +50,13 @@ FillResult fill_die(double speed) {
       REQUIRE(sph::test::particles_behind_walls(solver) == 0);
     }
     const sph::Particles& p = solver.particles();
-    for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t i = 0; i < p.size(); ++i) {
       if (p.x[i] > s.gauge.x_min && p.x[i] < s.gauge.x_max && p.y[i] < 0.0)
         r.max_fall_speed = std::max(r.max_fall_speed, -p.vy[i]);
+      r.max_density = std::max(r.max_density, p.density[i]);
+      if (solver.time() > stop)
+        r.max_speed_at_rest = std::max(r.max_speed_at_rest, std::hypot(p.vx[i], p.vy[i]));
+    }
   }
   const sph::Particles& p = solver.particles();
   double inside = 0.0;
@@ -69,4 +81,18 @@ TEST_CASE("die filling completes at 250 and 400 mm/s", "[sph][die]") {
     CHECK(r.fill_ratio <= 1.1);
     CHECK(r.max_fall_speed > 0.0);
   }
+}
+
+// The case that blew up when the shoe came to rest. Without the defect the densest
+// particle stays within 10 % of ρ₀ (1.10 ρ₀ measured; 3.4 ρ₀ before the fix) and, once
+// the shoe has stopped, nothing moves faster than 0.31 m/s; free fall from the 30 mm
+// fill height would give 0.77 m/s.
+TEST_CASE("die filling at 100 mm/s: the shoe comes to rest without a blow-up", "[sph][die]") {
+  const FillResult r = fill_die(0.1);
+  INFO("fill ratio " << r.fill_ratio << ", largest density " << r.max_density / r.density0
+                     << " rho0, largest speed after the stop " << r.max_speed_at_rest << " m/s");
+  CHECK(r.fill_ratio > 0.3);
+  CHECK(r.fill_ratio <= 1.1);
+  CHECK(r.max_density < 1.25 * r.density0);
+  CHECK(r.max_speed_at_rest < 0.77);
 }

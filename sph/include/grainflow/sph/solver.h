@@ -2,7 +2,7 @@
 // The SPH solver for 2-D plane-strain granular flow (Bui, Fukagawa, Sako & Ohno 2008;
 // Monaghan 2005 for the particle method in general). Per particle i, with
 // ∇ᵢWᵢⱼ = xᵢⱼ/rᵢⱼ ∂W/∂r (thesis eq. 4.14):
-//   continuity     dρᵢ/dt = Σⱼ mⱼ (vᵢ − vⱼ)·∇ᵢWᵢⱼ
+//   continuity     dρᵢ/dt = −ρᵢ tr Lᵢ = ρᵢ Σⱼ Vⱼ (vᵢ − vⱼ)·∇ᵢWᵢⱼ (wall particles included)
 //   momentum       dvᵢ/dt = Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼⁿ − Πᵢⱼ I)·∇ᵢWᵢⱼ + g
 //   velocity grad. ∂v_α/∂x_β|ᵢ = Σⱼ (mⱼ/ρⱼ)(vⱼ − vᵢ)_α ∂ᵢWᵢⱼ/∂x_β
 // with Monaghan's artificial viscosity Πᵢⱼ = (−α c̄ μᵢⱼ + β μᵢⱼ²)/ρ̄ᵢⱼ for approaching
