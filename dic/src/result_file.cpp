@@ -97,21 +97,21 @@ struct DicResultWriter::Impl {
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info, const ResumeCheck& check)
       : path(p),
         xmf(fs::path(p).replace_extension(".xmf")),
-        file(open_existing(p)),
+        file(layout::open_for_resume(p, kFormatVersion)),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
         pair_csv(info.pair_csv) {
     const hid_t root = file.id();
-    check_configuration(check);
-    check_grid();
+    layout::check_resume_configuration(root, path, check);
+    layout::check_resume_grid(root, path, grid);
     for (const auto& [name, meta] : kFieldSpecs)
-      fields.push_back({name, open_stack<float>(std::string("/fields/") + name, dims)});
-    status.emplace(open_stack<std::uint8_t>("/fields/status", dims));
-    iterations.emplace(open_stack<std::int32_t>("/fields/iterations", dims));
-    frame_a.emplace(open_stack<std::int64_t>("/stages/frame_a", {}));
-    frame_b.emplace(open_stack<std::int64_t>("/stages/frame_b", {}));
-    dt.emplace(open_stack<double>("/stages/dt", {}));
-    time.emplace(open_stack<double>("/stages/time", {}));
+      fields.push_back({name, layout::open_resume_stack<float>(root, path, std::string("/fields/") + name, dims)});
+    status.emplace(layout::open_resume_stack<std::uint8_t>(root, path, "/fields/status", dims));
+    iterations.emplace(layout::open_resume_stack<std::int32_t>(root, path, "/fields/iterations", dims));
+    frame_a.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_a", {}));
+    frame_b.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_b", {}));
+    dt.emplace(layout::open_resume_stack<double>(root, path, "/stages/dt", {}));
+    time.emplace(layout::open_resume_stack<double>(root, path, "/stages/time", {}));
 
     // /stages/time is appended last: every other stack holds at least its entries, and
     // any entry beyond them is a pair the kill interrupted.
@@ -166,103 +166,10 @@ struct DicResultWriter::Impl {
     time->truncate(finished);
     const auto stored = h5::read_dataset<double>(root, "/stages/time").data;
     times.assign(stored.begin(), stored.end());
-    h5::write_attribute(root, "complete", std::int64_t{0});
-    const std::int64_t resumed =
-        h5::has_attribute(root, "resumed") ? h5::read_integer_attribute(root, "resumed") : 0;
-    h5::write_attribute(root, "resumed", resumed + 1);
+    layout::count_resume(root);
     file.flush();
     write_xdmf();
-    restore_fft_plans();
-  }
-
-  static h5::File open_existing(const fs::path& p) {
-    h5::File f(p, h5::File::Mode::read_write);  // InputError: missing, not HDF5, locked
-    const hid_t root = f.id();
-    if (!h5::has_attribute(root, "grainflow_kind") ||
-        h5::read_string_attribute(root, "grainflow_kind") != "dic") {
-      throw InputError(p.string() +
-                       ": not a DIC result file (grainflow correlate), cannot resume it");
-    }
-    const std::int64_t version = h5::read_integer_attribute(root, "grainflow_format_version");
-    if (version != kFormatVersion) {
-      throw InputError(p.string() + ": DIC result format " + std::to_string(version) +
-                       ", this grainflow writes format " + std::to_string(kFormatVersion) +
-                       ": cannot resume it");
-    }
-    for (const char* name : {"config", "complete"}) {
-      if (!h5::has_attribute(root, name)) {
-        throw InputError(p.string() + ": no root attribute '" + name +
-                         "': the file is corrupt and cannot be resumed");
-      }
-    }
-    return f;
-  }
-
-  void check_configuration(const ResumeCheck& check) const {
-    const config::Config& now = *check.config;
-    const std::string stored_toml = h5::read_string_attribute(file.id(), "config");
-    config::Config stored;
-    try {
-      stored = config::Config::resolve_text(now.schema(), stored_toml, path.string() + ":config");
-    } catch (const ConfigError& e) {
-      throw ConfigError(path.string() + " was written with a configuration this run cannot " +
-                        "compare with its own (" + e.what() + "): cannot resume it");
-    }
-    const auto& skip = check.run_only_keys;
-    const auto difference = config::first_difference(now, stored, [&](const std::string& key) {
-      return std::find(skip.begin(), skip.end(), key) == skip.end();
-    });
-    if (difference) {
-      const std::string then = difference->other_value == "(unset)"
-                                   ? "without " + difference->key
-                                   : "with " + difference->key + " = " + difference->other_value;
-      now.fail(difference->key, path.string() + " was written " + then +
-                                    ": a run continues only with the configuration it was "
-                                    "started with");
-    }
-  }
-
-  void check_grid() const {
-    const auto active = h5::read_dataset<std::uint8_t>(file.id(), "/grid/active");
-    if (active.dims != dims || active.data != active_flags(grid)) {
-      throw InputError(path.string() + ": its facet grid differs from this run's (" +
-                       std::to_string(active.dims.size() == 2 ? active.dims[1] : 0) + "x" +
-                       std::to_string(active.dims.size() == 2 ? active.dims[0] : 0) +
-                       " facets there, " + std::to_string(grid.nx()) + "x" +
-                       std::to_string(grid.ny()) +
-                       " here, or other active facets): the images or the mask changed");
-    }
-  }
-
-  template <class T>
-  h5::Stack<T> open_stack(const std::string& name, const std::vector<hsize_t>& frame_dims) const {
-    if (!h5::exists(file.id(), name)) {
-      throw InputError(path.string() + ": no " + name +
-                       ": the file is corrupt and cannot be resumed");
-    }
-    h5::Stack<T> stack = h5::Stack<T>::open(file.id(), name);
-    if (stack.frame_dims() != frame_dims) {
-      throw InputError(path.string() + ": " + name +
-                       " does not have the grid's shape: the file is corrupt");
-    }
-    return stack;
-  }
-
-  void restore_fft_plans() const {
-    const std::string wisdom = h5::has_attribute(file.id(), "fft_wisdom")
-                                   ? h5::read_string_attribute(file.id(), "fft_wisdom")
-                                   : std::string();
-    if (wisdom.empty() || !import_fft_wisdom(wisdom)) {
-      log::warn(path.string(), ": the FFT plans of the first run cannot be restored here; the ",
-                "pairs added now may differ from an uninterrupted run in the last bits");
-    }
-  }
-
-  static std::vector<std::uint8_t> active_flags(const FacetGrid& g) {
-    std::vector<std::uint8_t> active(g.size());
-    for (std::size_t i = 0; i < g.size(); ++i)
-      active[i] = g.active(i) ? 1 : 0;
-    return active;
+    layout::restore_fft_plans(root, path);
   }
 
   const std::vector<double>& values_of(const std::string& name, const PairResult& r) const {

@@ -1,9 +1,13 @@
 #include "result_layout.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <vector>
 
+#include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
 #include "grainflow/common/xdmf.h"
+#include "grainflow/dic/fft_correlator.h"
 
 namespace grainflow::dic::layout {
 
@@ -110,6 +114,113 @@ void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h
 void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
                 const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout) {
   write_xdmf(xmf, h5, {XdmfMesh{"", grid.nx(), grid.ny(), 0, times.size()}}, times, layout);
+}
+
+h5::File open_for_resume(const std::filesystem::path& p, int version) {
+  h5::File f(p, h5::File::Mode::read_write);  // InputError: missing, not HDF5, locked
+  const hid_t root = f.id();
+  if (!h5::has_attribute(root, "grainflow_kind") ||
+      h5::read_string_attribute(root, "grainflow_kind") != "dic") {
+    throw InputError(p.string() + ": not a DIC result file (grainflow correlate), cannot resume it");
+  }
+  const std::int64_t stored = h5::read_integer_attribute(root, "grainflow_format_version");
+  if (stored != version) {
+    throw InputError(p.string() + ": DIC result format " + std::to_string(stored) +
+                     ", this grainflow writes format " + std::to_string(version) +
+                     ": cannot resume it");
+  }
+  for (const char* name : {"config", "complete"}) {
+    if (!h5::has_attribute(root, name)) {
+      throw InputError(p.string() + ": no root attribute '" + name +
+                       "': the file is corrupt and cannot be resumed");
+    }
+  }
+  return f;
+}
+
+void check_resume_configuration(hid_t root, const std::filesystem::path& path,
+                                const ResumeCheck& check) {
+  const config::Config& now = *check.config;
+  const std::string stored_toml = h5::read_string_attribute(root, "config");
+  config::Config stored;
+  try {
+    stored = config::Config::resolve_text(now.schema(), stored_toml, path.string() + ":config");
+  } catch (const ConfigError& e) {
+    throw ConfigError(path.string() + " was written with a configuration this run cannot " +
+                      "compare with its own (" + e.what() + "): cannot resume it");
+  }
+  const auto& skip = check.run_only_keys;
+  const auto difference = config::first_difference(now, stored, [&](const std::string& key) {
+    return std::find(skip.begin(), skip.end(), key) == skip.end();
+  });
+  if (difference) {
+    const std::string then = difference->other_value == "(unset)"
+                                 ? "without " + difference->key
+                                 : "with " + difference->key + " = " + difference->other_value;
+    now.fail(difference->key, path.string() + " was written " + then +
+                                  ": a run continues only with the configuration it was "
+                                  "started with");
+  }
+}
+
+void check_resume_grid(hid_t root, const std::filesystem::path& path, const FacetGrid& grid) {
+  const auto active = h5::read_dataset<std::uint8_t>(root, "/grid/active");
+  std::vector<std::uint8_t> expected(grid.size());
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    expected[i] = grid.active(i) ? 1 : 0;
+  const std::vector<hsize_t> dims{static_cast<hsize_t>(grid.ny()), static_cast<hsize_t>(grid.nx())};
+  if (active.dims != dims || active.data != expected) {
+    throw InputError(path.string() + ": its facet grid differs from this run's (" +
+                     std::to_string(active.dims.size() == 2 ? active.dims[1] : 0) + "x" +
+                     std::to_string(active.dims.size() == 2 ? active.dims[0] : 0) +
+                     " facets there, " + std::to_string(grid.nx()) + "x" +
+                     std::to_string(grid.ny()) +
+                     " here, or other active facets): the images or the mask changed");
+  }
+}
+
+template <class T>
+h5::Stack<T> open_resume_stack(hid_t root, const std::filesystem::path& path,
+                               const std::string& name, const std::vector<hsize_t>& frame_dims) {
+  if (!h5::exists(root, name)) {
+    throw InputError(path.string() + ": no " + name + ": the file is corrupt and cannot be resumed");
+  }
+  h5::Stack<T> stack = h5::Stack<T>::open(root, name);
+  if (stack.frame_dims() != frame_dims) {
+    throw InputError(path.string() + ": " + name +
+                     " does not have the grid's shape: the file is corrupt");
+  }
+  return stack;
+}
+template h5::Stack<float> open_resume_stack(hid_t, const std::filesystem::path&,
+                                            const std::string&, const std::vector<hsize_t>&);
+template h5::Stack<double> open_resume_stack(hid_t, const std::filesystem::path&,
+                                             const std::string&, const std::vector<hsize_t>&);
+template h5::Stack<std::uint8_t> open_resume_stack(hid_t, const std::filesystem::path&,
+                                                   const std::string&,
+                                                   const std::vector<hsize_t>&);
+template h5::Stack<std::int32_t> open_resume_stack(hid_t, const std::filesystem::path&,
+                                                   const std::string&,
+                                                   const std::vector<hsize_t>&);
+template h5::Stack<std::int64_t> open_resume_stack(hid_t, const std::filesystem::path&,
+                                                   const std::string&,
+                                                   const std::vector<hsize_t>&);
+
+void restore_fft_plans(hid_t root, const std::filesystem::path& path) {
+  const std::string wisdom = h5::has_attribute(root, "fft_wisdom")
+                                 ? h5::read_string_attribute(root, "fft_wisdom")
+                                 : std::string();
+  if (wisdom.empty() || !import_fft_wisdom(wisdom)) {
+    log::warn(path.string(), ": the FFT plans of the first run cannot be restored here; the ",
+              "stages added now may differ from an uninterrupted run in the last bits");
+  }
+}
+
+void count_resume(hid_t root) {
+  h5::write_attribute(root, "complete", std::int64_t{0});
+  const std::int64_t resumed =
+      h5::has_attribute(root, "resumed") ? h5::read_integer_attribute(root, "resumed") : 0;
+  h5::write_attribute(root, "resumed", resumed + 1);
 }
 
 std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,

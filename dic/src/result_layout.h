@@ -11,6 +11,7 @@
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/eulerian.h"
 #include "grainflow/dic/facet_grid.h"
+#include "grainflow/dic/result_file.h"
 
 namespace grainflow::dic::layout {
 
@@ -61,6 +62,25 @@ struct XdmfMesh {
 void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
                 const std::vector<XdmfMesh>& meshes, const std::vector<double>& times,
                 const XdmfLayout& layout);
+
+// Resuming a result file (DicResultWriter::resume, TrackingResultWriter::resume).
+// The file opened read-write after checking it is a DIC result of format `version` with
+// the attributes a resume reads (InputError naming it otherwise).
+h5::File open_for_resume(const std::filesystem::path& path, int version);
+// ConfigError naming the first key where check.config and the stored configuration
+// differ (run-only keys aside).
+void check_resume_configuration(hid_t root, const std::filesystem::path& path,
+                                const ResumeCheck& check);
+// InputError when /grid/active is not this grid's.
+void check_resume_grid(hid_t root, const std::filesystem::path& path, const FacetGrid& grid);
+// An existing stack of the given entry shape (InputError: missing or another shape).
+template <class T>
+h5::Stack<T> open_resume_stack(hid_t root, const std::filesystem::path& path,
+                               const std::string& name, const std::vector<hsize_t>& frame_dims);
+// The first run's FFT plans (root attribute fft_wisdom), or a warning that they are lost.
+void restore_fft_plans(hid_t root, const std::filesystem::path& path);
+// Marks the file as not complete and counts the resume (root attribute `resumed`).
+void count_resume(hid_t root);
 
 // "run_pair_0007.csv" next to "run.h5" for what = "pair", index 7.
 std::filesystem::path numbered_csv_path(const std::filesystem::path& result, const char* what,
