@@ -187,7 +187,7 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
 
 // Keys that do not change what a run computes: a resumed run may set them otherwise.
 const std::vector<std::string> kRunOnlyKeys = {"run.threads", "run.resume", "run.fft_wisdom",
-                                               "output.file"};
+                                               "run.checkpoint_every", "output.file"};
 
 struct Setup {
   dic::ImageSeriesParams series;
@@ -334,7 +334,7 @@ void run_correlate(const config::Config& c) {
   if (!wisdom_file.empty())
     dic::import_fft_wisdom_file(wisdom_file);
   if (lagrangian_mode(c)) {
-    run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain);
+    run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain, kRunOnlyKeys);
     return;
   }
   const std::filesystem::path output = c.string("output.file");

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "grainflow/common/error.h"
 #include "grainflow/common/interrupt.h"
@@ -56,6 +57,10 @@ void add_tracking_keys(config::Schema& s) {
                      "grid steps in x and y");
   gap.min = 0.5;
   gap.max = 100;
+  auto& every = s.integer("run.checkpoint_every", 10,
+                          "Lagrangian mode: save the tracking state every N stages, from which "
+                          "--resume continues a killed run");
+  every.min = 1;
   s.integer("tracking.seed_min_facets", 10,
             "Fewer uncovered sites than this wait for the next look")
       .min = 1;
@@ -89,21 +94,14 @@ dic::TrackingParams tracking_params(const config::Config& c) {
 
 void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::FacetGrid& grid,
                   const dic::CorrelationParams& correlation, const dic::PhysicalParams& physical,
-                  const dic::StrainParams& strain) {
+                  const dic::StrainParams& strain, const std::vector<std::string>& run_only_keys) {
   if (correlation.refinement != dic::Refinement::icgn)
     c.fail("refine.method", "the Lagrangian mode needs icgn (it tracks the facet's shape)");
   if (c.string("pairs.scheme") != "sliding" || c.integer("pairs.delta") != 1)
     c.fail("pairs.scheme", "the Lagrangian mode tracks every frame; use input.stride to skip");
-  if (c.boolean("run.resume"))
-    c.fail("run.resume", "not available in the Lagrangian mode: rerun from the first frame");
   if (series.size() < 2)
     throw InputError(c.string("input.images") + ": tracking needs at least two frames");
   const dic::TrackingParams tracking = tracking_params(c);
-  dic::LagrangianTracker tracker(grid, correlation, tracking, physical, strain);
-  // The tracker's FFT search plan (made with the wisdom imported by the caller) for the
-  // next run.
-  if (const fs::path wisdom = c.string("run.fft_wisdom"); !wisdom.empty())
-    dic::export_fft_wisdom_file(wisdom);
 
   const fs::path output = c.string("output.file");
   dic::TrackingFileInfo info;
@@ -112,45 +110,84 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
   info.physical = physical;
   info.tracking = tracking;
   info.compress = c.boolean("output.compress");
-  dic::TrackingResultWriter writer(output, grid, info);
-  const bool csv = c.boolean("output.csv");
-
   const auto stages = static_cast<std::size_t>(series.size());
+
+  // A resumed run goes on from the tracker's last saved state, with the first run's FFT
+  // plans restored before the tracker makes its own.
+  std::optional<dic::TrackingResultWriter> writer;
+  std::optional<dic::TrackerCheckpoint> saved;
+  if (c.boolean("run.resume") && fs::exists(output)) {
+    writer.emplace(dic::TrackingResultWriter::resume(output, grid, info, {&c, run_only_keys, {}}));
+    if (writer->complete()) {
+      std::cout << output.string() << " is complete (" << writer->stages_written()
+                << " stages): nothing to resume\n";
+      return;
+    }
+    saved = writer->saved_state();
+    if (static_cast<std::size_t>(saved->stages) > stages) {
+      throw InputError(output.string() + " holds " + std::to_string(saved->stages) +
+                       " stages, this run has " + std::to_string(stages) +
+                       " frames: the image series changed");
+    }
+    writer->rewind(static_cast<std::size_t>(saved->stages));
+  }
+  dic::LagrangianTracker tracker(grid, correlation, tracking, physical, strain);
+  // The tracker's FFT search plan (made with the wisdom imported by the caller) for the
+  // next run.
+  if (const fs::path wisdom = c.string("run.fft_wisdom"); !wisdom.empty())
+    dic::export_fft_wisdom_file(wisdom);
+  if (!writer) {
+    info.fft_wisdom = dic::export_fft_wisdom();
+    writer.emplace(output, grid, info);
+  }
+  const std::size_t first = saved ? static_cast<std::size_t>(saved->stages) : 0;
+  if (saved)
+    tracker.resume(*saved, [&](int position) { return series.read(position); });
+  const bool csv = c.boolean("output.csv");
+  const auto checkpoint_every = static_cast<std::size_t>(c.integer("run.checkpoint_every"));
+
   log::info("correlate (Lagrangian): ", stages, " frames of ", series.frame_size().width, "x",
             series.frame_size().height, " px, ", grid.nx(), "x", grid.ny(), " facets (",
             grid.active_count(), " active), reference updates per ",
-            dic::tracking_scope_name(tracking.scope));
-  Progress progress("track", static_cast<std::int64_t>(stages), "stages");
+            dic::tracking_scope_name(tracking.scope),
+            first > 0 ? ", resumed after stage " + std::to_string(first - 1) : std::string());
+  Progress progress("track", static_cast<std::int64_t>(stages - first), "stages");
   std::int64_t updates = 0, seeded = 0;
   dic::TrackedStage stage;
-  for (std::size_t k = 0; k < stages; ++k) {
+  for (std::size_t k = first; k < stages; ++k) {
     if (interrupt_requested()) {
+      if (k > 0)
+        writer->checkpoint(tracker.checkpoint());
       throw Interrupted("interrupted after " + std::to_string(k) + " stages; " + output.string() +
-                        " holds them");
+                        " holds them (--resume goes on)");
     }
     const cv::Mat frame = series.read(static_cast<int>(k));
     stage = k == 0 ? tracker.start(frame, 0) : tracker.track(frame, static_cast<int>(k));
-    writer.append(stage);
+    writer->append(stage);
     if (csv)
       dic::write_stage_csv(dic::stage_csv_path(output, k), stage);
+    if ((k + 1) % checkpoint_every == 0 && k + 1 < stages)
+      writer->checkpoint(tracker.checkpoint());
     updates += stage.reference_updates;
     seeded += stage.seeded_facets;
-    progress.update(static_cast<std::int64_t>(k + 1),
+    progress.update(static_cast<std::int64_t>(k + 1 - first),
                     std::to_string(stage.count_all(dic::FacetStatus::valid)) + " tracked");
   }
-  writer.finish();
+  writer->finish();
   progress.finish();
-  std::cout << "wrote " << output.string() << " (" << writer.stages_written() << " stages, "
-            << grid.nx() << "x" << grid.ny() << " facets; at the last stage "
+  std::cout << "wrote " << output.string() << " (" << writer->stages_written() << " stages, ";
+  if (first > 0)
+    std::cout << stages - first << " of them now, ";
+  std::cout << grid.nx() << "x" << grid.ny() << " facets; at the last stage "
             << stage.count_all(dic::FacetStatus::valid) << " tracked, "
             << stage.count_all(dic::FacetStatus::recovered) << " recovered, "
             << stage.count_all(dic::FacetStatus::lost) << " lost";
   if (tracking.seed) {
     std::cout << " in " << stage.generations.size() + 1 << " generations; " << seeded
-              << " facets seeded";
+              << " facets seeded" << (first > 0 ? " in the stages tracked now" : "");
   }
-  std::cout << "; " << updates << " reference updates) and " << writer.xdmf_path().string()
-            << "\n";
+  std::cout << "; " << updates << " reference updates" << (first > 0 ? " in them" : "") << ") and "
+            << writer->xdmf_path().string() << "\n";
 }
 
 }  // namespace grainflow::tools

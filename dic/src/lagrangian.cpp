@@ -431,6 +431,123 @@ TrackedStage LagrangianTracker::start(const cv::Mat& frame, int position) {
   return stage;
 }
 
+TrackerCheckpoint LagrangianTracker::checkpoint() const {
+  const auto& m = *impl_;
+  if (!m.previous)
+    throw std::logic_error("LagrangianTracker::checkpoint before start");
+  TrackerCheckpoint c;
+  c.counters = {m.previous->position, m.field_stages_since_update, m.stages_since_seeding};
+  for (const Generation& g : m.generations) {
+    c.generations.insert(c.generations.end(),
+                         {g.id, g.seeded, g.ix0, g.iy0, g.nx, g.ny, g.alive ? 1 : 0});
+  }
+  const std::size_t n = m.facets.size();
+  c.facet_ints.reserve(n * TrackerCheckpoint::kIntsPerFacet);
+  c.facet_reals.reserve(n * TrackerCheckpoint::kRealsPerFacet);
+  for (std::size_t i = 0; i < n; ++i) {
+    const FacetState& f = m.facets[i];
+    c.facet_ints.insert(c.facet_ints.end(),
+                        {static_cast<std::int32_t>(f.state), m.previous_tracked[i], f.reference,
+                         f.x0, f.y0, f.stages_on_reference});
+    const Mat2& r = f.f_reference;
+    // All nine entries of the 3 x 3 maps: an inverse composed into them leaves the last
+    // row a rounding away from (0, 0, 1), and the resumed run must carry on from the
+    // same bits.
+    c.facet_reals.insert(c.facet_reals.end(),
+                         {m.origin[i].x(), m.origin[i].y(), f.offset.x(), f.offset.y(), r(0, 0),
+                          r(0, 1), r(1, 0), r(1, 1)});
+    for (const Mat3* map : {&f.warp, &f.increment}) {
+      for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col)
+          c.facet_reals.push_back((*map)(row, col));
+      }
+    }
+    c.facet_reals.insert(c.facet_reals.end(),
+                         {f.position.x(), f.position.y(), m.previous_position[i].x(),
+                          m.previous_position[i].y(), f.zncc});
+  }
+  return c;
+}
+
+void LagrangianTracker::resume(const TrackerCheckpoint& c,
+                               const std::function<cv::Mat(int)>& frame) {
+  auto& m = *impl_;
+  const auto bad = [](const std::string& what) {
+    throw InputError("the saved tracking state " + what);
+  };
+  if (c.counters.size() != TrackerCheckpoint::kCounters || c.generations.empty() ||
+      c.generations.size() % TrackerCheckpoint::kIntsPerGeneration != 0) {
+    bad("is incomplete");
+  }
+  std::vector<Generation> generations;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < c.generations.size(); k += TrackerCheckpoint::kIntsPerGeneration) {
+    const std::int32_t* v = &c.generations[k];
+    const Generation g{v[0], v[1], v[2], v[3], v[4], v[5], n, v[6] != 0};
+    if (g.ix0 < 0 || g.iy0 < 0 || g.nx < 1 || g.ny < 1 || g.ix0 + g.nx > grid_.nx() ||
+        g.iy0 + g.ny > grid_.ny()) {
+      bad("has a generation outside the facet grid");
+    }
+    n += g.size();
+    generations.push_back(g);
+  }
+  const Generation& first = generations.front();
+  if (first.nx != grid_.nx() || first.ny != grid_.ny())
+    bad("belongs to another facet grid");
+  if (c.facet_ints.size() != n * TrackerCheckpoint::kIntsPerFacet ||
+      c.facet_reals.size() != n * TrackerCheckpoint::kRealsPerFacet) {
+    bad("does not match its generations");
+  }
+  m.generations = std::move(generations);
+  m.origin.resize(n);
+  m.facets.assign(n, FacetState{});
+  m.previous_position.resize(n);
+  m.previous_tracked.resize(n);
+  std::vector<int> positions;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t* v = &c.facet_ints[i * TrackerCheckpoint::kIntsPerFacet];
+    const double* r = &c.facet_reals[i * TrackerCheckpoint::kRealsPerFacet];
+    if (v[0] < 0 || v[0] > static_cast<std::int32_t>(State::lost))
+      bad("holds an unknown facet state");
+    FacetState& f = m.facets[i];
+    f.state = static_cast<State>(v[0]);
+    m.previous_tracked[i] = v[1] != 0 ? 1 : 0;
+    f.reference = v[2];
+    f.x0 = v[3];
+    f.y0 = v[4];
+    f.stages_on_reference = v[5];
+    m.origin[i] = Vec2(r[0], r[1]);
+    f.offset = Vec2(r[2], r[3]);
+    f.f_reference << r[4], r[5], r[6], r[7];
+    f.warp << r[8], r[9], r[10], r[11], r[12], r[13], r[14], r[15], r[16];
+    f.increment << r[17], r[18], r[19], r[20], r[21], r[22], r[23], r[24], r[25];
+    f.position = Vec2(r[26], r[27]);
+    m.previous_position[i] = Vec2(r[28], r[29]);
+    f.zncc = r[30];
+    if (f.state == State::tracked) {
+      if (!m.rectangle_inside(f.x0, f.y0))
+        bad("has a facet outside the image");
+      positions.push_back(f.reference);
+    }
+  }
+  const int last = static_cast<int>(c.counters[0]);
+  m.field_stages_since_update = static_cast<int>(c.counters[1]);
+  m.stages_since_seeding = static_cast<int>(c.counters[2]);
+  const auto load = [&](int position) {
+    const cv::Mat image = frame(position);
+    CV_Assert(image.size() == grid_.image_size());
+    return std::make_shared<Frame>(image, position);
+  };
+  m.previous = load(last);
+  m.references.clear();
+  for (const int position : positions) {
+    if (position > last)
+      bad("refers to a frame after its last stage");
+    if (!m.references.count(position))
+      m.references[position] = position == last ? m.previous : load(position);
+  }
+}
+
 TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
   auto& m = *impl_;
   if (!m.previous)

@@ -1,6 +1,7 @@
 #include "grainflow/dic/tracking_file.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <map>
 
@@ -53,6 +54,7 @@ const std::vector<FloatField>& float_fields() {
 // a seeded generation's under /generations/<id>.
 struct GenerationStacks {
   std::string group;
+  int id = 0;
   int nx = 0, ny = 0;
   std::size_t first_stage = 0;  // index in /stages of its first entry
   std::vector<hsize_t> dims;
@@ -67,6 +69,7 @@ struct GenerationStacks {
   GenerationStacks(hid_t root, const std::string& g, const TrackedField& field,
                    std::size_t first, bool compress)
       : group(g),
+        id(field.generation),
         nx(field.nx),
         ny(field.ny),
         first_stage(first),
@@ -89,6 +92,56 @@ struct GenerationStacks {
         mesh_y(field.y0) {
     for (const auto& f : float_fields())
       floats.emplace_back(root, g + "/fields/" + f.name, dims, f.meta, compress);
+  }
+
+  // The stacks of an existing file (resume); mesh_x, mesh_y come from the saved state.
+  GenerationStacks(hid_t root, const fs::path& path, const std::string& g, int generation,
+                   int columns, int rows, std::size_t first)
+      : group(g),
+        id(generation),
+        nx(columns),
+        ny(rows),
+        first_stage(first),
+        dims{static_cast<hsize_t>(rows), static_cast<hsize_t>(columns)},
+        x(layout::open_resume_stack<double>(root, path, g + "/fields/x", dims)),
+        y(layout::open_resume_stack<double>(root, path, g + "/fields/y", dims)),
+        x_m(layout::open_resume_stack<double>(root, path, g + "/fields/x_m", dims)),
+        y_m(layout::open_resume_stack<double>(root, path, g + "/fields/y_m", dims)),
+        u(layout::open_resume_stack<double>(root, path, g + "/fields/u", dims)),
+        v(layout::open_resume_stack<double>(root, path, g + "/fields/v", dims)),
+        zncc(layout::open_resume_stack<float>(root, path, g + "/fields/zncc", dims)),
+        status(layout::open_resume_stack<std::uint8_t>(root, path, g + "/fields/status", dims)),
+        reference(layout::open_resume_stack<std::int32_t>(root, path,
+                                                          g + "/fields/reference_stage", dims)) {
+    for (const auto& f : float_fields()) {
+      floats.push_back(
+          layout::open_resume_stack<float>(root, path, g + "/fields/" + f.name, dims));
+    }
+  }
+
+  // Keeps the first `entries` entries of every stack (InputError when one holds fewer).
+  void rewind(const fs::path& path, std::size_t entries) {
+    const auto n = static_cast<hsize_t>(entries);
+    const auto keep = [&](auto& stack, const std::string& name) {
+      if (stack.size() < n) {
+        throw InputError(path.string() + ": " + group + "/fields/" + name + " holds " +
+                         std::to_string(stack.size()) + " entries, the saved state needs " +
+                         std::to_string(n) + ": the file is corrupt and cannot be resumed");
+      }
+      stack.truncate(n);
+    };
+    keep(x, "x");
+    keep(y, "y");
+    keep(x_m, "x_m");
+    keep(y_m, "y_m");
+    keep(u, "u");
+    keep(v, "v");
+    keep(zncc, "zncc");
+    keep(status, "status");
+    keep(reference, "reference_stage");
+    for (std::size_t k = 0; k < floats.size(); ++k)
+      keep(floats[k], float_fields()[k].name);
+    stages = entries;
   }
 
   void append(const TrackedField& s, const PhysicalParams& physical) {
@@ -139,6 +192,15 @@ struct TrackingResultWriter::Impl {
   h5::Stack<double> dt, time;  // time last: its length is the number of finished stages
   std::vector<double> times;
   int previous_frame = 0;
+  std::string config_toml, created;  // for the saved state: whose it is
+  bool complete = false;             // a resumed file that was finished
+  // Every generation at the saved state, by id: its entries then and its mesh (last
+  // known positions).
+  struct SavedGeneration {
+    std::size_t entries = 0;
+    std::vector<double> x, y;
+  };
+  std::map<int, SavedGeneration> saved;
 
   Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info)
       : path(p),
@@ -167,6 +229,7 @@ struct TrackingResultWriter::Impl {
     h5::write_attribute(root, "reference_update_scope", tracking_scope_name(info.tracking.scope));
     h5::write_attribute(root, "strain_source", strain_source_name(info.tracking.strain_source));
     h5::write_attribute(root, "seeding", std::int64_t{info.tracking.seed ? 1 : 0});
+    h5::write_attribute(root, "fft_wisdom", info.fft_wisdom);
     layout::write_grid(root, g, info.physical, "reference position");
     TrackedField whole;
     whole.nx = g.nx();
@@ -177,7 +240,66 @@ struct TrackingResultWriter::Impl {
     }
     generations.emplace_back(root, "", whole, 0, compress);
     by_id[0] = 0;
+    config_toml = info.config_toml;
+    created = h5::read_string_attribute(root, "created");
     file.flush();
+  }
+
+  // An existing file, to continue (TrackingResultWriter::resume).
+  Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info,
+       const ResumeCheck& check)
+      : path(p),
+        xmf(fs::path(p).replace_extension(".xmf")),
+        file(layout::open_for_resume(p, kFormatVersion)),
+        grid(g),
+        physical(info.physical),
+        compress(info.compress),
+        frame_a(stage_stack<std::int64_t>("/stages/frame_a")),
+        frame_b(stage_stack<std::int64_t>("/stages/frame_b")),
+        updates(stage_stack<std::int64_t>("/stages/reference_updates")),
+        seeded(stage_stack<std::int64_t>("/stages/seeded")),
+        valid(stage_stack<std::int64_t>("/stages/valid")),
+        recovered(stage_stack<std::int64_t>("/stages/recovered")),
+        lost(stage_stack<std::int64_t>("/stages/lost")),
+        dt(stage_stack<double>("/stages/dt")),
+        time(stage_stack<double>("/stages/time")),
+        config_toml(info.config_toml) {
+    const hid_t root = file.id();
+    if (!h5::has_attribute(root, "mode") || h5::read_string_attribute(root, "mode") != "lagrangian")
+      throw InputError(path.string() + ": an Eulerian result; the Lagrangian mode cannot resume it");
+    layout::check_resume_configuration(root, path, check);
+    layout::check_resume_grid(root, path, grid);
+    created = h5::read_string_attribute(root, "created");
+    generations.emplace_back(root, path, "", 0, grid.nx(), grid.ny(), 0);
+    by_id[0] = 0;
+    std::vector<std::pair<int, std::string>> groups;
+    for (const h5::ObjectInfo& o : h5::list_objects(root)) {
+      if (o.is_group && o.path.rfind("/generations/", 0) == 0 &&
+          o.path.find('/', 13) == std::string::npos) {
+        const h5::Handle group(H5Gopen2(root, o.path.c_str(), H5P_DEFAULT));
+        groups.emplace_back(static_cast<int>(h5::read_integer_attribute(group.get(), "generation")),
+                            o.path);
+      }
+    }
+    std::sort(groups.begin(), groups.end());
+    for (const auto& [id, name] : groups) {
+      const h5::Handle group(H5Gopen2(root, name.c_str(), H5P_DEFAULT));
+      const auto first = h5::read_integer_attribute(group.get(), "first_stage");
+      const auto dims = h5::dataset_dims(root, name + "/grid/x");
+      if (first < 0 || dims.size() != 2)
+        throw InputError(path.string() + ": " + name + " is not a facet generation");
+      by_id[id] = generations.size();
+      generations.emplace_back(root, path, name, id, static_cast<int>(dims[1]),
+                               static_cast<int>(dims[0]), static_cast<std::size_t>(first));
+    }
+    const auto stored = h5::read_dataset<double>(root, "/stages/time").data;
+    times.assign(stored.begin(), stored.end());
+    complete = h5::read_integer_attribute(root, "complete") != 0;
+  }
+
+  template <class T>
+  h5::Stack<T> stage_stack(const std::string& name) const {
+    return layout::open_resume_stack<T>(file.id(), path, name, {});
   }
 
   GenerationStacks& stacks_of(const TrackedField& field) {
@@ -266,6 +388,158 @@ void TrackingResultWriter::finish() {
   h5::write_attribute(impl_->file.id(), "complete", std::int64_t{1});
   impl_->file.flush();
   impl_->write_xdmf();
+  std::error_code ec;  // nothing to resume any more
+  fs::remove(state_path(impl_->path), ec);
+}
+
+TrackingResultWriter::TrackingResultWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+TrackingResultWriter::TrackingResultWriter(TrackingResultWriter&&) noexcept = default;
+TrackingResultWriter& TrackingResultWriter::operator=(TrackingResultWriter&&) noexcept = default;
+
+TrackingResultWriter TrackingResultWriter::resume(const fs::path& path, const FacetGrid& grid,
+                                                  const TrackingFileInfo& info,
+                                                  const ResumeCheck& check) {
+  return TrackingResultWriter(std::make_unique<Impl>(path, grid, info, check));
+}
+
+bool TrackingResultWriter::complete() const {
+  return impl_->complete;
+}
+
+fs::path TrackingResultWriter::state_path(const fs::path& result_path) {
+  fs::path out = result_path;
+  out.replace_filename(result_path.stem().string() + "_state.h5");
+  return out;
+}
+
+namespace {
+constexpr const char* kStateKind = "dic_tracking_state";
+constexpr int kStateVersion = 1;
+}  // namespace
+
+void TrackingResultWriter::checkpoint(TrackerCheckpoint state) {
+  auto& m = *impl_;
+  state.stages = static_cast<std::int64_t>(m.times.size());
+  AtomicOutput out(state_path(m.path));
+  try {
+    h5::File f(out.temp_path(), h5::File::Mode::create);
+    f.write_header(kStateKind, kStateVersion, m.config_toml);
+    const hid_t root = f.id();
+    h5::write_attribute(root, "result_created", m.created);
+    h5::write_attribute(root, "stages", state.stages);
+    const auto rows = [](std::size_t size, int per) {
+      return std::vector<hsize_t>{static_cast<hsize_t>(size / static_cast<std::size_t>(per)),
+                                  static_cast<hsize_t>(per)};
+    };
+    h5::write_dataset(root, "/counters", state.counters.data(),
+                      {static_cast<hsize_t>(state.counters.size())}, {"-", "tracker counters"});
+    h5::write_dataset(root, "/generations", state.generations.data(),
+                      rows(state.generations.size(), TrackerCheckpoint::kIntsPerGeneration),
+                      {"-", "id, seeded, ix0, iy0, nx, ny, alive"});
+    h5::write_dataset(root, "/facet_ints", state.facet_ints.data(),
+                      rows(state.facet_ints.size(), TrackerCheckpoint::kIntsPerFacet),
+                      {"-", "state, tracked before, reference, x0, y0, stages on reference"});
+    h5::write_dataset(root, "/facet_reals", state.facet_reals.data(),
+                      rows(state.facet_reals.size(), TrackerCheckpoint::kRealsPerFacet),
+                      {"-", "origin, offset, F_ref, warp, increment, position, previous, zncc"});
+    for (const GenerationStacks& g : m.generations) {
+      const std::string id = std::to_string(g.id);
+      const std::vector<hsize_t> dims{static_cast<hsize_t>(g.mesh_x.size())};
+      h5::write_dataset(root, "/mesh/" + id + "/x", g.mesh_x.data(), dims,
+                        {"px", "last known positions"});
+      h5::write_dataset(root, "/mesh/" + id + "/y", g.mesh_y.data(), dims,
+                        {"px", "last known positions"});
+      const h5::Handle group(H5Gopen2(root, ("/mesh/" + id).c_str(), H5P_DEFAULT));
+      h5::write_attribute(group.get(), "entries", static_cast<std::int64_t>(g.stages));
+    }
+    f.close();
+  } catch (const Error& error) {
+    out.rethrow_named(error);
+  }
+  out.commit();
+}
+
+TrackerCheckpoint TrackingResultWriter::saved_state() const {
+  auto& m = *impl_;
+  const fs::path state = state_path(m.path);
+  if (!fs::exists(state)) {
+    throw InputError(m.path.string() + ": no saved tracking state (" + state.string() +
+                     "): the run stopped before its first checkpoint; rerun it without resume");
+  }
+  h5::File f = h5::open_grainflow_file(state, kStateKind, nullptr, kStateVersion);
+  const hid_t root = f.id();
+  if (h5::read_string_attribute(root, "result_created") != m.created) {
+    throw InputError(state.string() + " is the saved state of another run than " +
+                     m.path.string() + ": cannot resume from it");
+  }
+  TrackerCheckpoint c;
+  c.stages = h5::read_integer_attribute(root, "stages");
+  if (c.stages < 1 || static_cast<std::size_t>(c.stages) > m.times.size()) {
+    throw InputError(state.string() + ": saved at stage " + std::to_string(c.stages) + ", but " +
+                     m.path.string() + " holds " + std::to_string(m.times.size()) +
+                     " stages: cannot resume from it");
+  }
+  c.counters = h5::read_dataset<std::int64_t>(root, "/counters").data;
+  c.generations = h5::read_dataset<std::int32_t>(root, "/generations").data;
+  c.facet_ints = h5::read_dataset<std::int32_t>(root, "/facet_ints").data;
+  c.facet_reals = h5::read_dataset<double>(root, "/facet_reals").data;
+  m.saved.clear();
+  for (const auto& [id, index] : m.by_id) {
+    const std::string group = "/mesh/" + std::to_string(id);
+    if (!h5::exists(root, group))
+      continue;  // seeded after the checkpoint: rewind removes it
+    const h5::Handle g(H5Gopen2(root, group.c_str(), H5P_DEFAULT));
+    const std::int64_t entries = h5::read_integer_attribute(g.get(), "entries");
+    if (entries < 0)
+      throw InputError(state.string() + ": " + group + " holds a negative entry count");
+    m.saved[id] = {static_cast<std::size_t>(entries),
+                   h5::read_dataset<double>(root, group + "/x").data,
+                   h5::read_dataset<double>(root, group + "/y").data};
+  }
+  return c;
+}
+
+void TrackingResultWriter::rewind(std::size_t stages) {
+  auto& m = *impl_;
+  const hid_t root = m.file.id();
+  std::vector<GenerationStacks> kept;
+  std::map<int, std::size_t> kept_ids;
+  for (auto& [id, index] : m.by_id) {
+    GenerationStacks& g = m.generations[index];
+    if (g.first_stage >= stages) {  // seeded after the saved state: seeded again
+      H5Ldelete(root, g.group.c_str(), H5P_DEFAULT);
+      continue;
+    }
+    const auto then = m.saved.find(id);
+    const auto points = static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny);
+    if (then == m.saved.end() || then->second.x.size() != points ||
+        then->second.y.size() != points || then->second.entries > stages - g.first_stage) {
+      throw InputError(state_path(m.path).string() + " does not match generation " +
+                       std::to_string(id) + " of " + m.path.string() + ": cannot resume from it");
+    }
+    // A generation no longer tracked at the saved state stopped growing before it.
+    g.rewind(m.path, then->second.entries);
+    g.mesh_x = then->second.x;
+    g.mesh_y = then->second.y;
+    kept_ids[id] = kept.size();
+    kept.push_back(std::move(g));
+  }
+  m.generations = std::move(kept);
+  m.by_id = std::move(kept_ids);
+  const auto n = static_cast<hsize_t>(stages);
+  for (auto* stack : {&m.frame_a, &m.frame_b, &m.updates, &m.seeded, &m.valid, &m.recovered,
+                      &m.lost}) {
+    stack->truncate(n);
+  }
+  m.dt.truncate(n);
+  m.time.truncate(n);
+  m.times.resize(stages);
+  m.previous_frame =
+      static_cast<int>(h5::read_dataset<std::int64_t>(root, "/stages/frame_b").data.at(stages - 1));
+  layout::count_resume(root);
+  m.file.flush();
+  m.write_xdmf();
+  layout::restore_fft_plans(root, m.path);
 }
 
 std::size_t TrackingResultWriter::stages_written() const {

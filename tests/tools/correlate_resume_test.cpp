@@ -11,6 +11,7 @@
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/result_file.h"
 #include "grainflow/dic/result_reader.h"
+#include "grainflow/dic/tracking_file.h"
 #include "h5_compare.h"
 #include "run_program.h"
 
@@ -207,4 +208,121 @@ TEST_CASE("resume refuses a file of another run and leaves a complete one alone"
   r = run_grainflow(grainflow::test::quoted_arguments(correlate_args(missing)) + " --resume");
   CHECK(r.exit_code == 0);
   CHECK(fs::exists(missing));
+}
+
+namespace {
+
+// The Lagrangian mode with seeding, its state saved every 4 stages.
+std::vector<std::string> tracking_args(const fs::path& output) {
+  return {"correlate",
+          "-q",
+          "--mode",
+          "lagrangian",
+          "--images",
+          series().string(),
+          "--facet",
+          "21",
+          "--step",
+          "8",
+          "--tracking.seed",
+          "true",
+          "--tracking.seed_every",
+          "3",
+          "--tracking.seed_gap",
+          "0.5",
+          "--tracking.seed_min_facets",
+          "2",
+          "--run.checkpoint_every",
+          "4",
+          "--run.threads",
+          "1",
+          "--csv",
+          "-o",
+          output.string()};
+}
+
+}  // namespace
+
+TEST_CASE("a Lagrangian run killed mid-run resumes from its saved state to the uninterrupted "
+          "result",
+          "[cli][dic][resume][lagrangian]") {
+  const fs::path full = scratch() / "track_full" / "run.h5";
+  auto args = tracking_args(full);
+  args.insert(args.end(), {"--run.fft_wisdom", (scratch() / "tracking.wisdom").string()});
+  auto r = run_grainflow(grainflow::test::quoted_arguments(args));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_FALSE(fs::exists(dic::TrackingResultWriter::state_path(full)));  // gone once complete
+
+  const fs::path part = scratch() / "track_part" / "run.h5";
+  fs::create_directories(part.parent_path());
+  args = tracking_args(part);
+  args.insert(args.end(), {"--run.fft_wisdom", (scratch() / "tracking.wisdom").string()});
+  const pid_t pid = test::start_grainflow(args, scratch() / "track_part.log");
+  REQUIRE(pid > 0);
+  const bool started = test::wait_until([&] { return fs::exists(dic::stage_csv_path(part, 13)); },
+                                        std::chrono::seconds(60));
+  kill(pid, SIGKILL);
+  const test::ExitStatus status = test::wait_for_exit(pid);
+  REQUIRE(started);
+  REQUIRE(status.signal == SIGKILL);
+  const fs::path state = dic::TrackingResultWriter::state_path(part);
+  REQUIRE(fs::exists(state));
+  {
+    const dic::DicResultReader killed(part);
+    CHECK_FALSE(killed.complete());
+    CHECK(killed.pairs() >= 14);
+    CHECK(killed.pairs() < static_cast<std::size_t>(kFrames));
+  }
+
+  // Without its saved state the file cannot go on; a state of another run is refused.
+  const fs::path kept = scratch() / "track_state.h5";
+  fs::copy_file(state, kept, fs::copy_options::overwrite_existing);
+  fs::remove(state);
+  auto resume = tracking_args(part);
+  resume.push_back("--resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("no saved tracking state"));
+  {
+    // A saved state whose result file was created at another time.
+    h5::File f(state, h5::File::Mode::create);
+    f.write_header("dic_tracking_state", 1, "");
+    h5::write_attribute(f.id(), "result_created", std::string("1999-01-01T00:00:00Z"));
+    h5::write_attribute(f.id(), "stages", std::int64_t{4});
+  }
+  r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("the saved state of another run"));
+  fs::copy_file(kept, state, fs::copy_options::overwrite_existing);
+
+  // Resumed without the wisdom file (the plans come from the result file): every stack,
+  // every generation, the CSV files and the sidecar as the uninterrupted run wrote them.
+  r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("of them now"));
+  CHECK_FALSE(fs::exists(state));
+  for (const char* group : {"/fields", "/stages", "/grid", "/generations"}) {
+    INFO(group);
+    CHECK(test::differing_datasets(full, part, group).empty());
+  }
+  {
+    h5::File file(part, h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
+    CHECK(h5::read_integer_attribute(file.id(), "resumed") == 1);
+    CHECK(h5::exists(file.id(), "/generations/1"));
+  }
+  for (std::size_t k = 0; k < static_cast<std::size_t>(kFrames); ++k) {
+    INFO("stage " << k);
+    CHECK(test::read_text(dic::stage_csv_path(full, k)) ==
+          test::read_text(dic::stage_csv_path(part, k)));
+  }
+  CHECK(test::read_text(scratch() / "track_full" / "run.xmf") ==
+        test::read_text(scratch() / "track_part" / "run.xmf"));
+
+  // A complete file is left alone.
+  r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("is complete (30 stages): nothing to resume"));
 }

@@ -51,6 +51,8 @@
 // Threading: the tracker is used from one thread; each stage's facet loops run with
 // OpenMP. Results do not depend on the thread count.
 
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -127,6 +129,19 @@ struct TrackedStage : TrackedField {
   std::size_t count_all(FacetStatus s) const;
 };
 
+// Everything the tracker needs to go on after a stage (a killed run resumed,
+// TrackingResultWriter::checkpoint): plain arrays so that any file can hold them.
+struct TrackerCheckpoint {
+  static constexpr int kCounters = 3;             // last stage, stages since a field update / a seeding
+  static constexpr int kIntsPerGeneration = 7;    // id, seeded, ix0, iy0, nx, ny, alive
+  static constexpr int kIntsPerFacet = 6;         // state, tracked before, reference, x0, y0, stages on it
+  static constexpr int kRealsPerFacet = 31;       // origin, offset, F_ref, warp, increment, positions, zncc
+  std::int64_t stages = 0;  // stages finished when it was taken
+  std::vector<std::int64_t> counters;
+  std::vector<std::int32_t> generations, facet_ints;
+  std::vector<double> facet_reals;
+};
+
 class LagrangianTracker {
  public:
   // `grid` must outlive the tracker. ConfigError for inconsistent parameters (refinement
@@ -142,6 +157,13 @@ class LagrangianTracker {
   TrackedStage start(const cv::Mat& frame, int position);
   // The next stage (positions must increase). Requires start() first.
   TrackedStage track(const cv::Mat& frame, int position);
+
+  // The state after the last stage (requires start() first); `stages` is left for the
+  // caller to fill.
+  TrackerCheckpoint checkpoint() const;
+  // Instead of start(): goes on from `state`, whose reference images and last stage are
+  // read with `frame(position)`. InputError when the state does not fit this grid.
+  void resume(const TrackerCheckpoint& state, const std::function<cv::Mat(int)>& frame);
 
   const FacetGrid& grid() const { return grid_; }
 

@@ -3,7 +3,9 @@
 // "lagrangian" (layout in docs/formats.md). The grid holds the facets' reference
 // positions; each stage appends the current positions, the accumulated displacement,
 // deformation gradient, strains, velocity, strain rate, status and reference stage to
-// extendible stacks and flushes, so a killed run keeps every finished stage. The XDMF
+// extendible stacks and flushes, so a killed run keeps every finished stage; every few
+// stages the tracker's state goes to a file beside it, from which a killed run resumes
+// (the stages after that checkpoint are tracked again). The XDMF
 // sidecar gives ParaView the deforming grid: its node coordinates are the current
 // positions of each stage (lost facets stay where they were last seen; filter them out by
 // their status). Seeded generations (lagrangian.h) get their own group,
@@ -20,6 +22,7 @@
 #include "grainflow/dic/eulerian.h"
 #include "grainflow/dic/facet_grid.h"
 #include "grainflow/dic/lagrangian.h"
+#include "grainflow/dic/result_file.h"
 
 namespace grainflow::dic {
 
@@ -29,6 +32,7 @@ struct TrackingFileInfo {
   PhysicalParams physical;
   TrackingParams tracking;
   bool compress = false;
+  std::string fft_wisdom;  // the FFT plans of the run (export_fft_wisdom), kept for resume
 };
 
 class TrackingResultWriter {
@@ -40,15 +44,38 @@ class TrackingResultWriter {
   TrackingResultWriter(const TrackingResultWriter&) = delete;
   TrackingResultWriter& operator=(const TrackingResultWriter&) = delete;
 
+  // Reopens `path`, written by an earlier run of this configuration that did not finish,
+  // with the checks of DicResultWriter::resume (kind and format, a Lagrangian result,
+  // configuration up to check.run_only_keys, grid). Changes nothing: when complete() is
+  // false, saved_state() is the tracker's last checkpoint and rewind() cuts the file
+  // back to it.
+  static TrackingResultWriter resume(const std::filesystem::path& path, const FacetGrid& grid,
+                                     const TrackingFileInfo& info, const ResumeCheck& check);
+  TrackingResultWriter(TrackingResultWriter&&) noexcept;
+  TrackingResultWriter& operator=(TrackingResultWriter&&) noexcept;
+  bool complete() const;
+  // The state of the last checkpoint() (InputError naming the state file when there is
+  // none or it belongs to another run).
+  TrackerCheckpoint saved_state() const;
+  // Keeps the first `stages` stages (generations seeded later are removed), marks the
+  // file resumed and restores the first run's FFT plans.
+  void rewind(std::size_t stages);
+
   // Appends one stage, flushes, rewrites the XDMF sidecar.
   void append(const TrackedStage& stage);
-  // Marks the file complete (root attribute `complete` = 1) and closes it.
+  // Saves the tracker's state after the last appended stage (state.stages is set here)
+  // to state_path(), atomically: a killed run resumes from the last one.
+  void checkpoint(TrackerCheckpoint state);
+  // Marks the file complete (root attribute `complete` = 1), removes the saved state.
   void finish();
   std::size_t stages_written() const;
   const std::filesystem::path& xdmf_path() const;
+  // "run_state.h5" next to "run.h5": the tracker's last checkpoint while the run lasts.
+  static std::filesystem::path state_path(const std::filesystem::path& result_path);
 
  private:
   struct Impl;
+  explicit TrackingResultWriter(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
 
