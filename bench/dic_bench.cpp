@@ -6,6 +6,8 @@
 //
 // Pin the threads for stable figures:
 //   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_bench
+// Options (for profiling one part): --case 32|64|33 (one case), --threads 1|2 (one
+// thread count), --repeats N (pairs per figure).
 
 #include <omp.h>
 #include <sys/resource.h>
@@ -13,6 +15,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -152,7 +156,22 @@ struct Case {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  int only_case = 0, only_threads = 0, repeats_option = 0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const int value = std::atoi(argv[i + 1]);
+    if (std::strcmp(argv[i], "--case") == 0) {
+      only_case = value;
+    } else if (std::strcmp(argv[i], "--threads") == 0) {
+      only_threads = value;
+    } else if (std::strcmp(argv[i], "--repeats") == 0) {
+      repeats_option = value;
+    } else {
+      std::fprintf(stderr, "dic_bench: unknown option %s (--case, --threads, --repeats)\n",
+                   argv[i]);
+      return 2;
+    }
+  }
   cv::setNumThreads(1);  // the peer is parallelised over facets like the pipeline
   const Case cases[] = {
       {"32x32 step 16, 512x512", 512, 512, 32, 16, 4},
@@ -166,18 +185,22 @@ int main() {
   std::printf("%-24s %7s %-22s %7s %10s %12s %10s\n", "case", "facets", "method", "threads",
               "facets/s", "facets/CPU-s", "|err| px");
   for (const Case& c : cases) {
+    if (only_case != 0 && only_case != c.facet)
+      continue;
     const Pair pair = render_pair(c.width, c.height);
     FacetGridParams gp;
     gp.facet_width = gp.facet_height = c.facet;
     gp.step_x = gp.step_y = c.step;
     const FacetGrid grid(cv::Size(c.width, c.height), gp);
-    const int repeats = grid.size() > 20000 ? 1 : 10;
+    const int repeats = repeats_option > 0 ? repeats_option : grid.size() > 20000 ? 1 : 10;
     CorrelationParams planning;
     planning.search_margin = c.margin;
     std::printf("%-24s FFTW planning of the %dx%d window, once per process: %.3f s\n",
                 c.name.c_str(), search_window_size(c.facet, c.margin),
                 search_window_size(c.facet, c.margin), planning_seconds(grid, planning));
     for (int threads : {1, 2}) {
+      if (only_threads != 0 && only_threads != threads)
+        continue;
       omp_set_num_threads(threads);
       CorrelationParams fft;
       fft.search_margin = c.margin;

@@ -2,20 +2,26 @@
 // Integer-pixel facet matching by zero-normalised cross-correlation (ZNCC) computed with
 // FFTs in single precision (FFTW), then a subpixel peak fit (subpixel.h).
 //
-// For a facet f of w x h pixels and a target window g of (w + 2m) x (h + 2m) pixels
-// (m = search margin) the cross-correlation of the zero-mean facet with the window is one
-// r2c/c2r FFT product of the window size; because the facet is zero-padded to the window
-// size, every lag in [-m, m]^2 is an exact, non-wrapped correlation. It is normalised with
-// the facet norm and the window's local sums of g and g^2 under the facet footprint from
-// summed-area tables (Lewis 1995, "Fast normalized cross-correlation", Vision Interface,
-// pp. 120-123), so the surface is a true correlation coefficient in [-1, 1] at every lag.
+// For a facet f of w x h pixels and a target window g of W x H pixels (w + 2m and h + 2m,
+// m = search margin, rounded up to FFT-friendly sizes) the cross-correlation of the
+// zero-mean facet with the window is computed at every lag in the window: along x as a
+// product of 1-D FFTs of the rows (the facet rows zero-padded to W, so no lag wraps),
+// along y as a plain sum over the facet rows for each vertical lag, then one inverse
+// 1-D FFT per vertical lag. Facets in one column of the grid share their rows, so each
+// image row is transformed once per column rather than once per facet, and two real rows
+// travel in one complex transform. The correlation is exact at every lag (no wrap-around,
+// no windowing). It is normalised with the facet norm and the window's local sums of g
+// and g^2 under the facet footprint from summed-area tables (Lewis 1995, "Fast
+// normalized cross-correlation", Vision Interface, pp. 120-123), so the surface is a true
+// correlation coefficient in [-1, 1] at every lag.
 // A facet of zero variance is flagged no_texture; a window position of zero variance
 // scores 0. Near the image border the window is shifted to stay inside the image, so the
 // search range there is asymmetric but every tested lag is exact.
 //
-// Threading: correlate() parallelises over facets with OpenMP; each thread owns one
-// workspace (FFT buffers and tables, RAII) for the call. FFTW plans are made once per
-// window size for the whole process and shared; the FFTW planner is serialised by a
+// Threading: correlate() parallelises over columns of facets with OpenMP; each thread owns
+// one workspace (FFT buffers and row spectra) for the call, and the results do not depend
+// on the number of threads. FFTW plans are made once per
+// window width for the whole process and shared; the FFTW planner is serialised by a
 // process-wide mutex, executing a plan is thread-safe. An FftCorrelator is immutable
 // after construction and correlate() may be called from several threads.
 //
@@ -87,8 +93,9 @@ class FftCorrelator {
   const CorrelatorParams& params() const { return params_; }
 
  private:
-  struct Plans;
+  struct Plans;  // FFTW plans of one window width, shared by the process
   CorrelatorParams params_;
+  int window_width_ = 0, window_height_ = 0;
   std::shared_ptr<const Plans> plans_;
 };
 

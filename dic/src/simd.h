@@ -1,0 +1,25 @@
+#pragma once
+// Small SIMD helpers of the hot DIC loops, internal to grainflow_dic.
+//
+// Float8 is eight floats as one value (GCC and Clang vector extensions): two SSE registers
+// in the portable x86-64 build, one AVX register where AVX is enabled. Its arithmetic is
+// lane-wise IEEE single precision, never fused or reassociated, so a loop written with it
+// gives the same bits whichever instruction set runs it.
+//
+// GRAINFLOW_SIMD_CLONES before a function definition makes the compiler emit an AVX2 copy
+// beside the portable one and pick it at load time on processors that have AVX2 (function
+// multiversioning through an ELF ifunc). The portable build stays runnable everywhere; a
+// build for the local machine (GRAINFLOW_NATIVE) needs no clones.
+
+namespace grainflow::dic {
+
+using Float8 = float __attribute__((vector_size(32)));
+
+}  // namespace grainflow::dic
+
+#if defined(__x86_64__) && defined(__ELF__) && !defined(__AVX2__) && \
+    (defined(__GNUC__) || defined(__clang__))
+#define GRAINFLOW_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GRAINFLOW_SIMD_CLONES
+#endif
