@@ -326,3 +326,39 @@ TEST_CASE("a Lagrangian run killed mid-run resumes from its saved state to the u
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("is complete (30 stages): nothing to resume"));
 }
+
+TEST_CASE("Ctrl-C stops a Lagrangian run after the current stage with its state saved",
+          "[cli][dic][resume][lagrangian]") {
+  const fs::path part = scratch() / "track_interrupted" / "run.h5";
+  fs::create_directories(part.parent_path());
+  const fs::path log = scratch() / "track_interrupted" / "run.log";
+  const pid_t pid = test::start_grainflow(tracking_args(part), log);
+  REQUIRE(pid > 0);
+  const bool started = test::wait_until([&] { return fs::exists(dic::stage_csv_path(part, 5)); },
+                                        std::chrono::seconds(60));
+  kill(pid, SIGINT);
+  const test::ExitStatus status = test::wait_for_exit(pid);
+  REQUIRE(started);
+  REQUIRE(status.exited);
+  CHECK(status.code == 130);
+  CHECK_THAT(test::read_text(log), Catch::Contains("--resume goes on"));
+  std::size_t finished = 0;
+  {
+    const dic::DicResultReader stopped(part);
+    finished = stopped.pairs();
+    CHECK_FALSE(stopped.complete());
+  }
+  {
+    // Saved at the stage the run stopped after: nothing is tracked twice.
+    h5::File state(dic::TrackingResultWriter::state_path(part), h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(state.id(), "stages") ==
+          static_cast<std::int64_t>(finished));
+  }
+  auto resume = tracking_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output,
+             Catch::Contains(std::to_string(kFrames - static_cast<int>(finished)) + " of them now"));
+}
