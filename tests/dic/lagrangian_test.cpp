@@ -248,12 +248,23 @@ TEST_CASE("homogeneous stretch of 1, 5 and 20 % over 50 frames: Green-Lagrange s
   }
 }
 
-TEST_CASE("material that leaves the image: its facets are lost and carry no values",
-          "[lagrangian]") {
+namespace {
+
+// 1.5 px/frame to the right, 0.25 down: material leaves at the right and bottom edges
+// and enters at the left and top.
+MotionParams drift() {
   MotionParams mp;
   mp.type = MotionParams::Type::translation;
   mp.ux = 1.5;
   mp.uy = 0.25;
+  return mp;
+}
+
+}  // namespace
+
+TEST_CASE("material that leaves the image: its facets are lost and carry no values",
+          "[lagrangian]") {
+  const MotionParams mp = drift();
   const Motion motion(mp);
   const Run run = track(mp, 60);
   const TrackedStage& last = run.stages.back();
@@ -404,6 +415,8 @@ TEST_CASE("tracking gives bit-identical fields for 1 and 2 threads", "[lagrangia
   CHECK(updates > 0);
 }
 
+namespace {
+
 // Chebyshev distance in grid steps from site i of `facets` to the nearest tracked or
 // recovered material point of any generation at that stage.
 double nearest_material(const TrackedStage& s, const FacetGrid& facets, std::size_t site) {
@@ -423,12 +436,11 @@ double nearest_material(const TrackedStage& s, const FacetGrid& facets, std::siz
   return best;
 }
 
+}  // namespace
+
 TEST_CASE("seeding: material entering the image gets new facets that track it",
           "[lagrangian]") {
-  MotionParams mp;
-  mp.type = MotionParams::Type::translation;
-  mp.ux = 1.5;
-  mp.uy = 0.25;
+  const MotionParams mp = drift();
   const Motion motion(mp);
   TrackingParams seeding;
   seeding.seed = true;
