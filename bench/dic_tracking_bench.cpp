@@ -12,7 +12,11 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include <opencv2/core.hpp>
 
@@ -23,9 +27,11 @@
 #include "grainflow/dic/motion.h"
 #include "grainflow/dic/speckle_pattern.h"
 #include "grainflow/dic/synth.h"
+#include "grainflow/dic/tracking_file.h"
 
 using namespace grainflow::dic;
 using namespace grainflow::bench;
+namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
   const int stages = argc > 1 ? std::max(2, std::atoi(argv[1])) : 8;
@@ -84,6 +90,24 @@ int main(int argc, char** argv) {
     const double lagrangian = seconds_since(start);
     const double lagrangian_cpu = cpu_seconds() - cpu_start;
 
+    // What --resume costs: the tracker's state saved as the CLI saves it every
+    // run.checkpoint_every stages (HDF5 beside a result file, written atomically).
+    const fs::path folder = fs::temp_directory_path() / ("grainflow_tracking_bench_" +
+                                                         std::to_string(::getpid()));
+    double checkpoint_s = 0;
+    std::uintmax_t checkpoint_bytes = 0;
+    {
+      TrackingFileInfo info;
+      info.physical = physical;
+      TrackingResultWriter writer(folder / "bench.h5", grid, info);
+      writer.append(last);
+      const auto c_start = Clock::now();
+      writer.checkpoint(tracker.checkpoint());
+      checkpoint_s = seconds_since(c_start);
+      checkpoint_bytes = fs::file_size(TrackingResultWriter::state_path(folder / "bench.h5"));
+    }
+    fs::remove_all(folder);
+
     const PairCorrelator eulerian(grid, cp);
     const auto e_start = Clock::now();
     const double e_cpu_start = cpu_seconds();
@@ -98,12 +122,14 @@ int main(int argc, char** argv) {
     std::printf(
         "%d thread(s): Lagrangian %.3f stages/s (%.0f facets/s; per CPU-second %.3f "
         "stages, %.0f facets), %zu valid at the end; Eulerian %.3f pairs/s (per "
-        "CPU-second %.3f); Lagrangian/Eulerian CPU time %.2f; peak memory %.0f MiB\n",
+        "CPU-second %.3f); Lagrangian/Eulerian CPU time %.2f; saving the tracking state "
+        "%.2f s (%.1f MiB); peak memory %.0f MiB\n",
         threads, 1.0 / per_stage, static_cast<double>(grid.active_count()) / per_stage,
         (stages - 1) / lagrangian_cpu,
         static_cast<double>(grid.active_count()) * (stages - 1) / lagrangian_cpu,
         last.count(FacetStatus::valid), (stages - 1) / eulerian_s, (stages - 1) / eulerian_cpu,
-        lagrangian_cpu / eulerian_cpu, peak_memory_mib());
+        lagrangian_cpu / eulerian_cpu, checkpoint_s,
+        static_cast<double>(checkpoint_bytes) / (1024.0 * 1024.0), peak_memory_mib());
   }
   return 0;
 }
