@@ -3,7 +3,10 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <vector>
+
+#include "simd.h"
 
 namespace grainflow::dic {
 
@@ -11,6 +14,7 @@ namespace {
 
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 using Vector6 = Eigen::Matrix<double, 6, 1>;
+using Float4 = float __attribute__((vector_size(16)));
 
 Eigen::Matrix3d warp_matrix(const std::array<double, 6>& p) {
   Eigen::Matrix3d m;
@@ -22,43 +26,160 @@ std::array<double, 6> warp_parameters(const Eigen::Matrix3d& m) {
   return {m(0, 2), m(0, 0) - 1.0, m(0, 1), m(1, 2), m(1, 0), m(1, 1) - 1.0};
 }
 
+// The four cubic B-spline weights of the samples at floor(x) - 1 ... floor(x) + 2 for
+// t = x - floor(x), one polynomial per lane: (1-t)^3, 3t^3 - 6t^2 + 4,
+// -3t^3 + 3t^2 + 3t + 1 and t^3, over 6.
+inline Float4 spline_weights(float t) {
+  constexpr float k = 1.0f / 6.0f;
+  const Float4 c3 = {-k, 3 * k, -3 * k, k}, c2 = {3 * k, -6 * k, 3 * k, 0};
+  const Float4 c1 = {-3 * k, 0, 3 * k, 0}, c0 = {k, 4 * k, k, 0};
+  return ((c3 * t + c2) * t + c1) * t + c0;
+}
+
 // Bicubic B-spline value from the padded coefficient array (bspline.h), inlined here
-// because it runs for every pixel of every facet in every iteration.
+// because it runs for every pixel of every facet in every iteration. `origin` points at
+// the coefficient of pixel (0, 0), `step` is the row stride in floats; the 4 x 4
+// coefficients are four 4-wide loads, weighted by rows, then by columns.
 // (x, y) > -1 (the callers check the bounds first), so truncating x + 1 is the floor,
 // without a call to floor() for every pixel of every iteration.
-inline float spline_value(const cv::Mat& coeff, double x, double y) {
+inline float spline_value(const float* origin, std::ptrdiff_t step, double x, double y) {
   const int fx = static_cast<int>(x + 1.0) - 1, fy = static_cast<int>(y + 1.0) - 1;
-  const float t = static_cast<float>(x - fx), s = static_cast<float>(y - fy);
-  const float t2 = t * t, t3 = t2 * t, ot = 1.0f - t;
-  const float s2 = s * s, s3 = s2 * s, os = 1.0f - s;
-  constexpr float sixth = 1.0f / 6.0f;
-  const float wx[4] = {ot * ot * ot * sixth, (3.0f * t3 - 6.0f * t2 + 4.0f) * sixth,
-                       (-3.0f * t3 + 3.0f * t2 + 3.0f * t + 1.0f) * sixth, t3 * sixth};
-  const float wy[4] = {os * os * os * sixth, (3.0f * s3 - 6.0f * s2 + 4.0f) * sixth,
-                       (-3.0f * s3 + 3.0f * s2 + 3.0f * s + 1.0f) * sixth, s3 * sixth};
-  const int ix = fx - 1 + BsplineImage::pad();
-  const int iy = fy - 1 + BsplineImage::pad();
-  const auto step = coeff.step1();
-  const float* row = coeff.ptr<float>(iy) + ix;
-  float out = 0;
-  for (int j = 0; j < 4; ++j, row += step) {
-    out += wy[j] * (wx[0] * row[0] + wx[1] * row[1] + wx[2] * row[2] + wx[3] * row[3]);
-  }
+  const Float4 wx = spline_weights(static_cast<float>(x - fx));
+  const Float4 wy = spline_weights(static_cast<float>(y - fy));
+  const float* row = origin + (fy - 1) * step + (fx - 1);
+  Float4 r0, r1, r2, r3;
+  std::memcpy(&r0, row, sizeof r0);
+  std::memcpy(&r1, row + step, sizeof r1);
+  std::memcpy(&r2, row + 2 * step, sizeof r2);
+  std::memcpy(&r3, row + 3 * step, sizeof r3);
+  const Float4 p = (r0 * wy[0] + r1 * wy[1] + r2 * wy[2] + r3 * wy[3]) * wx;
+  return (p[0] + p[1]) + (p[2] + p[3]);
+}
+
+// The eight lanes of a sum, added in a fixed order.
+double lane_sum(const Float8& v) {
+  double out = 0;
+  for (int i = 0; i < 8; ++i)
+    out += v[i];
   return out;
 }
 
-// Per-thread scratch buffers, reused from facet to facet.
+// Per-thread scratch buffers, reused from facet to facet. The facet is stored row by row,
+// rows padded to a multiple of 8 pixels whose f, gx, gy and g stay 0, so that they add
+// nothing to any sum. dx and dy (the offsets from the facet centre) depend on the facet
+// size only.
 struct Scratch {
-  std::vector<float> f, g, dxs, dys;
-  std::vector<Vector6> sd;
-  void resize(std::size_t n) {
-    f.resize(n);
-    g.resize(n);
-    dxs.resize(n);
-    dys.resize(n);
-    sd.resize(n);
+  int width = 0, height = 0, padded_width = 0;
+  std::vector<float> f, g, gx, gy, dx, dy;
+  std::size_t size() const { return static_cast<std::size_t>(padded_width) * height; }
+  void resize(int w, int h) {
+    if (w == width && h == height)
+      return;
+    width = w;
+    height = h;
+    padded_width = (w + 7) / 8 * 8;
+    for (auto* v : {&f, &g, &gx, &gy, &dx, &dy})
+      v->assign(size(), 0.0f);
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        const std::size_t k = static_cast<std::size_t>(r) * padded_width + c;
+        dx[k] = static_cast<float>(c - 0.5 * (w - 1));
+        dy[k] = static_cast<float>(r - 0.5 * (h - 1));
+      }
+    }
   }
 };
+
+// Sums over the facet of the target values g (less an offset) alone, squared, with the
+// reference's zero-mean values f and with the steepest-descent images: all one IC-GN
+// iteration needs besides g itself. One pass in lanes of eight, in a fixed order.
+struct TargetSums {
+  double g = 0, gg = 0, fg = 0;
+  Vector6 sd_g = Vector6::Zero();
+};
+
+GRAINFLOW_SIMD_CLONES
+TargetSums target_sums(const Scratch& s) {
+  Float8 g = {}, gg = {}, fg = {}, gx = {}, gx_dx = {}, gx_dy = {}, gy = {}, gy_dx = {}, gy_dy = {};
+  for (std::size_t k = 0; k < s.size(); k += 8) {
+    Float8 vg, vf, vgx, vgy, vdx, vdy;
+    std::memcpy(&vg, s.g.data() + k, sizeof vg);
+    std::memcpy(&vf, s.f.data() + k, sizeof vf);
+    std::memcpy(&vgx, s.gx.data() + k, sizeof vgx);
+    std::memcpy(&vgy, s.gy.data() + k, sizeof vgy);
+    std::memcpy(&vdx, s.dx.data() + k, sizeof vdx);
+    std::memcpy(&vdy, s.dy.data() + k, sizeof vdy);
+    g += vg;
+    gg += vg * vg;
+    fg += vf * vg;
+    const Float8 tx = vgx * vg, ty = vgy * vg;
+    gx += tx;
+    gx_dx += tx * vdx;
+    gx_dy += tx * vdy;
+    gy += ty;
+    gy_dx += ty * vdx;
+    gy_dy += ty * vdy;
+  }
+  TargetSums out;
+  out.g = lane_sum(g);
+  out.gg = lane_sum(gg);
+  out.fg = lane_sum(fg);
+  out.sd_g << lane_sum(gx), lane_sum(gx_dx), lane_sum(gx_dy), lane_sum(gy), lane_sum(gy_dx),
+      lane_sum(gy_dy);
+  return out;
+}
+
+// The reference side of one facet: the Hessian of the steepest-descent images
+// sd = (gx, gx dx, gx dy, gy, gy dx, gy dy), and the sums of sd times f and of sd alone.
+struct ReferenceSums {
+  Matrix6 hessian = Matrix6::Zero();
+  Vector6 sd_f = Vector6::Zero(), sd = Vector6::Zero();
+};
+
+GRAINFLOW_SIMD_CLONES
+ReferenceSums reference_sums(const Scratch& s) {
+  // The Hessian has 18 distinct entries: gx^2, gx gy and gy^2 times the moments
+  // 1, dx, dy, dx^2, dx dy, dy^2.
+  Float8 h[3][6] = {}, sd_f[6] = {}, sd[6] = {};
+  const Float8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+  for (std::size_t k = 0; k < s.size(); k += 8) {
+    Float8 vf, vgx, vgy, vdx, vdy;
+    std::memcpy(&vf, s.f.data() + k, sizeof vf);
+    std::memcpy(&vgx, s.gx.data() + k, sizeof vgx);
+    std::memcpy(&vgy, s.gy.data() + k, sizeof vgy);
+    std::memcpy(&vdx, s.dx.data() + k, sizeof vdx);
+    std::memcpy(&vdy, s.dy.data() + k, sizeof vdy);
+    const Float8 moments[6] = {one, vdx, vdy, vdx * vdx, vdx * vdy, vdy * vdy};
+    const Float8 products[3] = {vgx * vgx, vgx * vgy, vgy * vgy};
+    for (int p = 0; p < 3; ++p) {
+      for (int m = 0; m < 6; ++m)
+        h[p][m] += products[p] * moments[m];
+    }
+    const Float8 images[6] = {vgx, vgx * vdx, vgx * vdy, vgy, vgy * vdx, vgy * vdy};
+    for (int i = 0; i < 6; ++i) {
+      sd_f[i] += images[i] * vf;
+      sd[i] += images[i];
+    }
+  }
+  ReferenceSums out;
+  double sums[3][6];
+  for (int p = 0; p < 3; ++p) {
+    for (int m = 0; m < 6; ++m)
+      sums[p][m] = lane_sum(h[p][m]);
+  }
+  // Entry (i, j) is the gradient product of the two images (gx for 0-2, gy for 3-5)
+  // times the product of their moments (1, dx, dy).
+  constexpr int moment_of[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j)
+      out.hessian(i, j) = sums[i / 3 + j / 3][moment_of[i % 3][j % 3]];
+  }
+  for (int i = 0; i < 6; ++i) {
+    out.sd_f(i) = lane_sum(sd_f[i]);
+    out.sd(i) = lane_sum(sd[i]);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -89,14 +210,11 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
   const int n = width * height;
   const double cx = x0 + 0.5 * (width - 1), cy = y0 + 0.5 * (height - 1);
 
-  // Reference facet: zero-mean values and steepest-descent images, once per facet.
+  // Reference facet: zero-mean values and gradients, then the Hessian and the sums of
+  // the steepest-descent images, once per facet.
   thread_local Scratch scratch;
-  scratch.resize(static_cast<std::size_t>(n));
-  auto& f = scratch.f;
-  auto& g = scratch.g;
-  auto& dxs = scratch.dxs;
-  auto& dys = scratch.dys;
-  auto& sd = scratch.sd;
+  scratch.resize(width, height);
+  const int pw = scratch.padded_width;
   double f_mean = 0;
   for (int r = 0; r < height; ++r) {
     const float* v = reference_.values.ptr<float>(y0 + r) + x0;
@@ -104,30 +222,34 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
       f_mean += v[c];
   }
   f_mean /= n;
-  double f_norm_sq = 0;
-  Matrix6 hessian = Matrix6::Zero();
-  for (int r = 0, k = 0; r < height; ++r) {
+  double f_norm_sq = 0, f_sum = 0;
+  for (int r = 0; r < height; ++r) {
     const float* v = reference_.values.ptr<float>(y0 + r) + x0;
     const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
     const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
-    const double dy = y0 + r - cy;
-    for (int c = 0; c < width; ++c, ++k) {
-      const double dx = x0 + c - cx;
-      dxs[k] = static_cast<float>(dx);
-      dys[k] = static_cast<float>(dy);
-      f[k] = static_cast<float>(v[c] - f_mean);
-      f_norm_sq += static_cast<double>(f[k]) * f[k];
-      sd[k] << gx[c], gx[c] * dx, gx[c] * dy, gy[c], gy[c] * dx, gy[c] * dy;
-      hessian.noalias() += sd[k] * sd[k].transpose();
+    const std::size_t row = static_cast<std::size_t>(r) * pw;
+    for (int c = 0; c < width; ++c) {
+      const auto f = static_cast<float>(v[c] - f_mean);
+      scratch.f[row + c] = f;
+      scratch.gx[row + c] = gx[c];
+      scratch.gy[row + c] = gy[c];
+      f_sum += f;
+      f_norm_sq += static_cast<double>(f) * f;
     }
   }
-  const Eigen::LDLT<Matrix6> solver(hessian);
+  const ReferenceSums reference_sum = reference_sums(scratch);
+  const Eigen::LDLT<Matrix6> solver(reference_sum.hessian);
   const double f_norm = std::sqrt(f_norm_sq);
   if (solver.info() != Eigen::Success || !(f_norm > 0) || solver.vectorD().minCoeff() <= 0) {
     return result;
   }
 
   const cv::Mat& coeff = target_.coefficients();
+  const float* origin = coeff.ptr<float>(BsplineImage::pad()) + BsplineImage::pad();
+  const auto row_step = static_cast<std::ptrdiff_t>(coeff.step1());
+  // The target values are summed less the reference mean: sums of values near zero keep
+  // more of their digits in single precision.
+  const auto g_offset = static_cast<float>(f_mean);
   // Beyond the outer pixel centres the spline is only a mirror image of the inside, which
   // would bias the match: the final warp must keep the facet inside, to a tenth of a pixel
   // (several times the random error under noise, so that a border facet at rest is kept;
@@ -152,29 +274,26 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
         }
       }
     }
-    double g_sum = 0, g_sum_sq = 0;
-    for (int k = 0; k < n; ++k) {
-      const double x = tx + a * dxs[k] + b * dys[k];
-      const double y = ty + e * dxs[k] + d * dys[k];
-      const float value = spline_value(coeff, x, y);
-      g[k] = value;
-      g_sum += value;
-      g_sum_sq += static_cast<double>(value) * value;
+    for (int r = 0; r < height; ++r) {
+      const double dy = y0 + r - cy;
+      const double row_x = tx + b * dy, row_y = ty + d * dy;
+      float* g = scratch.g.data() + static_cast<std::size_t>(r) * pw;
+      for (int c = 0; c < width; ++c) {
+        const double dx = x0 + c - cx;
+        g[c] = spline_value(origin, row_step, row_x + a * dx, row_y + e * dx) - g_offset;
+      }
     }
-    const double g_mean = g_sum / n;
-    const double g_norm_sq = g_sum_sq - g_sum * g_mean;
+    const TargetSums sums = target_sums(scratch);
+    const double g_mean = sums.g / n;
+    const double g_norm_sq = sums.gg - sums.g * g_mean;
     const double g_norm = std::sqrt(std::max(g_norm_sq, 0.0));
     if (!(g_norm > 0))
       return result;
+    // The ZNSSD gradient sum_k sd_k (f_k - ratio (g_k - g_mean)) from the sums, and the
+    // ZNCC (1 - ZNSSD / 2 for the normalised residual).
     const double ratio = f_norm / g_norm;
-    Vector6 gradient = Vector6::Zero();
-    double znssd = 0;
-    for (int k = 0; k < n; ++k) {
-      const double residual = f[k] - ratio * (g[k] - g_mean);
-      gradient += sd[k] * residual;
-      znssd += residual * residual;
-    }
-    result.zncc = 1.0 - 0.5 * znssd / f_norm_sq;
+    const Vector6 gradient = reference_sum.sd_f - ratio * (sums.sd_g - g_mean * reference_sum.sd);
+    result.zncc = (sums.fg - g_mean * f_sum) / (f_norm * g_norm);
     result.iterations = iter;
     const Vector6 dp = -solver.solve(gradient);
     std::array<double, 6> delta{};
