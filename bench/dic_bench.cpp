@@ -192,7 +192,9 @@ int main(int argc, char** argv) {
     gp.facet_width = gp.facet_height = c.facet;
     gp.step_x = gp.step_y = c.step;
     const FacetGrid grid(cv::Size(c.width, c.height), gp);
-    const int repeats = repeats_option > 0 ? repeats_option : grid.size() > 20000 ? 1 : 10;
+    // Enough pairs that the first one's costs (the first touch of each thread's buffers)
+    // weigh as they do in a series of pairs; they are counted all the same.
+    const int repeats = repeats_option > 0 ? repeats_option : grid.size() > 20000 ? 2 : 50;
     CorrelationParams planning;
     planning.search_margin = c.margin;
     std::printf("%-24s FFTW planning of the %dx%d window, once per process: %.3f s\n",
