@@ -17,8 +17,18 @@ using Float8 = float __attribute__((vector_size(32)));
 
 }  // namespace grainflow::dic
 
+// ThreadSanitizer runs the ifunc resolvers before it is set up and crashes at load, so
+// a TSan build keeps the portable copy only.
+#if defined(__SANITIZE_THREAD__)
+#define GRAINFLOW_NO_IFUNC 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define GRAINFLOW_NO_IFUNC 1
+#endif
+#endif
+
 #if defined(__x86_64__) && defined(__ELF__) && !defined(__AVX2__) && \
-    (defined(__GNUC__) || defined(__clang__))
+    !defined(GRAINFLOW_NO_IFUNC) && (defined(__GNUC__) || defined(__clang__))
 #define GRAINFLOW_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define GRAINFLOW_SIMD_CLONES
