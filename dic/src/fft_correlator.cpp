@@ -14,6 +14,10 @@
 #include <string>
 #include <tuple>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "simd.h"
@@ -303,7 +307,33 @@ void summed_area_tables(const cv::Mat& image, cv::Mat& sum, cv::Mat& sum_sq) {
   sum_sq.create(image.rows + 1, image.cols + 1, CV_64F);
   std::fill(sum.ptr<double>(0), sum.ptr<double>(0) + sum.cols, 0.0);
   std::fill(sum_sq.ptr<double>(0), sum_sq.ptr<double>(0) + sum_sq.cols, 0.0);
-  for (int r = 0; r < image.rows; ++r) {
+  // Two rows at a time: their running sums along the row are independent chains of
+  // additions, which the processor then overlaps.
+  int r = 0;
+  for (; r + 1 < image.rows; r += 2) {
+    const float* src0 = image.ptr<float>(r);
+    const float* src1 = image.ptr<float>(r + 1);
+    const double* s_prev = sum.ptr<double>(r);
+    const double* q_prev = sum_sq.ptr<double>(r);
+    double* s0 = sum.ptr<double>(r + 1);
+    double* q0 = sum_sq.ptr<double>(r + 1);
+    double* s1 = sum.ptr<double>(r + 2);
+    double* q1 = sum_sq.ptr<double>(r + 2);
+    double line_s0 = 0, line_q0 = 0, line_s1 = 0, line_q1 = 0;
+    s0[0] = q0[0] = s1[0] = q1[0] = 0;
+    for (int c = 0; c < image.cols; ++c) {
+      const double g0 = src0[c], g1 = src1[c];
+      line_s0 += g0;
+      line_q0 += g0 * g0;
+      line_s1 += g1;
+      line_q1 += g1 * g1;
+      s0[c + 1] = s_prev[c + 1] + line_s0;
+      q0[c + 1] = q_prev[c + 1] + line_q0;
+      s1[c + 1] = s0[c + 1] + line_s1;
+      q1[c + 1] = q0[c + 1] + line_q1;
+    }
+  }
+  for (; r < image.rows; ++r) {
     const float* src = image.ptr<float>(r);
     const double* s_prev = sum.ptr<double>(r);
     const double* q_prev = sum_sq.ptr<double>(r);
@@ -319,6 +349,15 @@ void summed_area_tables(const cv::Mat& image, cv::Mat& sum, cv::Mat& sum_sq) {
       q_row[c + 1] = q_prev[c + 1] + line_q;
     }
   }
+}
+
+// Threads a parallel region may use here.
+int max_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
 }
 
 // Sum of a summed-area table over the box [x, x + w) x [y, y + h).
@@ -392,15 +431,28 @@ std::vector<PeakResult> FftCorrelator::correlate(const cv::Mat& reference, const
   // Kept per calling thread: fresh megabytes for every pair would cost a page fault per
   // page, which is most of the time of a small pair on a virtual machine.
   thread_local cv::Mat own_sum, own_sum_sq, own_ref_sum, own_ref_sum_sq;
-  summed_area_tables(target, own_sum, own_sum_sq);
+  // The OpenMP threads below fill and read the calling thread's tables, not their own.
+  cv::Mat& sum_table = own_sum;
+  cv::Mat& sum_sq_table = own_sum_sq;
+  cv::Mat& ref_sum_table = own_ref_sum;
+  cv::Mat& ref_sum_sq_table = own_ref_sum_sq;
   const bool same_images = reference.data == target.data && reference.step == target.step;
-  if (!same_images)
-    summed_area_tables(reference, own_ref_sum, own_ref_sum_sq);
-  // The OpenMP threads below read the calling thread's tables, not their own.
-  const cv::Mat& sum = own_sum;
-  const cv::Mat& sum_sq = own_sum_sq;
-  const cv::Mat& ref_sum = same_images ? own_sum : own_ref_sum;
-  const cv::Mat& ref_sum_sq = same_images ? own_sum_sq : own_ref_sum_sq;
+  // The two images' tables at once where a second thread is allowed (each is one
+  // sequential pass, the part of a pair that the facet loop cannot share out).
+#pragma omp parallel sections if (!same_images && max_threads() > 1)
+  {
+#pragma omp section
+    summed_area_tables(target, sum_table, sum_sq_table);
+#pragma omp section
+    {
+      if (!same_images)
+        summed_area_tables(reference, ref_sum_table, ref_sum_sq_table);
+    }
+  }
+  const cv::Mat& sum = sum_table;
+  const cv::Mat& sum_sq = sum_sq_table;
+  const cv::Mat& ref_sum = same_images ? sum_table : ref_sum_table;
+  const cv::Mat& ref_sum_sq = same_images ? sum_sq_table : ref_sum_sq_table;
   // Each image less its mean before the transforms, so that the correlation sums carry no
   // large constant part whose cancellation would cost single-precision digits.
   const double pixels = static_cast<double>(target.rows) * target.cols;
