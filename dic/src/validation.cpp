@@ -9,22 +9,29 @@ namespace grainflow::dic {
 
 namespace {
 
-double median(std::vector<double>& values) {
-  const std::size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  double m = values[mid];
-  if (values.size() % 2 == 0) {
-    m = 0.5 *
-        (m + *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid)));
-  }
+// At most the eight neighbours of a facet, in a fixed array: the median test runs for
+// every facet of every pair, and a heap allocation each would cost more than the test.
+struct Neighbours {
+  std::array<double, 8> values{};
+  std::size_t size = 0;
+};
+
+// Median of the values (reordered in place).
+double median(Neighbours& n) {
+  double* begin = n.values.data();
+  const std::size_t mid = n.size / 2;
+  std::nth_element(begin, begin + mid, begin + n.size);
+  double m = begin[mid];
+  if (n.size % 2 == 0)
+    m = 0.5 * (m + *std::max_element(begin, begin + mid));
   return m;
 }
 
 // |U0 - Um| / (rm + eps) for one component over the given neighbour values.
-double component_residual(double centre, std::vector<double> neighbours, double epsilon) {
+double component_residual(double centre, Neighbours neighbours, double epsilon) {
   const double um = median(neighbours);
-  for (double& value : neighbours)
-    value = std::abs(value - um);
+  for (std::size_t k = 0; k < neighbours.size; ++k)
+    neighbours.values[k] = std::abs(neighbours.values[k] - um);
   const double rm = median(neighbours);
   return std::abs(centre - um) / (rm + epsilon);
 }
@@ -33,9 +40,7 @@ double component_residual(double centre, std::vector<double> neighbours, double 
 
 double normalised_median_residual(const Field& field, int ix, int iy, double epsilon,
                                   int min_neighbours) {
-  std::vector<double> nu, nv;
-  nu.reserve(8);
-  nv.reserve(8);
+  Neighbours nu, nv;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) {
       const int x = ix + dx, y = iy + dy;
@@ -45,11 +50,11 @@ double normalised_median_residual(const Field& field, int ix, int iy, double eps
       if (!field.usable(j))
         continue;
       const double ox = -dx * field.spacing_x, oy = -dy * field.spacing_y;
-      nu.push_back(field.u[j] + field.dudx[j] * ox + field.dudy[j] * oy);
-      nv.push_back(field.v[j] + field.dvdx[j] * ox + field.dvdy[j] * oy);
+      nu.values[nu.size++] = field.u[j] + field.dudx[j] * ox + field.dudy[j] * oy;
+      nv.values[nv.size++] = field.v[j] + field.dvdx[j] * ox + field.dvdy[j] * oy;
     }
   }
-  if (static_cast<int>(nu.size()) < std::max(1, min_neighbours))
+  if (static_cast<int>(nu.size) < std::max(1, min_neighbours))
     return -1.0;
   const std::size_t i = field.index(ix, iy);
   const double ru = component_residual(field.u[i], nu, epsilon);
