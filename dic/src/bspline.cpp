@@ -199,29 +199,29 @@ void BsplineImage::value_gradient(double x, double y, double& value, double& gx,
 
 void BsplineImage::pixel_values_gradients(cv::Mat& value, cv::Mat& gx, cv::Mat& gy) const {
   // At a pixel centre t = 0: weights (1/6, 4/6, 1/6) and derivative weights (-1/2, 0, 1/2)
-  // on the samples at -1, 0, +1.
+  // on the samples at -1, 0, +1. Single precision, the precision of the results, in a
+  // loop the compiler vectorises.
   value.create(height_, width_, CV_32F);
   gx.create(height_, width_, CV_32F);
   gy.create(height_, width_, CV_32F);
   const int p = pad();
+  constexpr float sixth_sq = 1.0f / 36.0f, twelfth = 1.0f / 12.0f;
   for (int r = 0; r < height_; ++r) {
-    const float* up = coeff_.ptr<float>(r + p - 1) + p;
-    const float* mid = coeff_.ptr<float>(r + p) + p;
-    const float* down = coeff_.ptr<float>(r + p + 1) + p;
-    float* v = value.ptr<float>(r);
-    float* ox = gx.ptr<float>(r);
-    float* oy = gy.ptr<float>(r);
+    const float* __restrict up = coeff_.ptr<float>(r + p - 1) + p;
+    const float* __restrict mid = coeff_.ptr<float>(r + p) + p;
+    const float* __restrict down = coeff_.ptr<float>(r + p + 1) + p;
+    float* __restrict v = value.ptr<float>(r);
+    float* __restrict ox = gx.ptr<float>(r);
+    float* __restrict oy = gy.ptr<float>(r);
     for (int c = 0; c < width_; ++c) {
-      auto smooth_x = [c](const float* row) {
-        return (row[c - 1] + 4.0 * row[c] + row[c + 1]) / 6.0;
-      };
-      const double col_up = smooth_x(up), col_mid = smooth_x(mid), col_down = smooth_x(down);
-      v[c] = static_cast<float>((col_up + 4.0 * col_mid + col_down) / 6.0);
-      oy[c] = static_cast<float>(0.5 * (col_down - col_up));
-      const double d_up = 0.5 * (up[c + 1] - up[c - 1]);
-      const double d_mid = 0.5 * (mid[c + 1] - mid[c - 1]);
-      const double d_down = 0.5 * (down[c + 1] - down[c - 1]);
-      ox[c] = static_cast<float>((d_up + 4.0 * d_mid + d_down) / 6.0);
+      const float col_up = up[c - 1] + 4.0f * up[c] + up[c + 1];
+      const float col_mid = mid[c - 1] + 4.0f * mid[c] + mid[c + 1];
+      const float col_down = down[c - 1] + 4.0f * down[c] + down[c + 1];
+      v[c] = (col_up + 4.0f * col_mid + col_down) * sixth_sq;
+      oy[c] = (col_down - col_up) * twelfth;
+      ox[c] = ((up[c + 1] - up[c - 1]) + 4.0f * (mid[c + 1] - mid[c - 1]) +
+               (down[c + 1] - down[c - 1])) *
+              twelfth;
     }
   }
 }
