@@ -35,10 +35,12 @@
 // texture in the current image become new generations of facets, seeded at that stage:
 // each its own reference grid (the bounding rectangle of a band of rows of new sites that
 // fills it at least half), its displacement and deformation counted from the stage it
-// was seeded at. A generation is tracked,
-// updated and recovered like the first one (recovery from neighbours of its own
-// generation) and is dropped from the output once none of its facets is tracked or
-// recovered.
+// was seeded at. A generation is tracked, updated and recovered like the first one
+// (recovery from neighbours of its own generation) and is dropped from the output once
+// none of its facets is tracked or recovered.
+//
+// Resume: checkpoint() gives the whole state after a stage as plain arrays, resume()
+// goes on from it (the reference images read again), to the same bits.
 //
 // Fields per stage: current positions, accumulated displacement, the deformation
 // gradient, Green-Lagrange strain E = (F^T F - I) / 2 and engineering strain (fibre
