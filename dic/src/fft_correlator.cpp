@@ -49,6 +49,10 @@ FftwBuffer<T> fftw_alloc(std::size_t n) {
 
 }  // namespace
 
+bool negligible_variance(double variance, double mean) {
+  return variance <= 1e-8 * std::max(1.0, mean * mean);
+}
+
 std::string export_fft_wisdom() {
   std::lock_guard lock(planner_mutex());
   char* text = fftwf_export_wisdom_to_string();
@@ -273,11 +277,6 @@ void inverse_pair(fftwf_plan backward, int width, Workspace& ws, const float* p1
     if (second != nullptr)
       second[l] = out[l][1];
   }
-}
-
-// Constant grey levels (up to rounding) carry no texture.
-bool negligible_variance(double variance, double mean) {
-  return variance <= 1e-8 * std::max(1.0, mean * mean);
 }
 
 // Subpixel offset along one axis of the peak at `peak` of n samples. On the first or last

@@ -130,11 +130,11 @@ struct Generation {
   std::size_t size() const { return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny); }
 };
 
-// No texture: constant grey levels up to rounding (the FFT correlator's rule).
+// Texture by the FFT correlator's rule (negligible_variance).
 bool textured(const cv::Mat& image, const cv::Rect& rect) {
   cv::Scalar mean, deviation;
   cv::meanStdDev(image(rect), mean, deviation);
-  return deviation[0] * deviation[0] > 1e-8 * std::max(1.0, mean[0] * mean[0]);
+  return !negligible_variance(deviation[0] * deviation[0], mean[0]);
 }
 
 struct Match {

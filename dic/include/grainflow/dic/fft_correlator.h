@@ -62,6 +62,10 @@ struct PeakResult {
 // rounded up to a size with prime factors 2, 3, 5, 7 only (FFTW is slow on large primes).
 int search_window_size(int facet, int margin);
 
+// The no-texture rule: grey levels of this variance about this mean are constant up to
+// rounding (the facet or window carries nothing to correlate).
+bool negligible_variance(double variance, double mean);
+
 // FFTW's wisdom of this process (every plan measured so far) as text.
 std::string export_fft_wisdom();
 // Adds exported wisdom; plans made afterwards for its sizes are the ones it records.
