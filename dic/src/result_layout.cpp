@@ -116,6 +116,20 @@ void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h
   write_xdmf(xmf, h5, {XdmfMesh{"", grid.nx(), grid.ny(), 0, times.size()}}, times, layout);
 }
 
+std::vector<std::string> generation_groups(hid_t root) {
+  std::vector<std::string> groups;
+  if (!h5::exists(root, "/generations"))
+    return groups;
+  const std::string prefix = "/generations/";
+  for (const h5::ObjectInfo& o : h5::list_objects(root)) {
+    if (o.is_group && o.path.rfind(prefix, 0) == 0 &&
+        o.path.find('/', prefix.size()) == std::string::npos) {
+      groups.push_back(o.path);
+    }
+  }
+  return groups;
+}
+
 h5::File open_for_resume(const std::filesystem::path& p, int version) {
   h5::File f(p, h5::File::Mode::read_write);  // InputError: missing, not HDF5, locked
   const hid_t root = f.id();

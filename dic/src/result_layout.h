@@ -63,6 +63,10 @@ void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h
                 const std::vector<XdmfMesh>& meshes, const std::vector<double>& times,
                 const XdmfLayout& layout);
 
+// The groups /generations/<id> of a tracking result (seeded facet generations), in the
+// file's order; empty when there are none.
+std::vector<std::string> generation_groups(hid_t root);
+
 // Resuming a result file (DicResultWriter::resume, TrackingResultWriter::resume).
 // The file opened read-write after checking it is a DIC result of format `version` with
 // the attributes a resume reads (InputError naming it otherwise).

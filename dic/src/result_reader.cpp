@@ -3,9 +3,9 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
-#include <map>
 
 #include "grainflow/common/error.h"
+#include "result_layout.h"
 
 namespace grainflow::dic {
 
@@ -79,23 +79,7 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
 
 void DicResultReader::read_generations() {
   const hid_t root = file_.id();
-  if (!h5::exists(root, "/generations"))
-    return;
-  const std::string prefix = "/generations/";
-  std::map<std::string, hsize_t> stack_lengths;
-  std::vector<std::string> groups;
-  for (const h5::ObjectInfo& o : h5::list_objects(root)) {
-    if (o.path.rfind(prefix, 0) != 0)
-      continue;
-    const std::string rest = o.path.substr(prefix.size());
-    if (o.is_group && rest.find('/') == std::string::npos)
-      groups.push_back(o.path);
-    if (!o.is_group && !o.dims.empty() && rest.size() > 14 &&
-        rest.compare(rest.size() - 14, 14, "/fields/status") == 0) {
-      stack_lengths[o.path.substr(0, o.path.size() - 14)] = o.dims[0];
-    }
-  }
-  for (const std::string& group : groups) {
+  for (const std::string& group : layout::generation_groups(root)) {
     const h5::Handle g(H5Gopen2(root, group.c_str(), H5P_DEFAULT));
     if (!g.valid())
       throw InputError(path_.string() + ": cannot open " + group);
@@ -120,7 +104,10 @@ void DicResultReader::read_generations() {
       throw InputError(path_.string() + ": " + group + "/grid/y does not match its grid/x");
     // Finished stages only: a killed run may have appended to a generation past
     // /stages/time.
-    const std::size_t held = stack_lengths.count(group) ? stack_lengths[group] : 0;
+    const std::string status = group + "/fields/status";
+    const auto dims =
+        h5::exists(root, status) ? h5::dataset_dims(root, status) : std::vector<hsize_t>{};
+    const std::size_t held = dims.empty() ? 0 : static_cast<std::size_t>(dims[0]);
     gen.stages = gen.first_stage >= pairs() ? 0 : std::min(held, pairs() - gen.first_stage);
     generations_.push_back(std::move(gen));
   }

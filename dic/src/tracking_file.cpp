@@ -273,13 +273,10 @@ struct TrackingResultWriter::Impl {
     generations.emplace_back(root, path, "", 0, grid.nx(), grid.ny(), 0);
     by_id[0] = 0;
     std::vector<std::pair<int, std::string>> groups;
-    for (const h5::ObjectInfo& o : h5::list_objects(root)) {
-      if (o.is_group && o.path.rfind("/generations/", 0) == 0 &&
-          o.path.find('/', 13) == std::string::npos) {
-        const h5::Handle group(H5Gopen2(root, o.path.c_str(), H5P_DEFAULT));
-        groups.emplace_back(static_cast<int>(h5::read_integer_attribute(group.get(), "generation")),
-                            o.path);
-      }
+    for (const std::string& name : layout::generation_groups(root)) {
+      const h5::Handle group(H5Gopen2(root, name.c_str(), H5P_DEFAULT));
+      groups.emplace_back(static_cast<int>(h5::read_integer_attribute(group.get(), "generation")),
+                          name);
     }
     std::sort(groups.begin(), groups.end());
     for (const auto& [id, name] : groups) {
