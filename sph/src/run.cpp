@@ -262,7 +262,8 @@ void check_same_scenario(const config::Config& c, const std::string& stored_toml
 
 // Keys that do not change what a run computes: a resumed run may set them otherwise.
 bool is_run_only_key(const std::string& key) {
-  return key == "solver.threads" || key == "restart.resume" || key == "output.file";
+  return key == "solver.threads" || key == "solver.neighbour_skin" || key == "restart.resume" ||
+         key == "output.file";
 }
 
 void check_same_run(const config::Config& c, const std::string& stored_toml,

@@ -73,6 +73,10 @@ Schema scenario_schema() {
   s.real("solver.gravity", 9.81, "gravitational acceleration (downwards)", "m/s^2");
   s.real("solver.damping", 0.0, "velocity damping for preparing states at rest", "1/s").min = 0.0;
   s.integer("solver.resort_every", 20, "steps between re-sorting particles by cell", "-").min = 1.0;
+  s.real("solver.neighbour_skin", 0.5,
+         "Verlet skin of the neighbour candidate lists over the spacing (0: search every step)",
+         "-")
+      .min = 0.0;
   s.integer("solver.threads", 0, "OpenMP threads (0: the OpenMP default)", "-").min = 0.0;
   s.real("walls.friction", 0.6, "Coulomb friction coefficient between material and walls", "-")
       .min = 0.0;
@@ -120,7 +124,7 @@ Schema scenario_schema() {
 
 bool is_physics_key(const std::string& key) {
   return key.rfind("output.", 0) != 0 && key.rfind("restart.", 0) != 0 && key != "time.end" &&
-         key != "solver.threads" && key != "scenario.name";
+         key != "solver.threads" && key != "solver.neighbour_skin" && key != "scenario.name";
 }
 
 namespace {
@@ -263,6 +267,7 @@ Scenario build_scenario(const Config& c) {
   sp.gravity_y = -c.real("solver.gravity");
   sp.damping = c.real("solver.damping");
   sp.resort_every = static_cast<int>(c.integer("solver.resort_every"));
+  sp.neighbour_skin = c.real("solver.neighbour_skin");
   s.end_time = c.real("time.end");
   s.stiffness_scale = c.real("material.stiffness_scale");
 

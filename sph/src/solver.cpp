@@ -68,10 +68,13 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
   wsxy_.assign(nw, 0.0);
   wrho_.assign(nw, setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
   place_walls();
-  if (!accelerations_valid) {
+  // A restart keeps the stored order (sorting would change the order of every sum);
+  // the lists are built either way, since the first step's wall safeguard reads them.
+  if (!accelerations_valid)
     sort_particles();
-    build_cell_lists();
-    build_neighbour_lists();
+  build_candidate_lists();
+  build_neighbour_lists();
+  if (!accelerations_valid) {
     rxx_.assign(p_.size(), 0.0);
     ryy_.assign(p_.size(), 0.0);
     rxy_.assign(p_.size(), 0.0);
@@ -142,6 +145,10 @@ void Solver::enforce_walls() {
 #pragma omp parallel for schedule(static) reduction(+ : corrections)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
+    // Within one step (|v| Δt ≤ C h) only a particle that had wall points within the
+    // support can have crossed a wall surface, whose dummy layers are a support deep.
+    if (wall_nb_.count[i] == 0)
+      continue;
     for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
       const Wall& wall = setup_.walls[w];
       const Eigen::Vector2d local = Eigen::Vector2d(p_.x[i], p_.y[i]) - wall_d_[w];
@@ -178,8 +185,10 @@ void Solver::remove_outlet_particles() {
       }
     }
   }
-  if (any)
+  if (any) {
     p_.compact(keep);
+    candidates_valid_ = false;
+  }
 }
 
 void Solver::check_domain() const {
@@ -197,11 +206,94 @@ void Solver::check_domain() const {
 void Solver::sort_particles() {
   cells_.build(p_.x.data(), p_.y.data(), p_.size(), kernel_.support());
   p_.permute(cells_.order());
+  candidates_valid_ = false;
 }
 
-void Solver::build_cell_lists() {
-  cells_.build(p_.x.data(), p_.y.data(), p_.size(), kernel_.support());
-  wall_cells_.build(wx_.data(), wy_.data(), wx_.size(), kernel_.support());
+// Stale once a pair may have come within the support without being a candidate: two
+// particles can each have moved by the largest particle displacement, a particle and a
+// wall point by it and the largest wall displacement.
+bool Solver::candidates_stale() const {
+  const SolverParams& sp = setup_.params;
+  if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
+    return true;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  double moved2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : moved2)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double dx = p_.x[i] - x_built_[i], dy = p_.y[i] - y_built_[i];
+    moved2 = std::max(moved2, dx * dx + dy * dy);
+  }
+  double wall_moved2 = 0.0;
+  for (std::size_t w = 0; w < wall_d_.size(); ++w)
+    wall_moved2 = std::max(wall_moved2, (wall_d_[w] - wall_d_built_[w]).squaredNorm());
+  const double moved = std::sqrt(moved2);
+  return moved + std::max(moved, std::sqrt(wall_moved2)) >= sp.neighbour_skin * sp.spacing;
+}
+
+void Solver::build_candidate_lists() {
+  const SolverParams& sp = setup_.params;
+  const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
+  const double reach2 = reach * reach;
+  const std::size_t n = p_.size(), nw = wx_.size();
+  cells_.build(p_.x.data(), p_.y.data(), n, reach);
+  wall_cells_.build(wx_.data(), wy_.data(), nw, reach);
+  if (candidates_.capacity == 0) {
+    const double ratio = reach / sp.spacing;
+    candidates_.capacity = static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4;
+    wall_candidates_.capacity = wall_point_candidates_.capacity = candidates_.capacity;
+  }
+  // The points of `cells` within reach of (qx, qy), sorted by index, into row `row`.
+  auto gather = [reach2](const CellList& cells, const double* px, const double* py, double qx,
+                         double qy, CandidateList& list, std::size_t row, std::int64_t self,
+                         bool& full) {
+    std::uint32_t* out = list.index.data() + row * list.capacity;
+    std::size_t c = 0;
+    cells.for_each_candidate(qx, qy, [&](std::uint32_t j) {
+      const double dx = qx - px[j], dy = qy - py[j];
+      if (dx * dx + dy * dy >= reach2 || static_cast<std::int64_t>(j) == self)
+        return;
+      if (c == list.capacity) {
+        full = true;
+        return;
+      }
+      out[c++] = j;
+    });
+    std::sort(out, out + c);
+    list.count[row] = static_cast<std::uint32_t>(c);
+  };
+  for (;;) {
+    for (CandidateList* l : {&candidates_, &wall_candidates_})
+      l->count.assign(n, 0), l->index.resize(n * l->capacity);
+    wall_point_candidates_.count.assign(nw, 0);
+    wall_point_candidates_.index.resize(nw * wall_point_candidates_.capacity);
+    bool full = false, wall_full = false, point_full = false;
+    const double* x = p_.x.data();
+    const double* y = p_.y.data();
+#pragma omp parallel for schedule(static) reduction(|| : full, wall_full)
+    for (std::ptrdiff_t ii = 0; ii < static_cast<std::ptrdiff_t>(n); ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      gather(cells_, x, y, x[i], y[i], candidates_, i, ii, full);
+      gather(wall_cells_, wx_.data(), wy_.data(), x[i], y[i], wall_candidates_, i, -1, wall_full);
+    }
+#pragma omp parallel for schedule(static) reduction(|| : point_full)
+    for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(nw); ++kk) {
+      const auto k = static_cast<std::size_t>(kk);
+      gather(cells_, x, y, wx_[k], wy_[k], wall_point_candidates_, k, -1, point_full);
+    }
+    if (!full && !wall_full && !point_full)
+      break;
+    if (full)
+      candidates_.capacity *= 2;
+    if (wall_full)
+      wall_candidates_.capacity *= 2;
+    if (point_full)
+      wall_point_candidates_.capacity *= 2;
+  }
+  x_built_ = p_.x;
+  y_built_ = p_.y;
+  wall_d_built_ = wall_d_;
+  candidates_valid_ = true;
 }
 
 void Solver::step() {
@@ -225,7 +317,8 @@ void Solver::step() {
   check_domain();
   if (sp.resort_every > 0 && step_ % sp.resort_every == 0)
     sort_particles();
-  build_cell_lists();
+  if (candidates_stale())
+    build_candidate_lists();
   build_neighbour_lists();
   extrapolate_wall_velocity();
   update_rates_and_stress(dt);
@@ -265,8 +358,8 @@ std::size_t Solver::bytes_per_particle() const {
          (nb_.capacity + wall_nb_.capacity) * list + 2 * sizeof(std::uint32_t);
 }
 
-// One pass over the cell lists per step; both pair loops then read the stored kernel
-// values. A list that overflows its capacity is rebuilt with twice the room.
+// One pass over the candidate lists per step; both pair loops then read the stored
+// kernel values. A list that overflows its capacity is rebuilt with twice the room.
 void Solver::build_neighbour_lists() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double r_cut2 = kernel_.support() * kernel_.support();
@@ -285,20 +378,22 @@ void Solver::build_neighbour_lists() {
     for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       const double xi = x[i], yi = y[i];
-      // One gather for both lists: the points within the support of particle i, with
-      // the kernel and its gradient factor, in the cell list's fixed order.
-      auto gather = [&](const CellList& cells, const double* px, const double* py,
-                        NeighbourList& list, bool skip_self, bool& full) {
+      // One gather for both lists: the candidates within the support of particle i,
+      // with the kernel and its gradient factor, in index order.
+      auto gather = [&](const CandidateList& candidates, const double* px, const double* py,
+                        NeighbourList& list, bool& full) {
         std::size_t c = 0;
         const std::size_t base = i * list.capacity;
-        cells.for_each_candidate(xi, yi, [&](std::uint32_t j) {
+        const std::uint32_t* cand = candidates.index.data() + i * candidates.capacity;
+        for (std::uint32_t q = 0; q < candidates.count[i]; ++q) {
+          const std::uint32_t j = cand[q];
           const double dx = xi - px[j], dy = yi - py[j];
           const double r2 = dx * dx + dy * dy;
-          if (r2 >= r_cut2 || (skip_self && j == i))
-            return;
+          if (r2 >= r_cut2)
+            continue;
           if (c == list.capacity) {
             full = true;
-            return;
+            break;
           }
           const double r = std::sqrt(r2);
           const double f = kernel_derivative(kernel_, r) / r;
@@ -307,11 +402,11 @@ void Solver::build_neighbour_lists() {
           list.gy[base + c] = f * dy;
           list.w[base + c] = kernel_value(kernel_, r);
           ++c;
-        });
+        }
         list.count[i] = static_cast<std::uint32_t>(c);
       };
-      gather(cells_, x, y, nb_, true, overflow);
-      gather(wall_cells_, wx_.data(), wy_.data(), wall_nb_, false, wall_overflow);
+      gather(candidates_, x, y, nb_, overflow);
+      gather(wall_candidates_, wx_.data(), wy_.data(), wall_nb_, wall_overflow);
     }
     if (!overflow && !wall_overflow)
       return;
@@ -414,16 +509,18 @@ void Solver::extrapolate_wall_velocity() {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     double sw = 0.0, svx = 0.0, svy = 0.0;
-    cells_.for_each_candidate(xk, yk, [&](std::uint32_t j) {
+    const std::uint32_t* cand = wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity;
+    for (std::uint32_t q = 0; q < wall_point_candidates_.count[k]; ++q) {
+      const std::uint32_t j = cand[q];
       const double dx = xk - p_.x[j], dy = yk - p_.y[j];
       const double r2 = dx * dx + dy * dy;
       if (r2 >= r_cut2)
-        return;
+        continue;
       const double w = kernel_value(kernel_, std::sqrt(r2));
       sw += w;
       svx += p_.vx[j] * w;
       svy += p_.vy[j] * w;
-    });
+    }
     const WallPoint& wp = wall_points_[k];
     const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
@@ -455,11 +552,13 @@ void Solver::extrapolate_wall_stress() {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
-    cells_.for_each_candidate(xk, yk, [&](std::uint32_t j) {
+    const std::uint32_t* cand = wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity;
+    for (std::uint32_t q = 0; q < wall_point_candidates_.count[k]; ++q) {
+      const std::uint32_t j = cand[q];
       const double dx = xk - p_.x[j], dy = yk - p_.y[j];
       const double r2 = dx * dx + dy * dy;
       if (r2 >= r_cut2)
-        return;
+        continue;
       const double w = kernel_value(kernel_, std::sqrt(r2));
       sw += w;
       sxx += p_.sxx[j] * w;
@@ -468,7 +567,7 @@ void Solver::extrapolate_wall_stress() {
       srho += p_.density[j] * w;
       hx += p_.density[j] * dx * w;
       hy += p_.density[j] * dy * w;
-    });
+    }
     if (sw <= 0.0) {
       wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
       wrho_[k] = rho0;

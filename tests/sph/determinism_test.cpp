@@ -10,13 +10,14 @@ using namespace grainflow::sph;
 
 namespace {
 
-Particles run(int threads) {
+Particles run(int threads, double skin = 0.5, int resort_every = 7) {
   omp_set_num_threads(threads);
   const double dx = 0.004;
   const Material m = test::sand(30.0, 0.01);
   SolverSetup setup;
   setup.params.spacing = dx;
-  setup.params.resort_every = 7;
+  setup.params.resort_every = resort_every;
+  setup.params.neighbour_skin = skin;
   setup.materials = {m};
   setup.walls = {test::polyline({{0.0, 0.2}, {0.0, 0.0}, {0.4, 0.0}}, 0.6)};
   setup.domain = {-0.1, 0.5, -0.1, 0.3};
@@ -48,4 +49,19 @@ TEST_CASE("results do not depend on the thread count", "[sph][determinism]") {
       moved = true;
   }
   CHECK(moved);  // the column is collapsing, not sitting still
+}
+
+// The Verlet candidate lists are sorted by index, so the sums do not depend on the skin
+// or on when the lists were rebuilt (which is what lets a restart match bit for bit).
+TEST_CASE("results do not depend on the neighbour skin", "[sph][determinism]") {
+  const Particles a = run(2, 0.0, 1000), b = run(2, 0.5, 1000), c = run(2, 2.0, 1000);
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.size() == c.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    REQUIRE(a.x[i] == b.x[i]);
+    REQUIRE(a.vy[i] == b.vy[i]);
+    REQUIRE(a.syy[i] == b.syy[i]);
+    REQUIRE(a.x[i] == c.x[i]);
+    REQUIRE(a.density[i] == c.density[i]);
+  }
 }

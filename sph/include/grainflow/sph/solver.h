@@ -45,6 +45,7 @@ struct SolverParams {
   double gravity_x = 0.0, gravity_y = -9.81;  // [m/s²]
   double damping = 0.0;                       // velocity damping for preparing states at rest [1/s]
   int resort_every = 20;                      // steps between re-sorting the particles by cell
+  double neighbour_skin = 0.5;                // Verlet skin over Δx (0: search every step)
 };
 
 // Particles leaving this box end the run with an error (they escaped every wall).
@@ -98,7 +99,8 @@ class Solver {
   void remove_outlet_particles();
   void check_domain() const;
   void sort_particles();
-  void build_cell_lists();
+  bool candidates_stale() const;
+  void build_candidate_lists();
   void build_neighbour_lists();
   void update_rates_and_stress(double dt);
   void extrapolate_wall_velocity();
@@ -124,8 +126,25 @@ class Solver {
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle
   CellList cells_, wall_cells_;
 
+  // Verlet candidate lists (Verlet 1967): per particle the particles and wall points,
+  // per wall point the particles, within support + skin of where they were when the
+  // lists were built, each sorted by index. They hold every pair within the support
+  // until the displacements since then add up to the skin, and because each is sorted
+  // the sums over them do not depend on when they were built: a restarted run sums in
+  // the same order as the uninterrupted one. Rebuilt when stale, after a re-sort and
+  // after an outlet removed particles.
+  struct CandidateList {
+    std::size_t capacity = 0;
+    std::vector<std::uint32_t> count, index;
+  };
+  CandidateList candidates_, wall_candidates_, wall_point_candidates_;
+  std::vector<double> x_built_, y_built_;  // particle positions when the lists were built
+  std::vector<Eigen::Vector2d> wall_d_built_;
+  bool candidates_valid_ = false;
+
   // Neighbour lists of the current step, `capacity` slots per particle: index, kernel
-  // gradient ∇ᵢWᵢⱼ and W. Built once per step, read by both pair loops.
+  // gradient ∇ᵢWᵢⱼ and W. Built once per step from the candidates, read by both pair
+  // loops.
   struct NeighbourList {
     std::size_t capacity = 0;
     std::vector<std::uint32_t> count, index;
