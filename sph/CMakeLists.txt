@@ -15,3 +15,5 @@ target_include_directories(grainflow_sph PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(grainflow_sph
   PUBLIC Eigen3::Eigen grainflow::common grainflow::options
   PRIVATE grainflow::warnings grainflow::openmp)
+# sqrt without errno lets the neighbour loops (kernel_terms) run in vector registers.
+target_compile_options(grainflow_sph PRIVATE -fno-math-errno)

@@ -354,8 +354,11 @@ double Solver::mean_neighbours() const {
 
 std::size_t Solver::bytes_per_particle() const {
   const std::size_t list = sizeof(std::uint32_t) + 3 * sizeof(double);
+  const std::size_t verlet = (candidates_.capacity + wall_candidates_.capacity + 2) *
+                                 sizeof(std::uint32_t) +
+                             2 * sizeof(double);
   return Particles::bytes_per_particle() + 6 * sizeof(double) + 2 * sizeof(std::uint32_t) +
-         (nb_.capacity + wall_nb_.capacity) * list + 2 * sizeof(std::uint32_t);
+         (nb_.capacity + wall_nb_.capacity) * list + 2 * sizeof(std::uint32_t) + verlet;
 }
 
 // One pass over the candidate lists per step; both pair loops then read the stored
@@ -378,13 +381,16 @@ void Solver::build_neighbour_lists() {
     for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
       const double xi = x[i], yi = y[i];
-      // One gather for both lists: the candidates within the support of particle i,
-      // with the kernel and its gradient factor, in index order.
+      // One gather for both lists: the candidates within the support of particle i in
+      // index order, then the kernel and its gradient over them in one vector loop.
       auto gather = [&](const CandidateList& candidates, const double* px, const double* py,
                         NeighbourList& list, bool& full) {
         std::size_t c = 0;
         const std::size_t base = i * list.capacity;
         const std::uint32_t* cand = candidates.index.data() + i * candidates.capacity;
+        double* gx = list.gx.data() + base;
+        double* gy = list.gy.data() + base;
+        double* w = list.w.data() + base;
         for (std::uint32_t q = 0; q < candidates.count[i]; ++q) {
           const std::uint32_t j = cand[q];
           const double dx = xi - px[j], dy = yi - py[j];
@@ -395,14 +401,13 @@ void Solver::build_neighbour_lists() {
             full = true;
             break;
           }
-          const double r = std::sqrt(r2);
-          const double f = kernel_derivative(kernel_, r) / r;
           list.index[base + c] = j;
-          list.gx[base + c] = f * dx;
-          list.gy[base + c] = f * dy;
-          list.w[base + c] = kernel_value(kernel_, r);
+          gx[c] = dx;
+          gy[c] = dy;
+          w[c] = r2;
           ++c;
         }
+        kernel_terms(kernel_, c, w, gx, gy);
         list.count[i] = static_cast<std::uint32_t>(c);
       };
       gather(candidates_, x, y, nb_, overflow);
@@ -649,7 +654,7 @@ void Solver::compute_accelerations(double dt) {
     const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i];
     const double axx_i = sr_xx[i], ayy_i = sr_yy[i], axy_i = sr_xy[i];
     const double rxx_i = rxx_[i], ryy_i = ryy_[i], rxy_i = rxy_[i];
-    const double ci = c[mat[i]];
+    const double ci = c[mat[i]], rho_i = rho[i];
     double ax = 0.0, ay = 0.0;
     const std::size_t base = i * nb_.capacity, end = base + nb_.count[i];
     for (std::size_t q = base; q < end; ++q) {
@@ -666,14 +671,14 @@ void Solver::compute_accelerations(double dt) {
         tyy += (ryy_i + ryy_[j]) * f4;
         txy += (rxy_i + rxy_[j]) * f4;
       }
-      const double vdotx = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy;
-      if (vdotx < 0.0) {
-        const double mu = h * vdotx / (dx * dx + dy * dy + eta2);
-        const double pi_ij =
-            (-alpha * 0.5 * (ci + c[mat[j]]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j]));
-        txx -= pi_ij;
-        tyy -= pi_ij;
-      }
+      // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
+      // is random across the neighbours) and with one division.
+      const double hv = h * std::min((vxi - vx[j]) * dx + (vyi - vy[j]) * dy, 0.0);
+      const double d = dx * dx + dy * dy + eta2;
+      const double pi_ij =
+          hv * (-alpha * 0.5 * (ci + c[mat[j]]) * d + beta * hv) / (0.5 * d * d * (rho_i + rho[j]));
+      txx -= pi_ij;
+      tyy -= pi_ij;
       ax += mass[j] * (txx * gx + txy * gy);
       ay += mass[j] * (txy * gx + tyy * gy);
     }
@@ -699,13 +704,11 @@ void Solver::compute_accelerations(double dt) {
         txy += rxy_i * f4;
       }
       const Eigen::Vector2d& vw = wall_v_[wall];
-      const double vdotx = (vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy;
-      if (vdotx < 0.0) {
-        const double mu = h * vdotx / (dx * dx + dy * dy + eta2);
-        const double pi_iw = (-alpha * ci * mu + beta * mu * mu) / (0.5 * (rho[i] + rho_w));
-        txx -= pi_iw;
-        tyy -= pi_iw;
-      }
+      const double hv = h * std::min((vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy, 0.0);
+      const double d = dx * dx + dy * dy + eta2;
+      const double pi_iw = hv * (-alpha * ci * d + beta * hv) / (0.5 * d * d * (rho_i + rho_w));
+      txx -= pi_iw;
+      tyy -= pi_iw;
       awx += m_w * (txx * gx + txy * gy);
       awy += m_w * (txy * gx + tyy * gy);
       nwx += wp.nx * w;

@@ -11,6 +11,8 @@
 //
 // Threading: a Kernel is an immutable value; the functions are pure.
 
+#include <cmath>
+#include <cstddef>
 #include <numbers>
 #include <stdexcept>
 
@@ -73,6 +75,38 @@ inline double kernel_derivative(const Kernel& k, double r) {
   if (k.dim == 1)
     return -3.0 * k.alpha * q * t * t * k.inv_h;
   return -5.0 * k.alpha * q * t * t * t * k.inv_h;
+}
+
+// W and the gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F xᵢⱼ, for n neighbours within
+// the support: on entry w[m] holds r², gx[m] and gy[m] the components of xᵢⱼ; on return
+// w[m] = W, gx[m] and gy[m] those of ∇ᵢWᵢⱼ. Without branches, so that the loop runs in
+// vector registers; F needs no division inside R < 1 (cubic spline) or anywhere
+// (Wendland C2), and is finite at r = 0.
+inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy) {
+  const double a = k.alpha, ih = k.inv_h, ih2 = ih * ih;
+  if (k.type == KernelType::cubic_spline) {
+    for (std::size_t m = 0; m < n; ++m) {
+      const double r = std::sqrt(w[m]), q = r * ih, t = 2.0 - q;
+      const bool inner = q < 1.0;
+      const double w_in = a * (2.0 / 3.0 - q * q + 0.5 * q * q * q);
+      const double w_out = a * (1.0 / 6.0) * t * t * t;
+      const double f_in = a * (1.5 * q - 2.0) * ih2;
+      const double f_out = -0.5 * a * ih * t * t / (inner ? 1.0 : r);
+      const double f = inner ? f_in : f_out;
+      w[m] = inner ? w_in : w_out;
+      gx[m] *= f;
+      gy[m] *= f;
+    }
+    return;
+  }
+  const bool one_d = k.dim == 1;
+  for (std::size_t m = 0; m < n; ++m) {
+    const double q = std::sqrt(w[m]) * ih, t = 1.0 - 0.5 * q;
+    const double f = one_d ? -3.0 * a * ih2 * t * t : -5.0 * a * ih2 * t * t * t;
+    w[m] = one_d ? a * t * t * t * (1.5 * q + 1.0) : a * t * t * t * t * (2.0 * q + 1.0);
+    gx[m] *= f;
+    gy[m] *= f;
+  }
 }
 
 }  // namespace grainflow::sph
