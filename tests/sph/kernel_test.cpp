@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "grainflow/sph/kernel.h"
 
@@ -96,5 +97,39 @@ TEST_CASE("partition of unity and gradient consistency on a lattice within 1 %",
     // Between the particles the interpolation still sums to one.
     const LatticeSums off = lattice_sums(k, dx, 0.31 * dx, 0.17 * dx);
     CHECK(off.unity == Approx(1.0).epsilon(0.01));
+  }
+}
+
+TEST_CASE("the vector kernel loop matches the scalar kernel", "[sph][kernel]") {
+  for (KernelType type : {KernelType::cubic_spline, KernelType::wendland_c2}) {
+    for (int dim : {1, 2}) {
+      const Kernel k = make_kernel(type, dim, 0.003);
+      // Distances across both pieces of the cubic spline, the seam at R = 1 and r = 0.
+      std::vector<double> dx, dy;
+      for (int m = 0; m <= 40; ++m) {
+        const double r = 0.999 * k.support() * m / 40.0, angle = 0.37 * m;
+        dx.push_back(r * std::cos(angle));
+        dy.push_back(r * std::sin(angle));
+      }
+      dx.push_back(k.h);
+      dy.push_back(0.0);
+      std::vector<double> w(dx.size()), gx = dx, gy = dy;
+      for (std::size_t m = 0; m < dx.size(); ++m)
+        w[m] = dx[m] * dx[m] + dy[m] * dy[m];
+      kernel_terms(k, w.size(), w.data(), gx.data(), gy.data());
+      for (std::size_t m = 0; m < dx.size(); ++m) {
+        const double r = std::hypot(dx[m], dy[m]);
+        const double scale = kernel_value(k, 0.0);
+        CHECK(std::isfinite(gx[m]));
+        CHECK(std::abs(w[m] - kernel_value(k, r)) <= 1e-12 * scale);
+        if (r > 0.0) {
+          const double f = kernel_derivative(k, r) / r;
+          CHECK(std::abs(gx[m] - f * dx[m]) <= 1e-12 * scale / k.h);
+          CHECK(std::abs(gy[m] - f * dy[m]) <= 1e-12 * scale / k.h);
+        } else {
+          CHECK(gx[m] == 0.0);
+        }
+      }
+    }
   }
 }
