@@ -73,6 +73,10 @@ Schema scenario_schema() {
   s.real("solver.gravity", 9.81, "gravitational acceleration (downwards)", "m/s^2");
   s.real("solver.damping", 0.0, "velocity damping for preparing states at rest", "1/s").min = 0.0;
   s.integer("solver.resort_every", 20, "steps between re-sorting particles by cell", "-").min = 1.0;
+  s.real("solver.min_density", 0.8,
+         "density floor over the material's density (a separating grain does not grow looser)",
+         "-")
+      .min = 0.0;
   s.real("solver.neighbour_skin", 0.5,
          "Verlet skin of the neighbour candidate lists over the spacing (0: search every step)",
          "-")
@@ -268,6 +272,9 @@ Scenario build_scenario(const Config& c) {
   sp.damping = c.real("solver.damping");
   sp.resort_every = static_cast<int>(c.integer("solver.resort_every"));
   sp.neighbour_skin = c.real("solver.neighbour_skin");
+  sp.min_density_ratio = c.real("solver.min_density");
+  if (sp.min_density_ratio >= 1.0)
+    c.fail("solver.min_density", "must be below 1 (a floor under the material's density)");
   s.end_time = c.real("time.end");
   s.stiffness_scale = c.real("material.stiffness_scale");
 

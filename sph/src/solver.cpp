@@ -52,6 +52,7 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     const auto* dp = std::get_if<DruckerPrager>(&m.model);
     dp_.push_back(dp ? plane_strain_coefficients(*dp) : DruckerPragerCoefficients{});
     sound_speed_.push_back(sound_speed(m));
+    min_density_.push_back(sp.min_density_ratio * m.density);
   }
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
@@ -495,10 +496,14 @@ void Solver::update_rates_and_stress(double dt) {
     else
       rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   }
+  // The density floor (solver.h): a particle whose neighbourhood opens up is a grain
+  // leaving the others, not material growing looser than its loosest packing.
+  const std::int32_t* mat = p_.material.data();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    p_.density[i] += dt * p_.ax[i];
+    p_.density[i] = std::max(p_.density[i] + dt * p_.ax[i],
+                             min_density_[static_cast<std::size_t>(mat[i])]);
   }
 }
 

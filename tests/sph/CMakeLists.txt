@@ -7,7 +7,7 @@ foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_
 endforeach()
 
 foreach(name elastic_wave_test hydrostatic_test column_collapse_test silo_test
-             die_filling_test run_test)
+             die_filling_test run_test continuity_test)
   grainflow_add_test(NAME sph_${name} SOURCES ${name}.cpp LIBS grainflow::sph
                      LABELS integration TIMEOUT 240)
 endforeach()
@@ -16,7 +16,7 @@ endforeach()
 # determinism test runs 1, 2 and 3 threads itself.
 foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test
              elastic_wave_test hydrostatic_test column_collapse_test silo_test
-             die_filling_test run_test)
+             die_filling_test run_test continuity_test)
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
 

@@ -11,6 +11,14 @@
 // n = 4. Stress follows the Jaumann rate and the material model (material.h).
 // Time integration: kick-drift-kick leapfrog with Δt = C h/(c + |v|ₘₐₓ).
 //
+// Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours
+// move apart (a grain leaving the free surface of a falling stream) −ρ tr L lowers its
+// density without bound, yet a grain that separates from the others is not material
+// growing looser than its loosest packing. Unbounded, such particles reached 0.1 ρ₀, and
+// with volumes mⱼ/ρⱼ ten times their own they dominated their neighbours' velocity
+// gradients when they landed: in paper B's die filling that made a 280 kPa pressure
+// spot on the plate (100 times the overburden) and the run blew up.
+//
 // Walls (walls.h): dummy particles with the material's state extrapolated to them
 // (Adami, Hu & Adams 2012): the stress with its normal component corrected for the
 // hydrostatic gradient and its shear mirrored, the velocity with its tangential part
@@ -46,6 +54,7 @@ struct SolverParams {
   double damping = 0.0;                       // velocity damping for preparing states at rest [1/s]
   int resort_every = 20;                      // steps between re-sorting the particles by cell
   double neighbour_skin = 0.5;                // Verlet skin over Δx (0: search every step)
+  double min_density_ratio = 0.8;             // density floor over the material's ρ₀
 };
 
 // Particles leaving this box end the run with an error (they escaped every wall).
@@ -116,6 +125,7 @@ class Solver {
 
   std::vector<DruckerPragerCoefficients> dp_;  // per material (unused for Krieg)
   std::vector<double> sound_speed_;            // per material
+  std::vector<double> min_density_;            // per material, the density floor
 
   std::vector<WallPoint> wall_points_;
   std::vector<double> wx_, wy_;                                // current positions
