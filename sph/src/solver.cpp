@@ -479,6 +479,11 @@ void Solver::update_rates_and_stress(double dt) {
       p_.volumetric_strain_min[i] = std::min(p_.volumetric_strain_min[i], p_.volumetric_strain[i]);
     }
     p_.plastic_strain[i] += plastic;
+    // A grain with no material within its support (thrown clear, or left alone on the
+    // plate behind the shoe) is in contact with nothing that could load it: it carries
+    // no stress. Kept, the stress it had pushed it off the wall on its own.
+    if (nb_.count[i] == 0)
+      s = Stress{0.0, 0.0, 0.0, 0.0};
     p_.sxx[i] = s.xx;
     p_.syy[i] = s.yy;
     p_.sxy[i] = s.xy;

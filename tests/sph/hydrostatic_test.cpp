@@ -74,3 +74,41 @@ TEST_CASE("hydrostatic column at rest", "[sph][hydrostatic]") {
   CHECK(std::abs(ratio - jaky) < 0.05);
   CHECK(drift < 0.01 * dx);
 }
+
+// The smallest state at rest: one grain on the floor, dropped from a few tenths of the
+// spacing with the compressive stress it had in a deposit. With no material in its
+// support it carries no stress, so it comes to rest on the wall instead of being pushed
+// off it by its own stress (it bounced at up to 0.26 m/s behind the fill shoe).
+TEST_CASE("a lone grain on the floor comes to rest carrying no stress", "[sph][hydrostatic]") {
+  const double dx = 0.002;
+  const Material m = test::sand(30.0, 0.01);
+  SolverSetup setup;
+  setup.params.spacing = dx;
+  setup.materials = {m};
+  setup.walls = {test::polyline({{-0.1, 0.0}, {0.1, 0.0}}, 0.6)};
+  setup.domain = {-0.2, 0.2, -0.1, 0.1};
+  Particles p;
+  p.add(0.0, 0.8 * dx, m.density * dx * dx, m.density, 0, 0);
+  p.sxx[0] = -200.0;
+  p.syy[0] = -380.0;
+  p.szz[0] = -200.0;
+  Solver solver(setup, std::move(p));
+  double late_speed = 0.0;
+  while (solver.time() < 0.3) {
+    solver.step();
+    const Particles& q = solver.particles();
+    if (solver.time() > 0.2)
+      late_speed = std::max(late_speed, std::hypot(q.vx[0], q.vy[0]));
+  }
+  const Particles& q = solver.particles();
+  INFO("height " << q.y[0] / dx << " dx, speed after 0.2 s " << late_speed << " m/s");
+  CHECK(test::all_finite(q));
+  CHECK(q.sxx[0] == 0.0);
+  CHECK(q.syy[0] == 0.0);
+  // Measured: 0.14 dx above the surface, 0.007 m/s at most after 0.2 s (a lone particle
+  // has only the wall's hydrostatic increment to stand on, so it sits low).
+  CHECK(late_speed < 0.02);
+  CHECK(q.y[0] > 0.05 * dx);
+  CHECK(q.y[0] < 1.0 * dx);
+  CHECK(test::particles_behind_walls(solver) == 0);
+}
