@@ -15,5 +15,7 @@ target_include_directories(grainflow_sph PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(grainflow_sph
   PUBLIC Eigen3::Eigen grainflow::common grainflow::options
   PRIVATE grainflow::warnings grainflow::openmp)
-# sqrt without errno lets the neighbour loops (kernel_terms) run in vector registers.
-target_compile_options(grainflow_sph PRIVATE -fno-math-errno)
+# sqrt without errno, and selects that may evaluate both sides (the results are the
+# same: no code here reads floating-point exception flags), let the neighbour loops
+# (kernel_terms) run in vector registers.
+target_compile_options(grainflow_sph PRIVATE -fno-math-errno -fno-trapping-math)

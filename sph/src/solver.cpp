@@ -392,21 +392,38 @@ void Solver::build_neighbour_lists() {
         double* gx = list.gx.data() + base;
         double* gy = list.gy.data() + base;
         double* w = list.w.data() + base;
-        for (std::uint32_t q = 0; q < candidates.count[i]; ++q) {
-          const std::uint32_t j = cand[q];
-          const double dx = xi - px[j], dy = yi - py[j];
-          const double r2 = dx * dx + dy * dy;
-          if (r2 >= r_cut2)
-            continue;
-          if (c == list.capacity) {
-            full = true;
-            break;
+        std::uint32_t* index = list.index.data() + base;
+        const std::uint32_t count = candidates.count[i];
+        if (count <= list.capacity) {
+          // Every candidate is written and the count advanced only for those within
+          // the support: no branch on a distance test that fails for a third of them.
+          for (std::uint32_t q = 0; q < count; ++q) {
+            const std::uint32_t j = cand[q];
+            const double dx = xi - px[j], dy = yi - py[j];
+            const double r2 = dx * dx + dy * dy;
+            index[c] = j;
+            gx[c] = dx;
+            gy[c] = dy;
+            w[c] = r2;
+            c += r2 < r_cut2 ? 1 : 0;
           }
-          list.index[base + c] = j;
-          gx[c] = dx;
-          gy[c] = dy;
-          w[c] = r2;
-          ++c;
+        } else {
+          for (std::uint32_t q = 0; q < count; ++q) {
+            const std::uint32_t j = cand[q];
+            const double dx = xi - px[j], dy = yi - py[j];
+            const double r2 = dx * dx + dy * dy;
+            if (r2 >= r_cut2)
+              continue;
+            if (c == list.capacity) {
+              full = true;
+              break;
+            }
+            index[c] = j;
+            gx[c] = dx;
+            gy[c] = dy;
+            w[c] = r2;
+            ++c;
+          }
         }
         kernel_terms(kernel_, c, w, gx, gy);
         list.count[i] = static_cast<std::uint32_t>(c);
@@ -479,11 +496,6 @@ void Solver::update_rates_and_stress(double dt) {
       p_.volumetric_strain_min[i] = std::min(p_.volumetric_strain_min[i], p_.volumetric_strain[i]);
     }
     p_.plastic_strain[i] += plastic;
-    // A grain with no material within its support (thrown clear, or left alone on the
-    // plate behind the shoe) is in contact with nothing that could load it: it carries
-    // no stress. Kept, the stress it had pushed it off the wall on its own.
-    if (nb_.count[i] == 0)
-      s = Stress{0.0, 0.0, 0.0, 0.0};
     p_.sxx[i] = s.xx;
     p_.syy[i] = s.yy;
     p_.sxy[i] = s.xy;

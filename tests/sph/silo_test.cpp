@@ -1,8 +1,10 @@
 // Discharge of a small flat-bottomed silo through a central slot (granular MOP, Krieg
 // model of paper C): the mass flow rate is steady — within 10 % between 25–50 % and
 // 50–75 % discharged — independent of the fill height left, as Beverloo's law says;
-// mass inside plus discharged is conserved. Coarse (dx = 2.5 mm, 1,920 particles),
-// stiffness × 0.002, a 100 mm silo filled to 120 mm with a 20 mm slot.
+// mass inside plus discharged is conserved. Coarse (dx = 2 mm, 3,000 particles, 10
+// across the slot), stiffness × 0.002, a 100 mm silo filled to 120 mm with a 20 mm
+// slot. With 8 particles across the slot (dx 2.5 mm) the outflow was intermittent enough
+// that the two windows' rates moved by ±20 % with any change to the solver's round-off.
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -11,7 +13,7 @@
 using namespace grainflow::sph;
 
 TEST_CASE("silo discharge rate is steady", "[sph][silo]") {
-  const double dx = 0.0025, width = 0.1, fill = 0.12, slot = 0.02;
+  const double dx = 0.002, width = 0.1, fill = 0.12, slot = 0.02;
   Material m;
   m.density = 1000.0;
   m.elastic = {15e6, 7e6};
