@@ -63,8 +63,8 @@ RunOptions run_options(const config::Config& config);
 // snapshot; snapshots after it (and one a kill left half-written) are removed, and so
 // are the time-series rows after its step. A snapshot written on SIGINT is off the
 // schedule: its state is read and the snapshot removed, so that the file continues as
-// the uninterrupted run's. Every key but solver.threads, restart.resume and output.file
-// must have the value it had in the first run.
+// the uninterrupted run's. Every key but solver.threads, solver.neighbour_skin,
+// restart.resume and output.file must have the value it had in the first run.
 RunSummary run_simulation(const Scenario& scenario, const config::Config& config,
                           const RunOptions& options);
 

@@ -39,8 +39,9 @@ struct Scenario {
 
 Scenario build_scenario(const config::Config& config);
 
-// The keys that define the physics (every key but output.*, restart.*, time.end and
-// solver.threads): a restart must agree with its snapshot on all of them.
+// The keys that define the physics (every key but output.*, restart.*, time.end,
+// scenario.name, and solver.threads and solver.neighbour_skin, which do not change a bit
+// of the result): a restart must agree with its snapshot on all of them.
 bool is_physics_key(const std::string& key);
 
 }  // namespace grainflow::sph
