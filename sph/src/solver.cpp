@@ -30,6 +30,22 @@ void artificial_stress(double eps, double sxx, double syy, double sxy, double rh
   rxy = (r1 - r2) * s * c;
 }
 
+// Calls f(j, dx, dy, W) for the candidates j of a point (px, py) that lie within the
+// kernel support, in the candidates' (index) order; (dx, dy) = (px, py) − x_j.
+template <class F>
+void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidates,
+                             std::uint32_t count, double px, double py, const double* x,
+                             const double* y, F&& f) {
+  const double r_cut2 = kernel.support() * kernel.support();
+  for (std::uint32_t q = 0; q < count; ++q) {
+    const std::uint32_t j = candidates[q];
+    const double dx = px - x[j], dy = py - y[j];
+    const double r2 = dx * dx + dy * dy;
+    if (r2 < r_cut2)
+      f(j, dx, dy, kernel_value(kernel, std::sqrt(r2)));
+  }
+}
+
 std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
   std::ostringstream out;
   out << what << " (particle " << id << ", t = " << t << " s)";
@@ -530,24 +546,19 @@ void Solver::update_rates_and_stress(double dt) {
 // corner region, reflected about both walls, the whole vector is mirrored.
 void Solver::extrapolate_wall_velocity() {
   const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
-  const double r_cut2 = kernel_.support() * kernel_.support();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     double sw = 0.0, svx = 0.0, svy = 0.0;
-    const std::uint32_t* cand = wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity;
-    for (std::uint32_t q = 0; q < wall_point_candidates_.count[k]; ++q) {
-      const std::uint32_t j = cand[q];
-      const double dx = xk - p_.x[j], dy = yk - p_.y[j];
-      const double r2 = dx * dx + dy * dy;
-      if (r2 >= r_cut2)
-        continue;
-      const double w = kernel_value(kernel_, std::sqrt(r2));
-      sw += w;
-      svx += p_.vx[j] * w;
-      svy += p_.vy[j] * w;
-    }
+    for_each_within_support(
+        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
+        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
+        [&](std::uint32_t j, double, double, double w) {
+          sw += w;
+          svx += p_.vx[j] * w;
+          svy += p_.vy[j] * w;
+        });
     const WallPoint& wp = wall_points_[k];
     const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
@@ -571,7 +582,6 @@ void Solver::extrapolate_wall_velocity() {
 // material: a tensile normal stress is cut to zero.
 void Solver::extrapolate_wall_stress() {
   const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
-  const double r_cut2 = kernel_.support() * kernel_.support();
   const double gx = setup_.params.gravity_x, gy = setup_.params.gravity_y;
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
 #pragma omp parallel for schedule(static)
@@ -579,22 +589,18 @@ void Solver::extrapolate_wall_stress() {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
-    const std::uint32_t* cand = wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity;
-    for (std::uint32_t q = 0; q < wall_point_candidates_.count[k]; ++q) {
-      const std::uint32_t j = cand[q];
-      const double dx = xk - p_.x[j], dy = yk - p_.y[j];
-      const double r2 = dx * dx + dy * dy;
-      if (r2 >= r_cut2)
-        continue;
-      const double w = kernel_value(kernel_, std::sqrt(r2));
-      sw += w;
-      sxx += p_.sxx[j] * w;
-      syy += p_.syy[j] * w;
-      sxy += p_.sxy[j] * w;
-      srho += p_.density[j] * w;
-      hx += p_.density[j] * dx * w;
-      hy += p_.density[j] * dy * w;
-    }
+    for_each_within_support(
+        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
+        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
+        [&](std::uint32_t j, double dx, double dy, double w) {
+          sw += w;
+          sxx += p_.sxx[j] * w;
+          syy += p_.syy[j] * w;
+          sxy += p_.sxy[j] * w;
+          srho += p_.density[j] * w;
+          hx += p_.density[j] * dx * w;
+          hy += p_.density[j] * dy * w;
+        });
     if (sw <= 0.0) {
       wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
       wrho_[k] = rho0;
