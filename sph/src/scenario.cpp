@@ -319,8 +319,10 @@ Scenario build_scenario(const Config& c) {
     // wall's lower end right at the die's far edge would pinch the material there.
     const double travel = 2.0 * gap + dw + sw;
     const double plate_end = die_right + sw + 0.02;
+    // The plate reaches a shoe width behind the shoe's start: a grain thrown backwards
+    // out of the shoe (one left the 20 mm the plate had there at 0.7 m/s) stays on it.
     s.setup.walls.push_back(wall("base plate and die",
-                                 {{-0.02, 0.0},
+                                 {{-sw, 0.0},
                                   {die_left, 0.0},
                                   {die_left, -dd},
                                   {die_right, -dd},
@@ -342,7 +344,7 @@ Scenario build_scenario(const Config& c) {
     s.setup.walls.push_back(shoe);
     check_particle_count(c, "die.fill_height", sw, fill, dx);
     fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m);
-    s.setup.domain = {-0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
+    s.setup.domain = {-sw - 0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
     s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
     fill_key = "die.fill_height";
     surface = fill;
