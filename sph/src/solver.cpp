@@ -46,6 +46,13 @@ void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidat
   }
 }
 
+// Slots per particle of a list of the points within `radius`: 1.6 times the mean count
+// on the initial lattice, plus 4 (a list that overflows is rebuilt with twice the room).
+std::size_t list_capacity(double radius, double spacing) {
+  const double ratio = radius / spacing;
+  return static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4;
+}
+
 std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
   std::ostringstream out;
   out << what << " (particle " << id << ", t = " << t << " s)";
@@ -256,8 +263,7 @@ void Solver::build_candidate_lists() {
   cells_.build(p_.x.data(), p_.y.data(), n, reach);
   wall_cells_.build(wx_.data(), wy_.data(), nw, reach);
   if (candidates_.capacity == 0) {
-    const double ratio = reach / sp.spacing;
-    candidates_.capacity = static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4;
+    candidates_.capacity = list_capacity(reach, sp.spacing);
     wall_candidates_.capacity = wall_point_candidates_.capacity = candidates_.capacity;
   }
   // The points of `cells` within reach of (qx, qy), sorted by index, into row `row`.
@@ -384,8 +390,7 @@ void Solver::build_neighbour_lists() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double r_cut2 = kernel_.support() * kernel_.support();
   if (nb_.capacity == 0) {
-    const double ratio = kernel_.support() / setup_.params.spacing;
-    nb_.capacity = static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4;
+    nb_.capacity = list_capacity(kernel_.support(), setup_.params.spacing);
     wall_nb_.capacity = nb_.capacity;
   }
   for (;;) {
@@ -410,36 +415,22 @@ void Solver::build_neighbour_lists() {
         double* w = list.w.data() + base;
         std::uint32_t* index = list.index.data() + base;
         const std::uint32_t count = candidates.count[i];
-        if (count <= list.capacity) {
-          // Every candidate is written and the count advanced only for those within
-          // the support: no branch on a distance test that fails for a third of them.
-          for (std::uint32_t q = 0; q < count; ++q) {
-            const std::uint32_t j = cand[q];
-            const double dx = xi - px[j], dy = yi - py[j];
-            const double r2 = dx * dx + dy * dy;
-            index[c] = j;
-            gx[c] = dx;
-            gy[c] = dy;
-            w[c] = r2;
-            c += r2 < r_cut2 ? 1 : 0;
-          }
-        } else {
-          for (std::uint32_t q = 0; q < count; ++q) {
-            const std::uint32_t j = cand[q];
-            const double dx = xi - px[j], dy = yi - py[j];
-            const double r2 = dx * dx + dy * dy;
-            if (r2 >= r_cut2)
-              continue;
-            if (c == list.capacity) {
-              full = true;
-              break;
-            }
-            index[c] = j;
-            gx[c] = dx;
-            gy[c] = dy;
-            w[c] = r2;
-            ++c;
-          }
+        // Every candidate is written and the count advanced only for those within the
+        // support: no branch on a distance test that fails for a third of them.
+        std::uint32_t q = 0;
+        for (; q < count && c < list.capacity; ++q) {
+          const std::uint32_t j = cand[q];
+          const double dx = xi - px[j], dy = yi - py[j];
+          index[c] = j;
+          gx[c] = dx;
+          gy[c] = dy;
+          w[c] = dx * dx + dy * dy;
+          c += w[c] < r_cut2 ? 1 : 0;
+        }
+        // The list is full: it overflows if any candidate left is within the support.
+        for (; q < count && !full; ++q) {
+          const double dx = xi - px[cand[q]], dy = yi - py[cand[q]];
+          full = dx * dx + dy * dy < r_cut2;
         }
         kernel_terms(kernel_, c, w, gx, gy);
         list.count[i] = static_cast<std::uint32_t>(c);
