@@ -12,3 +12,7 @@ target_link_libraries(sph_bench PRIVATE grainflow::sph grainflow::openmp grainfl
 add_executable(dic_tracking_bench dic_tracking_bench.cpp)
 target_link_libraries(dic_tracking_bench PRIVATE grainflow::dic grainflow::openmp
                                                  grainflow::warnings grainflow::options)
+
+add_executable(sph_run_diff sph_run_diff.cpp)
+target_link_libraries(sph_run_diff PRIVATE grainflow::compare grainflow::openmp grainflow::warnings
+                                           grainflow::options)

@@ -19,3 +19,6 @@ target_link_libraries(grainflow_sph
 # same: no code here reads floating-point exception flags), let the neighbour loops
 # (kernel_terms) run in vector registers.
 target_compile_options(grainflow_sph PRIVATE -fno-math-errno -fno-trapping-math)
+# The pair sums pass 256-bit vectors between functions of solver.cpp's anonymous
+# namespace; GCC's note that their ABI depends on AVX concerns exported functions only.
+target_compile_options(grainflow_sph PRIVATE -Wno-psabi)

@@ -2,12 +2,148 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
+
+#include "grainflow/common/simd_clones.h"
 
 namespace grainflow::sph {
 
 namespace {
+
+// The material pair sums run over the neighbour lists in lanes of four: lane l sums the
+// list entries l, l + 4, l + 8, …, and the four lane sums are added in one fixed order.
+// The arithmetic on Double4 is lane-wise IEEE double precision, never fused or
+// reassociated, so the sums have the same bits whichever instruction set runs them (two
+// SSE2 registers in the portable copy, one AVX2 register in its clone). The lists are
+// padded to a multiple of four with null entries (the particle itself with ∇W = 0 and
+// W = 0), which add exactly zero.
+using Double4 = double __attribute__((vector_size(32)));
+constexpr std::size_t kLanes = 4;
+
+std::size_t padded(std::size_t count) {
+  return (count + kLanes - 1) / kLanes * kLanes;
+}
+
+Double4 load4(const double* p) {
+  Double4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+double lane_sum(const Double4& v) {
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
+
+// The per-particle fields a pair term reads from its neighbour j, gathered lane by lane.
+struct Gather4 {
+  std::uint32_t j[kLanes];
+  Double4 operator()(const double* field) const {
+    return Double4{field[j[0]], field[j[1]], field[j[2]], field[j[3]]};
+  }
+};
+
+// Lᵢ (solver.h) from the material neighbours: l = {∂vx/∂x, ∂vx/∂y, ∂vy/∂x, ∂vy/∂y}.
+GRAINFLOW_SIMD_CLONES
+void material_velocity_gradient(const double* vx, const double* vy, const double* volume,
+                                std::size_t i, const std::uint32_t* index, const double* gx,
+                                const double* gy, std::size_t count, double l[4]) {
+  const double vxi = vx[i], vyi = vy[i];
+  Double4 l00 = {}, l01 = {}, l10 = {}, l11 = {};
+  for (std::size_t q = 0; q < count; q += kLanes) {
+    Gather4 at;
+    std::memcpy(at.j, index + q, sizeof at.j);
+    const Double4 gxq = load4(gx + q), gyq = load4(gy + q);
+    const Double4 dvx = at(vx) - vxi, dvy = at(vy) - vyi;
+    const Double4 vol = at(volume);
+    l00 += vol * dvx * gxq;
+    l01 += vol * dvx * gyq;
+    l10 += vol * dvy * gxq;
+    l11 += vol * dvy * gyq;
+  }
+  l[0] = lane_sum(l00);
+  l[1] = lane_sum(l01);
+  l[2] = lane_sum(l10);
+  l[3] = lane_sum(l11);
+}
+
+// What the momentum pair term reads, per particle, and its constants.
+struct MomentumFields {
+  const double *x, *y, *vx, *vy, *mass, *rho, *sound_speed;
+  const double *txx, *tyy, *txy;  // σ/ρ²
+  const double *rxx, *ryy, *rxy;  // artificial stress (zero where switched off)
+  double h, eta2, alpha, beta, inv_wdx;
+};
+
+// Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over the material neighbours.
+GRAINFLOW_SIMD_CLONES
+void material_momentum(const MomentumFields& f, std::size_t i, const std::uint32_t* index,
+                       const double* gx, const double* gy, const double* w, std::size_t count,
+                       double& ax_out, double& ay_out) {
+  const double xi = f.x[i], yi = f.y[i], vxi = f.vx[i], vyi = f.vy[i];
+  const double txx_i = f.txx[i], tyy_i = f.tyy[i], txy_i = f.txy[i];
+  const double rxx_i = f.rxx[i], ryy_i = f.ryy[i], rxy_i = f.rxy[i];
+  const double ci = f.sound_speed[i], rho_i = f.rho[i];
+  const Double4 zero = {};
+  Double4 ax = {}, ay = {};
+  for (std::size_t q = 0; q < count; q += kLanes) {
+    Gather4 at;
+    std::memcpy(at.j, index + q, sizeof at.j);
+    const Double4 gxq = load4(gx + q), gyq = load4(gy + q);
+    const Double4 dx = xi - at(f.x), dy = yi - at(f.y);
+    const Double4 fw = load4(w + q) * f.inv_wdx;
+    const Double4 f4 = (fw * fw) * (fw * fw);
+    Double4 txx = txx_i + at(f.txx) + (rxx_i + at(f.rxx)) * f4;
+    Double4 tyy = tyy_i + at(f.tyy) + (ryy_i + at(f.ryy)) * f4;
+    const Double4 txy = txy_i + at(f.txy) + (rxy_i + at(f.rxy)) * f4;
+    // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
+    // is random across the neighbours) and with one division.
+    const Double4 approach = (vxi - at(f.vx)) * dx + (vyi - at(f.vy)) * dy;
+    const Double4 hv = f.h * (approach < zero ? approach : zero);
+    const Double4 d = dx * dx + dy * dy + f.eta2;
+    const Double4 pi = hv * (-f.alpha * 0.5 * (ci + at(f.sound_speed)) * d + f.beta * hv) /
+                       (0.5 * d * d * (rho_i + at(f.rho)));
+    txx -= pi;
+    tyy -= pi;
+    const Double4 m = at(f.mass);
+    ax += m * (txx * gxq + txy * gyq);
+    ay += m * (txy * gxq + tyy * gyq);
+  }
+  ax_out = lane_sum(ax);
+  ay_out = lane_sum(ay);
+}
+
+// The candidates of a point (xi, yi) within the kernel support, in index order, with W
+// and ∇W (kernel_terms) into index/gx/gy/w; returns their count. `full` is set when one
+// within the support did not fit into `capacity` slots.
+GRAINFLOW_SIMD_CLONES
+std::size_t gather_neighbours(const Kernel& kernel, double xi, double yi,
+                              const std::uint32_t* cand, std::uint32_t count, const double* px,
+                              const double* py, std::size_t capacity, std::uint32_t* index,
+                              double* gx, double* gy, double* w, bool& full) {
+  const double r_cut2 = kernel.support() * kernel.support();
+  // Every candidate is written and the count advanced only for those within the
+  // support: no branch on a distance test that fails for a third of them.
+  std::size_t c = 0;
+  std::uint32_t q = 0;
+  for (; q < count && c < capacity; ++q) {
+    const std::uint32_t j = cand[q];
+    const double dx = xi - px[j], dy = yi - py[j];
+    index[c] = j;
+    gx[c] = dx;
+    gy[c] = dy;
+    w[c] = dx * dx + dy * dy;
+    c += w[c] < r_cut2 ? 1 : 0;
+  }
+  // The list is full: it overflows if any candidate left is within the support.
+  for (; q < count && !full; ++q) {
+    const double dx = xi - px[cand[q]], dy = yi - py[cand[q]];
+    full = dx * dx + dy * dy < r_cut2;
+  }
+  kernel_terms(kernel, c, w, gx, gy);
+  return c;
+}
 
 // Artificial stress of one particle (Gray, Monaghan & Swift 2001, eq. 4.6–4.8): in the
 // principal frame R' = −ε σ'/ρ² on each tensile principal stress, zero otherwise.
@@ -47,10 +183,11 @@ void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidat
 }
 
 // Slots per particle of a list of the points within `radius`: 1.6 times the mean count
-// on the initial lattice, plus 4 (a list that overflows is rebuilt with twice the room).
+// on the initial lattice, plus 4, rounded up to whole lanes (a list that overflows is
+// rebuilt with twice the room).
 std::size_t list_capacity(double radius, double spacing) {
   const double ratio = radius / spacing;
-  return static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4;
+  return padded(static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4);
 }
 
 std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
@@ -115,7 +252,10 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
 
 double Solver::stable_dt() const {
   double rate = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+#pragma omp parallel for schedule(static) reduction(max : rate)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
     const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]);
     rate = std::max(rate, sound_speed_[static_cast<std::size_t>(p_.material[i])] + v);
   }
@@ -217,14 +357,27 @@ void Solver::remove_outlet_particles() {
 
 void Solver::check_domain() const {
   const Domain& d = setup_.domain;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!std::isfinite(p_.x[i]) || !std::isfinite(p_.y[i]) || !std::isfinite(p_.vx[i]) ||
-        !std::isfinite(p_.vy[i]) || !std::isfinite(p_.sxx[i]) || !std::isfinite(p_.syy[i]))
-      throw failure("the state became non-finite", time_, p_.id[i]);
-    if (p_.x[i] < d.x_min || p_.x[i] > d.x_max || p_.y[i] < d.y_min || p_.y[i] > d.y_max)
-      throw failure("a particle left the domain: the walls do not contain the material", time_,
-                    p_.id[i]);
+  auto finite = [this](std::size_t i) {
+    return std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) && std::isfinite(p_.vx[i]) &&
+           std::isfinite(p_.vy[i]) && std::isfinite(p_.sxx[i]) && std::isfinite(p_.syy[i]);
+  };
+  // The first offending particle in index order, whatever the thread count.
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  std::ptrdiff_t first = n;
+#pragma omp parallel for schedule(static) reduction(min : first)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const bool inside =
+        p_.x[i] >= d.x_min && p_.x[i] <= d.x_max && p_.y[i] >= d.y_min && p_.y[i] <= d.y_max;
+    if (!inside || !finite(i))
+      first = std::min(first, ii);
   }
+  if (first == n)
+    return;
+  const std::int64_t id = p_.id[static_cast<std::size_t>(first)];
+  if (!finite(static_cast<std::size_t>(first)))
+    throw failure("the state became non-finite", time_, id);
+  throw failure("a particle left the domain: the walls do not contain the material", time_, id);
 }
 
 void Solver::sort_particles() {
@@ -388,7 +541,6 @@ std::size_t Solver::bytes_per_particle() const {
 // kernel values. A list that overflows its capacity is rebuilt with twice the room.
 void Solver::build_neighbour_lists() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  const double r_cut2 = kernel_.support() * kernel_.support();
   if (nb_.capacity == 0) {
     nb_.capacity = list_capacity(kernel_.support(), setup_.params.spacing);
     wall_nb_.capacity = nb_.capacity;
@@ -402,41 +554,22 @@ void Solver::build_neighbour_lists() {
 #pragma omp parallel for schedule(static) reduction(|| : overflow, wall_overflow)
     for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
       const auto i = static_cast<std::size_t>(ii);
-      const double xi = x[i], yi = y[i];
-      // One gather for both lists: the candidates within the support of particle i in
-      // index order, then the kernel and its gradient over them in one vector loop.
-      auto gather = [&](const CandidateList& candidates, const double* px, const double* py,
-                        NeighbourList& list, bool& full) {
-        std::size_t c = 0;
-        const std::size_t base = i * list.capacity;
-        const std::uint32_t* cand = candidates.index.data() + i * candidates.capacity;
-        double* gx = list.gx.data() + base;
-        double* gy = list.gy.data() + base;
-        double* w = list.w.data() + base;
-        std::uint32_t* index = list.index.data() + base;
-        const std::uint32_t count = candidates.count[i];
-        // Every candidate is written and the count advanced only for those within the
-        // support: no branch on a distance test that fails for a third of them.
-        std::uint32_t q = 0;
-        for (; q < count && c < list.capacity; ++q) {
-          const std::uint32_t j = cand[q];
-          const double dx = xi - px[j], dy = yi - py[j];
-          index[c] = j;
-          gx[c] = dx;
-          gy[c] = dy;
-          w[c] = dx * dx + dy * dy;
-          c += w[c] < r_cut2 ? 1 : 0;
-        }
-        // The list is full: it overflows if any candidate left is within the support.
-        for (; q < count && !full; ++q) {
-          const double dx = xi - px[cand[q]], dy = yi - py[cand[q]];
-          full = dx * dx + dy * dy < r_cut2;
-        }
-        kernel_terms(kernel_, c, w, gx, gy);
-        list.count[i] = static_cast<std::uint32_t>(c);
-      };
-      gather(candidates_, x, y, nb_, overflow);
-      gather(wall_candidates_, wx_.data(), wy_.data(), wall_nb_, wall_overflow);
+      const std::size_t base = i * nb_.capacity, wbase = i * wall_nb_.capacity;
+      const std::size_t c = gather_neighbours(
+          kernel_, x[i], y[i], candidates_.index.data() + i * candidates_.capacity,
+          candidates_.count[i], x, y, nb_.capacity, nb_.index.data() + base,
+          nb_.gx.data() + base, nb_.gy.data() + base, nb_.w.data() + base, overflow);
+      nb_.count[i] = static_cast<std::uint32_t>(c);
+      // Null entries up to whole lanes (the capacity is a multiple of the lanes).
+      for (std::size_t q = base + c; q < base + padded(c); ++q) {
+        nb_.index[q] = static_cast<std::uint32_t>(i);
+        nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
+      }
+      wall_nb_.count[i] = static_cast<std::uint32_t>(gather_neighbours(
+          kernel_, x[i], y[i], wall_candidates_.index.data() + i * wall_candidates_.capacity,
+          wall_candidates_.count[i], wx_.data(), wy_.data(), wall_nb_.capacity,
+          wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
+          wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase, wall_overflow));
     }
     if (!overflow && !wall_overflow)
       return;
@@ -456,24 +589,24 @@ void Solver::update_rates_and_stress(double dt) {
   rxy_.resize(p_.size());
   const double* vx = p_.vx.data();
   const double* vy = p_.vy.data();
-  const double* mass = p_.mass.data();
   const double* rho = p_.density.data();
+  // Vⱼ = mⱼ/ρⱼ once per particle rather than once per pair.
+  volume_.resize(p_.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    volume_[i] = p_.mass[i] / rho[i];
+  }
+  const double* vol = volume_.data();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double vxi = vx[i], vyi = vy[i];
-    double l00 = 0.0, l01 = 0.0, l10 = 0.0, l11 = 0.0;
-    const std::size_t base = i * nb_.capacity, end = base + nb_.count[i];
-    for (std::size_t c = base; c < end; ++c) {
-      const std::uint32_t j = nb_.index[c];
-      const double gx = nb_.gx[c], gy = nb_.gy[c];
-      const double dvx = vx[j] - vxi, dvy = vy[j] - vyi;
-      const double vol = mass[j] / rho[j];
-      l00 += vol * dvx * gx;
-      l01 += vol * dvx * gy;
-      l10 += vol * dvy * gx;
-      l11 += vol * dvy * gy;
-    }
+    const std::size_t base = i * nb_.capacity;
+    double sums[4];
+    material_velocity_gradient(vx, vy, vol, i, nb_.index.data() + base, nb_.gx.data() + base,
+                               nb_.gy.data() + base, padded(nb_.count[i]), sums);
+    double l00 = sums[0], l01 = sums[1], l10 = sums[2], l11 = sums[3];
     const double rho_i = rho[i];
     const std::size_t wbase = i * wall_nb_.capacity, wend = wbase + wall_nb_.count[i];
     for (std::size_t c = wbase; c < wend; ++c) {
@@ -651,11 +784,11 @@ void Solver::compute_accelerations(double dt) {
   const double* syy = p_.syy.data();
   const double* sxy = p_.sxy.data();
   const std::int32_t* mat = p_.material.data();
-  const double* c = sound_speed_.data();
-  // σ/ρ² once per particle rather than once per pair.
+  // σ/ρ² and the sound speed once per particle rather than once per pair.
   txx_.resize(p_.size());
   tyy_.resize(p_.size());
   txy_.resize(p_.size());
+  particle_sound_speed_.resize(p_.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -663,44 +796,26 @@ void Solver::compute_accelerations(double dt) {
     txx_[i] = sxx[i] * inv_r2;
     tyy_[i] = syy[i] * inv_r2;
     txy_[i] = sxy[i] * inv_r2;
+    particle_sound_speed_[i] = sound_speed_[static_cast<std::size_t>(mat[i])];
   }
+  const double* cs = particle_sound_speed_.data();
   const double* sr_xx = txx_.data();
   const double* sr_yy = tyy_.data();
   const double* sr_xy = txy_.data();
+  const MomentumFields fields{x,      y,      vx,      vy,     mass,       rho,
+                              cs,     sr_xx,  sr_yy,   sr_xy,  rxx_.data(), ryy_.data(),
+                              rxy_.data(), h, eta2, alpha, beta, inv_wdx};
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i];
     const double axx_i = sr_xx[i], ayy_i = sr_yy[i], axy_i = sr_xy[i];
     const double rxx_i = rxx_[i], ryy_i = ryy_[i], rxy_i = rxy_[i];
-    const double ci = c[mat[i]], rho_i = rho[i];
+    const double ci = cs[i], rho_i = rho[i];
+    const std::size_t base = i * nb_.capacity;
     double ax = 0.0, ay = 0.0;
-    const std::size_t base = i * nb_.capacity, end = base + nb_.count[i];
-    for (std::size_t q = base; q < end; ++q) {
-      const std::uint32_t j = nb_.index[q];
-      const double gx = nb_.gx[q], gy = nb_.gy[q];
-      const double dx = xi - x[j], dy = yi - y[j];
-      double txx = axx_i + sr_xx[j];
-      double tyy = ayy_i + sr_yy[j];
-      double txy = axy_i + sr_xy[j];
-      if (use_r) {
-        const double fw = nb_.w[q] * inv_wdx;
-        const double f4 = (fw * fw) * (fw * fw);
-        txx += (rxx_i + rxx_[j]) * f4;
-        tyy += (ryy_i + ryy_[j]) * f4;
-        txy += (rxy_i + rxy_[j]) * f4;
-      }
-      // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
-      // is random across the neighbours) and with one division.
-      const double hv = h * std::min((vxi - vx[j]) * dx + (vyi - vy[j]) * dy, 0.0);
-      const double d = dx * dx + dy * dy + eta2;
-      const double pi_ij =
-          hv * (-alpha * 0.5 * (ci + c[mat[j]]) * d + beta * hv) / (0.5 * d * d * (rho_i + rho[j]));
-      txx -= pi_ij;
-      tyy -= pi_ij;
-      ax += mass[j] * (txx * gx + txy * gy);
-      ay += mass[j] * (txy * gx + tyy * gy);
-    }
+    material_momentum(fields, i, nb_.index.data() + base, nb_.gx.data() + base,
+                      nb_.gy.data() + base, nb_.w.data() + base, padded(nb_.count[i]), ax, ay);
     double awx = 0.0, awy = 0.0, nwx = 0.0, nwy = 0.0, mu_w = 0.0, vwx = 0.0, vwy = 0.0, sw = 0.0;
     const std::size_t wbase = i * wall_nb_.capacity, wend = wbase + wall_nb_.count[i];
     for (std::size_t q = wbase; q < wend; ++q) {

@@ -134,6 +134,8 @@ class Solver {
 
   std::vector<double> rxx_, ryy_, rxy_;  // artificial stress per particle
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle
+  std::vector<double> volume_;           // m/ρ per particle
+  std::vector<double> particle_sound_speed_;
   CellList cells_, wall_cells_;
 
   // Verlet candidate lists (Verlet 1967): per particle the particles and wall points,
