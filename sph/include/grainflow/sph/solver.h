@@ -27,7 +27,9 @@
 // normal wall force.
 //
 // Determinism: all loops gather over neighbours in a fixed order and write only their
-// own particle, so results are bitwise identical for any number of OpenMP threads.
+// own particle, so results are bitwise identical for any number of OpenMP threads. The
+// material pair sums run in lanes of four with one fixed order of adding the lanes, so
+// the portable copy and the AVX2 copy chosen at load time give the same bits too.
 // Threading: a Solver is used from one thread; it runs OpenMP loops internally.
 
 #include <cstdint>
