@@ -79,14 +79,19 @@ int run(int argc, char** argv) {
   rp.smoothing_length = h;
   std::printf("# A = %s, B = %s, grid step %.4g m, resampling h %.4g m\n", argv[1], argv[2], cell,
               h);
-  std::printf("# t [s], cells with material in A, in B, in both, in one only / in either [-], "
+  std::printf("# t in A, t in B [s], cells with material in A, in B, in both, in one only / in either [-], "
               "RMS |v| of B [m/s], RMS |vA - vB| [m/s], ratio [-], largest fall speed A, B [m/s]\n");
-  const double tolerance = 1e-5;  // snapshot times of two runs with different steps
+  // A snapshot is written at the first step past its time, so two runs with different
+  // steps write theirs up to a step apart: the nearest of B's within a tenth of A's
+  // snapshot interval is taken as the same instant.
+  double interval = std::numeric_limits<double>::max();
+  for (std::size_t i = 1; i < a.times.size(); ++i)
+    interval = std::min(interval, a.times[i] - a.times[i - 1]);
   for (std::size_t i = 0; i < a.times.size(); ++i) {
-    const auto match = std::find_if(b.times.begin(), b.times.end(), [&](double t) {
-      return std::abs(t - a.times[i]) <= tolerance;
+    const auto match = std::min_element(b.times.begin(), b.times.end(), [&](double s, double t) {
+      return std::abs(s - a.times[i]) < std::abs(t - a.times[i]);
     });
-    if (match == b.times.end())
+    if (match == b.times.end() || std::abs(*match - a.times[i]) > 0.1 * interval)
       continue;
     const ParticleSnapshot sa = a.load(i);
     const ParticleSnapshot sb = b.load(static_cast<std::size_t>(match - b.times.begin()));
@@ -125,7 +130,7 @@ int run(int argc, char** argv) {
     const double either = static_cast<double>(in_a + in_b - both);
     const double n = static_cast<double>(std::max<std::size_t>(both, 1));
     const double rms_speed = std::sqrt(speed2 / n), rms_diff = std::sqrt(diff2 / n);
-    std::printf("%.4f, %zu, %zu, %zu, %.4f, %.4g, %.4g, %.3f, %.4g, %.4g\n", a.times[i], in_a,
+    std::printf("%.4f, %.4f, %zu, %zu, %zu, %.4f, %.4g, %.4g, %.3f, %.4g, %.4g\n", a.times[i], *match, in_a,
                 in_b, both, either > 0.0 ? (either - static_cast<double>(both)) / either : 0.0,
                 rms_speed, rms_diff, rms_speed > 0.0 ? rms_diff / rms_speed : 0.0, fall_a,
                 fall_b);
