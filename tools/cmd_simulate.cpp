@@ -43,7 +43,8 @@ void run_simulate(const config::Config& config) {
             << " particles left)\n"
             << "wrote " << options.series.string() << "\n";
   if (s.discharged_mass > 0.0)
-    std::cout << "discharged " << s.discharged_mass << " kg/m\n";
+    std::cout << (scenario.gauge.active ? "spilled past the plate's ends " : "discharged ")
+              << s.discharged_mass << " kg/m\n";
   if (scenario.gauge.active)
     std::cout << "die fill ratio " << s.gauge_fill_ratio << ", largest fall speed in the die "
               << s.max_gauge_fall_speed << " m/s\n";

@@ -345,6 +345,12 @@ Scenario build_scenario(const Config& c) {
     check_particle_count(c, "die.fill_height", sw, fill, dx);
     fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m);
     s.setup.domain = {-sw - 0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
+    // Powder past either end of the plate has left the rig (a grain thrown out of the
+    // shoe): it is removed and counted as spilled (the discharged mass), so that one
+    // grain does not end the run by leaving the domain.
+    const Domain& d = s.setup.domain;
+    s.setup.outlets = {{d.x_min - 1.0, -sw, d.y_max + 1.0},
+                       {plate_end + travel, d.x_max + 1.0, d.y_max + 1.0}};
     s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
     fill_key = "die.fill_height";
     surface = fill;

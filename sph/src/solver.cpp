@@ -337,22 +337,29 @@ void Solver::enforce_walls() {
 void Solver::remove_outlet_particles() {
   if (setup_.outlets.empty())
     return;
-  std::vector<std::uint8_t> keep(p_.size(), 1);
+  auto in_outlet = [this](std::size_t i) {
+    for (const Outlet& o : setup_.outlets)
+      if (p_.x[i] > o.x_min && p_.x[i] < o.x_max && p_.y[i] < o.y_max)
+        return true;
+    return false;
+  };
+  // Most steps remove nothing: look in parallel first, remove in order only then.
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
   bool any = false;
+#pragma omp parallel for schedule(static) reduction(|| : any)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii)
+    any = any || in_outlet(static_cast<std::size_t>(ii));
+  if (!any)
+    return;
+  std::vector<std::uint8_t> keep(p_.size(), 1);
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    for (const Outlet& o : setup_.outlets) {
-      if (p_.x[i] > o.x_min && p_.x[i] < o.x_max && p_.y[i] < o.y_max) {
-        keep[i] = 0;
-        discharged_mass_ += p_.mass[i];
-        any = true;
-        break;
-      }
+    if (in_outlet(i)) {
+      keep[i] = 0;
+      discharged_mass_ += p_.mass[i];
     }
   }
-  if (any) {
-    p_.compact(keep);
-    candidates_valid_ = false;
-  }
+  p_.compact(keep);
+  candidates_valid_ = false;
 }
 
 void Solver::check_domain() const {

@@ -64,7 +64,8 @@ FillResult fill_die(double speed) {
     if (p.x[i] > s.gauge.x_min && p.x[i] < s.gauge.x_max && p.y[i] < 0.0)
       inside += p.mass[i];
   r.fill_ratio = inside / s.gauge.capacity_mass;
-  CHECK(solver.total_mass() == Approx(mass0).epsilon(1e-12));
+  // Inside plus spilled past the plate's ends (a grain thrown out of the rig).
+  CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
   CHECK(sph::test::particles_behind_walls(solver) == 0);
   return r;
 }
@@ -95,4 +96,29 @@ TEST_CASE("die filling at 100 mm/s: the shoe comes to rest without a blow-up", "
   CHECK(r.fill_ratio <= 1.1);
   CHECK(r.max_density < 1.25 * r.density0);
   CHECK(r.max_speed_at_rest < 0.77);
+}
+
+// A grain thrown out of the shoe past the plate's back end (one flew off at 1.2 m/s
+// after being pinched between the shoe's back wall and the die's far edge) has left
+// the rig: it is removed and counted as spilled instead of ending the run.
+TEST_CASE("die filling: a grain past the plate's end is spilled, not an error", "[sph][die]") {
+  const auto file = std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data/scenarios/die_filling.toml";
+  const config::Config c = config::Config::resolve(
+      sph::scenario_schema(), file, {{"output.file", "unused.h5", ""}, {"particles.spacing", "0.002", ""}});
+  sph::Scenario s = sph::build_scenario(c);
+  const double sw = c.real("die.shoe_width");
+  const std::size_t n = s.particles.size();
+  // The shoe's top row, far from every wall of the rig, moved to 10 mm behind the plate's
+  // back end, 20 mm above it, flying backwards.
+  const std::size_t last = n - 1;
+  s.particles.x[last] = -sw - 0.01;
+  s.particles.y[last] = 0.02;
+  s.particles.vx[last] = -1.0;
+  const double mass0 = static_cast<double>(n) * s.particles.mass[0];
+  sph::Solver solver(s.setup, s.particles);
+  for (int k = 0; k < 10; ++k)
+    solver.step();
+  CHECK(solver.particles().size() == n - 1);
+  CHECK(solver.discharged_mass() == Approx(s.particles.mass[last]).epsilon(1e-12));
+  CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
 }
