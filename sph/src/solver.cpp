@@ -540,7 +540,8 @@ std::size_t Solver::bytes_per_particle() const {
   const std::size_t verlet = (candidates_.capacity + wall_candidates_.capacity + 2) *
                                  sizeof(std::uint32_t) +
                              2 * sizeof(double);
-  return Particles::bytes_per_particle() + 6 * sizeof(double) + 2 * sizeof(std::uint32_t) +
+  // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle.
+  return Particles::bytes_per_particle() + 8 * sizeof(double) + 2 * sizeof(std::uint32_t) +
          (nb_.capacity + wall_nb_.capacity) * list + 2 * sizeof(std::uint32_t) + verlet;
 }
 
