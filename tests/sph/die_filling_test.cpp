@@ -108,8 +108,8 @@ TEST_CASE("die filling: a grain past the plate's end is spilled, not an error", 
   sph::Scenario s = sph::build_scenario(c);
   const double sw = c.real("die.shoe_width");
   const std::size_t n = s.particles.size();
-  // The shoe's top row, far from every wall of the rig, moved to 10 mm behind the plate's
-  // back end, 20 mm above it, flying backwards.
+  // The last particle (the fill's top right corner) moved to 10 mm behind the plate's
+  // back end and 20 mm above it, away from every wall, flying backwards.
   const std::size_t last = n - 1;
   s.particles.x[last] = -sw - 0.01;
   s.particles.y[last] = 0.02;
