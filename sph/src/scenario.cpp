@@ -1,6 +1,7 @@
 #include "grainflow/sph/scenario.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "grainflow/common/error.h"
@@ -348,9 +349,8 @@ Scenario build_scenario(const Config& c) {
     // Powder past either end of the plate has left the rig (a grain thrown out of the
     // shoe): it is removed and counted as spilled (the discharged mass), so that one
     // grain does not end the run by leaving the domain.
-    const Domain& d = s.setup.domain;
-    s.setup.outlets = {{d.x_min - 1.0, -sw, d.y_max + 1.0},
-                       {plate_end + travel, d.x_max + 1.0, d.y_max + 1.0}};
+    const double far = std::numeric_limits<double>::infinity();
+    s.setup.outlets = {{-far, -sw, far}, {plate_end + travel, far, far}};
     s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
     fill_key = "die.fill_height";
     surface = fill;

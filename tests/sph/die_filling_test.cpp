@@ -14,6 +14,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "grainflow/sph/scenario.h"
 #include "scenes.h"
@@ -28,13 +29,17 @@ struct FillResult {
   double max_speed_at_rest = 0.0;            // largest speed once the shoe stopped [m/s]
 };
 
-FillResult fill_die(double speed) {
+// The bundled die-filling file at dx = 2 mm, with `more` keys on top.
+config::Config die_config(std::vector<config::Override> more = {}) {
   const auto file = std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data/scenarios/die_filling.toml";
-  const config::Config c = config::Config::resolve(sph::scenario_schema(), file,
-                                                   {{"output.file", "unused.h5", ""},
-                                                    {"particles.spacing", "0.002", ""},
-                                                    {"die.shoe_speed", std::to_string(speed), ""},
-                                                    {"die.shoe_acceleration", "10", ""}});
+  more.push_back({"output.file", "unused.h5", ""});
+  more.push_back({"particles.spacing", "0.002", ""});
+  return config::Config::resolve(sph::scenario_schema(), file, more);
+}
+
+FillResult fill_die(double speed) {
+  const config::Config c = die_config(
+      {{"die.shoe_speed", std::to_string(speed), ""}, {"die.shoe_acceleration", "10", ""}});
   const sph::Scenario s = sph::build_scenario(c);
   const auto& shoe = s.setup.walls[1].motion;
   const double stop = sph::pass_duration(shoe.passes[0]);
@@ -102,9 +107,7 @@ TEST_CASE("die filling at 100 mm/s: the shoe comes to rest without a blow-up", "
 // after being pinched between the shoe's back wall and the die's far edge) has left
 // the rig: it is removed and counted as spilled instead of ending the run.
 TEST_CASE("die filling: a grain past the plate's end is spilled, not an error", "[sph][die]") {
-  const auto file = std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data/scenarios/die_filling.toml";
-  const config::Config c = config::Config::resolve(
-      sph::scenario_schema(), file, {{"output.file", "unused.h5", ""}, {"particles.spacing", "0.002", ""}});
+  const config::Config c = die_config();
   sph::Scenario s = sph::build_scenario(c);
   const double sw = c.real("die.shoe_width");
   const std::size_t n = s.particles.size();
