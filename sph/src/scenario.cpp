@@ -331,6 +331,9 @@ Scenario build_scenario(const Config& c) {
                                   {plate_end + travel, 0.0}},
                                  mu));
     Wall shoe = wall("fill shoe", {{sw, 0.0}, {sw, sh}, {0.0, sh}, {0.0, 0.0}}, mu);
+    // The shoe slides on the plate: the die's material below its walls' ends is not
+    // touched by them.
+    shoe.acts_beyond_ends = false;
     MotionPass forward;
     forward.distance = travel;
     forward.speed = c.real("die.shoe_speed");

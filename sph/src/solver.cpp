@@ -215,6 +215,14 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     min_density_.push_back(sp.min_density_ratio * m.density);
   }
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
+  wall_reach_ = kernel_.support() + layers * sp.spacing;
+  for (std::size_t w = 0; w < setup_.walls.size(); ++w)
+    if (!setup_.walls[w].acts_beyond_ends) {
+      if (w >= 64)  // one bit per wall in beyond_wall_end_
+        throw std::invalid_argument("wall '" + setup_.walls[w].name +
+                                    "': only the first 64 walls may end on another surface");
+      walls_cut_at_ends_.push_back(w);
+    }
   for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
     auto pts = make_wall_points(setup_.walls[w], static_cast<int>(w), sp.spacing, layers);
     wall_points_.insert(wall_points_.end(), pts.begin(), pts.end());
@@ -311,7 +319,7 @@ void Solver::enforce_walls() {
     const auto i = static_cast<std::size_t>(ii);
     // Within one step (|v| Δt ≤ C h) only a particle that had wall points within the
     // support can have crossed a wall surface, whose dummy layers are a support deep.
-    if (wall_nb_.count[i] == 0)
+    if (wall_nb_.count[i] == 0 && beyond_wall_end_[i] == 0)
       continue;
     for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
       const Wall& wall = setup_.walls[w];
@@ -540,8 +548,9 @@ std::size_t Solver::bytes_per_particle() const {
   const std::size_t verlet = (candidates_.capacity + wall_candidates_.capacity + 2) *
                                  sizeof(std::uint32_t) +
                              2 * sizeof(double);
-  // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle.
-  return Particles::bytes_per_particle() + 8 * sizeof(double) + 2 * sizeof(std::uint32_t) +
+  // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle, and the wall-end bits.
+  return Particles::bytes_per_particle() + 8 * sizeof(double) + sizeof(std::uint64_t) +
+         2 * sizeof(std::uint32_t) +
          (nb_.capacity + wall_nb_.capacity) * list + 2 * sizeof(std::uint32_t) + verlet;
 }
 
@@ -556,6 +565,7 @@ void Solver::build_neighbour_lists() {
   for (;;) {
     nb_.reserve(p_.size(), nb_.capacity);
     wall_nb_.reserve(p_.size(), wall_nb_.capacity);
+    beyond_wall_end_.assign(p_.size(), 0);
     bool overflow = false, wall_overflow = false;
     const double* x = p_.x.data();
     const double* y = p_.y.data();
@@ -573,11 +583,16 @@ void Solver::build_neighbour_lists() {
         nb_.index[q] = static_cast<std::uint32_t>(i);
         nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
       }
-      wall_nb_.count[i] = static_cast<std::uint32_t>(gather_neighbours(
+      std::size_t cw = gather_neighbours(
           kernel_, x[i], y[i], wall_candidates_.index.data() + i * wall_candidates_.capacity,
           wall_candidates_.count[i], wx_.data(), wy_.data(), wall_nb_.capacity,
           wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
-          wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase, wall_overflow));
+          wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase, wall_overflow);
+      const std::uint64_t ends = cw > 0 ? walls_ended_at(x[i], y[i]) : 0;
+      if (ends != 0)
+        cw = drop_ended_walls(ends, wbase, cw);
+      beyond_wall_end_[i] = ends;
+      wall_nb_.count[i] = static_cast<std::uint32_t>(cw);
     }
     if (!overflow && !wall_overflow)
       return;
@@ -586,6 +601,48 @@ void Solver::build_neighbour_lists() {
     if (wall_overflow)
       wall_nb_.capacity *= 2;
   }
+}
+
+// A wall that does not act beyond its ends (Wall::acts_beyond_ends) acts only on material
+// it covers: beyond either end of its polyline (where the nearest point of the wall is
+// an end) a particle does not see the wall's dummy particles, nor do they see it. The
+// fill shoe's walls end on the plate, and material in the die below a passing wall's
+// end lies beyond that end, yet within a kernel support of its lowest dummy layers;
+// seeing them, the die's top layer was dragged along with the wall and pinched against
+// the die's far edge (docs/sph.md, "Walls and outlets"). Bit w of the result is set when
+// the point is beyond an end of such a wall w.
+std::uint64_t Solver::walls_ended_at(double x, double y) const {
+  std::uint64_t ends = 0;
+  for (const std::size_t w : walls_cut_at_ends_) {
+    const std::vector<Eigen::Vector2d>& pts = setup_.walls[w].points;
+    const Eigen::Vector2d local = Eigen::Vector2d(x, y) - wall_d_[w];
+    // Every dummy particle lies within wall_reach_ − support of the polyline, so a point
+    // farther than wall_reach_ from both ends sees none of this wall's dummies through an
+    // end.
+    const double r2 = wall_reach_ * wall_reach_;
+    if ((local - pts.front()).squaredNorm() >= r2 && (local - pts.back()).squaredNorm() >= r2)
+      continue;
+    if (!polyline_proximity(pts, local).covered)
+      ends |= std::uint64_t{1} << w;
+  }
+  return ends;
+}
+
+// Removes from the wall-neighbour entries [base, base + count) those of the walls in
+// `ends`, keeping the order of the rest; returns the new count.
+std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::size_t count) {
+  std::size_t kept = base;
+  for (std::size_t q = base; q < base + count; ++q) {
+    const auto w = static_cast<unsigned>(wall_points_[wall_nb_.index[q]].wall);
+    if ((ends >> w) & 1U)
+      continue;
+    wall_nb_.index[kept] = wall_nb_.index[q];
+    wall_nb_.gx[kept] = wall_nb_.gx[q];
+    wall_nb_.gy[kept] = wall_nb_.gy[q];
+    wall_nb_.w[kept] = wall_nb_.w[q];
+    ++kept;
+  }
+  return kept - base;
 }
 
 void Solver::update_rates_and_stress(double dt) {
@@ -682,16 +739,19 @@ void Solver::extrapolate_wall_velocity() {
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
+    const WallPoint& wp = wall_points_[k];
+    const std::uint64_t bit = std::uint64_t{1} << wp.wall;
     double sw = 0.0, svx = 0.0, svy = 0.0;
     for_each_within_support(
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
         wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double, double, double w) {
+          if (beyond_wall_end_[j] & bit)
+            return;
           sw += w;
           svx += p_.vx[j] * w;
           svy += p_.vy[j] * w;
         });
-    const WallPoint& wp = wall_points_[k];
     const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
     if (wp.corner) {
@@ -720,11 +780,15 @@ void Solver::extrapolate_wall_stress() {
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
+    const WallPoint& wp = wall_points_[k];
+    const std::uint64_t bit = std::uint64_t{1} << wp.wall;
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
     for_each_within_support(
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
         wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double dx, double dy, double w) {
+          if (beyond_wall_end_[j] & bit)
+            return;
           sw += w;
           sxx += p_.sxx[j] * w;
           syy += p_.syy[j] * w;
@@ -738,7 +802,6 @@ void Solver::extrapolate_wall_stress() {
       wrho_[k] = rho0;
       continue;
     }
-    const WallPoint& wp = wall_points_[k];
     const Eigen::Vector2d& aw = wall_a_[static_cast<std::size_t>(wp.wall)];
     sxx /= sw;
     syy /= sw;

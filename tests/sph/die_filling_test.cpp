@@ -125,3 +125,67 @@ TEST_CASE("die filling: a grain past the plate's end is spilled, not an error", 
   CHECK(solver.discharged_mass() == Approx(s.particles.mass[last]).epsilon(1e-12));
   CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
 }
+
+namespace {
+
+struct DieUnderShoe {
+  double fastest = 0.0;     // the largest speed of any die particle [m/s]
+  double top_shift = 0.0;   // mean displacement along the shoe's path of the top row [m]
+};
+
+// The die filled to its top with material at rest, the shoe empty, and the shoe's pass
+// over it.
+DieUnderShoe die_under_passing_shoe(bool shoe_acts_beyond_ends) {
+  const config::Config c = die_config({{"die.shoe_speed", "0.4", ""},
+                                       {"die.shoe_acceleration", "10", ""},
+                                       {"material.stiffness_scale", "0.01", ""}});
+  sph::Scenario s = sph::build_scenario(c);
+  s.setup.walls[1].acts_beyond_ends = shoe_acts_beyond_ends;
+  const double dx = c.real("particles.spacing"), depth = c.real("die.die_depth");
+  s.particles = sph::test::lattice_block(s.gauge.x_min, -depth, s.gauge.x_max - s.gauge.x_min,
+                                         depth, dx, s.setup.materials[0]);
+  sph::test::set_lithostatic(s.particles, 0.0, 0.5);
+  const double end = sph::pass_duration(s.setup.walls[1].motion.passes[0]);
+  sph::Solver solver(s.setup, s.particles);
+  DieUnderShoe r;
+  while (solver.time() < end) {
+    solver.step();
+    const sph::Particles& p = solver.particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      r.fastest = std::max(r.fastest, std::hypot(p.vx[i], p.vy[i]));
+  }
+  const sph::Particles& p = solver.particles();
+  REQUIRE(sph::test::all_finite(p));
+  REQUIRE(p.size() == s.particles.size());
+  // The solver keeps its own order; the ids are the lattice's.
+  int top = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto id = static_cast<std::size_t>(p.id[i]);
+    if (s.particles.y[id] > -dx) {
+      r.top_shift += p.x[i] - s.particles.x[id];
+      ++top;
+    }
+  }
+  r.top_shift /= top;
+  return r;
+}
+
+}  // namespace
+
+// The shoe's walls end on the plate; the die's material lies below their ends but within
+// a kernel support of their lowest dummy layers. A full die under a passing empty shoe
+// must stay at rest: the walls do not act beyond their ends. When they did, the top layer
+// was dragged along with the walls and pinched at the die's far edge (1.1 m/s, the top
+// row carried 74 mm on average). The lattice's own settling reaches 0.018 m/s with the
+// shoe at rest; the passing shoe adds nothing to it (top row shifted by 3e-10 m).
+TEST_CASE("the passing shoe's walls do not drag the die's material below their ends", "[sph][die]") {
+  const DieUnderShoe cut = die_under_passing_shoe(false);
+  const DieUnderShoe reaching = die_under_passing_shoe(true);
+  INFO("largest speed in the die " << cut.fastest << " m/s, top row shifted " << cut.top_shift
+                                   << " m; with the walls acting beyond their ends "
+                                   << reaching.fastest << " m/s, " << reaching.top_shift << " m");
+  CHECK(cut.fastest < 0.02);
+  CHECK(std::abs(cut.top_shift) < 1e-4);
+  CHECK(reaching.fastest > 0.1);
+  CHECK(reaching.top_shift > 2e-4);
+}

@@ -113,6 +113,8 @@ class Solver {
   bool candidates_stale() const;
   void build_candidate_lists();
   void build_neighbour_lists();
+  std::uint64_t walls_ended_at(double x, double y) const;
+  std::size_t drop_ended_walls(std::uint64_t ends, std::size_t base, std::size_t count);
   void update_rates_and_stress(double dt);
   void extrapolate_wall_velocity();
   void extrapolate_wall_stress();
@@ -133,6 +135,11 @@ class Solver {
   std::vector<double> wx_, wy_;                                // current positions
   std::vector<double> wvx_, wvy_, wsxx_, wsyy_, wsxy_, wrho_;  // extrapolated state
   std::vector<Eigen::Vector2d> wall_v_, wall_a_, wall_d_;      // per wall, at time_
+  double wall_reach_ = 0.0;  // support + dummy layer thickness
+  std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
+  // Per particle, bit w: beyond an end of wall w, which it then does not interact with
+  // (set only where wall points are within the support).
+  std::vector<std::uint64_t> beyond_wall_end_;
 
   std::vector<double> rxx_, ryy_, rxy_;  // artificial stress per particle
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle

@@ -46,6 +46,11 @@ struct Wall {
   std::vector<Eigen::Vector2d> points;  // at least two, in its rest position [m]
   double friction = 0.6;                // Coulomb coefficient μ
   WallMotion motion;                    // no passes: fixed
+  // false for a wall whose ends rest on another surface (the fill shoe on the base
+  // plate): material beyond either end of its polyline is on the far side of that
+  // surface and neither feels this wall nor enters its dummies' extrapolation. true for
+  // a wall whose ends are edges of a solid body (a silo floor at its slot).
+  bool acts_beyond_ends = true;
 };
 
 // Particles entering x_min < x < x_max, y < y_max are removed and counted as discharged.
