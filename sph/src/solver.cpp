@@ -12,6 +12,12 @@ namespace grainflow::sph {
 
 namespace {
 
+// Bit of wall w in Solver::beyond_wall_end_; none for w ≥ 64, which the constructor
+// allows only for walls that act beyond their ends.
+std::uint64_t wall_end_bit(int w) {
+  return w < 64 ? std::uint64_t{1} << w : 0;
+}
+
 // The material pair sums run over the neighbour lists in lanes of four: lane l sums the
 // list entries l, l + 4, l + 8, …, and the four lane sums are added in one fixed order.
 // The arithmetic on Double4 is lane-wise IEEE double precision, never fused or
@@ -623,7 +629,7 @@ std::uint64_t Solver::walls_ended_at(double x, double y) const {
     if ((local - pts.front()).squaredNorm() >= r2 && (local - pts.back()).squaredNorm() >= r2)
       continue;
     if (!polyline_proximity(pts, local).covered)
-      ends |= std::uint64_t{1} << w;
+      ends |= wall_end_bit(static_cast<int>(w));
   }
   return ends;
 }
@@ -633,8 +639,7 @@ std::uint64_t Solver::walls_ended_at(double x, double y) const {
 std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::size_t count) {
   std::size_t kept = base;
   for (std::size_t q = base; q < base + count; ++q) {
-    const auto w = static_cast<unsigned>(wall_points_[wall_nb_.index[q]].wall);
-    if ((ends >> w) & 1U)
+    if (ends & wall_end_bit(wall_points_[wall_nb_.index[q]].wall))
       continue;
     wall_nb_.index[kept] = wall_nb_.index[q];
     wall_nb_.gx[kept] = wall_nb_.gx[q];
@@ -740,7 +745,7 @@ void Solver::extrapolate_wall_velocity() {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     const WallPoint& wp = wall_points_[k];
-    const std::uint64_t bit = std::uint64_t{1} << wp.wall;
+    const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, svx = 0.0, svy = 0.0;
     for_each_within_support(
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
@@ -781,7 +786,7 @@ void Solver::extrapolate_wall_stress() {
     const auto k = static_cast<std::size_t>(kk);
     const double xk = wx_[k], yk = wy_[k];
     const WallPoint& wp = wall_points_[k];
-    const std::uint64_t bit = std::uint64_t{1} << wp.wall;
+    const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
     for_each_within_support(
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
