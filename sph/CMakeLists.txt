@@ -2,6 +2,7 @@
 add_library(grainflow_sph
   src/cell_list.cpp
   src/drucker_prager.cpp
+  src/gas.cpp
   src/krieg.cpp
   src/material.cpp
   src/particles.cpp

@@ -127,6 +127,12 @@ class ResultWriter {
     h5::write_attribute(file_.id(), "scenario_type", s.type);
     h5::write_attribute(file_.id(), "spacing", s.setup.params.spacing);
     h5::write_attribute(file_.id(), "stiffness_scale", s.stiffness_scale);
+    if (s.setup.gas.enabled) {
+      // Where the snapshots' gas_pressure cells lie: rows from y_min, columns from x_min.
+      h5::write_attribute(file_.id(), "gas_x_min", s.setup.gas.x_min);
+      h5::write_attribute(file_.id(), "gas_y_min", s.setup.gas.y_min);
+      h5::write_attribute(file_.id(), "gas_cell", s.setup.gas.cell);
+    }
     for (std::size_t w = 0; w < s.setup.walls.size(); ++w) {
       const Wall& wall = s.setup.walls[w];
       std::vector<double> xy;
@@ -185,6 +191,15 @@ class ResultWriter {
     const std::vector<float> zeros(p.size(), 0.0f);
     h5::write_dataset(file_.id(), group + "/zeros", zeros.data(), {n},
                       {"-", "zero z component for 3-component vectors in XDMF"});
+    if (const GasPhase* gas = solver.gas()) {
+      const std::vector<double> state = gas->state();
+      h5::write_dataset(file_.id(), group + "/gas_state", state.data(), {state.size()},
+                        {"-", "gas phase between solves: face fluxes [m/s] and pressure [Pa]"});
+      h5::write_dataset(
+          file_.id(), group + "/gas_pressure", gas->pressure().data(),
+          {static_cast<hsize_t>(gas->cells_y()), static_cast<hsize_t>(gas->cells_x())},
+          {"Pa", "gauge pressure of the air in the pores, by cell row from y_min"});
+    }
     h5::write_attribute(g.get(), "time", solver.time());
     h5::write_attribute(g.get(), "step", solver.step_count());
     h5::write_attribute(g.get(), "dt", solver.last_dt());
@@ -409,15 +424,34 @@ std::ofstream continue_series(const std::filesystem::path& path, std::size_t row
 
 // The largest value in the last column of the rows of a time series (the gauge's fall
 // speed), so that a resumed run reports the maximum over the whole run.
-double max_last_column(const std::filesystem::path& path) {
+// The largest value in the column `name` of a time series (0 when it has none).
+double max_of_column(const std::filesystem::path& path, const std::string& name) {
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
+  const auto field = [](const std::string& row, std::size_t index) {
+    std::size_t start = 0;
+    for (std::size_t k = 0; k < index && start != std::string::npos; ++k) {
+      start = row.find(',', start);
+      if (start != std::string::npos)
+        ++start;
+    }
+    return start;
+  };
+  std::size_t column = 0;
+  for (std::size_t start = 0;; ++column) {
+    const std::size_t end = line.find(',', start);
+    if (line.compare(start, end == std::string::npos ? std::string::npos : end - start, name) == 0)
+      break;
+    if (end == std::string::npos)
+      return 0.0;
+    start = end + 1;
+  }
   double best = 0.0;
   while (std::getline(in, line)) {
-    const auto comma = line.rfind(',');
-    if (comma != std::string::npos)
-      best = std::max(best, std::strtod(line.c_str() + comma + 1, nullptr));
+    const std::size_t start = field(line, column);
+    if (start != std::string::npos)
+      best = std::max(best, std::strtod(line.c_str() + start, nullptr));
   }
   return best;
 }
@@ -469,6 +503,8 @@ Snapshot read_snapshot_from(const h5::File& file, const std::filesystem::path& p
   p.id = h5::read_dataset<std::int64_t>(file.id(), group + "/id").data;
   if (p.material.size() != p.size() || p.id.size() != p.size())
     throw InputError(path.string() + ": " + group + " is inconsistent");
+  if (h5::exists(file.id(), group + "/gas_state"))
+    s.gas_state = h5::read_dataset<double>(file.id(), group + "/gas_state").data;
   return s;
 }
 
@@ -523,12 +559,14 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     Snapshot& snap = resume->state;
     log::info("resuming ", o.output.string(), " at t = ", snap.time, " s (step ", snap.step,
               ", snapshot ", resume->state_kept ? resume->keep - 1 : resume->keep, ")");
+    if (scenario.setup.gas.enabled && snap.gas_state.empty())
+      throw InputError(o.output.string() + ": the snapshot to resume from holds no gas state");
     solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
-                   snap.discharged_mass, true);
+                   snap.discharged_mass, true, &snap.gas_state);
     writer.emplace(o, resume->keep);
     csv = continue_series(o.series,
                           series_rows(resume->start_step, solver->step_count(), o.series_every));
-    summary.max_gauge_fall_speed = max_last_column(o.series);
+    summary.max_gauge_fall_speed = max_of_column(o.series, "gauge_max_fall_speed [m/s]");
     if (resume->state_kept)
       last_snapshot_step = solver->step_count();
     run_start = resume->start_time;
@@ -541,8 +579,10 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
           throw InputError(o.restart_file->string() + ": a particle has an unknown material");
       log::info("restarting from ", o.restart_file->string(), " at t = ", snap.time, " s (step ",
                 snap.step, ")");
+      if (scenario.setup.gas.enabled && snap.gas_state.empty())
+        throw InputError(o.restart_file->string() + ": the snapshot holds no gas state");
       solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
-                     snap.discharged_mass, true);
+                     snap.discharged_mass, true, &snap.gas_state);
     } else {
       solver.emplace(scenario.setup, scenario.particles);
     }
@@ -554,7 +594,7 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     if (!csv)
       throw OutputError("cannot write the time series " + o.series.string());
     csv << "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
-           "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s]\n";
+           "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s],gas_max_pressure [Pa]\n";
     run_start = solver->time();
   }
   csv.precision(10);
@@ -565,7 +605,8 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     summary.max_gauge_fall_speed = std::max(summary.max_gauge_fall_speed, r.gauge_fall);
     csv << solver->time() << ',' << solver->last_dt() << ',' << solver->kinetic_energy() << ','
         << solver->discharged_mass() << ',' << r.runout << ',' << r.height << ','
-        << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << '\n';
+        << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << ','
+        << (solver->gas() ? solver->gas()->max_pressure() : 0.0) << '\n';
     csv.flush();
   };
   // Each step writes its time-series row before its snapshot, so that a finished snapshot

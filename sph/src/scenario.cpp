@@ -57,6 +57,12 @@ Schema scenario_schema() {
              "Krieg loading curve: pressure at each strain point", "Pa");
   s.real("material.tension_cutoff", 0.0, "Krieg hydrostatic tension cut-off (>= 0)", "Pa").min =
       0.0;
+  s.optional("material.grain_density", Kind::real,
+             "density of the grains themselves (the gas phase's solid fraction)", "kg/m^3")
+      .min = 0.0;
+  s.optional("material.grain_diameter", Kind::real,
+             "median grain diameter d50 (the gas phase's Kozeny-Carman permeability)", "m")
+      .min = 0.0;
   positive(s.real("material.stiffness_scale", 1.0,
                   "factor on K and G (lengthens the stable time step by 1/sqrt)", "-"));
 
@@ -75,14 +81,28 @@ Schema scenario_schema() {
   s.real("solver.damping", 0.0, "velocity damping for preparing states at rest", "1/s").min = 0.0;
   s.integer("solver.resort_every", 20, "steps between re-sorting particles by cell", "-").min = 1.0;
   s.real("solver.min_density", 0.8,
-         "density floor over the material's density (a separating grain does not grow looser)",
-         "-")
+         "density floor over the material's density (a separating grain does not grow looser)", "-")
       .min = 0.0;
   s.real("solver.neighbour_skin", 0.5,
          "Verlet skin of the neighbour candidate lists over the spacing (0: search every step)",
          "-")
       .min = 0.0;
   s.integer("solver.threads", 0, "OpenMP threads (0: the OpenMP default)", "-").min = 0.0;
+  s.real("walls.depth", 0.0,
+         "depth of the rig between its front and back faces, whose friction acts on the "
+         "material (0: no faces, pure plane strain)",
+         "m")
+      .min = 0.0;
+  s.real("walls.side_friction", 0.0,
+         "Coulomb friction coefficient of the material on the front and back faces", "-")
+      .min = 0.0;
+  s.boolean("gas.enabled", false,
+            "the air in the pores: a Darcy pressure on a grid whose gradient acts on the "
+            "material (needs material.grain_density and material.grain_diameter)");
+  positive(s.real("gas.viscosity", 1.8e-5, "dynamic viscosity of the gas (air at 20 C)", "Pa s"));
+  s.integer("gas.every", 10, "steps between solves of the gas pressure", "-").min = 1.0;
+  s.real("gas.cell", 0.0, "cell size of the gas pressure grid (0: twice particles.spacing)", "m")
+      .min = 0.0;
   s.real("walls.friction", 0.6, "Coulomb friction coefficient between material and walls", "-")
       .min = 0.0;
 
@@ -139,6 +159,19 @@ Material read_material(const Config& c) {
   m.name = c.string("material.name");
   m.density = c.real("material.density");
   m.elastic = {c.real("material.bulk_modulus"), c.real("material.shear_modulus")};
+  if (c.has("material.grain_density"))
+    m.grain_density = c.real("material.grain_density");
+  if (c.has("material.grain_diameter"))
+    m.grain_diameter = c.real("material.grain_diameter");
+  if (c.boolean("gas.enabled")) {
+    if (!c.has("material.grain_density") || !c.has("material.grain_diameter"))
+      c.fail("gas.enabled",
+             "the gas phase needs material.grain_density and material.grain_diameter");
+    if (!(m.grain_density > m.density))
+      c.fail("material.grain_density", "must exceed material.density (the bulk density)");
+    if (!(m.grain_diameter > 0.0))
+      c.fail("material.grain_diameter", "must be > 0");
+  }
   if (c.string("material.model") == "drucker_prager") {
     if (!c.has("material.friction_angle"))
       c.fail("material.model", "material.friction_angle is required by the Drucker-Prager model");
@@ -230,6 +263,11 @@ void check_wall_extent(const Config& c, const Scenario& s) {
   }
 }
 
+double gas_cell(const Config& c, double dx) {
+  const double cell = c.real("gas.cell");
+  return cell > 0.0 ? cell : 2.0 * dx;
+}
+
 Wall wall(std::string name, std::vector<Eigen::Vector2d> points, double friction) {
   Wall w;
   w.name = std::move(name);
@@ -293,6 +331,7 @@ Scenario build_scenario(const Config& c) {
 
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill
+  Domain gas_box;        // the gas grid; the domain unless the geometry picks one
   if (s.type == "column_collapse") {
     const double w = c.real("column.width"), ht = c.real("column.height");
     const double floor = c.real("column.floor_length");
@@ -346,6 +385,8 @@ Scenario build_scenario(const Config& c) {
       shoe.motion.passes.push_back(back);
     }
     s.setup.walls.push_back(shoe);
+    // The shoe's front and back faces travel with it; the die's and the plate's are fixed.
+    s.setup.side_faces.moving_wall = static_cast<int>(s.setup.walls.size()) - 1;
     check_particle_count(c, "die.fill_height", sw, fill, dx);
     fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m);
     s.setup.domain = {-sw - 0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
@@ -355,6 +396,13 @@ Scenario build_scenario(const Config& c) {
     const double far = std::numeric_limits<double>::infinity();
     s.setup.outlets = {{-far, -sw, far}, {plate_end + travel, far, far}};
     s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
+    // The gas grid: the die and a shoe width either side of it, from below the die's
+    // floor to the middle of the shoe's head space, whose air is at atmospheric pressure
+    // (its volume only trades places with the die's). The plate lies on cell faces.
+    const double cell = gas_cell(c, dx);
+    const double side = std::ceil(sw / cell) * cell;
+    const double top = std::max(std::floor(0.5 * (fill + sh) / cell), 1.0) * cell;
+    gas_box = {die_left - side, die_right + side, -(std::ceil(dd / cell) + 1.0) * cell, top};
     fill_key = "die.fill_height";
     surface = fill;
   } else {
@@ -379,6 +427,26 @@ Scenario build_scenario(const Config& c) {
   }
   if (s.particles.size() == 0)
     c.fail("particles.spacing", "no particle fits the geometry");
+  s.setup.side_faces.depth = c.real("walls.depth");
+  s.setup.side_faces.friction = c.real("walls.side_friction");
+  if (s.setup.side_faces.friction > 0.0 && s.setup.side_faces.depth == 0.0)
+    c.fail("walls.side_friction", "needs walls.depth, the distance between the faces");
+  if (c.boolean("gas.enabled")) {
+    if (s.type != "die_filling")
+      gas_box = s.setup.domain;
+    GasParams& g = s.setup.gas;
+    g.enabled = true;
+    g.viscosity = c.real("gas.viscosity");
+    g.every = static_cast<int>(c.integer("gas.every"));
+    g.cell = gas_cell(c, dx);
+    g.x_min = gas_box.x_min;
+    g.x_max = gas_box.x_max;
+    g.y_min = gas_box.y_min;
+    g.y_max = gas_box.y_max;
+    const double cells = (g.x_max - g.x_min) * (g.y_max - g.y_min) / (g.cell * g.cell);
+    if (cells > 1e6)
+      c.fail("gas.cell", "gives " + number(cells) + " gas cells, more than 1e6");
+  }
   check_wall_extent(c, s);
   check_overlap(c, s, fill_key);
 

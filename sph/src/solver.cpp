@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -198,7 +199,8 @@ std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
 }  // namespace
 
 Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t step,
-               double discharged_mass, bool accelerations_valid)
+               double discharged_mass, bool accelerations_valid,
+               const std::vector<double>* gas_state)
     : setup_(std::move(setup)),
       p_(std::move(particles)),
       time_(time),
@@ -235,6 +237,13 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
   wsyy_.assign(nw, 0.0);
   wsxy_.assign(nw, 0.0);
   wrho_.assign(nw, setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
+  if (setup_.gas.enabled) {
+    gas_ = std::make_unique<GasPhase>(setup_.gas, setup_.materials);
+    if (accelerations_valid && gas_state) {
+      gas_->restore(*gas_state);
+      gas_solved_ = true;
+    }
+  }
   place_walls();
   // A restart keeps the stored order (sorting would change the order of every sum);
   // the lists are built either way, since the first step's wall safeguard reads them.
@@ -865,6 +874,26 @@ void Solver::compute_accelerations(double dt) {
     txy_[i] = sxy[i] * inv_r2;
     particle_sound_speed_[i] = sound_speed_[static_cast<std::size_t>(mat[i])];
   }
+  if (gas_ && (!gas_solved_ || step_ % std::max(setup_.gas.every, 1) == 0)) {
+    gas_->solve(p_, setup_.walls, wall_d_, wall_v_);
+    gas_solved_ = true;
+  }
+  const SideFaces& faces = setup_.side_faces;
+  const double side_decel = faces.depth > 0.0 ? 2.0 * faces.friction / faces.depth : 0.0;
+  const int moving = faces.moving_wall;
+  double face_box[4] = {0.0, 0.0, 0.0, 0.0};  // x_min, x_max, y_min, y_max of its faces
+  if (moving >= 0) {
+    const auto w = static_cast<std::size_t>(moving);
+    face_box[0] = face_box[2] = std::numeric_limits<double>::infinity();
+    face_box[1] = face_box[3] = -std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector2d& q : setup_.walls[w].points) {
+      face_box[0] = std::min(face_box[0], q.x() + wall_d_[w].x());
+      face_box[1] = std::max(face_box[1], q.x() + wall_d_[w].x());
+      face_box[2] = std::min(face_box[2], q.y() + wall_d_[w].y());
+      face_box[3] = std::max(face_box[3], q.y() + wall_d_[w].y());
+    }
+  }
+  const GasPhase* gas = gas_.get();
   const double* cs = particle_sound_speed_.data();
   const double* sr_xx = txx_.data();
   const double* sr_yy = tyy_.data();
@@ -937,8 +966,33 @@ void Solver::compute_accelerations(double dt) {
         }
       }
     }
+    if (gas) {
+      const Eigen::Vector2d a_gas =
+          gas->acceleration(xi, yi, {vxi, vyi}, rho_i, static_cast<std::size_t>(mat[i]));
+      ax += a_gas.x();
+      ay += a_gas.y();
+    }
     ax += awx + sp.gravity_x - sp.damping * vxi;
     ay += awy + sp.gravity_y - sp.damping * vyi;
+    if (side_decel > 0.0) {
+      // Coulomb friction of the front and back faces (SideFaces): opposes the slip the
+      // step would reach, and at most stops it, so that material the faces can hold
+      // stays at rest.
+      double fvx = 0.0, fvy = 0.0;
+      if (moving >= 0 && xi >= face_box[0] && xi <= face_box[1] && yi >= face_box[2] &&
+          yi <= face_box[3]) {
+        fvx = wall_v_[static_cast<std::size_t>(moving)].x();
+        fvy = wall_v_[static_cast<std::size_t>(moving)].y();
+      }
+      const double sx = vxi - fvx + dt * ax, sy = vyi - fvy + dt * ay;
+      const double slip = std::sqrt(sx * sx + sy * sy);
+      const double a_max = side_decel * std::max(-p_.szz[i], 0.0) / rho_i;
+      if (slip > 0.0 && a_max > 0.0) {
+        const double a_f = std::min(a_max, slip / dt);
+        ax -= a_f * sx / slip;
+        ay -= a_f * sy / slip;
+      }
+    }
     p_.ax[i] = ax;
     p_.ay[i] = ay;
   }

@@ -1,7 +1,7 @@
 # Tests of grainflow_sph. Solver tests run coarse resolutions (dx 1–5 mm, a few hundred
 # to a few thousand particles) with the stiffness scaled by 0.01 (0.002 for the silo),
 # so the whole suite stays within a few minutes on two cores.
-foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test)
+foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test gas_test)
   grainflow_add_test(NAME sph_${name} SOURCES ${name}.cpp LIBS grainflow::sph
                      LABELS unit TIMEOUT 60)
 endforeach()
@@ -14,7 +14,7 @@ endforeach()
 
 # One thread per test so that a parallel ctest does not oversubscribe the cores; the
 # determinism test runs 1, 2 and 3 threads itself.
-foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test
+foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test gas_test
              elastic_wave_test hydrostatic_test column_collapse_test silo_test
              die_filling_test run_test continuity_test)
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -21,6 +21,9 @@ struct Material {
   std::string name = "material";
   double density = 1540.0;  // initial bulk density ρ₀ [kg/m³]
   Elastic elastic;
+  // Of the grains themselves, for the gas phase (gas.h); 0 where not given.
+  double grain_density = 0.0;   // [kg/m³]
+  double grain_diameter = 0.0;  // median d₅₀ [m]
   std::variant<DruckerPrager, Krieg> model = DruckerPrager{};
 };
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "grainflow/common/config.h"
 #include "grainflow/sph/scenario.h"
@@ -73,8 +74,9 @@ struct Snapshot {
   double time = 0.0;
   std::int64_t step = 0;
   double discharged_mass = 0.0;
-  std::string config_toml;  // the configuration of the run that wrote it
-  std::size_t count = 0;    // snapshots in the file
+  std::string config_toml;        // the configuration of the run that wrote it
+  std::vector<double> gas_state;  // the gas phase's (gas.h), empty when it was off
+  std::size_t count = 0;          // snapshots in the file
 };
 
 // Reads snapshot `index` (-1: the last) of a result file.

@@ -33,9 +33,11 @@
 // Threading: a Solver is used from one thread; it runs OpenMP loops internally.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "grainflow/sph/cell_list.h"
+#include "grainflow/sph/gas.h"
 #include "grainflow/sph/kernel.h"
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
@@ -64,19 +66,36 @@ struct Domain {
   double x_min = -1.0, x_max = 1.0, y_min = -1.0, y_max = 1.0;
 };
 
+// The front and back faces of a rig of finite depth (paper A's is 20 mm deep between
+// Plexiglas plates): in plane strain they hold ε_zz = 0, so σ_zz is the normal stress
+// on them, and each resists the slip past it with Coulomb friction μ |σ_zz| per unit
+// area. Over the depth D that is a deceleration of at most 2 μ |σ_zz| / (ρ D) (the
+// side-wall friction of quasi-2-D granular flows: Jop, Forterre & Pouliquen 2005;
+// Taberlet et al. 2003). Inside the box of `moving_wall` (the fill shoe) the faces are
+// that wall's and move with it; elsewhere they are fixed.
+struct SideFaces {
+  double depth = 0.0;     // D [m]; 0: no faces (pure plane strain)
+  double friction = 0.0;  // μ of the material on the faces
+  int moving_wall = -1;   // the wall whose bounding box carries its own faces (-1: none)
+};
+
 struct SolverSetup {
   SolverParams params;
   std::vector<Material> materials;  // already stiffness-scaled
   std::vector<Wall> walls;
   std::vector<Outlet> outlets;
   Domain domain;
+  GasParams gas;  // the air in the pores (gas.h); off unless enabled
+  SideFaces side_faces;
 };
 
 class Solver {
  public:
-  // Computes the initial accelerations unless `accelerations_valid` (a restart).
+  // Computes the initial accelerations unless `accelerations_valid` (a restart, which
+  // passes the snapshot's gas state when the gas phase is on).
   Solver(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
-         double discharged_mass = 0.0, bool accelerations_valid = false);
+         double discharged_mass = 0.0, bool accelerations_valid = false,
+         const std::vector<double>* gas_state = nullptr);
 
   // One kick-drift-kick step. Throws std::runtime_error when a particle leaves the
   // domain or a state becomes non-finite.
@@ -100,6 +119,8 @@ class Solver {
   double mean_neighbours() const;
   // Bytes per particle of the solver's state and work arrays (not counting walls).
   std::size_t bytes_per_particle() const;
+  // The gas phase, or nullptr when it is off.
+  const GasPhase* gas() const { return gas_.get(); }
   // Current wall particle positions.
   const std::vector<double>& wall_x() const { return wx_; }
   const std::vector<double>& wall_y() const { return wy_; }
@@ -135,7 +156,7 @@ class Solver {
   std::vector<double> wx_, wy_;                                // current positions
   std::vector<double> wvx_, wvy_, wsxx_, wsyy_, wsxy_, wrho_;  // extrapolated state
   std::vector<Eigen::Vector2d> wall_v_, wall_a_, wall_d_;      // per wall, at time_
-  double wall_reach_ = 0.0;  // support + dummy layer thickness
+  double wall_reach_ = 0.0;                                    // support + dummy layer thickness
   std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
   // Per particle, bit w: beyond an end of wall w, which it then does not interact with
   // (set only where wall points are within the support).
@@ -176,6 +197,8 @@ class Solver {
     void lay_out(const std::vector<std::uint32_t>& candidates, std::size_t n);
   };
   NeighbourList nb_, wall_nb_;
+  std::unique_ptr<GasPhase> gas_;
+  bool gas_solved_ = false;  // the gas holds a solve (or a restored state)
 };
 
 }  // namespace grainflow::sph

@@ -1,0 +1,135 @@
+// The gas phase (gas.h): Darcy flow of the air the moving solid displaces.
+//   1. A bed moving down a closed channel pushes the air below it up through itself:
+//      the pressure under it is v L / (k/μ) and its gradient inside v / (k/μ).
+//   2. Material at rest, and a wall sweeping through open air, make no pressure.
+//   3. A plug released above the closed bottom of a frictionless channel falls at the
+//      Darcy terminal speed v_t = (k/μ) ρ g, at which the escaping air carries its weight
+//      (free fall without the gas phase).
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "grainflow/sph/gas.h"
+#include "scenes.h"
+
+using namespace grainflow::sph;
+
+namespace {
+
+constexpr double kGrainDensity = 2650.0, kGrainDiameter = 397e-6, kAir = 1.8e-5;
+constexpr double kWidth = 0.02;  // channel width [m]
+
+Material sand_grains() {
+  Material m = test::sand(30.0, 0.01);
+  m.grain_density = kGrainDensity;
+  m.grain_diameter = kGrainDiameter;
+  return m;
+}
+
+// A channel closed at y = 0 between x = 0 and kWidth, open at the top.
+Wall channel(double friction) {
+  return test::polyline({{0.0, 0.2}, {0.0, 0.0}, {kWidth, 0.0}, {kWidth, 0.2}}, friction);
+}
+
+GasParams grid(double top) {
+  GasParams g;
+  g.enabled = true;
+  g.viscosity = kAir;
+  g.cell = 0.002;
+  g.x_min = -0.01;
+  g.x_max = kWidth + 0.01;
+  g.y_min = -0.004;
+  g.y_max = top;
+  return g;
+}
+
+double bed_conductance() {
+  return kozeny_carman_permeability(kGrainDiameter, 1540.0 / kGrainDensity) / kAir;
+}
+
+const std::vector<Eigen::Vector2d> kAtRest{Eigen::Vector2d::Zero()};
+
+}  // namespace
+
+TEST_CASE("Kozeny-Carman permeability of paper A's sand", "[gas]") {
+  // d = 397 µm, ε = 1 − 1540/2650 = 0.419: k = d² ε³ / (180 (1 − ε)²) ≈ 1.9e-10 m².
+  const double eps = 1.0 - 1540.0 / 2650.0;
+  const double k = kozeny_carman_permeability(kGrainDiameter, 1.0 - eps);
+  CHECK(k == Approx(kGrainDiameter * kGrainDiameter * eps * eps * eps /
+                    (180.0 * (1.0 - eps) * (1.0 - eps))));
+  CHECK(k == Approx(1.9e-10).epsilon(0.02));
+}
+
+TEST_CASE("a bed moving down a closed channel drives the displaced air through itself", "[gas]") {
+  const Material m = sand_grains();
+  constexpr double v = 0.1, bottom = 0.01, length = 0.04, dx = 0.001;
+  Particles p = test::lattice_block(0.0, bottom, kWidth, length, dx, m);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.vy[i] = -v;
+  GasPhase gas(grid(0.07), {m});
+  gas.solve(p, {channel(0.0)}, kAtRest, kAtRest);
+  const double kappa = bed_conductance();
+  const double expected = v * length / kappa;  // ≈ 375 Pa
+  // Under the bed the air is at one pressure: the bed's drop.
+  const Eigen::Vector2d below = gas.pressure_gradient(0.5 * kWidth, 0.5 * bottom);
+  CHECK(std::abs(below.y()) < 0.01 * v / kappa);
+  const auto& pr = gas.pressure();
+  const long i = 5 + 5;  // the column of cells at x = 0.011 m, inside the channel
+  const auto at = [&](double y) {
+    const long j = static_cast<long>(std::floor((y + 0.004) / 0.002));
+    return pr[static_cast<std::size_t>(j * gas.cells_x() + i)];
+  };
+  INFO("pressure under the bed " << at(0.005) << " Pa, Darcy " << expected << " Pa");
+  CHECK(at(0.005) == Approx(expected).epsilon(0.08));
+  // Inside the bed the gradient is v/κ, pushing the bed up.
+  const Eigen::Vector2d inside = gas.pressure_gradient(0.011, bottom + 0.5 * length);
+  CHECK(-inside.y() == Approx(v / kappa).epsilon(0.05));
+  CHECK(std::abs(inside.x()) < 0.01 * v / kappa);
+  // Above the bed the air is open to the atmosphere.
+  CHECK(std::abs(at(0.061)) < 0.02 * expected);
+  CHECK(gas.max_pressure() == Approx(at(0.005)).epsilon(0.02));
+}
+
+TEST_CASE("material at rest and a wall in open air make no pressure", "[gas]") {
+  const Material m = sand_grains();
+  Particles p = test::lattice_block(0.0, 0.0, kWidth, 0.03, 0.001, m);
+  GasPhase gas(grid(0.07), {m});
+  gas.solve(p, {channel(0.6)}, kAtRest, kAtRest);
+  for (double value : gas.pressure())
+    CHECK(value == 0.0);
+  // An empty channel moving sideways at 0.4 m/s: the air it sweeps flows around freely.
+  const std::vector<Eigen::Vector2d> moving{{0.4, 0.0}};
+  gas.solve(Particles{}, {channel(0.6)}, kAtRest, moving);
+  double largest = 0.0;
+  for (double value : gas.pressure())
+    largest = std::max(largest, std::abs(value));
+  CHECK(largest < 1.0);  // Pa, against hundreds of pascals through a bed
+}
+
+TEST_CASE("a plug falls onto a closed bottom at the Darcy terminal speed", "[gas]") {
+  const Material m = sand_grains();
+  const auto fall_speed = [&](bool with_gas) {
+    SolverSetup setup;
+    setup.params.spacing = 0.001;
+    setup.materials = {m};
+    setup.walls = {channel(0.0)};
+    setup.domain = {-0.05, 0.07, -0.05, 0.25};
+    if (with_gas)
+      setup.gas = grid(0.08);
+    Particles p = test::lattice_block(0.0, 0.04, kWidth, 0.02, 0.001, m);
+    Solver solver(setup, std::move(p));
+    // 5 time constants κρ (16 ms) of approach to the terminal speed; the plug has fallen
+    // about 12 mm of its 40 mm gap by then (31 mm in free fall).
+    while (solver.time() < 0.08)
+      solver.step();
+    double vy = 0.0;
+    for (double v : solver.particles().vy)
+      vy += v;
+    REQUIRE(test::all_finite(solver.particles()));
+    return -vy / static_cast<double>(solver.particles().size());
+  };
+  const double terminal = bed_conductance() * 1540.0 * 9.81;  // ≈ 0.16 m/s
+  const double with_gas = fall_speed(true);
+  INFO("plug speed " << with_gas << " m/s, Darcy terminal speed " << terminal << " m/s");
+  CHECK(with_gas == Approx(terminal).epsilon(0.1));
+  CHECK(fall_speed(false) == Approx(9.81 * 0.08).epsilon(0.05));  // free fall
+}
