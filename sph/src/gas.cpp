@@ -38,6 +38,7 @@ GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materia
   if (!(params.viscosity > 0.0))
     throw std::invalid_argument("gas phase: the viscosity must be > 0");
   taper_fraction_ = 1.0;
+  max_fraction_ = 0.95;
   for (const Material& m : materials) {
     if (!(m.grain_density > m.density) || !(m.grain_diameter > 0.0))
       throw std::invalid_argument("gas phase: material '" + m.name +
@@ -46,6 +47,7 @@ GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materia
     inv_grain_density_.push_back(1.0 / m.grain_density);
     grain_diameter_.push_back(m.grain_diameter);
     taper_fraction_ = std::min(taper_fraction_, 0.5 * m.density / m.grain_density);
+    max_fraction_ = std::min(max_fraction_, 1.3 * m.density / m.grain_density);
   }
   size_ = params.cell;
   x0_ = params.x_min;
@@ -177,7 +179,7 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
   std::vector<double> kappa(n), ux(n), uy(n);
   const double d_default = grain_diameter_.empty() ? 1e-3 : grain_diameter_[0];
   for (std::size_t c = 0; c < n; ++c) {
-    const double phi = std::min(std::max(phi_[c], params_.min_solid_fraction), 0.95);
+    const double phi = std::min(std::max(phi_[c], params_.min_solid_fraction), max_fraction_);
     const double d = phi_[c] > 0.0 ? diameter_sum_[c] / phi_[c] : d_default;
     kappa[c] = kozeny_carman_permeability(d, phi) / params_.viscosity;
     const double denom = std::max(phi_[c], taper_fraction_);
@@ -297,7 +299,7 @@ Eigen::Vector2d GasPhase::acceleration(double x, double y, const Eigen::Vector2d
   // Darcy's drag on the solid per unit volume of mixture is ε (u_g − u_s) / (k/μ) with
   // ε (u_g − u_s) = q − u_s, from the particle's own velocity and packing: the grid
   // smears the powder's edge over a cell, but q is continuous there.
-  const double phi = std::min(density * inv_grain_density_[material], 0.95);
+  const double phi = std::min(density * inv_grain_density_[material], max_fraction_);
   const double kappa = kozeny_carman_permeability(grain_diameter_[material],
                                                   std::max(phi, params_.min_solid_fraction)) /
                        params_.viscosity;

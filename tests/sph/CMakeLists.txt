@@ -14,8 +14,12 @@ endforeach()
 
 # One thread per test so that a parallel ctest does not oversubscribe the cores; the
 # determinism test runs 1, 2 and 3 threads itself.
+# Paper A's shoe-speed trend at dx 1 mm: three passes, about two minutes on one core.
+grainflow_add_test(NAME sph_die_filling_trend_test SOURCES die_filling_trend_test.cpp
+                   LIBS grainflow::sph LABELS integration TIMEOUT 600)
+
 foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test gas_test
-             elastic_wave_test hydrostatic_test column_collapse_test silo_test
+             die_filling_trend_test elastic_wave_test hydrostatic_test column_collapse_test silo_test
              die_filling_test run_test continuity_test)
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()

@@ -1,17 +1,18 @@
 // Fill-shoe die filling (paper A geometry: shoe 50 × 55 mm, die 20 × 24 mm) at shoe
 // speeds of 100, 250 and 400 mm/s: the run completes with no NaN, no particle inside a
 // wall and the mass conserved, and material reaches the die (at least 30 % of its
-// capacity by mass). Coarse (dx = 2 mm, 375 particles, 10 across the die), stiffness
-// × 0.01, shoe acceleration 10 m/s².
+// capacity by mass). The bundled rig (in air, between faces with friction) but coarse
+// (dx = 2 mm, 375 particles, 10 across the die), stiffness × 0.01, shoe acceleration
+// 10 m/s².
 // Regression: at 100 mm/s a particle lying on the plate inside the shoe used to gain
 // density (to 3.4 ρ₀) while its stress stayed at the tension cut-off, and gave way when
 // the shoe came to rest (speeds of 200 m/s at t = 0.818 s, then "a particle left the
 // domain"). The density now follows the same volumetric strain rate as the stress; the
-// test bounds the density and the speed after the stop. The fill ratio does not fall
-// with the shoe speed as in paper A (docs/validation.md).
+// test bounds the density and the speed after the stop. Paper A's trend with the shoe
+// speed is die_filling_trend_test's, at dx = 1 mm.
 #include <algorithm>
-#include <cmath>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -90,9 +91,9 @@ TEST_CASE("die filling completes at 250 and 400 mm/s", "[sph][die]") {
 }
 
 // The case that blew up when the shoe came to rest. Without the defect the densest
-// particle stays within 10 % of ρ₀ (1.10 ρ₀ measured; 3.4 ρ₀ before the fix) and, once
-// the shoe has stopped, nothing moves faster than 0.31 m/s; free fall from the 30 mm
-// fill height would give 0.77 m/s.
+// particle stays within 25 % of ρ₀ (1.12 ρ₀ measured, 1.10 in the dry model; 3.4 ρ₀
+// before the fix) and, once the shoe has stopped, nothing moves faster than 0.11 m/s
+// (0.31 m/s in the dry model); free fall from the 30 mm fill height would give 0.77 m/s.
 TEST_CASE("die filling at 100 mm/s: the shoe comes to rest without a blow-up", "[sph][die]") {
   const FillResult r = fill_die(0.1);
   INFO("fill ratio " << r.fill_ratio << ", largest density " << r.max_density / r.density0
@@ -129,8 +130,8 @@ TEST_CASE("die filling: a grain past the plate's end is spilled, not an error", 
 namespace {
 
 struct DieUnderShoe {
-  double fastest = 0.0;     // the largest speed of any die particle [m/s]
-  double top_shift = 0.0;   // mean displacement along the shoe's path of the top row [m]
+  double fastest = 0.0;    // the largest speed of any die particle [m/s]
+  double top_shift = 0.0;  // mean displacement along the shoe's path of the top row [m]
 };
 
 // The die filled to its top with material at rest, the shoe empty, and the shoe's pass
@@ -176,9 +177,11 @@ DieUnderShoe die_under_passing_shoe(bool shoe_acts_beyond_ends) {
 // a kernel support of their lowest dummy layers. A full die under a passing empty shoe
 // must stay at rest: the walls do not act beyond their ends. When they did, the top layer
 // was dragged along with the walls and pinched at the die's far edge (1.1 m/s, the top
-// row carried 74 mm on average). The lattice's own settling reaches 0.018 m/s with the
-// shoe at rest; the passing shoe adds nothing to it (top row shifted by 3e-10 m).
-TEST_CASE("the passing shoe's walls do not drag the die's material below their ends", "[sph][die]") {
+// row carried 74 mm on average). The lattice's own settling reaches 0.010 m/s (0.018 m/s
+// in the dry model) with the shoe at rest; the passing shoe adds nothing to it (top row
+// shifted by 2e-8 m).
+TEST_CASE("the passing shoe's walls do not drag the die's material below their ends",
+          "[sph][die]") {
   const DieUnderShoe cut = die_under_passing_shoe(false);
   const DieUnderShoe reaching = die_under_passing_shoe(true);
   INFO("largest speed in the die " << cut.fastest << " m/s, top row shifted " << cut.top_shift

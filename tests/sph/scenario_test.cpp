@@ -1,5 +1,6 @@
 // The scenario files resolve and build; bad input ends in a ConfigError naming the key.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -74,6 +75,33 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
              Catch::Contains("die.fill_height"));
   CHECK_THAT(error_of("silo_discharge.toml", {{"silo.fill_height", "0.4", "--silo.fill_height"}}),
              Catch::Contains("silo.fill_height"));
+  // The gas phase needs the grains' density and size; the face friction needs a depth.
+  CHECK_THAT(error_of(column, {{"gas.enabled", "true", "--gas.enabled"}}),
+             Catch::Contains("gas.enabled"));
+  CHECK_THAT(error_of("die_filling.toml",
+                      {{"material.grain_density", "1000", "--material.grain_density"}}),
+             Catch::Contains("material.grain_density"));
+  CHECK_THAT(error_of("die_filling.toml", {{"walls.depth", "0", "--walls.depth"}}),
+             Catch::Contains("walls.side_friction"));
+}
+
+TEST_CASE("paper A's rig is in air, between faces", "[sph][scenario]") {
+  const sph::Scenario die = sph::build_scenario(resolve("die_filling.toml", {}));
+  const sph::GasParams& g = die.setup.gas;
+  CHECK(g.enabled);
+  CHECK(die.setup.materials[0].grain_diameter == Approx(397e-6));
+  // The grid spans the die and a shoe width either side, with the plate on cell faces
+  // and its top in the shoe's head space (fill 30 mm, lid 55 mm).
+  CHECK(g.x_min <= die.gauge.x_min - 0.05 + 1e-12);
+  CHECK(g.x_max >= die.gauge.x_max + 0.05 - 1e-12);
+  CHECK(g.y_min < die.gauge.y_min);
+  CHECK(std::remainder(g.y_min, g.cell) == Approx(0.0).margin(1e-12));
+  CHECK(g.y_max > 0.03);
+  CHECK(g.y_max < 0.055);
+  CHECK(die.setup.side_faces.depth == Approx(0.02));
+  CHECK(die.setup.side_faces.moving_wall == 1);
+  // Off for the other scenarios unless asked for.
+  CHECK_FALSE(sph::build_scenario(resolve("column_collapse.toml", {})).setup.gas.enabled);
 }
 
 TEST_CASE("missing material parameters name the key", "[sph][scenario]") {

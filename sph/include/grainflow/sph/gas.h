@@ -109,6 +109,11 @@ class GasPhase {
   std::vector<double> inv_grain_density_, grain_diameter_;  // per material
   // Half the loosest packing's solid fraction: below it the solid velocity tapers to zero.
   double taper_fraction_ = 0.5;
+  // The densest packing the permeability is taken at: 1.3 times the loosest packing's
+  // fraction. A cell that walls close on three sides (the die's far edge under a passing
+  // shoe wall) gathers the whole volume of the particles in it and can read φ near 1,
+  // where the Kozeny–Carman permeability vanishes and the cell's pressure has no bound.
+  double max_fraction_ = 0.95;
   long nx_ = 0, ny_ = 0;
   double x0_ = 0.0, y0_ = 0.0, size_ = 1.0;
   std::vector<double> phi_, jx_, jy_, diameter_sum_, p_;
