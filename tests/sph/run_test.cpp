@@ -79,6 +79,35 @@ TEST_CASE("restart from a snapshot equals the uninterrupted run", "[sph][run]") 
   }
 }
 
+// The gas phase is solved every 10 steps and held in between: a restart from a snapshot
+// taken between two solves must carry the held state (the snapshot's gas_state).
+TEST_CASE("a restart with the gas phase equals the uninterrupted run", "[sph][run]") {
+  const auto die = [](const std::string& out, std::vector<Override> extra) {
+    std::vector<Override> o = {{"output.file", out, "-o"},
+                               {"particles.spacing", "0.002", ""},
+                               {"die.shoe_speed", "0.4", ""},
+                               {"die.shoe_acceleration", "10", ""},
+                               {"time.end", "0.1", ""},
+                               {"output.snapshot_every", "1001", ""},
+                               {"output.snapshot_interval", "0", ""}};
+    o.insert(o.end(), extra.begin(), extra.end());
+    return Config::resolve(sph::scenario_schema(), kScenarios / "die_filling.toml", o);
+  };
+  run(die("gas_full.h5", {}));
+  run(die("gas_second.h5", {{"restart.file", "gas_full.h5", ""}, {"restart.snapshot", "1", ""}}));
+  const sph::Snapshot a = sph::read_snapshot("gas_full.h5", -1);
+  const sph::Snapshot b = sph::read_snapshot("gas_second.h5", -1);
+  REQUIRE(sph::read_snapshot("gas_full.h5", 1).step == 1001);  // between two solves
+  REQUIRE_FALSE(a.gas_state.empty());
+  CHECK(a.step == b.step);
+  CHECK(a.gas_state == b.gas_state);
+  REQUIRE(a.particles.size() == b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    REQUIRE(a.particles.x[i] == b.particles.x[i]);
+    REQUIRE(a.particles.vy[i] == b.particles.vy[i]);
+  }
+}
+
 TEST_CASE("a restart file of another scenario is refused", "[sph][run]") {
   run(small_column("other.h5", {{"material.friction_angle", "35", ""}}));
   const Config c = small_column("never.h5", {{"restart.file", "other.h5", ""}});
