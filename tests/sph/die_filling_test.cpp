@@ -64,12 +64,7 @@ FillResult fill_die(double speed) {
         r.max_speed_at_rest = std::max(r.max_speed_at_rest, std::hypot(p.vx[i], p.vy[i]));
     }
   }
-  const sph::Particles& p = solver.particles();
-  double inside = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.x[i] > s.gauge.x_min && p.x[i] < s.gauge.x_max && p.y[i] < 0.0)
-      inside += p.mass[i];
-  r.fill_ratio = inside / s.gauge.capacity_mass;
+  r.fill_ratio = sph::test::gauge_fill_ratio(solver.particles(), s.gauge);
   // Inside plus spilled past the plate's ends (a grain thrown out of the rig).
   CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
   CHECK(sph::test::particles_behind_walls(solver) == 0);

@@ -67,12 +67,7 @@ Pass pass_over_die(double speed) {
       r.fall_in_shoe = std::max(r.fall_in_shoe, falls[kGroup - 1]);
     }
   }
-  const sph::Particles& p = solver.particles();
-  double inside = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.x[i] > s.gauge.x_min && p.x[i] < s.gauge.x_max && p.y[i] < 0.0)
-      inside += p.mass[i];
-  r.fill_ratio = inside / s.gauge.capacity_mass;
+  r.fill_ratio = sph::test::gauge_fill_ratio(solver.particles(), s.gauge);
   CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
   return r;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "grainflow/sph/scenario.h"
 #include "grainflow/sph/solver.h"
 
 namespace grainflow::sph::test {
@@ -52,6 +53,15 @@ inline void set_lithostatic(Particles& p, double top, double k0, double g = 9.81
     p.sxx[i] = k0 * sv;
     p.szz[i] = k0 * sv;
   }
+}
+
+// Mass in the gauge region (the die cavity) over its capacity ρ₀ × area.
+inline double gauge_fill_ratio(const Particles& p, const Gauge& g) {
+  double inside = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.x[i] > g.x_min && p.x[i] < g.x_max && p.y[i] > g.y_min && p.y[i] < g.y_max)
+      inside += p.mass[i];
+  return inside / g.capacity_mass;
 }
 
 // No NaN anywhere.
