@@ -37,7 +37,6 @@ GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materia
     throw std::invalid_argument("gas phase: the grid needs a cell size > 0 and a box");
   if (!(params.viscosity > 0.0))
     throw std::invalid_argument("gas phase: the viscosity must be > 0");
-  taper_fraction_ = 1.0;
   max_fraction_ = 0.95;
   for (const Material& m : materials) {
     if (!(m.grain_density > m.density) || !(m.grain_diameter > 0.0))
@@ -46,7 +45,6 @@ GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materia
                                   "grain diameter > 0");
     inv_grain_density_.push_back(1.0 / m.grain_density);
     grain_diameter_.push_back(m.grain_diameter);
-    taper_fraction_ = std::min(taper_fraction_, 0.5 * m.density / m.grain_density);
     max_fraction_ = std::min(max_fraction_, 1.3 * m.density / m.grain_density);
   }
   size_ = params.cell;
@@ -173,30 +171,36 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
   block_faces(walls, wall_d, wall_v);
   deposit(p);
   const std::size_t n = phi_.size();
-  // Permeability over viscosity per cell, and the solid velocity: J/φ inside the powder,
-  // tapering to zero where the solid fraction falls below half its loosest packing (the
-  // powder's edge), so that open air has no solid velocity to diverge.
-  std::vector<double> kappa(n), ux(n), uy(n);
+  // Permeability over viscosity per cell.
+  std::vector<double> kappa(n);
   const double d_default = grain_diameter_.empty() ? 1e-3 : grain_diameter_[0];
   for (std::size_t c = 0; c < n; ++c) {
     const double phi = std::min(std::max(phi_[c], params_.min_solid_fraction), max_fraction_);
     const double d = phi_[c] > 0.0 ? diameter_sum_[c] / phi_[c] : d_default;
     kappa[c] = kozeny_carman_permeability(d, phi) / params_.viscosity;
-    const double denom = std::max(phi_[c], taper_fraction_);
-    ux[c] = jx_[c] / denom;
-    uy[c] = jy_[c] / denom;
   }
+  // The solid's velocity on a face: the two cells' solid volume fluxes over their solid
+  // fractions, (J_a + J_b)/(φ_a + φ_b). At the powder's edge, where the grid smears φ
+  // over a cell or two, the face to the open air then carries the powder's own velocity
+  // and the volume it displaces appears in the open-air cell, whose air moves aside at
+  // no pressure; an average of the cells' velocities J/φ would put that source inside
+  // the edge cell, of low permeability, and raise a spurious pressure at every free
+  // surface that moves (a collapsing sand column lost half its kinetic energy to it).
+  const auto solid_velocity = [&](const std::vector<double>& j, std::size_t a, std::size_t b) {
+    const double phi = phi_[a] + phi_[b];
+    return phi > 0.0 ? (j[a] + j[b]) / phi : 0.0;
+  };
   const double h = size_;
   std::vector<Eigen::Triplet<double>> t;
   t.reserve(5 * n);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
   std::vector<double> diag(n, 0.0);
-  const auto face = [&](std::size_t a, std::size_t b, bool blocked, double wall_speed, double ua,
-                        double ub) {
+  const auto face = [&](std::size_t a, std::size_t b, bool blocked, double wall_speed,
+                        const std::vector<double>& j) {
     double coef = 0.0, u = wall_speed;
     if (!blocked) {
       coef = 2.0 * kappa[a] * kappa[b] / (kappa[a] + kappa[b]);
-      u = 0.5 * (ua + ub);
+      u = solid_velocity(j, a, b);
     }
     diag[a] += coef;
     diag[b] += coef;
@@ -210,22 +214,22 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
     for (long i = 0; i < nx_; ++i) {
       const std::size_t c = cell(i, j);
       if (i + 1 < nx_)
-        face(c, cell(i + 1, j), blocked_x_[c] != 0, wall_speed_x_[c], ux[c], ux[cell(i + 1, j)]);
+        face(c, cell(i + 1, j), blocked_x_[c] != 0, wall_speed_x_[c], jx_);
       if (j + 1 < ny_)
-        face(c, cell(i, j + 1), blocked_y_[c] != 0, wall_speed_y_[c], uy[c], uy[cell(i, j + 1)]);
+        face(c, cell(i, j + 1), blocked_y_[c] != 0, wall_speed_y_[c], jy_);
       // The grid's edges are at atmospheric pressure, half a cell from the centre.
       const auto edge = [&](double u_out) {
         diag[c] += 2.0 * kappa[c];
         rhs[static_cast<Eigen::Index>(c)] -= u_out * h;
       };
       if (i == 0)
-        edge(-ux[c]);
+        edge(-solid_velocity(jx_, c, c));
       if (i == nx_ - 1)
-        edge(ux[c]);
+        edge(solid_velocity(jx_, c, c));
       if (j == 0)
-        edge(-uy[c]);
+        edge(-solid_velocity(jy_, c, c));
       if (j == ny_ - 1)
-        edge(uy[c]);
+        edge(solid_velocity(jy_, c, c));
     }
   // A cell walled in on every side would make the system singular: a conductance far
   // below any real one ties it to the atmosphere.
@@ -244,10 +248,12 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
   const Eigen::VectorXd x = ldlt_.solve(rhs);
   for (std::size_t c = 0; c < n; ++c)
     p_[c] = x[static_cast<Eigen::Index>(c)];
-  // The total volume flux q = φ u_s + ε u_g = u_s − (k/μ) ∇p through every face: the
-  // solid's volume and the air's, continuous across the powder's edge (unlike either
-  // alone) and divergence-free. Through a wall it is the wall's speed; on the grid's
-  // edge the atmosphere is half a cell away.
+  // The gas's flux relative to the solid, ε (u_g − u_s) = −(k/μ) ∇p, through every face:
+  // zero through a wall; on the grid's edge the atmosphere is half a cell away. With the
+  // solid's displaced volume put where the solid goes (above), this flux runs undiminished
+  // through the powder's smeared edge into the open-air cell beyond, so the grains at a
+  // falling plug's lower edge feel the same drag as those inside it; and where the
+  // powder slides along its free surface it is zero, as it should be.
   flux_x_.assign(n + static_cast<std::size_t>(ny_), 0.0);  // face (i, j): left of cell (i, j)
   flux_y_.assign(n + static_cast<std::size_t>(nx_), 0.0);  // face (i, j): below cell (i, j)
   const auto darcy = [&](std::size_t a, std::size_t b) {
@@ -258,12 +264,9 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
       double f = 0.0;
       if (i == 0 || i == nx_) {
         const std::size_t c = cell(i == 0 ? 0 : nx_ - 1, j);
-        f = ux[c] + (i == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
+        f = (i == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
       } else if (open_x(i - 1, j)) {
-        const std::size_t a = cell(i - 1, j), b = cell(i, j);
-        f = 0.5 * (ux[a] + ux[b]) + darcy(a, b);
-      } else {
-        f = wall_speed_x_[cell(i - 1, j)];
+        f = darcy(cell(i - 1, j), cell(i, j));
       }
       flux_x_[static_cast<std::size_t>(j * (nx_ + 1) + i)] = f;
     }
@@ -272,18 +275,15 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
       double f = 0.0;
       if (j == 0 || j == ny_) {
         const std::size_t c = cell(i, j == 0 ? 0 : ny_ - 1);
-        f = uy[c] + (j == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
+        f = (j == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
       } else if (open_y(i, j - 1)) {
-        const std::size_t a = cell(i, j - 1), b = cell(i, j);
-        f = 0.5 * (uy[a] + uy[b]) + darcy(a, b);
-      } else {
-        f = wall_speed_y_[cell(i, j - 1)];
+        f = darcy(cell(i, j - 1), cell(i, j));
       }
       flux_y_[static_cast<std::size_t>(j * nx_ + i)] = f;
     }
 }
 
-Eigen::Vector2d GasPhase::total_flux(double x, double y) const {
+Eigen::Vector2d GasPhase::relative_flux(double x, double y) const {
   const double gx = (x - x0_) / size_, gy = (y - y0_) / size_;
   const long i = static_cast<long>(std::floor(gx)), j = static_cast<long>(std::floor(gy));
   if (i < 0 || i >= nx_ || j < 0 || j >= ny_)
@@ -294,16 +294,15 @@ Eigen::Vector2d GasPhase::total_flux(double x, double y) const {
   return {(1.0 - fx) * fxs(i) + fx * fxs(i + 1), (1.0 - fy) * fys(j) + fy * fys(j + 1)};
 }
 
-Eigen::Vector2d GasPhase::acceleration(double x, double y, const Eigen::Vector2d& velocity,
-                                       double density, std::size_t material) const {
-  // Darcy's drag on the solid per unit volume of mixture is ε (u_g − u_s) / (k/μ) with
-  // ε (u_g − u_s) = q − u_s, from the particle's own velocity and packing: the grid
-  // smears the powder's edge over a cell, but q is continuous there.
+Eigen::Vector2d GasPhase::acceleration(double x, double y, double density,
+                                       std::size_t material) const {
+  // Darcy's drag on the solid per unit volume of mixture is ε (u_g − u_s) / (k/μ), with
+  // k at the particle's own packing (the grid's φ is smeared at the powder's edge).
   const double phi = std::min(density * inv_grain_density_[material], max_fraction_);
   const double kappa = kozeny_carman_permeability(grain_diameter_[material],
                                                   std::max(phi, params_.min_solid_fraction)) /
                        params_.viscosity;
-  return (total_flux(x, y) - velocity) / (kappa * density);
+  return relative_flux(x, y) / (kappa * density);
 }
 
 Eigen::Vector2d GasPhase::pressure_gradient(double x, double y) const {

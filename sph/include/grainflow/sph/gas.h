@@ -17,17 +17,19 @@
 //   ∇·((k/μ) ∇p) = ∇·u_s,
 // the pressure that drives the air displaced by the solid through the pores. The force
 // of the gas on the solid per unit volume of mixture is −∇p (drag and buoyancy), which
-// Darcy's law writes as the drag ε (u_g − u_s) μ/k = (q − u_s) μ/k: a particle of bulk
-// density ρ moving at v accelerates by (q − v)/((k/μ) ρ), with k at its own packing ρ/ρ_s.
+// Darcy's law writes as the drag ε (u_g − u_s) μ/k: a particle of bulk density ρ
+// accelerates by the relative flux over (k/μ) ρ, with k at its own packing ρ/ρ_s.
 //
 // Discretisation: cell-centred finite volumes on a square grid; the solid fraction and
-// velocity are deposited from the particles bilinearly (a particle's weights stay on its
-// own side of a wall); face permeabilities are harmonic means; a face a wall crosses
-// carries no gas, only the volume the moving wall sweeps. The grid's outer edges are at
-// atmospheric pressure (p = 0): place them in open air, or inside a head space large
+// volume flux are deposited from the particles bilinearly (a particle's weights stay on
+// its own side of a wall); the solid's velocity on a face is the two cells' volume
+// fluxes over their solid fractions, which puts the volume a moving free surface
+// displaces into the open-air cell beyond it; face permeabilities are harmonic means; a
+// face a wall crosses carries no gas, only the volume the moving wall sweeps. The grid's outer
+// edges are at atmospheric pressure (p = 0): place them in open air, or inside a head space large
 // against the die (the fill shoe's air above its powder). The sparse system is solved
-// exactly (LDLT) every `every` steps; the fluxes it gives are held in between and stored
-// in every snapshot, so that a restart reproduces the uninterrupted run.
+// exactly (LDLT) every `every` steps; the relative fluxes it gives are held in between
+// and stored in every snapshot, so that a restart reproduces the uninterrupted run.
 //
 // Threading: a GasPhase is used from one thread; solve() runs serially, so its result
 // does not depend on the thread count.
@@ -73,17 +75,16 @@ class GasPhase {
              const std::vector<Eigen::Vector2d>& wall_d,
              const std::vector<Eigen::Vector2d>& wall_v);
 
-  // The gas's acceleration of a particle at (x, y) moving at `velocity`, of bulk density
-  // ρ [m/s²]: Darcy's drag (q − u_s) μ / k(ρ/ρ_s) per unit volume, over ρ.
-  Eigen::Vector2d acceleration(double x, double y, const Eigen::Vector2d& velocity, double density,
-                               std::size_t material) const;
-  // The total volume flux of solid and gas q = φ u_s + ε u_g [m/s], interpolated from
-  // the faces of the point's cell (zero outside the grid).
-  Eigen::Vector2d total_flux(double x, double y) const;
+  // The gas's acceleration of a particle at (x, y) of bulk density ρ [m/s²]: Darcy's
+  // drag ε (u_g − u_s) μ / k(ρ/ρ_s) per unit volume, over ρ.
+  Eigen::Vector2d acceleration(double x, double y, double density, std::size_t material) const;
+  // The gas's superficial speed relative to the solid, ε (u_g − u_s) = −(k/μ) ∇p [m/s],
+  // interpolated from the faces of the point's cell (zero outside the grid).
+  Eigen::Vector2d relative_flux(double x, double y) const;
   // ∇p at a point [Pa/m] (zero outside the grid), from the faces of the point's cell.
   Eigen::Vector2d pressure_gradient(double x, double y) const;
 
-  // The state between solves (total fluxes and pressure), for a snapshot; restore()
+  // The state between solves (relative fluxes and pressure), for a snapshot; restore()
   // takes one back (std::invalid_argument when it is not of this grid).
   std::vector<double> state() const;
   void restore(const std::vector<double>& state);
@@ -107,8 +108,6 @@ class GasPhase {
 
   GasParams params_;
   std::vector<double> inv_grain_density_, grain_diameter_;  // per material
-  // Half the loosest packing's solid fraction: below it the solid velocity tapers to zero.
-  double taper_fraction_ = 0.5;
   // The densest packing the permeability is taken at: 1.3 times the loosest packing's
   // fraction. A cell that walls close on three sides (the die's far edge under a passing
   // shoe wall) gathers the whole volume of the particles in it and can read φ near 1,
@@ -117,7 +116,7 @@ class GasPhase {
   long nx_ = 0, ny_ = 0;
   double x0_ = 0.0, y0_ = 0.0, size_ = 1.0;
   std::vector<double> phi_, jx_, jy_, diameter_sum_, p_;
-  // The total flux through the faces: x faces (nx + 1) × ny, y faces nx × (ny + 1).
+  // The relative flux through the faces: x faces (nx + 1) × ny, y faces nx × (ny + 1).
   std::vector<double> flux_x_, flux_y_;
   // Per face: blocked by a wall, and the normal speed of the wall that blocks it.
   std::vector<char> blocked_x_, blocked_y_;
