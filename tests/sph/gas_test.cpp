@@ -68,7 +68,7 @@ TEST_CASE("a bed moving down a closed channel drives the displaced air through i
   GasPhase gas(grid(0.07), {m});
   gas.solve(p, {channel(0.0)}, kAtRest, kAtRest);
   const double kappa = bed_conductance();
-  const double expected = v * length / kappa;  // ≈ 375 Pa
+  const double expected = v * length / kappa;  // ≈ 378 Pa
   // Under the bed the air is at one pressure: the bed's drop.
   const Eigen::Vector2d below = gas.pressure_gradient(0.5 * kWidth, 0.5 * bottom);
   CHECK(std::abs(below.y()) < 0.01 * v / kappa);
