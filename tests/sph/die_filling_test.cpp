@@ -86,7 +86,7 @@ TEST_CASE("die filling completes at 250 and 400 mm/s", "[sph][die]") {
 }
 
 // The case that blew up when the shoe came to rest. Without the defect the densest
-// particle stays within 25 % of ρ₀ (1.12 ρ₀ measured, 1.10 in the dry model; 3.4 ρ₀
+// particle stays within 25 % of ρ₀ (1.15 ρ₀ measured, 1.10 in the dry model; 3.4 ρ₀
 // before the fix) and, once the shoe has stopped, nothing moves faster than 0.11 m/s
 // (0.31 m/s in the dry model); free fall from the 30 mm fill height would give 0.77 m/s.
 TEST_CASE("die filling at 100 mm/s: the shoe comes to rest without a blow-up", "[sph][die]") {

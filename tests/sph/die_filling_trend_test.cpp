@@ -6,11 +6,11 @@
 // material inside the moving shoe, above the plate, while the shoe moves, must fall
 // from each speed to the next. "Of the material": the speed at least five particles
 // (5 mm² at dx = 1 mm, a DSP facet's area rather than one grain) have at once, taken
-// every step; a single particle dropping off the back wall's foot over the die's far
-// edge reached 0.36 m/s at 400 mm/s for a moment, where the sagging block's fastest
-// moved at 0.28. The dry plane-strain model (no air, no faces) gives 0.50, 0.50 and
-// 0.43 m/s (one particle, 5 ms snapshots): no trend (docs/validation.md). Each run also
-// completes with no NaN, no particle inside a wall and its mass conserved.
+// every step (with an earlier form of the gas drag, a single particle dropping off the
+// back wall's foot over the die's far edge reached 0.36 m/s at 400 mm/s for a moment,
+// where the sagging block's fastest moved at 0.28). The dry plane-strain model (no air, no faces)
+// gives 0.50, 0.50 and 0.43 m/s (one particle, 5 ms snapshots): no trend (docs/validation.md). Each
+// run also completes with no NaN, no particle inside a wall and its mass conserved.
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
