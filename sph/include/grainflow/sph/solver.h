@@ -9,6 +9,8 @@
 // pairs, μᵢⱼ = h vᵢⱼ·xᵢⱼ/(rᵢⱼ² + 0.01h²), and the artificial stress of Gray, Monaghan &
 // Swift (2001): R = −ε σ'/ρ² on the tensile principal components, fᵢⱼ = W(r)/W(Δx),
 // n = 4. Stress follows the Jaumann rate and the material model (material.h).
+// When on, the air's Darcy drag (gas.h) and the friction of the rig's front and back
+// faces (SideFaces) add to the momentum equation.
 // Time integration: kick-drift-kick leapfrog with Δt = C h/(c + |v|ₘₐₓ).
 //
 // Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours
