@@ -310,10 +310,7 @@ Eigen::Vector2d GasPhase::pressure_gradient(double x, double y) const {
   const long i = static_cast<long>(std::floor(gx)), j = static_cast<long>(std::floor(gy));
   if (i < 0 || i >= nx_ || j < 0 || j >= ny_)
     return Eigen::Vector2d::Zero();
-  return cell_gradient(i, j, gx - static_cast<double>(i), gy - static_cast<double>(j));
-}
-
-Eigen::Vector2d GasPhase::cell_gradient(long i, long j, double fx, double fy) const {
+  const double fx = gx - static_cast<double>(i), fy = gy - static_cast<double>(j);
   const double pc = p_[cell(i, j)];
   // One-sided gradients on the cell's faces: to the neighbour where the face is open, to
   // the atmosphere half a cell away on the grid's edge, none through a wall.

@@ -426,32 +426,26 @@ std::ofstream continue_series(const std::filesystem::path& path, std::size_t row
 // speed), so that a resumed run reports the maximum over the whole run.
 // The largest value in the column `name` of a time series (0 when it has none).
 double max_of_column(const std::filesystem::path& path, const std::string& name) {
+  const auto fields = [](const std::string& row) {
+    std::vector<std::string> out;
+    std::istringstream in(row);
+    for (std::string f; std::getline(in, f, ',');)
+      out.push_back(f);
+    return out;
+  };
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
-  const auto field = [](const std::string& row, std::size_t index) {
-    std::size_t start = 0;
-    for (std::size_t k = 0; k < index && start != std::string::npos; ++k) {
-      start = row.find(',', start);
-      if (start != std::string::npos)
-        ++start;
-    }
-    return start;
-  };
-  std::size_t column = 0;
-  for (std::size_t start = 0;; ++column) {
-    const std::size_t end = line.find(',', start);
-    if (line.compare(start, end == std::string::npos ? std::string::npos : end - start, name) == 0)
-      break;
-    if (end == std::string::npos)
-      return 0.0;
-    start = end + 1;
-  }
+  const std::vector<std::string> header = fields(line);
+  const auto column =
+      static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  if (column == header.size())
+    return 0.0;
   double best = 0.0;
   while (std::getline(in, line)) {
-    const std::size_t start = field(line, column);
-    if (start != std::string::npos)
-      best = std::max(best, std::strtod(line.c_str() + start, nullptr));
+    const std::vector<std::string> row = fields(line);
+    if (column < row.size())
+      best = std::max(best, std::strtod(row[column].c_str(), nullptr));
   }
   return best;
 }

@@ -101,8 +101,6 @@ class GasPhase {
   void block_faces(const std::vector<Wall>& walls, const std::vector<Eigen::Vector2d>& wall_d,
                    const std::vector<Eigen::Vector2d>& wall_v);
   void deposit(const Particles& p);
-  // ∇p in cell (i, j) at (fx, fy) ∈ [0, 1)² across it, from the gradients on its faces.
-  Eigen::Vector2d cell_gradient(long i, long j, double fx, double fy) const;
   bool open_x(long i, long j) const;  // the face between (i, j) and (i + 1, j)
   bool open_y(long i, long j) const;  // the face between (i, j) and (i, j + 1)
 
