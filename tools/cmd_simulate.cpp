@@ -45,6 +45,9 @@ void run_simulate(const config::Config& config) {
   if (s.discharged_mass > 0.0)
     std::cout << (scenario.gauge.active ? "spilled past the plate's ends " : "discharged ")
               << s.discharged_mass << " kg/m\n";
+  if (options.flow_window)
+    std::cout << "discharge rate " << s.flow_rate << " kg/(m s) from t = "
+              << options.flow_window->first << " to " << options.flow_window->second << " s\n";
   if (scenario.gauge.active)
     std::cout << "die fill ratio " << s.gauge_fill_ratio << ", largest fall speed in the die "
               << s.max_gauge_fall_speed << " m/s\n";

@@ -36,6 +36,11 @@ double krieg_yield_stress(const Krieg& m, double pressure) {
   return bracket > 0.0 ? std::sqrt(3.0 * bracket) : 0.0;
 }
 
+void krieg_release(const Krieg& m, const Elastic& e, KriegState& state) {
+  const double p_curve = krieg_loading_pressure(m, e, -state.volumetric_strain_min);
+  state.volumetric_strain = state.volumetric_strain_min + p_curve / e.bulk_modulus;
+}
+
 double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, double dt,
                     KriegState& state, Stress& s) {
   state.volumetric_strain += d.volumetric() * dt;

@@ -218,6 +218,10 @@ class ResultWriter {
   }
 
   std::size_t count() const { return count_; }
+  void write_attribute(const std::string& name, double value) {
+    h5::write_attribute(file_.id(), name, value);
+    file_.flush();
+  }
   void mark_complete() {
     h5::write_attribute(file_.id(), "complete", std::int64_t{1});
     file_.flush();
@@ -233,18 +237,24 @@ class ResultWriter {
 };
 
 struct SeriesRow {
-  double runout = 0.0, height = 0.0, gauge_mass = 0.0, gauge_fall = 0.0;
+  double runout = 0.0, height = 0.0, front = 0.0, gauge_mass = 0.0, gauge_fall = 0.0;
 };
 
+// runout and height: the farthest and the highest particle's edge; front: the farthest
+// edge of a particle of the bulk (Solver::in_bulk: one with solver.min_neighbours material
+// neighbours within its support), which a grain thrown ahead of the deposit does not move.
 SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   SeriesRow r;
   const Particles& p = solver.particles();
   const double half = 0.5 * solver.setup().params.spacing;
   r.runout = -1e300;
   r.height = -1e300;
+  r.front = -1e300;
   for (std::size_t i = 0; i < p.size(); ++i) {
     r.runout = std::max(r.runout, p.x[i] + half);
     r.height = std::max(r.height, p.y[i] + half);
+    if (solver.in_bulk(i))
+      r.front = std::max(r.front, p.x[i] + half);
     if (gauge.active && p.x[i] > gauge.x_min && p.x[i] < gauge.x_max && p.y[i] > gauge.y_min &&
         p.y[i] < gauge.y_max) {
       r.gauge_mass += p.mass[i];
@@ -253,6 +263,8 @@ SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   }
   if (p.size() == 0)
     r.runout = r.height = 0.0;
+  if (r.front == -1e300)
+    r.front = 0.0;
   return r;
 }
 
@@ -422,10 +434,8 @@ std::ofstream continue_series(const std::filesystem::path& path, std::size_t row
   return out;
 }
 
-// The largest value in the last column of the rows of a time series (the gauge's fall
-// speed), so that a resumed run reports the maximum over the whole run.
-// The largest value in the column `name` of a time series (0 when it has none).
-double max_of_column(const std::filesystem::path& path, const std::string& name) {
+// The values of the column `name` of a time series (none when it has no such column).
+std::vector<double> read_column(const std::filesystem::path& path, const std::string& name) {
   const auto fields = [](const std::string& row) {
     std::vector<std::string> out;
     std::istringstream in(row);
@@ -439,15 +449,49 @@ double max_of_column(const std::filesystem::path& path, const std::string& name)
   const std::vector<std::string> header = fields(line);
   const auto column =
       static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  std::vector<double> values;
   if (column == header.size())
-    return 0.0;
-  double best = 0.0;
+    return values;
   while (std::getline(in, line)) {
     const std::vector<std::string> row = fields(line);
     if (column < row.size())
-      best = std::max(best, std::strtod(row[column].c_str(), nullptr));
+      values.push_back(std::strtod(row[column].c_str(), nullptr));
   }
+  return values;
+}
+
+// The largest value in the column `name` of a time series (0 when it has none), so that
+// a resumed run reports the maximum over the whole run.
+double max_of_column(const std::filesystem::path& path, const std::string& name) {
+  double best = 0.0;
+  for (double v : read_column(path, name))
+    best = std::max(best, v);
   return best;
+}
+
+// The mean discharge rate over [t0, t1] from the time series' discharged mass, linearly
+// interpolated between its rows (the same figure for a run and its resumed copy).
+double discharge_rate(const std::filesystem::path& series, double t0, double t1) {
+  const std::vector<double> t = read_column(series, "time [s]");
+  const std::vector<double> m = read_column(series, "discharged_mass [kg/m]");
+  auto at = [&](double time) {
+    for (std::size_t k = 1; k < std::min(t.size(), m.size()); ++k)
+      if (t[k] >= time) {
+        const double f = t[k] > t[k - 1] ? (time - t[k - 1]) / (t[k] - t[k - 1]) : 1.0;
+        return m[k - 1] + f * (m[k] - m[k - 1]);
+      }
+    return m.empty() ? 0.0 : m.back();
+  };
+  return (at(t1) - at(t0)) / (t1 - t0);
+}
+
+std::string series_header(const SolverSetup& setup) {
+  std::string h =
+      "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
+      "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m]";
+  for (const Wall& w : setup.walls)
+    h += ",fx " + w.name + " [N/m],fy " + w.name + " [N/m]";
+  return h + ",base_load [N/m]\n";
 }
 
 }  // namespace
@@ -468,6 +512,15 @@ RunOptions run_options(const config::Config& c) {
   o.restart_snapshot = c.integer("restart.snapshot");
   o.resume = c.boolean("restart.resume");
   o.threads = static_cast<int>(c.integer("solver.threads"));
+  if (c.has("output.flow_window")) {
+    const std::vector<double> w = c.reals("output.flow_window");
+    if (!(w[0] >= 0.0 && w[0] < w[1] && w[1] <= c.real("time.end")))
+      c.fail("output.flow_window", "[" + std::to_string(w[0]) + ", " + std::to_string(w[1]) +
+                                       "] s is not a window within the run, 0 <= t0 < t1 <= "
+                                       "time.end = " +
+                                       std::to_string(c.real("time.end")) + " s");
+    o.flow_window = std::make_pair(w[0], w[1]);
+  }
   return o;
 }
 
@@ -587,8 +640,7 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     csv.open(o.series);
     if (!csv)
       throw OutputError("cannot write the time series " + o.series.string());
-    csv << "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
-           "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s],gas_max_pressure [Pa]\n";
+    csv << series_header(scenario.setup);
     run_start = solver->time();
   }
   csv.precision(10);
@@ -600,7 +652,11 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     csv << solver->time() << ',' << solver->last_dt() << ',' << solver->kinetic_energy() << ','
         << solver->discharged_mass() << ',' << r.runout << ',' << r.height << ','
         << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << ','
-        << (solver->gas() ? solver->gas()->max_pressure() : 0.0) << '\n';
+        << (solver->gas() ? solver->gas()->max_pressure() : 0.0) << ',' << r.front;
+    const Solver::WallLoads loads = solver->wall_loads();
+    for (const Eigen::Vector2d& f : loads.force)
+      csv << ',' << f.x() << ',' << f.y();
+    csv << ',' << loads.base << '\n';
     csv.flush();
   };
   // Each step writes its time-series row before its snapshot, so that a finished snapshot
@@ -670,6 +726,11 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
   summary.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   summary.wall_corrections = solver->wall_corrections();
+  if (o.flow_window) {
+    csv.close();
+    summary.flow_rate = discharge_rate(o.series, o.flow_window->first, o.flow_window->second);
+    writer->write_attribute("flow_rate", summary.flow_rate);
+  }
   return summary;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "grainflow/common/error.h"
@@ -68,8 +69,13 @@ Schema scenario_schema() {
 
   s.choice("initial.stress", "geostatic", {"zero", "geostatic"},
            "initial stress: zero, or geostatic sigma_v = -rho g depth, sigma_h = k0 sigma_v");
-  s.optional("initial.k0", Kind::real, "geostatic k0 (default nu/(1 - nu) of the moduli)", "-")
+  s.optional("initial.k0", Kind::real,
+             "geostatic k0 (default Jaky's 1 - sin(phi), moved inside the yield cone where it "
+             "lies outside; a given k0 outside the cone is refused)",
+             "-")
       .min = 0.0;
+  s.real("initial.velocity_x", 0.0, "initial velocity of the material, x", "m/s");
+  s.real("initial.velocity_y", 0.0, "initial velocity of the material, y", "m/s");
 
   s.real("solver.cfl", 0.2, "Courant number C in dt = C h / (c + |v|max)", "-").min = 0.01;
   s.real("solver.dt", 0.0, "fixed time step (0: the CFL step)", "s").min = 0.0;
@@ -78,6 +84,15 @@ Schema scenario_schema() {
   s.real("solver.artificial_stress", 0.3, "Gray-Monaghan-Swift artificial stress epsilon", "-")
       .min = 0.0;
   s.real("solver.gravity", 9.81, "gravitational acceleration (downwards)", "m/s^2");
+  s.real("solver.incline", 0.0,
+         "tilt of the rig about the out-of-plane axis: gravity turned by this angle towards +x "
+         "(an inclined floor, downhill towards +x for a positive angle; within +-90)",
+         "deg");
+  s.integer("solver.min_neighbours", 5,
+            "fewest material neighbours within the kernel support for a particle to carry "
+            "stress; fewer: a free grain without stress, in rigid contact with walls (0: off)",
+            "-")
+      .min = 0.0;
   s.real("solver.damping", 0.0, "velocity damping for preparing states at rest", "1/s").min = 0.0;
   s.integer("solver.resort_every", 20, "steps between re-sorting particles by cell", "-").min = 1.0;
   s.real("solver.min_density", 0.8,
@@ -131,6 +146,11 @@ Schema scenario_schema() {
   positive(s.real("silo.fill_height", 0.25, "fill height", "m"));
   positive(s.real("silo.wall_height", 0.3, "height of the silo walls", "m"));
   positive(s.real("silo.outlet_width", 0.02, "width of the central slot", "m"));
+  s.optional("silo.gate_open", Kind::real,
+             "a gate closes the slot until this time, when it is removed (unset: no gate, the "
+             "slot is open from the start)",
+             "s")
+      .min = 0.0;
 
   auto& out = s.required("output.file", Kind::string, "HDF5 result file");
   out.cli_alias = "-o,--output";
@@ -139,6 +159,11 @@ Schema scenario_schema() {
       .min = 0.0;
   s.string("output.series", "", "CSV time series (default: the output file with .csv)");
   s.integer("output.series_every", 20, "time-series row every N steps", "-").min = 1.0;
+  s.optional("output.flow_window", Kind::real_list,
+             "[t0, t1]: the mean discharge rate over this window, in the summary and the "
+             "result file's attributes",
+             "s")
+      .list_size = 2;
   s.optional("restart.file", Kind::string, "continue from a snapshot of this result file");
   s.integer("restart.snapshot", -1, "snapshot index to restart from (-1: the last)", "-");
   s.boolean("restart.resume", false,
@@ -292,6 +317,37 @@ void check_overlap(const Config& c, const Scenario& s, const std::string& key) {
   }
 }
 
+// σ_yy = −ρ g_n depth (g_n the component of gravity normal to the floor), σ_xx = σ_zz =
+// K₀ σ_yy, with K₀ from initial.k0 or default_k0 (material.h); a state outside the yield
+// surface is refused.
+void set_geostatic(const Config& c, const Material& m, double surface, double g_normal,
+                   Particles& p) {
+  const K0Range range = admissible_k0(m);
+  const bool given = c.has("initial.k0");
+  const double k0 = given ? c.real("initial.k0") : default_k0(m);
+  const auto* krieg = std::get_if<Krieg>(&m.model);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double sv = -m.density * g_normal * (surface - p.y[i]);
+    const Stress st{k0 * sv, sv, 0.0, k0 * sv};
+    if (!admits(m, st)) {
+      std::ostringstream msg;
+      msg << "k0 = " << k0 << " puts the geostatic stress outside the material's yield surface"
+          << " (at depth " << surface - p.y[i] << " m); without cohesion it admits k0 from "
+          << range.min << " to " << range.max << " (friction angle " << friction_angle_deg(m)
+          << " deg)";
+      c.fail(given ? "initial.k0" : "initial.stress", msg.str());
+    }
+    p.syy[i] = sv;
+    p.sxx[i] = p.szz[i] = k0 * sv;
+    if (krieg) {
+      // The Krieg pressure is a function of volumetric strain: start on the curve.
+      const double pressure = -(p.sxx[i] + p.syy[i] + p.szz[i]) / 3.0;
+      p.volumetric_strain[i] = p.volumetric_strain_min[i] =
+          -krieg_loading_strain(*krieg, m.elastic, pressure);
+    }
+  }
+}
+
 }  // namespace
 
 Scenario build_scenario(const Config& c) {
@@ -307,7 +363,14 @@ Scenario build_scenario(const Config& c) {
   sp.viscosity_alpha = c.real("solver.viscosity_alpha");
   sp.viscosity_beta = c.real("solver.viscosity_beta");
   sp.artificial_stress = c.real("solver.artificial_stress");
-  sp.gravity_y = -c.real("solver.gravity");
+  const double incline = c.real("solver.incline");
+  if (std::abs(incline) > 90.0)
+    c.fail("solver.incline", "an inclined floor steeper than 90 degrees (give -90 to 90)");
+  const double gravity = c.real("solver.gravity");
+  const double tilt = incline * std::numbers::pi / 180.0;
+  sp.gravity_x = gravity * std::sin(tilt);
+  sp.gravity_y = -gravity * std::cos(tilt);
+  sp.min_neighbours = static_cast<int>(c.integer("solver.min_neighbours"));
   sp.damping = c.real("solver.damping");
   sp.resort_every = static_cast<int>(c.integer("solver.resort_every"));
   sp.neighbour_skin = c.real("solver.neighbour_skin");
@@ -417,6 +480,18 @@ Scenario build_scenario(const Config& c) {
     const double left = 0.5 * (w - slot), right = left + slot;
     s.setup.walls = {wall("left wall and floor", {{0.0, wall_h}, {0.0, 0.0}, {left, 0.0}}, mu),
                      wall("right wall and floor", {{right, 0.0}, {w, 0.0}, {w, wall_h}}, mu)};
+    if (c.has("silo.gate_open")) {
+      const double open = c.real("silo.gate_open");
+      if (open >= c.real("time.end"))
+        c.fail("silo.gate_open", "the gate would open at " + number(open) +
+                                     " s, not before the end of the run (time.end = " +
+                                     number(c.real("time.end")) + " s)");
+      if (c.boolean("gas.enabled"))
+        c.fail("silo.gate_open", "a gate is not supported with gas.enabled");
+      Wall gate = wall("gate", {{left, 0.0}, {right, 0.0}}, mu);
+      gate.removed_at = open;
+      s.setup.walls.push_back(gate);
+    }
     // Particles are removed a few smoothing lengths below the slot.
     s.setup.outlets = {{-0.5 * w, 1.5 * w, -3.0 * h}};
     check_particle_count(c, "silo.fill_height", w, fill, dx);
@@ -450,24 +525,13 @@ Scenario build_scenario(const Config& c) {
   check_wall_extent(c, s);
   check_overlap(c, s, fill_key);
 
-  if (c.string("initial.stress") == "geostatic") {
-    const double nu = m.elastic.poisson_ratio();
-    const double k0 = c.has("initial.k0") ? c.real("initial.k0") : nu / (1.0 - nu);
-    const double g = c.real("solver.gravity");
-    Particles& p = s.particles;
-    const auto* krieg = std::get_if<Krieg>(&m.model);
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const double sv = -m.density * g * (surface - p.y[i]);
-      p.syy[i] = sv;
-      p.sxx[i] = p.szz[i] = k0 * sv;
-      if (krieg) {
-        // The Krieg pressure is a function of volumetric strain: start on the curve.
-        const double pressure = -(p.sxx[i] + p.syy[i] + p.szz[i]) / 3.0;
-        p.volumetric_strain[i] = p.volumetric_strain_min[i] =
-            -krieg_loading_strain(*krieg, m.elastic, pressure);
-      }
-    }
+  Particles& p = s.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.vx[i] = c.real("initial.velocity_x");
+    p.vy[i] = c.real("initial.velocity_y");
   }
+  if (c.string("initial.stress") == "geostatic")
+    set_geostatic(c, m, surface, -sp.gravity_y, p);
   return s;
 }
 

@@ -251,19 +251,22 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     sort_particles();
   build_candidate_lists();
   build_neighbour_lists();
-  if (!accelerations_valid) {
-    rxx_.assign(p_.size(), 0.0);
-    ryy_.assign(p_.size(), 0.0);
-    rxy_.assign(p_.size(), 0.0);
-    const double eps = sp.artificial_stress;
-    for (std::size_t i = 0; i < p_.size(); ++i)
-      if (eps > 0.0)
-        artificial_stress(eps, p_.sxx[i], p_.syy[i], p_.sxy[i], p_.density[i], rxx_[i], ryy_[i],
-                          rxy_[i]);
-    extrapolate_wall_velocity();
-    extrapolate_wall_stress();
+  // A restart computes these too, for wall_loads() before its first step; the step
+  // computes them anew before it reads them, so they change no bit of its result.
+  rxx_.assign(p_.size(), 0.0);
+  ryy_.assign(p_.size(), 0.0);
+  rxy_.assign(p_.size(), 0.0);
+  const double eps = sp.artificial_stress;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (eps > 0.0)
+      artificial_stress(eps, p_.sxx[i], p_.syy[i], p_.sxy[i], p_.density[i], rxx_[i], ryy_[i],
+                        rxy_[i]);
+  extrapolate_wall_velocity();
+  extrapolate_wall_stress();
+  if (!accelerations_valid)
     compute_accelerations(sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt());
-  }
+  else
+    prepare_pair_fields();
 }
 
 double Solver::stable_dt() const {
@@ -312,15 +315,24 @@ void Solver::place_walls() {
     wx_[k] = wall_points_[k].x + wall_d_[w].x();
     wy_[k] = wall_points_[k].y + wall_d_[w].y();
   }
+  // A gate that has opened leaves the candidate lists, which are rebuilt without it.
+  walls_present_.resize(nwalls, 1);
+  for (std::size_t w = 0; w < nwalls; ++w) {
+    const std::uint8_t present = wall_present(w) ? 1 : 0;
+    if (present != walls_present_[w])
+      candidates_valid_ = false;
+    walls_present_[w] = present;
+  }
 }
 
-// A safeguard, not the wall model: a particle found behind a wall (a fast impact can
-// carry it through the dummy layers within one step) is put back on the surface with
-// its velocity into the wall removed.
+// A safeguard, not the wall model: a particle of the bulk found behind a wall (a fast
+// impact can carry it through the dummy layers within one step) is put back on the
+// surface with its velocity into the wall removed. For a free grain (solver.h) this is
+// the wall model: its contact as a rigid grain of diameter Δx.
 void Solver::enforce_walls() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double band = kernel_.support();
-  const double gap = 0.25 * setup_.params.spacing;
+  const double gap = 0.25 * setup_.params.spacing, radius = 0.5 * setup_.params.spacing;
   std::int64_t corrections = 0;
 #pragma omp parallel for schedule(static) reduction(+ : corrections)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
@@ -329,12 +341,23 @@ void Solver::enforce_walls() {
     // support can have crossed a wall surface, whose dummy layers are a support deep.
     if (wall_nb_.count[i] == 0 && beyond_wall_end_[i] == 0)
       continue;
+    const bool free_grain = !in_bulk(i);
     for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
+      if (!walls_present_[w])
+        continue;
       const Wall& wall = setup_.walls[w];
       const Eigen::Vector2d local = Eigen::Vector2d(p_.x[i], p_.y[i]) - wall_d_[w];
       const PolylineProximity pr = polyline_proximity(wall.points, local);
+      if (free_grain && pr.covered && pr.material_side && pr.distance < radius) {
+        free_grain_contact(i, w, pr);
+        continue;
+      }
       if (!pr.covered || pr.material_side || pr.distance > band)
         continue;
+      if (free_grain) {
+        free_grain_contact(i, w, pr);
+        continue;
+      }
       const Eigen::Vector2d fixed = pr.closest + gap * pr.normal + wall_d_[w];
       p_.x[i] = fixed.x();
       p_.y[i] = fixed.y();
@@ -348,6 +371,26 @@ void Solver::enforce_walls() {
     }
   }
   wall_corrections_ += corrections;
+}
+
+// A free grain within Δx/2 of wall w (or behind it): put at Δx/2 from the surface, its
+// velocity into the wall removed, its slip reduced by μ times the removed part.
+void Solver::free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr) {
+  const Eigen::Vector2d fixed = pr.closest + 0.5 * setup_.params.spacing * pr.normal + wall_d_[w];
+  p_.x[i] = fixed.x();
+  p_.y[i] = fixed.y();
+  const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - wall_v_[w];
+  const double vn = rel.dot(pr.normal);
+  if (vn >= 0.0)
+    return;  // leaving the wall
+  const Eigen::Vector2d slip = rel - vn * pr.normal;
+  const double speed = slip.norm();
+  const double cut = std::min(setup_.walls[w].friction * -vn, speed);
+  Eigen::Vector2d change = -vn * pr.normal;
+  if (speed > 0.0)
+    change -= cut / speed * slip;
+  p_.vx[i] += change.x();
+  p_.vy[i] += change.y();
 }
 
 void Solver::remove_outlet_particles() {
@@ -444,13 +487,17 @@ void Solver::build_candidate_lists() {
   }
   // The points of `cells` within reach of (qx, qy), sorted by index, into row `row`;
   // returns how many there are, which is more than the row holds when it overflowed.
-  auto gather = [reach2](const CellList& cells, const double* px, const double* py, double qx,
-                         double qy, CandidateList& list, std::size_t row, std::int64_t self) {
+  // With `wall_points`, the points of walls that are gone (opened gates) are left out.
+  auto gather = [reach2, this](const CellList& cells, const double* px, const double* py,
+                               double qx, double qy, CandidateList& list, std::size_t row,
+                               std::int64_t self, bool wall_points) {
     std::uint32_t* out = list.index.data() + row * list.capacity;
     std::size_t c = 0;
     cells.for_each_candidate(qx, qy, [&](std::uint32_t j) {
       const double dx = qx - px[j], dy = qy - py[j];
       if (dx * dx + dy * dy >= reach2 || static_cast<std::int64_t>(j) == self)
+        return;
+      if (wall_points && !walls_present_[static_cast<std::size_t>(wall_points_[j].wall)])
         return;
       if (c < list.capacity)
         out[c] = j;
@@ -480,15 +527,16 @@ void Solver::build_candidate_lists() {
 #pragma omp parallel for schedule(static) reduction(max : longest, wall_longest)
     for (std::ptrdiff_t ii = 0; ii < static_cast<std::ptrdiff_t>(n); ++ii) {
       const auto i = static_cast<std::size_t>(ii);
-      longest = std::max(longest, gather(cells_, x, y, x[i], y[i], candidates_, i, ii));
+      longest = std::max(longest, gather(cells_, x, y, x[i], y[i], candidates_, i, ii, false));
       wall_longest = std::max(wall_longest, gather(wall_cells_, wx_.data(), wy_.data(), x[i], y[i],
-                                                   wall_candidates_, i, -1));
+                                                   wall_candidates_, i, -1, true));
     }
 #pragma omp parallel for schedule(static) reduction(max : point_longest)
     for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(nw); ++kk) {
       const auto k = static_cast<std::size_t>(kk);
       point_longest = std::max(point_longest,
-                               gather(cells_, x, y, wx_[k], wy_[k], wall_point_candidates_, k, -1));
+                               gather(cells_, x, y, wx_[k], wy_[k], wall_point_candidates_, k, -1,
+                                      false));
     }
     const bool grown = grow(candidates_, longest);
     const bool wall_grown = grow(wall_candidates_, wall_longest);
@@ -650,6 +698,21 @@ std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::
   return kept - base;
 }
 
+// A free grain (solver.h) carries no stress and holds its density. A Krieg grain's
+// volumetric strain goes to where its unloading line reaches zero pressure, so that it
+// does not regain its former pressure on landing.
+void Solver::release_free_grain(std::size_t i) {
+  p_.sxx[i] = p_.syy[i] = p_.sxy[i] = p_.szz[i] = 0.0;
+  rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
+  p_.ax[i] = 0.0;  // the density rate (update_rates_and_stress)
+  const Material& material = setup_.materials[static_cast<std::size_t>(p_.material[i])];
+  if (const auto* krieg = std::get_if<Krieg>(&material.model)) {
+    KriegState st{p_.volumetric_strain[i], p_.volumetric_strain_min[i]};
+    krieg_release(*krieg, material.elastic, st);
+    p_.volumetric_strain[i] = st.volumetric_strain;
+  }
+}
+
 void Solver::update_rates_and_stress(double dt) {
   const SolverParams& sp = setup_.params;
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
@@ -671,6 +734,10 @@ void Solver::update_rates_and_stress(double dt) {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
+    if (!in_bulk(i)) {
+      release_free_grain(i);
+      continue;
+    }
     const double vxi = vx[i], vyi = vy[i];
     const std::size_t base = nb_.offset[i];
     double sums[4];
@@ -751,7 +818,7 @@ void Solver::extrapolate_wall_velocity() {
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
         wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double, double, double w) {
-          if (beyond_wall_end_[j] & bit)
+          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
             return;
           sw += w;
           svx += p_.vx[j] * w;
@@ -772,11 +839,17 @@ void Solver::extrapolate_wall_velocity() {
 }
 
 // Wall stress (after Adami, Hu & Adams 2012, eq. 27): the Shepard average σ̄ of the
-// neighbouring material's stress plus the hydrostatic increment to the wall particle,
-// −ρ (g − a_w)·Σ r_wf W / Σ W, applied to the normal stress along g − a_w (exact for a
-// layered geostatic state). The shear in the wall's frame is mirrored (free slip); in
-// a corner region the point reflection leaves the tensor as it is. The wall pulls no
-// material: a tensile normal stress is cut to zero.
+// neighbouring material's stress plus the hydrostatic increment to the wall particle.
+// Equilibrium across the wall, ∂σ_nn/∂n = −ρ b_n with b = g − a_w, gives the normal
+// stress the increment (b·n) Σ ρ_f (r_wf·n) W / Σ W, applied to σ_nn alone (exact for a
+// layered geostatic state on a floor; nothing on a wall parallel to b). In a corner
+// region, where n is not defined, the increment (b·Σ ρ_f r_wf W / Σ W) is applied to the
+// normal stress along b. (Applied along b everywhere, as before, it gave the dummies of
+// an inclined floor a shear ρ b_n d tan θ that the mirroring turned into a push
+// downhill: a block on a 30° incline with μ = 0.3 slid at 2.55 m/s², 8 % faster than
+// Coulomb's law, against 2.30 now.) The shear in the wall's frame is mirrored (free
+// slip); in a corner region the point reflection leaves the tensor as it is. The wall
+// pulls no material: a tensile normal stress is cut to zero.
 void Solver::extrapolate_wall_stress() {
   const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
   const double gx = setup_.params.gravity_x, gy = setup_.params.gravity_y;
@@ -792,7 +865,7 @@ void Solver::extrapolate_wall_stress() {
         kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
         wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double dx, double dy, double w) {
-          if (beyond_wall_end_[j] & bit)
+          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
             return;
           sw += w;
           sxx += p_.sxx[j] * w;
@@ -813,12 +886,17 @@ void Solver::extrapolate_wall_stress() {
     sxy /= sw;
     const double bx = gx - aw.x(), by = gy - aw.y();
     const double b = std::sqrt(bx * bx + by * by);
-    if (b > 0.0) {
+    if (wp.corner && b > 0.0) {
       const double hydro = (bx * hx + by * hy) / sw;
       const double ux = bx / b, uy = by / b;
       sxx -= hydro * ux * ux;
       syy -= hydro * uy * uy;
       sxy -= hydro * ux * uy;
+    } else if (!wp.corner) {
+      const double hydro = (bx * wp.nx + by * wp.ny) * (hx * wp.nx + hy * wp.ny) / sw;
+      sxx -= hydro * wp.nx * wp.nx;
+      syy -= hydro * wp.ny * wp.ny;
+      sxy -= hydro * wp.nx * wp.ny;
     }
     if (!wp.corner) {
       const double nx = wp.nx, ny = wp.ny, tx = -ny, ty = nx;
@@ -842,25 +920,114 @@ void Solver::extrapolate_wall_stress() {
   }
 }
 
-void Solver::compute_accelerations(double dt) {
+template <class OnPair>
+Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) const {
   const SolverParams& sp = setup_.params;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double h = kernel_.h, eta2 = 0.01 * h * h;
   const double alpha = sp.viscosity_alpha, beta = sp.viscosity_beta;
   const bool use_r = sp.artificial_stress > 0.0;
   const double inv_wdx = 1.0 / w_dx_;
   const double wall_volume = sp.spacing * sp.spacing;
-  const double* x = p_.x.data();
-  const double* y = p_.y.data();
-  const double* vx = p_.vx.data();
-  const double* vy = p_.vy.data();
-  const double* mass = p_.mass.data();
-  const double* rho = p_.density.data();
-  const double* sxx = p_.sxx.data();
-  const double* syy = p_.syy.data();
-  const double* sxy = p_.sxy.data();
-  const std::int32_t* mat = p_.material.data();
-  // σ/ρ² and the sound speed once per particle rather than once per pair.
+  const double xi = p_.x[i], yi = p_.y[i], vxi = p_.vx[i], vyi = p_.vy[i];
+  const double axx_i = txx_[i], ayy_i = tyy_[i], axy_i = txy_[i];
+  const double rxx_i = rxx_[i], ryy_i = ryy_[i], rxy_i = rxy_[i];
+  const double ci = particle_sound_speed_[i], rho_i = p_.density[i];
+  WallTerm t;
+  double nwx = 0.0, nwy = 0.0, mu_w = 0.0, vwx = 0.0, vwy = 0.0, sw = 0.0;
+  const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
+  for (std::size_t q = wbase; q < wend; ++q) {
+    const std::uint32_t k = wall_nb_.index[q];
+    const double gx = wall_nb_.gx[q], gy = wall_nb_.gy[q], w = wall_nb_.w[q];
+    const double dx = xi - wx_[k], dy = yi - wy_[k];
+    const WallPoint& wp = wall_points_[k];
+    const auto wall = static_cast<std::size_t>(wp.wall);
+    const double rho_w = wrho_[k];
+    const double m_w = rho_w * wall_volume;
+    const double inv_r2w = 1.0 / (rho_w * rho_w);
+    double txx = axx_i + wsxx_[k] * inv_r2w;
+    double tyy = ayy_i + wsyy_[k] * inv_r2w;
+    double txy = axy_i + wsxy_[k] * inv_r2w;
+    if (use_r) {
+      const double fw = w * inv_wdx;
+      const double f4 = (fw * fw) * (fw * fw);
+      txx += rxx_i * f4;
+      tyy += ryy_i * f4;
+      txy += rxy_i * f4;
+    }
+    const Eigen::Vector2d& vw = wall_v_[wall];
+    const double hv = h * std::min((vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy, 0.0);
+    const double d = dx * dx + dy * dy + eta2;
+    const double pi_iw = hv * (-alpha * ci * d + beta * hv) / (0.5 * d * d * (rho_i + rho_w));
+    txx -= pi_iw;
+    tyy -= pi_iw;
+    const double ax = m_w * (txx * gx + txy * gy), ay = m_w * (txy * gx + tyy * gy);
+    on_pair(k, ax, ay);
+    t.ax += ax;
+    t.ay += ay;
+    nwx += wp.nx * w;
+    nwy += wp.ny * w;
+    mu_w += setup_.walls[wall].friction * w;
+    vwx += vw.x() * w;
+    vwy += vw.y() * w;
+    sw += w;
+  }
+  t.weight = sw;
+  if (sw > 0.0) {
+    // Coulomb friction: opposes the slip relative to the wall, at most μ times the
+    // normal wall force, and never more than stops the slip within the step.
+    const double nn = std::sqrt(nwx * nwx + nwy * nwy);
+    if (nn > 0.0) {
+      const double nx = nwx / nn, ny = nwy / nn;
+      const double a_n = t.ax * nx + t.ay * ny;
+      const double relx = vxi - vwx / sw, rely = vyi - vwy / sw;
+      const double rn = relx * nx + rely * ny;
+      const double tx = relx - rn * nx, ty = rely - rn * ny;
+      const double slip = std::sqrt(tx * tx + ty * ty);
+      if (a_n > 0.0 && slip > 0.0) {
+        const double a_f = std::min(mu_w / sw * a_n, slip / dt);
+        t.friction_x = -a_f * tx / slip;
+        t.friction_y = -a_f * ty / slip;
+      }
+    }
+  }
+  return t;
+}
+
+Solver::WallLoads Solver::wall_loads() const {
+  WallLoads loads;
+  loads.force.assign(setup_.walls.size(), Eigen::Vector2d::Zero());
+  const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
+  // In index order on one thread: the same sums for any thread count. Only the
+  // particles near a wall do any work.
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (wall_nb_.count[i] == 0 || !in_bulk(i))
+      continue;
+    const double m = p_.mass[i];
+    const WallTerm t = wall_term(i, dt, [&](std::uint32_t k, double ax, double ay) {
+      const WallPoint& wp = wall_points_[k];
+      loads.force[static_cast<std::size_t>(wp.wall)] -= m * Eigen::Vector2d(ax, ay);
+      if (wp.ny > std::sqrt(0.5))
+        loads.base += m * ay;
+    });
+    if (t.weight <= 0.0 || (t.friction_x == 0.0 && t.friction_y == 0.0))
+      continue;
+    // The friction's reaction, shared among the wall points by their kernel weights.
+    const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
+    for (std::size_t q = wbase; q < wend; ++q) {
+      const WallPoint& wp = wall_points_[wall_nb_.index[q]];
+      const double share = m * wall_nb_.w[q] / t.weight;
+      loads.force[static_cast<std::size_t>(wp.wall)] -=
+          share * Eigen::Vector2d(t.friction_x, t.friction_y);
+      if (wp.ny > std::sqrt(0.5))
+        loads.base += share * t.friction_y;
+    }
+  }
+  return loads;
+}
+
+// σ/ρ² and the sound speed once per particle rather than once per pair.
+void Solver::prepare_pair_fields() {
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
   txx_.resize(p_.size());
   tyy_.resize(p_.size());
   txy_.resize(p_.size());
@@ -868,12 +1035,29 @@ void Solver::compute_accelerations(double dt) {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const double inv_r2 = 1.0 / (rho[i] * rho[i]);
-    txx_[i] = sxx[i] * inv_r2;
-    tyy_[i] = syy[i] * inv_r2;
-    txy_[i] = sxy[i] * inv_r2;
-    particle_sound_speed_[i] = sound_speed_[static_cast<std::size_t>(mat[i])];
+    const double inv_r2 = 1.0 / (p_.density[i] * p_.density[i]);
+    txx_[i] = p_.sxx[i] * inv_r2;
+    tyy_[i] = p_.syy[i] * inv_r2;
+    txy_[i] = p_.sxy[i] * inv_r2;
+    particle_sound_speed_[i] = sound_speed_[static_cast<std::size_t>(p_.material[i])];
   }
+}
+
+void Solver::compute_accelerations(double dt) {
+  const SolverParams& sp = setup_.params;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  const double h = kernel_.h, eta2 = 0.01 * h * h;
+  const double alpha = sp.viscosity_alpha, beta = sp.viscosity_beta;
+  const double inv_wdx = 1.0 / w_dx_;
+  force_dt_ = dt;
+  const double* x = p_.x.data();
+  const double* y = p_.y.data();
+  const double* vx = p_.vx.data();
+  const double* vy = p_.vy.data();
+  const double* mass = p_.mass.data();
+  const double* rho = p_.density.data();
+  const std::int32_t* mat = p_.material.data();
+  prepare_pair_fields();
   if (gas_ && (!gas_solved_ || step_ % std::max(setup_.gas.every, 1) == 0)) {
     gas_->solve(p_, setup_.walls, wall_d_, wall_v_);
     gas_solved_ = true;
@@ -905,66 +1089,16 @@ void Solver::compute_accelerations(double dt) {
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const double xi = x[i], yi = y[i], vxi = vx[i], vyi = vy[i];
-    const double axx_i = sr_xx[i], ayy_i = sr_yy[i], axy_i = sr_xy[i];
-    const double rxx_i = rxx_[i], ryy_i = ryy_[i], rxy_i = rxy_[i];
-    const double ci = cs[i], rho_i = rho[i];
+    const double rho_i = rho[i];
     const std::size_t base = nb_.offset[i];
     double ax = 0.0, ay = 0.0;
     material_momentum(fields, i, nb_.index.data() + base, nb_.gx.data() + base,
                       nb_.gy.data() + base, nb_.w.data() + base, padded(nb_.count[i]), ax, ay);
-    double awx = 0.0, awy = 0.0, nwx = 0.0, nwy = 0.0, mu_w = 0.0, vwx = 0.0, vwy = 0.0, sw = 0.0;
-    const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
-    for (std::size_t q = wbase; q < wend; ++q) {
-      const std::uint32_t k = wall_nb_.index[q];
-      const double gx = wall_nb_.gx[q], gy = wall_nb_.gy[q], w = wall_nb_.w[q];
-      const double dx = xi - wx_[k], dy = yi - wy_[k];
-      const WallPoint& wp = wall_points_[k];
-      const auto wall = static_cast<std::size_t>(wp.wall);
-      const double rho_w = wrho_[k];
-      const double m_w = rho_w * wall_volume;
-      const double inv_r2w = 1.0 / (rho_w * rho_w);
-      double txx = axx_i + wsxx_[k] * inv_r2w;
-      double tyy = ayy_i + wsyy_[k] * inv_r2w;
-      double txy = axy_i + wsxy_[k] * inv_r2w;
-      if (use_r) {
-        const double fw = w * inv_wdx;
-        const double f4 = (fw * fw) * (fw * fw);
-        txx += rxx_i * f4;
-        tyy += ryy_i * f4;
-        txy += rxy_i * f4;
-      }
-      const Eigen::Vector2d& vw = wall_v_[wall];
-      const double hv = h * std::min((vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy, 0.0);
-      const double d = dx * dx + dy * dy + eta2;
-      const double pi_iw = hv * (-alpha * ci * d + beta * hv) / (0.5 * d * d * (rho_i + rho_w));
-      txx -= pi_iw;
-      tyy -= pi_iw;
-      awx += m_w * (txx * gx + txy * gy);
-      awy += m_w * (txy * gx + tyy * gy);
-      nwx += wp.nx * w;
-      nwy += wp.ny * w;
-      mu_w += setup_.walls[wall].friction * w;
-      vwx += vw.x() * w;
-      vwy += vw.y() * w;
-      sw += w;
-    }
-    if (sw > 0.0) {
-      // Coulomb friction: opposes the slip relative to the wall, at most μ times the
-      // normal wall force, and never more than stops the slip within the step.
-      const double nn = std::sqrt(nwx * nwx + nwy * nwy);
-      if (nn > 0.0) {
-        const double nx = nwx / nn, ny = nwy / nn;
-        const double a_n = awx * nx + awy * ny;
-        const double relx = vxi - vwx / sw, rely = vyi - vwy / sw;
-        const double rn = relx * nx + rely * ny;
-        const double tx = relx - rn * nx, ty = rely - rn * ny;
-        const double slip = std::sqrt(tx * tx + ty * ty);
-        if (a_n > 0.0 && slip > 0.0) {
-          const double a_f = std::min(mu_w / sw * a_n, slip / dt);
-          awx -= a_f * tx / slip;
-          awy -= a_f * ty / slip;
-        }
-      }
+    double awx = 0.0, awy = 0.0;
+    if (in_bulk(i)) {
+      const WallTerm wt = wall_term(i, dt, [](std::uint32_t, double, double) {});
+      awx = wt.ax + wt.friction_x;
+      awy = wt.ay + wt.friction_y;
     }
     if (gas) {
       const Eigen::Vector2d a_gas =

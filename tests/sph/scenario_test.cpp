@@ -5,6 +5,7 @@
 #include <string>
 
 #include "grainflow/common/error.h"
+#include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
 
 using namespace grainflow;
@@ -83,6 +84,42 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
              Catch::Contains("material.grain_density"));
   CHECK_THAT(error_of("die_filling.toml", {{"walls.depth", "0", "--walls.depth"}}),
              Catch::Contains("walls.side_friction"));
+  // A K₀ outside the yield cone (φ 30°: 0.465 to 2.87), an inclined floor steeper than
+  // 90°, a gate that opens after the run.
+  CHECK_THAT(error_of(column, {{"initial.k0", "0.3", "--initial.k0"}}),
+             Catch::Contains("initial.k0") && Catch::Contains("0.46"));
+  CHECK_THAT(error_of(column, {{"solver.incline", "95", "--solver.incline"}}),
+             Catch::Contains("solver.incline"));
+  CHECK_THAT(error_of("silo_discharge.toml", {{"silo.gate_open", "40", "--silo.gate_open"}}),
+             Catch::Contains("silo.gate_open"));
+  // A flow-rate window outside the run (the silo runs to 30 s).
+  try {
+    sph::run_options(resolve("silo_discharge.toml", {{"output.flow_window", "[5.0, 40.0]", ""}}));
+    FAIL("no error");
+  } catch (const ConfigError& e) {
+    CHECK_THAT(std::string(e.what()), Catch::Contains("output.flow_window"));
+  }
+}
+
+TEST_CASE("geostatic start, incline, initial velocity and gate from the keys", "[sph][scenario]") {
+  // The default K₀ is Jaky's 1 − sin φ (30°: 0.5, kept within 90 % of the cone's
+  // opening: 0.5007), not the elastic ν/(1 − ν) = 0.425.
+  const sph::Scenario column = sph::build_scenario(resolve("column_collapse.toml", {}));
+  const sph::Particles& p = column.particles;
+  CHECK(p.sxx[0] / p.syy[0] == Approx(0.5).margin(0.001));
+  const sph::Scenario tilted = sph::build_scenario(
+      resolve("column_collapse.toml", {{"solver.incline", "30", "--solver.incline"},
+                                       {"initial.velocity_x", "0.5", "--initial.velocity_x"}}));
+  CHECK(tilted.setup.params.gravity_x == Approx(9.81 * 0.5));
+  CHECK(tilted.setup.params.gravity_y == Approx(-9.81 * std::sqrt(3.0) / 2.0));
+  CHECK(tilted.particles.vx[0] == 0.5);
+  // The geostatic stress of the floor-normal part of gravity.
+  CHECK(tilted.particles.syy[0] / p.syy[0] == Approx(std::sqrt(3.0) / 2.0));
+  const sph::Scenario silo = sph::build_scenario(
+      resolve("silo_discharge.toml", {{"silo.gate_open", "0.5", "--silo.gate_open"}}));
+  REQUIRE(silo.setup.walls.size() == 3);
+  CHECK(silo.setup.walls[2].name == "gate");
+  CHECK(silo.setup.walls[2].removed_at == 0.5);
 }
 
 TEST_CASE("paper A's rig is in air, between faces", "[sph][scenario]") {

@@ -62,3 +62,49 @@ TEST_CASE("silo discharge rate is steady", "[sph][silo]") {
   CHECK(rate1 > 0.2 * beverloo);
   CHECK(rate1 < 3.0 * beverloo);
 }
+
+// A gate (Wall::removed_at) holds the fill until it opens, then the silo discharges; the
+// load on the floors and the gate before the opening is the fill's weight less what the
+// side walls' friction carries (Janssen: about 0.8 of it for this narrow silo), and the
+// gate's own reaction is reported.
+TEST_CASE("a gate holds the fill until it opens", "[sph][silo]") {
+  const double dx = 0.002, width = 0.06, fill = 0.05, slot = 0.014, open = 0.1;
+  Material m;
+  m.density = 1000.0;
+  m.elastic = {15e6, 7e6};
+  m.model = Krieg{0.0, 0.0, 0.5, {}, {}, 0.0};
+  m = scaled_material(m, 0.002);
+  SolverSetup setup;
+  setup.params.spacing = dx;
+  setup.materials = {m};
+  const double left = 0.5 * (width - slot), right = left + slot;
+  setup.walls = {test::polyline({{0.0, 0.1}, {0.0, 0.0}, {left, 0.0}}, 0.6),
+                 test::polyline({{right, 0.0}, {width, 0.0}, {width, 0.1}}, 0.6),
+                 test::polyline({{left, 0.0}, {right, 0.0}}, 0.6)};
+  setup.walls[2].removed_at = open;
+  setup.outlets = {{-0.05, 0.15, -3.6 * dx}};
+  setup.domain = {-0.05, 0.15, -0.1, 0.2};
+  Particles p = test::lattice_block(0.0, 0.0, width, fill, dx, m);
+  test::set_lithostatic(p, fill, default_k0(m));
+  Solver solver(setup, std::move(p));
+  Solver::WallLoads closed;
+  while (solver.time() < open) {
+    solver.step();
+    if (solver.time() < open)
+      closed = solver.wall_loads();  // the last state with the gate there
+  }
+  const double base_closed = closed.base;
+  const double weight = m.density * 9.81 * width * fill;
+  CHECK(solver.discharged_mass() == 0.0);
+  while (solver.time() < open + 0.2)
+    solver.step();
+  INFO("floor load with the gate closed " << base_closed << " N/m (weight " << weight
+                                          << "), gate's share " << -closed.force[2].y()
+                                          << "; discharged 0.2 s after opening "
+                                          << solver.discharged_mass() << " kg/m");
+  // Everything rests on the floors and the gate but what the walls' friction holds.
+  CHECK(base_closed < weight * 1.03);
+  CHECK(base_closed > 0.6 * weight);
+  CHECK(-closed.force[2].y() > 0.0);
+  CHECK(solver.discharged_mass() > 0.05 * m.density * width * fill);
+}

@@ -44,6 +44,11 @@ struct KriegState {
   double volumetric_strain_min = 0.0;  // most compressive ε_v reached
 };
 
+// A grain that loses its neighbours (a free grain, solver.h) carries no pressure: its
+// volumetric strain goes to where the unloading line from its most compressed state
+// reaches p = 0, so that it does not regain its former pressure on landing.
+void krieg_release(const Krieg& m, const Elastic& e, KriegState& state);
+
 // One update over dt; returns the increment of accumulated equivalent plastic strain.
 double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, double dt,
                     KriegState& state, Stress& s);

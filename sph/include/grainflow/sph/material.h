@@ -33,4 +33,29 @@ Material scaled_material(const Material& m, double scale);
 // √((K + 4G/3)/ρ₀), the elastic wave speed of the CFL condition.
 double sound_speed(const Material& m);
 
+// Whether a stress lies on or inside the material's yield surface.
+bool admits(const Material& m, const Stress& s);
+
+// Geostatic stress σ_xx = σ_zz = K₀ σ_yy, σ_yy = −ρ g depth. Without cohesion (a₀ = a₁ = 0
+// for the Krieg model) both yield surfaces are cones q ≤ 3b p through the origin, so
+// whether the state is admitted depends on K₀ alone: q/p = 3 |1 − K₀|/(1 + 2K₀) ≤ 3b gives
+// (1 − b)/(1 + 2b) ≤ K₀ ≤ (1 + b)/(1 − 2b), with b = √3 α_φ for Drucker–Prager (the
+// plane-strain matching of drucker_prager.h) and b = √(a₂/3) for the Krieg model.
+// Cohesion and a₀, a₁ > 0 only widen the range.
+struct K0Range {
+  double min = 0.0, max = 0.0;  // max is infinite where the cone admits any K₀ above min
+};
+K0Range admissible_k0(const Material& m);
+
+// The friction angle φ the material's cone stands for: Drucker–Prager's own; for the
+// Krieg model the Mohr–Coulomb angle of the same slope in triaxial compression,
+// sin φ = 3M/(6 + M) with M = √(3a₂).
+double friction_angle_deg(const Material& m);
+
+// The K₀ a geostatic state starts with by default: Jaky's 1 − sin φ for soil at rest
+// (Jaky 1944), moved into the cone where it lies outside it, to 90 % of the cone's
+// half-opening so that the first steps' small stress changes stay elastic. (The elastic
+// ν/(1 − ν) of the moduli, used before, lies outside the cone for φ < 34.5° at ν = 0.3.)
+double default_k0(const Material& m);
+
 }  // namespace grainflow::sph

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grainflow/common/config.h"
@@ -35,6 +36,9 @@ struct RunOptions {
   // file, or with no finished snapshot in it, start anew.
   bool resume = false;
   int threads = 0;  // 0: the OpenMP default
+  // [t0, t1] of output.flow_window: the mean discharge rate over it goes into the summary
+  // and the result file's root attribute flow_rate.
+  std::optional<std::pair<double, double>> flow_window;
   bool progress = true;
 };
 
@@ -46,6 +50,7 @@ struct RunSummary {
   double discharged_mass = 0.0;       // [kg/m]
   double gauge_fill_ratio = 0.0;      // mass in the gauge region / its capacity
   double max_gauge_fall_speed = 0.0;  // largest downward speed in the gauge region [m/s]
+  double flow_rate = 0.0;             // mean discharge rate over the flow window [kg/(m s)]
   double wall_seconds = 0.0;
   std::int64_t wall_corrections = 0;
   bool already_complete = false;  // resume found the run finished and did nothing

@@ -28,6 +28,19 @@
 // Tangential friction is a Coulomb force opposing the slip, capped at μ times the
 // normal wall force.
 //
+// Free grains: a particle with fewer than `min_neighbours` material neighbours within
+// its support (a grain thrown off the bulk, the tip of a thin spray) has no
+// neighbourhood to define a stress or a strain rate on. It carries no stress (its
+// stress is zeroed, its density held) and moves ballistically under gravity and the
+// pair forces of any bulk neighbours. It does not take part in the wall's SPH boundary
+// (neither pushed by the dummy particles nor averaged into them); instead it touches a
+// wall as a rigid grain of diameter Δx: arriving within Δx/2 of the surface, its
+// velocity into the wall is removed (a perfectly inelastic impact) and its slip reduced
+// by μ times the removed normal velocity (a Coulomb impulse), so a grain resting on a
+// floor slides with the deceleration μ g cos θ and stops. Without this, a grain that
+// left the bulk kept its overburden stress (−1.8 kPa) and bounced on the floor at up to
+// 0.27 m/s to the end of a column collapse (docs/sph.md, "Free grains").
+//
 // Determinism: all loops gather over neighbours in a fixed order and write only their
 // own particle, so results are bitwise identical for any number of OpenMP threads. The
 // material pair sums run in lanes of four with one fixed order of adding the lanes, so
@@ -61,6 +74,9 @@ struct SolverParams {
   int resort_every = 20;                      // steps between re-sorting the particles by cell
   double neighbour_skin = 0.5;                // Verlet skin over Δx (0: search every step)
   double min_density_ratio = 0.8;             // density floor over the material's ρ₀
+  // Fewest material neighbours within the kernel support for a particle to carry stress
+  // (see "Free grains" above; 0: every particle does).
+  int min_neighbours = 5;
 };
 
 // Particles leaving this box end the run with an error (they escaped every wall).
@@ -123,6 +139,22 @@ class Solver {
   std::size_t bytes_per_particle() const;
   // The gas phase, or nullptr when it is off.
   const GasPhase* gas() const { return gas_.get(); }
+  // Whether particle i carries stress: it has at least min_neighbours material
+  // neighbours within the support (as of the last step).
+  bool in_bulk(std::size_t i) const {
+    return nb_.count[i] >= static_cast<std::uint32_t>(setup_.params.min_neighbours);
+  }
+  // Per wall, the force the material exerts on it in the last step (the reaction of its
+  // dummy particles' pair forces and of its Coulomb friction, free grains' impulses not
+  // included) [N per metre of depth]; and the downward force on the wall points facing
+  // up (normal within 45° of +y): the load on the floors.
+  struct WallLoads {
+    std::vector<Eigen::Vector2d> force;
+    double base = 0.0;
+  };
+  WallLoads wall_loads() const;
+  // Whether wall w is there at the current time (a gate is removed at Wall::removed_at).
+  bool wall_present(std::size_t w) const { return time_ < setup_.walls[w].removed_at; }
   // Current wall particle positions.
   const std::vector<double>& wall_x() const { return wx_; }
   const std::vector<double>& wall_y() const { return wy_; }
@@ -142,11 +174,22 @@ class Solver {
   void extrapolate_wall_velocity();
   void extrapolate_wall_stress();
   void compute_accelerations(double dt);
+  void prepare_pair_fields();
+  // The wall neighbours' share of particle i's acceleration: their pair terms, each also
+  // passed to on_pair(wall point, ax, ay), and the Coulomb friction (friction_x/y).
+  struct WallTerm {
+    double ax = 0.0, ay = 0.0, friction_x = 0.0, friction_y = 0.0, weight = 0.0;
+  };
+  template <class OnPair>
+  WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
+  void free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr);
+  void release_free_grain(std::size_t i);
 
   SolverSetup setup_;
   Kernel kernel_;
   Particles p_;
   double time_ = 0.0, last_dt_ = 0.0, discharged_mass_ = 0.0;
+  double force_dt_ = 0.0;  // the Δt the last accelerations were computed with
   std::int64_t step_ = 0, wall_corrections_ = 0;
   double w_dx_ = 1.0;  // W(Δx), for the artificial-stress factor f = W(r)/W(Δx)
 
@@ -159,6 +202,7 @@ class Solver {
   std::vector<double> wvx_, wvy_, wsxx_, wsyy_, wsxy_, wrho_;  // extrapolated state
   std::vector<Eigen::Vector2d> wall_v_, wall_a_, wall_d_;      // per wall, at time_
   double wall_reach_ = 0.0;                                    // support + dummy layer thickness
+  std::vector<std::uint8_t> walls_present_;     // wall_present() when the lists were built
   std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
   // Per particle, bit w: beyond an end of wall w, which it then does not interact with
   // (set only where wall points are within the support).

@@ -15,6 +15,7 @@
 // Threading: value types and pure functions.
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,8 @@ struct Wall {
   // surface and neither feels this wall nor enters its dummies' extrapolation. true for
   // a wall whose ends are edges of a solid body (a silo floor at its slot).
   bool acts_beyond_ends = true;
+  // A gate: from this time on the wall is gone (it opens at once) [s].
+  double removed_at = std::numeric_limits<double>::infinity();
 };
 
 // Particles entering x_min < x < x_max, y < y_max are removed and counted as discharged.
