@@ -14,6 +14,28 @@ DruckerPragerCoefficients plane_strain_coefficients(const DruckerPrager& dp) {
   return {tp / root_p, ts / root_s, 3.0 * dp.cohesion / root_p};
 }
 
+DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
+                                            const DruckerPragerCoefficients& static_coefficients,
+                                            const Deformation& d, const Stress& s) {
+  const MuI& r = dp.mu_i;
+  if (r.delta_mu <= 0.0)
+    return static_coefficients;
+  const double ev3 = d.volumetric() / 3.0;
+  const double exx = d.dxx - ev3, eyy = d.dyy - ev3, ezz = -ev3;
+  const double rate =
+      std::sqrt(2.0 * (exx * exx + eyy * eyy + ezz * ezz + 2.0 * d.dxy * d.dxy));
+  const double p = -s.mean();
+  double ratio = 1.0;  // I/(I₀ + I), the share of Δμ
+  if (p > 0.0) {
+    const double inertial = rate * r.grain_diameter / std::sqrt(p / r.grain_density);
+    ratio = inertial / (r.i0 + inertial);
+  }
+  const double deg = std::numbers::pi / 180.0;
+  const double mu = std::tan(dp.friction_angle_deg * deg) + r.delta_mu * ratio;
+  const double root = std::sqrt(9.0 + 12.0 * mu * mu);
+  return {mu / root, static_coefficients.alpha_psi, 3.0 * dp.cohesion / root};
+}
+
 double yield_function(const DruckerPragerCoefficients& c, const Stress& s) {
   return c.alpha_phi * s.trace() + std::sqrt(s.j2()) - c.k_c;
 }

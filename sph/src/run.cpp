@@ -241,8 +241,11 @@ struct SeriesRow {
 };
 
 // runout and height: the farthest and the highest particle's edge; front: the farthest
-// edge of a particle of the bulk (Solver::in_bulk: one with solver.min_neighbours material
-// neighbours within its support), which a grain thrown ahead of the deposit does not move.
+// edge of the connected deposit, a particle with at least kFrontNeighbours material
+// neighbours within its support, which a lone grain or a pair thrown ahead of the
+// deposit does not move (a chain of grains on the floor, 4 neighbours each on the
+// lattice, counts up to its second-last grain).
+constexpr std::uint32_t kFrontNeighbours = 3;
 SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   SeriesRow r;
   const Particles& p = solver.particles();
@@ -253,7 +256,7 @@ SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     r.runout = std::max(r.runout, p.x[i] + half);
     r.height = std::max(r.height, p.y[i] + half);
-    if (solver.in_bulk(i))
+    if (solver.material_neighbours(i) >= kFrontNeighbours)
       r.front = std::max(r.front, p.x[i] + half);
     if (gauge.active && p.x[i] > gauge.x_min && p.x[i] < gauge.x_max && p.y[i] > gauge.y_min &&
         p.y[i] < gauge.y_max) {

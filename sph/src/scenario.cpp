@@ -49,6 +49,13 @@ Schema scenario_schema() {
       .min = 0.0;
   s.real("material.dilatancy_angle", 0.0, "Drucker-Prager dilatancy angle psi", "deg").min = 0.0;
   s.real("material.cohesion", 0.0, "Drucker-Prager cohesion c", "Pa").min = 0.0;
+  s.real("material.mu_i_delta", 0.0,
+         "mu(I) rheology: rise of the Drucker-Prager friction coefficient from tan(phi) at high "
+         "inertial number, mu2 - mu_s (0: off; needs material.grain_diameter and "
+         "material.grain_density)",
+         "-")
+      .min = 0.0;
+  positive(s.real("material.mu_i_i0", 0.279, "mu(I) rheology: the inertial number I0", "-"));
   s.optional("material.a0", Kind::real, "Krieg yield parameter a0", "Pa^2");
   s.optional("material.a1", Kind::real, "Krieg yield parameter a1", "Pa");
   s.optional("material.a2", Kind::real, "Krieg yield parameter a2", "-");
@@ -208,6 +215,16 @@ Material read_material(const Config& c) {
     if (dp.dilatancy_angle_deg > dp.friction_angle_deg)
       c.fail("material.dilatancy_angle", "must not exceed material.friction_angle");
     dp.cohesion = c.real("material.cohesion");
+    dp.mu_i.delta_mu = c.real("material.mu_i_delta");
+    dp.mu_i.i0 = c.real("material.mu_i_i0");
+    if (dp.mu_i.delta_mu > 0.0) {
+      if (!c.has("material.grain_density") || !c.has("material.grain_diameter") ||
+          !(m.grain_diameter > 0.0) || !(m.grain_density > 0.0))
+        c.fail("material.mu_i_delta",
+               "the mu(I) rheology needs material.grain_diameter and material.grain_density");
+      dp.mu_i.grain_diameter = m.grain_diameter;
+      dp.mu_i.grain_density = m.grain_density;
+    }
     m.model = dp;
   } else {
     Krieg k;

@@ -768,7 +768,9 @@ void Solver::update_rates_and_stress(double dt) {
       p_.volumetric_strain[i] = st.volumetric_strain;
       p_.volumetric_strain_min[i] = st.volumetric_strain_min;
     } else {
-      plastic = drucker_prager_update(dp_[mat], material.elastic, d, dt, s);
+      const DruckerPragerCoefficients c =
+          rate_coefficients(std::get<DruckerPrager>(material.model), dp_[mat], d, s);
+      plastic = drucker_prager_update(c, material.elastic, d, dt, s);
       p_.volumetric_strain[i] += d.volumetric() * dt;
       p_.volumetric_strain_min[i] = std::min(p_.volumetric_strain_min[i], p_.volumetric_strain[i]);
     }

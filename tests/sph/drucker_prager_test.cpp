@@ -9,7 +9,7 @@
 using namespace grainflow::sph;
 
 TEST_CASE("plane-strain Mohr-Coulomb matching coefficients", "[sph][drucker_prager]") {
-  const auto c = plane_strain_coefficients({30.0, 10.0, 5000.0});
+  const auto c = plane_strain_coefficients({30.0, 10.0, 5000.0, {}});
   const double t = std::tan(30.0 * std::numbers::pi / 180.0);
   CHECK(c.alpha_phi == Approx(t / std::sqrt(9.0 + 12.0 * t * t)));
   CHECK(c.k_c == Approx(3.0 * 5000.0 / std::sqrt(9.0 + 12.0 * t * t)));
@@ -19,7 +19,7 @@ TEST_CASE("plane-strain Mohr-Coulomb matching coefficients", "[sph][drucker_prag
 
 TEST_CASE("return mapping", "[sph][drucker_prager]") {
   const Elastic e{15e6, 7e6};
-  const auto c = plane_strain_coefficients({30.0, 0.0, 2000.0});
+  const auto c = plane_strain_coefficients({30.0, 0.0, 2000.0, {}});
 
   SECTION("a state outside lands on the surface with its mean stress kept") {
     Stress s{-10e3, -50e3, 20e3, -30e3};
@@ -52,7 +52,7 @@ TEST_CASE("return mapping", "[sph][drucker_prager]") {
     CHECK(std::sqrt(s.j2()) < 1e-9 * 30e3);
   }
   SECTION("cohesionless material carries no tension") {
-    const auto c0 = plane_strain_coefficients({35.0, 0.0, 0.0});
+    const auto c0 = plane_strain_coefficients({35.0, 0.0, 0.0, {}});
     Stress s{1e3, -2e3, 0.0, 5e2};
     return_map(c0, e, s);
     CHECK(s.trace() <= 1e-9);
@@ -64,7 +64,7 @@ TEST_CASE("simple shear reaches the Mohr-Coulomb limit and stays there", "[sph][
   // Plane-strain simple shear under a fixed confining stress: the plastic flow keeps the
   // state on the surface, and the shear stress saturates at √J₂ = −α_φ I₁ + k_c.
   const Elastic e{15e6, 7e6};
-  const auto c = plane_strain_coefficients({30.0, 0.0, 0.0});
+  const auto c = plane_strain_coefficients({30.0, 0.0, 0.0, {}});
   Stress s{-100e3, -100e3, 0.0, -100e3};
   Deformation d{0.0, 0.0, 0.5, 0.5};  // ∂vx/∂y = 1 /s
   double plastic = 0.0;

@@ -37,7 +37,7 @@ TEST_CASE("elastic compression pulse travels at sqrt((K + 4G/3)/rho)", "[sph][wa
   Material m;
   m.density = 1540.0;
   m.elastic = {15e6, 7e6};
-  m.model = DruckerPrager{30.0, 0.0, 1e9};  // cohesion large enough to stay elastic
+  m.model = DruckerPrager{30.0, 0.0, 1e9, {}};  // cohesion large enough to stay elastic
   const double c = sound_speed(m);
 
   SolverSetup setup;

@@ -36,7 +36,7 @@ inline Material sand(double phi_deg, double stiffness_scale) {
   Material m;
   m.density = 1540.0;
   m.elastic = {15e6, 7e6};
-  m.model = DruckerPrager{phi_deg, 0.0, 0.0};
+  m.model = DruckerPrager{phi_deg, 0.0, 0.0, {}};
   return scaled_material(m, stiffness_scale);
 }
 

@@ -29,7 +29,7 @@ struct Slide {
 Slide slide(double theta_deg, double mu, double t_end) {
   const double dx = 0.0025, g = 9.81;
   Material m = test::sand(30.0, 1.0);
-  m.model = DruckerPrager{30.0, 0.0, 5e4};
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
   SolverSetup setup;
   setup.params.spacing = dx;
   const double th = theta_deg * std::numbers::pi / 180.0;

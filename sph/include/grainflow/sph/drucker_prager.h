@@ -19,10 +19,25 @@
 
 namespace grainflow::sph {
 
+// The μ(I) rheology of dense granular flow (GDR MiDi 2004; Jop, Forterre & Pouliquen
+// 2006, Nature 441:727): the friction coefficient grows with the inertial number
+// I = γ̇ d / √(p/ρ_s) from its quasi-static value μ_s = tan φ,
+//   μ(I) = μ_s + Δμ / (I₀/I + 1),
+// γ̇ = √(2 ė:ė) the deviatoric shear rate, p = −I₁/3 the pressure, d the grain diameter,
+// ρ_s the grains' density. Jop et al.'s glass beads: Δμ = 0.26, I₀ = 0.279. A pressure
+// ≤ 0 (a grain at the free surface) takes μ_s + Δμ. Δμ = 0 switches it off.
+struct MuI {
+  double delta_mu = 0.0;        // μ₂ − μ_s
+  double i0 = 0.279;            // I₀
+  double grain_diameter = 0.0;  // d [m]
+  double grain_density = 0.0;   // ρ_s [kg/m³]
+};
+
 struct DruckerPrager {
   double friction_angle_deg = 30.0;  // φ, in [0, 90)
   double dilatancy_angle_deg = 0.0;  // ψ, in [0, φ]
   double cohesion = 0.0;             // c [Pa]
+  MuI mu_i;                          // rate dependence of the friction (off by default)
 };
 
 struct DruckerPragerCoefficients {
@@ -30,6 +45,12 @@ struct DruckerPragerCoefficients {
 };
 
 DruckerPragerCoefficients plane_strain_coefficients(const DruckerPrager& dp);
+
+// The coefficients at the friction μ(I) of the current strain rate and stress (MuI);
+// the quasi-static ones where μ(I) is off.
+DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
+                                            const DruckerPragerCoefficients& static_coefficients,
+                                            const Deformation& d, const Stress& s);
 
 // f = α_φ I₁ + √J₂ − k_c (> 0 outside the surface).
 double yield_function(const DruckerPragerCoefficients& c, const Stress& s);

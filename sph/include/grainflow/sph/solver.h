@@ -144,6 +144,8 @@ class Solver {
   bool in_bulk(std::size_t i) const {
     return nb_.count[i] >= static_cast<std::uint32_t>(setup_.params.min_neighbours);
   }
+  // Material neighbours of particle i within the support (as of the last step).
+  std::uint32_t material_neighbours(std::size_t i) const { return nb_.count[i]; }
   // Per wall, the force the material exerts on it in the last step (the reaction of its
   // dummy particles' pair forces and of its Coulomb friction, free grains' impulses not
   // included) [N per metre of depth]; and the downward force on the wall points facing
