@@ -39,7 +39,7 @@ Solver make_column(long target) {
   Material m;
   m.density = 1540.0;
   m.elastic = {15e6 * 0.01, 7e6 * 0.01};
-  m.model = DruckerPrager{30.0, 0.0, 0.0};
+  m.model = DruckerPrager{30.0, 0.0, 0.0, {}};
   SolverSetup setup;
   setup.params.spacing = dx;
   setup.materials = {m};
