@@ -12,22 +12,37 @@
 
 using namespace grainflow::sph;
 
-TEST_CASE("silo discharge rate is steady", "[sph][silo]") {
-  const double dx = 0.002, width = 0.1, fill = 0.12, slot = 0.02;
+namespace {
+
+// Paper C's granular MOP (Krieg, a₂ = 0.5), stiffness × 0.002.
+Material mop() {
   Material m;
   m.density = 1000.0;
   m.elastic = {15e6, 7e6};
   m.model = Krieg{0.0, 0.0, 0.5, {}, {}, 0.0};
-  m = scaled_material(m, 0.002);
+  return scaled_material(m, 0.002);
+}
+
+// A flat-bottomed silo of `width` with walls 0.2 m high and a central slot, μ 0.6;
+// particles leave 3h below the slot.
+SolverSetup silo(double width, double slot, double dx, const Material& m) {
   SolverSetup setup;
   setup.params.spacing = dx;
   setup.materials = {m};
   const double left = 0.5 * (width - slot), right = left + slot;
   setup.walls = {test::polyline({{0.0, 0.2}, {0.0, 0.0}, {left, 0.0}}, 0.6),
                  test::polyline({{right, 0.0}, {width, 0.0}, {width, 0.2}}, 0.6)};
-  const double h = 1.2 * dx;
-  setup.outlets = {{-0.05, 0.15, -3.0 * h}};
+  setup.outlets = {{-0.05, 0.15, -3.6 * dx}};
   setup.domain = {-0.05, 0.15, -0.1, 0.3};
+  return setup;
+}
+
+}  // namespace
+
+TEST_CASE("silo discharge rate is steady", "[sph][silo]") {
+  const double dx = 0.002, width = 0.1, fill = 0.12, slot = 0.02;
+  const Material m = mop();
+  const SolverSetup setup = silo(width, slot, dx, m);
   Particles p = test::lattice_block(0.0, 0.0, width, fill, dx, m);
   test::set_lithostatic(p, fill, 0.43);
   const double mass0 = static_cast<double>(p.size()) * p.mass[0];
@@ -69,21 +84,11 @@ TEST_CASE("silo discharge rate is steady", "[sph][silo]") {
 // gate's own reaction is reported.
 TEST_CASE("a gate holds the fill until it opens", "[sph][silo]") {
   const double dx = 0.002, width = 0.06, fill = 0.05, slot = 0.014, open = 0.1;
-  Material m;
-  m.density = 1000.0;
-  m.elastic = {15e6, 7e6};
-  m.model = Krieg{0.0, 0.0, 0.5, {}, {}, 0.0};
-  m = scaled_material(m, 0.002);
-  SolverSetup setup;
-  setup.params.spacing = dx;
-  setup.materials = {m};
+  const Material m = mop();
+  SolverSetup setup = silo(width, slot, dx, m);
   const double left = 0.5 * (width - slot), right = left + slot;
-  setup.walls = {test::polyline({{0.0, 0.1}, {0.0, 0.0}, {left, 0.0}}, 0.6),
-                 test::polyline({{right, 0.0}, {width, 0.0}, {width, 0.1}}, 0.6),
-                 test::polyline({{left, 0.0}, {right, 0.0}}, 0.6)};
+  setup.walls.push_back(test::polyline({{left, 0.0}, {right, 0.0}}, 0.6));
   setup.walls[2].removed_at = open;
-  setup.outlets = {{-0.05, 0.15, -3.6 * dx}};
-  setup.domain = {-0.05, 0.15, -0.1, 0.2};
   Particles p = test::lattice_block(0.0, 0.0, width, fill, dx, m);
   test::set_lithostatic(p, fill, default_k0(m));
   Solver solver(setup, std::move(p));
