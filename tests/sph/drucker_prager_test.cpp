@@ -74,3 +74,28 @@ TEST_CASE("simple shear reaches the Mohr-Coulomb limit and stays there", "[sph][
   CHECK(std::sqrt(s.j2()) == Approx(-c.alpha_phi * s.trace()).epsilon(1e-6));
   CHECK(plastic > 0.0);
 }
+
+TEST_CASE("mu(I) raises the friction with the inertial number", "[sph][drucker_prager]") {
+  // Jop, Forterre & Pouliquen (2006): μ = μ_s + Δμ / (I₀/I + 1), I = γ̇ d / √(p/ρ_s).
+  DruckerPrager dp{30.0, 0.0, 0.0, {0.26, 0.279, 0.4e-3, 2650.0}};
+  const DruckerPragerCoefficients still = plane_strain_coefficients(dp);
+  const Stress s{-150.0, -150.0, 0.0, -150.0};  // p = 150 Pa
+  auto alpha_of = [](double mu) { return mu / std::sqrt(9.0 + 12.0 * mu * mu); };
+  const double mu_s = std::tan(30.0 * std::numbers::pi / 180.0);
+  // At rest: the quasi-static cone.
+  CHECK(rate_coefficients(dp, still, Deformation{}, s).alpha_phi == still.alpha_phi);
+  // Simple shear ∂vx/∂y = γ̇: √(2 ė:ė) = γ̇.
+  for (double rate : {10.0, 100.0, 1000.0}) {
+    const Deformation d{0.0, 0.0, 0.5 * rate, 0.5 * rate};
+    const double inertial = rate * 0.4e-3 / std::sqrt(150.0 / 2650.0);
+    const double mu = mu_s + 0.26 / (0.279 / inertial + 1.0);
+    INFO("shear rate " << rate << " /s: I = " << inertial << ", mu = " << mu);
+    CHECK(rate_coefficients(dp, still, d, s).alpha_phi == Approx(alpha_of(mu)).epsilon(1e-12));
+  }
+  // A particle without pressure takes μ_s + Δμ; with Δμ = 0 the static coefficients.
+  const Deformation shear{0.0, 0.0, 5.0, 5.0};
+  CHECK(rate_coefficients(dp, still, shear, Stress{}).alpha_phi ==
+        Approx(alpha_of(mu_s + 0.26)).epsilon(1e-12));
+  dp.mu_i.delta_mu = 0.0;
+  CHECK(rate_coefficients(dp, still, shear, s).alpha_phi == still.alpha_phi);
+}

@@ -92,6 +92,9 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
              Catch::Contains("solver.incline"));
   CHECK_THAT(error_of("silo_discharge.toml", {{"silo.gate_open", "40", "--silo.gate_open"}}),
              Catch::Contains("silo.gate_open"));
+  // μ(I) needs the grains' size and density.
+  CHECK_THAT(error_of(column, {{"material.mu_i_delta", "0.26", "--material.mu_i_delta"}}),
+             Catch::Contains("material.mu_i_delta"));
   // A flow-rate window outside the run (the silo runs to 30 s).
   try {
     sph::run_options(resolve("silo_discharge.toml", {{"output.flow_window", "[5.0, 40.0]", ""}}));
