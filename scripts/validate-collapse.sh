@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The 2-D column-collapse validation of docs/validation.md ("Column collapse: runout and
+# final height vs aspect ratio"), outside CI: L0 = 50 mm, aspect ratios 0.5, 1, 2 and 4
+# at 20, 30 and 40 particles across L0, to t = 15 sqrt(H0/g), against Lube et al. (2005),
+# (L - L0)/L0 = 1.2 a for a < 2.3, 1.9 a^(2/3) above. About 15 min on one core with the
+# default keys; extra arguments go to every run (e.g. --material.mu_i_delta 0.26
+# --material.grain_diameter 0.0004 --material.grain_density 2650).
+#
+#   bash scripts/validate-collapse.sh [--solver.cfl 0.3 ...]      -> out/validate-collapse/
+#
+# Prints one Markdown row per aspect ratio: the front (connected deposit) per spacing,
+# its excess over Lube's law, the change between the two finest spacings, H/L0.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+gf=./build/tools/grainflow
+[ -x "$gf" ] || ./scripts/build.sh
+out=out/validate-collapse
+mkdir -p "$out"
+spacings=${SPACINGS:-"0.0025 0.001666667 0.00125"}  # SPACINGS="..." for a quicker look
+across=$(awk -v s="$spacings" 'BEGIN { n = split(s, d, " "); for (i = 1; i <= n; i++)
+  printf "%s%.0f", i > 1 ? " / " : "", 0.05 / d[i] }')
+echo "| a | Lube | front at $across across (excess) | two finest | H/L0 at $across |"
+echo "|---|---|---|---|---|"
+for a in 0.5 1 2 4; do
+  h=$(awk -v a="$a" 'BEGIN { print 0.05 * a }')
+  t=$(awk -v h="$h" 'BEGIN { print 15 * sqrt(h / 9.81) }')
+  floor=$(awk -v a="$a" 'BEGIN { f = 0.05 * (1 + 2.5 * a) + 0.1; print (f > 0.6 ? f : 0.6) }')
+  fronts="" heights=""
+  for dx in $spacings; do
+    name="$out/a${a}_dx${dx}"
+    OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} "$gf" simulate -q \
+      --config data/scenarios/column_collapse.toml --column.width 0.05 --column.height "$h" \
+      --column.floor_length "$floor" --particles.spacing "$dx" --time.end "$t" \
+      --output.snapshot_interval 0 -o "$name.h5" "$@" >"$name.log" 2>&1
+    # The last row of the time series: front and height by their header names.
+    row=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+                   { f = $col["front [m]"]; h = $col["height [m]"] }
+                   END { print f, h }' "$name.csv")
+    fronts="$fronts ${row% *}"
+    heights="$heights ${row#* }"
+  done
+  awk -v a="$a" -v fronts="$fronts" -v heights="$heights" 'BEGIN {
+    lube = a < 2.3 ? 1.2 * a : 1.9 * a ^ (2 / 3)
+    n = split(fronts, f, " "); split(heights, hh, " ")
+    line = ""; hl = ""
+    for (i = 1; i <= n; i++) {
+      r = (f[i] - 0.05) / 0.05
+      run[i] = r
+      line = line sprintf("%s%.2f (%+.0f %%)", i > 1 ? " / " : "", r, 100 * (r / lube - 1))
+      hl = hl sprintf("%s%.2f", i > 1 ? " / " : "", hh[i] / 0.05)
+    }
+    printf "| %s | %.2f | %s | %+.0f %% | %s |\n", a, lube, line, 100 * (run[n] / run[n - 1] - 1), hl
+  }'
+done
