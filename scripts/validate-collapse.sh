@@ -18,7 +18,7 @@ out=out/validate-collapse
 mkdir -p "$out"
 spacings=${SPACINGS:-"0.0025 0.001666667 0.00125"}  # SPACINGS="..." for a quicker look
 across=$(awk -v s="$spacings" 'BEGIN { n = split(s, d, " "); for (i = 1; i <= n; i++)
-  printf "%s%.0f", i > 1 ? " / " : "", 0.05 / d[i] }')
+  printf("%s%.0f", (i > 1 ? " / " : ""), 0.05 / d[i]) }')
 echo "| a | Lube | front at $across across (excess) | two finest | H/L0 at $across |"
 echo "|---|---|---|---|---|"
 for a in 0.5 1 2 4; do
