@@ -412,7 +412,10 @@ ResumePoint find_resume_point(const config::Config& c, const RunOptions& o,
 
 // Cuts the time series back to its first `rows` rows (after the header) and opens it for
 // appending; InputError when it holds fewer, since then it cannot be continued.
-std::ofstream continue_series(const std::filesystem::path& path, std::size_t rows) {
+// A series whose header is not `header` (written by a version with other columns) is
+// refused: appending rows of other columns would leave a table no reader can trust.
+std::ofstream continue_series(const std::filesystem::path& path, std::size_t rows,
+                              const std::string& header) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw InputError(path.string() + ": the time series of the run is missing, cannot resume it");
@@ -421,6 +424,11 @@ std::ofstream continue_series(const std::filesystem::path& path, std::size_t row
   while (lines < rows + 1 && std::getline(in, line)) {
     if (in.eof())  // a last line without its newline was cut off by the kill
       break;
+    if (lines == 0 && line + '\n' != header)
+      throw InputError(path.string() +
+                       ": its columns are not the ones this version writes (a run of another "
+                       "version?), cannot resume it; start it anew or restart from a snapshot "
+                       "into a new file with --restart.file");
     text += line;
     text += '\n';
     ++lines;
@@ -615,7 +623,8 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
                    snap.discharged_mass, true, &snap.gas_state);
     writer.emplace(o, resume->keep);
     csv = continue_series(o.series,
-                          series_rows(resume->start_step, solver->step_count(), o.series_every));
+                          series_rows(resume->start_step, solver->step_count(), o.series_every),
+                          series_header(scenario.setup));
     summary.max_gauge_fall_speed = max_of_column(o.series, "gauge_max_fall_speed [m/s]");
     if (resume->state_kept)
       last_snapshot_step = solver->step_count();

@@ -8,6 +8,8 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <string>
 
 #include "background_program.h"
 #include "grainflow/common/h5.h"
@@ -191,4 +193,31 @@ TEST_CASE("simulate --resume refuses a file of another run and leaves a complete
   r = run_grainflow(grainflow::test::quoted_arguments(simulate_args(other)) + " --resume");
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.output, Catch::Contains(other.string() + ": not an SPH result file"));
+}
+
+TEST_CASE("simulate --resume refuses a time series with other columns", "[cli][sph][resume]") {
+  // A run of a version whose time series had other columns: appending this version's
+  // rows would mix two tables in one file.
+  const fs::path part = scratch() / "old_columns" / "run.h5";
+  const test::ExitStatus status = signal_mid_run(part, SIGKILL, 12);
+  REQUIRE(status.signal == SIGKILL);
+  const fs::path csv = fs::path(part).replace_extension(".csv");
+  std::string text = test::read_text(csv);
+  const std::size_t end = text.find('\n');
+  REQUIRE(end != std::string::npos);
+  text.replace(0, end,
+               "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],"
+               "height [m],particles [-],gauge_fill [-],gauge_max_fall_speed [m/s],"
+               "gas_max_pressure [Pa]");
+  {
+    std::ofstream out(csv, std::ios::binary);
+    out << text;
+  }
+  auto resume = simulate_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("its columns are not the ones this version writes"));
+  // The series is left as it was.
+  CHECK(test::read_text(csv) == text);
 }
