@@ -525,11 +525,12 @@ RunOptions run_options(const config::Config& c) {
   o.threads = static_cast<int>(c.integer("solver.threads"));
   if (c.has("output.flow_window")) {
     const std::vector<double> w = c.reals("output.flow_window");
-    if (!(w[0] >= 0.0 && w[0] < w[1] && w[1] <= c.real("time.end")))
-      c.fail("output.flow_window", "[" + std::to_string(w[0]) + ", " + std::to_string(w[1]) +
-                                       "] s is not a window within the run, 0 <= t0 < t1 <= "
-                                       "time.end = " +
-                                       std::to_string(c.real("time.end")) + " s");
+    if (!(w[0] >= 0.0 && w[0] < w[1] && w[1] <= c.real("time.end"))) {
+      std::ostringstream msg;
+      msg << "[" << w[0] << ", " << w[1] << "] s is not a window within the run, "
+          << "0 <= t0 < t1 <= time.end = " << c.real("time.end") << " s";
+      c.fail("output.flow_window", msg.str());
+    }
     o.flow_window = std::make_pair(w[0], w[1]);
   }
   return o;
