@@ -36,9 +36,19 @@ double krieg_yield_stress(const Krieg& m, double pressure) {
   return bracket > 0.0 ? std::sqrt(3.0 * bracket) : 0.0;
 }
 
+namespace {
+
+// The volumetric strain at which the unloading line from the most compressed state
+// (pressure p_curve there) reaches the pressure p.
+double unloading_strain(const KriegState& state, double p_curve, double p, double k) {
+  return state.volumetric_strain_min + (p_curve - p) / k;
+}
+
+}  // namespace
+
 void krieg_release(const Krieg& m, const Elastic& e, KriegState& state) {
   const double p_curve = krieg_loading_pressure(m, e, -state.volumetric_strain_min);
-  state.volumetric_strain = state.volumetric_strain_min + p_curve / e.bulk_modulus;
+  state.volumetric_strain = unloading_strain(state, p_curve, 0.0, e.bulk_modulus);
 }
 
 double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, double dt,
@@ -60,7 +70,7 @@ double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, doub
     // An opening (loss of contact) is not stored as elastic strain: the strain is reset
     // to the one that gives the cut-off pressure, so the material recompacts at once.
     p = -m.tension_cutoff;
-    state.volumetric_strain = state.volumetric_strain_min + (p_curve - p) / k;
+    state.volumetric_strain = unloading_strain(state, p_curve, p, k);
     dev = Stress{};
   } else {
     const double j2 = dev.j2();

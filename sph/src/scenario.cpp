@@ -543,10 +543,8 @@ Scenario build_scenario(const Config& c) {
   check_overlap(c, s, fill_key);
 
   Particles& p = s.particles;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.vx[i] = c.real("initial.velocity_x");
-    p.vy[i] = c.real("initial.velocity_y");
-  }
+  p.vx.assign(p.size(), c.real("initial.velocity_x"));
+  p.vy.assign(p.size(), c.real("initial.velocity_y"));
   if (c.string("initial.stress") == "geostatic")
     set_geostatic(c, m, surface, -sp.gravity_y, p);
   return s;

@@ -349,13 +349,13 @@ void Solver::enforce_walls() {
       const Eigen::Vector2d local = Eigen::Vector2d(p_.x[i], p_.y[i]) - wall_d_[w];
       const PolylineProximity pr = polyline_proximity(wall.points, local);
       if (free_grain && pr.covered && pr.material_side && pr.distance < radius) {
-        free_grain_contact(i, w, pr);
+        free_grain_contact(i, w, pr, radius);
         continue;
       }
       if (!pr.covered || pr.material_side || pr.distance > band)
         continue;
       if (free_grain) {
-        free_grain_contact(i, w, pr);
+        free_grain_contact(i, w, pr, radius);
         continue;
       }
       const Eigen::Vector2d fixed = pr.closest + gap * pr.normal + wall_d_[w];
@@ -373,10 +373,12 @@ void Solver::enforce_walls() {
   wall_corrections_ += corrections;
 }
 
-// A free grain within Δx/2 of wall w (or behind it): put at Δx/2 from the surface, its
-// velocity into the wall removed, its slip reduced by μ times the removed part.
-void Solver::free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr) {
-  const Eigen::Vector2d fixed = pr.closest + 0.5 * setup_.params.spacing * pr.normal + wall_d_[w];
+// A free grain within `radius` (Δx/2) of wall w (or behind it): put at that distance from
+// the surface, its velocity into the wall removed, its slip reduced by μ times the
+// removed part.
+void Solver::free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr,
+                                double radius) {
+  const Eigen::Vector2d fixed = pr.closest + radius * pr.normal + wall_d_[w];
   p_.x[i] = fixed.x();
   p_.y[i] = fixed.y();
   const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - wall_v_[w];
@@ -999,6 +1001,8 @@ Solver::WallLoads Solver::wall_loads() const {
   WallLoads loads;
   loads.force.assign(setup_.walls.size(), Eigen::Vector2d::Zero());
   const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
+  // A floor's point: its normal within 45° of +y.
+  const auto facing_up = [](const WallPoint& wp) { return wp.ny > std::sqrt(0.5); };
   // In index order on one thread: the same sums for any thread count. Only the
   // particles near a wall do any work.
   for (std::size_t i = 0; i < p_.size(); ++i) {
@@ -1008,7 +1012,7 @@ Solver::WallLoads Solver::wall_loads() const {
     const WallTerm t = wall_term(i, dt, [&](std::uint32_t k, double ax, double ay) {
       const WallPoint& wp = wall_points_[k];
       loads.force[static_cast<std::size_t>(wp.wall)] -= m * Eigen::Vector2d(ax, ay);
-      if (wp.ny > std::sqrt(0.5))
+      if (facing_up(wp))
         loads.base += m * ay;
     });
     if (t.weight <= 0.0 || (t.friction_x == 0.0 && t.friction_y == 0.0))
@@ -1020,7 +1024,7 @@ Solver::WallLoads Solver::wall_loads() const {
       const double share = m * wall_nb_.w[q] / t.weight;
       loads.force[static_cast<std::size_t>(wp.wall)] -=
           share * Eigen::Vector2d(t.friction_x, t.friction_y);
-      if (wp.ny > std::sqrt(0.5))
+      if (facing_up(wp))
         loads.base += share * t.friction_y;
     }
   }

@@ -184,7 +184,8 @@ class Solver {
   };
   template <class OnPair>
   WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
-  void free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr);
+  void free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr,
+                          double radius);
   void release_free_grain(std::size_t i);
 
   SolverSetup setup_;
