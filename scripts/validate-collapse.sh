@@ -8,8 +8,13 @@
 #
 #   bash scripts/validate-collapse.sh [--solver.cfl 0.3 ...]      -> out/validate-collapse/
 #
+# GEOMETRY=axisymmetric runs the axisymmetric collapse of a cylinder of radius L0 instead
+# (Lube et al. 2004: (r - r0)/r0 = 1.24 a for a < 1.7, 1.6 a^(1/2) above; h/r0 = a for
+# a < 1, 0.88 a^(1/6) for 1.7 < a < 10); ASPECTS="0.5 1 ..." picks the aspect ratios.
+#
 # Prints one Markdown row per aspect ratio: the front (connected deposit) per spacing,
-# its excess over Lube's law, the change between the two finest spacings, H/L0.
+# its excess over Lube's law, the change between the two finest spacings, H/L0 (and its
+# law where one holds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 gf=./build/tools/grainflow
@@ -17,19 +22,21 @@ gf=./build/tools/grainflow
 out=out/validate-collapse
 mkdir -p "$out"
 spacings=${SPACINGS:-"0.0025 0.001666667 0.00125"}  # SPACINGS="..." for a quicker look
+geometry=${GEOMETRY:-plane_strain}
+aspects=${ASPECTS:-"0.5 1 2 4"}
 across=$(awk -v s="$spacings" 'BEGIN { n = split(s, d, " "); for (i = 1; i <= n; i++)
   printf("%s%.0f", (i > 1 ? " / " : ""), 0.05 / d[i]) }')
-echo "| a | Lube | front at $across across (excess) | two finest | H/L0 at $across |"
-echo "|---|---|---|---|---|"
-for a in 0.5 1 2 4; do
+echo "| a | Lube | front at $across across (excess) | two finest | H/L0 at $across | Lube H/L0 |"
+echo "|---|---|---|---|---|---|"
+for a in $aspects; do
   h=$(awk -v a="$a" 'BEGIN { print 0.05 * a }')
   t=$(awk -v h="$h" 'BEGIN { print 15 * sqrt(h / 9.81) }')
   floor=$(awk -v a="$a" 'BEGIN { f = 0.05 * (1 + 2.5 * a) + 0.1; print (f > 0.6 ? f : 0.6) }')
   fronts="" heights=""
   for dx in $spacings; do
-    name="$out/a${a}_dx${dx}"
+    name="$out/${geometry}_a${a}_dx${dx}"
     OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} "$gf" simulate -q \
-      --config data/scenarios/column_collapse.toml --column.width 0.05 --column.height "$h" \
+      --config data/scenarios/column_collapse.toml --scenario.geometry "$geometry" --column.width 0.05 --column.height "$h" \
       --column.floor_length "$floor" --particles.spacing "$dx" --time.end "$t" \
       --output.snapshot_interval 0 -o "$name.h5" "$@" >"$name.log" 2>&1
     # The last row of the time series: front and height by their header names.
@@ -39,8 +46,14 @@ for a in 0.5 1 2 4; do
     fronts="$fronts ${row% *}"
     heights="$heights ${row#* }"
   done
-  awk -v a="$a" -v fronts="$fronts" -v heights="$heights" 'BEGIN {
-    lube = a < 2.3 ? 1.2 * a : 1.9 * a ^ (2 / 3)
+  awk -v a="$a" -v fronts="$fronts" -v heights="$heights" -v geometry="$geometry" 'BEGIN {
+    if (geometry == "axisymmetric") {
+      lube = a < 1.7 ? 1.24 * a : 1.6 * a ^ 0.5
+      lube_h = a < 1 ? sprintf("%.2f", a) : a > 1.7 && a < 10 ? sprintf("%.2f", 0.88 * a ^ (1 / 6)) : "-"
+    } else {
+      lube = a < 2.3 ? 1.2 * a : 1.9 * a ^ (2 / 3)
+      lube_h = "-"
+    }
     n = split(fronts, f, " "); split(heights, hh, " ")
     line = ""; hl = ""
     for (i = 1; i <= n; i++) {
@@ -49,6 +62,6 @@ for a in 0.5 1 2 4; do
       line = line sprintf("%s%.2f (%+.0f %%)", i > 1 ? " / " : "", r, 100 * (r / lube - 1))
       hl = hl sprintf("%s%.2f", i > 1 ? " / " : "", hh[i] / 0.05)
     }
-    printf "| %s | %.2f | %s | %+.0f %% | %s |\n", a, lube, line, 100 * (run[n] / run[n - 1] - 1), hl
+    printf "| %s | %.2f | %s | %+.0f %% | %s | %s |\n", a, lube, line, 100 * (run[n] / run[n - 1] - 1), hl, lube_h
   }'
 done

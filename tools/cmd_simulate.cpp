@@ -42,11 +42,13 @@ void run_simulate(const config::Config& config) {
             << s.steps << " steps to t = " << s.time << " s, " << s.particles
             << " particles left)\n"
             << "wrote " << options.series.string() << "\n";
+  // Per metre of depth in plane strain, the whole body's in axisymmetry.
+  const bool ring = scenario.setup.params.geometry == sph::Geometry::axisymmetric;
   if (s.discharged_mass > 0.0)
     std::cout << (scenario.gauge.active ? "spilled past the plate's ends " : "discharged ")
-              << s.discharged_mass << " kg/m\n";
+              << s.discharged_mass << (ring ? " kg\n" : " kg/m\n");
   if (options.flow_window)
-    std::cout << "discharge rate " << s.flow_rate << " kg/(m s) from t = "
+    std::cout << "discharge rate " << s.flow_rate << (ring ? " kg/s" : " kg/(m s)") << " from t = "
               << options.flow_window->first << " to " << options.flow_window->second << " s\n";
   if (scenario.gauge.active)
     std::cout << "die fill ratio " << s.gauge_fill_ratio << ", largest fall speed in the die "
@@ -60,8 +62,9 @@ Subcommand make_simulate_command() {
   command.name = "simulate";
   command.summary = "Simulate granular flow with SPH (column collapse, die filling, silo)";
   command.description =
-      "Runs a 2-D plane-strain SPH scenario with a Drucker-Prager or Krieg-type material\n"
-      "and writes HDF5 snapshots with an XDMF sidecar (ParaView) and a CSV time series.\n"
+      "Runs a 2-D SPH scenario (plane strain or axisymmetric) with a Drucker-Prager or\n"
+      "Krieg-type material and writes HDF5 snapshots with an XDMF sidecar (ParaView) and a\n"
+      "CSV time series.\n"
       "Every key of the scenario file is also an option. Examples:\n"
       "  grainflow simulate --config data/scenarios/column_collapse.toml -o run.h5\n"
       "  grainflow simulate --config data/scenarios/silo_discharge.toml -o silo.h5 \\\n"

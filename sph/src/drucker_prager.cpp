@@ -21,7 +21,7 @@ DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
   if (r.delta_mu <= 0.0)
     return static_coefficients;
   const double ev3 = d.volumetric() / 3.0;
-  const double exx = d.dxx - ev3, eyy = d.dyy - ev3, ezz = -ev3;
+  const double exx = d.dxx - ev3, eyy = d.dyy - ev3, ezz = d.dzz - ev3;
   const double rate =
       std::sqrt(2.0 * (exx * exx + eyy * eyy + ezz * ezz + 2.0 * d.dxy * d.dxy));
   const double p = -s.mean();
@@ -77,7 +77,7 @@ double drucker_prager_update(const DruckerPragerCoefficients& c, const Elastic& 
   if (sqrt_j2 > 0.0 && yield_function(c, s) >= -1e-9 * scale) {
     const double m = s.mean();
     const double sdx = s.xx - m, sdy = s.yy - m, sdz = s.zz - m;
-    const double s_dot_e = sdx * d.dxx + sdy * d.dyy + 2.0 * s.xy * d.dxy;
+    const double s_dot_e = sdx * d.dxx + sdy * d.dyy + 2.0 * s.xy * d.dxy + sdz * d.dzz;
     const double k = e.bulk_modulus, g = e.shear_modulus;
     const double lambda = (3.0 * c.alpha_phi * k * d.volumetric() + g / sqrt_j2 * s_dot_e) /
                           (9.0 * c.alpha_phi * c.alpha_psi * k + g);

@@ -64,7 +64,7 @@ double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, doub
   const double ev3 = d.volumetric() / 3.0;
   Stress dev{s.xx - m_old + dt * (rot.xx + 2.0 * g * (d.dxx - ev3)),
              s.yy - m_old + dt * (rot.yy + 2.0 * g * (d.dyy - ev3)),
-             s.xy + dt * (rot.xy + 2.0 * g * d.dxy), s.zz - m_old + dt * (2.0 * g * (-ev3))};
+             s.xy + dt * (rot.xy + 2.0 * g * d.dxy), s.zz - m_old + dt * (2.0 * g * (d.dzz - ev3))};
   double plastic = 0.0;
   if (p < -m.tension_cutoff) {
     // An opening (loss of contact) is not stored as elastic strain: the strain is reset

@@ -37,19 +37,32 @@ struct Field {
   const char* long_name;
 };
 
-std::vector<Field> fields(const Particles& p) {
+// The units of the extensive quantities: per metre of depth in plane strain, the whole
+// body's in axisymmetry (the particles' masses are their rings').
+struct Units {
+  const char *mass, *energy, *force;
+};
+
+Units units(Geometry g) {
+  if (g == Geometry::axisymmetric)
+    return {"kg", "J", "N"};
+  return {"kg/m", "J/m", "N/m"};
+}
+
+std::vector<Field> fields(const Particles& p, Geometry g = Geometry::plane_strain) {
+  const bool ring = g == Geometry::axisymmetric;
   return {{"x", &p.x, "m", "horizontal position"},
           {"y", &p.y, "m", "vertical position"},
           {"vx", &p.vx, "m/s", "horizontal velocity"},
           {"vy", &p.vy, "m/s", "vertical velocity"},
           {"ax", &p.ax, "m/s^2", "horizontal acceleration of the last step"},
           {"ay", &p.ay, "m/s^2", "vertical acceleration of the last step"},
-          {"mass", &p.mass, "kg/m", "mass per metre of depth"},
+          {"mass", &p.mass, units(g).mass, ring ? "mass of the particle's ring about the axis" : "mass per metre of depth"},
           {"density", &p.density, "kg/m^3", "density"},
           {"sxx", &p.sxx, "Pa", "Cauchy stress xx (tension positive)"},
           {"syy", &p.syy, "Pa", "Cauchy stress yy (tension positive)"},
           {"sxy", &p.sxy, "Pa", "Cauchy stress xy"},
-          {"szz", &p.szz, "Pa", "Cauchy stress zz (out of plane)"},
+          {"szz", &p.szz, "Pa", ring ? "Cauchy stress zz (hoop)" : "Cauchy stress zz (out of plane)"},
           {"plastic_strain", &p.plastic_strain, "-", "accumulated equivalent plastic strain"},
           {"volumetric_strain", &p.volumetric_strain, "-", "volumetric strain"},
           {"volumetric_strain_min", &p.volumetric_strain_min, "-",
@@ -182,7 +195,7 @@ class ResultWriter {
     const std::string group = snapshot_group(count_);
     h5::Handle g = h5::create_group(file_.id(), group);
     const hsize_t n = p.size();
-    for (const Field& f : fields(p))
+    for (const Field& f : fields(p, solver.setup().params.geometry))
       h5::write_dataset(file_.id(), group + "/" + f.name, f.data->data(), {n},
                         {f.units, f.long_name});
     h5::write_dataset(file_.id(), group + "/material", p.material.data(), {n},
@@ -482,9 +495,10 @@ double max_of_column(const std::filesystem::path& path, const std::string& name)
 
 // The mean discharge rate over [t0, t1] from the time series' discharged mass, linearly
 // interpolated between its rows (the same figure for a run and its resumed copy).
-double discharge_rate(const std::filesystem::path& series, double t0, double t1) {
+double discharge_rate(const std::filesystem::path& series, Geometry g, double t0, double t1) {
   const std::vector<double> t = read_column(series, "time [s]");
-  const std::vector<double> m = read_column(series, "discharged_mass [kg/m]");
+  const std::vector<double> m =
+      read_column(series, std::string("discharged_mass [") + units(g).mass + "]");
   auto at = [&](double time) {
     for (std::size_t k = 1; k < std::min(t.size(), m.size()); ++k)
       if (t[k] >= time) {
@@ -497,12 +511,15 @@ double discharge_rate(const std::filesystem::path& series, double t0, double t1)
 }
 
 std::string series_header(const SolverSetup& setup) {
-  std::string h =
-      "time [s],dt [s],kinetic_energy [J/m],discharged_mass [kg/m],runout [m],height [m],"
-      "particles [-],gauge_fill [-],gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m]";
+  const Units u = units(setup.params.geometry);
+  const std::string force = std::string(" [") + u.force + "]";
+  std::string h = std::string("time [s],dt [s],kinetic_energy [") + u.energy +
+                  "],discharged_mass [" + u.mass +
+                  "],runout [m],height [m],particles [-],gauge_fill [-],"
+                  "gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m]";
   for (const Wall& w : setup.walls)
-    h += ",fx " + w.name + " [N/m],fy " + w.name + " [N/m]";
-  return h + ",base_load [N/m]\n";
+    h += ",fx " + w.name + force + ",fy " + w.name + force;
+  return h + ",base_load" + force + "\n";
 }
 
 }  // namespace
@@ -741,7 +758,8 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
   summary.wall_corrections = solver->wall_corrections();
   if (o.flow_window) {
     csv.close();
-    summary.flow_rate = discharge_rate(o.series, o.flow_window->first, o.flow_window->second);
+    summary.flow_rate = discharge_rate(o.series, scenario.setup.params.geometry,
+                                       o.flow_window->first, o.flow_window->second);
     writer->write_attribute("flow_rate", summary.flow_rate);
   }
   return summary;

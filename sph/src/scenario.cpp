@@ -33,6 +33,9 @@ Schema scenario_schema() {
   s.choice("scenario.type", "column_collapse", {"column_collapse", "die_filling", "silo_discharge"},
            "geometry of the model");
   s.string("scenario.name", "", "free-text name stored with the results");
+  s.choice("scenario.geometry", "plane_strain", {"plane_strain", "axisymmetric"},
+           "plane strain (x, y), or axisymmetric about the axis x = 0 (x the radius r, y "
+           "the axis z; column_collapse and silo_discharge)");
 
   positive(s.real("particles.spacing", 0.0025, "initial particle spacing dx", "m"));
   s.real("particles.h_factor", 1.2, "smoothing length over spacing h/dx", "-").min = 1.0;
@@ -258,14 +261,20 @@ Material read_material(const Config& c) {
 }
 
 // A rectangular block of particles on the lattice dx, the first ones dx/2 from (x0, y0).
+// Each particle's mass is ρ₀ dx² per metre of depth, or in axisymmetry the ring's
+// 2π r ρ₀ dx².
 void fill_block(Particles& p, double x0, double y0, double w, double h, double dx,
-                const Material& m) {
+                const Material& m, Geometry geometry) {
   const auto nx = static_cast<long>(std::floor(w / dx + 1e-9));
   const auto ny = static_cast<long>(std::floor(h / dx + 1e-9));
+  const bool ring = geometry == Geometry::axisymmetric;
   for (long j = 0; j < ny; ++j)
-    for (long i = 0; i < nx; ++i)
-      p.add(x0 + (static_cast<double>(i) + 0.5) * dx, y0 + (static_cast<double>(j) + 0.5) * dx,
-            m.density * dx * dx, m.density, 0, static_cast<std::int64_t>(p.size()));
+    for (long i = 0; i < nx; ++i) {
+      const double x = x0 + (static_cast<double>(i) + 0.5) * dx;
+      const double mass = m.density * dx * dx * (ring ? 2.0 * std::numbers::pi * x : 1.0);
+      p.add(x, y0 + (static_cast<double>(j) + 0.5) * dx, mass, m.density, 0,
+            static_cast<std::int64_t>(p.size()));
+    }
 }
 
 // Far more particles than one machine can step is a slip in particles.spacing or in a
@@ -412,6 +421,28 @@ Scenario build_scenario(const Config& c) {
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill
   Domain gas_box;        // the gas grid; the domain unless the geometry picks one
+  const bool axisymmetric = c.string("scenario.geometry") == "axisymmetric";
+  if (axisymmetric) {
+    sp.geometry = Geometry::axisymmetric;
+    if (s.type == "die_filling")
+      c.fail("scenario.geometry",
+             "die_filling is plane strain only (a fill shoe over a die is not axisymmetric)");
+    if (c.boolean("gas.enabled"))
+      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
+    if (c.real("walls.depth") > 0.0)
+      c.fail("walls.depth", "front and back faces exist in plane strain only (scenario.geometry)");
+    if (incline != 0.0)
+      c.fail("solver.incline", "tilts gravity off the axis of an axisymmetric model");
+  }
+  // The axis of an axisymmetric model: a frictionless wall at r = 0 down to `bottom`,
+  // whose dummies mirror the material (v_r and σ_rz change sign: the symmetry condition).
+  auto axis = [](double top, double bottom) {
+    return wall("axis", {{0.0, top}, {0.0, bottom}}, 0.0);
+  };
+  // A floor through the axis starts this far on its other side (a whole number of
+  // spacings, so that its dummies lie on the particles' lattice): its dummies there
+  // are the floor's mirror image.
+  const double beyond_axis = -8.0 * dx;
   if (s.type == "column_collapse") {
     const double w = c.real("column.width"), ht = c.real("column.height");
     const double floor = c.real("column.floor_length");
@@ -419,10 +450,13 @@ Scenario build_scenario(const Config& c) {
       c.fail("column.width", "the column does not fit on the floor");
     if (w < 4 * dx || ht < 4 * dx)
       c.fail("particles.spacing", "needs at least 4 particles across the column");
-    s.setup.walls = {
-        wall("back wall and floor", {{0.0, 2.0 * ht + 0.1}, {0.0, 0.0}, {floor, 0.0}}, mu)};
+    if (axisymmetric)
+      s.setup.walls = {axis(2.0 * ht + 0.1, 0.0), wall("floor", {{beyond_axis, 0.0}, {floor, 0.0}}, mu)};
+    else
+      s.setup.walls = {
+          wall("back wall and floor", {{0.0, 2.0 * ht + 0.1}, {0.0, 0.0}, {floor, 0.0}}, mu)};
     check_particle_count(c, "column.width", w, ht, dx);
-    fill_block(s.particles, 0.0, 0.0, w, ht, dx, m);
+    fill_block(s.particles, 0.0, 0.0, w, ht, dx, m, sp.geometry);
     s.setup.domain = {-0.1 * floor, 1.2 * floor, -0.2 * ht - 0.05, 3.0 * ht + 0.2};
     fill_key = "column.width";
     surface = ht;
@@ -468,7 +502,7 @@ Scenario build_scenario(const Config& c) {
     // The shoe's front and back faces travel with it; the die's and the plate's are fixed.
     s.setup.side_faces.moving_wall = static_cast<int>(s.setup.walls.size()) - 1;
     check_particle_count(c, "die.fill_height", sw, fill, dx);
-    fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m);
+    fill_block(s.particles, 0.0, 0.0, sw, fill, dx, m, sp.geometry);
     s.setup.domain = {-sw - 0.05, plate_end + travel + 0.05, -dd - 0.02, sh + 0.05};
     // Powder past either end of the plate has left the rig (a grain thrown out of the
     // shoe): it is removed and counted as spilled (the discharged mass), so that one
@@ -494,9 +528,18 @@ Scenario build_scenario(const Config& c) {
       c.fail("silo.outlet_width", "not narrower than silo.width");
     if (slot < 3 * dx)
       c.fail("silo.outlet_width", "needs at least 3 particles across the slot");
-    const double left = 0.5 * (w - slot), right = left + slot;
-    s.setup.walls = {wall("left wall and floor", {{0.0, wall_h}, {0.0, 0.0}, {left, 0.0}}, mu),
-                     wall("right wall and floor", {{right, 0.0}, {w, 0.0}, {w, wall_h}}, mu)};
+    // In axisymmetry the silo is a cylinder of diameter silo.width with a central
+    // circular orifice of diameter silo.outlet_width: its half-plane r ≥ 0 holds the
+    // material, the axis passes through the orifice to the outlet.
+    const double left = axisymmetric ? 0.0 : 0.5 * (w - slot);
+    const double right = axisymmetric ? 0.5 * slot : left + slot;
+    const double outer = axisymmetric ? 0.5 * w : w;
+    if (axisymmetric)
+      s.setup.walls = {axis(wall_h, -3.0 * h),
+                       wall("wall and floor", {{right, 0.0}, {outer, 0.0}, {outer, wall_h}}, mu)};
+    else
+      s.setup.walls = {wall("left wall and floor", {{0.0, wall_h}, {0.0, 0.0}, {left, 0.0}}, mu),
+                       wall("right wall and floor", {{right, 0.0}, {w, 0.0}, {w, wall_h}}, mu)};
     if (c.has("silo.gate_open")) {
       const double open = c.real("silo.gate_open");
       if (open >= c.real("time.end"))
@@ -512,7 +555,7 @@ Scenario build_scenario(const Config& c) {
     // Particles are removed a few smoothing lengths below the slot.
     s.setup.outlets = {{-0.5 * w, 1.5 * w, -3.0 * h}};
     check_particle_count(c, "silo.fill_height", w, fill, dx);
-    fill_block(s.particles, 0.0, 0.0, w, fill, dx, m);
+    fill_block(s.particles, 0.0, 0.0, outer, fill, dx, m, sp.geometry);
     s.setup.domain = {-0.5 * w, 1.5 * w, -6.0 * h - 0.1, wall_h + 0.1};
     fill_key = "silo.fill_height";
     surface = fill;

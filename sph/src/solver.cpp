@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -207,6 +208,9 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
       discharged_mass_(discharged_mass),
       step_(step) {
   const SolverParams& sp = setup_.params;
+  if (axisymmetric() && (setup_.gas.enabled || setup_.side_faces.depth > 0.0))
+    throw std::invalid_argument(
+        "the gas phase and the side faces' friction are plane strain only");
   kernel_ = make_kernel(sp.kernel, 2, sp.h_factor * sp.spacing);
   w_dx_ = kernel_value(kernel_, sp.spacing);
   for (const Material& m : setup_.materials) {
@@ -732,6 +736,9 @@ void Solver::update_rates_and_stress(double dt) {
     const auto i = static_cast<std::size_t>(ii);
     volume_[i] = p_.mass[i] / rho[i];
   }
+  const bool hoop = axisymmetric();
+  if (hoop)
+    fill_ring_mass();
   const double* vol = volume_.data();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
@@ -743,23 +750,33 @@ void Solver::update_rates_and_stress(double dt) {
     const double vxi = vx[i], vyi = vy[i];
     const std::size_t base = nb_.offset[i];
     double sums[4];
-    material_velocity_gradient(vx, vy, vol, i, nb_.index.data() + base, nb_.gx.data() + base,
-                               nb_.gy.data() + base, padded(nb_.count[i]), sums);
-    double l00 = sums[0], l01 = sums[1], l10 = sums[2], l11 = sums[3];
     const double rho_i = rho[i];
-    const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
-    for (std::size_t c = wbase; c < wend; ++c) {
-      const std::uint32_t k = wall_nb_.index[c];
-      const double gx = wall_nb_.gx[c], gy = wall_nb_.gy[c];
-      const double dvx = wvx_[k] - vxi, dvy = wvy_[k] - vyi;
-      l00 += wall_volume * dvx * gx;
-      l01 += wall_volume * dvx * gy;
-      l10 += wall_volume * dvy * gx;
-      l11 += wall_volume * dvy * gy;
+    if (hoop) {
+      ring_gradient(i, vx, vy, wvx_.data(), wvy_.data(), sums);
+    } else {
+      material_velocity_gradient(vx, vy, vol, i, nb_.index.data() + base, nb_.gx.data() + base,
+                                 nb_.gy.data() + base, padded(nb_.count[i]), sums);
+      const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
+      for (std::size_t c = wbase; c < wend; ++c) {
+        const std::uint32_t k = wall_nb_.index[c];
+        const double gx = wall_nb_.gx[c], gy = wall_nb_.gy[c];
+        const double dvx = wvx_[k] - vxi, dvy = wvy_[k] - vyi;
+        sums[0] += wall_volume * dvx * gx;
+        sums[1] += wall_volume * dvx * gy;
+        sums[2] += wall_volume * dvy * gx;
+        sums[3] += wall_volume * dvy * gy;
+      }
     }
+    const double l00 = sums[0], l01 = sums[1], l10 = sums[2], l11 = sums[3];
     VelocityGradient l;
     l << l00, l01, l10, l11;
-    const Deformation d = deformation(l);
+    Deformation d = deformation(l);
+    if (hoop) {
+      // ε̇_θθ = v·∇r / r with the ∇r of the momentum's hoop term: their works match.
+      double dr[4];
+      ring_gradient(i, p_.x.data(), p_.x.data(), wx_.data(), wx_.data(), dr);
+      d.dzz = (vxi * dr[0] + vyi * dr[1]) / hoop_radius(i);
+    }
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
     Stress s{p_.sxx[i], p_.syy[i], p_.sxy[i], p_.szz[i]};
@@ -788,7 +805,7 @@ void Solver::update_rates_and_stress(double dt) {
     // stress stayed at the tension cut-off (ρ 1540 → 5300 kg/m³ on the die plate, which
     // then gave way when the shoe stopped). Neighbours read ρ in this loop, so the rate
     // waits in ax (recomputed below) and the density is advanced after the loop.
-    p_.ax[i] = -rho_i * (l00 + l11);
+    p_.ax[i] = -rho_i * (l00 + l11 + d.dzz);
     if (sp.artificial_stress > 0.0)
       artificial_stress(sp.artificial_stress, s.xx, s.yy, s.xy, rho_i, rxx_[i], ryy_[i], rxy_[i]);
     else
@@ -934,6 +951,7 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
   const double wall_volume = sp.spacing * sp.spacing;
   const double xi = p_.x[i], yi = p_.y[i], vxi = p_.vx[i], vyi = p_.vy[i];
   const double axx_i = txx_[i], ayy_i = tyy_[i], axy_i = txy_[i];
+  const bool ring = axisymmetric();
   const double rxx_i = rxx_[i], ryy_i = ryy_[i], rxy_i = rxy_[i];
   const double ci = particle_sound_speed_[i], rho_i = p_.density[i];
   WallTerm t;
@@ -948,9 +966,13 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     const double rho_w = wrho_[k];
     const double m_w = rho_w * wall_volume;
     const double inv_r2w = 1.0 / (rho_w * rho_w);
-    double txx = axx_i + wsxx_[k] * inv_r2w;
-    double tyy = ayy_i + wsyy_[k] * inv_r2w;
-    double txy = axy_i + wsxy_[k] * inv_r2w;
+    // In axisymmetry the dummy's starred mass is m_w r_w, r_w its signed x (the starred
+    // fields are odd about the axis), and its own m* σ*/ρ*² is m_w σ_w/ρ_w², the planar
+    // term; viscosity and artificial stress stay planar.
+    const double r_w = ring ? wx_[k] : 1.0;
+    double txx = axx_i * r_w + wsxx_[k] * inv_r2w;
+    double tyy = ayy_i * r_w + wsyy_[k] * inv_r2w;
+    double txy = axy_i * r_w + wsxy_[k] * inv_r2w;
     if (use_r) {
       const double fw = w * inv_wdx;
       const double f4 = (fw * fw) * (fw * fw);
@@ -1031,17 +1053,63 @@ Solver::WallLoads Solver::wall_loads() const {
   return loads;
 }
 
-// σ/ρ² and the sound speed once per particle rather than once per pair.
+void Solver::fill_ring_mass() {
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  ring_.mass.resize(p_.size());
+  const double inv_2pi = 0.5 / std::numbers::pi;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii)
+    ring_.mass[static_cast<std::size_t>(ii)] = p_.mass[static_cast<std::size_t>(ii)] * inv_2pi;
+}
+
+void Solver::ring_gradient(std::size_t i, const double* fx, const double* fy, const double* wfx,
+                           const double* wfy, double g[4]) const {
+  const std::size_t base = nb_.offset[i];
+  material_velocity_gradient(fx, fy, ring_.mass.data(), i, nb_.index.data() + base,
+                             nb_.gx.data() + base, nb_.gy.data() + base, padded(nb_.count[i]),
+                             g);
+  const double wall_area = setup_.params.spacing * setup_.params.spacing;
+  const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
+  for (std::size_t q = wbase; q < wend; ++q) {
+    const std::uint32_t k = wall_nb_.index[q];
+    const double m_w = wrho_[k] * wx_[k] * wall_area;  // signed: odd about the axis
+    const double dfx = wfx[k] - fx[i], dfy = wfy[k] - fy[i];
+    g[0] += m_w * dfx * wall_nb_.gx[q];
+    g[1] += m_w * dfx * wall_nb_.gy[q];
+    g[2] += m_w * dfy * wall_nb_.gx[q];
+    g[3] += m_w * dfy * wall_nb_.gy[q];
+  }
+  const double inv_rho_star = 1.0 / (p_.density[i] * hoop_radius(i));
+  for (int c = 0; c < 4; ++c)
+    g[c] *= inv_rho_star;
+}
+
+// σ/ρ² and the sound speed once per particle rather than once per pair. In axisymmetry
+// the starred fields of the pair sums (solver.h): σ/(ρ² r), m* = M/(2π), ρ* = ρ r, R/r.
 void Solver::prepare_pair_fields() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   txx_.resize(p_.size());
   tyy_.resize(p_.size());
   txy_.resize(p_.size());
   particle_sound_speed_.resize(p_.size());
+  const bool ring = axisymmetric();
+  if (ring) {
+    fill_ring_mass();
+    for (std::vector<double>* f : {&ring_.rho, &ring_.rxx, &ring_.ryy, &ring_.rxy})
+      f->resize(p_.size());
+  }
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const double inv_r2 = 1.0 / (p_.density[i] * p_.density[i]);
+    double inv_r2 = 1.0 / (p_.density[i] * p_.density[i]);
+    if (ring) {
+      const double r = hoop_radius(i);
+      inv_r2 /= r;
+      ring_.rho[i] = p_.density[i] * r;
+      ring_.rxx[i] = rxx_[i] / r;
+      ring_.ryy[i] = ryy_[i] / r;
+      ring_.rxy[i] = rxy_[i] / r;
+    }
     txx_[i] = p_.sxx[i] * inv_r2;
     tyy_[i] = p_.syy[i] * inv_r2;
     txy_[i] = p_.sxy[i] * inv_r2;
@@ -1060,10 +1128,15 @@ void Solver::compute_accelerations(double dt) {
   const double* y = p_.y.data();
   const double* vx = p_.vx.data();
   const double* vy = p_.vy.data();
-  const double* mass = p_.mass.data();
   const double* rho = p_.density.data();
   const std::int32_t* mat = p_.material.data();
+  const bool ring = axisymmetric();
   prepare_pair_fields();
+  const double* mass = ring ? ring_.mass.data() : p_.mass.data();
+  const double* pair_rho = ring ? ring_.rho.data() : rho;
+  const double* pair_rxx = ring ? ring_.rxx.data() : rxx_.data();
+  const double* pair_ryy = ring ? ring_.ryy.data() : ryy_.data();
+  const double* pair_rxy = ring ? ring_.rxy.data() : rxy_.data();
   if (gas_ && (!gas_solved_ || step_ % std::max(setup_.gas.every, 1) == 0)) {
     gas_->solve(p_, setup_.walls, wall_d_, wall_v_);
     gas_solved_ = true;
@@ -1088,9 +1161,9 @@ void Solver::compute_accelerations(double dt) {
   const double* sr_xx = txx_.data();
   const double* sr_yy = tyy_.data();
   const double* sr_xy = txy_.data();
-  const MomentumFields fields{x,           y,     vx,    vy,    mass,        rho,
-                              cs,          sr_xx, sr_yy, sr_xy, rxx_.data(), ryy_.data(),
-                              rxy_.data(), h,     eta2,  alpha, beta,        inv_wdx};
+  const MomentumFields fields{x,     y,     vx,       vy,       mass,     pair_rho, cs,
+                              sr_xx, sr_yy, sr_xy,    pair_rxx, pair_ryy, pair_rxy, h,
+                              eta2,  alpha, beta,     inv_wdx};
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -1105,6 +1178,19 @@ void Solver::compute_accelerations(double dt) {
       const WallTerm wt = wall_term(i, dt, [](std::uint32_t, double, double) {});
       awx = wt.ax + wt.friction_x;
       awy = wt.ay + wt.friction_y;
+      if (ring) {
+        // The hoop stress's share −σ_θθ ∇r/(ρ r), with ∇r the discrete gradient of the
+        // sums, which σ_rr/r and σ_rz/r reach through σ* = r σ: so that a uniform stress
+        // stays in equilibrium exactly. With the exact ∇r = e_r the lattice's first
+        // kernel moment (1 % short of 1 at h = 1.2 Δx) left 1 % of σ_θθ/(ρ r)
+        // unbalanced, 2 m/s² outwards next to the axis of a column at rest.
+        double g[4];
+        ring_gradient(i, x, x, wx_.data(), wx_.data(), g);
+        const double grx = g[0], grz = g[1];
+        const double hoop = p_.szz[i] / (rho_i * hoop_radius(i));
+        ax -= hoop * grx;
+        ay -= hoop * grz;
+      }
     }
     if (gas) {
       const Eigen::Vector2d a_gas =

@@ -47,10 +47,10 @@ struct RunSummary {
   std::int64_t steps = 0;
   std::size_t snapshots = 0;
   std::size_t particles = 0;
-  double discharged_mass = 0.0;       // [kg/m]
+  double discharged_mass = 0.0;       // [kg/m]; axisymmetric: [kg]
   double gauge_fill_ratio = 0.0;      // mass in the gauge region / its capacity
   double max_gauge_fall_speed = 0.0;  // largest downward speed in the gauge region [m/s]
-  double flow_rate = 0.0;             // mean discharge rate over the flow window [kg/(m s)]
+  double flow_rate = 0.0;             // mean discharge rate over the window [kg/(m s)]; [kg/s]
   double wall_seconds = 0.0;
   std::int64_t wall_corrections = 0;
   bool already_complete = false;  // resume found the run finished and did nothing

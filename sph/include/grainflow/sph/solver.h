@@ -1,6 +1,6 @@
 #pragma once
-// The SPH solver for 2-D plane-strain granular flow (Bui, Fukagawa, Sako & Ohno 2008;
-// Monaghan 2005 for the particle method in general). Per particle i, with
+// The SPH solver for 2-D granular flow, plane strain or axisymmetric (Bui, Fukagawa,
+// Sako & Ohno 2008; Monaghan 2005 for the particle method in general). Per particle i, with
 // ∇ᵢWᵢⱼ = xᵢⱼ/rᵢⱼ ∂W/∂r (thesis eq. 4.14):
 //   continuity     dρᵢ/dt = −ρᵢ tr Lᵢ = ρᵢ Σⱼ Vⱼ (vᵢ − vⱼ)·∇ᵢWᵢⱼ (wall particles included)
 //   momentum       dvᵢ/dt = Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼⁿ − Πᵢⱼ I)·∇ᵢWᵢⱼ + g
@@ -41,6 +41,26 @@
 // left the bulk kept its overburden stress (−1.8 kPa) and bounced on the floor at up to
 // 0.27 m/s to the end of a column collapse (docs/sph.md, "Free grains").
 //
+// Axisymmetry (SolverParams::geometry): x is the radius r ≥ 0, y the axis z, and the
+// out-of-plane stress zz the hoop stress σ_θθ. Multiplied by r, the momentum balance in
+// cylindrical coordinates is a planar divergence of starred fields plus one hoop term
+// (Petschek & Libersky 1993, J. Comput. Phys. 109:76):
+//   ρ* dv/dt = ∇·σ* − σ_θθ e_r + ρ* g,  σ* = r σ (in-plane components), ρ* = r ρ,
+// so the momentum sum above runs on m* = M/(2π) (M the particle's ring mass, constant),
+// ρ* and σ*/ρ*² = σ/(ρ² r), and its pair terms keep their symmetry, with which the work of
+// the stress matches the energy the stress update stores (a form that put the terms
+// (σ_rr − σ_θθ)/r and σ_rz/r beside planar sums was unstable next to the axis: a
+// cylinder of sand at rest blew up within 0.05 s). The velocity gradient is the planar
+// one with the half-plane areas m*/ρ*, and
+//   continuity     dρᵢ/dt = −ρᵢ (tr Lᵢ + v_r,ᵢ/rᵢ)
+//   hoop rate      ε̇_θθ = v_r/r (no spin), into the material's stress update.
+// The axis is a frictionless wall at r = 0: its dummies mirror v_r and σ_rz (the
+// symmetry condition), and their starred mass m_w r_w is taken with their signed r_w, so
+// the starred fields continue oddly across the axis as r does. Viscosity and artificial
+// stress act with the planar masses. r of a particle is at least Δx/4, the closest the
+// wall lets it come. The ring masses sum to the body's mass [kg]; forces and energies
+// are the whole body's [N, J].
+//
 // Determinism: all loops gather over neighbours in a fixed order and write only their
 // own particle, so results are bitwise identical for any number of OpenMP threads. The
 // material pair sums run in lanes of four with one fixed order of adding the lanes, so
@@ -60,7 +80,10 @@
 
 namespace grainflow::sph {
 
+enum class Geometry { plane_strain, axisymmetric };
+
 struct SolverParams {
+  Geometry geometry = Geometry::plane_strain;
   KernelType kernel = KernelType::cubic_spline;
   double spacing = 0.0025;  // initial particle spacing Δx [m]
   double h_factor = 1.2;    // smoothing length h = h_factor Δx
@@ -177,6 +200,19 @@ class Solver {
   void extrapolate_wall_stress();
   void compute_accelerations(double dt);
   void prepare_pair_fields();
+  bool axisymmetric() const { return setup_.params.geometry == Geometry::axisymmetric; }
+  // Axisymmetry: m* = M/(2π) per particle into ring_.mass.
+  void fill_ring_mass();
+  // Axisymmetry: the gradient g = {∂fx/∂x, ∂fx/∂y, ∂fy/∂x, ∂fy/∂y} of a field at particle i
+  // in the form whose work matches the momentum sum, (1/ρ*ᵢ) Σⱼ m*ⱼ (fⱼ − fᵢ) ⊗ ∇ᵢWᵢⱼ over
+  // the material and wall neighbours (wfx, wfy the field at the wall points; a dummy's m*
+  // is ρ_w r_w Δx²). Of the velocity it is L; of the position x it is ∇r.
+  void ring_gradient(std::size_t i, const double* fx, const double* fy, const double* wfx,
+                     const double* wfy, double g[4]) const;
+  // The radius of the hoop terms: x, at least Δx/4.
+  double hoop_radius(std::size_t i) const {
+    return std::max(p_.x[i], 0.25 * setup_.params.spacing);
+  }
   // The wall neighbours' share of particle i's acceleration: their pair terms, each also
   // passed to on_pair(wall point, ax, ay), and the Coulomb friction (friction_x/y).
   struct WallTerm {
@@ -214,6 +250,12 @@ class Solver {
   std::vector<double> rxx_, ryy_, rxy_;  // artificial stress per particle
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle
   std::vector<double> volume_;           // m/ρ per particle
+  // Axisymmetry only: the starred fields of the material pair sums, m* = M/(2π), ρ* = ρ r
+  // and R/r, per particle (σ/(ρ² r) goes into txx_, tyy_, txy_).
+  struct RingFields {
+    std::vector<double> mass, rho, rxx, ryy, rxy;
+  };
+  RingFields ring_;
   std::vector<double> particle_sound_speed_;
   CellList cells_, wall_cells_;
 

@@ -1,10 +1,12 @@
 #pragma once
-// Small tensors of the 2-D plane-strain stress update: the Cauchy stress with its
-// out-of-plane component, invariants, and the elastic Jaumann stress rate.
+// Small tensors of the 2-D stress update: the Cauchy stress with its out-of-plane
+// component, invariants, and the elastic Jaumann stress rate.
 //
 // Jaumann rate (Bui et al. 2008, eq. 3.3; Gray, Monaghan & Swift 2001):
 //   dσ/dt = ω·σ − σ·ω + 2G ė + K ε̇_v I,  ω = (L − Lᵀ)/2, ε̇ = (L + Lᵀ)/2,
-// with ε̇_zz = 0 (plane strain), ė the deviator of the 3-D strain rate.
+// ė the deviator of the 3-D strain rate. The out-of-plane normal strain rate ε̇_zz is 0
+// in plane strain; in axisymmetry (x = r, y = z) the zz component is the hoop direction
+// θθ, with ε̇_θθ = v_r / r, and carries no spin.
 //
 // Threading: value types and pure functions.
 
@@ -41,11 +43,13 @@ struct Elastic {
 
 using VelocityGradient = Eigen::Matrix2d;  // L(α, β) = ∂v_α/∂x_β
 
-// Strain rate ε̇ = sym(L) and the spin component ω_xy = (∂vx/∂y − ∂vy/∂x)/2.
+// Strain rate ε̇ = sym(L) with the out-of-plane (hoop) dzz, and the spin component
+// ω_xy = (∂vx/∂y − ∂vy/∂x)/2.
 struct Deformation {
   double dxx = 0.0, dyy = 0.0, dxy = 0.0;
   double spin = 0.0;
-  double volumetric() const { return dxx + dyy; }
+  double dzz = 0.0;  // 0 in plane strain, v_r / r in axisymmetry
+  double volumetric() const { return dxx + dyy + dzz; }
 };
 
 inline Deformation deformation(const VelocityGradient& l) {
@@ -57,12 +61,12 @@ inline Stress jaumann_rotation(const Stress& s, double spin) {
   return {2.0 * s.xy * spin, -2.0 * s.xy * spin, spin * (s.yy - s.xx), 0.0};
 }
 
-// Hooke's law in rate form: 2G ė + K ε̇_v I with ε̇_zz = 0.
+// Hooke's law in rate form: 2G ė + K ε̇_v I.
 inline Stress elastic_rate(const Elastic& e, const Deformation& d) {
   const double ev = d.volumetric();
   const double g2 = 2.0 * e.shear_modulus, k = e.bulk_modulus;
   return {g2 * (d.dxx - ev / 3.0) + k * ev, g2 * (d.dyy - ev / 3.0) + k * ev, g2 * d.dxy,
-          -g2 * ev / 3.0 + k * ev};
+          -g2 * ev / 3.0 + k * ev + g2 * d.dzz};
 }
 
 }  // namespace grainflow::sph
