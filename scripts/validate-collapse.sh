@@ -10,7 +10,8 @@
 #
 # GEOMETRY=axisymmetric runs the axisymmetric collapse of a cylinder of radius L0 instead
 # (Lube et al. 2004: (r - r0)/r0 = 1.24 a for a < 1.7, 1.6 a^(1/2) above; h/r0 = a for
-# a < 1, 0.88 a^(1/6) for 1.7 < a < 10); ASPECTS="0.5 1 ..." picks the aspect ratios.
+# a < 1, 0.88 a^(1/6) for 1.7 < a < 10); ASPECTS="0.5 1 ..." picks the aspect ratios,
+# CONFIG=data/scenarios/column_collapse_axisymmetric.toml paper C's granular MOP.
 #
 # Prints one Markdown row per aspect ratio: the front (connected deposit) per spacing,
 # its excess over Lube's law, the change between the two finest spacings, H/L0 (and its
@@ -23,6 +24,7 @@ out=out/validate-collapse
 mkdir -p "$out"
 spacings=${SPACINGS:-"0.0025 0.001666667 0.00125"}  # SPACINGS="..." for a quicker look
 geometry=${GEOMETRY:-plane_strain}
+config=${CONFIG:-data/scenarios/column_collapse.toml}  # CONFIG=... for another material
 aspects=${ASPECTS:-"0.5 1 2 4"}
 across=$(awk -v s="$spacings" 'BEGIN { n = split(s, d, " "); for (i = 1; i <= n; i++)
   printf("%s%.0f", (i > 1 ? " / " : ""), 0.05 / d[i]) }')
@@ -36,7 +38,7 @@ for a in $aspects; do
   for dx in $spacings; do
     name="$out/${geometry}_a${a}_dx${dx}"
     OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} "$gf" simulate -q \
-      --config data/scenarios/column_collapse.toml --scenario.geometry "$geometry" --column.width 0.05 --column.height "$h" \
+      --config "$config" --scenario.geometry "$geometry" --column.width 0.05 --column.height "$h" \
       --column.floor_length "$floor" --particles.spacing "$dx" --time.end "$t" \
       --output.snapshot_interval 0 -o "$name.h5" "$@" >"$name.log" 2>&1
     # The last row of the time series: front and height by their header names.

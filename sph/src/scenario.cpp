@@ -406,6 +406,20 @@ Scenario build_scenario(const Config& c) {
   s.end_time = c.real("time.end");
   s.stiffness_scale = c.real("material.stiffness_scale");
 
+  const bool axisymmetric = c.string("scenario.geometry") == "axisymmetric";
+  if (axisymmetric) {
+    sp.geometry = Geometry::axisymmetric;
+    if (s.type == "die_filling")
+      c.fail("scenario.geometry",
+             "die_filling is plane strain only (a fill shoe over a die is not axisymmetric)");
+    if (c.boolean("gas.enabled"))
+      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
+    if (c.real("walls.depth") > 0.0)
+      c.fail("walls.depth", "front and back faces exist in plane strain only (scenario.geometry)");
+    if (incline != 0.0)
+      c.fail("solver.incline", "tilts gravity off the axis of an axisymmetric model");
+  }
+
   const Material m = read_material(c);
   s.setup.materials = {m};
   const double dx = sp.spacing, mu = c.real("walls.friction");
@@ -421,19 +435,6 @@ Scenario build_scenario(const Config& c) {
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill
   Domain gas_box;        // the gas grid; the domain unless the geometry picks one
-  const bool axisymmetric = c.string("scenario.geometry") == "axisymmetric";
-  if (axisymmetric) {
-    sp.geometry = Geometry::axisymmetric;
-    if (s.type == "die_filling")
-      c.fail("scenario.geometry",
-             "die_filling is plane strain only (a fill shoe over a die is not axisymmetric)");
-    if (c.boolean("gas.enabled"))
-      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
-    if (c.real("walls.depth") > 0.0)
-      c.fail("walls.depth", "front and back faces exist in plane strain only (scenario.geometry)");
-    if (incline != 0.0)
-      c.fail("solver.incline", "tilts gravity off the axis of an axisymmetric model");
-  }
   // The axis of an axisymmetric model: a frictionless wall at r = 0 down to `bottom`,
   // whose dummies mirror the material (v_r and σ_rz change sign: the symmetry condition).
   auto axis = [](double top, double bottom) {

@@ -8,7 +8,7 @@ endforeach()
 
 foreach(name elastic_wave_test hydrostatic_test column_collapse_test silo_test
              die_filling_test run_test continuity_test geostatic_test free_grain_test
-             sliding_block_test)
+             sliding_block_test axisymmetric_test)
   grainflow_add_test(NAME sph_${name} SOURCES ${name}.cpp LIBS grainflow::sph
                      LABELS integration TIMEOUT 240)
 endforeach()
@@ -22,7 +22,7 @@ grainflow_add_test(NAME sph_die_filling_trend_test SOURCES die_filling_trend_tes
 foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_test gas_test
              die_filling_trend_test elastic_wave_test hydrostatic_test column_collapse_test silo_test
              die_filling_test run_test continuity_test geostatic_test free_grain_test
-             sliding_block_test)
+             sliding_block_test axisymmetric_test)
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
 

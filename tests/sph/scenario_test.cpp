@@ -43,7 +43,8 @@ TEST_CASE("every bundled scenario builds", "[sph][scenario]") {
   for (Expect e : {Expect{"column_collapse.toml", "column_collapse", 3000},
                    Expect{"die_filling.toml", "die_filling", 1000},
                    Expect{"die_filling_tungsten_carbide.toml", "die_filling", 40000},
-                   Expect{"silo_discharge.toml", "silo_discharge", 7000}}) {
+                   Expect{"silo_discharge.toml", "silo_discharge", 7000},
+                   Expect{"column_collapse_axisymmetric.toml", "column_collapse", 400}}) {
     INFO(e.file);
     const sph::Scenario s = sph::build_scenario(resolve(e.file, {}));
     CHECK(s.type == e.type);
@@ -95,6 +96,25 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
   // μ(I) needs the grains' size and density.
   CHECK_THAT(error_of(column, {{"material.mu_i_delta", "0.26", "--material.mu_i_delta"}}),
              Catch::Contains("material.mu_i_delta"));
+  // Axisymmetry: no fill shoe, gas phase, side faces or tilt; the keys are named.
+  const std::vector<config::Override> ring = {
+      {"scenario.geometry", "axisymmetric", "--scenario.geometry"}};
+  auto ring_and = [&](config::Override o) {
+    std::vector<config::Override> v = ring;
+    v.push_back(std::move(o));
+    return v;
+  };
+  CHECK_THAT(error_of("die_filling.toml", ring), Catch::Contains("scenario.geometry"));
+  CHECK_THAT(error_of("die_filling.toml", ring_and({"material.grain_density", "2000", ""})),
+             Catch::Contains("scenario.geometry"));
+  CHECK_THAT(error_of(column, ring_and({"walls.depth", "0.02", "--walls.depth"})),
+             Catch::Contains("walls.depth"));
+  CHECK_THAT(error_of(column, ring_and({"solver.incline", "10", "--solver.incline"})),
+             Catch::Contains("solver.incline"));
+  CHECK_THAT(error_of(column, ring_and({"gas.enabled", "true", "--gas.enabled"})),
+             Catch::Contains("gas.enabled"));
+  CHECK_THAT(error_of(column, {{"scenario.geometry", "spherical", "--scenario.geometry"}}),
+             Catch::Contains("scenario.geometry"));
   // A flow-rate window outside the run (the silo runs to 30 s).
   try {
     sph::run_options(resolve("silo_discharge.toml", {{"output.flow_window", "[5.0, 40.0]", ""}}));
