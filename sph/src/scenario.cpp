@@ -156,6 +156,11 @@ Schema scenario_schema() {
   positive(s.real("silo.fill_height", 0.25, "fill height", "m"));
   positive(s.real("silo.wall_height", 0.3, "height of the silo walls", "m"));
   positive(s.real("silo.outlet_width", 0.02, "width of the central slot", "m"));
+  s.optional("silo.hopper_angle", Kind::real,
+             "a hopper: its walls' angle from the vertical, rising from the slot's (orifice's) "
+             "edges to the silo walls (unset: a flat bottom)",
+             "deg")
+      .min = 0.0;
   s.optional("silo.gate_open", Kind::real,
              "a gate closes the slot until this time, when it is removed (unset: no gate, the "
              "slot is open from the start)",
@@ -325,6 +330,21 @@ Wall wall(std::string name, std::vector<Eigen::Vector2d> points, double friction
   w.points = std::move(points);
   w.friction = friction;
   return w;
+}
+
+// Removes the particles behind a wall or within Δx/2 of it (the fill of a rectangle
+// that a hopper's sloping walls cut).
+void drop_behind_walls(Particles& p, const std::vector<Wall>& walls, double dx) {
+  std::vector<std::uint8_t> keep(p.size(), 1);
+  for (const Wall& w : walls)
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto pr = polyline_proximity(w.points, {p.x[i], p.y[i]});
+      if ((pr.covered && !pr.material_side) || pr.distance < 0.5 * dx)
+        keep[i] = 0;
+    }
+  p.compact(keep);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.id[i] = static_cast<std::int64_t>(i);
 }
 
 // Material placed behind or on a wall is a configuration error on `key`.
@@ -535,12 +555,28 @@ Scenario build_scenario(const Config& c) {
     const double left = axisymmetric ? 0.0 : 0.5 * (w - slot);
     const double right = axisymmetric ? 0.5 * slot : left + slot;
     const double outer = axisymmetric ? 0.5 * w : w;
+    // A hopper's walls rise from the slot's edges at hopper_angle from the vertical and
+    // meet the silo walls at hopper_top; a flat bottom is a hopper of 90°.
+    double hopper_top = 0.0;
+    const bool hopper = c.has("silo.hopper_angle");
+    if (hopper) {
+      const double angle = c.real("silo.hopper_angle");
+      if (!(angle > 0.0 && angle < 90.0))
+        c.fail("silo.hopper_angle", "give an angle from the vertical between 0 and 90 degrees");
+      hopper_top = (outer - right) / std::tan(angle * std::numbers::pi / 180.0);
+      if (hopper_top >= wall_h)
+        c.fail("silo.hopper_angle", "the hopper's walls would reach " + number(hopper_top) +
+                                        " m, above silo.wall_height");
+    }
+    const std::string bottom = hopper ? "hopper" : "floor";
     if (axisymmetric)
       s.setup.walls = {axis(wall_h, -3.0 * h),
-                       wall("wall and floor", {{right, 0.0}, {outer, 0.0}, {outer, wall_h}}, mu)};
+                       wall("wall and " + bottom,
+                            {{right, 0.0}, {outer, hopper_top}, {outer, wall_h}}, mu)};
     else
-      s.setup.walls = {wall("left wall and floor", {{0.0, wall_h}, {0.0, 0.0}, {left, 0.0}}, mu),
-                       wall("right wall and floor", {{right, 0.0}, {w, 0.0}, {w, wall_h}}, mu)};
+      s.setup.walls = {
+          wall("left wall and " + bottom, {{0.0, wall_h}, {0.0, hopper_top}, {left, 0.0}}, mu),
+          wall("right wall and " + bottom, {{right, 0.0}, {w, hopper_top}, {w, wall_h}}, mu)};
     if (c.has("silo.gate_open")) {
       const double open = c.real("silo.gate_open");
       if (open >= c.real("time.end"))
@@ -557,6 +593,8 @@ Scenario build_scenario(const Config& c) {
     s.setup.outlets = {{-0.5 * w, 1.5 * w, -3.0 * h}};
     check_particle_count(c, "silo.fill_height", w, fill, dx);
     fill_block(s.particles, 0.0, 0.0, outer, fill, dx, m, sp.geometry);
+    if (hopper)
+      drop_behind_walls(s.particles, s.setup.walls, dx);
     s.setup.domain = {-0.5 * w, 1.5 * w, -6.0 * h - 0.1, wall_h + 0.1};
     fill_key = "silo.fill_height";
     surface = fill;

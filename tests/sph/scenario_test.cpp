@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <string>
 
 #include "grainflow/common/error.h"
@@ -115,12 +116,57 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
              Catch::Contains("gas.enabled"));
   CHECK_THAT(error_of(column, {{"scenario.geometry", "spherical", "--scenario.geometry"}}),
              Catch::Contains("scenario.geometry"));
+  // A hopper angle outside 0-90 degrees, or one whose walls rise above the silo's.
+  CHECK_THAT(error_of("silo_discharge.toml", {{"silo.hopper_angle", "90", ""}}),
+             Catch::Contains("silo.hopper_angle"));
+  CHECK_THAT(error_of("silo_discharge.toml", {{"silo.hopper_angle", "5", ""}}),
+             Catch::Contains("silo.hopper_angle") && Catch::Contains("silo.wall_height"));
   // A flow-rate window outside the run (the silo runs to 30 s).
   try {
     sph::run_options(resolve("silo_discharge.toml", {{"output.flow_window", "[5.0, 40.0]", ""}}));
     FAIL("no error");
   } catch (const ConfigError& e) {
     CHECK_THAT(std::string(e.what()), Catch::Contains("output.flow_window"));
+  }
+}
+
+TEST_CASE("a hopper: sloping walls from the orifice, the fill above them", "[sph][scenario]") {
+  for (const char* geometry : {"plane_strain", "axisymmetric"}) {
+    INFO(geometry);
+    const sph::Scenario s = sph::build_scenario(resolve(
+        "silo_discharge.toml", {{"scenario.geometry", geometry, ""},
+                                {"silo.hopper_angle", "30", ""},
+                                {"silo.outlet_width", "0.04", ""},
+                                {"silo.wall_height", "0.4", ""},
+                                {"silo.fill_height", "0.35", ""}}));
+    const sph::Wall& hopper = s.setup.walls[1];
+    // From the orifice's edge (r = 20 mm, or the slot's right edge at x = 120 mm) up to
+    // the silo wall at 30 degrees from the vertical.
+    const Eigen::Vector2d rise = hopper.points[1] - hopper.points[0];
+    CHECK(std::atan2(rise.x(), rise.y()) * 180.0 / std::numbers::pi == Approx(30.0));
+    CHECK(hopper.points[0].y() == 0.0);
+    // No particle below a hopper wall or within half a spacing of one.
+    const double dx = s.setup.params.spacing;
+    for (const sph::Wall& w : s.setup.walls)
+      for (std::size_t i = 0; i < s.particles.size(); ++i) {
+        const auto pr = sph::polyline_proximity(w.points, {s.particles.x[i], s.particles.y[i]});
+        REQUIRE_FALSE((pr.covered && !pr.material_side));
+        REQUIRE(pr.distance >= 0.5 * dx);
+      }
+    // The volume above the cone (or wedge) and below the fill's top, within a spacing's
+    // band along the sloping walls.
+    const double r0 = 0.02, r1 = 0.1, top = 0.08 / std::tan(std::numbers::pi / 6.0);
+    double mass = 0.0;
+    for (double m : s.particles.mass)
+      mass += m;
+    const double rho = s.setup.materials[0].density;
+    // Axisymmetric: the cylinder less the solid under the cone, ∫ 2π r y_wall(r) dr.
+    const double under_cone = 2.0 * std::numbers::pi * top / (r1 - r0) *
+                              (r1 * r1 * r1 / 3.0 - r0 * r1 * r1 / 2.0 + r0 * r0 * r0 / 6.0);
+    const double volume = std::string(geometry) == "axisymmetric"
+                              ? std::numbers::pi * r1 * r1 * 0.35 - under_cone
+                              : 0.2 * 0.35 - 2.0 * 0.5 * (r1 - r0) * top;
+    CHECK(mass / (rho * volume) == Approx(1.0).epsilon(0.05));
   }
 }
 
