@@ -80,7 +80,8 @@ void bind(CLI::App& root, Bound& b) {
   }
   const grainflow::config::Schema schema = b.command.schema();
   for (const Key& key : schema.keys()) {
-    if (key.name == b.command.positional_key)
+    // An array of tables is set in the configuration file only.
+    if (key.name == b.command.positional_key || key.kind == Kind::table_list)
       continue;
     std::string names = "--" + key.name;
     if (!key.cli_alias.empty())

@@ -191,6 +191,7 @@ std::string check_value(const Key& key, const Value& value) {
       return {};
     }
     case Kind::boolean:
+    case Kind::table_list:  // each table is checked as it is resolved
       return {};
   }
   return {};
@@ -235,6 +236,8 @@ std::string expected_name(Kind kind) {
       return "an array of numbers";
     case Kind::string_list:
       return "an array of strings";
+    case Kind::table_list:
+      return "an array of tables ([[...]] blocks in a configuration file)";
   }
   return "?";
 }
@@ -289,6 +292,8 @@ std::optional<Value> from_toml(const Key& key, const toml::node& node) {
       }
       return out;
     }
+    case Kind::table_list:  // resolved table by table (Builder)
+      return std::nullopt;
   }
   return std::nullopt;
 }
@@ -343,6 +348,8 @@ std::optional<Value> from_text(const Key& key, std::string_view text) {
     }
     case Kind::string_list:
       return split_list(text);
+    case Kind::table_list:  // not on the command line
+      return std::nullopt;
   }
   return std::nullopt;
 }
@@ -383,11 +390,13 @@ std::string to_toml_value(const Value& value) {
           for (std::size_t i = 0; i < v.size(); ++i)
             s += (i ? ", " : "") + format_real(v[i]);
           return s + "]";
-        } else {
+        } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
           std::string s = "[";
           for (std::size_t i = 0; i < v.size(); ++i)
             s += (i ? ", " : "") + quote(v[i]);
           return s + "]";
+        } else {  // Tables: written as [[...]] blocks by Config::to_toml
+          return "(" + std::to_string(v.size()) + (v.size() == 1 ? " table)" : " tables)");
         }
       },
       value);
@@ -452,6 +461,16 @@ Key& Schema::optional(std::string name, Kind kind, std::string help, std::string
   return push(std::move(key));
 }
 
+Key& Schema::tables(std::string name, Schema items, std::string help) {
+  for (const Key& item : items.keys())
+    if (item.name.find('.') != std::string::npos || item.kind == Kind::table_list)
+      throw std::logic_error("a table_list item key has a section or tables: " + item.name);
+  Key key = make_key(std::move(name), Kind::table_list, std::move(help));
+  key.default_value = Tables{};
+  key.items = std::make_shared<const Schema>(std::move(items));
+  return push(std::move(key));
+}
+
 const Key* Schema::find(std::string_view name) const {
   for (const Key& key : keys_) {
     if (key.name == name)
@@ -484,23 +503,96 @@ Config Config::resolve(const Schema& schema, const std::optional<std::filesystem
   return resolve_text(schema, text.str(), file->string(), overrides, require_all);
 }
 
-Config Config::resolve_text(const Schema& schema, std::string_view toml_text,
-                            const std::string& name, const std::vector<Override>& overrides,
-                            bool require_all) {
-  Config config;
-  auto owned = std::make_shared<Schema>(schema);
-  config.schema_ = owned;
-  for (const Key& key : owned->keys()) {
-    config.entries_.push_back(Entry{&key, key.default_value, Origin{}});
+// Resolves TOML tables into Configs: the document's keys, and each table of a
+// table_list key against that key's item schema.
+struct Builder {
+  // A Config of `schema` holding its defaults; `label` is its place for messages.
+  static Config defaults(std::shared_ptr<const Schema> schema, std::string label) {
+    Config config;
+    config.schema_ = std::move(schema);
+    config.label_ = std::move(label);
+    for (const Key& key : config.schema_->keys())
+      config.entries_.push_back(Config::Entry{&key, key.default_value, Origin{}});
+    return config;
   }
-  auto entry_for = [&](std::string_view key_name) -> Entry* {
-    for (Entry& e : config.entries_) {
+
+  static Config::Entry* entry_for(Config& config, std::string_view key_name) {
+    for (Config::Entry& e : config.entries_) {
       if (e.key->name == key_name)
         return &e;
     }
     return nullptr;
-  };
+  }
 
+  // The keys of `table` into `config`; `name` is the file.
+  static void apply(Config& config, const toml::table& table, const std::string& name) {
+    std::vector<std::pair<std::string, const toml::node*>> leaves;
+    flatten(table, "", leaves);
+    const std::string prefix = config.label_.empty() ? "" : config.label_ + ".";
+    for (const auto& [key_name, node] : leaves) {
+      const int line = static_cast<int>(node->source().begin.line);
+      const std::string where = name + ":" + std::to_string(line);
+      const std::string shown = prefix + key_name;
+      Config::Entry* e = entry_for(config, key_name);
+      if (!e) {
+        throw ConfigError(where + ": unknown key '" + shown + "'" +
+                          suggestion(*config.schema_, key_name));
+      }
+      if (e->key->kind == Kind::table_list) {
+        e->value = tables(*e->key, *node, name, where, shown);
+      } else {
+        auto value = from_toml(*e->key, *node);
+        if (!value) {
+          throw ConfigError(where + ": " + shown + ": expected " + expected_name(e->key->kind) +
+                            ", got " + toml_type_name(*node));
+        }
+        if (auto problem = check_value(*e->key, *value); !problem.empty()) {
+          throw ConfigError(where + ": " + shown + " = " + to_toml_value(*value) + ": " +
+                            problem);
+        }
+        e->value = std::move(value);
+      }
+      e->origin = Origin{name, line, false};
+    }
+  }
+
+  // Each table of an array of tables resolved against the key's items.
+  static Tables tables(const Key& key, const toml::node& node, const std::string& name,
+                       const std::string& where, const std::string& shown) {
+    const auto* array = node.as_array();
+    if (!array || !array->is_array_of_tables()) {
+      throw ConfigError(where + ": " + shown + ": expected " + expected_name(key.kind) +
+                        ", got " + toml_type_name(node));
+    }
+    Tables out;
+    for (std::size_t k = 0; k < array->size(); ++k) {
+      Config item = defaults(key.items, shown + "[" + std::to_string(k + 1) + "]");
+      apply(item, *array->get(k)->as_table(), name);
+      require(item, name);
+      out.push_back(std::make_shared<const Config>(std::move(item)));
+    }
+    return out;
+  }
+
+  static void require(const Config& config, const std::string& name) {
+    const std::string prefix = config.label_.empty() ? "" : config.label_ + ".";
+    for (const Config::Entry& e : config.entries_) {
+      if (!e.value && !e.key->optional) {
+        const std::string where = name.empty() ? "configuration" : name;
+        if (!prefix.empty())
+          throw ConfigError(where + ": " + config.label_ + ": missing required key '" +
+                            e.key->name + "'");
+        throw ConfigError(where + ": missing required key '" + e.key->name +
+                          "' (set it in a --config file or with --" + e.key->name + ")");
+      }
+    }
+  }
+};
+
+Config Config::resolve_text(const Schema& schema, std::string_view toml_text,
+                            const std::string& name, const std::vector<Override>& overrides,
+                            bool require_all) {
+  Config config = Builder::defaults(std::make_shared<const Schema>(schema), "");
   if (!name.empty() || !toml_text.empty()) {
     toml::table table;
     try {
@@ -511,35 +603,20 @@ Config Config::resolve_text(const Schema& schema, std::string_view toml_text,
               << ": invalid TOML: " << error.description();
       throw ConfigError(message.str());
     }
-    std::vector<std::pair<std::string, const toml::node*>> leaves;
-    flatten(table, "", leaves);
-    for (const auto& [key_name, node] : leaves) {
-      const int line = static_cast<int>(node->source().begin.line);
-      const std::string where = name + ":" + std::to_string(line);
-      Entry* e = entry_for(key_name);
-      if (!e) {
-        throw ConfigError(where + ": unknown key '" + key_name + "'" +
-                          suggestion(*owned, key_name));
-      }
-      auto value = from_toml(*e->key, *node);
-      if (!value) {
-        throw ConfigError(where + ": " + key_name + ": expected " + expected_name(e->key->kind) +
-                          ", got " + toml_type_name(*node));
-      }
-      if (auto problem = check_value(*e->key, *value); !problem.empty()) {
-        throw ConfigError(where + ": " + key_name + " = " + to_toml_value(*value) + ": " + problem);
-      }
-      e->value = std::move(value);
-      e->origin = Origin{name, line, false};
-    }
+    Builder::apply(config, table, name);
   }
 
   for (const Override& o : overrides) {
     const std::string option = o.option.empty() ? "--" + o.key : o.option;
-    Entry* e = entry_for(o.key);
+    Entry* e = Builder::entry_for(config, o.key);
     if (!e) {
       throw ConfigError("command line: " + option + ": unknown key '" + o.key + "'" +
-                        suggestion(*owned, o.key));
+                        suggestion(*config.schema_, o.key));
+    }
+    if (e->key->kind == Kind::table_list) {
+      throw ConfigError("command line: " + option + ": " + o.key +
+                        " is an array of tables, set in the configuration file ([[" + o.key +
+                        "]] blocks)");
     }
     auto value = from_text(*e->key, o.value);
     if (!value) {
@@ -553,13 +630,8 @@ Config Config::resolve_text(const Schema& schema, std::string_view toml_text,
     e->origin = Origin{{}, 0, true};
   }
 
-  for (const Entry& e : config.entries_) {
-    if (require_all && !e.value && !e.key->optional) {
-      const std::string where = name.empty() ? "configuration" : name;
-      throw ConfigError(where + ": missing required key '" + e.key->name + "' (set it in a " +
-                        "--config file or with --" + e.key->name + ")");
-    }
-  }
+  if (require_all)
+    Builder::require(config, name);
   return config;
 }
 
@@ -605,13 +677,17 @@ const std::vector<double>& Config::reals(std::string_view key) const {
 const std::vector<std::string>& Config::strings(std::string_view key) const {
   return get<std::vector<std::string>>(entry(key).value, key);
 }
+const Tables& Config::tables(std::string_view key) const {
+  return get<Tables>(entry(key).value, key);
+}
 const Origin& Config::origin(std::string_view key) const {
   return entry(key).origin;
 }
 
 void Config::fail(std::string_view key, const std::string& message) const {
   const Entry& e = entry(key);
-  std::string text = e.origin.describe() + ": " + std::string(key);
+  std::string text = e.origin.describe() + ": " + (label_.empty() ? "" : label_ + ".") +
+                     std::string(key);
   if (e.value)
     text += " = " + to_toml_value(*e.value);
   throw ConfigError(text + ": " + message);
@@ -635,6 +711,8 @@ std::string Config::to_toml() const {
     if (!section.empty())
       out << "\n[" << section << "]\n";
     for (const Entry& e : entries_) {
+      if (e.key->kind == Kind::table_list)
+        continue;  // after every section, below
       const auto dot = e.key->name.rfind('.');
       const std::string key_section = dot == std::string::npos ? "" : e.key->name.substr(0, dot);
       if (key_section != section)
@@ -652,6 +730,16 @@ std::string Config::to_toml() const {
         out << "  # " << comment;
       out << "\n";
     }
+  }
+  // Arrays of tables last: a [[name]] header's keys run to the next header.
+  for (const Entry& e : entries_) {
+    if (e.key->kind != Kind::table_list)
+      continue;
+    const Tables& items = std::get<Tables>(*e.value);
+    out << "\n# " << e.key->name << ": " << e.key->help << (items.empty() ? " (none)" : "")
+        << "\n";
+    for (const auto& item : items)
+      out << "\n[[" << e.key->name << "]]\n" << item->to_toml();
   }
   return out.str();
 }
@@ -676,6 +764,12 @@ std::optional<Difference> first_difference(
         return to_toml_value(c.reals(key.name));
       case Kind::string_list:
         return to_toml_value(c.strings(key.name));
+      case Kind::table_list: {
+        std::string all;
+        for (const auto& item : c.tables(key.name))
+          all += "[[]]\n" + item->to_toml();
+        return all;
+      }
     }
     return {};
   };

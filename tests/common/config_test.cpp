@@ -120,3 +120,72 @@ TEST_CASE("printing a configuration does not need the required keys", "[config]"
   CHECK_FALSE(c.has("images.pattern"));
   CHECK_THAT(c.to_toml(), Catch::Contains("# pattern = (required, not set)"));
 }
+
+namespace {
+
+Schema rig_schema() {
+  Schema wall;
+  wall.required("points", Kind::real_list, "polyline", "m");
+  wall.real("friction", 0.6, "Coulomb coefficient").min = 0.0;
+  wall.optional("removed_at", Kind::real, "gate", "s");
+  Schema s;
+  s.real("rig.depth", 0.0, "a plain key beside the tables", "m");
+  s.tables("rig.walls", std::move(wall), "walls of the rig");
+  return s;
+}
+
+std::string rig_error(const std::string& toml, const std::vector<Override>& o = {}) {
+  try {
+    Config::resolve_text(rig_schema(), toml, "rig.toml", o);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("arrays of tables resolve each table against its own keys", "[config]") {
+  const std::string toml =
+      "[rig]\ndepth = 0.02\n\n[[rig.walls]]\npoints = [0, 1, 0, 0]\n\n"
+      "[[rig.walls]]\npoints = [0, 0, 1, 0]\nfriction = 0.3\nremoved_at = 2\n";
+  const Config c = Config::resolve_text(rig_schema(), toml, "rig.toml");
+  const Tables& walls = c.tables("rig.walls");
+  REQUIRE(walls.size() == 2);
+  CHECK(walls[0]->reals("points") == std::vector<double>{0, 1, 0, 0});
+  CHECK(walls[0]->real("friction") == 0.6);
+  CHECK_FALSE(walls[0]->has("removed_at"));
+  CHECK(walls[1]->real("friction") == 0.3);
+  CHECK(walls[1]->origin("friction").line == 11);
+  CHECK(walls[1]->label() == "rig.walls[2]");
+  // A cross-key check on a table names its place.
+  try {
+    walls[1]->fail("points", "crosses another wall");
+    FAIL("no exception");
+  } catch (const ConfigError& e) {
+    CHECK(std::string(e.what()) == "rig.toml:10: rig.walls[2].points = [0, 0, 1, 0]: crosses another wall");
+  }
+  // Round trip through the resolved text, and the difference of a table's key.
+  const Config again = Config::resolve_text(rig_schema(), c.to_toml(), "resolved.toml");
+  CHECK(again.to_toml() == c.to_toml());
+  CHECK_FALSE(first_difference(c, again, [](const std::string&) { return true; }));
+  const Config other = Config::resolve_text(
+      rig_schema(), "[[rig.walls]]\npoints = [0, 1, 0, 0]\n", "other.toml");
+  const auto d = first_difference(c, other, [](const std::string&) { return true; });
+  REQUIRE(d);
+  CHECK(d->key == "rig.depth");
+  CHECK(Config::resolve_text(rig_schema(), "", "").tables("rig.walls").empty());
+}
+
+TEST_CASE("bad tables name the table and the key", "[config]") {
+  CHECK_THAT(rig_error("[[rig.walls]]\nfriction = 0.3\n"),
+             Catch::Contains("rig.walls[1]") && Catch::Contains("points"));
+  CHECK_THAT(rig_error("[[rig.walls]]\npoints = [0, 1]\nfrction = 0.3\n"),
+             Catch::Contains("rig.toml:3") && Catch::Contains("rig.walls[1].frction") &&
+                 Catch::Contains("friction"));
+  CHECK_THAT(rig_error("[[rig.walls]]\npoints = [0, 1]\nfriction = -1\n"),
+             Catch::Contains("rig.walls[1].friction"));
+  CHECK_THAT(rig_error("[rig]\nwalls = [1, 2]\n"), Catch::Contains("array of tables"));
+  CHECK_THAT(rig_error("", {{"rig.walls", "[1]", "--rig.walls"}}),
+             Catch::Contains("--rig.walls") && Catch::Contains("configuration file"));
+}

@@ -76,6 +76,16 @@ bool same_value(const Config& a, const Config& b, const grainflow::config::Key& 
       return a.reals(key.name) == b.reals(key.name);
     case Kind::string_list:
       return a.strings(key.name) == b.strings(key.name);
+    case Kind::table_list: {
+      const auto& x = a.tables(key.name);
+      const auto& y = b.tables(key.name);
+      if (x.size() != y.size())
+        return false;
+      for (std::size_t k = 0; k < x.size(); ++k)
+        if (x[k]->to_toml() != y[k]->to_toml())
+          return false;
+      return true;
+    }
   }
   return false;
 }

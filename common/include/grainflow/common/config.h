@@ -25,10 +25,17 @@
 
 namespace grainflow::config {
 
-enum class Kind { boolean, integer, real, string, real_list, string_list };
+// table_list: an array of tables ([[section.key]] in TOML), each resolved against the
+// key's own schema of items; set in a configuration file only, not on the command line.
+enum class Kind { boolean, integer, real, string, real_list, string_list, table_list };
+
+class Config;
+class Schema;
+struct Builder;
+using Tables = std::vector<std::shared_ptr<const Config>>;
 
 using Value = std::variant<bool, std::int64_t, double, std::string, std::vector<double>,
-                           std::vector<std::string>>;
+                           std::vector<std::string>, Tables>;
 
 struct Key {
   std::string name;  // "section.key"; at most one dot-separated level of sections is typical
@@ -43,6 +50,7 @@ struct Key {
   std::string units;                     // for help and --print-config ("px", "m/s", ...)
   std::string cli_alias;                 // extra option names, CLI11 syntax ("-o,--output")
   std::optional<std::size_t> list_size;  // exact length for lists, if fixed
+  std::shared_ptr<const Schema> items;   // table_list: the keys of each table (no dots)
 };
 
 class Schema {
@@ -57,6 +65,8 @@ class Schema {
               std::string help);
   Key& required(std::string name, Kind kind, std::string help, std::string units = {});
   Key& optional(std::string name, Kind kind, std::string help, std::string units = {});
+  // An array of tables whose keys `items` declares (dotless names); empty by default.
+  Key& tables(std::string name, Schema items, std::string help);
 
   const Key* find(std::string_view name) const;
   // A deque, so that the Key& returned by add functions stays valid as more are added.
@@ -100,11 +110,15 @@ class Config {
   const std::string& string(std::string_view key) const;
   const std::vector<double>& reals(std::string_view key) const;
   const std::vector<std::string>& strings(std::string_view key) const;
+  const Tables& tables(std::string_view key) const;
   const Origin& origin(std::string_view key) const;
 
   // For checks that involve several keys: throws ConfigError naming the key and where it
   // was set ("run.toml:7: facet.width = 600: larger than the region of interest (512 px)").
   [[noreturn]] void fail(std::string_view key, const std::string& message) const;
+  // For a table of a table_list: its place, "rig.walls[2]", which fail() and the
+  // messages of its keys put before the key's name.
+  const std::string& label() const { return label_; }
 
   // The fully resolved configuration as TOML, every key with its value and a comment.
   std::string to_toml() const;
@@ -118,8 +132,10 @@ class Config {
     Origin origin;
   };
   const Entry& entry(std::string_view key) const;
+  friend struct Builder;  // resolves TOML tables into Configs (config.cpp)
   std::shared_ptr<const Schema> schema_;  // a copy: the Config never dangles
   std::vector<Entry> entries_;            // in schema order
+  std::string label_;                     // "" for a whole configuration
 };
 
 // A key whose value differs between two configurations of one schema.
