@@ -30,8 +30,9 @@ void positive(config::Key& k) {
 
 Schema scenario_schema() {
   Schema s;
-  s.choice("scenario.type", "column_collapse", {"column_collapse", "die_filling", "silo_discharge"},
-           "geometry of the model");
+  s.choice("scenario.type", "column_collapse",
+           {"column_collapse", "die_filling", "silo_discharge", "custom"},
+           "the rig: one of the built-in ones, or custom (described by the rig.* keys)");
   s.string("scenario.name", "", "free-text name stored with the results");
   s.choice("scenario.geometry", "plane_strain", {"plane_strain", "axisymmetric"},
            "plane strain (x, y), or axisymmetric about the axis x = 0 (x the radius r, y "
@@ -166,6 +167,57 @@ Schema scenario_schema() {
              "slot is open from the start)",
              "s")
       .min = 0.0;
+
+  s.optional("rig.domain", Kind::real_list,
+             "custom rig: the box [x_min, x_max, y_min, y_max] a particle leaving ends the run "
+             "(needed)",
+             "m")
+      .list_size = 4;
+  s.optional("rig.gauge", Kind::real_list,
+             "custom rig: a box [x_min, x_max, y_min, y_max] whose fill ratio the time series "
+             "reports",
+             "m")
+      .list_size = 4;
+  {
+    config::Schema block;
+    block.optional("box", Kind::real_list, "a rectangle [x_min, y_min, x_max, y_max]", "m")
+        .list_size = 4;
+    block.optional("polygon", Kind::real_list, "a polygon x0, y0, x1, y1, ... (3 corners or more)",
+                   "m");
+    block.optional("velocity", Kind::real_list, "initial velocity [vx, vy] (default initial.*)",
+                   "m/s")
+        .list_size = 2;
+    block.optional("stress", Kind::string,
+                   "initial stress: zero, or geostatic from the block's top (default "
+                   "initial.stress)")
+        .choices = {"zero", "geostatic"};
+    s.tables("rig.blocks", std::move(block),
+             "custom rig: blocks of material on the lattice of particles.spacing, each a box or a "
+             "polygon");
+    config::Schema wall;
+    wall.string("name", "", "name in the time series' load columns (default wall N)");
+    wall.required("points", Kind::real_list,
+                  "polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
+    wall.optional("friction", Kind::real, "Coulomb coefficient (default walls.friction)", "-")
+        .min = 0.0;
+    wall.boolean("acts_beyond_ends", true,
+                 "false for a wall whose ends rest on another surface (a shoe on a plate)");
+    wall.optional("removed_at", Kind::real, "a gate: removed at this time", "s").min = 0.0;
+    wall.optional("direction", Kind::real_list, "direction of motion [dx, dy] (unit on use)", "-")
+        .list_size = 2;
+    wall.optional("pass_start", Kind::real_list, "start time of each pass of the motion", "s");
+    wall.optional("pass_distance", Kind::real_list, "signed distance of each pass", "m");
+    wall.optional("pass_speed", Kind::real_list, "top speed of each pass (> 0)", "m/s");
+    wall.optional("pass_acceleration", Kind::real_list, "acceleration of each pass (> 0)",
+                  "m/s^2");
+    s.tables("rig.walls", std::move(wall),
+             "custom rig: rigid walls (polylines), fixed or moving by trapezoidal passes");
+    config::Schema outlet;
+    outlet.required("box", Kind::real_list,
+                    "[x_min, x_max, y_max]: particles in x_min < x < x_max below y_max leave", "m")
+        .list_size = 3;
+    s.tables("rig.outlets", std::move(outlet), "custom rig: outlets (discharged mass)");
+  }
 
   auto& out = s.required("output.file", Kind::string, "HDF5 result file");
   out.cli_alias = "-o,--output";
@@ -394,6 +446,164 @@ void set_geostatic(const Config& c, const Material& m, double surface, double g_
   }
 }
 
+// Even-odd rule: whether (x, y) lies inside the polygon.
+bool inside_polygon(const std::vector<Eigen::Vector2d>& poly, double x, double y) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
+  }
+  return in;
+}
+
+// The points of a flat list x0, y0, x1, y1, ... of the table's `key`.
+std::vector<Eigen::Vector2d> points_of(const Config& t, const std::string& key,
+                                       std::size_t min_points) {
+  const std::vector<double>& v = t.reals(key);
+  if (v.size() % 2 != 0 || v.size() < 2 * min_points)
+    t.fail(key, "needs pairs x, y of at least " + std::to_string(min_points) + " points");
+  std::vector<Eigen::Vector2d> out;
+  for (std::size_t k = 0; k < v.size(); k += 2)
+    out.emplace_back(v[k], v[k + 1]);
+  return out;
+}
+
+// A custom rig (scenario.type = "custom"): the rig.* keys' blocks of material, walls,
+// outlets, gauge and domain. Each block is filled on the one lattice of the spacing
+// (particle centres at (i + ½) dx, (j + ½) dx from the origin), so that blocks side by
+// side pack as one; its velocity and stress are its own or the initial.* keys'.
+void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal) {
+  const SolverParams& sp = s.setup.params;
+  const double dx = sp.spacing, mu = c.real("walls.friction");
+  const bool ring = sp.geometry == Geometry::axisymmetric;
+  if (!c.has("rig.domain"))
+    c.fail("scenario.type", "a custom rig needs rig.domain");
+  const std::vector<double>& d = c.reals("rig.domain");
+  if (!(d[0] < d[1] && d[2] < d[3]))
+    c.fail("rig.domain", "needs x_min < x_max and y_min < y_max");
+  s.setup.domain = {d[0], d[1], d[2], d[3]};
+  const config::Tables& walls = c.tables("rig.walls");
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const Config& t = *walls[k];
+    Wall w = wall(t.string("name").empty() ? "wall " + std::to_string(k + 1) : t.string("name"),
+                  points_of(t, "points", 2), t.has("friction") ? t.real("friction") : mu);
+    for (std::size_t q = 1; q < w.points.size(); ++q)
+      if ((w.points[q] - w.points[q - 1]).norm() < 1e-12)
+        t.fail("points", "has two equal points in a row");
+    w.acts_beyond_ends = t.boolean("acts_beyond_ends");
+    if (t.has("removed_at")) {
+      w.removed_at = t.real("removed_at");
+      if (c.boolean("gas.enabled"))
+        t.fail("removed_at", "a gate is not supported with gas.enabled");
+    }
+    const char* pass_keys[] = {"pass_start", "pass_distance", "pass_speed", "pass_acceleration"};
+    const bool moving = t.has("pass_distance");
+    for (const char* key : pass_keys)
+      if (t.has(key) != moving)
+        t.fail(key, "the motion needs pass_start, pass_distance, pass_speed and "
+                    "pass_acceleration, one entry per pass");
+    if (moving) {
+      const std::size_t n = t.reals("pass_distance").size();
+      for (const char* key : pass_keys)
+        if (t.reals(key).size() != n)
+          t.fail(key, "needs one entry per pass (" + std::to_string(n) + ")");
+      const std::vector<double> dir =
+          t.has("direction") ? t.reals("direction") : std::vector<double>{1.0, 0.0};
+      const Eigen::Vector2d u(dir[0], dir[1]);
+      if (!(u.norm() > 0.0))
+        t.fail("direction", "must not be zero");
+      w.motion.direction = u.normalized();
+      for (std::size_t q = 0; q < n; ++q) {
+        MotionPass pass{t.reals("pass_start")[q], t.reals("pass_distance")[q],
+                        t.reals("pass_speed")[q], t.reals("pass_acceleration")[q]};
+        if (!(pass.speed > 0.0))
+          t.fail("pass_speed", "every speed must be > 0");
+        if (!(pass.acceleration > 0.0))
+          t.fail("pass_acceleration", "every acceleration must be > 0");
+        w.motion.passes.push_back(pass);
+      }
+    }
+    s.setup.walls.push_back(std::move(w));
+  }
+  for (const auto& t : c.tables("rig.outlets")) {
+    const std::vector<double>& b = t->reals("box");
+    if (!(b[0] < b[1]))
+      t->fail("box", "needs x_min < x_max");
+    s.setup.outlets.push_back({b[0], b[1], b[2]});
+  }
+  const config::Tables& blocks = c.tables("rig.blocks");
+  if (blocks.empty())
+    c.fail("scenario.type", "a custom rig needs at least one [[rig.blocks]] of material");
+  for (const auto& tp : blocks) {
+    const Config& t = *tp;
+    if (t.has("box") == t.has("polygon"))
+      t.fail(t.has("box") ? "box" : "polygon", "give either box or polygon");
+    std::vector<Eigen::Vector2d> poly;
+    if (t.has("box")) {
+      const std::vector<double>& b = t.reals("box");
+      if (!(b[0] < b[2] && b[1] < b[3]))
+        t.fail("box", "needs x_min < x_max and y_min < y_max");
+      poly = {{b[0], b[1]}, {b[2], b[1]}, {b[2], b[3]}, {b[0], b[3]}};
+    } else {
+      poly = points_of(t, "polygon", 3);
+    }
+    const std::string key = t.has("box") ? "box" : "polygon";
+    Eigen::Vector2d lo = poly[0], hi = poly[0];
+    for (const auto& q : poly) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    if (ring && lo.x() < 0.0)
+      t.fail(key, "crosses the axis x = 0 of an axisymmetric model");
+    if ((hi.x() - lo.x()) / dx * (hi.y() - lo.y()) / dx > kMaxParticles)
+      t.fail(key, "would hold more than " + number(kMaxParticles) +
+                      " particles (are the lengths in metres?)");
+    Particles p;
+    const auto i0 = static_cast<long>(std::floor(lo.x() / dx)), i1 = static_cast<long>(std::ceil(hi.x() / dx));
+    const auto j0 = static_cast<long>(std::floor(lo.y() / dx)), j1 = static_cast<long>(std::ceil(hi.y() / dx));
+    for (long j = j0; j <= j1; ++j)
+      for (long i = i0; i <= i1; ++i) {
+        const double x = (static_cast<double>(i) + 0.5) * dx, y = (static_cast<double>(j) + 0.5) * dx;
+        if (!inside_polygon(poly, x, y))
+          continue;
+        const double mass = m.density * dx * dx * (ring ? 2.0 * std::numbers::pi * x : 1.0);
+        p.add(x, y, mass, m.density, 0, 0);
+      }
+    if (p.size() == 0)
+      t.fail(key, "holds no particle of the spacing " + number(dx) + " m");
+    for (const Wall& w : s.setup.walls)
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const auto pr = polyline_proximity(w.points, {p.x[i], p.y[i]});
+        if ((pr.covered && !pr.material_side) || pr.distance < 0.25 * dx) {
+          std::ostringstream msg;
+          msg << "material overlaps the wall '" << w.name << "' at (" << p.x[i] << ", " << p.y[i]
+              << ") m";
+          t.fail(key, msg.str());
+        }
+      }
+    const std::vector<double> v =
+        t.has("velocity") ? t.reals("velocity")
+                          : std::vector<double>{c.real("initial.velocity_x"), c.real("initial.velocity_y")};
+    p.vx.assign(p.size(), v[0]);
+    p.vy.assign(p.size(), v[1]);
+    const std::string stress = t.has("stress") ? t.string("stress") : c.string("initial.stress");
+    if (stress == "geostatic")
+      set_geostatic(c, m, hi.y(), g_normal, p);
+    s.particles.append(p);
+  }
+  for (std::size_t i = 0; i < s.particles.size(); ++i)
+    s.particles.id[i] = static_cast<std::int64_t>(i);
+  if (c.has("rig.gauge")) {
+    const std::vector<double>& g = c.reals("rig.gauge");
+    if (!(g[0] < g[1] && g[2] < g[3]))
+      c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
+    const double area = ring ? std::numbers::pi * (g[1] * g[1] - g[0] * g[0]) : g[1] - g[0];
+    s.gauge = {true, g[0], g[1], g[2], g[3], m.density * area * (g[3] - g[2])};
+  }
+}
+
 }  // namespace
 
 Scenario build_scenario(const Config& c) {
@@ -464,7 +674,9 @@ Scenario build_scenario(const Config& c) {
   // spacings, so that its dummies lie on the particles' lattice): its dummies there
   // are the floor's mirror image.
   const double beyond_axis = -8.0 * dx;
-  if (s.type == "column_collapse") {
+  if (s.type == "custom") {
+    build_rig(c, s, m, -sp.gravity_y);
+  } else if (s.type == "column_collapse") {
     const double w = c.real("column.width"), ht = c.real("column.height");
     const double floor = c.real("column.floor_length");
     if (w >= floor)
@@ -622,6 +834,8 @@ Scenario build_scenario(const Config& c) {
       c.fail("gas.cell", "gives " + number(cells) + " gas cells, more than 1e6");
   }
   check_wall_extent(c, s);
+  if (s.type == "custom")
+    return s;  // each block checked, moved and stressed on its own (build_rig)
   check_overlap(c, s, fill_key);
 
   Particles& p = s.particles;

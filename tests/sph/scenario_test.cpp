@@ -240,3 +240,168 @@ TEST_CASE("missing material parameters name the key", "[sph][scenario]") {
     CHECK_THAT(std::string(e.what()), Catch::Contains("material.friction_angle"));
   }
 }
+
+namespace {
+
+// The bundled column collapse, silo and die filling written as custom rigs: the same
+// walls, outlets, gauge and particles (the presets are rigs of this form).
+const char* kCustomColumn = R"(
+[scenario]
+type = "custom"
+[particles]
+spacing = 0.0025
+[material]
+name = "sand"
+density = 1540.0
+bulk_modulus = 15e6
+shear_modulus = 7e6
+friction_angle = 30.0
+stiffness_scale = 0.01
+[walls]
+friction = 0.6
+[time]
+end = 0.6
+[rig]
+domain = [-0.06, 0.72, -0.07, 0.5]
+[[rig.walls]]
+name = "back wall and floor"
+points = [0.0, 0.3, 0.0, 0.0, 0.6, 0.0]
+[[rig.blocks]]
+box = [0.0, 0.0, 0.2, 0.1]
+)";
+
+sph::Scenario custom(const std::string& text, std::vector<Override> overrides = {}) {
+  overrides.push_back({"output.file", "unused.h5", "-o"});
+  return sph::build_scenario(
+      Config::resolve_text(sph::scenario_schema(), text, "rig.toml", overrides));
+}
+
+std::string custom_error(const std::string& text, std::vector<Override> overrides = {}) {
+  try {
+    custom(text, std::move(overrides));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+void check_same(const sph::Scenario& a, const sph::Scenario& b) {
+  REQUIRE(a.setup.walls.size() == b.setup.walls.size());
+  for (std::size_t w = 0; w < a.setup.walls.size(); ++w) {
+    CHECK(a.setup.walls[w].name == b.setup.walls[w].name);
+    REQUIRE(a.setup.walls[w].points.size() == b.setup.walls[w].points.size());
+    for (std::size_t q = 0; q < a.setup.walls[w].points.size(); ++q)
+      CHECK((a.setup.walls[w].points[q] - b.setup.walls[w].points[q]).norm() < 1e-12);
+    CHECK(a.setup.walls[w].friction == b.setup.walls[w].friction);
+    CHECK(a.setup.walls[w].acts_beyond_ends == b.setup.walls[w].acts_beyond_ends);
+    CHECK(a.setup.walls[w].removed_at == b.setup.walls[w].removed_at);
+    REQUIRE(a.setup.walls[w].motion.passes.size() == b.setup.walls[w].motion.passes.size());
+    for (std::size_t q = 0; q < a.setup.walls[w].motion.passes.size(); ++q) {
+      CHECK(a.setup.walls[w].motion.passes[q].distance == b.setup.walls[w].motion.passes[q].distance);
+      CHECK(a.setup.walls[w].motion.passes[q].start_time ==
+            b.setup.walls[w].motion.passes[q].start_time);
+    }
+  }
+  REQUIRE(a.setup.outlets.size() == b.setup.outlets.size());
+  for (std::size_t o = 0; o < a.setup.outlets.size(); ++o) {
+    CHECK(a.setup.outlets[o].x_min == b.setup.outlets[o].x_min);
+    CHECK(a.setup.outlets[o].y_max == Approx(b.setup.outlets[o].y_max).margin(1e-15));
+  }
+  CHECK(a.gauge.active == b.gauge.active);
+  CHECK(a.gauge.capacity_mass == Approx(b.gauge.capacity_mass).epsilon(1e-12));
+  const sph::Particles &p = a.particles, &q = b.particles;
+  REQUIRE(p.size() == q.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    REQUIRE(p.x[i] == q.x[i]);
+    REQUIRE(p.y[i] == q.y[i]);
+    REQUIRE(p.mass[i] == q.mass[i]);
+    REQUIRE(p.syy[i] == q.syy[i]);
+    REQUIRE(p.sxx[i] == q.sxx[i]);
+    REQUIRE(p.id[i] == q.id[i]);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the bundled rigs are custom rigs: the same walls and particles", "[sph][scenario]") {
+  check_same(custom(kCustomColumn), sph::build_scenario(resolve("column_collapse.toml", {})));
+  // Axisymmetric: the axis, and a floor through it from 8 spacings beyond.
+  std::string ring = kCustomColumn;
+  ring = ring.substr(0, ring.find("[[rig.walls]]")) + R"(
+[[rig.walls]]
+name = "axis"
+points = [0.0, 0.3, 0.0, 0.0]
+friction = 0.0
+[[rig.walls]]
+name = "floor"
+points = [-0.02, 0.0, 0.6, 0.0]
+[[rig.blocks]]
+box = [0.0, 0.0, 0.2, 0.1]
+)";
+  check_same(custom(ring, {{"scenario.geometry", "axisymmetric", ""}}),
+             sph::build_scenario(
+                 resolve("column_collapse.toml", {{"scenario.geometry", "axisymmetric", ""}})));
+  // Paper C's silo with its gate.
+  const char* silo = R"(
+[scenario]
+type = "custom"
+[particles]
+spacing = 0.0025
+[material]
+model = "krieg"
+density = 1000.0
+bulk_modulus = 15e6
+shear_modulus = 7e6
+a0 = 0.0
+a1 = 0.0
+a2 = 0.5
+stiffness_scale = 0.01
+[time]
+end = 16.0
+[rig]
+domain = [-0.1, 0.3, -0.109, 0.4]
+[[rig.walls]]
+name = "left wall and floor"
+points = [0.0, 0.3, 0.0, 0.0, 0.09, 0.0]
+[[rig.walls]]
+name = "right wall and floor"
+points = [0.11, 0.0, 0.2, 0.0, 0.2, 0.3]
+[[rig.walls]]
+name = "gate"
+points = [0.09, 0.0, 0.11, 0.0]
+removed_at = 1.0
+[[rig.outlets]]
+box = [-0.1, 0.3, -0.009]
+[[rig.blocks]]
+box = [0.0, 0.0, 0.2, 0.25]
+)";
+  check_same(custom(silo),
+             sph::build_scenario(resolve("silo_discharge.toml", {{"silo.gate_open", "1.0", ""}})));
+}
+
+TEST_CASE("bad custom rigs name the table and the key", "[sph][scenario]") {
+  const std::string head = std::string(kCustomColumn).substr(0, std::string(kCustomColumn).find("[rig]"));
+  const std::string wall = "[[rig.walls]]\npoints = [0.0, 0.3, 0.0, 0.0, 0.6, 0.0]\n";
+  CHECK_THAT(custom_error(head + wall + "[[rig.blocks]]\nbox = [0.0, 0.0, 0.2, 0.1]\n"),
+             Catch::Contains("rig.domain"));
+  const std::string top = head + "[rig]\ndomain = [-0.1, 0.7, -0.1, 0.5]\n" + wall;
+  CHECK_THAT(custom_error(top), Catch::Contains("rig.blocks"));
+  // A block through a wall, a block with both shapes, a polygon of two points.
+  CHECK_THAT(custom_error(top + "[[rig.blocks]]\nbox = [-0.05, 0.0, 0.1, 0.1]\n"),
+             Catch::Contains("rig.toml:") && Catch::Contains("rig.blocks[1].box") &&
+                 Catch::Contains("overlaps the wall 'wall 1'"));
+  CHECK_THAT(custom_error(top + "[[rig.blocks]]\nbox = [0, 0, 0.1, 0.1]\npolygon = [0, 0, 1, 0, 1, 1]\n"),
+             Catch::Contains("rig.blocks[1]") && Catch::Contains("either box or polygon"));
+  CHECK_THAT(custom_error(top + "[[rig.blocks]]\npolygon = [0.01, 0.01, 0.1, 0.01]\n"),
+             Catch::Contains("rig.blocks[1].polygon") && Catch::Contains("3 points"));
+  // A motion missing a part, an unknown key in a table, an axisymmetric block across the axis.
+  CHECK_THAT(custom_error(top + "[[rig.walls]]\npoints = [0.3, 0.2, 0.3, 0.1]\npass_distance = [0.1]\n"
+                                "[[rig.blocks]]\nbox = [0, 0, 0.1, 0.1]\n"),
+             Catch::Contains("rig.walls[2].pass_start"));
+  CHECK_THAT(custom_error(top + "[[rig.blocks]]\nbox = [0, 0, 0.1, 0.1]\nvelocty = [1, 0]\n"),
+             Catch::Contains("rig.blocks[1].velocty") && Catch::Contains("velocity"));
+  CHECK_THAT(custom_error(head + "[rig]\ndomain = [-0.1, 0.7, -0.1, 0.5]\n"
+                                 "[[rig.blocks]]\nbox = [-0.01, 0.0, 0.1, 0.1]\n",
+                          {{"scenario.geometry", "axisymmetric", ""}}),
+             Catch::Contains("rig.blocks[1].box") && Catch::Contains("axis"));
+}

@@ -31,6 +31,8 @@ struct Particles {
   void add(double px, double py, double m, double rho, std::int32_t mat, std::int64_t pid);
   // Reorders every array: new entry k is old entry order[k].
   void permute(const std::vector<std::uint32_t>& order);
+  // Appends every particle of `other` (ids as they are).
+  void append(const Particles& other);
   // Removes the particles with keep[i] == 0, preserving the order of the others.
   void compact(const std::vector<std::uint8_t>& keep);
   // Bytes of state per particle (for the benchmark's memory figure).
