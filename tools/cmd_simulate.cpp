@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
 #include "subcommand.h"
@@ -24,6 +25,8 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
 void run_simulate(const config::Config& config) {
   const sph::Scenario scenario = sph::build_scenario(config);
   const sph::RunOptions options = sph::run_options(config);
+  for (const std::string& warning : scenario.warnings)
+    log::warn(warning);
   std::cerr << "grainflow: " << scenario.type << ", " << scenario.particles.size()
             << " particles, dx = " << scenario.setup.params.spacing
             << " m, to t = " << scenario.end_time << " s\n";

@@ -834,6 +834,13 @@ Scenario build_scenario(const Config& c) {
       c.fail("gas.cell", "gives " + number(cells) + " gas cells, more than 1e6");
   }
   check_wall_extent(c, s);
+  if (axisymmetric && !s.setup.outlets.empty())
+    s.warnings.push_back(
+        "an axisymmetric discharge is not resolved where the flow converges on the axis: a "
+        "ring that moves inwards keeps its volume, so its cross-section in the r-z plane "
+        "grows (30 times near the axis of a silo after 2.5 s), the particles there lose their "
+        "neighbours within the fixed smoothing length and fall freely; the discharge rate "
+        "is not valid (docs/sph.md, Axisymmetry)");
   if (s.type == "custom")
     return s;  // each block checked, moved and stressed on its own (build_rig)
   check_overlap(c, s, fill_key);

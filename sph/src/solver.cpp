@@ -563,6 +563,7 @@ void Solver::step() {
   const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double half = 0.5 * dt;
+  ring_.gradient_fresh = false;  // the particles move
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -737,8 +738,11 @@ void Solver::update_rates_and_stress(double dt) {
     volume_[i] = p_.mass[i] / rho[i];
   }
   const bool hoop = axisymmetric();
-  if (hoop)
+  if (hoop) {
     fill_ring_mass();
+    ring_.grad_rx.resize(p_.size());
+    ring_.grad_rz.resize(p_.size());
+  }
   const double* vol = volume_.data();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
@@ -776,6 +780,8 @@ void Solver::update_rates_and_stress(double dt) {
       double dr[4];
       ring_gradient(i, p_.x.data(), p_.x.data(), wx_.data(), wx_.data(), dr);
       d.dzz = (vxi * dr[0] + vyi * dr[1]) / hoop_radius(i);
+      ring_.grad_rx[i] = dr[0];
+      ring_.grad_rz[i] = dr[1];
     }
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
@@ -820,6 +826,7 @@ void Solver::update_rates_and_stress(double dt) {
     p_.density[i] =
         std::max(p_.density[i] + dt * p_.ax[i], min_density_[static_cast<std::size_t>(mat[i])]);
   }
+  ring_.gradient_fresh = hoop;
 }
 
 // Wall velocity (Adami, Hu & Adams 2012, eq. 22–23): the Shepard average ṽ of the
@@ -1184,8 +1191,15 @@ void Solver::compute_accelerations(double dt) {
         // stays in equilibrium exactly. With the exact ∇r = e_r the lattice's first
         // kernel moment (1 % short of 1 at h = 1.2 Δx) left 1 % of σ_θθ/(ρ r)
         // unbalanced, 2 m/s² outwards next to the axis of a column at rest.
-        double g[4];
-        ring_gradient(i, x, x, wx_.data(), wx_.data(), g);
+        // The ∇r of this step's hoop rate (update_rates_and_stress), else (the first
+        // accelerations) computed here.
+        double g[4] = {0.0, 0.0, 0.0, 0.0};
+        if (ring_.gradient_fresh) {
+          g[0] = ring_.grad_rx[i];
+          g[1] = ring_.grad_rz[i];
+        } else {
+          ring_gradient(i, x, x, wx_.data(), wx_.data(), g);
+        }
         const double grx = g[0], grz = g[1];
         const double hoop = p_.szz[i] / (rho_i * hoop_radius(i));
         ax -= hoop * grx;

@@ -1,7 +1,8 @@
 #pragma once
 // Scenarios as data: the keys of a `grainflow simulate` configuration (a TOML file in
 // data/scenarios/, every key also a command-line option) and the construction of the
-// particles, walls, outlets and material they describe. Three geometries:
+// particles, walls, outlets and material they describe. Three built-in rigs and rigs
+// described as data (custom: rig.* keys, lists of blocks, walls and outlets):
 //   column_collapse  a column of width × height against a back wall on a long floor;
 //   die_filling      a fill shoe (open at the bottom) passing over a die cavity in a
 //                    base plate, forward and optionally back (thesis paper A §2.2, B §2);
@@ -13,6 +14,7 @@
 // Threading: pure functions of an immutable Config.
 
 #include <string>
+#include <vector>
 
 #include "grainflow/common/config.h"
 #include "grainflow/sph/solver.h"
@@ -35,6 +37,8 @@ struct Scenario {
   double end_time = 1.0;
   double stiffness_scale = 1.0;
   Gauge gauge;
+  // What the user should know before trusting the run (printed by `simulate`).
+  std::vector<std::string> warnings;
 };
 
 Scenario build_scenario(const config::Config& config);

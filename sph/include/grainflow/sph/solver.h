@@ -251,9 +251,11 @@ class Solver {
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle
   std::vector<double> volume_;           // m/ρ per particle
   // Axisymmetry only: the starred fields of the material pair sums, m* = M/(2π), ρ* = ρ r
-  // and R/r, per particle (σ/(ρ² r) goes into txx_, tyy_, txy_).
+  // and R/r, per particle (σ/(ρ² r) goes into txx_, tyy_, txy_), and the ∇r of the hoop
+  // rate, which the hoop term of the same step reads (gradient_fresh).
   struct RingFields {
-    std::vector<double> mass, rho, rxx, ryy, rxy;
+    std::vector<double> mass, rho, rxx, ryy, rxy, grad_rx, grad_rz;
+    bool gradient_fresh = false;
   };
   RingFields ring_;
   std::vector<double> particle_sound_speed_;
