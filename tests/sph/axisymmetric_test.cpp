@@ -24,6 +24,7 @@
 
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
+#include "scenario_files.h"
 
 using namespace grainflow;
 using config::Config;
@@ -31,13 +32,8 @@ using config::Override;
 
 namespace {
 
-const std::filesystem::path kScenarios =
-    std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios";
-
 sph::Scenario build(const std::string& file, std::vector<Override> overrides) {
-  overrides.push_back({"output.file", "unused.h5", "-o"});
-  return sph::build_scenario(
-      Config::resolve(sph::scenario_schema(), kScenarios / file, overrides));
+  return sph::build_scenario(sph::test::resolve_scenario(file, std::move(overrides)));
 }
 
 std::vector<std::string> split(const std::string& line) {
@@ -109,8 +105,7 @@ TEST_CASE("axisymmetric column collapse of granular MOP at a = 0.5", "[sph][axis
                                 {"time.end", std::to_string(end), ""},
                                 {"output.snapshot_interval", "0", ""},
                                 {"output.file", out.string(), "-o"}};
-  const Config c = Config::resolve(sph::scenario_schema(),
-                                   kScenarios / "column_collapse_axisymmetric.toml", keys);
+  const Config c = sph::test::resolve_scenario("column_collapse_axisymmetric.toml", keys);
   const sph::Scenario s = sph::build_scenario(c);
   sph::RunOptions o = sph::run_options(c);
   o.progress = false;

@@ -8,6 +8,7 @@
 
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
+#include "scenario_files.h"
 
 using namespace grainflow;
 using config::Config;
@@ -15,8 +16,7 @@ using config::Override;
 
 namespace {
 
-const std::filesystem::path kScenarios =
-    std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios";
+using sph::test::kScenarios;
 
 // A small, quick column collapse (dx = 5 mm, 200 particles).
 Config small_column(const std::string& out, std::vector<Override> extra = {}) {

@@ -8,6 +8,7 @@
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
+#include "scenario_files.h"
 
 using namespace grainflow;
 using config::Config;
@@ -15,12 +16,8 @@ using config::Override;
 
 namespace {
 
-const std::filesystem::path kScenarios =
-    std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios";
-
 Config resolve(const std::string& file, std::vector<Override> overrides) {
-  overrides.push_back({"output.file", "unused.h5", "-o"});
-  return Config::resolve(sph::scenario_schema(), kScenarios / file, overrides);
+  return sph::test::resolve_scenario(file, std::move(overrides));
 }
 
 // The message of the ConfigError that building `file` with `overrides` throws.
