@@ -108,6 +108,42 @@ TEST_CASE("a restart with the gas phase equals the uninterrupted run", "[sph][ru
   }
 }
 
+// A rig as data (custom_hopper.toml at dx 5 mm) and an axisymmetric column: their
+// configurations (tables included) travel in the file, and a restart is bitwise.
+TEST_CASE("a custom rig and an axisymmetric run restart bitwise", "[sph][run]") {
+  auto config = [](const std::string& file, const std::string& out,
+                   std::vector<Override> extra) {
+    std::vector<Override> o = {{"output.file", out, "-o"},
+                               {"particles.spacing", "0.005", ""},
+                               {"time.end", "0.03", ""},
+                               {"output.snapshot_every", "100", ""},
+                               {"output.snapshot_interval", "0", ""}};
+    o.insert(o.end(), extra.begin(), extra.end());
+    return Config::resolve(sph::scenario_schema(), kScenarios / file, o);
+  };
+  for (const auto& [file, extra] :
+       {std::pair<std::string, std::vector<Override>>{"custom_hopper.toml",
+                                                      {{"output.flow_window", "[0.0, 0.03]", ""}}},
+        {"column_collapse_axisymmetric.toml", {}}}) {
+    INFO(file);
+    run(config(file, "rig_full.h5", extra));
+    std::vector<Override> again = extra;
+    again.push_back({"restart.file", "rig_full.h5", ""});
+    again.push_back({"restart.snapshot", "1", ""});
+    run(config(file, "rig_second.h5", again));
+    const sph::Snapshot a = sph::read_snapshot("rig_full.h5", -1);
+    const sph::Snapshot b = sph::read_snapshot("rig_second.h5", -1);
+    REQUIRE(sph::read_snapshot("rig_full.h5", 1).step > 0);
+    CHECK(a.step == b.step);
+    REQUIRE(a.particles.size() == b.particles.size());
+    for (std::size_t i = 0; i < a.particles.size(); ++i) {
+      REQUIRE(a.particles.x[i] == b.particles.x[i]);
+      REQUIRE(a.particles.vy[i] == b.particles.vy[i]);
+      REQUIRE(a.particles.szz[i] == b.particles.szz[i]);
+    }
+  }
+}
+
 TEST_CASE("a restart file of another scenario is refused", "[sph][run]") {
   run(small_column("other.h5", {{"material.friction_angle", "35", ""}}));
   const Config c = small_column("never.h5", {{"restart.file", "other.h5", ""}});
