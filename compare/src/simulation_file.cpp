@@ -1,6 +1,8 @@
 #include "grainflow/compare/simulation_file.h"
 
+#include <cmath>
 #include <memory>
+#include <numbers>
 
 #include "grainflow/common/config.h"
 #include "grainflow/common/error.h"
@@ -29,18 +31,36 @@ SimulationSeries open_simulation(const std::filesystem::path& path) {
   const auto config = config::Config::resolve_text(sph::scenario_schema(), config_toml, sim.name);
   const auto scenario = std::make_shared<const sph::Scenario>(sph::build_scenario(config));
   sim.smoothing_length = scenario->setup.params.h_factor * scenario->setup.params.spacing;
-  sim.walls = [scenario](double t) {
+  // An axisymmetric run is seen as its r–z plane mirrored about the axis: the section
+  // through the axis, the whole width of a column or silo, as a camera sees a body cut
+  // in half behind glass. Each particle's volume is then its area in that plane,
+  // M/(2π r ρ); a mirrored particle has the id −(id + 1) (unique, stable for the
+  // interpolation by id); the axis itself is no wall there.
+  const bool mirrored = scenario->setup.params.geometry == sph::Geometry::axisymmetric;
+  sim.walls = [scenario, mirrored](double t) {
     WallLines lines;
     for (const sph::Wall& wall : scenario->setup.walls) {
       const Eigen::Vector2d d = sph::wall_displacement(wall.motion, t);
+      bool on_axis = true;
       std::vector<std::array<double, 2>> line;
-      for (const Eigen::Vector2d& p : wall.points)
+      for (const Eigen::Vector2d& p : wall.points) {
         line.push_back({p.x() + d.x(), p.y() + d.y()});
+        on_axis = on_axis && p.x() + d.x() == 0.0;
+      }
+      if (mirrored && on_axis)
+        continue;
+      if (mirrored) {
+        // The mirror image, reversed so that the material stays on its left.
+        std::vector<std::array<double, 2>> image(line.rbegin(), line.rend());
+        for (auto& q : image)
+          q[0] = -q[0];
+        lines.push_back(std::move(image));
+      }
       lines.push_back(std::move(line));
     }
     return lines;
   };
-  sim.load = [path](std::size_t k) {
+  sim.load = [path, mirrored](std::size_t k) {
     const sph::Snapshot snapshot = sph::read_snapshot(path, static_cast<std::int64_t>(k));
     const sph::Particles& p = snapshot.particles;
     ParticleSnapshot s;
@@ -52,7 +72,19 @@ SimulationSeries open_simulation(const std::filesystem::path& path) {
     s.vy = p.vy;
     s.volume.resize(p.size());
     for (std::size_t i = 0; i < p.size(); ++i)
-      s.volume[i] = p.mass[i] / p.density[i];
+      s.volume[i] = mirrored ? p.mass[i] / (2.0 * std::numbers::pi * std::abs(p.x[i]) * p.density[i])
+                             : p.mass[i] / p.density[i];
+    if (mirrored) {
+      const std::size_t n = p.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        s.id.push_back(-(p.id[i] + 1));
+        s.x.push_back(-p.x[i]);
+        s.y.push_back(p.y[i]);
+        s.vx.push_back(-p.vx[i]);
+        s.vy.push_back(p.vy[i]);
+        s.volume.push_back(s.volume[i]);
+      }
+    }
     return s;
   };
   return sim;
