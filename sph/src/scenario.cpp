@@ -246,77 +246,6 @@ bool is_physics_key(const std::string& key) {
 
 namespace {
 
-Material read_material(const Config& c) {
-  Material m;
-  m.name = c.string("material.name");
-  m.density = c.real("material.density");
-  m.elastic = {c.real("material.bulk_modulus"), c.real("material.shear_modulus")};
-  if (c.has("material.grain_density"))
-    m.grain_density = c.real("material.grain_density");
-  if (c.has("material.grain_diameter"))
-    m.grain_diameter = c.real("material.grain_diameter");
-  if (c.boolean("gas.enabled")) {
-    if (!c.has("material.grain_density") || !c.has("material.grain_diameter"))
-      c.fail("gas.enabled",
-             "the gas phase needs material.grain_density and material.grain_diameter");
-    if (!(m.grain_density > m.density))
-      c.fail("material.grain_density", "must exceed material.density (the bulk density)");
-    if (!(m.grain_diameter > 0.0))
-      c.fail("material.grain_diameter", "must be > 0");
-  }
-  if (c.string("material.model") == "drucker_prager") {
-    if (!c.has("material.friction_angle"))
-      c.fail("material.model", "material.friction_angle is required by the Drucker-Prager model");
-    DruckerPrager dp;
-    dp.friction_angle_deg = c.real("material.friction_angle");
-    if (dp.friction_angle_deg >= 90.0)
-      c.fail("material.friction_angle", "must be below 90 degrees");
-    dp.dilatancy_angle_deg = c.real("material.dilatancy_angle");
-    if (dp.dilatancy_angle_deg > dp.friction_angle_deg)
-      c.fail("material.dilatancy_angle", "must not exceed material.friction_angle");
-    dp.cohesion = c.real("material.cohesion");
-    dp.mu_i.delta_mu = c.real("material.mu_i_delta");
-    dp.mu_i.i0 = c.real("material.mu_i_i0");
-    if (dp.mu_i.delta_mu > 0.0) {
-      if (!c.has("material.grain_density") || !c.has("material.grain_diameter") ||
-          !(m.grain_diameter > 0.0) || !(m.grain_density > 0.0))
-        c.fail("material.mu_i_delta",
-               "the mu(I) rheology needs material.grain_diameter and material.grain_density");
-      dp.mu_i.grain_diameter = m.grain_diameter;
-      dp.mu_i.grain_density = m.grain_density;
-    }
-    m.model = dp;
-  } else {
-    Krieg k;
-    for (const char* key : {"material.a0", "material.a1", "material.a2"})
-      if (!c.has(key))
-        c.fail("material.model", std::string(key) + " is required by the Krieg model");
-    k.a0 = c.real("material.a0");
-    k.a1 = c.real("material.a1");
-    k.a2 = c.real("material.a2");
-    if (k.a2 < 0.0 || (k.a0 <= 0.0 && k.a1 <= 0.0 && k.a2 <= 0.0))
-      c.fail("material.a2", "the yield function needs a0, a1 or a2 > 0 (and a2 >= 0)");
-    k.tension_cutoff = c.real("material.tension_cutoff");
-    if (c.has("material.curve_strain") != c.has("material.curve_pressure"))
-      c.fail(c.has("material.curve_strain") ? "material.curve_strain" : "material.curve_pressure",
-             "material.curve_strain and material.curve_pressure go together");
-    if (c.has("material.curve_strain")) {
-      k.curve_strain = c.reals("material.curve_strain");
-      k.curve_pressure = c.reals("material.curve_pressure");
-      if (k.curve_strain.size() != k.curve_pressure.size() || k.curve_strain.size() < 2)
-        c.fail("material.curve_pressure", "needs as many points as material.curve_strain (>= 2)");
-      if (k.curve_strain[0] != 0.0 || k.curve_pressure[0] != 0.0)
-        c.fail("material.curve_strain", "the loading curve starts at (0, 0)");
-      for (std::size_t i = 1; i < k.curve_strain.size(); ++i)
-        if (!(k.curve_strain[i] > k.curve_strain[i - 1]) ||
-            !(k.curve_pressure[i] > k.curve_pressure[i - 1]))
-          c.fail("material.curve_strain", "strain and pressure points must increase");
-    }
-    m.model = k;
-  }
-  return scaled_material(m, c.real("material.stiffness_scale"));
-}
-
 // A rectangular block of particles on the lattice dx, the first ones dx/2 from (x0, y0).
 // Each particle's mass is ρ₀ dx² per metre of depth, or in axisymmetry the ring's
 // 2π r ρ₀ dx².
@@ -650,7 +579,7 @@ Scenario build_scenario(const Config& c) {
       c.fail("solver.incline", "tilts gravity off the axis of an axisymmetric model");
   }
 
-  const Material m = read_material(c);
+  const Material m = material_from_config(c);
   s.setup.materials = {m};
   const double dx = sp.spacing, mu = c.real("walls.friction");
   const double h = sp.h_factor * dx;

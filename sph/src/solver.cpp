@@ -709,15 +709,17 @@ std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::
 // volumetric strain goes to where its unloading line reaches zero pressure, so that it
 // does not regain its former pressure on landing.
 void Solver::release_free_grain(std::size_t i) {
-  p_.sxx[i] = p_.syy[i] = p_.sxy[i] = p_.szz[i] = 0.0;
   rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   p_.ax[i] = 0.0;  // the density rate (update_rates_and_stress)
   const Material& material = setup_.materials[static_cast<std::size_t>(p_.material[i])];
-  if (const auto* krieg = std::get_if<Krieg>(&material.model)) {
-    KriegState st{p_.volumetric_strain[i], p_.volumetric_strain_min[i]};
-    krieg_release(*krieg, material.elastic, st);
-    p_.volumetric_strain[i] = st.volumetric_strain;
-  }
+  MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i], p_.plastic_strain[i]};
+  Stress s;
+  release_stress(material, state, s);
+  p_.sxx[i] = s.xx;
+  p_.syy[i] = s.yy;
+  p_.sxy[i] = s.xy;
+  p_.szz[i] = s.zz;
+  p_.volumetric_strain[i] = state.volumetric_strain;
 }
 
 void Solver::update_rates_and_stress(double dt) {
@@ -786,20 +788,12 @@ void Solver::update_rates_and_stress(double dt) {
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
     Stress s{p_.sxx[i], p_.syy[i], p_.sxy[i], p_.szz[i]};
-    double plastic = 0.0;
-    if (std::holds_alternative<Krieg>(material.model)) {
-      KriegState st{p_.volumetric_strain[i], p_.volumetric_strain_min[i]};
-      plastic = krieg_update(std::get<Krieg>(material.model), material.elastic, d, dt, st, s);
-      p_.volumetric_strain[i] = st.volumetric_strain;
-      p_.volumetric_strain_min[i] = st.volumetric_strain_min;
-    } else {
-      const DruckerPragerCoefficients c =
-          rate_coefficients(std::get<DruckerPrager>(material.model), dp_[mat], d, s);
-      plastic = drucker_prager_update(c, material.elastic, d, dt, s);
-      p_.volumetric_strain[i] += d.volumetric() * dt;
-      p_.volumetric_strain_min[i] = std::min(p_.volumetric_strain_min[i], p_.volumetric_strain[i]);
-    }
-    p_.plastic_strain[i] += plastic;
+    MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
+                        p_.plastic_strain[i]};
+    update_stress(material, dp_[mat], d, dt, state, s);
+    p_.volumetric_strain[i] = state.volumetric_strain;
+    p_.volumetric_strain_min[i] = state.volumetric_strain_min;
+    p_.plastic_strain[i] = state.plastic_strain;
     p_.sxx[i] = s.xx;
     p_.syy[i] = s.yy;
     p_.sxy[i] = s.xy;

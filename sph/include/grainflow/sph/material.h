@@ -1,6 +1,9 @@
 #pragma once
 // A granular material: its initial bulk density, elastic moduli and one plastic model.
-// The models are plain value types (drucker_prager.h, krieg.h); a std::variant picks one.
+// The models are plain value types (drucker_prager.h, krieg.h); a std::variant picks one,
+// and the functions below are the one interface the solver and the scenarios use: read
+// from the configuration, scaled stiffness, sound speed, the stress update of one
+// particle (the variant visited once per particle), the release of a free grain.
 //
 // Stiffness scaling: K and G (and the pressures of a Krieg loading curve) are multiplied
 // by stiffness_scale before the run. The elastic wave speed, and with it the stable time
@@ -10,6 +13,8 @@
 
 #include <string>
 #include <variant>
+
+#include "grainflow/common/config.h"
 
 #include "grainflow/sph/drucker_prager.h"
 #include "grainflow/sph/krieg.h"
@@ -29,6 +34,27 @@ struct Material {
 
 // The material with K, G (and the Krieg curve pressures) multiplied by `scale`.
 Material scaled_material(const Material& m, double scale);
+
+// The material of the material.* keys, stiffness-scaled (material.stiffness_scale): a
+// ConfigError names the key of a missing or inconsistent parameter.
+Material material_from_config(const config::Config& c);
+
+// What a particle's material remembers besides its stress.
+struct MaterialState {
+  double volumetric_strain = 0.0;      // accumulated ε_v, tension positive
+  double volumetric_strain_min = 0.0;  // most compressive ε_v reached (Krieg model)
+  double plastic_strain = 0.0;         // accumulated equivalent plastic strain
+};
+
+// One explicit stress update over dt with the deformation rate d: the Drucker–Prager
+// update at the friction of the rate (static_coefficients: plane_strain_coefficients of
+// the model, cached by the caller), or the Krieg update.
+void update_stress(const Material& m, const DruckerPragerCoefficients& static_coefficients,
+                   const Deformation& d, double dt, MaterialState& state, Stress& s);
+
+// A free grain (solver.h) carries no stress; a Krieg grain's volumetric strain moves to
+// zero pressure on its unloading line.
+void release_stress(const Material& m, MaterialState& state, Stress& s);
 
 // √((K + 4G/3)/ρ₀), the elastic wave speed of the CFL condition.
 double sound_speed(const Material& m);
