@@ -732,18 +732,20 @@ void Solver::update_rates_and_stress(double dt) {
   const double* vx = p_.vx.data();
   const double* vy = p_.vy.data();
   const double* rho = p_.density.data();
-  // Vⱼ = mⱼ/ρⱼ once per particle rather than once per pair.
-  volume_.resize(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    volume_[i] = p_.mass[i] / rho[i];
-  }
+  // Vⱼ = mⱼ/ρⱼ once per particle rather than once per pair (axisymmetry: ring_gradient
+  // weighs with m* instead).
   const bool hoop = axisymmetric();
   if (hoop) {
     fill_ring_mass();
     ring_.grad_rx.resize(p_.size());
     ring_.grad_rz.resize(p_.size());
+  } else {
+    volume_.resize(p_.size());
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+      const auto i = static_cast<std::size_t>(ii);
+      volume_[i] = p_.mass[i] / rho[i];
+    }
   }
   const double* vol = volume_.data();
 #pragma omp parallel for schedule(static)

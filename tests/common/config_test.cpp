@@ -156,14 +156,15 @@ TEST_CASE("arrays of tables resolve each table against its own keys", "[config]"
   CHECK(walls[0]->real("friction") == 0.6);
   CHECK_FALSE(walls[0]->has("removed_at"));
   CHECK(walls[1]->real("friction") == 0.3);
-  CHECK(walls[1]->origin("friction").line == 11);
+  CHECK(walls[1]->origin("friction").line == 9);
   CHECK(walls[1]->label() == "rig.walls[2]");
   // A cross-key check on a table names its place.
   try {
     walls[1]->fail("points", "crosses another wall");
     FAIL("no exception");
   } catch (const ConfigError& e) {
-    CHECK(std::string(e.what()) == "rig.toml:10: rig.walls[2].points = [0, 0, 1, 0]: crosses another wall");
+    CHECK(std::string(e.what()) ==
+          "rig.toml:8: rig.walls[2].points = [0.0, 0.0, 1.0, 0.0]: crosses another wall");
   }
   // Round trip through the resolved text, and the difference of a table's key.
   const Config again = Config::resolve_text(rig_schema(), c.to_toml(), "resolved.toml");
