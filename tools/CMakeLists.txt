@@ -10,6 +10,7 @@ add_library(grainflow_commands STATIC
   cmd_simulate.cpp
   cmd_synth.cpp
   correlate_tracking.cpp
+  run_files.cpp
   speckle_keys.cpp
 )
 add_library(grainflow::commands ALIAS grainflow_commands)

@@ -3,10 +3,12 @@
 #include <cmath>
 #include <iostream>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/comparison.h"
 #include "grainflow/compare/simulation_file.h"
 #include "grainflow/dic/result_reader.h"
+#include "run_files.h"
 #include "subcommand.h"
 
 namespace grainflow::tools {
@@ -124,6 +126,19 @@ void run_compare(const config::Config& c) {
     p.maps.difference_max = c.real("maps.difference_max");
 
   const std::filesystem::path output = c.string("output.file");
+  RunFiles files(c);
+  files.input("input.dic", c.string("input.dic"));
+  files.input("input.sph", c.string("input.sph"));
+  files.output("output.file", output);
+  files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
+  files.output("the summary of output.file", sidecar_path(output, ".json"));
+  if (!p.maps.folder.empty()) {
+    files.output_series("a map of output.maps", (p.maps.folder / "stage_%04d.png").string(), 0,
+                        static_cast<std::int64_t>(dic.pairs()));
+  }
+  files.output("output.video", p.maps.video);
+  files.check();
+  const OutputLock lock(output);
   const auto summary = compare::run_comparison(dic, sim, p, output, c.to_toml());
   double rmse = 0, bias = 0, coverage = 0;
   int n = 0;

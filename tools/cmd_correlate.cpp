@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "correlate_tracking.h"
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
@@ -17,6 +18,8 @@
 #include "grainflow/dic/fft_correlator.h"
 #include "grainflow/dic/image_series.h"
 #include "grainflow/dic/result_file.h"
+#include "grainflow/dic/tracking_file.h"
+#include "run_files.h"
 #include "subcommand.h"
 
 namespace grainflow::tools {
@@ -34,6 +37,9 @@ config::Schema correlate_schema() {
       0;
   s.integer("input.end", -1, "Last frame, inclusive (-1: to the last one)").min = -1;
   s.integer("input.stride", 1, "Use every n-th frame").min = 1;
+  s.boolean("input.allow_gaps", false,
+            "Skip missing frames inside a pattern's range and unreadable glob matches (each is "
+            "reported); without it they are an error");
   s.optional("input.mask", Kind::string, "Mask image, non-zero = material").cli_alias = "--mask";
 
   auto& roi =
@@ -124,8 +130,10 @@ config::Schema correlate_schema() {
       .cli_alias = "-o,--output";
   s.boolean("output.csv", false, "Also write one CSV file per pair (name_pair_NNNN.csv)");
   s.boolean("output.compress", false, "Deflate-compress the field stacks");
-  s.integer("run.threads", 0, "Threads for the facet loops (0: OpenMP's default, all cores)").min =
-      0;
+  auto& threads =
+      s.integer("run.threads", 0, "Threads for the facet loops (0: OpenMP's default, all cores)");
+  threads.min = 0;
+  threads.max = 1024;  // beyond any machine; 10^5 threads crashed in the OpenMP runtime
   add_tracking_keys(s);
   s.boolean("run.resume", false,
             "Continue output.file after its last finished pair (a killed or interrupted run "
@@ -177,6 +185,14 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
          "Also write one CSV file per pair (sets output.csv)")
       ->group("Shorthands");
   app.add_flag_callback(
+         "--allow-gaps",
+         [&overrides] {
+           overrides.push_back({"input.allow_gaps", "true", "--allow-gaps"});
+         },
+         "Skip missing frames and unreadable glob matches, each reported (sets "
+         "input.allow_gaps)")
+      ->group("Shorthands");
+  app.add_flag_callback(
          "--resume",
          [&overrides] {
            overrides.push_back({"run.resume", "true", "--resume"});
@@ -205,6 +221,7 @@ Setup read_setup(const config::Config& c) {
   s.series.start = static_cast<int>(c.integer("input.start"));
   s.series.end = static_cast<int>(c.integer("input.end"));
   s.series.stride = static_cast<int>(c.integer("input.stride"));
+  s.series.allow_gaps = c.boolean("input.allow_gaps");
   if (s.series.end >= 0 && s.series.end < s.series.start) {
     c.fail("input.end", "must not be before input.start");
   }
@@ -328,16 +345,41 @@ void run_correlate(const config::Config& c) {
     throw InputError(std::string(error.what()) +
                      (setup.mask ? " (mask '" + *setup.mask + "')" : std::string()));
   }
+  // Every output is checked against every input and locked before any is written.
+  const std::filesystem::path output = c.string("output.file");
+  RunFiles files(c);
+  for (const std::string& frame : series.files())
+    files.input("frame of input.images", frame);
+  if (setup.mask)
+    files.input("input.mask", *setup.mask);
+  files.output("output.file", output);
+  files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
+  const bool lagrangian = lagrangian_mode(c);
+  if (c.boolean("output.csv")) {
+    const std::size_t count =
+        lagrangian ? static_cast<std::size_t>(series.size())
+                   : dic::make_pairs(static_cast<int>(series.size()), setup.pairing).size();
+    for (std::size_t k = 0; k < count; ++k) {
+      files.output("a CSV file of output.csv",
+                   lagrangian ? dic::stage_csv_path(output, k) : dic::pair_csv_path(output, k));
+    }
+  }
+  if (lagrangian)
+    files.output("the tracking state of output.file",
+                 dic::TrackingResultWriter::state_path(output));
+  files.output("run.fft_wisdom", c.string("run.fft_wisdom"));
+  files.check();
+  const OutputLock lock(output);
+
   // Plans from a wisdom file first, then (Eulerian), when resuming, those stored in the
   // result file, so that the correlators made below repeat the first run's plans.
   const std::filesystem::path wisdom_file = c.string("run.fft_wisdom");
   if (!wisdom_file.empty())
     dic::import_fft_wisdom_file(wisdom_file);
-  if (lagrangian_mode(c)) {
+  if (lagrangian) {
     run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain, kRunOnlyKeys);
     return;
   }
-  const std::filesystem::path output = c.string("output.file");
   dic::ResultFileInfo info;
   info.config_toml = c.to_toml();
   info.images = setup.series.source;
@@ -392,8 +434,10 @@ void run_correlate(const config::Config& c) {
   if (first > 0)
     std::cout << ", " << pairs - first << " of them now";
   std::cout << ", " << grid->nx() << "x" << grid->ny() << " facets, " << std::fixed
-            << std::setprecision(1) << share << " % of active facets valid) and "
-            << writer->xdmf_path().string() << "\n";
+            << std::setprecision(1) << share << " % of active facets valid)";
+  if (!writer->xdmf_path().empty())
+    std::cout << " and " << writer->xdmf_path().string();
+  std::cout << "\n";
 }
 
 }  // namespace

@@ -33,6 +33,7 @@
 #include "grainflow/dic/image_series.h"
 #include "grainflow/dic/plot.h"
 #include "grainflow/dic/result_reader.h"
+#include "run_files.h"
 #include "subcommand.h"
 
 namespace grainflow::tools {
@@ -294,6 +295,11 @@ class SourceFrames {
                  result.path().string() + ": " + failure);
   }
 
+  // The source images found (none when they could not be opened).
+  std::vector<std::string> files() const {
+    return series_ ? series_->files() : std::vector<std::string>{};
+  }
+
   // Frame `position` of the series as stored, or an empty Mat (grey background).
   cv::Mat frame(std::int64_t position) {
     if (!series_)
@@ -515,6 +521,18 @@ void run_plot(const config::Config& c) {
   figure.label = quantity_label(quantity);
   figure.units = result.meta(quantity).units;
   SourceFrames frames(result, c.boolean("plot.require_images"));
+  RunFiles files(c);
+  files.input("input.file", input);
+  for (const std::string& frame : frames.files())
+    files.input("a source image of input.file", frame);
+  if (output && all)
+    files.output_series("a picture of output.file", *output, 0, static_cast<std::int64_t>(count));
+  else if (output)
+    files.output("output.file", *output);
+  if (video)
+    files.output("output.video", *video);
+  files.check();
+  const OutputLock lock(output ? fs::path(*output) : fs::path(*video));
   std::unique_ptr<Video> writer;
   if (video) {
     writer = std::make_unique<Video>(*video, fourcc, c.real("output.video_fps"));

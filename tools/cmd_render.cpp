@@ -95,6 +95,11 @@ void run_render(const config::Config& c) {
     sim.walls = nullptr;
   p.wall_thickness = c.real("walls.thickness");
   p.wall_level = c.real("walls.level");
+  RunFiles files(c);
+  files.input("simulation", c.string("simulation"));
+  add_image_outputs(files, p.images, p.frames, p.truth_path, false);
+  files.check();
+  const OutputLock lock(p.truth_path);
   const auto summary = compare::render_series(sim, p, c.to_toml());
   std::cout << "wrote " << summary.images << " (" << p.camera.width << "x" << p.camera.height
             << ", " << summary.speckles << " speckles on the material)\n"

@@ -2,9 +2,11 @@
 // snapshots, an XDMF sidecar and a CSV time series.
 #include <iostream>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
+#include "run_files.h"
 #include "subcommand.h"
 
 namespace grainflow::tools {
@@ -24,6 +26,15 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
 void run_simulate(const config::Config& config) {
   const sph::Scenario scenario = sph::build_scenario(config);
   const sph::RunOptions options = sph::run_options(config);
+  RunFiles files(config);
+  // A resumed run with its file reads that file, not the restart file.
+  if (options.restart_file && !(options.resume && std::filesystem::exists(options.output)))
+    files.input("restart.file", *options.restart_file);
+  files.output("output.file", options.output);
+  files.output("the XDMF sidecar of output.file", sidecar_path(options.output, ".xmf"));
+  files.output("output.series", options.series);
+  files.check();
+  const OutputLock lock(options.output);
   std::cerr << "grainflow: " << scenario.type << ", " << scenario.particles.size()
             << " particles, dx = " << scenario.setup.params.spacing
             << " m, to t = " << scenario.end_time << " s\n";

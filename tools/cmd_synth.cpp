@@ -140,6 +140,10 @@ dic::SynthSeriesParams synth_params(const config::Config& c) {
 
 void run_synth(const config::Config& config) {
   const dic::SynthSeriesParams params = synth_params(config);
+  RunFiles files(config);
+  add_image_outputs(files, params.images, params.frames, params.truth_path, params.truth_per_pixel);
+  files.check();
+  const OutputLock lock(params.truth_path);
   const dic::SynthSummary summary = dic::write_synth_series(params, config.to_toml());
   std::cout << "wrote " << summary.images << " (" << params.camera.width << "x"
             << params.camera.height << ", " << params.camera.bit_depth << "-bit, "

@@ -116,6 +116,7 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
   // plans restored before the tracker makes its own.
   std::optional<dic::TrackingResultWriter> writer;
   std::optional<dic::TrackerCheckpoint> saved;
+  const auto checkpoint_every = static_cast<std::size_t>(c.integer("run.checkpoint_every"));
   if (c.boolean("run.resume") && fs::exists(output)) {
     writer.emplace(dic::TrackingResultWriter::resume(output, grid, info, {&c, run_only_keys, {}}));
     if (writer->complete()) {
@@ -123,13 +124,24 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
                 << " stages): nothing to resume\n";
       return;
     }
-    saved = writer->saved_state();
-    if (static_cast<std::size_t>(saved->stages) > stages) {
-      throw InputError(output.string() + " holds " + std::to_string(saved->stages) +
-                       " stages, this run has " + std::to_string(stages) +
-                       " frames: the image series changed");
+    if (!fs::exists(dic::TrackingResultWriter::state_path(output)) &&
+        writer->stages_written() <= checkpoint_every) {
+      // Stopped before its first checkpoint (or while writing it): nothing to go on from,
+      // so the run starts again into the same file, as an Eulerian run without a finished
+      // pair does. With more stages than that, a missing state was lost, not never made,
+      // and saved_state() says so.
+      log::info(output.string(), ": stopped before its first checkpoint (",
+                writer->stages_written(), " stages); tracking again from the first frame");
+      writer.reset();
+    } else {
+      saved = writer->saved_state();
+      if (static_cast<std::size_t>(saved->stages) > stages) {
+        throw InputError(output.string() + " holds " + std::to_string(saved->stages) +
+                         " stages, this run has " + std::to_string(stages) +
+                         " frames: the image series changed");
+      }
+      writer->rewind(static_cast<std::size_t>(saved->stages));
     }
-    writer->rewind(static_cast<std::size_t>(saved->stages));
   }
   dic::LagrangianTracker tracker(grid, correlation, tracking, physical, strain);
   // The tracker's FFT search plan (made with the wisdom imported by the caller) for the
@@ -144,7 +156,6 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
   if (saved)
     tracker.resume(*saved, [&](int position) { return series.read(position); });
   const bool csv = c.boolean("output.csv");
-  const auto checkpoint_every = static_cast<std::size_t>(c.integer("run.checkpoint_every"));
 
   log::info("correlate (Lagrangian): ", stages, " frames of ", series.frame_size().width, "x",
             series.frame_size().height, " px, ", grid.nx(), "x", grid.ny(), " facets (",
@@ -186,8 +197,10 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
     std::cout << " in " << stage.generations.size() + 1 << " generations; " << seeded
               << " facets seeded" << (first > 0 ? " in the stages tracked now" : "");
   }
-  std::cout << "; " << updates << " reference updates" << (first > 0 ? " in them" : "") << ") and "
-            << writer->xdmf_path().string() << "\n";
+  std::cout << "; " << updates << " reference updates" << (first > 0 ? " in them" : "") << ")";
+  if (!writer->xdmf_path().empty())
+    std::cout << " and " << writer->xdmf_path().string();
+  std::cout << "\n";
 }
 
 }  // namespace grainflow::tools

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "grainflow/common/error.h"
 #include "grainflow/common/interrupt.h"
@@ -124,6 +125,32 @@ int run(Bound& b) {
   return 0;
 }
 
+// For `grainflow frobnicate`: CLI11 only says that a subcommand is required. The first
+// word that is not an option, when it names no subcommand, is named with the nearest one.
+std::optional<std::string> unknown_subcommand(int argc, char** argv,
+                                              const std::vector<std::unique_ptr<Bound>>& bound) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-')
+      continue;  // the program's own options (-v, -q) take no value
+    std::string nearest, names;
+    std::size_t best = std::string::npos;
+    for (const auto& b : bound) {
+      if (b->command.name == word)
+        return std::nullopt;
+      names += (names.empty() ? "" : ", ") + b->command.name;
+      const std::size_t d = grainflow::config::edit_distance(word, b->command.name);
+      if (d < best) {
+        best = d;
+        nearest = b->command.name;
+      }
+    }
+    return "unknown subcommand '" + word + "' (did you mean '" + nearest +
+           "'? the subcommands are " + names + "; see --help)";
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -153,6 +180,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& error) {
     if (error.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success))
       return app.exit(error);  // --help, --version
+    if (const auto unknown = unknown_subcommand(argc, argv, bound)) {
+      std::fprintf(stderr, "grainflow: error: %s\n", unknown->c_str());
+      return static_cast<int>(grainflow::ExitCode::usage);
+    }
     // One line like every other error; CLI11's message names the option.
     std::fprintf(stderr, "grainflow: error: %s (see --help)\n", error.what());
     return static_cast<int>(grainflow::ExitCode::usage);

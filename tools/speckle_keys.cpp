@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 
 namespace grainflow::tools {
@@ -92,6 +93,19 @@ dic::ImageOutputParams image_output_params(const config::Config& c, double fps) 
     c.fail("output.images", error.what());
   }
   return p;
+}
+
+void add_image_outputs(RunFiles& files, const dic::ImageOutputParams& images, int frames,
+                       const std::filesystem::path& truth, bool truth_sidecar) {
+  if (dic::resolve_image_format(images.path, images.format) ==
+      dic::ImageOutputParams::Format::series) {
+    files.output_series("a frame of output.images", images.path, images.first_index, frames);
+  } else {
+    files.output("output.images", images.path);
+  }
+  files.output("output.truth", truth);
+  if (truth_sidecar)
+    files.output("the XDMF sidecar of output.truth", sidecar_path(truth, ".xmf"));
 }
 
 }  // namespace grainflow::tools

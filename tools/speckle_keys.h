@@ -8,6 +8,7 @@
 #include "grainflow/dic/image_output.h"
 #include "grainflow/dic/speckle_pattern.h"
 #include "grainflow/dic/synth.h"
+#include "run_files.h"
 
 namespace grainflow::tools {
 
@@ -25,5 +26,9 @@ void add_image_output_keys(config::Schema& schema, const std::string& images,
                            const std::string& truth);
 // The image output, checked (format and printf pattern) with the key named on error.
 dic::ImageOutputParams image_output_params(const config::Config& config, double fps);
+// Registers the `frames` images and the truth file (with its XDMF sidecar, where one is
+// written) as outputs of `files`.
+void add_image_outputs(RunFiles& files, const dic::ImageOutputParams& images, int frames,
+                       const std::filesystem::path& truth, bool truth_sidecar);
 
 }  // namespace grainflow::tools

@@ -19,6 +19,12 @@ bool is_device_or_pipe(const fs::path& path) {
   return fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status);
 }
 
+fs::path sidecar_path(const fs::path& output, const std::string& extension) {
+  if (is_device_or_pipe(output))
+    return {};
+  return fs::path(output).replace_extension(extension);
+}
+
 void check_output_folder(const fs::path& path) {
   if (is_device_or_pipe(path))
     return;  // written in place: its folder need not be writable

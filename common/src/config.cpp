@@ -15,6 +15,23 @@
 #include "grainflow/common/error.h"
 
 namespace grainflow::config {
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
 namespace {
 
 std::string trim(std::string_view s) {
@@ -41,23 +58,6 @@ std::vector<std::string> split_list(std::string_view text) {
     start = comma + 1;
   }
   return items;
-}
-
-// Levenshtein distance, for "did you mean" on unknown keys.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
 }
 
 std::string suggestion(const Schema& schema, std::string_view unknown) {
@@ -120,14 +120,19 @@ std::string quote(std::string_view s) {
 }
 
 std::string describe_bounds(const Key& key) {
+  // An integer key's bounds as integers ("between 0 and 1024", not "0.0 and 1024.0").
+  const auto bound = [&key](double v) {
+    return key.kind == Kind::integer ? std::to_string(static_cast<std::int64_t>(v))
+                                     : format_real(v);
+  };
   std::ostringstream out;
   if (key.min && key.max) {
-    out << "between " << format_real(*key.min) << (key.min_exclusive ? " (exclusive)" : "")
-        << " and " << format_real(*key.max);
+    out << "between " << bound(*key.min) << (key.min_exclusive ? " (exclusive)" : "") << " and "
+        << bound(*key.max);
   } else if (key.min) {
-    out << (key.min_exclusive ? "greater than " : "at least ") << format_real(*key.min);
+    out << (key.min_exclusive ? "greater than " : "at least ") << bound(*key.min);
   } else if (key.max) {
-    out << "at most " << format_real(*key.max);
+    out << "at most " << bound(*key.max);
   }
   return out.str();
 }
@@ -481,7 +486,9 @@ Config Config::resolve(const Schema& schema, const std::optional<std::filesystem
     throw ConfigError(file->string() + ": cannot read the configuration file");
   std::ostringstream text;
   text << in.rdbuf();
-  return resolve_text(schema, text.str(), file->string(), overrides, require_all);
+  Config config = resolve_text(schema, text.str(), file->string(), overrides, require_all);
+  config.source_file_ = *file;
+  return config;
 }
 
 Config Config::resolve_text(const Schema& schema, std::string_view toml_text,

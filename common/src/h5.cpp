@@ -1,5 +1,9 @@
 #include "grainflow/common/h5.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -248,8 +252,14 @@ File::File(const fs::path& path, Mode mode) : path_(path) {
       fail_write("cannot create HDF5 file '" + path.string() + "'");
   } else {
     std::error_code ec;
-    if (!fs::exists(path, ec))
+    const fs::file_status status = fs::status(path, ec);
+    if (status.type() == fs::file_type::not_found)
       throw InputError(path.string() + ": file not found");
+    if (ec)
+      throw InputError(path.string() + ": " + ec.message());
+    // HDF5 would block on a FIFO, waiting for a writer, before it could say "not HDF5".
+    if (!fs::is_regular_file(status) && !fs::is_directory(status))
+      throw InputError(path.string() + ": not a regular file, not an HDF5 file");
     if (H5Fis_hdf5(path.c_str()) <= 0) {
       H5Eclear2(H5E_DEFAULT);
       throw InputError(path.string() + ": not an HDF5 file");
@@ -269,6 +279,36 @@ File::~File() {
 void File::flush() {
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) {
     fail_write("cannot write to '" + path_.string() + "'");
+  }
+}
+
+void File::reserve(std::uint64_t bytes) {
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file_.get(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) {
+    H5Eclear2(H5E_DEFAULT);
+    return;  // not a file with a descriptor (another driver): nothing to reserve
+  }
+  const int fd = *static_cast<int*>(handle);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
+    return;
+  haddr_t end = HADDR_UNDEF;
+  if (H5Fget_eoa(file_.get(), &end) < 0 || end == HADDR_UNDEF) {
+    H5Eclear2(H5E_DEFAULT);
+    end = static_cast<haddr_t>(st.st_size);
+  }
+  const auto wanted = static_cast<off_t>(end + bytes);
+  if (wanted <= st.st_size)
+    return;
+  const int error = ::posix_fallocate(fd, st.st_size, wanted - st.st_size);
+  if (error != 0) {
+    // Back to the length HDF5 knows, so that the file opens as the last flush left it.
+    if (::ftruncate(fd, st.st_size) != 0) {
+      // Nothing more to do: the size was not changed if the reservation failed outright.
+    }
+    throw OutputError("cannot write to '" + path_.string() + "' (" + std::strerror(error) +
+                      " when making room for " + std::to_string(bytes) +
+                      " bytes); it keeps what was written before");
   }
 }
 

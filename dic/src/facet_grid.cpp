@@ -105,9 +105,15 @@ FacetGrid::FacetGrid(cv::Size image_size, const FacetGridParams& params, const c
 }
 
 cv::Mat load_mask(const std::filesystem::path& path, cv::Size expected) {
-  if (!std::filesystem::exists(path)) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (status.type() == std::filesystem::file_type::not_found)
     throw InputError("mask '" + path.string() + "': no such file");
-  }
+  if (ec)
+    throw InputError("mask '" + path.string() + "': " + ec.message());
+  // A FIFO or a device would block the decoder or feed it forever.
+  if (!std::filesystem::is_regular_file(status))
+    throw InputError("mask '" + path.string() + "': not a regular file");
   cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
   if (raw.empty())
     throw InputError("mask '" + path.string() + "': cannot read the image");

@@ -68,6 +68,14 @@ std::string format_frame_name(const std::string& pattern, int index) {
     std::size_t j = i + 1;
     while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])))
       ++j;
+    // A frame number has at most 10 digits; a field of 10^9 would be a name of a gigabyte.
+    std::size_t width_at = i + 1;
+    while (width_at < j && pattern[width_at] == '0')
+      ++width_at;
+    if (j - width_at > 2) {
+      throw ConfigError("image pattern '" + pattern + "': the field width " +
+                        pattern.substr(width_at, j - width_at) + " is too large (at most 99)");
+    }
     if (j >= pattern.size() || (pattern[j] != 'd' && pattern[j] != 'i' && pattern[j] != 'u')) {
       throw ConfigError("image pattern '" + pattern +
                         "': only integer conversions like %04d are allowed");

@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
 #include "grainflow/dic/image_output.h"
 
 namespace grainflow::dic {
@@ -65,6 +67,82 @@ int depth_bits(const cv::Mat& raw) {
 }
 
 constexpr int kReadFlags = cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR;
+
+// Missing frames and unreadable matches reported one by one, up to this many.
+constexpr std::int64_t kReportedGaps = 100;
+
+std::string type_text(fs::file_type type) {
+  switch (type) {
+    case fs::file_type::directory:
+      return "a folder";
+    case fs::file_type::fifo:
+      return "a FIFO";
+    case fs::file_type::character:
+      return "a character device";
+    case fs::file_type::block:
+      return "a block device";
+    case fs::file_type::socket:
+      return "a socket";
+    default:
+      return "not a regular file";
+  }
+}
+
+// Whether a frame's file is there, found without opening it: a FIFO or a device given as
+// a frame would block the decoder or feed it forever, so anything but a regular file is an
+// InputError naming it, as is a path that cannot be resolved (a symlink loop, a name too
+// long). A dangling symbolic link is missing.
+bool regular_file_present(const std::string& file, const std::string& what) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(file, ec);
+  if (status.type() == fs::file_type::not_found)
+    return false;
+  if (ec)
+    throw InputError(what + " '" + file + "': " + ec.message());
+  if (!fs::is_regular_file(status))
+    throw InputError(what + " '" + file + "': " + type_text(status.type()) + ", not an image file");
+  return true;
+}
+
+// The numbers k in [start, end] (end < 0: no bound), k = start + n * stride, for which the
+// folder of `pattern` holds an entry named format_frame_name(pattern, k), in order; nullopt
+// when the conversion is in the folder part of the pattern (no one folder to list).
+std::optional<std::vector<int>> listed_numbers(const std::string& pattern, int start, int end,
+                                               int stride) {
+  const fs::path path(pattern);
+  if (path.parent_path().string().find('%') != std::string::npos)
+    return std::nullopt;
+  const std::string name_pattern = path.filename().string();
+  std::vector<int> found;
+  std::error_code ec;
+  fs::directory_iterator it(path.parent_path().empty() ? fs::path(".") : path.parent_path(), ec);
+  for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    // Each run of digits may be the frame number; the name must be the pattern's for it.
+    for (std::size_t i = 0; i < name.size();) {
+      if (!std::isdigit(static_cast<unsigned char>(name[i]))) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j])))
+        ++j;
+      const std::size_t first = std::min(name.find_first_not_of('0', i), j - 1);
+      if (j - first <= 9) {
+        const int k = std::stoi(name.substr(first, j - first));
+        if (k >= start && (end < 0 || k <= end) && (k - start) % stride == 0 &&
+            format_frame_name(name_pattern, k) == name) {
+          found.push_back(k);
+          break;
+        }
+      }
+      i = j;
+    }
+  }
+  std::sort(found.begin(), found.end());
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  return found;
+}
 
 }  // namespace
 
@@ -131,21 +209,51 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
 
   if (source.find('%') != std::string::npos) {
     kind_ = Kind::pattern;
-    if (params.end >= 0) {
-      for (int k = params.start; k <= params.end; k += params.stride) {
-        const std::string file = format_frame_name(source, k);
-        if (!fs::exists(file)) {
-          throw InputError("image '" + file + "' of the series '" + source + "': no such file");
-        }
-        files_.push_back(file);
+    // The frames start, start + stride, ... to end, or to the highest number the folder
+    // holds: a hole in the range is seen, not taken for the end of the series.
+    std::int64_t missing = 0;
+    std::string first_missing;
+    auto gap = [&](const std::string& file) {
+      if (++missing == 1)
+        first_missing = file;
+      if (params.allow_gaps && missing <= kReportedGaps)
+        log::warn("image series '", source, "': frame '", file, "' is missing, skipped");
+    };
+    if (const auto listed = listed_numbers(source, params.start, params.end, params.stride)) {
+      const std::int64_t last =
+          params.end >= 0 ? params.end : (listed->empty() ? params.start - 1 : listed->back());
+      auto next = listed->begin();
+      for (std::int64_t k = params.start; k <= last; k += params.stride) {
+        const std::string file = format_frame_name(source, static_cast<int>(k));
+        const bool is_listed = next != listed->end() && *next == k;
+        if (is_listed)
+          ++next;
+        if (is_listed && regular_file_present(file, "image"))
+          files_.push_back(file);
+        else
+          gap(file);
       }
     } else {
-      for (int k = params.start;; k += params.stride) {
-        const std::string file = format_frame_name(source, k);
-        if (!fs::exists(file))
-          break;
-        files_.push_back(file);
+      for (std::int64_t k = params.start; params.end < 0 || k <= params.end; k += params.stride) {
+        const std::string file = format_frame_name(source, static_cast<int>(k));
+        if (regular_file_present(file, "image"))
+          files_.push_back(file);
+        else if (params.end < 0)
+          break;  // no one folder to list: the series ends at the first missing file
+        else
+          gap(file);
       }
+    }
+    if (missing > 0 && params.allow_gaps && missing > kReportedGaps) {
+      log::warn("image series '", source, "': ", missing - kReportedGaps,
+                " more missing frames skipped");
+    }
+    if (missing > 0 && !params.allow_gaps && !files_.empty()) {
+      const std::string later =
+          params.end < 0 ? ", though the series goes on to '" + files_.back() + "'" : std::string();
+      throw InputError("image '" + first_missing + "' of the series '" + source +
+                       "': no such file" + later + " (" + std::to_string(missing) +
+                       " missing in all; input.allow_gaps skips missing frames)");
     }
     if (files_.empty()) {
       throw InputError("image series '" + source + "': no file '" +
@@ -160,15 +268,42 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
       folder = ".";
     std::vector<std::string> found;
     std::error_code ec;
+    std::int64_t unreadable = 0;
+    std::string first_unreadable;
     for (const auto& entry : fs::directory_iterator(folder, ec)) {
-      if (!entry.is_regular_file())
-        continue;
       const std::string name = entry.path().filename().string();
-      if (fnmatch(name_pattern.c_str(), name.c_str(), 0) == 0)
+      if (fnmatch(name_pattern.c_str(), name.c_str(), 0) != 0)
+        continue;
+      std::error_code type_ec;
+      if (entry.is_directory(type_ec))
+        continue;  // a folder is no frame
+      if (entry.is_regular_file(type_ec)) {
         found.push_back(name);
+        continue;
+      }
+      // A dangling link, a FIFO, a device: a hole in the recording, not a frame to skip
+      // in silence (neighbours in the list would be frames far apart).
+      const std::string why = entry.is_symlink(type_ec) && !fs::exists(entry.path(), type_ec)
+                                  ? "a dangling symbolic link"
+                                  : type_text(entry.status(type_ec).type());
+      if (++unreadable == 1)
+        first_unreadable.append("'").append(entry.path().string()).append("' is ").append(why);
+      if (params.allow_gaps && unreadable <= kReportedGaps) {
+        log::warn("image series '", source, "': '", entry.path().string(), "' is ", why,
+                  ", skipped");
+      }
     }
     if (ec)
       throw InputError("image series '" + source + "': cannot list '" + folder.string() + "'");
+    if (unreadable > 0 && !params.allow_gaps) {
+      throw InputError("image series '" + source + "': " + first_unreadable + " (" +
+                       std::to_string(unreadable) +
+                       " unreadable matches in all; input.allow_gaps skips them)");
+    }
+    if (unreadable > kReportedGaps && params.allow_gaps) {
+      log::warn("image series '", source, "': ", unreadable - kReportedGaps,
+                " more unreadable matches skipped");
+    }
     std::sort(found.begin(), found.end(), natural_less);
     for (int k : indices(static_cast<int>(found.size()))) {
       files_.push_back(
@@ -178,7 +313,7 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
       throw InputError("image series '" + source + "': no file matches");
     names_ = files_;
   } else {
-    if (!fs::exists(source))
+    if (!regular_file_present(source, "image series"))
       throw InputError("image series '" + source + "': no such file");
     container_ = source;
     if (is_video(source)) {

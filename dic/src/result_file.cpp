@@ -61,7 +61,7 @@ struct DicResultWriter::Impl {
   // A new file.
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info)
       : path(p),
-        xmf(fs::path(p).replace_extension(".xmf")),
+        xmf(sidecar_path(p, ".xmf")),
         file(p, h5::File::Mode::create),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
@@ -96,7 +96,7 @@ struct DicResultWriter::Impl {
   // An existing file, to continue (DicResultWriter::resume).
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info, const ResumeCheck& check)
       : path(p),
-        xmf(fs::path(p).replace_extension(".xmf")),
+        xmf(sidecar_path(p, ".xmf")),
         file(layout::open_for_resume(p, kFormatVersion)),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
@@ -207,7 +207,8 @@ struct DicResultWriter::Impl {
         false,
         {{"velocity", "vx", "vy"}, {"displacement", "u", "v"}},
         {{"exx"}, {"eyy"}, {"exy"}, {"vorticity"}, {"zncc"}, {"status", "UChar", 1}}};
-    layout::write_xdmf(xmf, path, grid, times, sidecar);
+    if (!xmf.empty())  // none beside a device
+      layout::write_xdmf(xmf, path, grid, times, sidecar);
   }
 };
 
@@ -230,6 +231,10 @@ DicResultWriter& DicResultWriter::operator=(DicResultWriter&&) noexcept = defaul
 void DicResultWriter::append(const PairResult& result) {
   auto& m = *impl_;
   const std::size_t n = m.grid.size();
+  // Room for the pair first, so that a full disk leaves the file as the last pair left it
+  // (h5::File::reserve): a chunk of every stack (one entry, or 4 KiB of small ones).
+  const std::uint64_t entry = std::max<std::uint64_t>(n * sizeof(double), 4096);
+  m.file.reserve((m.fields.size() + 8) * entry + (std::uint64_t{1} << 16));
   std::vector<float> buffer(n);
   for (auto& f : m.fields) {
     if (f.name == "zncc") {

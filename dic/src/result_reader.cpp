@@ -61,6 +61,7 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
     series_.start = static_cast<int>(config["input"]["start"].value_or<std::int64_t>(0));
     series_.end = static_cast<int>(config["input"]["end"].value_or<std::int64_t>(-1));
     series_.stride = static_cast<int>(config["input"]["stride"].value_or<std::int64_t>(1));
+    series_.allow_gaps = config["input"]["allow_gaps"].value_or(false);
   } catch (const toml::parse_error&) {
     throw InputError(path.string() + ": the stored configuration is not valid TOML");
   }

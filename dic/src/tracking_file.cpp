@@ -204,7 +204,7 @@ struct TrackingResultWriter::Impl {
 
   Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info)
       : path(p),
-        xmf(fs::path(p).replace_extension(".xmf")),
+        xmf(sidecar_path(p, ".xmf")),
         file(p, h5::File::Mode::create),
         grid(g),
         physical(info.physical),
@@ -249,7 +249,7 @@ struct TrackingResultWriter::Impl {
   Impl(const fs::path& p, const FacetGrid& g, const TrackingFileInfo& info,
        const ResumeCheck& check)
       : path(p),
-        xmf(fs::path(p).replace_extension(".xmf")),
+        xmf(sidecar_path(p, ".xmf")),
         file(layout::open_for_resume(p, kFormatVersion)),
         grid(g),
         physical(info.physical),
@@ -345,7 +345,8 @@ struct TrackingResultWriter::Impl {
     std::vector<layout::XdmfMesh> meshes;
     for (const GenerationStacks& g : generations)
       meshes.push_back({g.group, g.nx, g.ny, g.first_stage, g.stages});
-    layout::write_xdmf(xmf, path, meshes, times, sidecar);
+    if (!xmf.empty())  // none beside a device
+      layout::write_xdmf(xmf, path, meshes, times, sidecar);
   }
 };
 
@@ -358,6 +359,14 @@ TrackingResultWriter::~TrackingResultWriter() = default;
 
 void TrackingResultWriter::append(const TrackedStage& s) {
   auto& m = *impl_;
+  // Room for the stage first, so that a full disk leaves the file as the last stage left
+  // it (h5::File::reserve): a chunk of each generation's stacks and of the stage stacks.
+  std::uint64_t bytes = 16 * 4096 + (std::uint64_t{1} << 16);
+  for (const GenerationStacks& g : m.generations) {
+    const auto n = static_cast<std::uint64_t>(g.nx) * static_cast<std::uint64_t>(g.ny);
+    bytes += (10 + g.floats.size()) * std::max<std::uint64_t>(n * sizeof(double), 4096);
+  }
+  m.file.reserve(bytes);
   m.generations.front().append(s, m.physical);
   for (const TrackedField& g : s.generations)
     m.stacks_of(g).append(g, m.physical);

@@ -5,10 +5,12 @@
 #endif
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -112,8 +114,7 @@ class ResultWriter {
  public:
   // A new file.
   ResultWriter(const RunOptions& o, const Scenario& s, const config::Config& c)
-      : file_(o.output, h5::File::Mode::create), xmf_(o.output) {
-    xmf_.replace_extension(".xmf");
+      : file_(o.output, h5::File::Mode::create), xmf_(sidecar_path(o.output, ".xmf")) {
     file_.write_header("sph", kResultFormatVersion, c.to_toml());
     h5::write_attribute(file_.id(), "complete", std::int64_t{0});
     h5::write_attribute(file_.id(), "resumed", std::int64_t{0});
@@ -154,8 +155,9 @@ class ResultWriter {
   // An existing file, continued after its first `keep` snapshots: every later snapshot
   // (and a partly written one) is removed and the sidecar rewritten to match.
   ResultWriter(const RunOptions& o, std::size_t keep)
-      : file_(o.output, h5::File::Mode::read_write), xmf_(o.output), count_(keep) {
-    xmf_.replace_extension(".xmf");
+      : file_(o.output, h5::File::Mode::read_write),
+        xmf_(sidecar_path(o.output, ".xmf")),
+        count_(keep) {
     const hid_t root = file_.id();
     steps_.emplace(h5::Stack<std::int64_t>::open(root, "/snapshots/step"));
     counts_.emplace(h5::Stack<std::int64_t>::open(root, "/snapshots/particles"));
@@ -174,11 +176,21 @@ class ResultWriter {
     const auto counts = h5::read_dataset<std::int64_t>(root, "/snapshots/particles").data;
     for (std::size_t k = 0; k < keep; ++k)
       grids_.push_back(snapshot_grid(k, times[k], static_cast<hsize_t>(counts[k])));
-    xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
+    if (!xmf_.empty())  // none beside a device
+      xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
 
   void write(const Solver& solver, Trigger trigger) {
     const Particles& p = solver.particles();
+    // Room for the whole snapshot first: on a full disk the file stays as the last
+    // snapshot left it (see h5::File::reserve). Object headers and the stacks' chunks
+    // take a few kilobytes; the slack covers them many times over.
+    std::uint64_t bytes = p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + sizeof(float));
+    for (const Field& f : fields(p))
+      bytes += f.data->size() * sizeof(double);
+    if (const GasPhase* gas = solver.gas())
+      bytes += (gas->state().size() + gas->pressure().size()) * sizeof(double);
+    file_.reserve(bytes + bytes / 4 + (std::uint64_t{1} << 16));
     const std::string group = snapshot_group(count_);
     h5::Handle g = h5::create_group(file_.id(), group);
     const hsize_t n = p.size();
@@ -214,7 +226,8 @@ class ResultWriter {
     file_.flush();
 
     grids_.push_back(snapshot_grid(count_ - 1, solver.time(), n));
-    xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
+    if (!xmf_.empty())  // none beside a device
+      xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
 
   std::size_t count() const { return count_; }
@@ -512,8 +525,10 @@ RunOptions run_options(const config::Config& c) {
   o.output = c.string("output.file");
   o.series = c.string("output.series");
   if (o.series.empty()) {
-    o.series = o.output;
-    o.series.replace_extension(".csv");
+    // Beside the result; for a device (-o /dev/null) into the device itself, not /dev.
+    o.series = sidecar_path(o.output, ".csv");
+    if (o.series.empty())
+      o.series = o.output;
   }
   o.snapshot_every = c.integer("output.snapshot_every");
   o.snapshot_interval = c.real("output.snapshot_interval");
@@ -649,11 +664,6 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     // Both folders first: a bad time-series path must not leave a result file behind.
     check_output_folder(o.output);
     check_output_folder(o.series);
-    writer.emplace(o, scenario, config);
-    csv.open(o.series);
-    if (!csv)
-      throw OutputError("cannot write the time series " + o.series.string());
-    csv << series_header(scenario.setup);
     run_start = solver->time();
   }
   csv.precision(10);
@@ -671,12 +681,34 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
       csv << ',' << f.x() << ',' << f.y();
     csv << ',' << loads.base << '\n';
     csv.flush();
+    if (!csv)  // a full disk, /dev/full: the series would be lost without a word
+      throw OutputError("cannot write the time series '" + o.series.string() + "' (" +
+                        std::strerror(errno) + ")");
   };
   // Each step writes its time-series row before its snapshot, so that a finished snapshot
   // implies every row up to it (a resumed run cuts the series back to that row).
   if (!resume) {
-    write_row();
-    writer->write(*solver, Trigger::start);
+    try {
+      writer.emplace(o, scenario, config);
+      csv.open(o.series);
+      if (!csv)
+        throw OutputError("cannot write the time series " + o.series.string());
+      csv << series_header(scenario.setup);
+      write_row();
+      writer->write(*solver, Trigger::start);
+    } catch (...) {
+      // Not one snapshot finished (a time series on a full disk, a result past a size
+      // limit): no result is left, rather than a file with nothing in it.
+      writer.reset();
+      csv.close();
+      for (const std::filesystem::path& made :
+           {o.output, o.series, sidecar_path(o.output, ".xmf")}) {
+        std::error_code ec;
+        if (!made.empty() && std::filesystem::is_regular_file(made, ec))
+          std::filesystem::remove(made, ec);
+      }
+      throw;
+    }
     last_snapshot_step = solver->step_count();
   }
   const double interval = o.snapshot_interval;
@@ -726,6 +758,10 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
   write_row();
   if (last_snapshot_step != solver->step_count())
     writer->write(*solver, Trigger::end);
+  csv.close();
+  if (!csv)
+    throw OutputError("cannot close the time series '" + o.series.string() + "' (" +
+                      std::strerror(errno) + ")");
   writer->mark_complete();
   if (progress) {
     progress->update(total);
@@ -740,7 +776,6 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   summary.wall_corrections = solver->wall_corrections();
   if (o.flow_window) {
-    csv.close();
     summary.flow_rate = discharge_rate(o.series, o.flow_window->first, o.flow_window->second);
     writer->write_attribute("flow_rate", summary.flow_rate);
   }

@@ -109,7 +109,9 @@ Schema scenario_schema() {
          "Verlet skin of the neighbour candidate lists over the spacing (0: search every step)",
          "-")
       .min = 0.0;
-  s.integer("solver.threads", 0, "OpenMP threads (0: the OpenMP default)", "-").min = 0.0;
+  auto& threads = s.integer("solver.threads", 0, "OpenMP threads (0: the OpenMP default)", "-");
+  threads.min = 0.0;
+  threads.max = 1024.0;  // beyond any machine; 10^5 threads crashed in the OpenMP runtime
   s.real("walls.depth", 0.0,
          "depth of the rig between its front and back faces, whose friction acts on the "
          "material (0: no faces, pure plane strain)",
@@ -268,6 +270,10 @@ void fill_block(Particles& p, double x0, double y0, double w, double h, double d
             m.density * dx * dx, m.density, 0, static_cast<std::int64_t>(p.size()));
 }
 
+// More time steps than any machine takes (a billion steps of the smallest scenario are
+// weeks): see build_scenario.
+constexpr double kMaxSteps = 1e9;
+
 // Far more particles than one machine can step is a slip in particles.spacing or in a
 // size (millimetres for metres), not a run to start: filling would exhaust the memory.
 constexpr double kMaxParticles = 2e7;
@@ -408,6 +414,17 @@ Scenario build_scenario(const Config& c) {
                             " s (c = sqrt((K + 4G/3)/rho) = " + number(sound_speed(m)) + " m/s)");
   if (sp.cfl > 0.4)
     c.fail("solver.cfl", "above the stable limit 0.4");
+  // The step can only shrink below C h / c as the material moves, so this count is a lower
+  // bound: a run beyond it is a slip (1e-300 for 1e-3, a modulus in Pa for one in MPa), not
+  // one to start and kill days later.
+  const double largest_dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : sp.cfl * h / sound_speed(m);
+  const double steps = s.end_time / largest_dt;
+  if (!(steps <= kMaxSteps)) {
+    const char* key = sp.fixed_dt > 0.0 ? "solver.dt" : "material.bulk_modulus";
+    c.fail(key, "would need at least " + number(steps) + " time steps to time.end = " +
+                    number(s.end_time) + " s (dt = " + number(largest_dt) + " s), more than " +
+                    number(kMaxSteps) + "; change " + key + " or time.end");
+  }
 
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill

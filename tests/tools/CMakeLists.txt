@@ -8,7 +8,7 @@ grainflow_add_test(NAME bad_input_test SOURCES bad_input_test.cpp LIBS grainflow
 add_dependencies(bad_input_test grainflow)
 # Killing, interrupting and resuming runs, and repeating them bit for bit: one thread per
 # run (two where the determinism test compares thread counts).
-foreach(name correlate_resume_test simulate_resume_test determinism_test)
+foreach(name correlate_resume_test simulate_resume_test determinism_test output_lock_test)
   grainflow_add_test(NAME ${name} SOURCES ${name}.cpp LIBS grainflow::dic LABELS integration
                      TIMEOUT 120)
   add_dependencies(${name} grainflow)

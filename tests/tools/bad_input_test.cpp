@@ -10,6 +10,7 @@
 // its folder (no half-written output, no *.part* temporary). Adding a case is adding a
 // row to the table in bad_input_cases().
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -346,7 +347,7 @@ std::vector<Case> bad_input_cases() {
   add(c, "negative frame rate", none, synth_out + "--camera.fps -5", kUsage,
       "--camera.fps -5: must be greater than 0");
   add(c, "zero image width", none, "synth -q -n 3 --image.width 0", kUsage,
-      "--image.width 0: must be between 8.0 and 16384.0");
+      "--image.width 0: must be between 8 and 16384");
   add(c, "NaN density", none, synth_out + "--speckle.density nan", kUsage,
       "--speckle.density nan: must be a finite number");
   add(c, "infinite length", none, simulate_out + "--column.floor_length inf", kUsage,
@@ -535,6 +536,149 @@ std::vector<Case> bad_input_cases() {
       .needs_dev_full = true;
   add(o, "time series under a regular file", regular_file,
       simulate_out + "--output.series '{d}/file/sim.csv'", kOutput, "{d}/file");
+  add(o, "time series on a full disk", none, simulate_out + "--output.series /dev/full", kOutput,
+      "cannot write the time series '/dev/full' (No space left on device)")
+      .needs_dev_full = true;
+
+  // An output that is an input, reached by name, a symlink, `..` or a hard link: code 2
+  // naming both, and the input untouched (no new file; the input's bytes are compared by
+  // the test below).
+  const std::string cc = "clashes";
+  const auto series = [](const fs::path& d) { write_series(d); };
+  add(cc, "DIC result that is a frame of its series", series,
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
+      "'{d}/f_%02d.png' -o '{d}/f_01.png'",
+      kUsage,
+      "output.file '{d}/f_01.png' and the input frame of input.images '{d}/f_01.png' are the "
+      "same file");
+  add(
+      cc, "DIC result that is a symlink to a frame",
+      [](const fs::path& d) {
+        write_series(d);
+        fs::create_symlink(d / "f_00.png", d / "link.h5");
+      },
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
+      "'{d}/f_%02d.png' -o '{d}/link.h5'",
+      kUsage, "output.file '{d}/link.h5' and the input frame of input.images '{d}/f_00.png'");
+  add(
+      cc, "DIC result that is a hard link to a frame",
+      [](const fs::path& d) {
+        write_series(d);
+        fs::create_hard_link(d / "f_02.png", d / "hard.h5");
+      },
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
+      "'{d}/f_%02d.png' -o '{d}/hard.h5'",
+      kUsage, "output.file '{d}/hard.h5' and the input frame of input.images '{d}/f_02.png'");
+  add(cc, "DIC result that is a frame through '..'", series,
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
+      "'{d}/f_%02d.png' -o '{d}/no/../f_02.png'",
+      kUsage, "and the input frame of input.images '{d}/f_02.png' are the same file");
+  add(
+      cc, "DIC result that is the mask",
+      [](const fs::path& d) {
+        write_image(d / "mask.png", cv::Mat(64, 64, CV_8U, cv::Scalar(255)));
+      },
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
+      "'{ok}/f_%02d.png' --mask '{d}/mask.png' -o '{d}/mask.png'",
+      kUsage, "and the input input.mask '{d}/mask.png'");
+  add(
+      cc, "simulation that is its configuration file",
+      [](const fs::path& d) { write_bytes(d / "sim.toml", kScenario); },
+      "simulate -q -c '{d}/sim.toml' -o '{d}/sim.toml'", kUsage,
+      "output.file '{d}/sim.toml' and the input configuration file '{d}/sim.toml'");
+  add(
+      cc, "simulation that is its restart file",
+      [](const fs::path& d) { fs::copy_file(valid_folder() / "sim.h5", d / "run.h5"); },
+      simulate + "--restart.file '{d}/run.h5' -o '{d}/run.h5'", kUsage,
+      "output.file '{d}/run.h5' and the input restart.file '{d}/run.h5'");
+  add(cc, "time series that is the simulation", none, simulate_out + "--output.series '{d}/sim.h5'",
+      kUsage, "output.series '{d}/sim.h5' and output.file '{d}/sim.h5' are the same file");
+  add(
+      cc, "truth file that is the simulation rendered",
+      [](const fs::path& d) { fs::copy_file(valid_folder() / "sim.h5", d / "sim.h5"); },
+      "render -q '{d}/sim.h5' -n 3 --fps 1000 --camera.width 32 --camera.height 32 -o "
+      "'{d}/r_%02d.png' --truth '{d}/sim.h5'",
+      kUsage, "output.truth '{d}/sim.h5' and the input simulation '{d}/sim.h5'");
+  add(
+      cc, "comparison that is its DIC result",
+      [](const fs::path& d) { fs::copy_file(valid_folder() / "dic.h5", d / "dic.h5"); },
+      "compare -q --dic '{d}/dic.h5' --sph '{ok}/sim.h5' -o '{d}/dic.h5'", kUsage,
+      "output.file '{d}/dic.h5' and the input input.dic '{d}/dic.h5'");
+  add(cc, "picture that is a source frame of the result", none,
+      "plot -q '{ok}/dic.h5' -o '{ok}/f_00.png'", kUsage,
+      "output.file '{ok}/f_00.png' and the input a source image of input.file '{ok}/f_00.png'");
+  add(cc, "truth file that is a frame of the series", none,
+      synth + "-o '{d}/f_%02d.png' --truth '{d}/f_01.png'", kUsage,
+      "a frame of output.images '{d}/f_01.png' and output.truth '{d}/f_01.png' are the same "
+      "file");
+  add(
+      cc, "output that is a symlink loop",
+      [](const fs::path& d) { fs::create_symlink(d / "loop", d / "loop"); },
+      synth + "-o '{d}/f_%02d.png' --truth '{d}/loop'", kUsage,
+      "'{d}/loop': cannot resolve the path (Too many levels of symbolic links)");
+
+  // Series with holes, and files that are not files: code 3 naming the file.
+  const std::string sr = "series";
+  add(
+      sr, "pattern with a frame missing inside its range",
+      [](const fs::path& d) {
+        write_series(d);
+        fs::remove(d / "f_01.png");
+      },
+      correlate + "--images '{d}/f_%02d.png'", kInput,
+      "image '{d}/f_01.png' of the series '{d}/f_%02d.png': no such file, though the series "
+      "goes on to '{d}/f_02.png'");
+  add(
+      sr, "glob matching a dangling link",
+      [](const fs::path& d) {
+        write_series(d);
+        fs::create_symlink(d / "gone.png", d / "f_05.png");
+      },
+      correlate + "--images '{d}/f_*.png'", kInput,
+      "image series '{d}/f_*.png': '{d}/f_05.png' is a dangling symbolic link");
+  add(
+      sr, "FIFO as a frame",
+      [](const fs::path& d) {
+        write_series(d);
+        fs::remove(d / "f_01.png");
+        REQUIRE(::mkfifo((d / "f_01.png").c_str(), 0644) == 0);
+      },
+      correlate + "--images '{d}/f_%02d.png'", kInput,
+      "image '{d}/f_01.png': a FIFO, not an image file");
+  add(
+      sr, "FIFO as a mask",
+      [](const fs::path& d) { REQUIRE(::mkfifo((d / "mask.png").c_str(), 0644) == 0); },
+      correlate_ok + "--mask '{d}/mask.png'", kInput, "mask '{d}/mask.png': not a regular file");
+  add(
+      sr, "FIFO given to info",
+      [](const fs::path& d) { REQUIRE(::mkfifo((d / "run.h5").c_str(), 0644) == 0); },
+      "info '{d}/run.h5'", kInput, "{d}/run.h5: not a regular file");
+  add(
+      sr, "image series that is a symlink loop",
+      [](const fs::path& d) { fs::create_symlink(d / "loop.tif", d / "loop.tif"); },
+      correlate + "--images '{d}/loop.tif'", kInput,
+      "image series '{d}/loop.tif': Too many levels of symbolic links");
+  add(sr, "pattern with a field width of a billion", none,
+      correlate + "--images '{d}/f_%1000000000d.png'", kUsage,
+      "the field width 1000000000 is too large");
+
+  // Resource limits: code 2 naming the key, before anything runs.
+  const std::string rl = "limits";
+  add(rl, "a hundred thousand facet threads", none, correlate_ok + "--run.threads 100000", kUsage,
+      "--run.threads 100000: must be between 0 and 1024");
+  add(rl, "a hundred thousand solver threads", none, simulate_out + "--solver.threads 100000",
+      kUsage, "--solver.threads 100000: must be between 0 and 1024");
+  add(rl, "time step that would take 10^300 steps", none, simulate_out + "--solver.dt 1e-300",
+      kUsage, "solver.dt = 1e-300: would need at least 4e+297 time steps");
+  add(rl, "bulk modulus that would take 10^150 steps", none,
+      simulate_out + "--material.bulk_modulus 1e300", kUsage,
+      "material.bulk_modulus = 1e+300: would need at least");
+
+  const std::string cl = "command line";
+  add(cl, "unknown subcommand", none, "frobnicate --images x", kUsage,
+      "unknown subcommand 'frobnicate' (did you mean");
+  add(cl, "misspelt subcommand", none, "corelate --images x", kUsage,
+      "unknown subcommand 'corelate' (did you mean 'correlate'?");
   return t;
 }
 
@@ -554,7 +698,8 @@ std::set<std::string> files_under(const fs::path& dir) {
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != end(it);
        it.increment(ec)) {
-    if (!it->is_directory())
+    std::error_code type_ec;  // a symlink loop a case made is a file here, not an error
+    if (!it->is_directory(type_ec))
       out.insert(it->path().string());
   }
   return out;
@@ -698,6 +843,17 @@ TEST_CASE("bad input: /dev/full and /dev/null are still devices, nothing was mad
       grainflow::test::run_grainflow("synth -q --image.width 32 --image.height 32 -n 2 -o '" +
                                      (dir / "f_%02d.png").string() + "' --truth /dev/null");
   CHECK(r.exit_code == kOk);
+  // A result into /dev/null: no sidecar (.xmf) and no time series (.csv) beside it.
+  const std::string ok = valid_folder().string();
+  const auto dic = grainflow::test::run_grainflow(
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images '" + ok +
+      "/f_%02d.png' -o /dev/null");
+  INFO(dic.output);
+  CHECK(dic.exit_code == kOk);
+  const auto sim =
+      grainflow::test::run_grainflow("simulate -q -c '" + ok + "/scenario.toml' -o /dev/null");
+  INFO(sim.output);
+  CHECK(sim.exit_code == kOk);
   CHECK(fs::is_character_file("/dev/full"));
   CHECK(fs::is_character_file("/dev/null"));
   for (const auto& entry : fs::directory_iterator("/dev")) {

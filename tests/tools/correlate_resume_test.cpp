@@ -327,6 +327,52 @@ TEST_CASE("a Lagrangian run killed mid-run resumes from its saved state to the u
   CHECK_THAT(r.output, Catch::Contains("is complete (30 stages): nothing to resume"));
 }
 
+// Killed before its first checkpoint there is no state to go on from: `--resume` tracks
+// again from the first frame into the same file, as the Eulerian mode starts a file with
+// no finished pair again, so that one command line serves every restart.
+TEST_CASE("a Lagrangian run killed before its first checkpoint starts again with --resume",
+          "[cli][dic][resume][lagrangian]") {
+  const fs::path wisdom = scratch() / "early.wisdom";
+  auto with_late_checkpoint = [&](const fs::path& output) {
+    auto args = tracking_args(output);
+    for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+      if (args[i] == "--run.checkpoint_every")
+        args[i + 1] = "100";
+    }
+    args.insert(args.end(), {"--run.fft_wisdom", wisdom.string()});
+    return args;
+  };
+  const fs::path full = scratch() / "early_full" / "run.h5";
+  auto r = run_grainflow(grainflow::test::quoted_arguments(with_late_checkpoint(full)));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+
+  const fs::path part = scratch() / "early_part" / "run.h5";
+  fs::create_directories(part.parent_path());
+  const pid_t pid = test::start_grainflow(with_late_checkpoint(part), scratch() / "early.log");
+  REQUIRE(pid > 0);
+  const bool started = test::wait_until([&] { return fs::exists(dic::stage_csv_path(part, 5)); },
+                                        std::chrono::seconds(60));
+  kill(pid, SIGKILL);
+  const test::ExitStatus status = test::wait_for_exit(pid);
+  REQUIRE(started);
+  REQUIRE(status.signal == SIGKILL);
+  REQUIRE_FALSE(fs::exists(dic::TrackingResultWriter::state_path(part)));
+
+  auto resume = with_late_checkpoint(part);
+  resume.push_back("--resume");
+  r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  for (const char* group : {"/fields", "/stages", "/grid", "/generations"}) {
+    INFO(group);
+    CHECK(test::differing_datasets(full, part, group).empty());
+  }
+  h5::File file(part, h5::File::Mode::read);
+  CHECK(h5::read_integer_attribute(file.id(), "complete") == 1);
+  CHECK(h5::dataset_dims(file.id(), "/stages/time")[0] == static_cast<hsize_t>(kFrames));
+}
+
 TEST_CASE("Ctrl-C stops a Lagrangian run after the current stage with its state saved",
           "[cli][dic][resume][lagrangian]") {
   const fs::path part = scratch() / "track_interrupted" / "run.h5";

@@ -39,6 +39,12 @@ class AtomicOutput {
 // go beside an output (an XDMF sidecar, a summary) are not written for it, into /dev.
 bool is_device_or_pipe(const std::filesystem::path& path);
 
+// The file written beside `output` with `extension` (".xmf", ".csv"): `output` with its
+// extension replaced; empty when `output` is a device or pipe, which has no folder of its
+// own to put a sidecar in (`-o /dev/null` must not make /dev/null.xmf).
+std::filesystem::path sidecar_path(const std::filesystem::path& output,
+                                   const std::string& extension);
+
 // Writes `text` to `path` atomically.
 void write_text_file_atomic(const std::filesystem::path& path, const std::string& text);
 

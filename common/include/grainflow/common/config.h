@@ -110,6 +110,9 @@ class Config {
   std::string to_toml() const;
 
   const Schema& schema() const { return *schema_; }
+  // The TOML file it was resolved from (empty without one): an input of the run, which
+  // no output may overwrite.
+  const std::filesystem::path& source_file() const { return source_file_; }
 
  private:
   struct Entry {
@@ -120,6 +123,7 @@ class Config {
   const Entry& entry(std::string_view key) const;
   std::shared_ptr<const Schema> schema_;  // a copy: the Config never dangles
   std::vector<Entry> entries_;            // in schema order
+  std::filesystem::path source_file_;
 };
 
 // A key whose value differs between two configurations of one schema.
@@ -127,6 +131,10 @@ struct Difference {
   std::string key;
   std::string value, other_value;  // as TOML text; "(unset)" for a key without a value
 };
+
+// Levenshtein distance between two names, for "did you mean" on an unknown key or
+// subcommand.
+std::size_t edit_distance(std::string_view a, std::string_view b);
 
 // The first key, in schema order, whose value differs between `a` and `b` (both resolved
 // from the same schema), among the keys `compared` accepts; nullopt when they agree. For

@@ -66,6 +66,13 @@ class File {
   const std::filesystem::path& path() const { return path_; }
   void flush();
   void close();
+  // Makes the file `bytes` longer than what it holds now, before a stage of about that
+  // size is written. A write that fails half-way (a full disk, a file-size limit) leaves
+  // HDF5's metadata pointing past the end of the file, which then does not open at all;
+  // a reservation that fails leaves the file as its last flush left it, with every
+  // finished stage. OutputError naming the file; nothing to do for a device or pipe.
+  // HDF5 cuts the unused rest off again at the next flush.
+  void reserve(std::uint64_t bytes);
 
   // Root attributes written by every grainflow file.
   void write_header(const std::string& kind, int format_version, const std::string& config_toml);

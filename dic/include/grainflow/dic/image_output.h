@@ -31,7 +31,8 @@ ImageOutputParams::Format resolve_image_format(const std::string& path,
 ImageOutputParams::Format image_format_from_name(const std::string& name);
 
 // Formats a printf pattern with one integer ("frame_%04d.png", 7) -> "frame_0007.png";
-// ConfigError unless the pattern holds exactly one integer conversion.
+// ConfigError unless the pattern holds exactly one integer conversion, of a field width
+// below 100.
 std::string format_frame_name(const std::string& pattern, int index);
 
 class ImageSeriesWriter {

@@ -2,9 +2,13 @@
 // An input image series, read one frame at a time as it is needed (never the whole series
 // in memory). Sources:
 //   - a printf pattern with one integer conversion ("img_%04d.tif") and start/end/stride;
-//     with end < 0 the series runs while consecutive files exist;
+//     with end < 0 the series runs to the highest number in the folder. A number inside
+//     the range without its file is an InputError (a series with a hole is not silently
+//     cut short), unless allow_gaps: then every missing frame is skipped with a warning;
 //   - a glob ("frames/*.png"; *, ? and [...] in the file name), natural-sorted so that
-//     img_2 comes before img_10, then start/end/stride over that list;
+//     img_2 comes before img_10, then start/end/stride over that list; a match that is not
+//     a readable file (a dangling link, a FIFO) is an InputError, or with allow_gaps
+//     skipped with a warning;
 //   - a multi-page TIFF (one file, pages as frames);
 //   - a video file (.avi, .mp4, .mov, .mkv), frames decoded in order.
 // 8- and 16-bit grey are kept at full precision (CV_32F grey levels, 0..255 or 0..65535);
@@ -23,10 +27,11 @@
 namespace grainflow::dic {
 
 struct ImageSeriesParams {
-  std::string source;  // pattern, glob, multi-page TIFF or video
-  int start = 0;       // first index (pattern number; or position in the glob/pages/video)
-  int end = -1;        // last index, inclusive; < 0: to the last available
-  int stride = 1;      // > 0
+  std::string source;       // pattern, glob, multi-page TIFF or video
+  int start = 0;            // first index (pattern number; or position in the glob/pages/video)
+  int end = -1;             // last index, inclusive; < 0: to the last available
+  int stride = 1;           // > 0
+  bool allow_gaps = false;  // skip missing frames of a pattern, unreadable glob matches
 };
 
 class ImageSeries {
@@ -34,8 +39,9 @@ class ImageSeries {
   enum class Kind { pattern, glob, multipage, video };
 
   // Resolves the frame list and reads the first frame (its size and depth define the
-  // series). InputError when nothing matches, a listed file is missing, or the first
-  // frame cannot be read; ConfigError for a stride <= 0.
+  // series). InputError when nothing matches, a listed file is missing or not a regular
+  // file (a FIFO would block the read), or the first frame cannot be read; ConfigError
+  // for a stride <= 0.
   explicit ImageSeries(const ImageSeriesParams& params);
   ~ImageSeries();
   ImageSeries(ImageSeries&&) noexcept;
@@ -48,6 +54,11 @@ class ImageSeries {
   // "img_0007.tif", "stack.tif page 7", "movie.avi frame 7": for messages and files.
   const std::string& name(int i) const { return names_[static_cast<std::size_t>(i)]; }
 
+  // The files the series reads: one per frame (pattern, glob), or the one container
+  // (multi-page TIFF, video); for checking that no output of a run overwrites them.
+  std::vector<std::string> files() const {
+    return container_.empty() ? files_ : std::vector<std::string>{container_};
+  }
   // Frame i (0-based position in the series) as CV_32F grey levels.
   cv::Mat read(int i);
 
