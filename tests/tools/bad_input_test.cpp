@@ -25,6 +25,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -861,6 +862,77 @@ TEST_CASE("bad input: /dev/full and /dev/null are still devices, nothing was mad
     CHECK_FALSE(name.rfind("full.", 0) == 0);
     CHECK_FALSE(name.rfind("null.", 0) == 0);
   }
+}
+
+// A stage-by-stage file that meets a full disk (here the file-size limit, which fails the
+// same write() with EFBIG) keeps its finished stages: it opens, is marked incomplete, and
+// --resume finishes it.
+TEST_CASE("bad input: a result past the file-size limit keeps its finished stages", "[bad_input]") {
+  (void)outcomes();
+  const fs::path dir = scratch() / "size_limit";
+  fs::create_directories(dir);
+  for (int n = 0; n < 30; ++n) {
+    char name[32];
+    std::snprintf(name, sizeof name, "g_%02d.png", n);
+    write_image(dir / name, speckle(64, 64, n % 4));
+  }
+  const std::string simulate = "simulate -q -c '" + valid_folder().string() +
+                               "/scenario.toml' --time.end 0.04 --output.snapshot_interval "
+                               "0.001 -o ";
+  const std::string correlate =
+      "correlate -q --facet 8 --step 4 --correlation.search_margin 4 "
+      "--images '" +
+      (dir / "g_%02d.png").string() + "' -o ";
+  for (const auto& [command, name, stack] : {std::tuple{simulate, "sim", "/snapshots/time"},
+                                             std::tuple{correlate, "dic", "/stages/time"}}) {
+    INFO(command);
+    // The limit is 100 KiB short of the whole file: more than the header, less than the
+    // reservation for the last stages.
+    const fs::path whole = dir / (std::string(name) + "_whole.h5");
+    const auto full = grainflow::test::run_grainflow(command + "'" + whole.string() + "'");
+    REQUIRE(full.exit_code == kOk);
+    const auto limit = fs::file_size(whole) / 1024 - 100;
+    const fs::path file = dir / (std::string(name) + ".h5");
+    const auto r =
+        grainflow::test::run_shell("ulimit -f " + std::to_string(limit) + "; '" + GRAINFLOW_BINARY +
+                                   "' " + command + "'" + file.string() + "' 2>&1");
+    INFO(r.output);
+    CHECK(r.exit_code == kOutput);
+    CHECK_THAT(r.output, Catch::Contains("File too large"));
+    {
+      h5::File f(file, h5::File::Mode::read);
+      CHECK(h5::read_integer_attribute(f.id(), "complete") == 0);
+      CHECK(h5::dataset_dims(f.id(), stack)[0] >= 1);
+      CHECK_FALSE(h5::list_objects(f.id()).empty());  // every object header is readable
+    }
+    const auto resumed =
+        grainflow::test::run_grainflow(command + "'" + file.string() + "' --resume");
+    INFO(resumed.output);
+    CHECK(resumed.exit_code == kOk);
+    h5::File f(file, h5::File::Mode::read);
+    CHECK(h5::read_integer_attribute(f.id(), "complete") == 1);
+  }
+}
+
+// With --allow-gaps a missing frame is skipped and said so, one warning per frame.
+TEST_CASE("bad input: --allow-gaps skips a missing frame and reports it", "[bad_input]") {
+  (void)outcomes();
+  const fs::path dir = scratch() / "gaps";
+  fs::create_directories(dir);
+  for (int n : {0, 1, 3, 5})
+    write_image(dir / ("f_0" + std::to_string(n) + ".png"), speckle(64, 64, n));
+  const auto r = grainflow::test::run_grainflow(
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images '" +
+      (dir / "f_%02d.png").string() + "' --allow-gaps -o '" + (dir / "run.h5").string() + "'");
+  INFO(r.output);
+  CHECK(r.exit_code == kOk);
+  CHECK(lines_with(r.output, "grainflow: warning: ").size() == 2);
+  CHECK_THAT(r.output,
+             Catch::Contains("frame '" + (dir / "f_02.png").string() + "' is missing, skipped"));
+  CHECK_THAT(r.output,
+             Catch::Contains("frame '" + (dir / "f_04.png").string() + "' is missing, skipped"));
+  h5::File f(dir / "run.h5", h5::File::Mode::read);
+  CHECK(h5::dataset_dims(f.id(), "/stages/time")[0] == 3);  // 4 frames, 3 pairs
 }
 
 TEST_CASE("bad input: the valid inputs the cases start from are accepted", "[bad_input]") {
