@@ -9,6 +9,7 @@ add_library(grainflow_dic
   src/field.cpp
   src/icgn.cpp
   src/image_output.cpp
+  src/image_header.cpp
   src/image_series.cpp
   src/integration_matrix.cpp
   src/lagrangian.cpp

@@ -134,6 +134,12 @@ config::Schema correlate_schema() {
       s.integer("run.threads", 0, "Threads for the facet loops (0: OpenMP's default, all cores)");
   threads.min = 0;
   threads.max = 1024;  // beyond any machine; 10^5 threads crashed in the OpenMP runtime
+  auto& max_image = s.real("run.max_image_mb", 1024,
+                           "Largest frame read, decoded as 4-byte grey levels; a frame whose "
+                           "header declares more is refused before it is decoded",
+                           "MB");
+  max_image.min = 0;
+  max_image.min_exclusive = true;
   add_tracking_keys(s);
   s.boolean("run.resume", false,
             "Continue output.file after its last finished pair (a killed or interrupted run "
@@ -203,6 +209,7 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
 
 // Keys that do not change what a run computes: a resumed run may set them otherwise.
 const std::vector<std::string> kRunOnlyKeys = {"run.threads", "run.resume", "run.fft_wisdom",
+                                               "run.max_image_mb",
                                                "run.checkpoint_every", "output.file"};
 
 struct Setup {
@@ -222,6 +229,7 @@ Setup read_setup(const config::Config& c) {
   s.series.end = static_cast<int>(c.integer("input.end"));
   s.series.stride = static_cast<int>(c.integer("input.stride"));
   s.series.allow_gaps = c.boolean("input.allow_gaps");
+  s.series.max_image_mb = c.real("run.max_image_mb");
   if (s.series.end >= 0 && s.series.end < s.series.start) {
     c.fail("input.end", "must not be before input.start");
   }

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "grainflow/common/error.h"
+#include "image_header.h"
 
 namespace grainflow::dic {
 
@@ -114,6 +115,13 @@ cv::Mat load_mask(const std::filesystem::path& path, cv::Size expected) {
   // A FIFO or a device would block the decoder or feed it forever.
   if (!std::filesystem::is_regular_file(status))
     throw InputError("mask '" + path.string() + "': not a regular file");
+  // A mask of another size is refused from its header, before a huge one is decoded.
+  if (const auto extent = read_image_extent(path.string());
+      extent && (extent->width != expected.width || extent->height != expected.height)) {
+    throw InputError("mask '" + path.string() + "' is " +
+                     size_text(static_cast<int>(extent->width), static_cast<int>(extent->height)) +
+                     " px, the images are " + size_text(expected.width, expected.height) + " px");
+  }
   cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
   if (raw.empty())
     throw InputError("mask '" + path.string() + "': cannot read the image");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <optional>
 
 #include <opencv2/imgcodecs.hpp>
@@ -13,6 +14,7 @@
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
 #include "grainflow/dic/image_output.h"
+#include "image_header.h"
 
 namespace grainflow::dic {
 
@@ -67,6 +69,20 @@ int depth_bits(const cv::Mat& raw) {
 }
 
 constexpr int kReadFlags = cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR;
+
+// ConfigError when the image `name` of `width` x `height` px needs more than `max_mb`
+// once decoded to float grey levels; said before the decoder allocates anything.
+void check_decoded_size(const std::string& name, std::int64_t width, std::int64_t height,
+                        double max_mb) {
+  const double mb = static_cast<double>(width) * static_cast<double>(height) * 4.0 / 1048576.0;
+  if (mb > max_mb) {
+    char sizes[96];
+    std::snprintf(sizes, sizeof sizes, "%.4g MB decoded, more than run.max_image_mb = %.4g", mb,
+                  max_mb);
+    throw ConfigError("image '" + name + "' is " + std::to_string(width) + "x" +
+                      std::to_string(height) + " px, " + sizes + ": raise it to read the image");
+  }
+}
 
 // Missing frames and unreadable matches reported one by one, up to this many.
 constexpr std::int64_t kReportedGaps = 100;
@@ -187,7 +203,7 @@ struct ImageSeries::Video {
   int next = 0;  // frame number the next read() of the capture returns
 };
 
-ImageSeries::ImageSeries(const ImageSeriesParams& params) {
+ImageSeries::ImageSeries(const ImageSeriesParams& params) : max_image_mb_(params.max_image_mb) {
   if (params.stride <= 0) {
     throw ConfigError("image stride " + std::to_string(params.stride) + ": must be positive");
   }
@@ -325,6 +341,10 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
           !video_->capture.open(source, cv::CAP_OPENCV_MJPEG)) {
         throw InputError("video '" + source + "': cannot open (corrupt or unsupported codec)");
       }
+      check_decoded_size(source,
+                         static_cast<std::int64_t>(video_->capture.get(cv::CAP_PROP_FRAME_WIDTH)),
+                         static_cast<std::int64_t>(video_->capture.get(cv::CAP_PROP_FRAME_HEIGHT)),
+                         params.max_image_mb);
       const int frames = static_cast<int>(video_->capture.get(cv::CAP_PROP_FRAME_COUNT));
       if (frames <= 0)
         throw InputError("video '" + source + "': no frames");
@@ -333,6 +353,8 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) {
         names_.push_back(source + " frame " + std::to_string(k));
     } else {
       kind_ = Kind::multipage;
+      if (const auto extent = read_image_extent(source))
+        check_decoded_size(source, extent->width, extent->height, params.max_image_mb);
       std::size_t pages = 0;
       try {
         pages = cv::imcount(source, kReadFlags);
@@ -372,6 +394,8 @@ cv::Mat ImageSeries::read(int i) {
         const std::string& file = files_[static_cast<std::size_t>(i)];
         if (!fs::exists(file))
           throw InputError("image '" + file + "': no such file");
+        if (const auto extent = read_image_extent(file))
+          check_decoded_size(file, extent->width, extent->height, max_image_mb_);
         raw = cv::imread(file, kReadFlags);
         break;
       }

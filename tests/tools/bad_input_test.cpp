@@ -104,6 +104,17 @@ void write_series(const fs::path& dir, const std::string& stem = "f", const char
   }
 }
 
+// The first bytes of a PNG that declares `side` x `side` px: enough for the header to be
+// read, never decoded (the chunk checksums are not even right).
+void write_png_header(const fs::path& path, std::uint32_t side) {
+  std::string bytes("\x89PNG\r\n\x1a\n\0\0\0\x0dIHDR", 16);
+  for (int i = 0; i < 2; ++i)
+    for (int shift = 24; shift >= 0; shift -= 8)
+      bytes += static_cast<char>((side >> shift) & 0xff);
+  bytes += std::string("\x08\0\0\0\0\0\0\0\0", 9);
+  write_bytes(path, bytes + std::string(4096, '\0'));
+}
+
 void set_format_version(const fs::path& path, std::int64_t version) {
   h5::File file(path, h5::File::Mode::read_write);
   h5::write_attribute(file.id(), "grainflow_format_version", version);
@@ -674,6 +685,21 @@ std::vector<Case> bad_input_cases() {
   add(rl, "bulk modulus that would take 10^150 steps", none,
       simulate_out + "--material.bulk_modulus 1e300", kUsage,
       "material.bulk_modulus = 1e+300: would need at least");
+
+  add(
+      rl, "PNG frames of 30000 x 30000 px",
+      [](const fs::path& d) {
+        write_png_header(d / "f_00.png", 30000);
+        write_png_header(d / "f_01.png", 30000);
+      },
+      correlate + "--images '{d}/f_%02d.png'", kUsage,
+      "image '{d}/f_00.png' is 30000x30000 px, 3433 MB decoded, more than run.max_image_mb = "
+      "1024");
+  add(
+      rl, "mask of 30000 x 30000 px",
+      [](const fs::path& d) { write_png_header(d / "mask.png", 30000); },
+      correlate_ok + "--mask '{d}/mask.png'", kInput,
+      "mask '{d}/mask.png' is 30000x30000 px, the images are 64x64 px");
 
   const std::string cl = "command line";
   add(cl, "unknown subcommand", none, "frobnicate --images x", kUsage,

@@ -32,6 +32,9 @@ struct ImageSeriesParams {
   int end = -1;             // last index, inclusive; < 0: to the last available
   int stride = 1;           // > 0
   bool allow_gaps = false;  // skip missing frames of a pattern, unreadable glob matches
+  // A frame whose header declares more than this, decoded as 4-byte grey levels, is a
+  // ConfigError naming the file before it is decoded (PNG, JPEG, TIFF, BMP, PNM, video).
+  double max_image_mb = 1024;
 };
 
 class ImageSeries {
@@ -72,6 +75,7 @@ class ImageSeries {
   cv::Size size_;
   int bit_depth_ = 8;
   std::unique_ptr<Video> video_;
+  double max_image_mb_ = 1024;
 };
 
 // Natural order: digit runs compare as numbers ("a2" < "a10").
