@@ -61,10 +61,6 @@ Identity identify(const fs::path& path, const fs::path& resolved) {
   return id;
 }
 
-Identity identify(const fs::path& path) {
-  return identify(path, resolve(path));
-}
-
 struct Known {
   std::string what;
   fs::path path;
@@ -131,19 +127,21 @@ void RunFiles::output_series(const std::string& what, const std::string& pattern
 
 void RunFiles::check() const {
   Registry registry;
-  for (const Single& in : inputs_)
-    registry.add({in.what, in.path, true}, identify(in.path));
-  // An output's folder is resolved once for all outputs in it (a run may write a CSV file
-  // per pair); the output itself is stat'ed, which follows a symlink to its target's inode.
+  // A file's folder is resolved once for all files in it (a run reads every frame of a
+  // series and may write a CSV file per pair); the file itself is stat'ed, which follows a
+  // symlink to its target's inode, so a link is caught by inode where its name differs.
   std::map<fs::path, fs::path> folders;
-  for (const Single& out : outputs_) {
-    const fs::path parent = out.path.parent_path().empty() ? fs::path(".") : out.path.parent_path();
+  const auto identify_in_folder = [&folders](const fs::path& path) {
+    const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
     auto folder = folders.find(parent);
     if (folder == folders.end())
       folder = folders.emplace(parent, resolve(parent)).first;
-    registry.add({out.what, out.path, false},
-                 identify(out.path, folder->second / out.path.filename()));
-  }
+    return identify(path, folder->second / path.filename());
+  };
+  for (const Single& in : inputs_)
+    registry.add({in.what, in.path, true}, identify_in_folder(in.path));
+  for (const Single& out : outputs_)
+    registry.add({out.what, out.path, false}, identify_in_folder(out.path));
   for (const Series& s : series_) {
     // The folder is resolved once; each frame is its name in it. A frame that exists is
     // stat'ed for its inode (a symlink or hard link to an input); one that does not cannot
@@ -159,7 +157,7 @@ void RunFiles::check() const {
       const int index = static_cast<int>(k);
       const fs::path path = dic::format_frame_name(s.pattern, index);
       const Identity id =
-          per_frame_folder ? identify(path)
+          per_frame_folder ? identify_in_folder(path)
                            : identify(path, folder / dic::format_frame_name(name_pattern, index));
       registry.add({s.what, path, false}, id);
     }
