@@ -276,30 +276,57 @@ File::~File() {
     H5Fflush(file_.get(), H5F_SCOPE_GLOBAL);
 }
 
+namespace {
+
+// The descriptor of a file opened with HDF5's default (sec2) driver, and what it holds;
+// false for another driver or anything but a regular file.
+bool regular_descriptor(hid_t file, int& fd, struct stat& st, haddr_t& end) {
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(file, H5P_DEFAULT, &handle) < 0 || handle == nullptr) {
+    H5Eclear2(H5E_DEFAULT);
+    return false;
+  }
+  fd = *static_cast<int*>(handle);
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
+    return false;
+  end = HADDR_UNDEF;
+  if (H5Fget_eoa(file, &end) < 0 || end == HADDR_UNDEF) {
+    H5Eclear2(H5E_DEFAULT);
+    end = static_cast<haddr_t>(st.st_size);
+  }
+  return true;
+}
+
+}  // namespace
+
 void File::flush() {
   if (H5Fflush(file_.get(), H5F_SCOPE_GLOBAL) < 0) {
+    fail_write("cannot write to '" + path_.string() + "'");
+  }
+  if (!reserved_)
+    return;
+  // What reserve() added and the stage did not use: HDF5 cuts a file back to its end only
+  // where it wrote past it, so the rest would stay as zeros after the last stage.
+  reserved_ = false;
+  int fd = -1;
+  struct stat st {};
+  haddr_t end = HADDR_UNDEF;
+  if (regular_descriptor(file_.get(), fd, st, end) && static_cast<off_t>(end) < st.st_size &&
+      ::ftruncate(fd, static_cast<off_t>(end)) != 0) {
     fail_write("cannot write to '" + path_.string() + "'");
   }
 }
 
 void File::reserve(std::uint64_t bytes) {
-  void* handle = nullptr;
-  if (H5Fget_vfd_handle(file_.get(), H5P_DEFAULT, &handle) < 0 || handle == nullptr) {
-    H5Eclear2(H5E_DEFAULT);
-    return;  // not a file with a descriptor (another driver): nothing to reserve
-  }
-  const int fd = *static_cast<int*>(handle);
+  int fd = -1;
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))
-    return;
   haddr_t end = HADDR_UNDEF;
-  if (H5Fget_eoa(file_.get(), &end) < 0 || end == HADDR_UNDEF) {
-    H5Eclear2(H5E_DEFAULT);
-    end = static_cast<haddr_t>(st.st_size);
-  }
+  if (!regular_descriptor(file_.get(), fd, st, end))
+    return;  // a device, a pipe, another driver: nothing to reserve
   const auto wanted = static_cast<off_t>(end + bytes);
   if (wanted <= st.st_size)
     return;
+  reserved_ = true;
   const int error = ::posix_fallocate(fd, st.st_size, wanted - st.st_size);
   if (error != 0) {
     // Back to the length HDF5 knows, so that the file opens as the last flush left it.

@@ -71,7 +71,7 @@ class File {
   // HDF5's metadata pointing past the end of the file, which then does not open at all;
   // a reservation that fails leaves the file as its last flush left it, with every
   // finished stage. OutputError naming the file; nothing to do for a device or pipe.
-  // HDF5 cuts the unused rest off again at the next flush.
+  // flush() cuts the unused rest off again.
   void reserve(std::uint64_t bytes);
 
   // Root attributes written by every grainflow file.
@@ -80,6 +80,7 @@ class File {
  private:
   std::filesystem::path path_;
   Handle file_;
+  bool reserved_ = false;  // reserve() made the file longer than HDF5 has used of it
 };
 
 // Groups: created with all missing parents.
