@@ -25,30 +25,9 @@ const fs::path& scratch() {
   return dir;
 }
 
-// A 1600-particle column collapse with a snapshot every 20 steps, about 2 s on one core.
+// The resume tests' column collapse, to 80 ms (about 2 s on one core).
 std::vector<std::string> simulate_args(const fs::path& output) {
-  const fs::path scenario =
-      fs::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "column_collapse.toml";
-  return {"simulate",
-          "-q",
-          "--config",
-          scenario.string(),
-          "--particles.spacing",
-          "0.0025",
-          "--column.width",
-          "0.1",
-          "--column.height",
-          "0.1",
-          "--time.end",
-          "0.08",
-          "--output.snapshot_interval",
-          "0",
-          "--output.snapshot_every",
-          "20",
-          "--solver.threads",
-          "1",
-          "-o",
-          output.string()};
+  return test::column_collapse_args(output, "1", "0.08");
 }
 
 fs::path lock_file(const fs::path& output) {

@@ -56,4 +56,20 @@ inline std::string quoted_arguments(const std::vector<std::string>& args) {
   return line;
 }
 
+// The arguments of a small `simulate` run for the resume and lock tests: a 1600-particle
+// column collapse (1067 steps to 50 ms, about a second on one core), a snapshot every 20
+// steps, the time series every `series_every` steps.
+inline std::vector<std::string> column_collapse_args(const std::filesystem::path& output,
+                                                     const std::string& threads,
+                                                     const std::string& end,
+                                                     const std::string& series_every = "20") {
+  const std::filesystem::path scenario =
+      std::filesystem::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "column_collapse.toml";
+  return {"simulate", "-q", "--config", scenario.string(), "--particles.spacing", "0.0025",
+          "--column.width", "0.1", "--column.height", "0.1", "--time.end", end,
+          "--output.snapshot_interval", "0", "--output.snapshot_every", "20",
+          "--output.series_every", series_every, "--solver.threads", threads, "-o",
+          output.string()};
+}
+
 }  // namespace grainflow::test

@@ -27,34 +27,9 @@ const fs::path& scratch() {
   return dir;
 }
 
-// A 1600-particle column collapse, 1067 steps to 50 ms, a snapshot and a time-series row
-// every 20 steps (55 snapshots): about a second on one core.
 std::vector<std::string> simulate_args(const fs::path& output, const std::string& threads = "1",
                                        const std::string& end = "0.05") {
-  const fs::path scenario =
-      fs::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "column_collapse.toml";
-  return {"simulate",
-          "-q",
-          "--config",
-          scenario.string(),
-          "--particles.spacing",
-          "0.0025",
-          "--column.width",
-          "0.1",
-          "--column.height",
-          "0.1",
-          "--time.end",
-          end,
-          "--output.snapshot_interval",
-          "0",
-          "--output.snapshot_every",
-          "20",
-          "--output.series_every",
-          "20",
-          "--solver.threads",
-          threads,
-          "-o",
-          output.string()};
+  return grainflow::test::column_collapse_args(output, threads, end);
 }
 
 const fs::path& full_run() {
