@@ -3,6 +3,7 @@
 // integration, walls. Prints figures; never fails on time.
 //
 //   sph_bench [--threads 1,2] [--particles 5000,20000,80000,320000] [--steps N]
+//             [--geometry plane_strain|axisymmetric]
 #include <omp.h>
 
 #include <chrono>
@@ -30,8 +31,9 @@ std::vector<long> parse_list(const char* text) {
 }
 
 // A column of aspect ratio 2 (height 2 × width) with `target` particles, released at t = 0
-// against a back wall on a floor long enough for the runout.
-Solver make_column(long target) {
+// against a back wall on a floor long enough for the runout; axisymmetric: a cylinder of
+// that radius, the back wall its axis (frictionless), the floor through the axis.
+Solver make_column(long target, bool axisymmetric) {
   const double width = 0.1;
   const long nx = std::lround(std::sqrt(static_cast<double>(target) / 2.0));
   const double dx = width / static_cast<double>(nx);
@@ -47,13 +49,23 @@ Solver make_column(long target) {
   wall.points = {{0.0, 0.3}, {0.0, 0.0}, {0.6, 0.0}};
   wall.friction = 0.6;
   setup.walls = {wall};
+  if (axisymmetric) {
+    setup.params.geometry = Geometry::axisymmetric;
+    Wall axis, floor;
+    axis.points = {{0.0, 0.3}, {0.0, 0.0}};
+    axis.friction = 0.0;
+    floor.points = {{-8.0 * dx, 0.0}, {0.6, 0.0}};
+    floor.friction = 0.6;
+    setup.walls = {axis, floor};
+  }
   setup.domain = {-0.1, 0.7, -0.1, 0.4};
   Particles p;
   const double nu = m.elastic.poisson_ratio(), k0 = nu / (1.0 - nu);
   for (long j = 0; j < ny; ++j)
     for (long i = 0; i < nx; ++i) {
       const double x = (static_cast<double>(i) + 0.5) * dx, y = (static_cast<double>(j) + 0.5) * dx;
-      p.add(x, y, m.density * dx * dx, m.density, 0, j * nx + i);
+      const double ring = axisymmetric ? 2.0 * 3.141592653589793 * x : 1.0;
+      p.add(x, y, m.density * dx * dx * ring, m.density, 0, j * nx + i);
       const double sv = -m.density * 9.81 * (static_cast<double>(ny) * dx - y);
       p.syy.back() = sv;
       p.sxx.back() = p.szz.back() = k0 * sv;
@@ -66,6 +78,7 @@ Solver make_column(long target) {
 int main(int argc, char** argv) {
   std::vector<long> threads{1, 2}, sizes{5000, 20000, 80000, 320000};
   long steps = 0;
+  bool axisymmetric = false;
   for (int a = 1; a + 1 < argc; a += 2) {
     const std::string key = argv[a];
     if (key == "--threads")
@@ -74,8 +87,11 @@ int main(int argc, char** argv) {
       sizes = parse_list(argv[a + 1]);
     if (key == "--steps")
       steps = std::atol(argv[a + 1]);
+    if (key == "--geometry")
+      axisymmetric = std::string(argv[a + 1]) == "axisymmetric";
   }
-  std::printf("# SPH column collapse, Drucker-Prager, cubic spline h/dx 1.2\n");
+  std::printf("# SPH column collapse, Drucker-Prager, cubic spline h/dx 1.2, %s\n",
+              axisymmetric ? "axisymmetric" : "plane strain");
   // Wall-clock rate, and the rate per CPU second of this process (all its threads): on
   // a shared machine the second one is the better measure of the code itself.
   std::printf("%10s %8s %8s %14s %16s %12s %10s\n", "particles", "threads", "steps",
@@ -83,7 +99,7 @@ int main(int argc, char** argv) {
   for (long n : sizes) {
     for (long t : threads) {
       omp_set_num_threads(static_cast<int>(t));
-      Solver solver = make_column(n);
+      Solver solver = make_column(n, axisymmetric);
       const long run = steps > 0 ? steps : std::max(20L, 40000000L / n);
       for (int k = 0; k < 5; ++k)
         solver.step();  // warm-up (first sort, caches)
