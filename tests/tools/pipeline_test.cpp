@@ -17,7 +17,9 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
       fs::temp_directory_path() / ("grainflow_pipeline_test_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string d = "'" + dir.string() + "/";
+  std::string d = "'";  // appended: "'" + std::string&& trips GCC 12's -Wrestrict
+  d += dir.string();
+  d += "/";
   auto r = run_grainflow(
       "simulate -q --scenario.type column_collapse --column.width 0.04 --column.height 0.03 "
       "--column.floor_length 0.12 --material.density 1540 --material.bulk_modulus 15e6 "
