@@ -251,17 +251,19 @@ namespace {
 // A rectangular block of particles on the lattice dx, the first ones dx/2 from (x0, y0).
 // Each particle's mass is ρ₀ dx² per metre of depth, or in axisymmetry the ring's
 // 2π r ρ₀ dx².
+double lattice_mass(const Material& m, double dx, double x, Geometry geometry) {
+  return m.density * dx * dx * (geometry == Geometry::axisymmetric ? 2.0 * std::numbers::pi * x : 1.0);
+}
+
 void fill_block(Particles& p, double x0, double y0, double w, double h, double dx,
                 const Material& m, Geometry geometry) {
   const auto nx = static_cast<long>(std::floor(w / dx + 1e-9));
   const auto ny = static_cast<long>(std::floor(h / dx + 1e-9));
-  const bool ring = geometry == Geometry::axisymmetric;
   for (long j = 0; j < ny; ++j)
     for (long i = 0; i < nx; ++i) {
       const double x = x0 + (static_cast<double>(i) + 0.5) * dx;
-      const double mass = m.density * dx * dx * (ring ? 2.0 * std::numbers::pi * x : 1.0);
-      p.add(x, y0 + (static_cast<double>(j) + 0.5) * dx, mass, m.density, 0,
-            static_cast<std::int64_t>(p.size()));
+      p.add(x, y0 + (static_cast<double>(j) + 0.5) * dx, lattice_mass(m, dx, x, geometry),
+            m.density, 0, static_cast<std::int64_t>(p.size()));
     }
 }
 
@@ -319,35 +321,37 @@ Wall wall(std::string name, std::vector<Eigen::Vector2d> points, double friction
   return w;
 }
 
+// Whether particle i of p lies behind wall w or closer to it than `margin`.
+bool against_wall(const Wall& w, const Particles& p, std::size_t i, double margin) {
+  const auto pr = polyline_proximity(w.points, {p.x[i], p.y[i]});
+  return (pr.covered && !pr.material_side) || pr.distance < margin;
+}
+
 // Removes the particles behind a wall or within Δx/2 of it (the fill of a rectangle
 // that a hopper's sloping walls cut).
 void drop_behind_walls(Particles& p, const std::vector<Wall>& walls, double dx) {
   std::vector<std::uint8_t> keep(p.size(), 1);
   for (const Wall& w : walls)
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const auto pr = polyline_proximity(w.points, {p.x[i], p.y[i]});
-      if ((pr.covered && !pr.material_side) || pr.distance < 0.5 * dx)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (against_wall(w, p, i, 0.5 * dx))
         keep[i] = 0;
-    }
   p.compact(keep);
   for (std::size_t i = 0; i < p.size(); ++i)
     p.id[i] = static_cast<std::int64_t>(i);
 }
 
-// Material placed behind or on a wall is a configuration error on `key`.
-void check_overlap(const Config& c, const Scenario& s, const std::string& key) {
-  const double dx = s.setup.params.spacing;
-  for (const Wall& w : s.setup.walls) {
-    for (std::size_t i = 0; i < s.particles.size(); ++i) {
-      const auto pr = polyline_proximity(w.points, {s.particles.x[i], s.particles.y[i]});
-      if ((pr.covered && !pr.material_side) || pr.distance < 0.25 * dx) {
+// Material placed behind or on a wall is a configuration error on `key` of `c` (the
+// scenario's, or a custom rig's block table).
+void check_overlap(const Config& c, const std::vector<Wall>& walls, const Particles& p, double dx,
+                   const std::string& key) {
+  for (const Wall& w : walls)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (against_wall(w, p, i, 0.25 * dx)) {
         std::ostringstream msg;
-        msg << "material overlaps the wall '" << w.name << "' at (" << s.particles.x[i] << ", "
-            << s.particles.y[i] << ") m";
+        msg << "material overlaps the wall '" << w.name << "' at (" << p.x[i] << ", " << p.y[i]
+            << ") m";
         c.fail(key, msg.str());
       }
-    }
-  }
 }
 
 // σ_yy = −ρ g_n depth (g_n the component of gravity normal to the floor), σ_xx = σ_zz =
@@ -503,21 +507,11 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
         const double x = (static_cast<double>(i) + 0.5) * dx, y = (static_cast<double>(j) + 0.5) * dx;
         if (!inside_polygon(poly, x, y))
           continue;
-        const double mass = m.density * dx * dx * (ring ? 2.0 * std::numbers::pi * x : 1.0);
-        p.add(x, y, mass, m.density, 0, 0);
+        p.add(x, y, lattice_mass(m, dx, x, sp.geometry), m.density, 0, 0);
       }
     if (p.size() == 0)
       t.fail(key, "holds no particle of the spacing " + number(dx) + " m");
-    for (const Wall& w : s.setup.walls)
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        const auto pr = polyline_proximity(w.points, {p.x[i], p.y[i]});
-        if ((pr.covered && !pr.material_side) || pr.distance < 0.25 * dx) {
-          std::ostringstream msg;
-          msg << "material overlaps the wall '" << w.name << "' at (" << p.x[i] << ", " << p.y[i]
-              << ") m";
-          t.fail(key, msg.str());
-        }
-      }
+    check_overlap(t, s.setup.walls, p, dx, key);
     const std::vector<double> v =
         t.has("velocity") ? t.reals("velocity")
                           : std::vector<double>{c.real("initial.velocity_x"), c.real("initial.velocity_y")};
@@ -789,7 +783,7 @@ Scenario build_scenario(const Config& c) {
         "is not valid (docs/sph.md, Axisymmetry)");
   if (s.type == "custom")
     return s;  // each block checked, moved and stressed on its own (build_rig)
-  check_overlap(c, s, fill_key);
+  check_overlap(c, s.setup.walls, s.particles, dx, fill_key);
 
   Particles& p = s.particles;
   p.vx.assign(p.size(), c.real("initial.velocity_x"));
