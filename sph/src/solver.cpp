@@ -736,7 +736,6 @@ void Solver::update_rates_and_stress(double dt) {
   // weighs with m* instead).
   const bool hoop = axisymmetric();
   if (hoop) {
-    fill_ring_mass();
     ring_.grad_rx.resize(p_.size());
     ring_.grad_rz.resize(p_.size());
   } else {
@@ -1056,21 +1055,16 @@ Solver::WallLoads Solver::wall_loads() const {
   return loads;
 }
 
-void Solver::fill_ring_mass() {
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  ring_.mass.resize(p_.size());
-  const double inv_2pi = 0.5 / std::numbers::pi;
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii)
-    ring_.mass[static_cast<std::size_t>(ii)] = p_.mass[static_cast<std::size_t>(ii)] * inv_2pi;
-}
-
 void Solver::ring_gradient(std::size_t i, const double* fx, const double* fy, const double* wfx,
                            const double* wfy, double g[4]) const {
+  // The material sum with the ring masses M = 2π m*, scaled once.
   const std::size_t base = nb_.offset[i];
-  material_velocity_gradient(fx, fy, ring_.mass.data(), i, nb_.index.data() + base,
+  material_velocity_gradient(fx, fy, p_.mass.data(), i, nb_.index.data() + base,
                              nb_.gx.data() + base, nb_.gy.data() + base, padded(nb_.count[i]),
                              g);
+  const double inv_2pi = 0.5 / std::numbers::pi;
+  for (int c = 0; c < 4; ++c)
+    g[c] *= inv_2pi;
   const double wall_area = setup_.params.spacing * setup_.params.spacing;
   const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
   for (std::size_t q = wbase; q < wend; ++q) {
@@ -1097,7 +1091,6 @@ void Solver::prepare_pair_fields() {
   particle_sound_speed_.resize(p_.size());
   const bool ring = axisymmetric();
   if (ring) {
-    fill_ring_mass();
     for (std::vector<double>* f : {&ring_.rho, &ring_.rxx, &ring_.ryy, &ring_.rxy})
       f->resize(p_.size());
   }
@@ -1135,7 +1128,8 @@ void Solver::compute_accelerations(double dt) {
   const std::int32_t* mat = p_.material.data();
   const bool ring = axisymmetric();
   prepare_pair_fields();
-  const double* mass = ring ? ring_.mass.data() : p_.mass.data();
+  const double* mass = p_.mass.data();  // ring masses M = 2π m* in axisymmetry: scaled below
+  const double inv_2pi = 0.5 / std::numbers::pi;
   const double* pair_rho = ring ? ring_.rho.data() : rho;
   const double* pair_rxx = ring ? ring_.rxx.data() : rxx_.data();
   const double* pair_ryy = ring ? ring_.ryy.data() : ryy_.data();
@@ -1176,6 +1170,10 @@ void Solver::compute_accelerations(double dt) {
     double ax = 0.0, ay = 0.0;
     material_momentum(fields, i, nb_.index.data() + base, nb_.gx.data() + base,
                       nb_.gy.data() + base, nb_.w.data() + base, padded(nb_.count[i]), ax, ay);
+    if (ring) {
+      ax *= inv_2pi;
+      ay *= inv_2pi;
+    }
     double awx = 0.0, awy = 0.0;
     if (in_bulk(i)) {
       const WallTerm wt = wall_term(i, dt, [](std::uint32_t, double, double) {});

@@ -201,8 +201,6 @@ class Solver {
   void compute_accelerations(double dt);
   void prepare_pair_fields();
   bool axisymmetric() const { return setup_.params.geometry == Geometry::axisymmetric; }
-  // Axisymmetry: m* = M/(2π) per particle into ring_.mass.
-  void fill_ring_mass();
   // Axisymmetry: the gradient g = {∂fx/∂x, ∂fx/∂y, ∂fy/∂x, ∂fy/∂y} of a field at particle i
   // in the form whose work matches the momentum sum, (1/ρ*ᵢ) Σⱼ m*ⱼ (fⱼ − fᵢ) ⊗ ∇ᵢWᵢⱼ over
   // the material and wall neighbours (wfx, wfy the field at the wall points; a dummy's m*
@@ -250,11 +248,12 @@ class Solver {
   std::vector<double> rxx_, ryy_, rxy_;  // artificial stress per particle
   std::vector<double> txx_, tyy_, txy_;  // σ/ρ² per particle
   std::vector<double> volume_;           // m/ρ per particle
-  // Axisymmetry only: the starred fields of the material pair sums, m* = M/(2π), ρ* = ρ r
-  // and R/r, per particle (σ/(ρ² r) goes into txx_, tyy_, txy_), and the ∇r of the hoop
-  // rate, which the hoop term of the same step reads (gradient_fresh).
+  // Axisymmetry only: the starred fields of the material pair sums, ρ* = ρ r and R/r, per
+  // particle (σ/(ρ² r) goes into txx_, tyy_, txy_; the sums run on the ring masses
+  // M = 2π m* and are scaled by 1/(2π)), and the ∇r of the hoop rate, which the hoop
+  // term of the same step reads (gradient_fresh).
   struct RingFields {
-    std::vector<double> mass, rho, rxx, ryy, rxy, grad_rx, grad_rz;
+    std::vector<double> rho, rxx, ryy, rxy, grad_rx, grad_rz;
     bool gradient_fresh = false;
   };
   RingFields ring_;
