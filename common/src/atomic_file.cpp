@@ -1,10 +1,13 @@
 #include "grainflow/common/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <system_error>
 
 #include "grainflow/common/error.h"
@@ -50,6 +53,45 @@ void check_output_folder(const fs::path& path) {
   }
 }
 
+namespace {
+
+// A run killed between writing a temporary and renaming it leaves "<stem>.part<pid><ext>"
+// behind (an XDMF sidecar is rewritten after every snapshot, so a SIGKILL often finds one).
+// The next writer of the same output removes those whose process is gone; a live process
+// with that pid, grainflow or not, keeps its file. Once per output and process: a folder
+// of thousands of frames is not listed at every stage.
+void remove_stale_temporaries(const fs::path& final) {
+  static std::mutex mutex;
+  static std::set<fs::path> cleaned;
+  {
+    std::lock_guard lock(mutex);
+    if (!cleaned.insert(final).second)
+      return;
+  }
+  const std::string prefix = final.stem().string() + ".part", suffix = final.extension().string();
+  std::error_code ec;
+  fs::path folder = final.parent_path();
+  if (folder.empty())
+    folder = ".";
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string digits =
+        name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(digits));
+    if (pid == getpid() || (::kill(pid, 0) != 0 && errno == ESRCH)) {
+      std::error_code ignored;  // best effort: a file we cannot remove is left as it was
+      fs::remove(it->path(), ignored);
+    }
+  }
+}
+
+}  // namespace
+
 AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) {
   std::error_code ec;
   const fs::file_status existing = fs::status(final_, ec);
@@ -69,6 +111,7 @@ AtomicOutput::AtomicOutput(fs::path final_path) : final_(std::move(final_path)) 
   // The extension is kept because image and video writers choose their encoder by it.
   temp_ = final_.parent_path() / (final_.stem().string() + ".part" + std::to_string(getpid()) +
                                   final_.extension().string());
+  remove_stale_temporaries(final_);
 }
 
 AtomicOutput::~AtomicOutput() {

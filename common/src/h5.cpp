@@ -27,8 +27,12 @@ std::string library_message() {
   H5Ewalk2(
       H5E_DEFAULT, H5E_WALK_UPWARD,
       [](unsigned, const H5E_error2_t* error, void* data) -> herr_t {
+        // The most specific entry, unless a later one carries the system's reason (a
+        // failed write while the library cleans up after the first failure).
         auto* out = static_cast<std::string*>(data);
-        if (out->empty() && error->desc)
+        const bool reason = error->desc && std::strstr(error->desc, "error message = '");
+        if (error->desc && (out->empty() || (reason && out->find("error message = '") ==
+                                                           std::string::npos)))
           *out = error->desc;
         return 0;
       },
@@ -242,12 +246,64 @@ hid_t native_type<std::uint16_t>() {
   return H5T_NATIVE_UINT16;
 }
 
+namespace {
+
+// What keeps a file that is killed between two flushes as the earlier flush left it.
+// HDF5 writes metadata at two moments of its own: when its cache evicts a dirty entry to
+// make room, and when space it freed (a group's name heap or an object header that grew
+// and moved) is handed out again, to raw data written at once over metadata the last
+// flushed state still points to. A SIGKILL in a stage's write then left a file whose
+// groups do not list (one kill in 60 in a column collapse with a snapshot every 20
+// steps). So: every allocation at the end of the file and freed space never reused (a
+// few hundred bytes per moved heap), and no evictions: what changed in objects that
+// existed before the stage (the stacks, the groups that gain a member) waits in memory
+// for flush(). An object closed is written and dropped from the cache at once
+// (evict-on-close), which keeps the cache small over thousands of stages and is safe:
+// nothing on disk points to a new object before the flush writes its parent.
+H5AC_cache_config_t cache_config(hid_t fapl) {
+  H5AC_cache_config_t c{};
+  c.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl, &c) < 0)
+    throw OutputError("cannot read the HDF5 metadata cache configuration");
+  return c;
+}
+
+void set_evictions(H5AC_cache_config_t& c, bool enabled) {
+  c.evictions_enabled = enabled;
+  if (!enabled) {  // HDF5 requires the automatic resizing off when nothing is evicted
+    c.incr_mode = H5C_incr__off;
+    c.flash_incr_mode = H5C_flash_incr__off;
+    c.decr_mode = H5C_decr__off;
+  }
+}
+
+Handle crash_safe_access() {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5AC_cache_config_t c = cache_config(fapl.get());
+  set_evictions(c, false);
+  if (H5Pset_mdc_config(fapl.get(), &c) < 0 || H5Pset_evict_on_close(fapl.get(), 1) < 0)
+    throw OutputError("cannot configure the HDF5 metadata cache");
+  return fapl;
+}
+
+Handle crash_safe_creation() {
+  Handle fcpl(H5Pcreate(H5P_FILE_CREATE));
+  if (H5Pset_file_space_strategy(fcpl.get(), H5F_FSPACE_STRATEGY_NONE, 0, 1) < 0)
+    throw OutputError("cannot configure the HDF5 file space strategy");
+  return fcpl;
+}
+
+}  // namespace
+
 File::File(const fs::path& path, Mode mode) : path_(path) {
   silence_library_errors();
   hid_t id = H5I_INVALID_HID;
   if (mode == Mode::create) {
     check_output_folder(path);  // makes a missing folder, names an unwritable one
-    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    // Named, not temporaries: closing a property list clears the error stack that
+    // fail_write reads.
+    const Handle fcpl = crash_safe_creation(), fapl = crash_safe_access();
+    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get());
     if (id < 0)
       fail_write("cannot create HDF5 file '" + path.string() + "'");
   } else {
@@ -264,7 +320,9 @@ File::File(const fs::path& path, Mode mode) : path_(path) {
       H5Eclear2(H5E_DEFAULT);
       throw InputError(path.string() + ": not an HDF5 file");
     }
-    id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR, H5P_DEFAULT);
+    const Handle fapl = mode == Mode::read ? Handle() : crash_safe_access();
+    id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR,
+                 mode == Mode::read ? H5P_DEFAULT : fapl.get());
     if (id < 0)
       fail_read("cannot open HDF5 file '" + path.string() + "'");
   }

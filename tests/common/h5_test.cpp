@@ -95,6 +95,60 @@ TEST_CASE("a process killed between stages leaves a file with every flushed stag
   CHECK(time.data == std::vector<double>{0, 1, 2, 3, 4});
 }
 
+namespace {
+
+// One stage the way the SPH writer writes a snapshot: a new group of datasets with their
+// attributes, then one entry on a stack that counts the finished stages.
+void write_stage(h5::File& file, h5::Stack<double>& time, int k, int datasets) {
+  char group[32];
+  std::snprintf(group, sizeof group, "/snapshots/%06d", k);
+  h5::create_group(file.id(), group);
+  const std::vector<double> values(500, k);
+  for (int d = 0; d < datasets; ++d)
+    h5::write_dataset(file.id(), std::string(group) + "/field_" + std::to_string(d),
+                      values.data(), {values.size()}, {"m", "a field of the stage"});
+  const double t = k;
+  time.append(&t);
+}
+
+}  // namespace
+
+TEST_CASE("a process killed in the middle of a stage leaves the file as its last flush did",
+          "[h5]") {
+  // Without the cache and file-space settings of h5::File this failed: a stage large
+  // enough to make HDF5 evict dirty metadata and hand out freed space left groups that
+  // no longer listed.
+  const fs::path path = scratch("killed_mid_stage.h5");
+  const int flushed = 30;
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    h5::File file(path, h5::File::Mode::create);
+    h5::create_group(file.id(), "/snapshots");
+    h5::Stack<double> time(file.id(), "/snapshots/time", {}, {"s", "time"});
+    for (int k = 0; k < flushed; ++k) {
+      write_stage(file, time, k, 20);
+      file.flush();
+    }
+    for (int k = flushed; k < flushed + 200; ++k)  // one long stage, never flushed
+      write_stage(file, time, k, 20);
+    raise(SIGKILL);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  REQUIRE(WIFSIGNALED(status));
+  h5::File file(path, h5::File::Mode::read);
+  const auto time = h5::read_dataset<double>(file.id(), "/snapshots/time");
+  REQUIRE(time.data.size() == static_cast<std::size_t>(flushed));
+  std::size_t fields = 0;
+  for (const h5::ObjectInfo& o : h5::list_objects(file.id()))
+    fields += o.path.find("/field_") != std::string::npos;
+  CHECK(fields == static_cast<std::size_t>(flushed) * 20);
+  char last[48];
+  std::snprintf(last, sizeof last, "/snapshots/%06d/field_19", flushed - 1);
+  CHECK(h5::read_dataset<double>(file.id(), last).data[499] == flushed - 1);
+}
+
 TEST_CASE("bad files are input errors that name the file", "[h5]") {
   const fs::path text = scratch("not_hdf5.h5");
   std::ofstream(text) << "hello";
@@ -125,6 +179,17 @@ TEST_CASE("an atomic output appears only when committed", "[h5]") {
   std::string content;
   in >> content;
   CHECK(content == "whole");
+  // A killed run's temporary is removed by the next writer of the same output (the first
+  // one in a process), a live process's is not.
+  const fs::path stale = scratch("later.part999999999.txt");
+  const fs::path live = scratch("later.part" + std::to_string(getppid()) + ".txt");
+  const fs::path other = scratch("later.partial.txt");
+  for (const fs::path& p : {stale, live, other})
+    std::ofstream(p) << "left";
+  grainflow::write_text_file_atomic(scratch("later.txt"), "again");
+  CHECK_FALSE(fs::exists(stale));
+  CHECK(fs::exists(live));
+  CHECK(fs::exists(other));
   CHECK_THROWS_WITH(grainflow::AtomicOutput("/proc/no-such-folder/x.txt"),
                     Catch::Contains("cannot create folder '/proc/no-such-folder'"));
   CHECK_THROWS_WITH(grainflow::AtomicOutput(target / "x.txt"), Catch::Contains("is not a folder"));

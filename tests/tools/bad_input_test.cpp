@@ -503,7 +503,7 @@ std::vector<Case> bad_input_cases() {
       .needs_dev_full = true;
   add(o, "truth file past the file-size limit", none, synth_out, kOutput,
       "cannot write to '{d}/truth.h5' (file write failed: File too large)")
-      .shell_setup = "ulimit -f 64; ";
+      .shell_setup = "ulimit -f 16; ";
   add(o, "DIC result under a regular file", regular_file,
       "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
       "'{ok}/f_%02d.png' -o '{d}/file/run.h5'",
