@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -25,7 +26,12 @@ namespace fs = std::filesystem;
 namespace grainflow::compare {
 namespace {
 
-constexpr int compare_format_version = 1;
+// 2: the /xdmf group (geometry in metres, interleaved; 3-component vectors with NaN).
+constexpr int compare_format_version = 2;
+
+// The viewer's vectors in /xdmf/NNNNNN, in the DIC run's physical axes (whole datasets per
+// stage: ParaView's XDMF readers do not read hyperslabs alike).
+const char* const kViewerVectors[] = {"dic_velocity", "sph_velocity", "difference"};
 constexpr const char* metric_columns = "count coverage bias rmse mae nrmse pearson";
 
 // The fields written per stage, in image axes [m/s].
@@ -297,8 +303,19 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     const std::vector<hsize_t> dims{static_cast<hsize_t>(dic.ny()), static_cast<hsize_t>(dic.nx())};
     h5::write_dataset(root, "/grid/x", dic.x().data(), dims, {"px", "facet centre, column"});
     h5::write_dataset(root, "/grid/y", dic.y().data(), dims, {"px", "facet centre, row (down)"});
-    const std::vector<float> zeros(n, 0.f);
-    h5::write_dataset(root, "/xdmf/zeros", zeros.data(), dims, {"-", "zeros (XDMF z component)"});
+    {
+      // The XDMF geometry: the facet centres in the DIC run's physical axes, as its own
+      // file has them, so that both overlay in ParaView.
+      const dic::PhysicalParams& ph = dic.physical();
+      std::vector<double> xy(2 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        xy[2 * i] = (dic.x()[i] - ph.origin_x) * ph.metres_per_px;
+        const double dy = (dic.y()[i] - ph.origin_y) * ph.metres_per_px;
+        xy[2 * i + 1] = ph.y_up ? -dy : dy;
+      }
+      h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
+                        {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
+    }
     std::vector<h5::Stack<float>> field_stacks;
     for (const auto& [name, long_name] : field_specs()) {
       field_stacks.emplace_back(root, "/fields/" + name, dims, h5::Meta{"m/s", long_name});
@@ -394,6 +411,36 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
         field_stacks[f].append(buffer.data());
       }
       both_stack.append(both.data());
+      {
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        const double flip = dic.physical().y_up ? -1.0 : 1.0;  // image y down to physical
+        std::vector<float> xyz(3 * n);
+        char group[32];
+        std::snprintf(group, sizeof group, "/xdmf/%06zu/", summary.stages.size() - 1);
+        auto append_viewer = [&](std::size_t k, const std::vector<double>& vx,
+                                 const std::vector<double>& vy, auto&& shown) {
+          for (std::size_t i = 0; i < n; ++i) {
+            const bool show = shown(i);
+            xyz[3 * i] = show ? static_cast<float>(vx[i]) : nan;
+            xyz[3 * i + 1] = show ? static_cast<float>(flip * vy[i]) : nan;
+            xyz[3 * i + 2] = show ? 0.0f : nan;
+          }
+          h5::write_dataset(root, group + std::string(kViewerVectors[k]), xyz.data(),
+                            {dims[0], dims[1], 3},
+                            {"m/s", std::string(kViewerVectors[k]) +
+                                        " (x, y, 0), the DIC run's physical axes, NaN where "
+                                        "not covered"});
+        };
+        append_viewer(0, mvx, mvy, [&](std::size_t i) {
+          return status[i] == dic::FacetStatus::valid || status[i] == dic::FacetStatus::replaced ||
+                 status[i] == dic::FacetStatus::recovered;
+        });
+        append_viewer(1, simulated.vx, simulated.vy,
+                      [&](std::size_t i) { return static_cast<bool>(simulated.covered[i]); });
+        append_viewer(2, diff_x, diff_y, [&](std::size_t i) { return both[i] != 0; });
+        h5::write_dataset(root, group + std::string("both"), both.data(), dims,
+                          {"-", "1 where both the DIC and the SPH field cover the facet"});
+      }
       for (std::size_t c = 0; c < 3; ++c) {
         const Metrics& m = c == 0 ? stage.vx : c == 1 ? stage.vy : stage.speed;
         const auto row = metric_row(m);
@@ -552,34 +599,23 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     const std::vector<unsigned long long> dims{static_cast<unsigned long long>(dic.ny()),
                                                static_cast<unsigned long long>(dic.nx())};
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
+      char group[32];
+      std::snprintf(group, sizeof group, "/xdmf/%06zu/", s);
       xdmf::Grid grid;
       grid.time = summary.stages[s].time;
       grid.nx = dims[1];
       grid.ny = dims[0];
-      grid.x = {"/grid/x", dims, "Float", 8};
-      grid.y = {"/grid/y", dims, "Float", 8};
-      auto entry = [&](const std::string& name) {
-        return xdmf::DataRef{"/fields/" + name,    dims, "Float", 4, static_cast<long long>(s),
-                             summary.stages.size()};
-      };
-      const xdmf::DataRef zeros{"/xdmf/zeros", dims};
-      grid.attributes.push_back({"dic_velocity",
-                                 xdmf::Attribute::Type::vector,
+      grid.geometry = {"/xdmf/xy", {dims[0], dims[1], 2}, "Float", 8};
+      for (const char* name : kViewerVectors) {
+        grid.attributes.push_back({name,
+                                   xdmf::Attribute::Type::vector,
+                                   xdmf::Attribute::Center::node,
+                                   {group + std::string(name), {dims[0], dims[1], 3}}});
+      }
+      grid.attributes.push_back({"both",
+                                 xdmf::Attribute::Type::scalar,
                                  xdmf::Attribute::Center::node,
-                                 {entry("dic_vx"), entry("dic_vy"), zeros}});
-      grid.attributes.push_back({"sph_velocity",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("sph_vx"), entry("sph_vy"), zeros}});
-      grid.attributes.push_back({"difference",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("diff_vx"), entry("diff_vy"), zeros}});
-      auto both = entry("both");
-      both.number_type = "UChar";
-      both.precision = 1;
-      grid.attributes.push_back(
-          {"both", xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node, {both}});
+                                 {group + std::string("both"), dims, "UChar", 1}});
       grids.push_back(std::move(grid));
     }
     fs::path xmf = output;

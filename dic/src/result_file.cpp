@@ -1,6 +1,7 @@
 #include "grainflow/dic/result_file.h"
 
 #include <algorithm>
+#include <limits>
 #include <cstdio>
 #include <optional>
 #include <sstream>
@@ -18,7 +19,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFormatVersion = 1;
+// 2: the /xdmf group (interleaved geometry, 3-component vectors, NaN where not valid).
+constexpr int kFormatVersion = 2;
+
+// The viewer's copies in /xdmf/NNNNNN (docs/formats.md): the scalars with NaN where a
+// facet is not valid.
+const char* const kViewerScalars[] = {"exx", "eyy", "exy", "vorticity"};
 
 struct FieldStack {
   std::string name;
@@ -57,6 +63,7 @@ struct DicResultWriter::Impl {
   std::optional<h5::Stack<std::int64_t>> frame_a, frame_b;
   std::optional<h5::Stack<double>> dt, time;  // time last: its length counts finished pairs
   std::vector<double> times;
+  PhysicalParams physical;
 
   // A new file.
   Impl(const fs::path& p, const FacetGrid& g, const ResultFileInfo& info)
@@ -65,7 +72,8 @@ struct DicResultWriter::Impl {
         file(p, h5::File::Mode::create),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
-        pair_csv(info.pair_csv) {
+        pair_csv(info.pair_csv),
+        physical(info.physical) {
     file.write_header("dic", kFormatVersion, info.config_toml);
     const hid_t root = file.id();
     h5::write_attribute(root, "complete", std::int64_t{0});
@@ -90,6 +98,7 @@ struct DicResultWriter::Impl {
                h5::Meta{"s", "time between the frames of the pair"});
     time.emplace(root, "/stages/time", std::vector<hsize_t>{},
                  h5::Meta{"s", "time of the pair (midpoint)"});
+    write_viewer_geometry(root);
     file.flush();
   }
 
@@ -100,7 +109,8 @@ struct DicResultWriter::Impl {
         file(layout::open_for_resume(p, kFormatVersion)),
         grid(g),
         dims{static_cast<hsize_t>(g.ny()), static_cast<hsize_t>(g.nx())},
-        pair_csv(info.pair_csv) {
+        pair_csv(info.pair_csv),
+        physical(info.physical) {
     const hid_t root = file.id();
     layout::check_resume_configuration(root, path, check);
     layout::check_resume_grid(root, path, grid);
@@ -164,6 +174,15 @@ struct DicResultWriter::Impl {
     frame_b->truncate(finished);
     dt->truncate(finished);
     time->truncate(finished);
+    // A viewer group is written before /stages/time: one beyond the finished pairs is
+    // the interrupted pair's; a missing one (before `finished`) is a corrupt file.
+    layout::remove_viewer_groups(root, "", finished);
+    for (hsize_t k = 0; k < finished; ++k) {
+      if (!h5::exists(root, layout::viewer_group("", k))) {
+        throw InputError(path.string() + ": no " + layout::viewer_group("", k) +
+                         ": the file is corrupt and cannot be resumed");
+      }
+    }
     const auto stored = h5::read_dataset<double>(root, "/stages/time").data;
     times.assign(stored.begin(), stored.end());
     layout::count_resume(root);
@@ -200,13 +219,61 @@ struct DicResultWriter::Impl {
     return k.strain.vorticity;
   }
 
+  // /xdmf/xy: the facet centres in physical axes, interleaved (the XDMF geometry).
+  void write_viewer_geometry(hid_t root) const {
+    std::vector<double> xy(2 * grid.size());
+    for (std::size_t i = 0; i < grid.size(); ++i)
+      layout::physical_position(physical, grid.centre_x(i), grid.centre_y(i), &xy[2 * i]);
+    h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
+                      {"m", "facet centre (x, y), physical axes: the XDMF geometry"});
+  }
+
+  void append_viewer(const PairResult& r, std::size_t index) {
+    const std::size_t n = grid.size();
+    const hid_t root = file.id();
+    const std::string group = layout::viewer_group("", index) + "/";
+    std::vector<bool> shown(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const FacetStatus s = r.field.status[i];
+      shown[i] = s == FacetStatus::valid || s == FacetStatus::replaced;
+    }
+    const std::vector<hsize_t> vector_dims{dims[0], dims[1], 3};
+    h5::write_dataset(
+        root, group + "velocity",
+        layout::viewer_vectors(r.kinematics.vx, r.kinematics.vy, shown, physical, false).data(),
+        vector_dims, {"m/s", "velocity (vx, vy, 0), NaN where not valid"});
+    h5::write_dataset(root, group + "displacement",
+                      layout::viewer_vectors(r.field.u, r.field.v, shown, physical, true).data(),
+                      vector_dims,
+                      {"m", "displacement in physical axes (u, v, 0) scale, NaN where not valid"});
+    std::vector<float> buffer(n);
+    for (const char* name : kViewerScalars) {
+      const auto& values = values_of(name, r);
+      for (std::size_t i = 0; i < n; ++i)
+        buffer[i] = shown[i] ? static_cast<float>(values[i]) : std::numeric_limits<float>::quiet_NaN();
+      h5::write_dataset(root, group + name, buffer.data(), dims,
+                        {"1/s", std::string(name) + ", NaN where not valid"});
+    }
+    h5::write_dataset(root, group + "zncc", r.field.zncc.data(), dims,
+                      {"-", "zero-normalised cross-correlation"});
+    std::vector<std::uint8_t> codes(n);
+    for (std::size_t i = 0; i < n; ++i)
+      codes[i] = static_cast<std::uint8_t>(r.field.status[i]);
+    h5::write_dataset(root, group + "status", codes.data(), dims,
+                      {"-", "facet status: " + status_legend()});
+  }
+
   void write_xdmf() {
-    static const layout::XdmfLayout sidecar{
-        "/grid/x_m",
-        "/grid/y_m",
-        false,
-        {{"velocity", "vx", "vy"}, {"displacement", "u", "v"}},
-        {{"exx"}, {"eyy"}, {"exy"}, {"vorticity"}, {"zncc"}, {"status", "UChar", 1}}};
+    static const layout::XdmfLayout sidecar{"/xdmf/xy",
+                                            false,
+                                            {{"velocity", true},
+                                             {"displacement", true},
+                                             {"exx"},
+                                             {"eyy"},
+                                             {"exy"},
+                                             {"vorticity"},
+                                             {"zncc"},
+                                             {"status", false, "UChar", 1}}};
     if (!xmf.empty())  // none beside a device
       layout::write_xdmf(xmf, path, grid, times, sidecar);
   }
@@ -234,7 +301,7 @@ void DicResultWriter::append(const PairResult& result) {
   // Room for the pair first, so that a full disk leaves the file as the last pair left it
   // (h5::File::reserve): a chunk of every stack (one entry, or 4 KiB of small ones).
   const std::uint64_t entry = std::max<std::uint64_t>(n * sizeof(double), 4096);
-  m.file.reserve((m.fields.size() + 8) * entry + (std::uint64_t{1} << 16));
+  m.file.reserve((m.fields.size() + 18) * entry + (std::uint64_t{1} << 16));
   std::vector<float> buffer(n);
   for (auto& f : m.fields) {
     if (f.name == "zncc") {
@@ -258,6 +325,7 @@ void DicResultWriter::append(const PairResult& result) {
   const std::int64_t a = result.pair.first, b = result.pair.second;
   m.frame_a->append(&a);
   m.frame_b->append(&b);
+  m.append_viewer(result, m.times.size());
   m.dt->append(&result.kinematics.dt);
   m.time->append(&result.kinematics.time);
   m.file.flush();

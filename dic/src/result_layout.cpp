@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "grainflow/common/error.h"
@@ -29,15 +30,51 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
       std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
 }
 
+void physical_position(const PhysicalParams& physical, double x, double y, double* xy) {
+  xy[0] = (x - physical.origin_x) * physical.metres_per_px;
+  const double dy = (y - physical.origin_y) * physical.metres_per_px;
+  xy[1] = physical.y_up ? -dy : dy;
+}
+
+std::vector<float> viewer_vectors(const std::vector<double>& x, const std::vector<double>& y,
+                                  const std::vector<bool>& shown, const PhysicalParams& physical,
+                                  bool to_physical) {
+  const std::size_t n = x.size();
+  std::vector<float> out(3 * n, 0.0f);
+  const double sx = to_physical ? physical.metres_per_px : 1.0;
+  const double sy = to_physical ? (physical.y_up ? -sx : sx) : 1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!shown[i]) {
+      out[3 * i] = out[3 * i + 1] = out[3 * i + 2] = std::numeric_limits<float>::quiet_NaN();
+      continue;
+    }
+    out[3 * i] = static_cast<float>(x[i] * sx);
+    out[3 * i + 1] = static_cast<float>(y[i] * sy);
+  }
+  return out;
+}
+
+std::string viewer_group(const std::string& group, std::size_t entry) {
+  char name[32];
+  std::snprintf(name, sizeof name, "/xdmf/%06zu", entry);
+  return group + name;
+}
+
+void remove_viewer_groups(hid_t root, const std::string& group, std::size_t keep) {
+  for (std::size_t k = keep; h5::exists(root, viewer_group(group, k)); ++k)
+    H5Ldelete(root, viewer_group(group, k).c_str(), H5P_DEFAULT);
+}
+
 void write_grid(hid_t root, const std::string& group, int nx, int ny, const std::vector<double>& x,
                 const std::vector<double>& y, const std::vector<std::uint8_t>& active,
                 const PhysicalParams& physical, const std::string& what) {
   const std::vector<hsize_t> dims{static_cast<hsize_t>(ny), static_cast<hsize_t>(nx)};
   std::vector<double> x_m(x.size()), y_m(y.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
-    x_m[i] = (x[i] - physical.origin_x) * physical.metres_per_px;
-    const double dy = (y[i] - physical.origin_y) * physical.metres_per_px;
-    y_m[i] = physical.y_up ? -dy : dy;
+    double xy[2];
+    physical_position(physical, x[i], y[i], xy);
+    x_m[i] = xy[0];
+    y_m[i] = xy[1];
   }
   h5::write_dataset(root, group + "/grid/x", x.data(), dims, {"px", what + ", column"});
   h5::write_dataset(root, group + "/grid/y", y.data(), dims, {"px", what + ", row (down)"});
@@ -45,9 +82,6 @@ void write_grid(hid_t root, const std::string& group, int nx, int ny, const std:
   h5::write_dataset(root, group + "/grid/y_m", y_m.data(), dims, {"m", what + ", physical y"});
   h5::write_dataset(root, group + "/grid/active", active.data(), dims,
                     {"-", "1 where the facet holds enough material"});
-  const std::vector<float> zeros(x.size(), 0.0f);
-  h5::write_dataset(root, group + "/xdmf/zeros", zeros.data(), dims,
-                    {"-", "zeros (XDMF z component)"});
 }
 
 void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
@@ -69,41 +103,31 @@ void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h
   for (const XdmfMesh& mesh : meshes) {
     const std::vector<unsigned long long> dims{static_cast<unsigned long long>(mesh.ny),
                                                static_cast<unsigned long long>(mesh.nx)};
-    const auto stages = static_cast<unsigned long long>(mesh.stages);
-    auto ref = [&](const std::string& dataset, long long entry, const std::string& type,
-                   int precision) {
+    auto ref = [&](const std::string& dataset, const std::string& type, int precision,
+                   unsigned long long components) {
       xdmf::DataRef r;
-      r.dataset = mesh.group + dataset;
+      r.dataset = dataset;
       r.dims = dims;
+      if (components > 0)
+        r.dims.push_back(components);
       r.number_type = type;
       r.precision = precision;
-      r.entry = entry;
-      r.stack_size = entry >= 0 ? stages : 0;
       return r;
     };
     for (std::size_t e = 0; e < mesh.stages && mesh.first_stage + e < times.size(); ++e) {
-      const auto entry = static_cast<long long>(e);
-      const long long coordinates = layout.moving ? entry : -1;
+      const std::string stage = viewer_group(mesh.group, e) + "/";
       xdmf::Grid g;
       g.time = times[mesh.first_stage + e];
       g.nx = dims[1];
       g.ny = dims[0];
-      g.x = ref(layout.x, coordinates, "Float", 8);
-      g.y = ref(layout.y, coordinates, "Float", 8);
-      for (const auto& v : layout.vectors) {
-        xdmf::Attribute a;
-        a.name = v.name;
-        a.type = xdmf::Attribute::Type::vector;
-        a.components = {ref("/fields/" + v.x, entry, "Float", v.precision),
-                        ref("/fields/" + v.y, entry, "Float", v.precision),
-                        ref("/xdmf/zeros", -1, "Float", 4)};
-        g.attributes.push_back(a);
-      }
-      for (const auto& s : layout.scalars) {
-        g.attributes.push_back({s.name,
-                                xdmf::Attribute::Type::scalar,
-                                xdmf::Attribute::Center::node,
-                                {ref("/fields/" + s.name, entry, s.number_type, s.precision)}});
+      g.geometry = ref(layout.moving ? stage + layout.geometry : mesh.group + layout.geometry,
+                       "Float", 8, 2);
+      for (const XdmfArray& a : layout.arrays) {
+        g.attributes.push_back(
+            {a.name,
+             a.vector ? xdmf::Attribute::Type::vector : xdmf::Attribute::Type::scalar,
+             xdmf::Attribute::Center::node,
+             ref(stage + a.name, a.number_type, a.precision, a.vector ? 3 : 0)});
       }
       steps[mesh.first_stage + e].push_back(std::move(g));
     }

@@ -19,8 +19,8 @@ namespace grainflow::dic::layout {
 void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                        const std::string& images);
 
-// /grid/x, y [px], x_m, y_m [m], active and /xdmf/zeros; `what` names the positions
-// ("facet centre", "reference position").
+// /grid/x, y [px], x_m, y_m [m] and active; `what` names the positions ("facet centre",
+// "reference position").
 void write_grid(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                 const std::string& what);
 // The same datasets under `group` ("/generations/1") for nx x ny points at (x, y) [px].
@@ -28,24 +28,38 @@ void write_grid(hid_t root, const std::string& group, int nx, int ny, const std:
                 const std::vector<double>& y, const std::vector<std::uint8_t>& active,
                 const PhysicalParams& physical, const std::string& what);
 
+// Physical coordinates of image point (x, y) [px], interleaved into `xy` at 2 i.
+void physical_position(const PhysicalParams& physical, double x, double y, double* xy);
+
+// The viewer's copy of a pair of image-axis displacement or physical velocity fields:
+// [n, 3] interleaved, z = 0, NaN where `shown` is false. `to_physical` turns image-axis
+// pixels into physical metres (scale, y direction); otherwise the values are copied.
+std::vector<float> viewer_vectors(const std::vector<double>& x, const std::vector<double>& y,
+                                  const std::vector<bool>& shown, const PhysicalParams& physical,
+                                  bool to_physical);
+
+// The XDMF readers of ParaView 5.11 do not read hyperslabs alike (the Xdmf3 readers skip
+// them, the legacy one misreads those of vectors), so what the sidecar shows of stage k is
+// whole datasets in the group viewer_group(group, k) = "<group>/xdmf/NNNNNN" (k from 0).
+std::string viewer_group(const std::string& group, std::size_t entry);
+// Removes the viewer groups of entries >= `keep` (resume).
+void remove_viewer_groups(hid_t root, const std::string& group, std::size_t keep);
+
 // The XDMF sidecar of a facet-grid result: one 2DSMesh per finished stage (`times`),
-// its node coordinates `x`, `y` (float64 [m]) fixed datasets or, with `moving`, stacks
-// with one entry per stage; vectors of /fields/<x>, /fields/<y> with a zero z; scalars
-// of /fields/<name>.
-struct XdmfVector {
-  std::string name, x, y;
-  int precision = 4;  // bytes of the float stacks
-};
-struct XdmfScalar {
+// its interleaved node coordinates `geometry` (float64 [ny, nx, 2]) a fixed dataset or,
+// with `moving`, a dataset of that name in each stage's viewer group; `arrays` are
+// datasets in each stage's viewer group, [ny, nx] for a scalar and [ny, nx, 3] for a
+// vector.
+struct XdmfArray {
   std::string name;
+  bool vector = false;
   std::string number_type = "Float";
   int precision = 4;
 };
 struct XdmfLayout {
-  std::string x, y;
+  std::string geometry;
   bool moving = false;
-  std::vector<XdmfVector> vectors;
-  std::vector<XdmfScalar> scalars;
+  std::vector<XdmfArray> arrays;
 };
 void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h5,
                 const FacetGrid& grid, const std::vector<double>& times, const XdmfLayout& layout);

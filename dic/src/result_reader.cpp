@@ -12,7 +12,7 @@ namespace grainflow::dic {
 namespace {
 // The newest layout of a "dic" file this reader knows (the writer's kFormatVersion in
 // result_file.cpp; docs/formats.md).
-constexpr int kNewestFormatVersion = 1;
+constexpr int kNewestFormatVersion = 2;  // 2 added /xdmf; /fields are as in 1
 }  // namespace
 
 DicResultReader::DicResultReader(const std::filesystem::path& path)

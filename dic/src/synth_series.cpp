@@ -13,7 +13,9 @@ namespace fs = std::filesystem;
 
 namespace grainflow::dic {
 namespace {
-constexpr int truth_format_version = 1;
+// 2: /xdmf (the pixel grid in metres, interleaved; per-frame copies of the truth for
+// XDMF) instead of /xdmf/zeros.
+constexpr int truth_format_version = 2;
 }
 
 double min_jacobian_over_image(const Motion& motion, int width, int height, double frame) {
@@ -54,18 +56,23 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
     const std::vector<hsize_t> image_dims{static_cast<hsize_t>(h), static_cast<hsize_t>(w)};
     std::optional<h5::Stack<float>> u_stack, v_stack;
     if (p.truth_per_pixel) {
-      std::vector<float> gx(static_cast<std::size_t>(w) * h), gy(gx.size()), zeros(gx.size(), 0.f);
+      std::vector<float> gx(static_cast<std::size_t>(w) * h), gy(gx.size());
+      std::vector<double> xy(2 * gx.size());
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
-          gx[static_cast<std::size_t>(y) * w + x] = static_cast<float>(x);
-          gy[static_cast<std::size_t>(y) * w + x] = static_cast<float>(y);
+          const std::size_t i = static_cast<std::size_t>(y) * w + x;
+          gx[i] = static_cast<float>(x);
+          gy[i] = static_cast<float>(y);
+          xy[2 * i] = x * p.scale_m_per_px;
+          xy[2 * i + 1] = y * p.scale_m_per_px;
         }
       }
       h5::write_dataset(truth.id(), "/grid/x", gx.data(), image_dims,
                         {"px", "reference pixel column"}, true);
       h5::write_dataset(truth.id(), "/grid/y", gy.data(), image_dims, {"px", "reference pixel row"},
                         true);
-      h5::write_dataset(truth.id(), "/xdmf/zeros", zeros.data(), image_dims, {"-", "zeros"}, true);
+      h5::write_dataset(truth.id(), "/xdmf/xy", xy.data(), {image_dims[0], image_dims[1], 2},
+                        {"m", "pixel (x, y) times the scale, y down: the XDMF geometry"}, true);
       u_stack.emplace(truth.id(), "/truth/u", image_dims,
                       h5::Meta{"px", "horizontal displacement of the reference pixel"}, true);
       v_stack.emplace(truth.id(), "/truth/v", image_dims,
@@ -101,6 +108,13 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
         }
         u_stack->append(u.data());
         v_stack->append(v.data());
+        // ParaView's XDMF readers do not read hyperslabs alike: whole datasets per frame.
+        char group[32];
+        std::snprintf(group, sizeof group, "/xdmf/%06d/", n);
+        h5::write_dataset(truth.id(), group + std::string("u"), u.data(), image_dims,
+                          {"px", "horizontal displacement of the reference pixel"}, true);
+        h5::write_dataset(truth.id(), group + std::string("v"), v.data(), image_dims,
+                          {"px", "vertical displacement of the reference pixel"}, true);
       }
       for (hsize_t i = 0; i < n_points; ++i) {
         const auto d = motion.displacement(p.truth_points[i][0], p.truth_points[i][1], n);
@@ -124,7 +138,6 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
 
   if (p.truth_per_pixel && !is_device_or_pipe(p.truth_path)) {
     std::vector<xdmf::Grid> grids;
-    const auto stack = static_cast<unsigned long long>(p.frames);
     const std::vector<unsigned long long> dims{static_cast<unsigned long long>(h),
                                                static_cast<unsigned long long>(w)};
     for (int n = 0; n < p.frames; ++n) {
@@ -132,15 +145,17 @@ SynthSummary write_synth_series(const SynthSeriesParams& p, const std::string& c
       grid.time = n / p.fps;
       grid.nx = static_cast<unsigned long long>(w);
       grid.ny = static_cast<unsigned long long>(h);
-      grid.x = {"/grid/x", dims};
-      grid.y = {"/grid/y", dims};
-      auto entry = [&](const char* name) {
-        return xdmf::DataRef{name, dims, "Float", 4, n, stack};
-      };
-      grid.attributes.push_back({"displacement",
-                                 xdmf::Attribute::Type::vector,
-                                 xdmf::Attribute::Center::node,
-                                 {entry("/truth/u"), entry("/truth/v"), {"/xdmf/zeros", dims}}});
+      grid.geometry = {"/xdmf/xy", {dims[0], dims[1], 2}, "Float", 8};
+      // The truth's components as scalars [px]: a vector would need an interleaved copy
+      // of the largest datasets in the file.
+      char group[32];
+      std::snprintf(group, sizeof group, "/xdmf/%06d/", n);
+      for (const char* name : {"u", "v"}) {
+        grid.attributes.push_back({name,
+                                   xdmf::Attribute::Type::scalar,
+                                   xdmf::Attribute::Center::node,
+                                   {group + std::string(name), dims}});
+      }
       grids.push_back(std::move(grid));
     }
     fs::path xmf = p.truth_path;

@@ -15,7 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kFormatVersion = 1;
+// 2: the /xdmf stacks (interleaved geometry, 3-component vectors).
+constexpr int kFormatVersion = 2;
 
 struct FloatField {
   const char* name;
@@ -120,41 +121,76 @@ struct GenerationStacks {
   }
 
   // Keeps the first `entries` entries of every stack (InputError when one holds fewer).
-  void rewind(const fs::path& path, std::size_t entries) {
+  void rewind(hid_t root, const fs::path& path, std::size_t entries) {
     const auto n = static_cast<hsize_t>(entries);
     const auto keep = [&](auto& stack, const std::string& name) {
       if (stack.size() < n) {
-        throw InputError(path.string() + ": " + group + "/fields/" + name + " holds " +
+        throw InputError(path.string() + ": " + group + name + " holds " +
                          std::to_string(stack.size()) + " entries, the saved state needs " +
                          std::to_string(n) + ": the file is corrupt and cannot be resumed");
       }
       stack.truncate(n);
     };
-    keep(x, "x");
-    keep(y, "y");
-    keep(x_m, "x_m");
-    keep(y_m, "y_m");
-    keep(u, "u");
-    keep(v, "v");
-    keep(zncc, "zncc");
-    keep(status, "status");
-    keep(reference, "reference_stage");
+    keep(x, "/fields/x");
+    keep(y, "/fields/y");
+    keep(x_m, "/fields/x_m");
+    keep(y_m, "/fields/y_m");
+    keep(u, "/fields/u");
+    keep(v, "/fields/v");
+    keep(zncc, "/fields/zncc");
+    keep(status, "/fields/status");
+    keep(reference, "/fields/reference_stage");
     for (std::size_t k = 0; k < floats.size(); ++k)
-      keep(floats[k], float_fields()[k].name);
+      keep(floats[k], std::string("/fields/") + float_fields()[k].name);
+    layout::remove_viewer_groups(root, group, entries);
     stages = entries;
   }
 
-  void append(const TrackedField& s, const PhysicalParams& physical) {
+  // What the sidecar shows of this entry, whole datasets in its viewer group (undefined
+  // values are NaN in the fields already).
+  void write_viewer(hid_t root, const TrackedField& s, const std::vector<double>& xy,
+                    const PhysicalParams& physical) const {
     const std::size_t n = s.size();
-    std::vector<double> xm(n), ym(n);
+    const std::string at = layout::viewer_group(group, stages) + "/";
+    const std::vector<hsize_t> vector_dims{dims[0], dims[1], 3};
+    h5::write_dataset(root, at + "xy", xy.data(), {dims[0], dims[1], 2},
+                      {"m", "mesh node (x_m, y_m): the XDMF geometry"});
+    const std::vector<bool> all(n, true);
+    h5::write_dataset(root, at + "velocity",
+                      layout::viewer_vectors(s.vx, s.vy, all, physical, false).data(), vector_dims,
+                      {"m/s", "velocity (vx, vy, 0)"});
+    h5::write_dataset(root, at + "displacement",
+                      layout::viewer_vectors(s.ux, s.uy, all, physical, true).data(), vector_dims,
+                      {"m", "displacement since seeded, physical axes (u, v, 0)"});
+    std::vector<float> buffer(n);
+    for (const auto& f : float_fields()) {
+      const auto& values = s.*(f.values);
+      for (std::size_t i = 0; i < n; ++i)
+        buffer[i] = static_cast<float>(values[i]);
+      h5::write_dataset(root, at + f.name, buffer.data(), dims, f.meta);
+    }
+    h5::write_dataset(root, at + "zncc", s.zncc.data(), dims,
+                      {"-", "zero-normalised cross-correlation"});
+    h5::write_dataset(root, at + "reference_stage", s.reference_stage.data(), dims,
+                      {"-", "series position of the facet's reference image (-1: none)"});
+    std::vector<std::uint8_t> codes(n);
+    for (std::size_t i = 0; i < n; ++i)
+      codes[i] = static_cast<std::uint8_t>(s.status[i]);
+    h5::write_dataset(root, at + "status", codes.data(), dims,
+                      {"-", "facet status: " + status_legend()});
+  }
+
+  void append(hid_t root, const TrackedField& s, const PhysicalParams& physical) {
+    const std::size_t n = s.size();
+    std::vector<double> xm(n), ym(n), xy(2 * n);
     for (std::size_t i = 0; i < n; ++i) {
       if (!std::isnan(s.x[i])) {
         mesh_x[i] = s.x[i];
         mesh_y[i] = s.y[i];
       }
-      xm[i] = (mesh_x[i] - physical.origin_x) * physical.metres_per_px;
-      const double dy = (mesh_y[i] - physical.origin_y) * physical.metres_per_px;
-      ym[i] = physical.y_up ? -dy : dy;
+      layout::physical_position(physical, mesh_x[i], mesh_y[i], &xy[2 * i]);
+      xm[i] = xy[2 * i];
+      ym[i] = xy[2 * i + 1];
     }
     x.append(s.x.data());
     y.append(s.y.data());
@@ -176,6 +212,7 @@ struct GenerationStacks {
       codes[i] = static_cast<std::uint8_t>(s.status[i]);
     status.append(codes.data());
     reference.append(s.reference_stage.data());
+    write_viewer(root, s, xy, physical);
     ++stages;
   }
 };
@@ -324,24 +361,15 @@ struct TrackingResultWriter::Impl {
   }
 
   void write_xdmf() {
-    static const layout::XdmfLayout sidecar{
-        "/fields/x_m",
-        "/fields/y_m",
-        true,
-        {{"displacement", "u", "v", 8}, {"velocity", "vx", "vy"}},
-        {{"E_xx"},
-         {"E_yy"},
-         {"E_xy"},
-         {"eng_xx"},
-         {"eng_yy"},
-         {"eng_shear"},
-         {"exx"},
-         {"eyy"},
-         {"exy"},
-         {"vorticity"},
-         {"zncc"},
-         {"reference_stage", "Int", 4},
-         {"status", "UChar", 1}}};
+    static const layout::XdmfLayout sidecar = [] {
+      layout::XdmfLayout l{"xy", true, {{"displacement", true}, {"velocity", true}}};
+      for (const auto& f : float_fields())
+        l.arrays.push_back({f.name});
+      l.arrays.push_back({"zncc"});
+      l.arrays.push_back({"reference_stage", false, "Int", 4});
+      l.arrays.push_back({"status", false, "UChar", 1});
+      return l;
+    }();
     std::vector<layout::XdmfMesh> meshes;
     for (const GenerationStacks& g : generations)
       meshes.push_back({g.group, g.nx, g.ny, g.first_stage, g.stages});
@@ -367,9 +395,9 @@ void TrackingResultWriter::append(const TrackedStage& s) {
     bytes += (10 + g.floats.size()) * std::max<std::uint64_t>(n * sizeof(double), 4096);
   }
   m.file.reserve(bytes);
-  m.generations.front().append(s, m.physical);
+  m.generations.front().append(m.file.id(), s, m.physical);
   for (const TrackedField& g : s.generations)
-    m.stacks_of(g).append(g, m.physical);
+    m.stacks_of(g).append(m.file.id(), g, m.physical);
   const std::int64_t a = m.times.empty() ? s.stage : m.previous_frame, b = s.stage;
   const std::int64_t updates = s.reference_updates, seeded = s.seeded_facets;
   const auto valid = static_cast<std::int64_t>(s.count_all(FacetStatus::valid));
@@ -524,7 +552,7 @@ void TrackingResultWriter::rewind(std::size_t stages) {
                        std::to_string(id) + " of " + m.path.string() + ": cannot resume from it");
     }
     // A generation no longer tracked at the saved state stopped growing before it.
-    g.rewind(m.path, then->second.entries);
+    g.rewind(m.file.id(), m.path, then->second.entries);
     g.mesh_x = then->second.x;
     g.mesh_y = then->second.y;
     kept_ids[id] = kept.size();

@@ -106,12 +106,11 @@ xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n) {
     r.precision = precision;
     return r;
   };
-  grid.x = ref("x");
-  grid.y = ref("y");
-  xdmf::Attribute velocity{"velocity",
-                           xdmf::Attribute::Type::vector,
-                           xdmf::Attribute::Center::node,
-                           {ref("vx"), ref("vy"), ref("zeros", "Float", 4)}};
+  grid.geometry = ref("xy");
+  grid.geometry.dims = {n, 2};
+  xdmf::Attribute velocity{"velocity", xdmf::Attribute::Type::vector,
+                           xdmf::Attribute::Center::node, ref("velocity", "Float", 4)};
+  velocity.data.dims = {n, 3};
   grid.attributes.push_back(velocity);
   for (const char* name : {"density", "sxx", "syy", "sxy", "plastic_strain"})
     grid.attributes.push_back(
@@ -198,7 +197,8 @@ class ResultWriter {
     // Room for the whole snapshot first: on a full disk the file stays as the last
     // snapshot left it (see h5::File::reserve). Object headers and the stacks' chunks
     // take a few kilobytes; the slack covers them many times over.
-    std::uint64_t bytes = p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + sizeof(float));
+    std::uint64_t bytes =
+        p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + 2 * sizeof(double) + 3 * sizeof(float));
     for (const Field& f : fields(p))
       bytes += f.data->size() * sizeof(double);
     if (const GasPhase* gas = solver.gas())
@@ -213,9 +213,21 @@ class ResultWriter {
     h5::write_dataset(file_.id(), group + "/material", p.material.data(), {n},
                       {"-", "material index"});
     h5::write_dataset(file_.id(), group + "/id", p.id.data(), {n}, {"-", "particle id"});
-    const std::vector<float> zeros(p.size(), 0.0f);
-    h5::write_dataset(file_.id(), group + "/zeros", zeros.data(), {n},
-                      {"-", "zero z component for 3-component vectors in XDMF"});
+    {
+      // The XDMF geometry and vector, interleaved (docs/formats.md).
+      std::vector<double> xy(2 * p.size());
+      std::vector<float> velocity(3 * p.size(), 0.0f);
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        xy[2 * i] = p.x[i];
+        xy[2 * i + 1] = p.y[i];
+        velocity[3 * i] = static_cast<float>(p.vx[i]);
+        velocity[3 * i + 1] = static_cast<float>(p.vy[i]);
+      }
+      h5::write_dataset(file_.id(), group + "/xy", xy.data(), {n, 2},
+                        {"m", "position (x, y): the XDMF geometry"});
+      h5::write_dataset(file_.id(), group + "/velocity", velocity.data(), {n, 3},
+                        {"m/s", "velocity (vx, vy, 0): the XDMF vector"});
+    }
     if (const GasPhase* gas = solver.gas()) {
       const std::vector<double> state = gas->state();
       h5::write_dataset(file_.id(), group + "/gas_state", state.data(), {state.size()},

@@ -136,22 +136,34 @@ TEST_CASE("the XDMF sidecar references hyperslabs of the stacks", "[h5]") {
   grid.time = 0.5;
   grid.nx = 4;
   grid.ny = 3;
-  grid.x = {"/grid/x", {3, 4}};
-  grid.y = {"/grid/y", {3, 4}};
+  grid.geometry = {"/xdmf/xy", {3, 4, 2}, "Float", 8};
   grid.attributes.push_back({"velocity",
                              xdmf::Attribute::Type::vector,
                              xdmf::Attribute::Center::node,
-                             {{"/stages/vx", {3, 4}, "Float", 4, 1, 5},
-                              {"/stages/vy", {3, 4}, "Float", 4, 1, 5},
-                              {"/xdmf/zeros", {3, 4}}}});
+                             {"/xdmf/velocity", {3, 4, 3}, "Float", 4, 1, 5}});
+  grid.attributes.push_back({"zncc",
+                             xdmf::Attribute::Type::scalar,
+                             xdmf::Attribute::Center::node,
+                             {"/fields/zncc", {3, 4}, "Float", 4, 1, 5}});
   const fs::path xmf = scratch("series.xmf");
   xdmf::write_time_series(xmf, "series.h5", {grid});
   std::ifstream in(xmf);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  CHECK_THAT(text, Catch::Contains("TopologyType=\"2DSMesh\" Dimensions=\"3 4\""));
+  CHECK_THAT(text, Catch::Contains("TopologyType=\"3DSMesh\" Dimensions=\"1 3 4\""));
   CHECK_THAT(text, Catch::Contains("<Time Value=\"0.5\"/>"));
-  CHECK_THAT(text, Catch::Contains("Function=\"JOIN($0, $1, $2)\" Dimensions=\"3 4 3\""));
-  CHECK_THAT(text, Catch::Contains("1 0 0 1 1 1 1 3 4</DataItem>"));  // start, stride, count
-  CHECK_THAT(text, Catch::Contains("Dimensions=\"5 3 4\" NumberType=\"Float\""));
-  CHECK_THAT(text, Catch::Contains("series.h5:/stages/vx"));
+  CHECK_THAT(text, Catch::Contains("<Geometry GeometryType=\"XY\">"));
+  CHECK_THAT(text, Catch::Contains("Dimensions=\"3 4 2\" NumberType=\"Float\" Precision=\"8\""));
+  CHECK_THAT(text, !Catch::Contains("X_Y"));
+  CHECK_THAT(text, !Catch::Contains("JOIN"));
+  // The vector: one entry of a [5, 3, 4, 3] stack.
+  CHECK_THAT(text, Catch::Contains("1 0 0 0 1 1 1 1 1 3 4 3</DataItem>"));  // start, stride, count
+  CHECK_THAT(text, Catch::Contains("Dimensions=\"5 3 4 3\" NumberType=\"Float\""));
+  CHECK_THAT(text, Catch::Contains("series.h5:/xdmf/velocity"));
+  CHECK_THAT(text, Catch::Contains("1 0 0 1 1 1 1 3 4</DataItem>"));
+  grid.attributes.back().data = {"/xdmf/000001/zncc", {3, 4}};
+  xdmf::write_time_series(xmf, "series.h5", {grid});
+  std::ifstream again(xmf);
+  const std::string whole((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>());
+  CHECK_THAT(whole, Catch::Contains("<DataItem Dimensions=\"1 3 4\" NumberType=\"Float\" "
+                                    "Precision=\"4\" Format=\"HDF\">series.h5:/xdmf/000001/zncc"));
 }

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../tools/run_program.h"
+#include "../tools/xdmf_check.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/synth.h"
 
@@ -104,8 +105,11 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   CHECK(lines == 99);
   std::ifstream xmf(dir / "out" / "run.xmf");
   const std::string xml((std::istreambuf_iterator<char>(xmf)), std::istreambuf_iterator<char>());
-  CHECK_THAT(xml, Catch::Contains("2DSMesh"));
-  CHECK_THAT(xml, Catch::Contains("run.h5:/fields/vx"));
+  CHECK_THAT(xml, Catch::Contains("TopologyType=\"3DSMesh\" Dimensions=\"1 9 11\""));
+  CHECK_THAT(xml, Catch::Contains("run.h5:/xdmf/000000/velocity"));
+  CHECK_THAT(xml, Catch::Contains("GeometryType=\"XY\""));
+  // 3 pairs, each with geometry, 2 vectors and 6 scalars.
+  CHECK(test::check_xdmf_file(dir / "out" / "run.xmf") == 3 * 9);
 }
 
 TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {
@@ -309,7 +313,9 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   }
   std::ifstream xmf(dir / "track.xmf");
   const std::string xml((std::istreambuf_iterator<char>(xmf)), std::istreambuf_iterator<char>());
-  CHECK_THAT(xml, Catch::Contains("track.h5:/fields/x_m"));
+  CHECK_THAT(xml, Catch::Contains("track.h5:/xdmf/000011/xy"));
+  // 12 stages: geometry, 2 vectors, 16 float fields, zncc, reference_stage, status.
+  CHECK(test::check_xdmf_file(dir / "track.xmf") == 12 * 22);
   CHECK(fs::exists(dir / "track_stage_0011.csv"));
 
   r = run_grainflow("plot " + q(out) + " --stage 11 --quantity E_xx -o " + q(dir / "e.png"));
@@ -359,7 +365,8 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   const std::string seeded_xml((std::istreambuf_iterator<char>(seeded_xmf)),
                                std::istreambuf_iterator<char>());
   CHECK_THAT(seeded_xml, Catch::Contains("CollectionType=\"Spatial\""));
-  CHECK_THAT(seeded_xml, Catch::Contains("seeded.h5:/generations/1/fields/x_m"));
+  CHECK_THAT(seeded_xml, Catch::Contains("seeded.h5:/generations/1/xdmf/000000/xy"));
+  CHECK(test::check_xdmf_file(dir / "seeded.xmf") > 12 * 18);
   std::ifstream csv(dir / "seeded_stage_0011.csv");
   std::string header;
   std::getline(csv, header);

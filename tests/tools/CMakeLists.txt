@@ -13,3 +13,18 @@ foreach(name correlate_resume_test simulate_resume_test determinism_test output_
                      TIMEOUT 120)
   add_dependencies(${name} grainflow)
 endforeach()
+
+# Every kind of .xmf opened with ParaView's (or VTK's) XDMF readers. Debian's python3-paraview
+# lives beside the system Python, which a virtual environment or pyenv on PATH hides, so the
+# system interpreter is asked first. Skipped (exit 77) when no reader is installed.
+find_program(GRAINFLOW_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT GRAINFLOW_SYSTEM_PYTHON)
+  find_program(GRAINFLOW_SYSTEM_PYTHON NAMES python3)
+endif()
+if(GRAINFLOW_SYSTEM_PYTHON)
+  add_test(NAME xdmf_readers_test
+           COMMAND ${GRAINFLOW_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/xdmf_readers_test.py
+                   $<TARGET_FILE:grainflow> ${CMAKE_CURRENT_BINARY_DIR}/xdmf_readers_test.d)
+  set_tests_properties(xdmf_readers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
+                                                    TIMEOUT 300)
+endif()

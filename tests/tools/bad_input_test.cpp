@@ -457,13 +457,13 @@ std::vector<Case> bad_input_cases() {
       "{d}/v.h5: format version 0 of a 'dic' file");
   add(
       f, "simulation of a newer format",
-      [](const fs::path& d) { copy_with_version(valid_folder() / "sim.h5", d / "v.h5", 2); },
-      render + "'{d}/v.h5'", kInput, "{d}/v.h5: format version 2 of a 'sph' file");
+      [](const fs::path& d) { copy_with_version(valid_folder() / "sim.h5", d / "v.h5", 3); },
+      render + "'{d}/v.h5'", kInput, "{d}/v.h5: format version 3 of a 'sph' file");
   add(
       f, "restart file of a newer format",
-      [](const fs::path& d) { copy_with_version(valid_folder() / "sim.h5", d / "v.h5", 2); },
+      [](const fs::path& d) { copy_with_version(valid_folder() / "sim.h5", d / "v.h5", 3); },
       simulate_out + "--restart.file '{d}/v.h5'", kInput,
-      "{d}/v.h5: format version 2 of a 'sph' file");
+      "{d}/v.h5: format version 3 of a 'sph' file");
   add(
       f, "DIC result without its stage times",
       [](const fs::path& d) {
@@ -966,5 +966,5 @@ TEST_CASE("bad input: the valid inputs the cases start from are accepted", "[bad
   const fs::path ok = valid_folder();
   const auto r = grainflow::test::run_grainflow("info '" + (ok / "dic.h5").string() + "'");
   CHECK(r.exit_code == kOk);
-  CHECK_THAT(r.output, Catch::Contains("dic (format 1)"));
+  CHECK_THAT(r.output, Catch::Contains("dic (format 2)"));
 }

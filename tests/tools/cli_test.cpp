@@ -104,7 +104,7 @@ TEST_CASE("synth writes images and a truth file that info describes", "[cli][int
   }
   const auto info = run_grainflow("info '" + (dir / "truth.h5").string() + "' --show_config true");
   REQUIRE(info.exit_code == 0);
-  CHECK_THAT(info.output, Catch::Contains("synth_truth (format 1)"));
+  CHECK_THAT(info.output, Catch::Contains("synth_truth (format 2)"));
   CHECK_THAT(info.output, Catch::Contains("/truth/u"));
   CHECK_THAT(info.output, Catch::Contains("float32 [3 x 64 x 96]"));
   CHECK_THAT(info.output, Catch::Contains("ux = 0.5"));

@@ -1,9 +1,16 @@
 #pragma once
 // XDMF 3 sidecar files so that ParaView and VisIt open grainflow's HDF5 files: a temporal
 // collection of grids whose arrays are hyperslabs of the stacks in the HDF5 file.
-// Supported: 2-D structured grids with explicit node coordinates (2DSMesh, X_Y geometry)
-// and particle sets (Polyvertex, XY geometry). Vectors are written as 3 components
-// (a zero z), as ParaView expects.
+//
+// Supported: 2-D structured grids with explicit node coordinates and particle sets
+// (Polyvertex). Only what every XDMF reader of ParaView 5.11 (legacy XDMFReader,
+// Xdmf3ReaderS/T) reads alike is written, as tests/tools/xdmf_readers_test.py checks: the
+// Xdmf3 readers crash on X_Y geometry and skip hyperslabs, the legacy reader misreads a
+// vector built as a JOIN or a hyperslab, and reads a 2DSMesh's vectors out of bounds. So
+// the geometry is one interleaved dataset [points..., 2] (XY) or [points..., 3] (XYZ), an
+// attribute one whole dataset ([points..., 3] for a vector), and a structured grid is
+// written as one layer of a 3DSMesh (1 x ny x nx; its attributes declared with a leading
+// 1 over the same values). Writers keep such datasets (docs/formats.md, the /xdmf groups).
 
 #include <filesystem>
 #include <string>
@@ -27,28 +34,28 @@ struct Attribute {
   std::string name;
   enum class Type { scalar, vector } type = Type::scalar;
   enum class Center { node, cell } center = Center::node;
-  // scalar: one ref; vector: three refs (x, y, z), joined into one 3-component array.
-  // In 2-D pass a dataset of zeros for z (writers keep one, e.g. "/xdmf/zeros").
-  std::vector<DataRef> components;
+  // scalar: dims = the grid's node dims; vector: the node dims and 3 (interleaved x, y, z).
+  DataRef data;
 };
 
 struct Grid {
   enum class Topology { structured_2d, polyvertex } topology = Topology::structured_2d;
   double time = 0.0;
-  // structured_2d: node counts (ny, nx) and refs for x and y coordinates of shape [ny, nx].
-  // polyvertex: point count in nx (ny unused) and refs for x and y of shape [n].
+  // structured_2d: node counts (ny, nx); polyvertex: point count in nx (ny unused).
   unsigned long long nx = 0, ny = 0;
-  DataRef x, y;
+  // Node coordinates, interleaved: dims = the node dims and 2 (XY) or 3 (XYZ).
+  DataRef geometry;
   std::vector<Attribute> attributes;
 };
 
 // Writes `xmf_path` (atomically) describing `grids` as a time series; `h5_name` is the
-// HDF5 file name as seen from the XDMF file's folder.
+// HDF5 file name as seen from the XDMF file's folder. A reference whose dims do not fit
+// its grid is a programming error (assert).
 void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
                        const std::vector<Grid>& grids);
 // The same with several grids per time step (a spatial collection at each step, e.g.
 // the facet generations of a tracked run); every grid of a step shares the first one's
-// time.
+// time. A step without grids is left out.
 void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
                        const std::vector<std::vector<Grid>>& steps);
 

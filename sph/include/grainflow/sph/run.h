@@ -22,7 +22,8 @@
 
 namespace grainflow::sph {
 
-inline constexpr int kResultFormatVersion = 1;
+// 2: each snapshot's interleaved `xy` and `velocity` for XDMF (no `zeros`); readers take 1 too.
+inline constexpr int kResultFormatVersion = 2;
 
 struct RunOptions {
   std::filesystem::path output;     // HDF5 result file
