@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything grainflow needs to build, test and run, from Debian 12 packages.
 # Run as root (or with sudo). Safe to run again: apt-get skips what is already there.
+# Usage: install-deps.sh [--with-viewers]
 set -euo pipefail
 if [ "$(id -u)" -ne 0 ]; then
   SUDO=sudo
@@ -20,3 +21,13 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libtomlplusplus-dev \
   >/dev/null
 echo "grainflow: build dependencies installed"
+# --with-viewers: ParaView's Python readers, for the test that opens every XDMF sidecar
+# in them (xdmf_readers_test skips without them). Best effort: a machine without them
+# still builds and tests.
+if [ "${1:-}" = "--with-viewers" ]; then
+  if $SUDO apt-get install -y -qq --no-install-recommends python3-paraview >/dev/null; then
+    echo "grainflow: ParaView's readers installed"
+  else
+    echo "grainflow: python3-paraview could not be installed; xdmf_readers_test will skip"
+  fi
+fi
