@@ -54,17 +54,26 @@ std::size_t snapshots_in(const fs::path& file) {
   return h5::dataset_dims(f.id(), "/snapshots/time")[0];
 }
 
-// Starts the run, waits until its time series has `rows` rows (a snapshot is written
-// right after each), then sends `signal`.
+// Starts the run, waits until its time series has `rows` rows and the sidecar names the
+// snapshot written after the last of them (the sidecar is rewritten once a snapshot is
+// flushed), then sends `signal`: the signal lands while the run computes the next 20
+// steps. A SIGKILL inside the flush itself, a fraction of a millisecond per snapshot, can
+// still leave a file that does not open (docs/formats.md); polling on the row alone, this
+// test landed there about once in 30 runs.
 test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t rows) {
   fs::create_directories(output.parent_path());
   const fs::path csv = fs::path(output).replace_extension(".csv");
+  const fs::path xmf = fs::path(output).replace_extension(".xmf");
   const pid_t pid =
       test::start_grainflow(simulate_args(output), fs::path(output).replace_extension(".log"));
   REQUIRE(pid > 0);
-  const bool started =
-      test::wait_until([&] { return fs::exists(csv) && test::count_lines(csv) >= rows + 1; },
-                       std::chrono::seconds(60));
+  const std::string last = snapshot_group(rows - 1);
+  const bool started = test::wait_until(
+      [&] {
+        return fs::exists(csv) && test::count_lines(csv) >= rows + 1 && fs::exists(xmf) &&
+               test::read_text(xmf).find(last) != std::string::npos;
+      },
+      std::chrono::seconds(60));
   kill(pid, signal);
   const test::ExitStatus status = test::wait_for_exit(pid);
   REQUIRE(started);
