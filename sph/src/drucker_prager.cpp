@@ -5,13 +5,32 @@
 
 namespace grainflow::sph {
 
-DruckerPragerCoefficients plane_strain_coefficients(const DruckerPrager& dp) {
+namespace {
+
+// α and k of the cone for a friction coefficient μ = tan φ and a cohesion c.
+struct ConeSlope {
+  double alpha, k;
+};
+
+ConeSlope cone_slope(double mu, double cohesion, DruckerPragerCone cone) {
+  if (cone == DruckerPragerCone::plane_strain) {
+    const double root = std::sqrt(9.0 + 12.0 * mu * mu);
+    return {mu / root, 3.0 * cohesion / root};
+  }
+  const double secant = std::sqrt(1.0 + mu * mu);
+  const double sin_phi = mu / secant, cos_phi = 1.0 / secant;
+  const double d = std::sqrt(3.0) *
+                   (cone == DruckerPragerCone::triaxial_compression ? 3.0 - sin_phi : 3.0 + sin_phi);
+  return {2.0 * sin_phi / d, 6.0 * cohesion * cos_phi / d};
+}
+
+}  // namespace
+
+DruckerPragerCoefficients cone_coefficients(const DruckerPrager& dp) {
   const double deg = std::numbers::pi / 180.0;
-  const double tp = std::tan(dp.friction_angle_deg * deg);
-  const double ts = std::tan(dp.dilatancy_angle_deg * deg);
-  const double root_p = std::sqrt(9.0 + 12.0 * tp * tp);
-  const double root_s = std::sqrt(9.0 + 12.0 * ts * ts);
-  return {tp / root_p, ts / root_s, 3.0 * dp.cohesion / root_p};
+  const ConeSlope phi = cone_slope(std::tan(dp.friction_angle_deg * deg), dp.cohesion, dp.cone);
+  const ConeSlope psi = cone_slope(std::tan(dp.dilatancy_angle_deg * deg), 0.0, dp.cone);
+  return {phi.alpha, psi.alpha, phi.k};
 }
 
 DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
@@ -32,8 +51,8 @@ DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
   }
   const double deg = std::numbers::pi / 180.0;
   const double mu = std::tan(dp.friction_angle_deg * deg) + r.delta_mu * ratio;
-  const double root = std::sqrt(9.0 + 12.0 * mu * mu);
-  return {mu / root, static_coefficients.alpha_psi, 3.0 * dp.cohesion / root};
+  const ConeSlope slope = cone_slope(mu, dp.cohesion, dp.cone);
+  return {slope.alpha, static_coefficients.alpha_psi, slope.k};
 }
 
 double yield_function(const DruckerPragerCoefficients& c, const Stress& s) {

@@ -27,7 +27,7 @@ namespace {
 // b of the cone q ≤ 3b p without cohesion (material.h), 0 where there is none.
 double cone_slope(const Material& m) {
   if (const auto* dp = std::get_if<DruckerPrager>(&m.model))
-    return std::sqrt(3.0) * plane_strain_coefficients(*dp).alpha_phi;
+    return std::sqrt(3.0) * cone_coefficients(*dp).alpha_phi;
   return std::sqrt(std::max(std::get<Krieg>(m.model).a2, 0.0) / 3.0);
 }
 
@@ -40,7 +40,7 @@ K0Range k0_range(double b) {
 
 bool admits(const Material& m, const Stress& s) {
   if (const auto* dp = std::get_if<DruckerPrager>(&m.model)) {
-    const DruckerPragerCoefficients c = plane_strain_coefficients(*dp);
+    const DruckerPragerCoefficients c = cone_coefficients(*dp);
     const double scale = c.alpha_phi * std::abs(s.trace()) + std::sqrt(s.j2()) + c.k_c;
     return yield_function(c, s) <= 1e-12 * scale;
   }
@@ -95,6 +95,10 @@ Material material_from_config(const config::Config& c) {
     if (dp.dilatancy_angle_deg > dp.friction_angle_deg)
       c.fail("material.dilatancy_angle", "must not exceed material.friction_angle");
     dp.cohesion = c.real("material.cohesion");
+    const std::string cone = c.string("material.cone");
+    dp.cone = cone == "triaxial_compression" ? DruckerPragerCone::triaxial_compression
+              : cone == "triaxial_extension" ? DruckerPragerCone::triaxial_extension
+                                             : DruckerPragerCone::plane_strain;
     dp.mu_i.delta_mu = c.real("material.mu_i_delta");
     dp.mu_i.i0 = c.real("material.mu_i_i0");
     if (dp.mu_i.delta_mu > 0.0) {

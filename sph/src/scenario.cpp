@@ -53,6 +53,10 @@ Schema scenario_schema() {
       .min = 0.0;
   s.real("material.dilatancy_angle", 0.0, "Drucker-Prager dilatancy angle psi", "deg").min = 0.0;
   s.real("material.cohesion", 0.0, "Drucker-Prager cohesion c", "Pa").min = 0.0;
+  s.choice("material.cone", "plane_strain",
+           {"plane_strain", "triaxial_compression", "triaxial_extension"},
+           "the Drucker-Prager cone that stands for phi and c: matched to Mohr-Coulomb in plane "
+           "strain (Bui et al. 2008), or through its triaxial compression or extension meridian");
   s.real("material.mu_i_delta", 0.0,
          "mu(I) rheology: rise of the Drucker-Prager friction coefficient from tan(phi) at high "
          "inertial number, mu2 - mu_s (0: off; needs material.grain_diameter and "

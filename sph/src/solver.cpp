@@ -215,7 +215,7 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
   w_dx_ = kernel_value(kernel_, sp.spacing);
   for (const Material& m : setup_.materials) {
     const auto* dp = std::get_if<DruckerPrager>(&m.model);
-    dp_.push_back(dp ? plane_strain_coefficients(*dp) : DruckerPragerCoefficients{});
+    dp_.push_back(dp ? cone_coefficients(*dp) : DruckerPragerCoefficients{});
     sound_speed_.push_back(sound_speed(m));
     min_density_.push_back(sp.min_density_ratio * m.density);
   }

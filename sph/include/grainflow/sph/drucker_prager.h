@@ -3,8 +3,9 @@
 // material, as formulated for SPH by Bui, Fukagawa, Sako & Ohno (2008), Int. J. Numer.
 // Anal. Meth. Geomech. 32:1537–1570.
 //
-// Plane-strain matching to Mohr–Coulomb (Bui et al. 2008, eq. 3.14):
-//   α_φ = tan φ / √(9 + 12 tan²φ),  k_c = 3c / √(9 + 12 tan²φ),  α_ψ likewise with ψ.
+// Matched to Mohr–Coulomb in plane strain by default (Bui et al. 2008, eq. 3.14):
+//   α_φ = tan φ / √(9 + 12 tan²φ),  k_c = 3c / √(9 + 12 tan²φ),  α_ψ likewise with ψ;
+// the triaxial cones on request (DruckerPragerCone).
 // Yield function (tension positive): f = α_φ I₁ + √J₂ − k_c.
 // Plastic multiplier rate (eq. 3.12):
 //   λ̇ = (3α_φ K ε̇_v + (G/√J₂) s:ε̇) / (9 α_φ α_ψ K + G),
@@ -33,18 +34,31 @@ struct MuI {
   double grain_density = 0.0;   // ρ_s [kg/m³]
 };
 
+// Which Drucker–Prager cone stands for the Mohr–Coulomb φ, c (tension positive,
+// f = α I₁ + √J₂ − k):
+//   plane_strain: α = tan φ/√(9 + 12 tan²φ), k = 3c/√(9 + 12 tan²φ) (Bui et al. 2008,
+//     eq. 3.14): the same collapse load as Mohr–Coulomb in plane strain, and the cone
+//     inscribed in its hexagon (the weakest of the three);
+//   triaxial_compression: α = 2 sin φ/(√3 (3 − sin φ)), k = 6c cos φ/(√3 (3 − sin φ)),
+//     the outer cone through Mohr–Coulomb's compression meridian, q = 6 sin φ/(3 − sin φ) p
+//     (1.2 p at 30°, against 0.83 p for plane_strain);
+//   triaxial_extension: the inner cone through the extension meridian, 3 + sin φ.
+enum class DruckerPragerCone { plane_strain, triaxial_compression, triaxial_extension };
+
 struct DruckerPrager {
   double friction_angle_deg = 30.0;  // φ, in [0, 90)
   double dilatancy_angle_deg = 0.0;  // ψ, in [0, φ]
   double cohesion = 0.0;             // c [Pa]
   MuI mu_i;                          // rate dependence of the friction (off by default)
+  DruckerPragerCone cone = DruckerPragerCone::plane_strain;
 };
 
 struct DruckerPragerCoefficients {
   double alpha_phi = 0.0, alpha_psi = 0.0, k_c = 0.0;
 };
 
-DruckerPragerCoefficients plane_strain_coefficients(const DruckerPrager& dp);
+// α_φ, α_ψ and k_c of dp's cone (DruckerPragerCone).
+DruckerPragerCoefficients cone_coefficients(const DruckerPrager& dp);
 
 // The coefficients at the friction μ(I) of the current strain rate and stress (MuI);
 // the quasi-static ones where μ(I) is off.

@@ -47,7 +47,7 @@ struct MaterialState {
 };
 
 // One explicit stress update over dt with the deformation rate d: the Drucker–Prager
-// update at the friction of the rate (static_coefficients: plane_strain_coefficients of
+// update at the friction of the rate (static_coefficients: cone_coefficients of
 // the model, cached by the caller), or the Krieg update.
 void update_stress(const Material& m, const DruckerPragerCoefficients& static_coefficients,
                    const Deformation& d, double dt, MaterialState& state, Stress& s);
