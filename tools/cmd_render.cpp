@@ -86,7 +86,7 @@ void run_render(const config::Config& c) {
   p.alignment.rotation_deg = c.real("camera.rotation");
   p.speckle = speckle_params(c);
   p.images = image_output_params(c, p.fps);
-  p.truth_path = c.string("output.truth");
+  p.truth_path = truth_output(c);
   // The configuration is checked in full before the simulation is read.
   compare::SimulationSeries sim = compare::open_simulation(c.string("simulation"));
   p.start_time = c.has("time.start") ? c.real("time.start") : sim.times.front();

@@ -126,7 +126,7 @@ dic::SynthSeriesParams synth_params(const config::Config& c) {
   p.scale_m_per_px = c.real("camera.scale") * 1e-3;
 
   p.images = image_output_params(c, p.fps);
-  p.truth_path = c.string("output.truth");
+  p.truth_path = truth_output(c);
   p.truth_per_pixel = c.boolean("output.truth_per_pixel");
   if (c.has("output.truth_points")) {
     const auto& xy = c.reals("output.truth_points");

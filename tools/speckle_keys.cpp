@@ -77,7 +77,21 @@ void add_image_output_keys(config::Schema& s, const std::string& images, const s
       .cli_alias = "-o,--images";
   s.choice("output.format", "auto", {"auto", "series", "multipage", "video"},
            "Image output format (auto: from the name)");
-  s.string("output.truth", truth, "HDF5 truth file").cli_alias = "--truth";
+  s.string("output.truth", truth,
+           "HDF5 truth file (not given: truth.h5 in the folder of output.images)")
+      .cli_alias = "--truth";
+}
+
+std::filesystem::path truth_output(const config::Config& c) {
+  const auto given = [&](std::string_view key) {
+    const config::Origin& o = c.origin(key);
+    return o.command_line || !o.file.empty();
+  };
+  // Beside the images it describes, not in the default's folder below the working
+  // directory, when only the images were given a place.
+  if (!given("output.truth") && given("output.images"))
+    return std::filesystem::path(c.string("output.images")).parent_path() / "truth.h5";
+  return c.string("output.truth");
 }
 
 dic::ImageOutputParams image_output_params(const config::Config& c, double fps) {

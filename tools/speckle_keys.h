@@ -26,6 +26,9 @@ void add_image_output_keys(config::Schema& schema, const std::string& images,
                            const std::string& truth);
 // The image output, checked (format and printf pattern) with the key named on error.
 dic::ImageOutputParams image_output_params(const config::Config& config, double fps);
+// output.truth, or, where only output.images was given, truth.h5 in the images' folder.
+std::filesystem::path truth_output(const config::Config& c);
+
 // Registers the `frames` images and the truth file (with its XDMF sidecar, where one is
 // written) as outputs of `files`.
 void add_image_outputs(RunFiles& files, const dic::ImageOutputParams& images, int frames,

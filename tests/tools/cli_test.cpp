@@ -108,6 +108,14 @@ TEST_CASE("synth writes images and a truth file that info describes", "[cli][int
   CHECK_THAT(info.output, Catch::Contains("/truth/u"));
   CHECK_THAT(info.output, Catch::Contains("float32 [3 x 64 x 96]"));
   CHECK_THAT(info.output, Catch::Contains("ux = 0.5"));
+  // Without --truth the truth file goes beside the images, not into ./synth.
+  const fs::path beside = scratch() / "beside";
+  fs::remove_all(beside);
+  const auto b = run_grainflow("synth -q --image.width 32 --image.height 32 -n 2 -o '" +
+                               (beside / "f_%02d.png").string() + "'");
+  REQUIRE(b.exit_code == 0);
+  CHECK(fs::exists(beside / "truth.h5"));
+  CHECK_THAT(b.output, Catch::Contains("wrote " + (beside / "truth.h5").string()));
   write_file(dir / "plain.h5", "not hdf5");
   const auto bad = run_grainflow("info '" + (dir / "plain.h5").string() + "'");
   CHECK(bad.exit_code == 3);
