@@ -90,6 +90,19 @@ void run_compare(const config::Config& c) {
                      ": a Lagrangian result; compare needs the Eulerian mode's fixed grid "
                      "(correlate --mode eulerian)");
   }
+  // Velocities are compared in m/s: a run correlated without a frame rate or a scale
+  // holds px or frames, which no simulation can be set against.
+  if (!dic.physical().fps_known || !dic.physical().scale_known) {
+    const bool both = !dic.physical().fps_known && !dic.physical().scale_known;
+    throw InputError(
+        c.string("input.dic") + ": correlated without " +
+        (both ? std::string("a frame rate or a scale")
+              : !dic.physical().fps_known ? "a frame rate" : "a scale") +
+        " (velocities in " + dic::velocity_unit(dic.physical()) +
+        "); compare needs m/s: rerun correlate with " +
+        (both ? "camera.fps and camera.scale (--fps, --scale)"
+              : !dic.physical().fps_known ? "camera.fps (--fps)" : "camera.scale (--scale)"));
+  }
   const compare::SimulationSeries sim = compare::open_simulation(c.string("input.sph"));
   compare::ComparisonParams p;
   const auto& physical = dic.physical();

@@ -112,11 +112,16 @@ config::Schema correlate_schema() {
   delta.min = 1;
   s.integer("pairs.reference", 0, "Reference frame of the fixed scheme (series position)").min = 0;
 
-  auto& fps = s.real("camera.fps", 1.0, "Frame rate of the recording", "1/s");
+  auto& fps = s.optional("camera.fps", Kind::real,
+                         "Frame rate of the recording (unset: times in frames, velocities per "
+                         "frame)",
+                         "1/s");
   fps.min = 0;
   fps.min_exclusive = true;
   fps.cli_alias = "--fps";
-  auto& scale = s.real("camera.scale", 1.0, "Object size of one pixel", "mm/px");
+  auto& scale = s.optional("camera.scale", Kind::real,
+                           "Object size of one pixel (unset: positions and velocities in px)",
+                           "mm/px");
   scale.min = 0;
   scale.min_exclusive = true;
   scale.cli_alias = "--scale";
@@ -124,7 +129,7 @@ config::Schema correlate_schema() {
                             "Pixel position of the physical origin x, y (default 0, 0)", "px");
   origin.list_size = 2;
   s.choice("camera.y_axis", "down", {"down", "up"}, "Direction of physical y");
-  s.real("camera.start_time", 0.0, "Time of the first frame", "s");
+  s.real("camera.start_time", 0.0, "Time of the first frame (needs camera.fps)", "s");
 
   s.required("output.file", Kind::string, "Result file (HDF5; an .xmf sidecar is written beside)")
       .cli_alias = "-o,--output";
@@ -291,16 +296,38 @@ Setup read_setup(const config::Config& c) {
   s.pairing.delta = static_cast<int>(c.integer("pairs.delta"));
   s.pairing.reference = static_cast<int>(c.integer("pairs.reference"));
 
-  s.physical.fps = c.real("camera.fps");
+  // Without a frame rate or a scale the run counts in frames and pixels, and says so
+  // in the units it writes, rather than passing 1 frame/s or 1 mm/px off as measured.
+  s.physical.fps_known = c.has("camera.fps");
+  s.physical.scale_known = c.has("camera.scale");
+  s.physical.fps = s.physical.fps_known ? c.real("camera.fps") : 1.0;
   s.physical.stride = s.series.stride;
-  s.physical.metres_per_px = c.real("camera.scale") * 1e-3;
+  s.physical.metres_per_px = s.physical.scale_known ? c.real("camera.scale") * 1e-3 : 1.0;
   if (c.has("camera.origin")) {
     s.physical.origin_x = c.reals("camera.origin")[0];
     s.physical.origin_y = c.reals("camera.origin")[1];
   }
   s.physical.y_up = c.string("camera.y_axis") == "up";
   s.physical.start_time = c.real("camera.start_time");
+  if (!s.physical.fps_known && s.physical.start_time != 0)
+    c.fail("camera.start_time", "is in seconds and needs camera.fps (--fps)");
   return s;
+}
+
+// One warning for a run that writes pixels or frames instead of metres and seconds.
+void warn_missing_units(const dic::PhysicalParams& physical) {
+  if (physical.fps_known && physical.scale_known)
+    return;
+  std::string missing;
+  if (!physical.fps_known && !physical.scale_known)
+    missing = "no frame rate (camera.fps, --fps) and no scale (camera.scale, --scale)";
+  else if (!physical.fps_known)
+    missing = "no frame rate (camera.fps, --fps)";
+  else
+    missing = "no scale (camera.scale, --scale)";
+  log::warn("correlate: ", missing, " given: positions in ", dic::length_unit(physical),
+            ", times in ", physical.fps_known ? "s" : "frames", ", velocities in ",
+            dic::velocity_unit(physical), ", strain rates in ", dic::rate_unit(physical));
 }
 
 // Checks that need the image size, each naming its key.
@@ -337,6 +364,7 @@ void check_against_image(const config::Config& c, const Setup& s, cv::Size image
 
 void run_correlate(const config::Config& c) {
   const Setup setup = read_setup(c);
+  warn_missing_units(setup.physical);
   const auto threads = c.integer("run.threads");
   if (threads > 0)  // 0 leaves OpenMP's default (all cores, or OMP_NUM_THREADS)
     dic::set_facet_threads(static_cast<int>(threads));

@@ -156,6 +156,7 @@ class ResultReader {
   const std::string& images() const { return file_.images(); }
   const dic::ImageSeriesParams& series() const { return file_.series(); }
   const fs::path& path() const { return file_.path(); }
+  const dic::PhysicalParams& physical() const { return file_.physical(); }
 
   h5::Meta meta(const std::string& quantity) const {
     return file_.meta(quantity == "speed" ? "vx" : quantity);
@@ -425,9 +426,13 @@ std::string quantity_label(const std::string& quantity) {
   return quantity == "speed" ? "|v|" : quantity;
 }
 
-std::string format_time(double seconds) {
+// `time` in the run's time unit: seconds, or frames for a run without a frame rate.
+std::string format_time(double time, const dic::PhysicalParams& physical) {
   char text[64];
-  if (std::abs(seconds) < 1.0 && seconds != 0) {
+  const double seconds = time;
+  if (!physical.fps_known) {
+    std::snprintf(text, sizeof text, "%.4g frames", time);
+  } else if (std::abs(seconds) < 1.0 && seconds != 0) {
     std::snprintf(text, sizeof text, "%.4g ms", seconds * 1e3);
   } else {
     std::snprintf(text, sizeof text, "%.4g s", seconds);
@@ -556,7 +561,7 @@ void run_plot(const config::Config& c) {
     const cv::Mat image = frames.frame(result.lagrangian() ? s.frame_b : s.frame_a);
     figure.title = input.filename().string() + "  stage " + std::to_string(k) + "  frames " +
                    std::to_string(s.frame_a) + "-" + std::to_string(s.frame_b) +
-                   "  t = " + format_time(s.time);
+                   "  t = " + format_time(s.time, result.physical());
     const cv::Mat picture =
         dic::render_figure(image, {s.data}, scale, panel, figure, result.extent());
     if (output && (all || k == chosen)) {

@@ -176,7 +176,7 @@ void run_tracking(const config::Config& c, dic::ImageSeries& series, const dic::
     stage = k == 0 ? tracker.start(frame, 0) : tracker.track(frame, static_cast<int>(k));
     writer->append(stage);
     if (csv)
-      dic::write_stage_csv(dic::stage_csv_path(output, k), stage);
+      dic::write_stage_csv(dic::stage_csv_path(output, k), stage, dic::velocity_unit(physical));
     if ((k + 1) % checkpoint_every == 0 && k + 1 < stages)
       writer->checkpoint(tracker.checkpoint());
     updates += stage.reference_updates;

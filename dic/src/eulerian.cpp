@@ -112,6 +112,19 @@ struct EulerianAnalysis::Frame {
   std::unique_ptr<BsplineImage> spline;
 };
 
+std::string length_unit(const PhysicalParams& physical) {
+  return physical.scale_known ? "m" : "px";
+}
+std::string time_unit(const PhysicalParams& physical) {
+  return physical.fps_known ? "s" : "frame";
+}
+std::string velocity_unit(const PhysicalParams& physical) {
+  return length_unit(physical) + "/" + time_unit(physical);
+}
+std::string rate_unit(const PhysicalParams& physical) {
+  return "1/" + time_unit(physical);
+}
+
 EulerianAnalysis::EulerianAnalysis(ImageSeries& series, const FacetGrid& grid,
                                    const CorrelationParams& params, const PairingParams& pairing,
                                    const PhysicalParams& physical, const StrainParams& strain)

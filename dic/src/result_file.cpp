@@ -83,7 +83,8 @@ struct DicResultWriter::Impl {
     layout::write_grid(root, g, info.physical, "facet centre");
 
     for (const auto& [name, meta] : kFieldSpecs) {
-      fields.push_back({name, h5::Stack<float>(root, std::string("/fields/") + name, dims, meta,
+      fields.push_back({name, h5::Stack<float>(root, std::string("/fields/") + name, dims,
+                                               layout::in_run_units(physical, meta),
                                                info.compress)});
     }
     status.emplace(root, "/fields/status", dims, h5::Meta{"-", "facet status: " + status_legend()},
@@ -95,9 +96,9 @@ struct DicResultWriter::Impl {
     frame_b.emplace(root, "/stages/frame_b", std::vector<hsize_t>{},
                     h5::Meta{"-", "second frame of the pair (series position)"});
     dt.emplace(root, "/stages/dt", std::vector<hsize_t>{},
-               h5::Meta{"s", "time between the frames of the pair"});
+               layout::in_run_units(physical, {"s", "time between the frames of the pair"}));
     time.emplace(root, "/stages/time", std::vector<hsize_t>{},
-                 h5::Meta{"s", "time of the pair (midpoint)"});
+                 layout::in_run_units(physical, {"s", "time of the pair (midpoint)"}));
     write_viewer_geometry(root);
     file.flush();
   }
@@ -225,7 +226,7 @@ struct DicResultWriter::Impl {
     for (std::size_t i = 0; i < grid.size(); ++i)
       layout::physical_position(physical, grid.centre_x(i), grid.centre_y(i), &xy[2 * i]);
     h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
-                      {"m", "facet centre (x, y), physical axes: the XDMF geometry"});
+                      {length_unit(physical), "facet centre (x, y), physical axes: the XDMF geometry"});
   }
 
   void append_viewer(const PairResult& r, std::size_t index) {
@@ -241,18 +242,18 @@ struct DicResultWriter::Impl {
     h5::write_dataset(
         root, group + "velocity",
         layout::viewer_vectors(r.kinematics.vx, r.kinematics.vy, shown, physical, false).data(),
-        vector_dims, {"m/s", "velocity (vx, vy, 0), NaN where not valid"});
+        vector_dims, {velocity_unit(physical), "velocity (vx, vy, 0), NaN where not valid"});
     h5::write_dataset(root, group + "displacement",
                       layout::viewer_vectors(r.field.u, r.field.v, shown, physical, true).data(),
                       vector_dims,
-                      {"m", "displacement in physical axes (u, v, 0) scale, NaN where not valid"});
+                      {length_unit(physical), "displacement in physical axes (u, v, 0) scale, NaN where not valid"});
     std::vector<float> buffer(n);
     for (const char* name : kViewerScalars) {
       const auto& values = values_of(name, r);
       for (std::size_t i = 0; i < n; ++i)
         buffer[i] = shown[i] ? static_cast<float>(values[i]) : std::numeric_limits<float>::quiet_NaN();
       h5::write_dataset(root, group + name, buffer.data(), dims,
-                        {"1/s", std::string(name) + ", NaN where not valid"});
+                        {rate_unit(physical), std::string(name) + ", NaN where not valid"});
     }
     h5::write_dataset(root, group + "zncc", r.field.zncc.data(), dims,
                       {"-", "zero-normalised cross-correlation"});
@@ -332,7 +333,8 @@ void DicResultWriter::append(const PairResult& result) {
   m.times.push_back(result.kinematics.time);
   m.write_xdmf();
   if (m.pair_csv)
-    write_pair_csv(pair_csv_path(m.path, m.times.size() - 1), m.grid, result);
+    write_pair_csv(pair_csv_path(m.path, m.times.size() - 1), m.grid, result,
+                   velocity_unit(m.physical));
 }
 
 void DicResultWriter::finish() {
@@ -351,8 +353,10 @@ const fs::path& DicResultWriter::xdmf_path() const {
   return impl_->xmf;
 }
 
-void write_pair_csv(const fs::path& path, const FacetGrid& grid, const PairResult& result) {
-  std::string text = "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-]\n";
+void write_pair_csv(const fs::path& path, const FacetGrid& grid, const PairResult& result,
+                    const std::string& velocity_units) {
+  std::string text = "x [px], y [px], u [px], v [px], vx [" + velocity_units + "], vy [" +
+                     velocity_units + "], zncc [-], status [-]\n";
   text.reserve(text.size() + grid.size() * 96);
   char line[256];
   for (std::size_t i = 0; i < grid.size(); ++i) {

@@ -12,6 +12,23 @@
 
 namespace grainflow::dic::layout {
 
+std::string run_unit(const PhysicalParams& physical, const std::string& si) {
+  if (si == "m")
+    return length_unit(physical);
+  if (si == "s")
+    return time_unit(physical);
+  if (si == "m/s")
+    return velocity_unit(physical);
+  if (si == "1/s")
+    return rate_unit(physical);
+  return si;
+}
+
+h5::Meta in_run_units(const PhysicalParams& physical, h5::Meta meta) {
+  meta.units = run_unit(physical, meta.units);
+  return meta;
+}
+
 void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                        const std::string& images) {
   h5::write_attribute(root, "images", images);
@@ -21,6 +38,8 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
   h5::write_attribute(root, "origin", std::vector<double>{physical.origin_x, physical.origin_y});
   h5::write_attribute(root, "y_axis", std::string(physical.y_up ? "up" : "down"));
   h5::write_attribute(root, "start_time", physical.start_time);
+  h5::write_attribute(root, "length_unit", length_unit(physical));
+  h5::write_attribute(root, "time_unit", time_unit(physical));
   const auto& gp = grid.params();
   h5::write_attribute(root, "facet_size",
                       std::vector<double>{static_cast<double>(gp.facet_width),
@@ -78,8 +97,9 @@ void write_grid(hid_t root, const std::string& group, int nx, int ny, const std:
   }
   h5::write_dataset(root, group + "/grid/x", x.data(), dims, {"px", what + ", column"});
   h5::write_dataset(root, group + "/grid/y", y.data(), dims, {"px", what + ", row (down)"});
-  h5::write_dataset(root, group + "/grid/x_m", x_m.data(), dims, {"m", what + ", physical x"});
-  h5::write_dataset(root, group + "/grid/y_m", y_m.data(), dims, {"m", what + ", physical y"});
+  const std::string unit = length_unit(physical);
+  h5::write_dataset(root, group + "/grid/x_m", x_m.data(), dims, {unit, what + ", physical x"});
+  h5::write_dataset(root, group + "/grid/y_m", y_m.data(), dims, {unit, what + ", physical y"});
   h5::write_dataset(root, group + "/grid/active", active.data(), dims,
                     {"-", "1 where the facet holds enough material"});
 }

@@ -15,9 +15,17 @@
 
 namespace grainflow::dic::layout {
 
-// images, fps, frame_stride, scale, origin, y_axis, start_time, facet_size, step.
+// images, fps, frame_stride, scale, origin, y_axis, start_time, length_unit, time_unit,
+// facet_size, step.
 void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& physical,
                        const std::string& images);
+
+// The unit the run writes for a quantity whose SI unit is `si` ("m", "s", "m/s", "1/s"):
+// `si` itself, except in a run without a scale or frame rate (length_unit, time_unit);
+// any other unit ("px", "-") is returned as it is.
+std::string run_unit(const PhysicalParams& physical, const std::string& si);
+// `meta` with its units in the run's units.
+h5::Meta in_run_units(const PhysicalParams& physical, h5::Meta meta);
 
 // /grid/x, y [px], x_m, y_m [m] and active; `what` names the positions ("facet centre",
 // "reference position").

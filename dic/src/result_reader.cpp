@@ -47,6 +47,11 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
   }
   physical_.y_up = h5::read_string_attribute(root, "y_axis") == "up";
   physical_.start_time = h5::read_real_attribute(root, "start_time");
+  // Files written before these attributes were always in metres and seconds.
+  if (h5::has_attribute(root, "length_unit"))
+    physical_.scale_known = h5::read_string_attribute(root, "length_unit") != "px";
+  if (h5::has_attribute(root, "time_unit"))
+    physical_.fps_known = h5::read_string_attribute(root, "time_unit") != "frame";
   images_ = h5::read_string_attribute(root, "images");
   config_ = h5::read_string_attribute(root, "config");
   complete_ = h5::read_integer_attribute(root, "complete") != 0;

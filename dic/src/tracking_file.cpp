@@ -68,7 +68,7 @@ struct GenerationStacks {
   std::size_t stages = 0;
 
   GenerationStacks(hid_t root, const std::string& g, const TrackedField& field,
-                   std::size_t first, bool compress)
+                   std::size_t first, const PhysicalParams& physical, bool compress)
       : group(g),
         id(field.generation),
         nx(field.nx),
@@ -78,9 +78,11 @@ struct GenerationStacks {
         x(root, g + "/fields/x", dims, {"px", "current position, column"}, compress),
         y(root, g + "/fields/y", dims, {"px", "current position, row (down)"}, compress),
         x_m(root, g + "/fields/x_m", dims,
-            {"m", "mesh node x: current position, lost facets where last seen"}, compress),
+            {length_unit(physical), "mesh node x: current position, lost facets where last seen"},
+            compress),
         y_m(root, g + "/fields/y_m", dims,
-            {"m", "mesh node y: current position, lost facets where last seen"}, compress),
+            {length_unit(physical), "mesh node y: current position, lost facets where last seen"},
+            compress),
         u(root, g + "/fields/u", dims, {"px", "accumulated displacement since seeded, x"}, compress),
         v(root, g + "/fields/v", dims, {"px", "accumulated displacement since seeded, y (down)"},
           compress),
@@ -92,7 +94,8 @@ struct GenerationStacks {
         mesh_x(field.x0),
         mesh_y(field.y0) {
     for (const auto& f : float_fields())
-      floats.emplace_back(root, g + "/fields/" + f.name, dims, f.meta, compress);
+      floats.emplace_back(root, g + "/fields/" + f.name, dims,
+                          layout::in_run_units(physical, f.meta), compress);
   }
 
   // The stacks of an existing file (resume); mesh_x, mesh_y come from the saved state.
@@ -154,20 +157,21 @@ struct GenerationStacks {
     const std::string at = layout::viewer_group(group, stages) + "/";
     const std::vector<hsize_t> vector_dims{dims[0], dims[1], 3};
     h5::write_dataset(root, at + "xy", xy.data(), {dims[0], dims[1], 2},
-                      {"m", "mesh node (x_m, y_m): the XDMF geometry"});
+                      {length_unit(physical), "mesh node (x_m, y_m): the XDMF geometry"});
     const std::vector<bool> all(n, true);
     h5::write_dataset(root, at + "velocity",
                       layout::viewer_vectors(s.vx, s.vy, all, physical, false).data(), vector_dims,
-                      {"m/s", "velocity (vx, vy, 0)"});
+                      {velocity_unit(physical), "velocity (vx, vy, 0)"});
     h5::write_dataset(root, at + "displacement",
                       layout::viewer_vectors(s.ux, s.uy, all, physical, true).data(), vector_dims,
-                      {"m", "displacement since seeded, physical axes (u, v, 0)"});
+                      {length_unit(physical), "displacement since seeded, physical axes (u, v, 0)"});
     std::vector<float> buffer(n);
     for (const auto& f : float_fields()) {
       const auto& values = s.*(f.values);
       for (std::size_t i = 0; i < n; ++i)
         buffer[i] = static_cast<float>(values[i]);
-      h5::write_dataset(root, at + f.name, buffer.data(), dims, f.meta);
+      h5::write_dataset(root, at + f.name, buffer.data(), dims,
+                        layout::in_run_units(physical, f.meta));
     }
     h5::write_dataset(root, at + "zncc", s.zncc.data(), dims,
                       {"-", "zero-normalised cross-correlation"});
@@ -256,8 +260,8 @@ struct TrackingResultWriter::Impl {
                   {"-", "lost facets recovered from their neighbours (all generations)"}),
         lost(file.id(), "/stages/lost", {},
              {"-", "facets lost and not recovered (generations still tracked)"}),
-        dt(file.id(), "/stages/dt", {}, {"s", "time since the previous stage"}),
-        time(file.id(), "/stages/time", {}, {"s", "time of the stage"}) {
+        dt(file.id(), "/stages/dt", {}, layout::in_run_units(info.physical, {"s", "time since the previous stage"})),
+        time(file.id(), "/stages/time", {}, layout::in_run_units(info.physical, {"s", "time of the stage"})) {
     file.write_header("dic", kFormatVersion, info.config_toml);
     const hid_t root = file.id();
     h5::write_attribute(root, "mode", std::string("lagrangian"));
@@ -275,7 +279,7 @@ struct TrackingResultWriter::Impl {
       whole.x0.push_back(g.centre_x(i));
       whole.y0.push_back(g.centre_y(i));
     }
-    generations.emplace_back(root, "", whole, 0, compress);
+    generations.emplace_back(root, "", whole, 0, physical, compress);
     by_id[0] = 0;
     config_toml = info.config_toml;
     created = h5::read_string_attribute(root, "created");
@@ -356,7 +360,7 @@ struct TrackingResultWriter::Impl {
                         std::vector<double>{static_cast<double>(field.ix0),
                                             static_cast<double>(field.iy0)});
     by_id[field.generation] = generations.size();
-    generations.emplace_back(root, group, field, times.size(), compress);
+    generations.emplace_back(root, group, field, times.size(), physical, compress);
     return generations.back();
   }
 
@@ -584,10 +588,12 @@ const fs::path& TrackingResultWriter::xdmf_path() const {
   return impl_->xmf;
 }
 
-void write_stage_csv(const fs::path& path, const TrackedStage& stage) {
+void write_stage_csv(const fs::path& path, const TrackedStage& stage,
+                     const std::string& velocity_units) {
   std::string text =
-      "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-], vx [m/s], "
-      "vy [m/s], zncc [-], reference [-], status [-], generation [-]\n";
+      "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-], vx [" +
+      velocity_units + "], vy [" + velocity_units +
+      "], zncc [-], reference [-], status [-], generation [-]\n";
   std::size_t rows = stage.size();
   for (const TrackedField& g : stage.generations)
     rows += g.size();

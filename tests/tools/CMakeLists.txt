@@ -28,3 +28,7 @@ if(GRAINFLOW_SYSTEM_PYTHON)
   set_tests_properties(xdmf_readers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
                                                     TIMEOUT 300)
 endif()
+# Runs without a frame rate or a scale: the warning, the units attributes, compare's refusal.
+grainflow_add_test(NAME correlate_units_test SOURCES correlate_units_test.cpp
+                   LIBS grainflow::common LABELS integration TIMEOUT 120)
+add_dependencies(correlate_units_test grainflow)

@@ -50,7 +50,18 @@ struct PhysicalParams {
   double origin_x = 0, origin_y = 0;  // pixel position of the physical origin [px]
   bool y_up = false;                  // physical y points up (image rows point down)
   double start_time = 0;              // time of the series' first frame [s]
+  // False for a run given no frame rate (no scale): fps (metres_per_px) is then 1, so
+  // that times are counted in frames (lengths in px), and the units below say so.
+  bool fps_known = true;
+  bool scale_known = true;
 };
+
+// The units of a run's physical quantities: length "m" or "px", time "s" or "frame",
+// velocity "m/s", "m/frame", "px/s" or "px/frame", strain rate "1/s" or "1/frame".
+std::string length_unit(const PhysicalParams& physical);
+std::string time_unit(const PhysicalParams& physical);
+std::string velocity_unit(const PhysicalParams& physical);
+std::string rate_unit(const PhysicalParams& physical);
 
 struct Kinematics {
   double time = 0;             // midpoint of the pair [s]

@@ -82,10 +82,11 @@ class DicResultWriter {
 };
 
 // Writes one pair as CSV (atomically) with the header
-// "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-]";
-// status is the numeric code of field.h.
+// "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-]" (the
+// velocities in `velocity_units`, velocity_unit() of the run); status is the numeric code
+// of field.h.
 void write_pair_csv(const std::filesystem::path& path, const FacetGrid& grid,
-                    const PairResult& result);
+                    const PairResult& result, const std::string& velocity_units = "m/s");
 
 // "run_pair_0007.csv" next to "run.h5" for pair 7.
 std::filesystem::path pair_csv_path(const std::filesystem::path& result_path, std::size_t pair);

@@ -81,9 +81,10 @@ class TrackingResultWriter {
 
 // Writes one stage as CSV (atomically), a row per facet of every generation, with the
 // header "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-],
-// vx [m/s], vy [m/s], zncc [-], reference [-], status [-], generation [-]"; undefined
-// values are "nan".
-void write_stage_csv(const std::filesystem::path& path, const TrackedStage& stage);
+// vx [m/s], vy [m/s], zncc [-], reference [-], status [-], generation [-]" (the
+// velocities in `velocity_units`, velocity_unit() of the run); undefined values are "nan".
+void write_stage_csv(const std::filesystem::path& path, const TrackedStage& stage,
+                     const std::string& velocity_units = "m/s");
 
 // "run_stage_0007.csv" next to "run.h5" for stage 7.
 std::filesystem::path stage_csv_path(const std::filesystem::path& result_path, std::size_t stage);
