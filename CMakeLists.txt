@@ -32,11 +32,47 @@ include(GrainflowDependencies)
 configure_file(cmake/version.h.in
                "${CMAKE_CURRENT_BINARY_DIR}/generated/grainflow/common/version.h" @ONLY)
 
+# `grainflow --version` names the build: the checkout's git describe when CMake ran, and
+# the build type. The installed program finds its data relative to its own folder.
+include(GNUInstallDirs)
+set(GRAINFLOW_GIT_DESCRIBE "unknown (not built from a git checkout)")
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND "${GIT_EXECUTABLE}" describe --always --dirty --tags
+                  WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+                  OUTPUT_VARIABLE describe OUTPUT_STRIP_TRAILING_WHITESPACE
+                  RESULT_VARIABLE describe_result ERROR_QUIET)
+  if(describe_result EQUAL 0 AND describe)
+    set(GRAINFLOW_GIT_DESCRIBE "${describe}")
+  endif()
+endif()
+if(CMAKE_CONFIGURATION_TYPES)
+  set(GRAINFLOW_BUILD_TYPE "multi-config")
+else()
+  set(GRAINFLOW_BUILD_TYPE "${CMAKE_BUILD_TYPE}")
+endif()
+set(GRAINFLOW_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/grainflow")
+if(IS_ABSOLUTE "${CMAKE_INSTALL_BINDIR}" OR IS_ABSOLUTE "${GRAINFLOW_INSTALL_DATADIR}")
+  set(GRAINFLOW_DATA_FROM_BIN "${CMAKE_INSTALL_FULL_DATADIR}/grainflow")
+else()
+  file(RELATIVE_PATH GRAINFLOW_DATA_FROM_BIN "/prefix/${CMAKE_INSTALL_BINDIR}"
+       "/prefix/${GRAINFLOW_INSTALL_DATADIR}")
+endif()
+configure_file(cmake/build_info.h.in
+               "${CMAKE_CURRENT_BINARY_DIR}/generated/grainflow/build_info.h" @ONLY)
+
 add_subdirectory(common)
 add_subdirectory(dic)
 add_subdirectory(sph)
 add_subdirectory(compare)
 add_subdirectory(tools)
+
+# cmake --install build --prefix P: the program in P/bin, the scenarios and demo
+# configurations in P/share/grainflow/data, the documentation in P/share/doc/grainflow.
+install(TARGETS grainflow RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(DIRECTORY data DESTINATION "${GRAINFLOW_INSTALL_DATADIR}")
+install(FILES README.md DESTINATION "${CMAKE_INSTALL_DOCDIR}")
+install(DIRECTORY docs/ DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 
 if(GRAINFLOW_TESTS)
   enable_testing()

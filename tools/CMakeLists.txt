@@ -10,6 +10,7 @@ add_library(grainflow_commands STATIC
   cmd_simulate.cpp
   cmd_synth.cpp
   correlate_tracking.cpp
+  installed_data.cpp
   run_files.cpp
   speckle_keys.cpp
 )

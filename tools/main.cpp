@@ -14,6 +14,7 @@
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
 #include "grainflow/common/version.h"
+#include "installed_data.h"
 #include "subcommand.h"
 
 namespace {
@@ -70,8 +71,25 @@ struct Bound {
 void bind(CLI::App& root, Bound& b) {
   b.app = root.add_subcommand(b.command.name, b.command.summary);
   b.app->footer(b.command.description);
-  b.app->add_option("-c,--config", b.config_file, "TOML configuration file")
-      ->check(CLI::ExistingFile);
+  // A relative name not found here is looked up in the installed data folder, so that
+  // "--config data/scenarios/silo_discharge.toml" works from any folder.
+  b.app
+      ->add_option("-c,--config", b.config_file,
+                   "TOML configuration file (a relative name not found in the working folder "
+                   "is looked up in the installed data folder, see --version)")
+      ->transform(CLI::Validator(
+          [](std::string& name) {
+            const auto found = grainflow::tools::find_config_file(name);
+            if (!found)
+              return "File does not exist: " + name;
+            if (found->string() != name) {
+              grainflow::log::info("--config ", name, ": read from the installed ",
+                                   found->string());
+              name = found->string();
+            }
+            return std::string();
+          },
+          "FILE"));
   b.app->add_flag("--print-config", b.print_config,
                   "Print the fully resolved configuration (every key, every default) and exit");
   if (!b.command.positional_key.empty()) {
@@ -157,7 +175,7 @@ std::optional<std::string> unknown_subcommand(int argc, char** argv,
 int main(int argc, char** argv) {
   CLI::App app{"grainflow " + std::string(grainflow::version_string) +
                ": digital speckle photography and SPH simulation of granular flow"};
-  app.set_version_flag("--version", std::string("grainflow ") + grainflow::version_string);
+  app.set_version_flag("--version", grainflow::tools::version_text());
   app.require_subcommand(1);
   app.fallthrough();  // -v and -q also work after the subcommand
   int verbosity = 0;

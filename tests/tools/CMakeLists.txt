@@ -32,3 +32,10 @@ endif()
 grainflow_add_test(NAME correlate_units_test SOURCES correlate_units_test.cpp
                    LIBS grainflow::common LABELS integration TIMEOUT 120)
 add_dependencies(correlate_units_test grainflow)
+# The installed program, away from the source and build trees.
+add_test(NAME install_test
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install_test_prefix
+                 -DVERSION=${PROJECT_VERSION} -DBUILD_TYPE=${GRAINFLOW_BUILD_TYPE}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(install_test PROPERTIES LABELS integration TIMEOUT 300)
