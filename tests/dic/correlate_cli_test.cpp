@@ -149,7 +149,7 @@ TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {
     REQUIRE(valid > u.size() / 2);
     CHECK(mean_u / static_cast<double>(valid) == Approx(3 * kUx).margin(0.02));
     CHECK(mean_vx / static_cast<double>(valid) ==
-          Approx(kUx * 1e-3).margin(0.007 * 1e-3));  // 1 mm/px, 1 frame/s
+          Approx(kUx).margin(0.007));  // no --fps, --scale: px/frame
     // Pair (1, 0) looks back in time: displacement -u, dt < 0, the same velocity.
     CHECK(h5::read_dataset<double>(file.id(), "/stages/dt").data[0] == Approx(-1.0));
     const auto back = h5::read_stack_entry<float>(file.id(), "/fields/vx", 0);
@@ -163,7 +163,7 @@ TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {
       ++back_valid;
     }
     REQUIRE(back_valid > 0);
-    CHECK(back_vx / static_cast<double>(back_valid) == Approx(kUx * 1e-3).margin(0.02 * 1e-3));
+    CHECK(back_vx / static_cast<double>(back_valid) == Approx(kUx).margin(0.02));
   }  // closes the file before the next run replaces it
 
   r = run_grainflow("correlate -q --images " + q(dir / "f_%03d.png") +

@@ -163,7 +163,7 @@ snapshot_interval = 0.002
 )";
 
 // The valid inputs the cases spoil or point at, made once: ok/f_%02d.png (64x64, 8 bit),
-// ok/dic.h5 (their correlation at 1000 fps), ok/scenario.toml and ok/sim.h5 (its run).
+// ok/dic.h5 (their correlation at 1000 fps and 0.1 mm/px), ok/scenario.toml and ok/sim.h5 (its run).
 void make_valid_inputs() {
   const fs::path ok = valid_folder();
   fs::create_directories(ok);
@@ -172,7 +172,7 @@ void make_valid_inputs() {
   const std::string q = "'" + ok.string() + "/";
   auto r = grainflow::test::run_grainflow("correlate -q --images " + q +
                                           "f_%02d.png' --facet 16 --step 16 "
-                                          "--correlation.search_margin 4 --fps 1000 -o " +
+                                          "--correlation.search_margin 4 --fps 1000 --scale 0.1 -o " +
                                           q + "dic.h5'");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
@@ -948,7 +948,8 @@ TEST_CASE("bad input: --allow-gaps skips a missing frame and reports it", "[bad_
   for (int n : {0, 1, 3, 5})
     write_image(dir / ("f_0" + std::to_string(n) + ".png"), speckle(64, 64, n));
   const auto r = grainflow::test::run_grainflow(
-      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images '" +
+      "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --fps 100 --scale 0.1 "
+      "--images '" +
       (dir / "f_%02d.png").string() + "' --allow-gaps -o '" + (dir / "run.h5").string() + "'");
   INFO(r.output);
   CHECK(r.exit_code == kOk);
