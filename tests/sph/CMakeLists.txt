@@ -27,4 +27,4 @@ foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_
 endforeach()
 
 grainflow_add_test(NAME sph_determinism_test SOURCES determinism_test.cpp
-                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 120)
+                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)

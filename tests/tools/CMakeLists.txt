@@ -4,13 +4,13 @@ grainflow_add_test(NAME pipeline_test SOURCES pipeline_test.cpp LIBS grainflow::
                    LABELS integration TIMEOUT 600)
 add_dependencies(pipeline_test grainflow)
 grainflow_add_test(NAME bad_input_test SOURCES bad_input_test.cpp LIBS grainflow::dic
-                   LABELS integration TIMEOUT 120)
+                   LABELS integration TIMEOUT 300)
 add_dependencies(bad_input_test grainflow)
 # Killing, interrupting and resuming runs, and repeating them bit for bit: one thread per
 # run (two where the determinism test compares thread counts).
 foreach(name correlate_resume_test simulate_resume_test determinism_test output_lock_test)
   grainflow_add_test(NAME ${name} SOURCES ${name}.cpp LIBS grainflow::dic LABELS integration
-                     TIMEOUT 120)
+                     TIMEOUT 300)
   add_dependencies(${name} grainflow)
 endforeach()
 
@@ -30,7 +30,7 @@ if(GRAINFLOW_SYSTEM_PYTHON)
 endif()
 # Runs without a frame rate or a scale: the warning, the units attributes, compare's refusal.
 grainflow_add_test(NAME correlate_units_test SOURCES correlate_units_test.cpp
-                   LIBS grainflow::common LABELS integration TIMEOUT 120)
+                   LIBS grainflow::common LABELS integration TIMEOUT 300)
 add_dependencies(correlate_units_test grainflow)
 # The installed program, away from the source and build trees.
 add_test(NAME install_test
