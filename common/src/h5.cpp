@@ -260,27 +260,16 @@ namespace {
 // for flush(). An object closed is written and dropped from the cache at once
 // (evict-on-close), which keeps the cache small over thousands of stages and is safe:
 // nothing on disk points to a new object before the flush writes its parent.
-H5AC_cache_config_t cache_config(hid_t fapl) {
-  H5AC_cache_config_t c{};
-  c.version = H5AC__CURR_CACHE_CONFIG_VERSION;
-  if (H5Pget_mdc_config(fapl, &c) < 0)
-    throw OutputError("cannot read the HDF5 metadata cache configuration");
-  return c;
-}
-
-void set_evictions(H5AC_cache_config_t& c, bool enabled) {
-  c.evictions_enabled = enabled;
-  if (!enabled) {  // HDF5 requires the automatic resizing off when nothing is evicted
-    c.incr_mode = H5C_incr__off;
-    c.flash_incr_mode = H5C_flash_incr__off;
-    c.decr_mode = H5C_decr__off;
-  }
-}
-
 Handle crash_safe_access() {
   Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
-  H5AC_cache_config_t c = cache_config(fapl.get());
-  set_evictions(c, false);
+  H5AC_cache_config_t c{};
+  c.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl.get(), &c) < 0)
+    throw OutputError("cannot read the HDF5 metadata cache configuration");
+  c.evictions_enabled = false;
+  c.incr_mode = H5C_incr__off;  // HDF5 requires the automatic resizing off without evictions
+  c.flash_incr_mode = H5C_flash_incr__off;
+  c.decr_mode = H5C_decr__off;
   if (H5Pset_mdc_config(fapl.get(), &c) < 0 || H5Pset_evict_on_close(fapl.get(), 1) < 0)
     throw OutputError("cannot configure the HDF5 metadata cache");
   return fapl;

@@ -45,8 +45,11 @@ struct Run {
 Run correlate(const std::string& name, const std::string& camera) {
   Run run;
   run.file = scratch() / (name + ".h5");
+  // One wisdom file for every run: FFTW's measured plans differ from run to run at the
+  // rounding level, and the scaled run is compared with the bare one value by value.
   run.program = run_grainflow("correlate -q --images '" + series().string() +
-                              "' --facet 32 --step 16 --csv " + camera + " -o '" +
+                              "' --facet 32 --step 16 --csv --run.fft_wisdom '" +
+                              (scratch() / "plans.wisdom").string() + "' " + camera + " -o '" +
                               run.file.string() + "'");
   INFO(run.program.output);
   REQUIRE(run.program.exit_code == 0);
