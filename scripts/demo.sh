@@ -25,7 +25,7 @@ step "5/5 plot: the measured speed over the frames"
 $gf plot out/demo/dic.h5 --stage 5 -o out/demo/dic_speed_stage5.png
 
 step "summary"
-$gf info out/demo/compare.h5 | head -8
+$gf info out/demo/compare.h5 | sed -n 1,8p  # sed reads it all: head would end info with SIGPIPE
 echo
 echo "mean over the stages (out/demo/compare.json; m/s, measured minus simulated):"
 sed -n '/mean_over_stages/,/}$/p' out/demo/compare.json | sed -n '2,4p'

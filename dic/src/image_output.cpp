@@ -93,6 +93,21 @@ std::string format_frame_name(const std::string& pattern, int index) {
   return out;
 }
 
+namespace {
+
+// Frames a video file holds, counted by reading it through (container headers estimate).
+int frames_in_video(const fs::path& path) {
+  cv::VideoCapture capture(path.string(), cv::CAP_FFMPEG);
+  if (!capture.isOpened())
+    return 0;
+  int frames = 0;
+  while (capture.grab())
+    ++frames;
+  return frames;
+}
+
+}  // namespace
+
 struct ImageSeriesWriter::Impl {
   ImageOutputParams params;
   ImageOutputParams::Format format;
@@ -186,6 +201,17 @@ void ImageSeriesWriter::finish() {
     files_.push_back(impl_->params.path);
   } else if (impl_->format == F::video) {
     impl_->video.release();
+    // cv::VideoWriter reports no failed write: on a full disk it left a truncated video
+    // and the run said "wrote". So the video is read back and its frames counted before
+    // it is renamed into place (a device or pipe, written in place, cannot be read back).
+    const fs::path& temp = impl_->single->temp_path();
+    if (temp != impl_->single->final_path()) {
+      const int frames = frames_in_video(temp);
+      if (frames != impl_->count)
+        throw OutputError("cannot write video '" + impl_->params.path + "': it holds " +
+                          std::to_string(frames) + " of its " + std::to_string(impl_->count) +
+                          " frames (a full disk or a file-size limit?)");
+    }
     impl_->single->commit();
     files_.push_back(impl_->params.path);
   }

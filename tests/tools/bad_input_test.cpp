@@ -504,6 +504,11 @@ std::vector<Case> bad_input_cases() {
   add(o, "truth file past the file-size limit", none, synth_out, kOutput,
       "cannot write to '{d}/truth.h5' (file write failed: File too large)")
       .shell_setup = "ulimit -f 16; ";
+  // cv::VideoWriter says nothing when a write fails: the video is read back.
+  add(o, "video past the file-size limit", none,
+      "synth -q --image.width 256 --image.height 256 -n 30 -o '{d}/v.avi' --truth /dev/null",
+      kOutput, "cannot write video '{d}/v.avi': it holds")
+      .shell_setup = "ulimit -f 64; ";
   add(o, "DIC result under a regular file", regular_file,
       "correlate -q --facet 16 --step 16 --correlation.search_margin 4 --images "
       "'{ok}/f_%02d.png' -o '{d}/file/run.h5'",
