@@ -306,13 +306,9 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     {
       // The XDMF geometry: the facet centres in the DIC run's physical axes, as its own
       // file has them, so that both overlay in ParaView.
-      const dic::PhysicalParams& ph = dic.physical();
       std::vector<double> xy(2 * n);
-      for (std::size_t i = 0; i < n; ++i) {
-        xy[2 * i] = (dic.x()[i] - ph.origin_x) * ph.metres_per_px;
-        const double dy = (dic.y()[i] - ph.origin_y) * ph.metres_per_px;
-        xy[2 * i + 1] = ph.y_up ? -dy : dy;
-      }
+      for (std::size_t i = 0; i < n; ++i)
+        dic::physical_position(dic.physical(), dic.x()[i], dic.y()[i], &xy[2 * i]);
       h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
                         {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
     }

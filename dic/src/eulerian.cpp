@@ -125,6 +125,12 @@ std::string rate_unit(const PhysicalParams& physical) {
   return "1/" + time_unit(physical);
 }
 
+void physical_position(const PhysicalParams& physical, double x, double y, double* xy) {
+  xy[0] = (x - physical.origin_x) * physical.metres_per_px;
+  const double dy = (y - physical.origin_y) * physical.metres_per_px;
+  xy[1] = physical.y_up ? -dy : dy;
+}
+
 EulerianAnalysis::EulerianAnalysis(ImageSeries& series, const FacetGrid& grid,
                                    const CorrelationParams& params, const PairingParams& pairing,
                                    const PhysicalParams& physical, const StrainParams& strain)

@@ -224,7 +224,7 @@ struct DicResultWriter::Impl {
   void write_viewer_geometry(hid_t root) const {
     std::vector<double> xy(2 * grid.size());
     for (std::size_t i = 0; i < grid.size(); ++i)
-      layout::physical_position(physical, grid.centre_x(i), grid.centre_y(i), &xy[2 * i]);
+      physical_position(physical, grid.centre_x(i), grid.centre_y(i), &xy[2 * i]);
     h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
                       {length_unit(physical), "facet centre (x, y), physical axes: the XDMF geometry"});
   }

@@ -49,12 +49,6 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
       std::vector<double>{static_cast<double>(gp.step_x), static_cast<double>(gp.step_y)});
 }
 
-void physical_position(const PhysicalParams& physical, double x, double y, double* xy) {
-  xy[0] = (x - physical.origin_x) * physical.metres_per_px;
-  const double dy = (y - physical.origin_y) * physical.metres_per_px;
-  xy[1] = physical.y_up ? -dy : dy;
-}
-
 std::vector<float> viewer_vectors(const std::vector<double>& x, const std::vector<double>& y,
                                   const std::vector<bool>& shown, const PhysicalParams& physical,
                                   bool to_physical) {

@@ -36,9 +36,6 @@ void write_grid(hid_t root, const std::string& group, int nx, int ny, const std:
                 const std::vector<double>& y, const std::vector<std::uint8_t>& active,
                 const PhysicalParams& physical, const std::string& what);
 
-// Physical coordinates of image point (x, y) [px], interleaved into `xy` at 2 i.
-void physical_position(const PhysicalParams& physical, double x, double y, double* xy);
-
 // The viewer's copy of a pair of image-axis displacement or physical velocity fields:
 // [n, 3] interleaved, z = 0, NaN where `shown` is false. `to_physical` turns image-axis
 // pixels into physical metres (scale, y direction); otherwise the values are copied.

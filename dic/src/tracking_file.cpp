@@ -192,7 +192,7 @@ struct GenerationStacks {
         mesh_x[i] = s.x[i];
         mesh_y[i] = s.y[i];
       }
-      layout::physical_position(physical, mesh_x[i], mesh_y[i], &xy[2 * i]);
+      physical_position(physical, mesh_x[i], mesh_y[i], &xy[2 * i]);
       xm[i] = xy[2 * i];
       ym[i] = xy[2 * i + 1];
     }

@@ -12,7 +12,7 @@ struct ConeSlope {
   double alpha, k;
 };
 
-ConeSlope cone_slope(double mu, double cohesion, DruckerPragerCone cone) {
+ConeSlope cone_through(double mu, double cohesion, DruckerPragerCone cone) {
   if (cone == DruckerPragerCone::plane_strain) {
     const double root = std::sqrt(9.0 + 12.0 * mu * mu);
     return {mu / root, 3.0 * cohesion / root};
@@ -28,8 +28,8 @@ ConeSlope cone_slope(double mu, double cohesion, DruckerPragerCone cone) {
 
 DruckerPragerCoefficients cone_coefficients(const DruckerPrager& dp) {
   const double deg = std::numbers::pi / 180.0;
-  const ConeSlope phi = cone_slope(std::tan(dp.friction_angle_deg * deg), dp.cohesion, dp.cone);
-  const ConeSlope psi = cone_slope(std::tan(dp.dilatancy_angle_deg * deg), 0.0, dp.cone);
+  const ConeSlope phi = cone_through(std::tan(dp.friction_angle_deg * deg), dp.cohesion, dp.cone);
+  const ConeSlope psi = cone_through(std::tan(dp.dilatancy_angle_deg * deg), 0.0, dp.cone);
   return {phi.alpha, psi.alpha, phi.k};
 }
 
@@ -51,7 +51,7 @@ DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
   }
   const double deg = std::numbers::pi / 180.0;
   const double mu = std::tan(dp.friction_angle_deg * deg) + r.delta_mu * ratio;
-  const ConeSlope slope = cone_slope(mu, dp.cohesion, dp.cone);
+  const ConeSlope slope = cone_through(mu, dp.cohesion, dp.cone);
   return {slope.alpha, static_coefficients.alpha_psi, slope.k};
 }
 

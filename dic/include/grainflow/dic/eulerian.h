@@ -63,6 +63,10 @@ std::string time_unit(const PhysicalParams& physical);
 std::string velocity_unit(const PhysicalParams& physical);
 std::string rate_unit(const PhysicalParams& physical);
 
+// Physical coordinates of image point (x, y) [px] (origin, scale, y direction), written
+// to xy[0], xy[1].
+void physical_position(const PhysicalParams& physical, double x, double y, double* xy);
+
 struct Kinematics {
   double time = 0;             // midpoint of the pair [s]
   double dt = 0;               // time between the two frames [s]
