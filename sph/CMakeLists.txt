@@ -1,4 +1,4 @@
-# grainflow_sph: smoothed particle hydrodynamics for granular flow (2-D plane strain).
+# grainflow_sph: smoothed particle hydrodynamics for granular flow (2-D plane strain and axisymmetry, 3-D).
 add_library(grainflow_sph
   src/cell_list.cpp
   src/drucker_prager.cpp
@@ -9,7 +9,9 @@ add_library(grainflow_sph
   src/run.cpp
   src/scenario.cpp
   src/solver.cpp
+  src/solver3d.cpp
   src/walls.cpp
+  src/walls3d.cpp
 )
 add_library(grainflow::sph ALIAS grainflow_sph)
 target_include_directories(grainflow_sph PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

@@ -45,4 +45,47 @@ void CellList::build(const double* x, const double* y, std::size_t n, double cel
     order_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
 }
 
+void CellList3::build(const double* x, const double* y, const double* z, std::size_t n,
+                      double cell_size) {
+  assert(cell_size > 0.0);
+  order_.resize(n);
+  cell_of_.resize(n);
+  if (n == 0) {
+    nx_ = ny_ = nz_ = 0;
+    start_.assign(1, 0);
+    return;
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  double lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {x[i], y[i], z[i]};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  }
+  x0_ = lo[0];
+  y0_ = lo[1];
+  z0_ = lo[2];
+  inv_size_ = 1.0 / cell_size;
+  nx_ = static_cast<long>((hi[0] - lo[0]) * inv_size_) + 1;
+  ny_ = static_cast<long>((hi[1] - lo[1]) * inv_size_) + 1;
+  nz_ = static_cast<long>((hi[2] - lo[2]) * inv_size_) + 1;
+  const auto cells = static_cast<std::size_t>(nx_ * ny_ * nz_);
+  start_.assign(cells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const long cx = std::min(coord(x[i], x0_), nx_ - 1);
+    const long cy = std::min(coord(y[i], y0_), ny_ - 1);
+    const long cz = std::min(coord(z[i], z0_), nz_ - 1);
+    const auto c = static_cast<std::uint32_t>((cz * ny_ + cy) * nx_ + cx);
+    cell_of_[i] = c;
+    ++start_[c + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c)
+    start_[c + 1] += start_[c];
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);  // stable, as in 2-D
+  for (std::size_t i = 0; i < n; ++i)
+    order_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
 }  // namespace grainflow::sph

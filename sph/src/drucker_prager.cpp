@@ -42,7 +42,8 @@ DruckerPragerCoefficients rate_coefficients(const DruckerPrager& dp,
   const double ev3 = d.volumetric() / 3.0;
   const double exx = d.dxx - ev3, eyy = d.dyy - ev3, ezz = d.dzz - ev3;
   const double rate =
-      std::sqrt(2.0 * (exx * exx + eyy * eyy + ezz * ezz + 2.0 * d.dxy * d.dxy));
+      std::sqrt(2.0 * (exx * exx + eyy * eyy + ezz * ezz + 2.0 * d.dxy * d.dxy +
+                       2.0 * (d.dxz * d.dxz + d.dyz * d.dyz)));
   const double p = -s.mean();
   double ratio = 1.0;  // I/(I₀ + I), the share of Δμ
   if (p > 0.0) {
@@ -80,6 +81,8 @@ ReturnMapResult return_map(const DruckerPragerCoefficients& c, const Elastic& e,
     s.yy = m + r * (s.yy - m);
     s.zz = m + r * (s.zz - m);
     s.xy *= r;
+    s.xz *= r;
+    s.yz *= r;
     result.scaled = true;
     // Equivalent plastic strain √(2/3 εᵖ:εᵖ) of the removed deviator Δs = 2G εᵖ.
     result.plastic_strain = (1.0 - r) * sqrt_j2 / (std::sqrt(3.0) * e.shear_modulus);
@@ -89,14 +92,15 @@ ReturnMapResult return_map(const DruckerPragerCoefficients& c, const Elastic& e,
 
 double drucker_prager_update(const DruckerPragerCoefficients& c, const Elastic& e,
                              const Deformation& d, double dt, Stress& s) {
-  Stress rate = jaumann_rotation(s, d.spin) + elastic_rate(e, d);
+  Stress rate = jaumann_rotation(s, d) + elastic_rate(e, d);
   double plastic = 0.0;
   const double sqrt_j2 = std::sqrt(s.j2());
   const double scale = c.alpha_phi * std::abs(s.trace()) + sqrt_j2 + c.k_c;
   if (sqrt_j2 > 0.0 && yield_function(c, s) >= -1e-9 * scale) {
     const double m = s.mean();
     const double sdx = s.xx - m, sdy = s.yy - m, sdz = s.zz - m;
-    const double s_dot_e = sdx * d.dxx + sdy * d.dyy + 2.0 * s.xy * d.dxy + sdz * d.dzz;
+    const double s_dot_e = sdx * d.dxx + sdy * d.dyy + 2.0 * s.xy * d.dxy + sdz * d.dzz +
+                           2.0 * (s.xz * d.dxz + s.yz * d.dyz);
     const double k = e.bulk_modulus, g = e.shear_modulus;
     const double lambda = (3.0 * c.alpha_phi * k * d.volumetric() + g / sqrt_j2 * s_dot_e) /
                           (9.0 * c.alpha_phi * c.alpha_psi * k + g);
@@ -106,6 +110,8 @@ double drucker_prager_update(const DruckerPragerCoefficients& c, const Elastic& 
       rate.yy -= lambda * (iso + dev * sdy);
       rate.zz -= lambda * (iso + dev * sdz);
       rate.xy -= lambda * dev * s.xy;
+      rate.xz -= lambda * dev * s.xz;
+      rate.yz -= lambda * dev * s.yz;
       plastic += lambda * dt / std::sqrt(3.0);
     }
   }

@@ -60,11 +60,14 @@ double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, doub
   double p = p_curve - k * (state.volumetric_strain - state.volumetric_strain_min);
 
   const double m_old = s.mean();
-  const Stress rot = jaumann_rotation(s, d.spin);
+  const Stress rot = jaumann_rotation(s, d);
   const double ev3 = d.volumetric() / 3.0;
   Stress dev{s.xx - m_old + dt * (rot.xx + 2.0 * g * (d.dxx - ev3)),
              s.yy - m_old + dt * (rot.yy + 2.0 * g * (d.dyy - ev3)),
-             s.xy + dt * (rot.xy + 2.0 * g * d.dxy), s.zz - m_old + dt * (2.0 * g * (d.dzz - ev3))};
+             s.xy + dt * (rot.xy + 2.0 * g * d.dxy),
+             s.zz - m_old + dt * (rot.zz + 2.0 * g * (d.dzz - ev3)),
+             s.xz + dt * (rot.xz + 2.0 * g * d.dxz),
+             s.yz + dt * (rot.yz + 2.0 * g * d.dyz)};
   double plastic = 0.0;
   if (p < -m.tension_cutoff) {
     // An opening (loss of contact) is not stored as elastic strain: the strain is reset
@@ -82,7 +85,7 @@ double krieg_update(const Krieg& m, const Elastic& e, const Deformation& d, doub
       plastic = (1.0 - r) * std::sqrt(j2) / (std::sqrt(3.0) * g);
     }
   }
-  s = Stress{dev.xx - p, dev.yy - p, dev.xy, dev.zz - p};
+  s = Stress{dev.xx - p, dev.yy - p, dev.xy, dev.zz - p, dev.xz, dev.yz};
   return plastic;
 }
 

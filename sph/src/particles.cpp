@@ -7,26 +7,34 @@ namespace grainflow::sph {
 namespace {
 
 // Calls f on every per-particle array (of each of the particle sets, side by side), so
-// that resize/permute/compact/append cannot miss one.
-template <class F, class... P>
-void for_each_array(F&& f, P&... p) {
-  f(p.x...);
-  f(p.y...);
-  f(p.vx...);
-  f(p.vy...);
-  f(p.ax...);
-  f(p.ay...);
-  f(p.mass...);
-  f(p.density...);
-  f(p.sxx...);
-  f(p.syy...);
-  f(p.sxy...);
-  f(p.szz...);
-  f(p.plastic_strain...);
-  f(p.volumetric_strain...);
-  f(p.volumetric_strain_min...);
-  f(p.material...);
-  f(p.id...);
+// that resize/permute/compact/append cannot miss one; the 3-D arrays where the first
+// set is 3-D.
+template <class F, class First, class... P>
+void for_each_array(F&& f, First& p, P&... q) {
+  f(p.x, q.x...);
+  f(p.y, q.y...);
+  f(p.vx, q.vx...);
+  f(p.vy, q.vy...);
+  f(p.ax, q.ax...);
+  f(p.ay, q.ay...);
+  f(p.mass, q.mass...);
+  f(p.density, q.density...);
+  f(p.sxx, q.sxx...);
+  f(p.syy, q.syy...);
+  f(p.sxy, q.sxy...);
+  f(p.szz, q.szz...);
+  f(p.plastic_strain, q.plastic_strain...);
+  f(p.volumetric_strain, q.volumetric_strain...);
+  f(p.volumetric_strain_min, q.volumetric_strain_min...);
+  f(p.material, q.material...);
+  f(p.id, q.id...);
+  if (p.dim == 3) {
+    f(p.z, q.z...);
+    f(p.vz, q.vz...);
+    f(p.az, q.az...);
+    f(p.sxz, q.sxz...);
+    f(p.syz, q.syz...);
+  }
 }
 
 }  // namespace
@@ -45,6 +53,13 @@ void Particles::add(double px, double py, double m, double rho, std::int32_t mat
   density[n] = rho;
   material[n] = mat;
   id[n] = pid;
+}
+
+void Particles::add(double px, double py, double pz, double m, double rho, std::int32_t mat,
+                    std::int64_t pid) {
+  assert(dim == 3);
+  add(px, py, m, rho, mat, pid);
+  z.back() = pz;
 }
 
 void Particles::permute(const std::vector<std::uint32_t>& order) {
@@ -72,6 +87,7 @@ void Particles::compact(const std::vector<std::uint8_t>& keep) {
 }
 
 void Particles::append(const Particles& other) {
+  assert(other.dim == dim);
   for_each_array([](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); }, *this,
                  other);
 }

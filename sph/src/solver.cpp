@@ -626,7 +626,7 @@ std::size_t Solver::bytes_per_particle() const {
       (candidates_.capacity + wall_candidates_.capacity + 2) * sizeof(std::uint32_t) +
       2 * sizeof(double);
   // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle, and the wall-end bits.
-  return Particles::bytes_per_particle() + 8 * sizeof(double) + sizeof(std::uint64_t) +
+  return p_.bytes_per_particle() + 8 * sizeof(double) + sizeof(std::uint64_t) +
          2 * sizeof(std::uint32_t) + entries * list / n +
          2 * (sizeof(std::uint32_t) + sizeof(std::size_t)) + verlet;
 }

@@ -57,4 +57,44 @@ class CellList {
   std::vector<std::uint32_t> cell_of_;
 };
 
+// The 3-D cell list: cubic cells, listed x fastest, then y, then z, so a query's three
+// cells along x are one contiguous range and it visits nine such ranges in a fixed order.
+class CellList3 {
+ public:
+  void build(const double* x, const double* y, const double* z, std::size_t n, double cell_size);
+
+  // Calls f(j) for every point j in the 3×3×3 cells around (px, py, pz).
+  template <class F>
+  void for_each_candidate(double px, double py, double pz, F&& f) const {
+    if (order_.empty())
+      return;
+    const long cx = coord(px, x0_), cy = coord(py, y0_), cz = coord(pz, z0_);
+    const long c0 = std::max(cx - 1, 0L), c1 = std::min(cx + 1, nx_ - 1);
+    const long r0 = std::max(cy - 1, 0L), r1 = std::min(cy + 1, ny_ - 1);
+    const long s0 = std::max(cz - 1, 0L), s1 = std::min(cz + 1, nz_ - 1);
+    if (c0 > c1 || r0 > r1 || s0 > s1)
+      return;
+    for (long s = s0; s <= s1; ++s)
+      for (long r = r0; r <= r1; ++r) {
+        const std::size_t row = static_cast<std::size_t>((s * ny_ + r) * nx_);
+        const std::uint32_t begin = start_[row + static_cast<std::size_t>(c0)];
+        const std::uint32_t end = start_[row + static_cast<std::size_t>(c1) + 1];
+        for (std::uint32_t k = begin; k < end; ++k)
+          f(order_[k]);
+      }
+  }
+
+  const std::vector<std::uint32_t>& order() const { return order_; }
+
+ private:
+  long coord(double p, double origin) const {
+    return static_cast<long>(std::floor((p - origin) * inv_size_));
+  }
+  double x0_ = 0.0, y0_ = 0.0, z0_ = 0.0, inv_size_ = 1.0;
+  long nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<std::uint32_t> start_;
+  std::vector<std::uint32_t> order_;
+  std::vector<std::uint32_t> cell_of_;
+};
+
 }  // namespace grainflow::sph

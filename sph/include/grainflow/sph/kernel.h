@@ -109,4 +109,34 @@ inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, 
   }
 }
 
+// The same in 3-D: gz[m] holds the third component of xᵢⱼ on entry, of ∇ᵢWᵢⱼ on return.
+inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy,
+                         double* gz) {
+  const double a = k.alpha, ih = k.inv_h, ih2 = ih * ih;
+  if (k.type == KernelType::cubic_spline) {
+    for (std::size_t m = 0; m < n; ++m) {
+      const double r = std::sqrt(w[m]), q = r * ih, t = 2.0 - q;
+      const bool inner = q < 1.0;
+      const double w_in = a * (2.0 / 3.0 - q * q + 0.5 * q * q * q);
+      const double w_out = a * (1.0 / 6.0) * t * t * t;
+      const double f_in = a * (1.5 * q - 2.0) * ih2;
+      const double f_out = -0.5 * a * ih * t * t / (inner ? 1.0 : r);
+      const double f = inner ? f_in : f_out;
+      w[m] = inner ? w_in : w_out;
+      gx[m] *= f;
+      gy[m] *= f;
+      gz[m] *= f;
+    }
+    return;
+  }
+  for (std::size_t m = 0; m < n; ++m) {
+    const double q = std::sqrt(w[m]) * ih, t = 1.0 - 0.5 * q;
+    const double f = -5.0 * a * ih2 * t * t * t;
+    w[m] = a * t * t * t * t * (2.0 * q + 1.0);
+    gx[m] *= f;
+    gy[m] *= f;
+    gz[m] *= f;
+  }
+}
+
 }  // namespace grainflow::sph

@@ -77,10 +77,12 @@
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/walls.h"
+#include "grainflow/sph/walls3d.h"
 
 namespace grainflow::sph {
 
-enum class Geometry { plane_strain, axisymmetric };
+// three_d runs on Solver3 (solver3d.h); the Solver below is the 2-D one.
+enum class Geometry { plane_strain, axisymmetric, three_d };
 
 struct SolverParams {
   Geometry geometry = Geometry::plane_strain;
@@ -93,6 +95,7 @@ struct SolverParams {
   double viscosity_beta = 0.0;
   double artificial_stress = 0.3;             // ε of Gray et al. (2001); 0 switches it off
   double gravity_x = 0.0, gravity_y = -9.81;  // [m/s²]
+  double gravity_z = 0.0;                     // [m/s²], 3-D only
   double damping = 0.0;                       // velocity damping for preparing states at rest [1/s]
   int resort_every = 20;                      // steps between re-sorting the particles by cell
   double neighbour_skin = 0.5;                // Verlet skin over Δx (0: search every step)
@@ -105,6 +108,7 @@ struct SolverParams {
 // Particles leaving this box end the run with an error (they escaped every wall).
 struct Domain {
   double x_min = -1.0, x_max = 1.0, y_min = -1.0, y_max = 1.0;
+  double z_min = -1.0, z_max = 1.0;  // 3-D only
 };
 
 // The front and back faces of a rig of finite depth (paper A's is 20 mm deep between
@@ -128,6 +132,9 @@ struct SolverSetup {
   Domain domain;
   GasParams gas;  // the air in the pores (gas.h); off unless enabled
   SideFaces side_faces;
+  // 3-D runs (Geometry::three_d) have these instead of walls and outlets.
+  std::vector<Wall3> walls_3d;
+  std::vector<Outlet3> outlets_3d;
 };
 
 class Solver {

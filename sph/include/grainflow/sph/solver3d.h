@@ -1,0 +1,144 @@
+#pragma once
+// The SPH solver in three dimensions: the equations of the 2-D solver (solver.h:
+// continuity from the velocity gradient, momentum with Monaghan's viscosity and Gray,
+// Monaghan & Swift's artificial stress, the Jaumann-rate material update of material.h,
+// the density floor, free grains, kick-drift-kick leapfrog with the CFL step) with
+// 3-vectors and the full stress tensor, and walls that are solids of any shape
+// (walls3d.h) with dummy particles whose state is extrapolated as in 2-D (Adami, Hu &
+// Adams 2012): velocity mirrored in its normal part, stress the Shepard average with the
+// hydrostatic increment on the normal component and the shear in the wall's plane
+// mirrored, Coulomb friction capped at μ times the normal wall force.
+//
+// The work is split into stages that own their state: the neighbour stage (the cell list
+// and the per-step neighbour rows with W and ∇W), the wall stage (dummy particles, their
+// extrapolated state, the rows of material particles around each), and the solver,
+// which holds the particles and runs the steps.
+//
+// Free grains (fewer than min_neighbours material neighbours in the support) carry no
+// stress, take no part in the dummy boundary, and touch a wall as rigid grains of
+// diameter Δx (perfectly inelastic normal impact, Coulomb impulse on the slip), as in 2-D.
+//
+// Not yet in 3-D: moving walls, the gas phase, triangle-mesh walls, the Verlet lists and
+// vector lanes of the 2-D solver's pair loops (docs/sph.md, "3-D").
+//
+// Determinism: every loop gathers over its neighbours in one fixed order (the cell
+// list's, stable in particle index) and writes only its own particle, so results are
+// bitwise identical for any number of OpenMP threads, and a restart from a snapshot
+// (which keeps the particle order) reproduces the uninterrupted run.
+// Threading: a Solver3 is used from one thread; it runs OpenMP loops internally.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "grainflow/sph/cell_list.h"
+#include "grainflow/sph/kernel.h"
+#include "grainflow/sph/material.h"
+#include "grainflow/sph/particles.h"
+#include "grainflow/sph/solver.h"
+#include "grainflow/sph/walls3d.h"
+
+namespace grainflow::sph {
+
+// Rows of neighbours per point, with the kernel terms of each pair: index, ∇ᵢWᵢⱼ, W.
+struct PairRows {
+  std::vector<std::size_t> offset;  // points + 1
+  std::vector<std::uint32_t> index;
+  std::vector<double> gx, gy, gz, w;
+  std::size_t begin(std::size_t i) const { return offset[i]; }
+  std::size_t end(std::size_t i) const { return offset[i + 1]; }
+  std::size_t count(std::size_t i) const { return offset[i + 1] - offset[i]; }
+  // For each of n query points (qx, qy, qz), the points of `cells` (at px, py, pz) within
+  // the kernel support, in the cell list's order; skip(j) drops a point.
+  template <class Skip>
+  void build(const Kernel& kernel, const CellList3& cells, std::size_t n, const double* qx,
+             const double* qy, const double* qz, const double* px, const double* py,
+             const double* pz, Skip&& skip);
+};
+
+class Solver3 {
+ public:
+  Solver3(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
+          double discharged_mass = 0.0, bool accelerations_valid = false);
+
+  void step();
+
+  double time() const { return time_; }
+  std::int64_t step_count() const { return step_; }
+  double last_dt() const { return last_dt_; }
+  double stable_dt() const;
+  const Particles& particles() const { return p_; }
+  const SolverSetup& setup() const { return setup_; }
+  const Kernel& kernel() const { return kernel_; }
+  double discharged_mass() const { return discharged_mass_; }
+  double total_mass() const;
+  double kinetic_energy() const;
+  std::int64_t wall_corrections() const { return wall_corrections_; }
+  std::size_t wall_particle_count() const { return walls_.points.size(); }
+  double mean_neighbours() const;
+  std::size_t bytes_per_particle() const;
+  bool in_bulk(std::size_t i) const {
+    return count_[i] >= static_cast<std::uint32_t>(setup_.params.min_neighbours);
+  }
+  std::uint32_t material_neighbours(std::size_t i) const { return count_[i]; }
+  bool wall_present(std::size_t w) const { return time_ < setup_.walls_3d[w].removed_at; }
+  // Per wall the force the material exerts on it [N], and the downward force on the
+  // wall points facing up (the load on the floors).
+  struct WallLoads {
+    std::vector<Eigen::Vector3d> force;
+    double base = 0.0;
+  };
+  WallLoads wall_loads() const;
+
+ private:
+  // The wall stage: the dummy particles of every wall and their extrapolated state.
+  struct WallStage {
+    std::vector<WallPoint3> points;
+    std::vector<double> x, y, z;                          // positions
+    std::vector<double> vx, vy, vz, rho;                  // extrapolated
+    std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
+    std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
+    std::vector<std::uint32_t> active;                    // the points of present walls
+    CellList3 cells;                                      // of the active points
+    PairRows material;  // per point, the bulk particles within the support
+  };
+
+  void place_walls();
+  void enforce_walls();
+  void remove_outlet_particles();
+  void check_domain() const;
+  void sort_particles();
+  void build_neighbours();
+  void extrapolate_wall_velocity();
+  void extrapolate_wall_stress();
+  void update_rates_and_stress(double dt);
+  void compute_accelerations(double dt);
+  void prepare_pair_fields();
+  // The wall neighbours' share of particle i's acceleration: pair terms (each also
+  // passed to on_pair(wall point, a)) and Coulomb friction.
+  struct WallTerm {
+    Eigen::Vector3d a{0.0, 0.0, 0.0}, friction{0.0, 0.0, 0.0};
+  };
+  template <class OnPair>
+  WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
+
+  SolverSetup setup_;
+  Kernel kernel_;
+  Particles p_;
+  double time_ = 0.0, last_dt_ = 0.0, discharged_mass_ = 0.0, force_dt_ = 0.0;
+  std::int64_t step_ = 0, wall_corrections_ = 0;
+  double w_dx_ = 1.0;
+
+  std::vector<DruckerPragerCoefficients> dp_;
+  std::vector<double> sound_speed_, min_density_;
+
+  CellList3 cells_;
+  PairRows nb_, wall_nb_;            // per particle: material and wall neighbours
+  std::vector<std::uint32_t> count_;  // material neighbours within the support
+  WallStage walls_;
+  // σ/ρ² and the artificial stress R per particle (xx, yy, zz, xy, xz, yz).
+  std::vector<double> t_[6], r_[6];
+  std::vector<double> volume_, sound_;
+};
+
+}  // namespace grainflow::sph

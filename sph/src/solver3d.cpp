@@ -1,0 +1,710 @@
+#include "grainflow/sph/solver3d.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_set>
+
+namespace grainflow::sph {
+
+namespace {
+
+enum Component { XX, YY, ZZ, XY, XZ, YZ };
+
+std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
+  std::ostringstream out;
+  out << what << " (particle " << id << ", t = " << t << " s)";
+  return std::runtime_error(out.str());
+}
+
+// Artificial stress (Gray, Monaghan & Swift 2001) in 3-D: R' = −ε σ'/ρ² on each tensile
+// principal stress, rotated back into the x, y, z frame.
+void artificial_stress(double eps, const Stress& s, double rho, double r[6]) {
+  Eigen::Matrix3d m;
+  m << s.xx, s.xy, s.xz, s.xy, s.yy, s.yz, s.xz, s.yz, s.zz;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(m);
+  const Eigen::Vector3d l = es.eigenvalues();
+  if (l.maxCoeff() <= 0.0) {
+    std::fill(r, r + 6, 0.0);
+    return;
+  }
+  const double k = -eps / (rho * rho);
+  const Eigen::Vector3d rl(l[0] > 0.0 ? k * l[0] : 0.0, l[1] > 0.0 ? k * l[1] : 0.0,
+                           l[2] > 0.0 ? k * l[2] : 0.0);
+  const Eigen::Matrix3d& q = es.eigenvectors();
+  const Eigen::Matrix3d rm = q * rl.asDiagonal() * q.transpose();
+  r[XX] = rm(0, 0);
+  r[YY] = rm(1, 1);
+  r[ZZ] = rm(2, 2);
+  r[XY] = rm(0, 1);
+  r[XZ] = rm(0, 2);
+  r[YZ] = rm(1, 2);
+}
+
+Stress stress_of(const Particles& p, std::size_t i) {
+  return {p.sxx[i], p.syy[i], p.sxy[i], p.szz[i], p.sxz[i], p.syz[i]};
+}
+
+void store(Particles& p, std::size_t i, const Stress& s) {
+  p.sxx[i] = s.xx;
+  p.syy[i] = s.yy;
+  p.sxy[i] = s.xy;
+  p.szz[i] = s.zz;
+  p.sxz[i] = s.xz;
+  p.syz[i] = s.yz;
+}
+
+}  // namespace
+
+template <class Skip>
+void PairRows::build(const Kernel& kernel, const CellList3& cells, std::size_t n,
+                     const double* qx, const double* qy, const double* qz, const double* px,
+                     const double* py, const double* pz, Skip&& skip) {
+  const double cut2 = kernel.support() * kernel.support();
+  offset.assign(n + 1, 0);
+  const auto nn = static_cast<std::ptrdiff_t>(n);
+  // Two passes: the counts, then the rows at their offsets (no list can overflow, and a
+  // dense spot costs room only where it is).
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    std::size_t c = 0;
+    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) {
+      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
+      c += (dx * dx + dy * dy + dz * dz < cut2 && !skip(i, j)) ? 1 : 0;
+    });
+    offset[i + 1] = c;
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    offset[i + 1] += offset[i];
+  const std::size_t total = offset[n];
+  index.resize(total);
+  gx.resize(total);
+  gy.resize(total);
+  gz.resize(total);
+  w.resize(total);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    std::size_t c = offset[i];
+    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) {
+      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 < cut2 && !skip(i, j)) {
+        index[c] = j;
+        gx[c] = dx;
+        gy[c] = dy;
+        gz[c] = dz;
+        w[c] = r2;
+        ++c;
+      }
+    });
+    kernel_terms(kernel, c - offset[i], w.data() + offset[i], gx.data() + offset[i],
+                 gy.data() + offset[i], gz.data() + offset[i]);
+  }
+}
+
+Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64_t step,
+                 double discharged_mass, bool accelerations_valid)
+    : setup_(std::move(setup)),
+      p_(std::move(particles)),
+      time_(time),
+      discharged_mass_(discharged_mass),
+      step_(step) {
+  const SolverParams& sp = setup_.params;
+  if (sp.geometry != Geometry::three_d || p_.dim != 3)
+    throw std::invalid_argument("Solver3 runs 3-D particles (scenario.geometry = \"3d\")");
+  kernel_ = make_kernel(sp.kernel, 3, sp.h_factor * sp.spacing);
+  w_dx_ = kernel_value(kernel_, sp.spacing);
+  for (const Material& m : setup_.materials) {
+    const auto* dp = std::get_if<DruckerPrager>(&m.model);
+    dp_.push_back(dp ? cone_coefficients(*dp) : DruckerPragerCoefficients{});
+    sound_speed_.push_back(sound_speed(m));
+    min_density_.push_back(sp.min_density_ratio * m.density);
+  }
+  // The dummies of every wall; a lattice point two walls claim is the first one's.
+  const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
+  const Domain& d = setup_.domain;
+  const Box3 box{{d.x_min, d.y_min, d.z_min}, {d.x_max, d.y_max, d.z_max}};
+  std::unordered_set<std::uint64_t> taken;
+  auto key = [&](const WallPoint3& q) {
+    auto c = [&](double v) {
+      return static_cast<std::uint64_t>(std::llround(v / sp.spacing - 0.5) + (1 << 20)) &
+             0x1fffff;
+    };
+    return (c(q.x) << 42) | (c(q.y) << 21) | c(q.z);
+  };
+  for (std::size_t w = 0; w < setup_.walls_3d.size(); ++w)
+    for (const WallPoint3& q :
+         make_wall_points(setup_.walls_3d[w], static_cast<int>(w), sp.spacing, layers, box))
+      if (taken.insert(key(q)).second)
+        walls_.points.push_back(q);
+  const std::size_t nw = walls_.points.size();
+  for (auto* v : {&walls_.x, &walls_.y, &walls_.z, &walls_.vx, &walls_.vy, &walls_.vz,
+                  &walls_.sxx, &walls_.syy, &walls_.szz, &walls_.sxy, &walls_.sxz, &walls_.syz})
+    v->assign(nw, 0.0);
+  walls_.rho.assign(nw, setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
+  for (std::size_t k = 0; k < nw; ++k) {
+    walls_.x[k] = walls_.points[k].x;
+    walls_.y[k] = walls_.points[k].y;
+    walls_.z[k] = walls_.points[k].z;
+  }
+  place_walls();
+  if (!accelerations_valid)
+    sort_particles();
+  build_neighbours();
+  prepare_pair_fields();
+  extrapolate_wall_velocity();
+  extrapolate_wall_stress();
+  if (!accelerations_valid)
+    compute_accelerations(sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt());
+}
+
+double Solver3::stable_dt() const {
+  double rate = 0.0;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+#pragma omp parallel for schedule(static) reduction(max : rate)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double v =
+        std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    rate = std::max(rate, sound_speed_[static_cast<std::size_t>(p_.material[i])] + v);
+  }
+  if (rate <= 0.0)
+    for (double c : sound_speed_)
+      rate = std::max(rate, c);
+  return setup_.params.cfl * kernel_.h / rate;
+}
+
+double Solver3::total_mass() const {
+  double m = 0.0;
+  for (double mi : p_.mass)
+    m += mi;
+  return m;
+}
+
+double Solver3::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+  return e;
+}
+
+double Solver3::mean_neighbours() const {
+  if (p_.size() == 0)
+    return 0.0;
+  double s = 0.0;
+  for (std::uint32_t c : count_)
+    s += c;
+  return s / static_cast<double>(p_.size());
+}
+
+std::size_t Solver3::bytes_per_particle() const {
+  const std::size_t n = std::max<std::size_t>(p_.size(), 1);
+  const std::size_t pair = sizeof(std::uint32_t) + 4 * sizeof(double);
+  return p_.bytes_per_particle() + 14 * sizeof(double) + sizeof(std::uint32_t) +
+         (nb_.index.size() + wall_nb_.index.size()) * pair / n;
+}
+
+// Which walls are there; a gate that opened leaves the wall cell list.
+void Solver3::place_walls() {
+  const std::size_t nwalls = setup_.walls_3d.size();
+  std::vector<std::uint8_t> present(nwalls);
+  for (std::size_t w = 0; w < nwalls; ++w)
+    present[w] = wall_present(w) ? 1 : 0;
+  if (present == walls_.present && !walls_.active.empty())
+    return;
+  walls_.present = present;
+  walls_.active.clear();
+  for (std::size_t k = 0; k < walls_.points.size(); ++k)
+    if (present[static_cast<std::size_t>(walls_.points[k].wall)])
+      walls_.active.push_back(static_cast<std::uint32_t>(k));
+  std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
+  for (std::size_t a = 0; a < walls_.active.size(); ++a) {
+    ax[a] = walls_.x[walls_.active[a]];
+    ay[a] = walls_.y[walls_.active[a]];
+    az[a] = walls_.z[walls_.active[a]];
+  }
+  walls_.cells.build(ax.data(), ay.data(), az.data(), ax.size(), kernel_.support());
+}
+
+// The safeguard of the bulk (a particle found within Δx/4 of a surface or behind it is
+// put back with its velocity into the wall removed) and the contact of free grains
+// (rigid grains of diameter Δx: inelastic normal impact, Coulomb impulse on the slip).
+void Solver3::enforce_walls() {
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  const double gap = 0.25 * setup_.params.spacing, radius = 0.5 * setup_.params.spacing;
+  std::int64_t corrections = 0;
+#pragma omp parallel for schedule(static) reduction(+ : corrections)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const bool free_grain = !count_.empty() && !in_bulk(i);
+    const double limit = free_grain ? radius : gap;
+    for (std::size_t w = 0; w < setup_.walls_3d.size(); ++w) {
+      if (!walls_.present[w])
+        continue;
+      const Wall3& wall = setup_.walls_3d[w];
+      const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
+      const SurfaceDistance s = surface_distance(wall, x);
+      if (!(s.distance < limit) || s.distance < -kernel_.support())
+        continue;
+      Eigen::Vector3d v(p_.vx[i], p_.vy[i], p_.vz[i]);
+      const double vn = v.dot(s.normal);
+      if (vn < 0.0) {
+        v -= vn * s.normal;
+        if (free_grain) {
+          const double slip = v.norm();
+          if (slip > 0.0)
+            v *= std::max(0.0, 1.0 - wall.friction * (-vn) / slip);
+        }
+      }
+      if (!free_grain && s.distance < gap) {
+        const Eigen::Vector3d back = x + (gap - s.distance) * s.normal;
+        p_.x[i] = back.x();
+        p_.y[i] = back.y();
+        p_.z[i] = back.z();
+        ++corrections;
+      } else if (free_grain && s.distance < 0.0) {
+        const Eigen::Vector3d back = x + (radius - s.distance) * s.normal;
+        p_.x[i] = back.x();
+        p_.y[i] = back.y();
+        p_.z[i] = back.z();
+      }
+      p_.vx[i] = v.x();
+      p_.vy[i] = v.y();
+      p_.vz[i] = v.z();
+    }
+  }
+  wall_corrections_ += corrections;
+}
+
+void Solver3::remove_outlet_particles() {
+  if (setup_.outlets_3d.empty())
+    return;
+  std::vector<std::uint8_t> keep(p_.size(), 1);
+  bool any = false;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
+    for (const Outlet3& o : setup_.outlets_3d)
+      if ((x.array() > o.min.array()).all() && (x.array() < o.max.array()).all()) {
+        keep[i] = 0;
+        discharged_mass_ += p_.mass[i];
+        any = true;
+        break;
+      }
+  }
+  if (any) {
+    p_.compact(keep);
+    count_.assign(p_.size(), 0);
+  }
+}
+
+void Solver3::check_domain() const {
+  const Domain& d = setup_.domain;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double v[] = {p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.vy[i], p_.vz[i], p_.sxx[i],
+                        p_.syy[i], p_.szz[i], p_.density[i]};
+    for (double c : v)
+      if (!std::isfinite(c))
+        throw failure("a particle's state became non-finite", time_, p_.id[i]);
+    if (p_.x[i] < d.x_min || p_.x[i] > d.x_max || p_.y[i] < d.y_min || p_.y[i] > d.y_max ||
+        p_.z[i] < d.z_min || p_.z[i] > d.z_max)
+      throw failure("a particle left the domain", time_, p_.id[i]);
+  }
+}
+
+void Solver3::sort_particles() {
+  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), p_.size(), kernel_.support());
+  p_.permute(cells_.order());
+}
+
+void Solver3::build_neighbours() {
+  const std::size_t n = p_.size();
+  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, kernel_.support());
+  nb_.build(kernel_, cells_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
+            p_.y.data(), p_.z.data(), [](std::size_t, std::uint32_t) { return false; });
+  count_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    count_[i] = static_cast<std::uint32_t>(nb_.count(i) - 1);  // not itself
+  // Wall neighbours of the bulk particles; the wall cell list holds active points only,
+  // its indices are mapped back to wall points below.
+  std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
+  for (std::size_t a = 0; a < walls_.active.size(); ++a) {
+    ax[a] = walls_.x[walls_.active[a]];
+    ay[a] = walls_.y[walls_.active[a]];
+    az[a] = walls_.z[walls_.active[a]];
+  }
+  wall_nb_.build(kernel_, walls_.cells, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
+                 ay.data(), az.data(),
+                 [this](std::size_t i, std::uint32_t) { return !in_bulk(i); });
+  for (std::uint32_t& k : wall_nb_.index)
+    k = walls_.active[k];
+  // Per active wall point, the bulk particles around it.
+  walls_.material.build(kernel_, cells_, ax.size(), ax.data(), ay.data(), az.data(),
+                        p_.x.data(), p_.y.data(), p_.z.data(),
+                        [this](std::size_t, std::uint32_t j) { return !in_bulk(j); });
+}
+
+// Wall velocity (solver.h; Adami et al. 2012, eqs. 22–23): the Shepard average of the
+// bulk's velocity, its normal part mirrored (fixed walls: about zero); in an edge region
+// the whole vector.
+void Solver3::extrapolate_wall_velocity() {
+  const auto na = static_cast<std::ptrdiff_t>(walls_.active.size());
+  const PairRows& rows = walls_.material;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
+    const auto a = static_cast<std::size_t>(aa);
+    const std::uint32_t k = walls_.active[a];
+    const WallPoint3& wp = walls_.points[k];
+    double sw = 0.0;
+    Eigen::Vector3d e(0.0, 0.0, 0.0);
+    for (std::size_t q = rows.begin(a); q < rows.end(a); ++q) {
+      const std::uint32_t j = rows.index[q];
+      const double w = rows.w[q];
+      sw += w;
+      e += w * Eigen::Vector3d(p_.vx[j], p_.vy[j], p_.vz[j]);
+    }
+    if (sw > 0.0)
+      e /= sw;
+    const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
+    const Eigen::Vector3d v = wp.corner ? Eigen::Vector3d(-e) : Eigen::Vector3d(e - 2.0 * e.dot(nrm) * nrm);
+    walls_.vx[k] = v.x();
+    walls_.vy[k] = v.y();
+    walls_.vz[k] = v.z();
+  }
+}
+
+// Wall stress (solver.h): the Shepard average of the bulk's stress, the hydrostatic
+// increment (b·n) Σ ρ (r·n) W / Σ W on the normal component (along b in an edge region),
+// the shear between the normal and the wall's plane mirrored (free slip), no tension.
+void Solver3::extrapolate_wall_stress() {
+  const auto na = static_cast<std::ptrdiff_t>(walls_.active.size());
+  const PairRows& rows = walls_.material;
+  const SolverParams& sp = setup_.params;
+  const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
+  const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
+    const auto a = static_cast<std::size_t>(aa);
+    const std::uint32_t k = walls_.active[a];
+    const WallPoint3& wp = walls_.points[k];
+    double sw = 0.0, srho = 0.0;
+    Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d h(0.0, 0.0, 0.0);
+    for (std::size_t q = rows.begin(a); q < rows.end(a); ++q) {
+      const std::uint32_t j = rows.index[q];
+      const double w = rows.w[q];
+      Eigen::Matrix3d sj;
+      sj << p_.sxx[j], p_.sxy[j], p_.sxz[j], p_.sxy[j], p_.syy[j], p_.syz[j], p_.sxz[j],
+          p_.syz[j], p_.szz[j];
+      s += w * sj;
+      sw += w;
+      srho += p_.density[j] * w;
+      // r from the particle to the wall point, x_w − x_j (the (dx, dy) of 2-D).
+      h += p_.density[j] * w *
+           Eigen::Vector3d(walls_.x[k] - p_.x[j], walls_.y[k] - p_.y[j], walls_.z[k] - p_.z[j]);
+    }
+    if (sw <= 0.0) {
+      walls_.sxx[k] = walls_.syy[k] = walls_.szz[k] = 0.0;
+      walls_.sxy[k] = walls_.sxz[k] = walls_.syz[k] = 0.0;
+      walls_.rho[k] = rho0;
+      continue;
+    }
+    s /= sw;
+    const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
+    const double b = g.norm();
+    if (wp.corner && b > 0.0) {
+      const Eigen::Vector3d u = g / b;
+      s -= (g.dot(h) / sw) * (u * u.transpose());
+    } else if (!wp.corner) {
+      s -= (g.dot(nrm) * h.dot(nrm) / sw) * (nrm * nrm.transpose());
+      // Mirror the shear traction: σ' = σ − 2 (n⊗t + t⊗n) with t the tangential part
+      // of σn (the normal and tangential-tangential parts are kept).
+      const Eigen::Vector3d traction = s * nrm;
+      const Eigen::Vector3d t = traction - traction.dot(nrm) * nrm;
+      s -= 2.0 * (nrm * t.transpose() + t * nrm.transpose());
+    }
+    const double s_nn = nrm.dot(s * nrm);
+    if (s_nn > 0.0)
+      s -= s_nn * (nrm * nrm.transpose());
+    walls_.sxx[k] = s(0, 0);
+    walls_.syy[k] = s(1, 1);
+    walls_.szz[k] = s(2, 2);
+    walls_.sxy[k] = s(0, 1);
+    walls_.sxz[k] = s(0, 2);
+    walls_.syz[k] = s(1, 2);
+    walls_.rho[k] = srho / sw;
+  }
+}
+
+void Solver3::update_rates_and_stress(double dt) {
+  const SolverParams& sp = setup_.params;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  const double wall_volume = sp.spacing * sp.spacing * sp.spacing;
+  volume_.resize(p_.size());
+  for (auto& r : r_)
+    r.resize(p_.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    volume_[i] = p_.mass[i] / p_.density[i];
+  }
+  std::vector<double> rate(p_.size(), 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const auto mat = static_cast<std::size_t>(p_.material[i]);
+    const Material& material = setup_.materials[mat];
+    if (!in_bulk(i)) {
+      Stress s = stress_of(p_, i);
+      MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
+                          p_.plastic_strain[i]};
+      release_stress(material, state, s);
+      store(p_, i, s);
+      p_.volumetric_strain[i] = state.volumetric_strain;
+      for (auto& r : r_)
+        r[i] = 0.0;
+      continue;
+    }
+    const Eigen::Vector3d vi(p_.vx[i], p_.vy[i], p_.vz[i]);
+    VelocityGradient3 l = VelocityGradient3::Zero();
+    for (std::size_t q = nb_.begin(i); q < nb_.end(i); ++q) {
+      const std::uint32_t j = nb_.index[q];
+      const Eigen::Vector3d dv = Eigen::Vector3d(p_.vx[j], p_.vy[j], p_.vz[j]) - vi;
+      l += volume_[j] * dv * Eigen::RowVector3d(nb_.gx[q], nb_.gy[q], nb_.gz[q]);
+    }
+    for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
+      const std::uint32_t k = wall_nb_.index[q];
+      const Eigen::Vector3d dv = Eigen::Vector3d(walls_.vx[k], walls_.vy[k], walls_.vz[k]) - vi;
+      l += wall_volume * dv * Eigen::RowVector3d(wall_nb_.gx[q], wall_nb_.gy[q], wall_nb_.gz[q]);
+    }
+    const Deformation d = deformation(l);
+    Stress s = stress_of(p_, i);
+    MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
+                        p_.plastic_strain[i]};
+    update_stress(material, dp_[mat], d, dt, state, s);
+    store(p_, i, s);
+    p_.volumetric_strain[i] = state.volumetric_strain;
+    p_.volumetric_strain_min[i] = state.volumetric_strain_min;
+    p_.plastic_strain[i] = state.plastic_strain;
+    rate[i] = -p_.density[i] * l.trace();  // continuity (solver.h), applied after the loop
+    double r[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    if (sp.artificial_stress > 0.0)
+      artificial_stress(sp.artificial_stress, s, p_.density[i], r);
+    for (int c = 0; c < 6; ++c)
+      r_[c][i] = r[c];
+  }
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const auto mat = static_cast<std::size_t>(p_.material[i]);
+    p_.density[i] = std::max(p_.density[i] + dt * rate[i], min_density_[mat]);
+  }
+}
+
+// σ/ρ², the sound speed and the volume of every particle, read by the pair sums.
+void Solver3::prepare_pair_fields() {
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  for (auto& t : t_)
+    t.resize(p_.size());
+  for (auto& r : r_)
+    r.resize(p_.size(), 0.0);
+  sound_.resize(p_.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double inv = 1.0 / (p_.density[i] * p_.density[i]);
+    t_[XX][i] = p_.sxx[i] * inv;
+    t_[YY][i] = p_.syy[i] * inv;
+    t_[ZZ][i] = p_.szz[i] * inv;
+    t_[XY][i] = p_.sxy[i] * inv;
+    t_[XZ][i] = p_.sxz[i] * inv;
+    t_[YZ][i] = p_.syz[i] * inv;
+    sound_[i] = sound_speed_[static_cast<std::size_t>(p_.material[i])];
+  }
+}
+
+template <class OnPair>
+Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair) const {
+  const SolverParams& sp = setup_.params;
+  const double h = kernel_.h, eta2 = 0.01 * h * h;
+  const double wall_volume = sp.spacing * sp.spacing * sp.spacing;
+  const double inv_wdx = 1.0 / w_dx_;
+  const Eigen::Vector3d xi(p_.x[i], p_.y[i], p_.z[i]), vi(p_.vx[i], p_.vy[i], p_.vz[i]);
+  const double rho_i = p_.density[i], ci = sound_[i];
+  WallTerm t;
+  Eigen::Vector3d nw(0.0, 0.0, 0.0);
+  double mu_w = 0.0, sw = 0.0;
+  for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
+    const std::uint32_t k = wall_nb_.index[q];
+    const Eigen::Vector3d grad(wall_nb_.gx[q], wall_nb_.gy[q], wall_nb_.gz[q]);
+    const double w = wall_nb_.w[q];
+    const Eigen::Vector3d dx = xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]);
+    const double rho_w = walls_.rho[k], m_w = rho_w * wall_volume;
+    const double inv_r2w = 1.0 / (rho_w * rho_w);
+    double tm[6] = {t_[XX][i] + walls_.sxx[k] * inv_r2w, t_[YY][i] + walls_.syy[k] * inv_r2w,
+                    t_[ZZ][i] + walls_.szz[k] * inv_r2w, t_[XY][i] + walls_.sxy[k] * inv_r2w,
+                    t_[XZ][i] + walls_.sxz[k] * inv_r2w, t_[YZ][i] + walls_.syz[k] * inv_r2w};
+    if (sp.artificial_stress > 0.0) {
+      const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
+      for (int c = 0; c < 6; ++c)
+        tm[c] += r_[c][i] * f4;
+    }
+    const Eigen::Vector3d vw(walls_.vx[k], walls_.vy[k], walls_.vz[k]);
+    const double hv = h * std::min((vi - vw).dot(dx), 0.0);
+    const double d = dx.squaredNorm() + eta2;
+    const double pi = hv * (-sp.viscosity_alpha * ci * d + sp.viscosity_beta * hv) /
+                      (0.5 * d * d * (rho_i + rho_w));
+    tm[XX] -= pi;
+    tm[YY] -= pi;
+    tm[ZZ] -= pi;
+    const Eigen::Vector3d a =
+        m_w * Eigen::Vector3d(tm[XX] * grad.x() + tm[XY] * grad.y() + tm[XZ] * grad.z(),
+                              tm[XY] * grad.x() + tm[YY] * grad.y() + tm[YZ] * grad.z(),
+                              tm[XZ] * grad.x() + tm[YZ] * grad.y() + tm[ZZ] * grad.z());
+    on_pair(k, a);
+    t.a += a;
+    const WallPoint3& wp = walls_.points[k];
+    nw += w * Eigen::Vector3d(wp.nx, wp.ny, wp.nz);
+    mu_w += setup_.walls_3d[static_cast<std::size_t>(wp.wall)].friction * w;
+    sw += w;
+  }
+  const double nn = nw.norm();
+  if (sw > 0.0 && nn > 0.0) {
+    // Coulomb friction: against the slip (fixed walls), at most μ times the normal wall
+    // force, never more than stops the slip within the step.
+    const Eigen::Vector3d nrm = nw / nn;
+    const double a_n = t.a.dot(nrm);
+    const Eigen::Vector3d slip = vi - vi.dot(nrm) * nrm;
+    const double s = slip.norm();
+    if (a_n > 0.0 && s > 0.0)
+      t.friction = -std::min(mu_w / sw * a_n, s / dt) * slip / s;
+  }
+  return t;
+}
+
+void Solver3::compute_accelerations(double dt) {
+  prepare_pair_fields();
+  const SolverParams& sp = setup_.params;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  const double h = kernel_.h, eta2 = 0.01 * h * h, inv_wdx = 1.0 / w_dx_;
+  const bool use_r = sp.artificial_stress > 0.0;
+  const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i];
+    const double vxi = p_.vx[i], vyi = p_.vy[i], vzi = p_.vz[i];
+    const double rho_i = p_.density[i], ci = sound_[i];
+    double ax = 0.0, ay = 0.0, az = 0.0;
+    for (std::size_t q = nb_.begin(i); q < nb_.end(i); ++q) {
+      const std::uint32_t j = nb_.index[q];
+      if (j == i)
+        continue;
+      const double gx = nb_.gx[q], gy = nb_.gy[q], gz = nb_.gz[q], w = nb_.w[q];
+      double txx = t_[XX][i] + t_[XX][j], tyy = t_[YY][i] + t_[YY][j];
+      double tzz = t_[ZZ][i] + t_[ZZ][j], txy = t_[XY][i] + t_[XY][j];
+      double txz = t_[XZ][i] + t_[XZ][j], tyz = t_[YZ][i] + t_[YZ][j];
+      if (use_r) {
+        const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
+        txx += (r_[XX][i] + r_[XX][j]) * f4;
+        tyy += (r_[YY][i] + r_[YY][j]) * f4;
+        tzz += (r_[ZZ][i] + r_[ZZ][j]) * f4;
+        txy += (r_[XY][i] + r_[XY][j]) * f4;
+        txz += (r_[XZ][i] + r_[XZ][j]) * f4;
+        tyz += (r_[YZ][i] + r_[YZ][j]) * f4;
+      }
+      const double dx = xi - p_.x[j], dy = yi - p_.y[j], dz = zi - p_.z[j];
+      const double vdx = (vxi - p_.vx[j]) * dx + (vyi - p_.vy[j]) * dy + (vzi - p_.vz[j]) * dz;
+      const double hv = h * std::min(vdx, 0.0);
+      const double d = dx * dx + dy * dy + dz * dz + eta2;
+      const double pi = hv * (-sp.viscosity_alpha * 0.5 * (ci + sound_[j]) * d +
+                              sp.viscosity_beta * hv) /
+                        (0.5 * d * d * (rho_i + p_.density[j]));
+      txx -= pi;
+      tyy -= pi;
+      tzz -= pi;
+      const double mj = p_.mass[j];
+      ax += mj * (txx * gx + txy * gy + txz * gz);
+      ay += mj * (txy * gx + tyy * gy + tyz * gz);
+      az += mj * (txz * gx + tyz * gy + tzz * gz);
+    }
+    Eigen::Vector3d a(ax, ay, az);
+    if (in_bulk(i)) {
+      const WallTerm wt = wall_term(i, dt, [](std::uint32_t, const Eigen::Vector3d&) {});
+      a += wt.a + wt.friction;
+    }
+    a += g;
+    p_.ax[i] = a.x();
+    p_.ay[i] = a.y();
+    p_.az[i] = a.z();
+  }
+  force_dt_ = dt;
+}
+
+Solver3::WallLoads Solver3::wall_loads() const {
+  WallLoads loads;
+  loads.force.assign(setup_.walls_3d.size(), Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (!in_bulk(i))
+      continue;
+    const double m = p_.mass[i];
+    const WallTerm t = wall_term(i, force_dt_ > 0.0 ? force_dt_ : 1.0,
+                                 [&](std::uint32_t k, const Eigen::Vector3d& a) {
+                                   const WallPoint3& wp = walls_.points[k];
+                                   loads.force[static_cast<std::size_t>(wp.wall)] -= m * a;
+                                   if (wp.ny > std::sqrt(0.5))
+                                     loads.base -= m * a.y();
+                                 });
+    // The friction acts on the wall the particle is closest to: the first of its rows.
+    if (wall_nb_.count(i) > 0) {
+      const auto w = static_cast<std::size_t>(walls_.points[wall_nb_.index[wall_nb_.begin(i)]].wall);
+      loads.force[w] -= m * t.friction;
+    }
+  }
+  return loads;
+}
+
+void Solver3::step() {
+  const SolverParams& sp = setup_.params;
+  const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
+  const double half = 0.5 * dt;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    p_.vx[i] += half * p_.ax[i];
+    p_.vy[i] += half * p_.ay[i];
+    p_.vz[i] += half * p_.az[i];
+    p_.x[i] += dt * p_.vx[i];
+    p_.y[i] += dt * p_.vy[i];
+    p_.z[i] += dt * p_.vz[i];
+  }
+  time_ += dt;
+  ++step_;
+  place_walls();
+  enforce_walls();
+  remove_outlet_particles();
+  check_domain();
+  if (sp.resort_every > 0 && step_ % sp.resort_every == 0)
+    sort_particles();
+  build_neighbours();
+  extrapolate_wall_velocity();
+  update_rates_and_stress(dt);
+  extrapolate_wall_stress();
+  compute_accelerations(dt);
+  const auto m = static_cast<std::ptrdiff_t>(p_.size());
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < m; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    p_.vx[i] += half * p_.ax[i];
+    p_.vy[i] += half * p_.ay[i];
+    p_.vz[i] += half * p_.az[i];
+  }
+  last_dt_ = dt;
+}
+
+}  // namespace grainflow::sph
