@@ -56,8 +56,8 @@ void run_simulate(const config::Config& config) {
             << s.steps << " steps to t = " << s.time << " s, " << s.particles
             << " particles left)\n"
             << "wrote " << options.series.string() << "\n";
-  // Per metre of depth in plane strain, the whole body's in axisymmetry.
-  const bool ring = scenario.setup.params.geometry == sph::Geometry::axisymmetric;
+  // Per metre of depth in plane strain, the whole body's in axisymmetry and 3-D.
+  const bool ring = scenario.setup.params.geometry != sph::Geometry::plane_strain;
   if (s.discharged_mass > 0.0)
     std::cout << (scenario.gauge.active ? "spilled past the plate's ends " : "discharged ")
               << s.discharged_mass << (ring ? " kg\n" : " kg/m\n");
@@ -76,7 +76,7 @@ Subcommand make_simulate_command() {
   command.name = "simulate";
   command.summary = "Simulate granular flow with SPH (column collapse, die filling, silo)";
   command.description =
-      "Runs a 2-D SPH scenario (plane strain or axisymmetric) with a Drucker-Prager or\n"
+      "Runs an SPH scenario (2-D plane strain, axisymmetric or 3-D) with a Drucker-Prager or\n"
       "Krieg-type material and writes HDF5 snapshots with an XDMF sidecar (ParaView) and a\n"
       "CSV time series.\n"
       "Every key of the scenario file is also an option. Examples:\n"

@@ -21,6 +21,7 @@
 #include "grainflow/common/log.h"
 #include "grainflow/common/progress.h"
 #include "grainflow/common/xdmf.h"
+#include "grainflow/sph/solver3d.h"
 
 namespace grainflow::sph {
 
@@ -40,20 +41,20 @@ struct Field {
 };
 
 // The units of the extensive quantities: per metre of depth in plane strain, the whole
-// body's in axisymmetry (the particles' masses are their rings').
+// body's in axisymmetry (the particles' masses are their rings') and in 3-D.
 struct Units {
   const char *mass, *energy, *force;
 };
 
 Units units(Geometry g) {
-  if (g == Geometry::axisymmetric)
+  if (g != Geometry::plane_strain)
     return {"kg", "J", "N"};
   return {"kg/m", "J/m", "N/m"};
 }
 
 std::vector<Field> fields(const Particles& p, Geometry g = Geometry::plane_strain) {
   const bool ring = g == Geometry::axisymmetric;
-  return {{"x", &p.x, "m", "horizontal position"},
+  std::vector<Field> f{{"x", &p.x, "m", "horizontal position"},
           {"y", &p.y, "m", "vertical position"},
           {"vx", &p.vx, "m/s", "horizontal velocity"},
           {"vy", &p.vy, "m/s", "vertical velocity"},
@@ -69,6 +70,16 @@ std::vector<Field> fields(const Particles& p, Geometry g = Geometry::plane_strai
           {"volumetric_strain", &p.volumetric_strain, "-", "volumetric strain"},
           {"volumetric_strain_min", &p.volumetric_strain_min, "-",
            "most compressive volumetric strain reached"}};
+  if (p.dim == 3) {
+    f[0].long_name = "horizontal position x";
+    f[11].long_name = "Cauchy stress zz";
+    f.insert(f.end(), {{"z", &p.z, "m", "horizontal position z"},
+                       {"vz", &p.vz, "m/s", "velocity z"},
+                       {"az", &p.az, "m/s^2", "acceleration z of the last step"},
+                       {"sxz", &p.sxz, "Pa", "Cauchy stress xz"},
+                       {"syz", &p.syz, "Pa", "Cauchy stress yz"}});
+  }
+  return f;
 }
 
 // Why a snapshot was written (its `trigger` attribute). A resumed run continues from the
@@ -92,7 +103,39 @@ const char* trigger_name(Trigger t) {
   return "schedule";
 }
 
-xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n) {
+const char* shape_name(Wall3::Shape shape) {
+  switch (shape) {
+    case Wall3::Shape::plane:
+      return "plane";
+    case Wall3::Shape::box:
+      return "box";
+    case Wall3::Shape::cylinder:
+      return "cylinder";
+    case Wall3::Shape::cone:
+      return "cone";
+  }
+  return "plane";
+}
+
+// The gas phase of a run (none in 3-D).
+const GasPhase* gas_of(const Solver& s) {
+  return s.gas();
+}
+const GasPhase* gas_of(const Solver3&) {
+  return nullptr;
+}
+
+// A solver continuing from a snapshot's state.
+void emplace_from(std::optional<Solver>& solver, const Scenario& scenario, Snapshot& snap) {
+  solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
+                 snap.discharged_mass, true, &snap.gas_state);
+}
+void emplace_from(std::optional<Solver3>& solver, const Scenario& scenario, Snapshot& snap) {
+  solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
+                 snap.discharged_mass, true);
+}
+
+xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n, int dim) {
   const std::string group = snapshot_group(index);
   xdmf::Grid grid;
   grid.topology = xdmf::Grid::Topology::polyvertex;
@@ -106,8 +149,8 @@ xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n) {
     r.precision = precision;
     return r;
   };
-  grid.geometry = ref("xy");
-  grid.geometry.dims = {n, 2};
+  grid.geometry = ref(dim == 3 ? "xyz" : "xy");
+  grid.geometry.dims = {n, static_cast<hsize_t>(dim)};
   xdmf::Attribute velocity{"velocity", xdmf::Attribute::Type::vector,
                            xdmf::Attribute::Center::node, ref("velocity", "Float", 4)};
   velocity.data.dims = {n, 3};
@@ -139,6 +182,7 @@ class ResultWriter {
                    h5::Meta{"s", "simulated time of each snapshot"});
     h5::write_attribute(file_.id(), "scenario_type", s.type);
     h5::write_attribute(file_.id(), "spacing", s.setup.params.spacing);
+    h5::write_attribute(file_.id(), "dimensions", std::int64_t{s.particles.dim});
     h5::write_attribute(file_.id(), "stiffness_scale", s.stiffness_scale);
     if (s.setup.gas.enabled) {
       // Where the snapshots' gas_pressure cells lie: rows from y_min, columns from x_min.
@@ -161,6 +205,14 @@ class ResultWriter {
       h5::write_attribute(g.get(), "name", wall.name);
       h5::write_attribute(g.get(), "friction", wall.friction);
     }
+    for (std::size_t w = 0; w < s.setup.walls_3d.size(); ++w) {
+      const Wall3& wall = s.setup.walls_3d[w];
+      h5::Handle g = h5::create_group(file_.id(), "/walls/" + std::to_string(w));
+      h5::write_attribute(g.get(), "name", wall.name);
+      h5::write_attribute(g.get(), "friction", wall.friction);
+      h5::write_attribute(g.get(), "shape", std::string(shape_name(wall.shape)));
+    }
+    dim_ = s.particles.dim;
     file_.flush();
   }
 
@@ -186,13 +238,17 @@ class ResultWriter {
     file_.flush();
     const auto times = h5::read_dataset<double>(root, "/snapshots/time").data;
     const auto counts = h5::read_dataset<std::int64_t>(root, "/snapshots/particles").data;
+    dim_ = h5::has_attribute(root, "dimensions")
+               ? static_cast<int>(h5::read_integer_attribute(root, "dimensions"))
+               : 2;
     for (std::size_t k = 0; k < keep; ++k)
-      grids_.push_back(snapshot_grid(k, times[k], static_cast<hsize_t>(counts[k])));
+      grids_.push_back(snapshot_grid(k, times[k], static_cast<hsize_t>(counts[k]), dim_));
     if (!xmf_.empty())  // none beside a device
       xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
 
-  void write(const Solver& solver, Trigger trigger) {
+  template <class S>
+  void write(const S& solver, Trigger trigger) {
     const Particles& p = solver.particles();
     // Room for the whole snapshot first: on a full disk the file stays as the last
     // snapshot left it (see h5::File::reserve). Object headers and the stacks' chunks
@@ -201,7 +257,7 @@ class ResultWriter {
         p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + 2 * sizeof(double) + 3 * sizeof(float));
     for (const Field& f : fields(p))
       bytes += f.data->size() * sizeof(double);
-    if (const GasPhase* gas = solver.gas())
+    if (const GasPhase* gas = gas_of(solver))
       bytes += (gas->state().size() + gas->pressure().size()) * sizeof(double);
     file_.reserve(bytes + bytes / 4 + (std::uint64_t{1} << 16));
     const std::string group = snapshot_group(count_);
@@ -215,20 +271,32 @@ class ResultWriter {
     h5::write_dataset(file_.id(), group + "/id", p.id.data(), {n}, {"-", "particle id"});
     {
       // The XDMF geometry and vector, interleaved (docs/formats.md).
-      std::vector<double> xy(2 * p.size());
+      const std::size_t d = p.dim == 3 ? 3 : 2;
+      std::vector<double> xy(d * p.size());
       std::vector<float> velocity(3 * p.size(), 0.0f);
       for (std::size_t i = 0; i < p.size(); ++i) {
-        xy[2 * i] = p.x[i];
-        xy[2 * i + 1] = p.y[i];
+        xy[d * i] = p.x[i];
+        xy[d * i + 1] = p.y[i];
         velocity[3 * i] = static_cast<float>(p.vx[i]);
         velocity[3 * i + 1] = static_cast<float>(p.vy[i]);
+        if (d == 3) {
+          xy[d * i + 2] = p.z[i];
+          velocity[3 * i + 2] = static_cast<float>(p.vz[i]);
+        }
       }
-      h5::write_dataset(file_.id(), group + "/xy", xy.data(), {n, 2},
-                        {"m", "position (x, y): the XDMF geometry"});
-      h5::write_dataset(file_.id(), group + "/velocity", velocity.data(), {n, 3},
-                        {"m/s", "velocity (vx, vy, 0): the XDMF vector"});
+      if (d == 3) {
+        h5::write_dataset(file_.id(), group + "/xyz", xy.data(), {n, 3},
+                          {"m", "position (x, y, z): the XDMF geometry"});
+        h5::write_dataset(file_.id(), group + "/velocity", velocity.data(), {n, 3},
+                          {"m/s", "velocity (vx, vy, vz): the XDMF vector"});
+      } else {
+        h5::write_dataset(file_.id(), group + "/xy", xy.data(), {n, 2},
+                          {"m", "position (x, y): the XDMF geometry"});
+        h5::write_dataset(file_.id(), group + "/velocity", velocity.data(), {n, 3},
+                          {"m/s", "velocity (vx, vy, 0): the XDMF vector"});
+      }
     }
-    if (const GasPhase* gas = solver.gas()) {
+    if (const GasPhase* gas = gas_of(solver)) {
       const std::vector<double> state = gas->state();
       h5::write_dataset(file_.id(), group + "/gas_state", state.data(), {state.size()},
                         {"-", "gas phase between solves: face fluxes [m/s] and pressure [Pa]"});
@@ -250,7 +318,7 @@ class ResultWriter {
     ++count_;
     file_.flush();
 
-    grids_.push_back(snapshot_grid(count_ - 1, solver.time(), n));
+    grids_.push_back(snapshot_grid(count_ - 1, solver.time(), n, dim_));
     if (!xmf_.empty())  // none beside a device
       xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
@@ -272,6 +340,7 @@ class ResultWriter {
   std::filesystem::path xmf_;
   std::vector<xdmf::Grid> grids_;
   std::size_t count_ = 0;
+  int dim_ = 2;
 };
 
 struct SeriesRow {
@@ -284,7 +353,10 @@ struct SeriesRow {
 // deposit does not move (a chain of grains on the floor, 4 neighbours each on the
 // lattice, counts up to its second-last grain).
 constexpr std::uint32_t kFrontNeighbours = 3;
-SeriesRow measure(const Solver& solver, const Gauge& gauge) {
+// In 3-D, runout and front are horizontal distances from the vertical axis x = z = 0 (the
+// runout radius of a column collapse).
+template <class S>
+SeriesRow measure(const S& solver, const Gauge& gauge) {
   SeriesRow r;
   const Particles& p = solver.particles();
   const double half = 0.5 * solver.setup().params.spacing;
@@ -292,10 +364,12 @@ SeriesRow measure(const Solver& solver, const Gauge& gauge) {
   r.height = -1e300;
   r.front = -1e300;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    r.runout = std::max(r.runout, p.x[i] + half);
+    const double reach =
+        p.dim == 3 ? std::sqrt(p.x[i] * p.x[i] + p.z[i] * p.z[i]) + half : p.x[i] + half;
+    r.runout = std::max(r.runout, reach);
     r.height = std::max(r.height, p.y[i] + half);
     if (solver.material_neighbours(i) >= kFrontNeighbours)
-      r.front = std::max(r.front, p.x[i] + half);
+      r.front = std::max(r.front, reach);
     if (gauge.active && p.x[i] > gauge.x_min && p.x[i] < gauge.x_max && p.y[i] > gauge.y_min &&
         p.y[i] < gauge.y_max) {
       r.gauge_mass += p.mass[i];
@@ -544,6 +618,8 @@ std::string series_header(const SolverSetup& setup) {
                   "gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m]";
   for (const Wall& w : setup.walls)
     h += ",fx " + w.name + force + ",fy " + w.name + force;
+  for (const Wall3& w : setup.walls_3d)
+    h += ",fx " + w.name + force + ",fy " + w.name + force + ",fz " + w.name + force;
   return h + ",base_load" + force + "\n";
 }
 
@@ -595,6 +671,7 @@ Snapshot read_snapshot_from(const h5::File& file, const std::filesystem::path& p
   s.discharged_mass = h5::read_real_attribute(g.get(), "discharged_mass");
   Particles& p = s.particles;
   auto x = h5::read_dataset<double>(file.id(), group + "/x");
+  p.dim = h5::exists(file.id(), group + "/z") ? 3 : 2;
   p.resize(x.size());
   for (const Field& f : fields(p)) {
     auto a = h5::read_dataset<double>(file.id(), group + "/" + f.name);
@@ -630,8 +707,11 @@ Snapshot read_snapshot(const std::filesystem::path& path, std::int64_t index) {
   return read_snapshot_from(file, path, static_cast<std::size_t>(index));
 }
 
-RunSummary run_simulation(const Scenario& scenario, const config::Config& config,
-                          const RunOptions& o) {
+namespace {
+
+template <class S>
+RunSummary run_solver(const Scenario& scenario, const config::Config& config,
+                      const RunOptions& o) {
 #ifdef _OPENMP
   if (o.threads > 0)
     omp_set_num_threads(o.threads);
@@ -653,7 +733,7 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
       resume.reset();  // not one snapshot finished: start anew
   }
 
-  std::optional<Solver> solver;
+  std::optional<S> solver;
   std::optional<ResultWriter> writer;
   std::ofstream csv;
   std::int64_t last_snapshot_step = -1;
@@ -664,8 +744,7 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
               ", snapshot ", resume->state_kept ? resume->keep - 1 : resume->keep, ")");
     if (scenario.setup.gas.enabled && snap.gas_state.empty())
       throw InputError(o.output.string() + ": the snapshot to resume from holds no gas state");
-    solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
-                   snap.discharged_mass, true, &snap.gas_state);
+    emplace_from(solver, scenario, snap);
     writer.emplace(o, resume->keep);
     csv = continue_series(o.series,
                           series_rows(resume->start_step, solver->step_count(), o.series_every),
@@ -685,8 +764,10 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
                 snap.step, ")");
       if (scenario.setup.gas.enabled && snap.gas_state.empty())
         throw InputError(o.restart_file->string() + ": the snapshot holds no gas state");
-      solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
-                     snap.discharged_mass, true, &snap.gas_state);
+      if ((snap.particles.dim == 3) != (scenario.setup.params.geometry == Geometry::three_d))
+        throw InputError(o.restart_file->string() + ": its snapshots are " +
+                         std::to_string(snap.particles.dim) + "-D, the scenario is not");
+      emplace_from(solver, scenario, snap);
     } else {
       solver.emplace(scenario.setup, scenario.particles);
     }
@@ -704,10 +785,11 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     csv << solver->time() << ',' << solver->last_dt() << ',' << solver->kinetic_energy() << ','
         << solver->discharged_mass() << ',' << r.runout << ',' << r.height << ','
         << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << ','
-        << (solver->gas() ? solver->gas()->max_pressure() : 0.0) << ',' << r.front;
-    const Solver::WallLoads loads = solver->wall_loads();
-    for (const Eigen::Vector2d& f : loads.force)
-      csv << ',' << f.x() << ',' << f.y();
+        << (gas_of(*solver) ? gas_of(*solver)->max_pressure() : 0.0) << ',' << r.front;
+    const auto loads = solver->wall_loads();
+    for (const auto& f : loads.force)
+      for (Eigen::Index c = 0; c < f.size(); ++c)
+        csv << ',' << f[c];
     csv << ',' << loads.base << '\n';
     csv.flush();
     if (!csv)  // a full disk, /dev/full: the series would be lost without a word
@@ -810,6 +892,15 @@ RunSummary run_simulation(const Scenario& scenario, const config::Config& config
     writer->write_attribute("flow_rate", summary.flow_rate);
   }
   return summary;
+}
+
+}  // namespace
+
+RunSummary run_simulation(const Scenario& scenario, const config::Config& config,
+                          const RunOptions& o) {
+  if (scenario.setup.params.geometry == Geometry::three_d)
+    return run_solver<Solver3>(scenario, config, o);
+  return run_solver<Solver>(scenario, config, o);
 }
 
 }  // namespace grainflow::sph

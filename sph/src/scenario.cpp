@@ -34,9 +34,10 @@ Schema scenario_schema() {
            {"column_collapse", "die_filling", "silo_discharge", "custom"},
            "the rig: one of the built-in ones, or custom (described by the rig.* keys)");
   s.string("scenario.name", "", "free-text name stored with the results");
-  s.choice("scenario.geometry", "plane_strain", {"plane_strain", "axisymmetric"},
-           "plane strain (x, y), or axisymmetric about the axis x = 0 (x the radius r, y "
-           "the axis z; column_collapse and silo_discharge)");
+  s.choice("scenario.geometry", "plane_strain", {"plane_strain", "axisymmetric", "3d"},
+           "plane strain (x, y), axisymmetric about the axis x = 0 (x the radius r, y the axis "
+           "z; column_collapse and silo_discharge), or 3d (x, y, z with y up; column_collapse "
+           "and custom)");
 
   positive(s.real("particles.spacing", 0.0025, "initial particle spacing dx", "m"));
   s.real("particles.h_factor", 1.2, "smoothing length over spacing h/dx", "-").min = 1.0;
@@ -91,6 +92,7 @@ Schema scenario_schema() {
       .min = 0.0;
   s.real("initial.velocity_x", 0.0, "initial velocity of the material, x", "m/s");
   s.real("initial.velocity_y", 0.0, "initial velocity of the material, y", "m/s");
+  s.real("initial.velocity_z", 0.0, "initial velocity of the material, z (3d)", "m/s");
 
   s.real("solver.cfl", 0.2, "Courant number C in dt = C h / (c + |v|max)", "-").min = 0.01;
   s.real("solver.dt", 0.0, "fixed time step (0: the CFL step)", "s").min = 0.0;
@@ -179,6 +181,9 @@ Schema scenario_schema() {
              "(needed)",
              "m")
       .list_size = 4;
+  s.optional("rig.domain_z", Kind::real_list,
+             "custom 3d rig: the domain's [z_min, z_max] (needed in 3d)", "m")
+      .list_size = 2;
   s.optional("rig.gauge", Kind::real_list,
              "custom rig: a box [x_min, x_max, y_min, y_max] whose fill ratio the time series "
              "reports",
@@ -190,9 +195,14 @@ Schema scenario_schema() {
         .list_size = 4;
     block.optional("polygon", Kind::real_list, "a polygon x0, y0, x1, y1, ... (3 corners or more)",
                    "m");
-    block.optional("velocity", Kind::real_list, "initial velocity [vx, vy] (default initial.*)",
-                   "m/s")
-        .list_size = 2;
+    block.optional("cuboid", Kind::real_list,
+                   "3d: a box [x_min, y_min, z_min, x_max, y_max, z_max]", "m")
+        .list_size = 6;
+    block.optional("cylinder", Kind::real_list,
+                   "3d: a vertical cylinder [centre_x, centre_z, radius, y_min, y_max]", "m")
+        .list_size = 5;
+    block.optional("velocity", Kind::real_list,
+                   "initial velocity [vx, vy] (3d: [vx, vy, vz]; default initial.*)", "m/s");
     block.optional("stress", Kind::string,
                    "initial stress: zero, or geostatic from the block's top (default "
                    "initial.stress)")
@@ -202,8 +212,28 @@ Schema scenario_schema() {
              "polygon");
     config::Schema wall;
     wall.string("name", "", "name in the time series' load columns (default wall N)");
-    wall.required("points", Kind::real_list,
-                  "polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
+    wall.optional("points", Kind::real_list,
+                  "2-D: polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
+    wall.optional("shape", Kind::string,
+                  "3d: plane (point, normal), box (min, max: the material inside), cylinder "
+                  "(axis, radius, y_range, inside) or cone (axis, radius at y_range's start, "
+                  "half_angle: a hopper)")
+        .choices = {"plane", "box", "cylinder", "cone"};
+    wall.optional("point", Kind::real_list, "3d plane: a point on it", "m").list_size = 3;
+    wall.optional("normal", Kind::real_list, "3d plane: its normal towards the material", "-")
+        .list_size = 3;
+    wall.optional("min", Kind::real_list, "3d box: corner [x, y, z] of the smallest values", "m")
+        .list_size = 3;
+    wall.optional("max", Kind::real_list, "3d box: corner [x, y, z] of the largest values", "m")
+        .list_size = 3;
+    wall.optional("axis", Kind::real_list,
+                  "3d cylinder, cone: [centre_x, centre_z] of the vertical axis", "m")
+        .list_size = 2;
+    wall.optional("radius", Kind::real, "3d cylinder; cone: at y_range's start", "m").min = 0.0;
+    wall.optional("y_range", Kind::real_list, "3d cylinder, cone: [y_min, y_max]", "m")
+        .list_size = 2;
+    wall.optional("half_angle", Kind::real, "3d cone: angle from the vertical", "deg").min = 0.0;
+    wall.boolean("inside", true, "3d cylinder: the material inside (false: around a post)");
     wall.optional("friction", Kind::real, "Coulomb coefficient (default walls.friction)", "-")
         .min = 0.0;
     wall.boolean("acts_beyond_ends", true,
@@ -219,9 +249,12 @@ Schema scenario_schema() {
     s.tables("rig.walls", std::move(wall),
              "custom rig: rigid walls (polylines), fixed or moving by trapezoidal passes");
     config::Schema outlet;
-    outlet.required("box", Kind::real_list,
+    outlet.optional("box", Kind::real_list,
                     "[x_min, x_max, y_max]: particles in x_min < x < x_max below y_max leave", "m")
         .list_size = 3;
+    outlet.optional("cuboid", Kind::real_list,
+                    "3d: [x_min, y_min, z_min, x_max, y_max, z_max]: particles inside leave", "m")
+        .list_size = 6;
     s.tables("rig.outlets", std::move(outlet), "custom rig: outlets (discharged mass)");
   }
 
@@ -427,9 +460,17 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
   if (!(d[0] < d[1] && d[2] < d[3]))
     c.fail("rig.domain", "needs x_min < x_max and y_min < y_max");
   s.setup.domain = {d[0], d[1], d[2], d[3]};
+  if (c.has("rig.domain_z"))
+    c.fail("rig.domain_z", "a 3d key in a 2-D scenario (scenario.geometry)");
   const config::Tables& walls = c.tables("rig.walls");
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const Config& t = *walls[k];
+    for (const char* key : {"shape", "point", "normal", "min", "max", "axis", "radius", "y_range",
+                            "half_angle"})
+      if (t.has(key))
+        t.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
+    if (!t.has("points"))
+      t.fail("points", "a wall of a 2-D rig needs its polyline");
     Wall w = wall(t.string("name").empty() ? "wall " + std::to_string(k + 1) : t.string("name"),
                   points_of(t, "points", 2), t.has("friction") ? t.real("friction") : mu);
     for (std::size_t q = 1; q < w.points.size(); ++q)
@@ -471,6 +512,10 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
     s.setup.walls.push_back(std::move(w));
   }
   for (const auto& t : c.tables("rig.outlets")) {
+    if (t->has("cuboid"))
+      t->fail("cuboid", "a 3d key in a 2-D scenario (scenario.geometry)");
+    if (!t->has("box"))
+      t->fail("box", "an outlet of a 2-D rig needs its box");
     const std::vector<double>& b = t->reals("box");
     if (!(b[0] < b[1]))
       t->fail("box", "needs x_min < x_max");
@@ -481,6 +526,11 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
     c.fail("scenario.type", "a custom rig needs at least one [[rig.blocks]] of material");
   for (const auto& tp : blocks) {
     const Config& t = *tp;
+    for (const char* key : {"cuboid", "cylinder"})
+      if (t.has(key))
+        t.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
+    if (t.has("velocity") && t.reals("velocity").size() != 2)
+      t.fail("velocity", "needs [vx, vy] in 2-D");
     if (t.has("box") == t.has("polygon"))
       t.fail(t.has("box") ? "box" : "polygon", "give either box or polygon");
     std::vector<Eigen::Vector2d> poly;
@@ -535,6 +585,221 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
     const double area = ring ? std::numbers::pi * (g[1] * g[1] - g[0] * g[0]) : g[1] - g[0];
     s.gauge = {true, g[0], g[1], g[2], g[3], m.density * area * (g[3] - g[2])};
   }
+}
+
+// The particles of a 3-D block on the lattice of the spacing (centres at (i + ½) dx in
+// each axis), each of mass ρ₀ dx³, those for which inside(x, y, z) holds within the box
+// [lo, hi].
+template <class Inside>
+Particles fill_3d(const Config& t, const std::string& key, const Material& m, double dx,
+                  const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, Inside&& inside) {
+  const Eigen::Vector3d size = hi - lo;
+  if (size.x() / dx * size.y() / dx * size.z() / dx > kMaxParticles)
+    t.fail(key, "would hold more than " + number(kMaxParticles) +
+                    " particles (are the lengths in metres?)");
+  Particles p;
+  p.dim = 3;
+  auto first = [&](double v) { return static_cast<long>(std::floor(v / dx)); };
+  auto last = [&](double v) { return static_cast<long>(std::ceil(v / dx)); };
+  for (long k = first(lo.z()); k <= last(hi.z()); ++k)
+    for (long j = first(lo.y()); j <= last(hi.y()); ++j)
+      for (long i = first(lo.x()); i <= last(hi.x()); ++i) {
+        const double x = (static_cast<double>(i) + 0.5) * dx;
+        const double y = (static_cast<double>(j) + 0.5) * dx;
+        const double z = (static_cast<double>(k) + 0.5) * dx;
+        if (x > lo.x() && x < hi.x() && y > lo.y() && y < hi.y() && z > lo.z() && z < hi.z() &&
+            inside(x, y, z))
+          p.add(x, y, z, m.density * dx * dx * dx, m.density, 0, 0);
+      }
+  if (p.size() == 0)
+    t.fail(key, "holds no particle of the spacing " + number(dx) + " m");
+  return p;
+}
+
+// A vertical cylinder [centre_x, centre_z, radius, y_min, y_max] of material.
+Particles fill_cylinder(const Config& t, const std::string& key, const Material& m, double dx,
+                        const std::vector<double>& cyl) {
+  const double cx = cyl[0], cz = cyl[1], r = cyl[2];
+  if (!(r > 0.0 && cyl[3] < cyl[4]))
+    t.fail(key, "needs radius > 0 and y_min < y_max");
+  return fill_3d(t, key, m, dx, {cx - r, cyl[3], cz - r}, {cx + r, cyl[4], cz + r},
+                 [&](double x, double, double z) {
+                   return (x - cx) * (x - cx) + (z - cz) * (z - cz) < r * r;
+                 });
+}
+
+// Material behind or within Δx/4 of a 3-D wall is a configuration error on `key`.
+void check_overlap_3d(const Config& c, const std::vector<Wall3>& walls, const Particles& p,
+                      double dx, const std::string& key) {
+  for (const Wall3& w : walls)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (surface_distance(w, {p.x[i], p.y[i], p.z[i]}).distance < 0.25 * dx) {
+        std::ostringstream msg;
+        msg << "material overlaps the wall '" << w.name << "' at (" << p.x[i] << ", " << p.y[i]
+            << ", " << p.z[i] << ") m";
+        c.fail(key, msg.str());
+      }
+}
+
+Eigen::Vector3d vector3(const Config& t, const std::string& key) {
+  const std::vector<double>& v = t.reals(key);
+  return {v[0], v[1], v[2]};
+}
+
+// A wall of a custom 3-D rig from its table.
+Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
+  Wall3 w;
+  w.name = t.string("name").empty() ? "wall " + std::to_string(k + 1) : t.string("name");
+  w.friction = t.has("friction") ? t.real("friction") : mu;
+  if (t.has("points"))
+    t.fail("points", "a polyline is a 2-D wall; a 3d wall has a shape");
+  if (!t.has("shape"))
+    t.fail("shape", "a wall of a 3d rig needs its shape (plane, box, cylinder or cone)");
+  if (t.has("pass_distance") || t.has("direction"))
+    t.fail(t.has("direction") ? "direction" : "pass_distance",
+           "moving walls are 2-D only for now");
+  auto need = [&](const char* key) {
+    if (!t.has(key))
+      t.fail("shape", "a " + t.string("shape") + " needs " + key);
+  };
+  const std::string shape = t.string("shape");
+  if (shape == "plane") {
+    need("point");
+    need("normal");
+    w.shape = Wall3::Shape::plane;
+    w.point = vector3(t, "point");
+    const Eigen::Vector3d n = vector3(t, "normal");
+    if (!(n.norm() > 0.0))
+      t.fail("normal", "must not be zero");
+    w.normal = n.normalized();
+  } else if (shape == "box") {
+    need("min");
+    need("max");
+    w.shape = Wall3::Shape::box;
+    w.min = vector3(t, "min");
+    w.max = vector3(t, "max");
+    if (!(w.min.array() < w.max.array()).all())
+      t.fail("max", "needs every coordinate above min's");
+  } else {
+    need("axis");
+    need("radius");
+    need("y_range");
+    w.shape = shape == "cone" ? Wall3::Shape::cone : Wall3::Shape::cylinder;
+    w.centre_x = t.reals("axis")[0];
+    w.centre_z = t.reals("axis")[1];
+    w.radius = t.real("radius");
+    w.y_min = t.reals("y_range")[0];
+    w.y_max = t.reals("y_range")[1];
+    if (!(w.y_min < w.y_max))
+      t.fail("y_range", "needs y_min < y_max");
+    w.material_inside = t.boolean("inside");
+    if (shape == "cone") {
+      need("half_angle");
+      w.half_angle_deg = t.real("half_angle");
+      if (!(w.half_angle_deg > 0.0 && w.half_angle_deg < 90.0))
+        t.fail("half_angle", "give an angle from the vertical between 0 and 90 degrees");
+      if (!t.boolean("inside"))
+        t.fail("inside", "a cone holds the material inside");
+    } else if (!(w.radius > 0.0)) {
+      t.fail("radius", "must be > 0");
+    }
+  }
+  if (t.has("removed_at"))
+    w.removed_at = t.real("removed_at");
+  return w;
+}
+
+// A 3-D scenario: the column collapse (a cylinder of radius column.width and height
+// column.height on a floor, released at once: Lube et al. 2004, paper C) or a custom
+// rig of cuboid and cylinder blocks and plane, box, cylinder and cone walls.
+void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) {
+  const double dx = s.setup.params.spacing, mu = c.real("walls.friction");
+  const std::vector<double> v0{c.real("initial.velocity_x"), c.real("initial.velocity_y"),
+                               c.real("initial.velocity_z")};
+  Particles all;
+  all.dim = 3;
+  auto add_block = [&](Particles p, const Config& t, const std::string& key,
+                       const std::vector<double>& v, const std::string& stress) {
+    check_overlap_3d(t, s.setup.walls_3d, p, dx, key);
+    p.vx.assign(p.size(), v[0]);
+    p.vy.assign(p.size(), v[1]);
+    p.vz.assign(p.size(), v[2]);
+    if (stress == "geostatic") {
+      double top = -std::numeric_limits<double>::infinity();
+      for (double y : p.y)
+        top = std::max(top, y + 0.5 * dx);
+      set_geostatic(c, m, top, g_normal, p);
+    }
+    all.append(p);
+  };
+  if (s.type == "column_collapse") {
+    const double r = c.real("column.width"), ht = c.real("column.height");
+    const double floor = c.real("column.floor_length");
+    if (r >= floor)
+      c.fail("column.width", "the column does not fit on the floor");
+    if (r < 4 * dx || ht < 4 * dx)
+      c.fail("particles.spacing", "needs at least 4 particles across the column's radius");
+    Wall3 base;
+    base.name = "floor";
+    base.friction = mu;
+    s.setup.walls_3d.push_back(base);
+    const double far = 1.2 * floor;
+    s.setup.domain = {-far, far, -0.2 * ht - 0.05, 3.0 * ht + 0.2, -far, far};
+    add_block(fill_cylinder(c, "column.width", m, dx, {0.0, 0.0, r, 0.0, ht}), c, "column.width",
+              v0, c.string("initial.stress"));
+  } else if (s.type == "custom") {
+    if (!c.has("rig.domain") || !c.has("rig.domain_z"))
+      c.fail("scenario.type", "a custom 3d rig needs rig.domain and rig.domain_z");
+    const std::vector<double>& d = c.reals("rig.domain");
+    const std::vector<double>& dz = c.reals("rig.domain_z");
+    if (!(d[0] < d[1] && d[2] < d[3] && dz[0] < dz[1]))
+      c.fail("rig.domain", "needs x_min < x_max, y_min < y_max and (rig.domain_z) z_min < z_max");
+    s.setup.domain = {d[0], d[1], d[2], d[3], dz[0], dz[1]};
+    const config::Tables& walls = c.tables("rig.walls");
+    for (std::size_t k = 0; k < walls.size(); ++k)
+      s.setup.walls_3d.push_back(wall_3d(*walls[k], k, mu));
+    for (const auto& t : c.tables("rig.outlets")) {
+      if (!t->has("cuboid"))
+        t->fail(t->has("box") ? "box" : "cuboid", "an outlet of a 3d rig is a cuboid");
+      const std::vector<double>& b = t->reals("cuboid");
+      s.setup.outlets_3d.push_back({{b[0], b[1], b[2]}, {b[3], b[4], b[5]}});
+      if (!(s.setup.outlets_3d.back().min.array() < s.setup.outlets_3d.back().max.array()).all())
+        t->fail("cuboid", "needs every minimum below its maximum");
+    }
+    const config::Tables& blocks = c.tables("rig.blocks");
+    if (blocks.empty())
+      c.fail("scenario.type", "a custom rig needs at least one [[rig.blocks]] of material");
+    for (const auto& tp : blocks) {
+      const Config& t = *tp;
+      for (const char* key : {"box", "polygon"})
+        if (t.has(key))
+          t.fail(key, "a 2-D block; a 3d rig's blocks are cuboids or cylinders");
+      if (t.has("cuboid") == t.has("cylinder"))
+        t.fail(t.has("cuboid") ? "cuboid" : "cylinder", "give either cuboid or cylinder");
+      const std::string key = t.has("cuboid") ? "cuboid" : "cylinder";
+      Particles p;
+      if (t.has("cuboid")) {
+        const std::vector<double>& b = t.reals("cuboid");
+        const Eigen::Vector3d lo(b[0], b[1], b[2]), hi(b[3], b[4], b[5]);
+        if (!(lo.array() < hi.array()).all())
+          t.fail("cuboid", "needs every minimum below its maximum");
+        p = fill_3d(t, key, m, dx, lo, hi, [](double, double, double) { return true; });
+      } else {
+        p = fill_cylinder(t, key, m, dx, t.reals("cylinder"));
+      }
+      if (t.has("velocity") && t.reals("velocity").size() != 3)
+        t.fail("velocity", "needs [vx, vy, vz] in 3d");
+      add_block(std::move(p), t, key, t.has("velocity") ? t.reals("velocity") : v0,
+                t.has("stress") ? t.string("stress") : c.string("initial.stress"));
+    }
+    if (c.has("rig.gauge"))
+      c.fail("rig.gauge", "2-D only for now");
+  } else {
+    c.fail("scenario.type", s.type + " is 2-D only for now; describe a 3d rig as custom");
+  }
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all.id[i] = static_cast<std::int64_t>(i);
+  s.particles = std::move(all);
 }
 
 }  // namespace
@@ -604,6 +869,16 @@ Scenario build_scenario(const Config& c) {
     c.fail(key, "would need at least " + number(steps) + " time steps to time.end = " +
                     number(s.end_time) + " s (dt = " + number(largest_dt) + " s), more than " +
                     number(kMaxSteps) + "; change " + key + " or time.end");
+  }
+
+  if (c.string("scenario.geometry") == "3d") {
+    sp.geometry = Geometry::three_d;
+    if (c.boolean("gas.enabled"))
+      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
+    if (c.real("walls.depth") > 0.0)
+      c.fail("walls.depth", "front and back faces are a plane-strain model; a 3d rig has walls");
+    build_3d(c, s, m, -sp.gravity_y);
+    return s;
   }
 
   std::string fill_key;

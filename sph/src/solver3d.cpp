@@ -340,11 +340,26 @@ void Solver3::build_neighbours() {
   wall_nb_.build(kernel_, walls_.cells, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
                  ay.data(), az.data(),
                  [this](std::size_t i, std::uint32_t) { return !in_bulk(i); });
-  for (std::uint32_t& k : wall_nb_.index)
+  // The wall points some particle reads (of a floor under a column, a few per cent):
+  // only their state is extrapolated.
+  std::vector<std::uint8_t> read(walls_.active.size(), 0);
+  for (std::uint32_t& k : wall_nb_.index) {
+    read[k] = 1;
     k = walls_.active[k];
-  // Per active wall point, the bulk particles around it.
-  walls_.material.build(kernel_, cells_, ax.size(), ax.data(), ay.data(), az.data(),
-                        p_.x.data(), p_.y.data(), p_.z.data(),
+  }
+  walls_.used.clear();
+  for (std::size_t a = 0; a < read.size(); ++a)
+    if (read[a])
+      walls_.used.push_back(walls_.active[a]);
+  const std::size_t nu = walls_.used.size();
+  std::vector<double> ux(nu), uy(nu), uz(nu);
+  for (std::size_t u = 0; u < nu; ++u) {
+    ux[u] = walls_.x[walls_.used[u]];
+    uy[u] = walls_.y[walls_.used[u]];
+    uz[u] = walls_.z[walls_.used[u]];
+  }
+  walls_.material.build(kernel_, cells_, nu, ux.data(), uy.data(), uz.data(), p_.x.data(),
+                        p_.y.data(), p_.z.data(),
                         [this](std::size_t, std::uint32_t j) { return !in_bulk(j); });
 }
 
@@ -352,12 +367,12 @@ void Solver3::build_neighbours() {
 // bulk's velocity, its normal part mirrored (fixed walls: about zero); in an edge region
 // the whole vector.
 void Solver3::extrapolate_wall_velocity() {
-  const auto na = static_cast<std::ptrdiff_t>(walls_.active.size());
+  const auto na = static_cast<std::ptrdiff_t>(walls_.used.size());
   const PairRows& rows = walls_.material;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
-    const std::uint32_t k = walls_.active[a];
+    const std::uint32_t k = walls_.used[a];
     const WallPoint3& wp = walls_.points[k];
     double sw = 0.0;
     Eigen::Vector3d e(0.0, 0.0, 0.0);
@@ -381,7 +396,7 @@ void Solver3::extrapolate_wall_velocity() {
 // increment (b·n) Σ ρ (r·n) W / Σ W on the normal component (along b in an edge region),
 // the shear between the normal and the wall's plane mirrored (free slip), no tension.
 void Solver3::extrapolate_wall_stress() {
-  const auto na = static_cast<std::ptrdiff_t>(walls_.active.size());
+  const auto na = static_cast<std::ptrdiff_t>(walls_.used.size());
   const PairRows& rows = walls_.material;
   const SolverParams& sp = setup_.params;
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
@@ -389,7 +404,7 @@ void Solver3::extrapolate_wall_stress() {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
-    const std::uint32_t k = walls_.active[a];
+    const std::uint32_t k = walls_.used[a];
     const WallPoint3& wp = walls_.points[k];
     double sw = 0.0, srho = 0.0;
     Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
@@ -637,7 +652,7 @@ void Solver3::compute_accelerations(double dt) {
       const WallTerm wt = wall_term(i, dt, [](std::uint32_t, const Eigen::Vector3d&) {});
       a += wt.a + wt.friction;
     }
-    a += g;
+    a += g - sp.damping * Eigen::Vector3d(vxi, vyi, vzi);
     p_.ax[i] = a.x();
     p_.ay[i] = a.y();
     p_.az[i] = a.z();

@@ -26,5 +26,9 @@ foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
 
+grainflow_add_test(NAME sph_solver3d_test SOURCES solver3d_test.cpp
+                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)
+set_tests_properties(sph_solver3d_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+
 grainflow_add_test(NAME sph_determinism_test SOURCES determinism_test.cpp
                    LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)

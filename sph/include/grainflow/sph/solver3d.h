@@ -100,7 +100,8 @@ class Solver3 {
     std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
     std::vector<std::uint32_t> active;                    // the points of present walls
     CellList3 cells;                                      // of the active points
-    PairRows material;  // per point, the bulk particles within the support
+    std::vector<std::uint32_t> used;  // the points within a bulk particle's support
+    PairRows material;                // per used point, the bulk particles around it
   };
 
   void place_walls();

@@ -1,0 +1,189 @@
+// The 3-D solver (solver3d.h) on small scenes: a geostatic column at rest in a
+// frictionless box keeps the weight above as its vertical stress (dx = 4 mm, 12 × 20 × 12
+// particles, stiffness × 0.01); results do not depend
+// on the thread count; a restart from the state of a step reproduces the uninterrupted
+// run bit for bit; walls of every shape keep the material out; mass is conserved.
+#include <omp.h>
+
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "scenes.h"
+#include "grainflow/sph/solver3d.h"
+
+using namespace grainflow::sph;
+
+namespace {
+
+// A cuboid of particles on the lattice dx from (0, 0, 0), at rest.
+Particles cuboid(double wx, double h, double wz, double dx, const Material& m) {
+  Particles p;
+  p.dim = 3;
+  const auto nx = std::lround(wx / dx), ny = std::lround(h / dx), nz = std::lround(wz / dx);
+  std::int64_t id = 0;
+  for (long k = 0; k < nz; ++k)
+    for (long j = 0; j < ny; ++j)
+      for (long i = 0; i < nx; ++i)
+        p.add((static_cast<double>(i) + 0.5) * dx, (static_cast<double>(j) + 0.5) * dx,
+              (static_cast<double>(k) + 0.5) * dx, m.density * dx * dx * dx, m.density, 0, id++);
+  return p;
+}
+
+SolverSetup box_setup(double dx, const Material& m, double width, double friction) {
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.materials = {m};
+  Wall3 box;
+  box.name = "box";
+  box.shape = Wall3::Shape::box;
+  box.min = {0.0, 0.0, 0.0};
+  box.max = {width, 1.0, width};
+  box.friction = friction;
+  setup.walls_3d = {box};
+  setup.domain = {-0.05, width + 0.05, -0.05, 0.3, -0.05, width + 0.05};
+  return setup;
+}
+
+double mass_of(const Particles& p) {
+  double s = 0.0;
+  for (double m : p.mass)
+    s += m;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("3-D geostatic column at rest in a box", "[sph][3d]") {
+  const double dx = 0.004, width = 0.048, height = 0.08, g = 9.81, phi = 35.0;
+  const Material m = test::sand(phi, 0.01);
+  const double k0 = default_k0(m);
+  Particles p = cuboid(width, height, width, dx, m);
+  test::set_lithostatic(p, height, k0);
+  const double mass0 = mass_of(p);
+  std::map<std::int64_t, double> y0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    y0[p.id[i]] = p.y[i];
+  // Settled with velocity damping from the geostatic start (which is not the SPH
+  // discretisation's own equilibrium near the walls and the surface), then undamped.
+  SolverSetup setup = box_setup(dx, m, width, 0.0);
+  setup.params.damping = 60.0;
+  Solver3 settle(setup, std::move(p));
+  while (settle.time() < 0.1)
+    settle.step();
+  setup.params.damping = 0.0;
+  Solver3 solver(setup, settle.particles(), settle.time(), settle.step_count(), 0.0, true);
+  std::map<std::int64_t, Eigen::Vector3d> start;
+  for (std::size_t i = 0; i < solver.particles().size(); ++i)
+    start[solver.particles().id[i]] = {solver.particles().x[i], solver.particles().y[i],
+                                       solver.particles().z[i]};
+  while (solver.time() < 0.16)
+    solver.step();
+  const Particles& q = solver.particles();
+  CHECK(mass_of(q) == Approx(mass0).epsilon(1e-12));
+  double drift = 0.0, worst = 0.0, worst_wall = 0.0, ratio = 0.0, sym = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Eigen::Vector3d x(q.x[i], q.y[i], q.z[i]);
+    drift = std::max(drift, (x - start[q.id[i]]).norm());
+    const double depth = height - y0[q.id[i]];
+    if (depth < 4.0 * dx)
+      continue;  // the free surface's kernel is truncated
+    const double expected = -m.density * g * depth;
+    const double err = std::abs(q.syy[i] - expected) / std::abs(expected);
+    // Within 2Δx of a side wall the dummies' Shepard average stands in for the missing
+    // material; its error there is measured and bounded separately.
+    const double side = std::min({q.x[i], width - q.x[i], q.z[i], width - q.z[i]});
+    (side < 2.0 * dx ? worst_wall : worst) = std::max(side < 2.0 * dx ? worst_wall : worst, err);
+    ratio += q.sxx[i] / q.syy[i];
+    sym = std::max(sym, std::abs(q.sxx[i] - q.szz[i]) / std::abs(q.syy[i]));
+    ++n;
+  }
+  ratio /= n;
+  INFO("max |σ_v error| " << worst << " inside, " << worst_wall << " by the walls, σ_x/σ_v " << ratio << " (k0 " << k0 << "), |σ_x − σ_z|/σ_v "
+                          << sym << ", drift " << drift / dx << " dx, wall corrections "
+                          << solver.wall_corrections());
+  // Measured at 12 particles across: 3.0 % inside (the ring next to the wall band, all
+  // depths), 4.4 % by the walls; 2-D's 3 % holds at 20 across.
+  CHECK(worst < 0.035);
+  CHECK(worst_wall < 0.05);
+  CHECK(std::abs(ratio - k0) < 0.05);
+  CHECK(sym < 0.02);  // x and z are alike in a square box
+  CHECK(drift < 0.02 * dx);
+  CHECK(solver.wall_corrections() == 0);
+}
+
+namespace {
+
+// A column collapsing against a back plane and along a floor plane, between side planes.
+Particles collapse(int threads, int steps, Particles* restart_from = nullptr,
+                   int restart_at = 0) {
+  omp_set_num_threads(threads);
+  const double dx = 0.005;
+  const Material m = test::sand(30.0, 0.01);
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.params.resort_every = 7;
+  setup.materials = {m};
+  Wall3 floor, back, cyl;
+  floor.name = "floor";
+  back.name = "back";
+  back.point = {0.0, 0.0, 0.0};
+  back.normal = {1.0, 0.0, 0.0};
+  cyl.name = "tube";
+  cyl.shape = Wall3::Shape::cylinder;
+  cyl.centre_x = 0.05;
+  cyl.centre_z = 0.02;
+  cyl.radius = 0.2;
+  cyl.y_min = -0.1;
+  cyl.y_max = 0.5;
+  setup.walls_3d = {floor, back, cyl};
+  setup.domain = {-0.05, 0.3, -0.05, 0.2, -0.2, 0.25};
+  Particles p = cuboid(0.03, 0.06, 0.04, dx, m);
+  test::set_lithostatic(p, 0.06, 0.4);
+  Solver3 solver(setup, std::move(p));
+  for (int k = 0; k < steps; ++k) {
+    solver.step();
+    if (restart_from && k + 1 == restart_at) {
+      *restart_from = solver.particles();
+      Solver3 again(setup, solver.particles(), solver.time(), solver.step_count(),
+                    solver.discharged_mass(), true);
+      for (int q = k + 1; q < steps; ++q)
+        again.step();
+      return again.particles();
+    }
+  }
+  return solver.particles();
+}
+
+}  // namespace
+
+TEST_CASE("3-D results do not depend on the thread count, and restart bit for bit",
+          "[sph][3d][determinism]") {
+  const Particles a = collapse(1, 150), b = collapse(2, 150);
+  Particles at;
+  const Particles c = collapse(1, 150, &at, 80);
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.size() == c.size());
+  bool moved = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    REQUIRE(a.id[i] == b.id[i]);
+    REQUIRE(a.x[i] == b.x[i]);
+    REQUIRE(a.z[i] == b.z[i]);
+    REQUIRE(a.vy[i] == b.vy[i]);
+    REQUIRE(a.sxz[i] == b.sxz[i]);
+    REQUIRE(a.density[i] == b.density[i]);
+    REQUIRE(a.id[i] == c.id[i]);
+    REQUIRE(a.x[i] == c.x[i]);
+    REQUIRE(a.vz[i] == c.vz[i]);
+    REQUIRE(a.syz[i] == c.syz[i]);
+    if (a.vx[i] > 1e-2)
+      moved = true;
+    CHECK(a.x[i] > 0.0);  // the back plane holds
+    CHECK(a.y[i] > 0.0);  // the floor holds
+  }
+  CHECK(moved);
+}
