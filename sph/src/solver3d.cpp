@@ -59,53 +59,86 @@ void store(Particles& p, std::size_t i, const Stress& s) {
 
 }  // namespace
 
-template <class Skip>
-void PairRows::build(const Kernel& kernel, const CellList3& cells, std::size_t n,
-                     const double* qx, const double* qy, const double* qz, const double* px,
-                     const double* py, const double* pz, Skip&& skip) {
-  const double cut2 = kernel.support() * kernel.support();
+void CandidateRows::build(const CellList3& cells, double radius, std::size_t n,
+                          const double* qx, const double* qy, const double* qz,
+                          const double* px, const double* py, const double* pz) {
+  const double cut2 = radius * radius;
   offset.assign(n + 1, 0);
   const auto nn = static_cast<std::ptrdiff_t>(n);
-  // Two passes: the counts, then the rows at their offsets (no list can overflow, and a
-  // dense spot costs room only where it is).
+  // Two passes, the counts and then the rows at their offsets: no row can overflow, and
+  // a dense spot costs room only where it is.
+  auto within = [&](std::size_t i, std::uint32_t j) {
+    const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
+    return dx * dx + dy * dy + dz * dz < cut2;
+  };
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     std::size_t c = 0;
-    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) {
-      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
-      c += (dx * dx + dy * dy + dz * dz < cut2 && !skip(i, j)) ? 1 : 0;
-    });
+    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) { c += within(i, j); });
     offset[i + 1] = c;
   }
   for (std::size_t i = 0; i < n; ++i)
     offset[i + 1] += offset[i];
-  const std::size_t total = offset[n];
-  index.resize(total);
-  gx.resize(total);
-  gy.resize(total);
-  gz.resize(total);
-  w.resize(total);
+  index.resize(offset[n]);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     std::size_t c = offset[i];
     cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) {
-      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < cut2 && !skip(i, j)) {
-        index[c] = j;
-        gx[c] = dx;
-        gy[c] = dy;
-        gz[c] = dz;
-        w[c] = r2;
-        ++c;
-      }
+      if (within(i, j))
+        index[c++] = j;
     });
-    kernel_terms(kernel, c - offset[i], w.data() + offset[i], gx.data() + offset[i],
-                 gy.data() + offset[i], gz.data() + offset[i]);
+    std::sort(index.begin() + static_cast<std::ptrdiff_t>(offset[i]),
+              index.begin() + static_cast<std::ptrdiff_t>(c));
   }
 }
+
+namespace {
+
+// The rows of `rows` from the candidates `cand` of the query points (qx, qy, qz) among
+// the points (px, py, pz): those within the kernel support that skip(i, j) keeps, with
+// W and ∇W (kernel_terms), in the candidates' (index) order.
+template <class Skip>
+void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
+                 const double* qx, const double* qy, const double* qz, const double* px,
+                 const double* py, const double* pz, Skip&& skip, PairRows& rows) {
+  const double cut2 = kernel.support() * kernel.support();
+  rows.offset = cand.offset;
+  rows.count.resize(n);
+  const std::size_t total = cand.index.size();
+  rows.index.resize(total);
+  rows.gx.resize(total);
+  rows.gy.resize(total);
+  rows.gz.resize(total);
+  rows.w.resize(total);
+  const auto nn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const std::size_t b = cand.offset[i];
+    std::size_t c = b;
+    const bool skip_all = skip(i);
+    for (std::size_t q = b; q < cand.offset[i + 1] && !skip_all; ++q) {
+      const std::uint32_t j = cand.index[q];
+      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      // Every candidate is written and the row advanced only for those within the
+      // support: no branch on a test that fails for half of them.
+      rows.index[c] = j;
+      rows.gx[c] = dx;
+      rows.gy[c] = dy;
+      rows.gz[c] = dz;
+      rows.w[c] = r2;
+      c += r2 < cut2 ? 1 : 0;
+    }
+    rows.count[i] = static_cast<std::uint32_t>(c - b);
+    kernel_terms(kernel, c - b, rows.w.data() + b, rows.gx.data() + b, rows.gy.data() + b,
+                 rows.gz.data() + b);
+  }
+}
+
+}  // namespace
 
 Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64_t step,
                  double discharged_mass, bool accelerations_valid)
@@ -155,6 +188,7 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
   place_walls();
   if (!accelerations_valid)
     sort_particles();
+  build_candidates();
   build_neighbours();
   prepare_pair_fields();
   extrapolate_wall_velocity();
@@ -205,8 +239,8 @@ double Solver3::mean_neighbours() const {
 std::size_t Solver3::bytes_per_particle() const {
   const std::size_t n = std::max<std::size_t>(p_.size(), 1);
   const std::size_t pair = sizeof(std::uint32_t) + 4 * sizeof(double);
-  return p_.bytes_per_particle() + 14 * sizeof(double) + sizeof(std::uint32_t) +
-         (nb_.index.size() + wall_nb_.index.size()) * pair / n;
+  return p_.bytes_per_particle() + 17 * sizeof(double) + 2 * sizeof(std::uint32_t) +
+         (nb_.index.size() + wall_nb_.index.size()) * (pair + sizeof(std::uint32_t)) / n;
 }
 
 // Which walls are there; a gate that opened leaves the wall cell list.
@@ -218,6 +252,7 @@ void Solver3::place_walls() {
   if (present == walls_.present && !walls_.active.empty())
     return;
   walls_.present = present;
+  candidates_valid_ = false;
   walls_.active.clear();
   for (std::size_t k = 0; k < walls_.points.size(); ++k)
     if (present[static_cast<std::size_t>(walls_.points[k].wall)])
@@ -299,6 +334,7 @@ void Solver3::remove_outlet_particles() {
   if (any) {
     p_.compact(keep);
     count_.assign(p_.size(), 0);
+    candidates_valid_ = false;
   }
 }
 
@@ -319,48 +355,91 @@ void Solver3::check_domain() const {
 void Solver3::sort_particles() {
   cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), p_.size(), kernel_.support());
   p_.permute(cells_.order());
+  candidates_valid_ = false;
 }
 
-void Solver3::build_neighbours() {
+bool Solver3::candidates_stale() const {
+  const SolverParams& sp = setup_.params;
+  if (!candidates_valid_ || sp.neighbour_skin <= 0.0 || x_built_.size() != p_.size())
+    return true;
+  const auto n = static_cast<std::ptrdiff_t>(p_.size());
+  double moved2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : moved2)
+  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    const double dx = p_.x[i] - x_built_[i], dy = p_.y[i] - y_built_[i];
+    const double dz = p_.z[i] - z_built_[i];
+    moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+  }
+  return 2.0 * std::sqrt(moved2) >= sp.neighbour_skin * sp.spacing;
+}
+
+void Solver3::build_candidates() {
+  const SolverParams& sp = setup_.params;
+  const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
   const std::size_t n = p_.size();
-  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, kernel_.support());
-  nb_.build(kernel_, cells_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
-            p_.y.data(), p_.z.data(), [](std::size_t, std::uint32_t) { return false; });
-  count_.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-    count_[i] = static_cast<std::uint32_t>(nb_.count(i) - 1);  // not itself
-  // Wall neighbours of the bulk particles; the wall cell list holds active points only,
-  // its indices are mapped back to wall points below.
+  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, reach);
+  candidates_.build(cells_, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
+                    p_.y.data(), p_.z.data());
   std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
   for (std::size_t a = 0; a < walls_.active.size(); ++a) {
     ax[a] = walls_.x[walls_.active[a]];
     ay[a] = walls_.y[walls_.active[a]];
     az[a] = walls_.z[walls_.active[a]];
   }
-  wall_nb_.build(kernel_, walls_.cells, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
-                 ay.data(), az.data(),
-                 [this](std::size_t i, std::uint32_t) { return !in_bulk(i); });
-  // The wall points some particle reads (of a floor under a column, a few per cent):
-  // only their state is extrapolated.
-  std::vector<std::uint8_t> read(walls_.active.size(), 0);
-  for (std::uint32_t& k : wall_nb_.index) {
-    read[k] = 1;
-    k = walls_.active[k];
-  }
+  CellList3 wall_cells;
+  wall_cells.build(ax.data(), ay.data(), az.data(), ax.size(), reach);
+  wall_candidates_.build(wall_cells, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
+                         ay.data(), az.data());
+  for (std::uint32_t& k : wall_candidates_.index)
+    k = walls_.active[k];  // rows sorted by active index are sorted by wall point too
+  x_built_ = p_.x;
+  y_built_ = p_.y;
+  z_built_ = p_.z;
+  candidates_valid_ = true;
+}
+
+void Solver3::build_neighbours() {
+  const std::size_t n = p_.size();
+  filter_rows(kernel_, candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
+              p_.y.data(), p_.z.data(), [](std::size_t) { return false; }, nb_);
+  count_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    count_[i] = nb_.count[i] - 1;  // not itself
+  // Wall neighbours of the bulk particles (free grains touch walls as rigid grains).
+  filter_rows(kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(),
+              walls_.x.data(), walls_.y.data(), walls_.z.data(),
+              [this](std::size_t i) { return !in_bulk(i); }, wall_nb_);
+  // Their transpose: per wall point some particle reads (of a floor under a column, a
+  // few per cent of its points), the bulk particles around it in index order, with the
+  // same W. Only these points' state is extrapolated.
+  std::vector<std::uint32_t> slot(walls_.points.size(), 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q)
+      ++slot[wall_nb_.index[q]];
   walls_.used.clear();
-  for (std::size_t a = 0; a < read.size(); ++a)
-    if (read[a])
-      walls_.used.push_back(walls_.active[a]);
-  const std::size_t nu = walls_.used.size();
-  std::vector<double> ux(nu), uy(nu), uz(nu);
-  for (std::size_t u = 0; u < nu; ++u) {
-    ux[u] = walls_.x[walls_.used[u]];
-    uy[u] = walls_.y[walls_.used[u]];
-    uz[u] = walls_.z[walls_.used[u]];
+  PairRows& m = walls_.material;
+  m.offset.clear();
+  m.count.clear();
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < slot.size(); ++k) {
+    if (slot[k] == 0)
+      continue;
+    walls_.used.push_back(static_cast<std::uint32_t>(k));
+    m.offset.push_back(total);
+    m.count.push_back(0);
+    total += slot[k];
+    slot[k] = static_cast<std::uint32_t>(walls_.used.size());  // row + 1
   }
-  walls_.material.build(kernel_, cells_, nu, ux.data(), uy.data(), uz.data(), p_.x.data(),
-                        p_.y.data(), p_.z.data(),
-                        [this](std::size_t, std::uint32_t j) { return !in_bulk(j); });
+  m.index.resize(total);
+  m.w.resize(total);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
+      const std::size_t row = slot[wall_nb_.index[q]] - 1;
+      const std::size_t at = m.offset[row] + m.count[row]++;
+      m.index[at] = static_cast<std::uint32_t>(i);
+      m.w[at] = wall_nb_.w[q];
+    }
 }
 
 // Wall velocity (solver.h; Adami et al. 2012, eqs. 22–23): the Shepard average of the
@@ -675,7 +754,7 @@ Solver3::WallLoads Solver3::wall_loads() const {
                                      loads.base -= m * a.y();
                                  });
     // The friction acts on the wall the particle is closest to: the first of its rows.
-    if (wall_nb_.count(i) > 0) {
+    if (wall_nb_.count[i] > 0) {
       const auto w = static_cast<std::size_t>(walls_.points[wall_nb_.index[wall_nb_.begin(i)]].wall);
       loads.force[w] -= m * t.friction;
     }
@@ -706,6 +785,8 @@ void Solver3::step() {
   check_domain();
   if (sp.resort_every > 0 && step_ % sp.resort_every == 0)
     sort_particles();
+  if (candidates_stale())
+    build_candidates();
   build_neighbours();
   extrapolate_wall_velocity();
   update_rates_and_stress(dt);

@@ -40,20 +40,29 @@
 
 namespace grainflow::sph {
 
-// Rows of neighbours per point, with the kernel terms of each pair: index, ∇ᵢWᵢⱼ, W.
-struct PairRows {
+// Verlet candidate rows (Verlet 1967): per query point the points within the support
+// plus a skin of where they were when the rows were built, sorted by index, so that the
+// sums over them do not depend on when they were built (a restart sums in the order of
+// the uninterrupted run). Rebuilt when the displacements since then may add up to the
+// skin, after a re-sort, an outlet's removal and a gate's opening.
+struct CandidateRows {
   std::vector<std::size_t> offset;  // points + 1
   std::vector<std::uint32_t> index;
+  // For each of n query points, the points of `cells` (at px, py, pz) within `radius`.
+  void build(const CellList3& cells, double radius, std::size_t n, const double* qx,
+             const double* qy, const double* qz, const double* px, const double* py,
+             const double* pz);
+};
+
+// Rows of neighbours per point with the kernel terms of each pair: index, ∇ᵢWᵢⱼ, W. A row
+// starts at its candidate row's offset (it holds a subset of the candidates, so it never
+// overflows) and holds count[i] entries.
+struct PairRows {
+  std::vector<std::size_t> offset;
+  std::vector<std::uint32_t> count, index;
   std::vector<double> gx, gy, gz, w;
   std::size_t begin(std::size_t i) const { return offset[i]; }
-  std::size_t end(std::size_t i) const { return offset[i + 1]; }
-  std::size_t count(std::size_t i) const { return offset[i + 1] - offset[i]; }
-  // For each of n query points (qx, qy, qz), the points of `cells` (at px, py, pz) within
-  // the kernel support, in the cell list's order; skip(j) drops a point.
-  template <class Skip>
-  void build(const Kernel& kernel, const CellList3& cells, std::size_t n, const double* qx,
-             const double* qy, const double* qz, const double* px, const double* py,
-             const double* pz, Skip&& skip);
+  std::size_t end(std::size_t i) const { return offset[i] + count[i]; }
 };
 
 class Solver3 {
@@ -109,6 +118,8 @@ class Solver3 {
   void remove_outlet_particles();
   void check_domain() const;
   void sort_particles();
+  bool candidates_stale() const;
+  void build_candidates();
   void build_neighbours();
   void extrapolate_wall_velocity();
   void extrapolate_wall_stress();
@@ -134,7 +145,10 @@ class Solver3 {
   std::vector<double> sound_speed_, min_density_;
 
   CellList3 cells_;
-  PairRows nb_, wall_nb_;            // per particle: material and wall neighbours
+  CandidateRows candidates_, wall_candidates_;  // per particle: material and wall points
+  std::vector<double> x_built_, y_built_, z_built_;
+  bool candidates_valid_ = false;
+  PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
   WallStage walls_;
   // σ/ρ² and the artificial stress R per particle (xx, yy, zz, xy, xz, yz).
