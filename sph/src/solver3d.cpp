@@ -599,25 +599,23 @@ void Solver3::update_rates_and_stress(double dt) {
   }
 }
 
-// σ/ρ², the sound speed and the volume of every particle, read by the pair sums.
+// What the momentum sum reads of a particle, side by side (a neighbour's fields are then
+// three cache lines, not 21 arrays): position, velocity, ρ, c, m, σ/ρ² and R.
 void Solver3::prepare_pair_fields() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  for (auto& t : t_)
-    t.resize(p_.size());
   for (auto& r : r_)
     r.resize(p_.size(), 0.0);
-  sound_.resize(p_.size());
+  pair_.resize(p_.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
+    PairField& f = pair_[i];
     const double inv = 1.0 / (p_.density[i] * p_.density[i]);
-    t_[XX][i] = p_.sxx[i] * inv;
-    t_[YY][i] = p_.syy[i] * inv;
-    t_[ZZ][i] = p_.szz[i] * inv;
-    t_[XY][i] = p_.sxy[i] * inv;
-    t_[XZ][i] = p_.sxz[i] * inv;
-    t_[YZ][i] = p_.syz[i] * inv;
-    sound_[i] = sound_speed_[static_cast<std::size_t>(p_.material[i])];
+    f = {p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.vy[i], p_.vz[i], p_.density[i],
+         sound_speed_[static_cast<std::size_t>(p_.material[i])], p_.mass[i],
+         {p_.sxx[i] * inv, p_.syy[i] * inv, p_.szz[i] * inv, p_.sxy[i] * inv, p_.sxz[i] * inv,
+          p_.syz[i] * inv},
+         {r_[XX][i], r_[YY][i], r_[ZZ][i], r_[XY][i], r_[XZ][i], r_[YZ][i]}};
   }
 }
 
@@ -628,7 +626,8 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
   const double wall_volume = sp.spacing * sp.spacing * sp.spacing;
   const double inv_wdx = 1.0 / w_dx_;
   const Eigen::Vector3d xi(p_.x[i], p_.y[i], p_.z[i]), vi(p_.vx[i], p_.vy[i], p_.vz[i]);
-  const double rho_i = p_.density[i], ci = sound_[i];
+  const PairField& fi = pair_[i];
+  const double rho_i = fi.rho, ci = fi.c;
   WallTerm t;
   Eigen::Vector3d nw(0.0, 0.0, 0.0);
   double mu_w = 0.0, sw = 0.0;
@@ -639,13 +638,13 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
     const Eigen::Vector3d dx = xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]);
     const double rho_w = walls_.rho[k], m_w = rho_w * wall_volume;
     const double inv_r2w = 1.0 / (rho_w * rho_w);
-    double tm[6] = {t_[XX][i] + walls_.sxx[k] * inv_r2w, t_[YY][i] + walls_.syy[k] * inv_r2w,
-                    t_[ZZ][i] + walls_.szz[k] * inv_r2w, t_[XY][i] + walls_.sxy[k] * inv_r2w,
-                    t_[XZ][i] + walls_.sxz[k] * inv_r2w, t_[YZ][i] + walls_.syz[k] * inv_r2w};
+    double tm[6] = {fi.t[XX] + walls_.sxx[k] * inv_r2w, fi.t[YY] + walls_.syy[k] * inv_r2w,
+                    fi.t[ZZ] + walls_.szz[k] * inv_r2w, fi.t[XY] + walls_.sxy[k] * inv_r2w,
+                    fi.t[XZ] + walls_.sxz[k] * inv_r2w, fi.t[YZ] + walls_.syz[k] * inv_r2w};
     if (sp.artificial_stress > 0.0) {
       const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
       for (int c = 0; c < 6; ++c)
-        tm[c] += r_[c][i] * f4;
+        tm[c] += fi.r[c] * f4;
     }
     const Eigen::Vector3d vw(walls_.vx[k], walls_.vy[k], walls_.vz[k]);
     const double hv = h * std::min((vi - vw).dot(dx), 0.0);
@@ -690,41 +689,36 @@ void Solver3::compute_accelerations(double dt) {
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i];
-    const double vxi = p_.vx[i], vyi = p_.vy[i], vzi = p_.vz[i];
-    const double rho_i = p_.density[i], ci = sound_[i];
+    const PairField& fi = pair_[i];
+    const double vxi = fi.vx, vyi = fi.vy, vzi = fi.vz;
     double ax = 0.0, ay = 0.0, az = 0.0;
     for (std::size_t q = nb_.begin(i); q < nb_.end(i); ++q) {
       const std::uint32_t j = nb_.index[q];
-      if (j == i)
-        continue;
-      const double gx = nb_.gx[q], gy = nb_.gy[q], gz = nb_.gz[q], w = nb_.w[q];
-      double txx = t_[XX][i] + t_[XX][j], tyy = t_[YY][i] + t_[YY][j];
-      double tzz = t_[ZZ][i] + t_[ZZ][j], txy = t_[XY][i] + t_[XY][j];
-      double txz = t_[XZ][i] + t_[XZ][j], tyz = t_[YZ][i] + t_[YZ][j];
+      const PairField& fj = pair_[j];
+      const double gx = nb_.gx[q], gy = nb_.gy[q], gz = nb_.gz[q];
+      double t[6];
+      for (int c = 0; c < 6; ++c)
+        t[c] = fi.t[c] + fj.t[c];
       if (use_r) {
-        const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
-        txx += (r_[XX][i] + r_[XX][j]) * f4;
-        tyy += (r_[YY][i] + r_[YY][j]) * f4;
-        tzz += (r_[ZZ][i] + r_[ZZ][j]) * f4;
-        txy += (r_[XY][i] + r_[XY][j]) * f4;
-        txz += (r_[XZ][i] + r_[XZ][j]) * f4;
-        tyz += (r_[YZ][i] + r_[YZ][j]) * f4;
+        const double fw = nb_.w[q] * inv_wdx, f4 = (fw * fw) * (fw * fw);
+        for (int c = 0; c < 6; ++c)
+          t[c] += (fi.r[c] + fj.r[c]) * f4;
       }
-      const double dx = xi - p_.x[j], dy = yi - p_.y[j], dz = zi - p_.z[j];
-      const double vdx = (vxi - p_.vx[j]) * dx + (vyi - p_.vy[j]) * dy + (vzi - p_.vz[j]) * dz;
+      const double dx = fi.x - fj.x, dy = fi.y - fj.y, dz = fi.z - fj.z;
+      const double vdx = (vxi - fj.vx) * dx + (vyi - fj.vy) * dy + (vzi - fj.vz) * dz;
       const double hv = h * std::min(vdx, 0.0);
       const double d = dx * dx + dy * dy + dz * dz + eta2;
-      const double pi = hv * (-sp.viscosity_alpha * 0.5 * (ci + sound_[j]) * d +
+      // The particle itself (∇W = 0) adds exactly zero; d > 0 keeps it finite.
+      const double pi = hv * (-sp.viscosity_alpha * 0.5 * (fi.c + fj.c) * d +
                               sp.viscosity_beta * hv) /
-                        (0.5 * d * d * (rho_i + p_.density[j]));
-      txx -= pi;
-      tyy -= pi;
-      tzz -= pi;
-      const double mj = p_.mass[j];
-      ax += mj * (txx * gx + txy * gy + txz * gz);
-      ay += mj * (txy * gx + tyy * gy + tyz * gz);
-      az += mj * (txz * gx + tyz * gy + tzz * gz);
+                        (0.5 * d * d * (fi.rho + fj.rho));
+      t[XX] -= pi;
+      t[YY] -= pi;
+      t[ZZ] -= pi;
+      const double mj = fj.m;
+      ax += mj * (t[XX] * gx + t[XY] * gy + t[XZ] * gz);
+      ay += mj * (t[XY] * gx + t[YY] * gy + t[YZ] * gz);
+      az += mj * (t[XZ] * gx + t[YZ] * gy + t[ZZ] * gz);
     }
     Eigen::Vector3d a(ax, ay, az);
     if (in_bulk(i)) {

@@ -151,9 +151,15 @@ class Solver3 {
   PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
   WallStage walls_;
-  // σ/ρ² and the artificial stress R per particle (xx, yy, zz, xy, xz, yz).
-  std::vector<double> t_[6], r_[6];
-  std::vector<double> volume_, sound_;
+  // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
+  // sum reads of each particle (prepare_pair_fields).
+  std::vector<double> r_[6];
+  struct PairField {
+    double x, y, z, vx, vy, vz, rho, c, m;
+    double t[6], r[6];  // σ/ρ², R
+  };
+  std::vector<PairField> pair_;
+  std::vector<double> volume_;
 };
 
 }  // namespace grainflow::sph
