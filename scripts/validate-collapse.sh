@@ -13,6 +13,9 @@
 # a < 1, 0.88 a^(1/6) for 1.7 < a < 10); ASPECTS="0.5 1 ..." picks the aspect ratios,
 # CONFIG=data/scenarios/column_collapse_axisymmetric.toml paper C's granular MOP.
 #
+# GEOMETRY=3d with CONFIG=data/scenarios/column_collapse_3d.toml runs the same cylinder in
+# 3-D against the same laws (add --column.symmetry quarter for a quarter of the work).
+#
 # Prints one Markdown row per aspect ratio: the front (connected deposit) per spacing,
 # its excess over Lube's law, the change between the two finest spacings, H/L0 (and its
 # law where one holds).
@@ -49,7 +52,7 @@ for a in $aspects; do
     heights="$heights ${row#* }"
   done
   awk -v a="$a" -v fronts="$fronts" -v heights="$heights" -v geometry="$geometry" 'BEGIN {
-    if (geometry == "axisymmetric") {
+    if (geometry != "plane_strain") {
       lube = a < 1.7 ? 1.24 * a : 1.6 * a ^ 0.5
       lube_h = a < 1 ? sprintf("%.2f", a) : a > 1.7 && a < 10 ? sprintf("%.2f", 0.88 * a ^ (1 / 6)) : "-"
     } else {
@@ -64,6 +67,7 @@ for a in $aspects; do
       line = line sprintf("%s%.2f (%+.0f %%)", i > 1 ? " / " : "", r, 100 * (r / lube - 1))
       hl = hl sprintf("%s%.2f", i > 1 ? " / " : "", hh[i] / 0.05)
     }
-    printf "| %s | %.2f | %s | %+.0f %% | %s | %s |\n", a, lube, line, 100 * (run[n] / run[n - 1] - 1), hl, lube_h
+    two = n > 1 ? sprintf("%+.0f %%", 100 * (run[n] / run[n - 1] - 1)) : "-"
+    printf "| %s | %.2f | %s | %s | %s | %s |\n", a, lube, line, two, hl, lube_h
   }'
 done

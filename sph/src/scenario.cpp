@@ -145,6 +145,9 @@ Schema scenario_schema() {
   positive(s.real("column.width", 0.1, "column width L (against the back wall at x = 0)", "m"));
   positive(s.real("column.height", 0.05, "column height H (aspect ratio a = H/L)", "m"));
   positive(s.real("column.floor_length", 0.6, "length of the floor from the back wall", "m"));
+  s.choice("column.symmetry", "full", {"full", "quarter"},
+           "3d: the whole cylinder, or the quarter x, z > 0 between two frictionless symmetry "
+           "planes (a quarter of the work; the same flow while it stays symmetric)");
 
   positive(s.real("die.shoe_width", 0.05, "fill shoe inner width", "m"));
   positive(s.real("die.shoe_height", 0.055, "fill shoe inner height", "m"));
@@ -743,10 +746,30 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
     base.name = "floor";
     base.friction = mu;
     s.setup.walls_3d.push_back(base);
+    const bool quarter = c.string("column.symmetry") == "quarter";
+    if (quarter)
+      for (const auto& [name, normal] :
+           {std::pair{"symmetry x = 0", Eigen::Vector3d::UnitX()},
+            std::pair{"symmetry z = 0", Eigen::Vector3d::UnitZ()}}) {
+        // A frictionless wall mirrors the material: velocity normal to it and shear
+        // across it change sign, the symmetry condition.
+        Wall3 mirror;
+        mirror.name = name;
+        mirror.friction = 0.0;
+        mirror.normal = normal;
+        s.setup.walls_3d.push_back(mirror);
+      }
     const double far = 1.2 * floor;
-    s.setup.domain = {-far, far, -0.2 * ht - 0.05, 3.0 * ht + 0.2, -far, far};
-    add_block(fill_cylinder(c, "column.width", m, dx, {0.0, 0.0, r, 0.0, ht}), c, "column.width",
-              v0, c.string("initial.stress"));
+    const double near = quarter ? -0.05 : -far;
+    s.setup.domain = {near, far, -0.2 * ht - 0.05, 3.0 * ht + 0.2, near, far};
+    Particles column = fill_cylinder(c, "column.width", m, dx, {0.0, 0.0, r, 0.0, ht});
+    if (quarter) {
+      std::vector<std::uint8_t> keep(column.size());
+      for (std::size_t i = 0; i < column.size(); ++i)
+        keep[i] = column.x[i] > 0.0 && column.z[i] > 0.0;
+      column.compact(keep);
+    }
+    add_block(std::move(column), c, "column.width", v0, c.string("initial.stress"));
   } else if (s.type == "custom") {
     if (!c.has("rig.domain") || !c.has("rig.domain_z"))
       c.fail("scenario.type", "a custom 3d rig needs rig.domain and rig.domain_z");
