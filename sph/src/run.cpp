@@ -60,7 +60,9 @@ std::vector<Field> fields(const Particles& p, Geometry g = Geometry::plane_strai
           {"vy", &p.vy, "m/s", "vertical velocity"},
           {"ax", &p.ax, "m/s^2", "horizontal acceleration of the last step"},
           {"ay", &p.ay, "m/s^2", "vertical acceleration of the last step"},
-          {"mass", &p.mass, units(g).mass, ring ? "mass of the particle's ring about the axis" : "mass per metre of depth"},
+          {"mass", &p.mass, units(g).mass,
+           ring ? "mass of the particle's ring about the axis"
+                : (p.dim == 3 ? "mass of the particle" : "mass per metre of depth")},
           {"density", &p.density, "kg/m^3", "density"},
           {"sxx", &p.sxx, "Pa", "Cauchy stress xx (tension positive)"},
           {"syy", &p.syy, "Pa", "Cauchy stress yy (tension positive)"},

@@ -9,6 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
+
+#include <Eigen/Dense>
 
 #include "scenes.h"
 #include "grainflow/sph/solver3d.h"
@@ -186,4 +189,58 @@ TEST_CASE("3-D results do not depend on the thread count, and restart bit for bi
     CHECK(a.y[i] > 0.0);  // the floor holds
   }
   CHECK(moved);
+}
+
+// A strong block (cohesion 50 kPa: a rigid body) on an inclined floor plane (gravity
+// turned by θ about z) with friction μ slides with a = g (sin θ − μ cos θ); the 2-D
+// version of this test is sliding_block_test. Measured: 2.287 m/s² on 30° with μ = 0.3
+// against 2.356 (−3.0 %; 2-D: −2.5 %; with μ = 0: 4.902 against 4.905). The moduli are
+// scaled by 0.1: unscaled, the block's stress in 3-D is noise (σ_yy of the first layer
+// from −4.7 to +2.6 kPa around the weight's −0.26 kPa), the positive wall pair forces
+// add up to 1.3 times the load and the block slides 20 % slower (docs/sph.md, "3-D").
+TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
+  const double dx = 0.0025, g = 9.81, theta = 30.0, mu = 0.3;
+  const double th = theta * std::numbers::pi / 180.0;
+  Material m = test::sand(30.0, 0.1);
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.params.gravity_x = g * std::sin(th);
+  setup.params.gravity_y = -g * std::cos(th);
+  setup.materials = {m};
+  Wall3 floor;
+  floor.name = "floor";
+  floor.friction = mu;
+  setup.walls_3d = {floor};
+  setup.domain = {-0.05, 0.3, -0.05, 0.1, -0.05, 0.07};
+  Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
+  test::set_lithostatic(p, 0.02, 0.5, g * std::cos(th));
+  Solver3 solver(setup, std::move(p));
+  auto centre = [&] {
+    double s = 0.0;
+    for (double x : solver.particles().x)
+      s += x;
+    return s / static_cast<double>(solver.particles().size());
+  };
+  // Least squares of x̄ against (1, t, t²/2) after the first 20 ms (settling).
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  while (solver.time() < 0.1) {
+    solver.step();
+    const double t = solver.time();
+    if (t < 0.02 || solver.step_count() % 10 != 0)
+      continue;
+    const Eigen::Vector3d b(1.0, t, 0.5 * t * t);
+    a += b * b.transpose();
+    rhs += b * centre();
+  }
+  const double fitted = a.ldlt().solve(rhs)(2);
+  const double expected = g * (std::sin(th) - mu * std::cos(th));
+  INFO("a = " << fitted << " m/s^2, g (sin - mu cos) = " << expected);
+  CHECK(fitted == Approx(expected).epsilon(0.04));
+  double z_spread = 0.0;  // nothing drives the block sideways
+  for (double vz : solver.particles().vz)
+    z_spread = std::max(z_spread, std::abs(vz));
+  CHECK(z_spread < 1e-3);
 }
