@@ -1,17 +1,23 @@
 # grainflow_compare: where DIC and SPH meet — alignment, resampling of particles onto the
-# DIC grid, filtering as the DIC measured, metrics and maps.
+# DIC grid, filtering as the DIC measured, metrics and maps; the readers of other tools'
+# measurements and simulations.
 add_library(grainflow_compare
   src/alignment.cpp
   src/comparison.cpp
+  src/external_measurement.cpp
+  src/external_simulation.cpp
+  src/measurement.cpp
   src/measurement_filter.cpp
   src/metrics.cpp
   src/render.cpp
   src/render_series.cpp
   src/resample.cpp
   src/simulation_file.cpp
+  src/text_table.cpp
+  src/vtk_xml.cpp
 )
 add_library(grainflow::compare ALIAS grainflow_compare)
 target_include_directories(grainflow_compare PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(grainflow_compare
   PUBLIC grainflow::dic grainflow::sph grainflow::common
-  PRIVATE grainflow::openmp grainflow::warnings)
+  PRIVATE grainflow::openmp grainflow::warnings ZLIB::ZLIB)

@@ -6,8 +6,10 @@
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/comparison.h"
+#include "grainflow/compare/external_measurement.h"
+#include "grainflow/compare/external_simulation.h"
+#include "grainflow/compare/measurement.h"
 #include "grainflow/compare/simulation_file.h"
-#include "grainflow/dic/result_reader.h"
 #include "run_files.h"
 #include "subcommand.h"
 
@@ -18,9 +20,14 @@ using config::Kind;
 
 config::Schema compare_schema() {
   config::Schema s;
-  s.required("input.dic", Kind::string, "DIC result file (grainflow correlate)").cli_alias =
-      "--dic";
-  s.required("input.sph", Kind::string, "SPH result file (grainflow simulate)").cli_alias = "--sph";
+  s.required("input.dic", Kind::string,
+             "DIC result (grainflow correlate, .h5), or another tool's vector files (CSV/TXT or "
+             "Tecplot; one file, a printf pattern or a glob)")
+      .cli_alias = "--dic";
+  s.required("input.sph", Kind::string,
+             "SPH result (grainflow simulate, .h5), or another solver's snapshots (.pvd; "
+             ".vtp/.vtu or CSV files: one, a printf pattern or a glob)")
+      .cli_alias = "--sph";
   s.required("output.file", Kind::string, "Comparison file (HDF5; .xmf and .json beside it)")
       .cli_alias = "-o,--output";
   s.optional("output.maps", Kind::string, "Folder for one PNG map per stage").cli_alias = "--maps";
@@ -29,6 +36,55 @@ config::Schema compare_schema() {
   auto& vfps = s.real("output.video_fps", 10.0, "Frame rate of the video", "1/s");
   vfps.min = 0;
   vfps.min_exclusive = true;
+
+  // Another tool's vector files: what their columns do not say.
+  s.choice("dic.units", "header", {"header", "px", "mm", "m"},
+           "Unit of the vector files' coordinates (and displacements) where the header names "
+           "none in brackets");
+  s.choice("dic.vector_units", "header", {"header", "m/s", "mm/s", "px/s", "m", "mm", "px"},
+           "Unit of the vector files' vectors where the header names none: a velocity, or a "
+           "displacement over one frame interval (with dic.fps)");
+  s.optional("dic.columns", Kind::string_list,
+             "The vector files' columns to read: x, y, vector x, vector y (default: by name)")
+      .list_size = 4;
+  s.optional("dic.y_axis", Kind::string,
+             "Direction of the vector files' y axis, up or down (required for them)");
+  auto& dic_scale =
+      s.optional("dic.scale", Kind::real, "Object size of one pixel of px vector files", "mm/px");
+  dic_scale.min = 0;
+  dic_scale.min_exclusive = true;
+  auto& dic_fps = s.optional("dic.fps", Kind::real,
+                             "Frame rate, for displacement columns (u, v per frame interval)", "1/s");
+  dic_fps.min = 0;
+  dic_fps.min_exclusive = true;
+  s.optional("dic.times", Kind::real_list, "Stage time of each vector file", "s");
+  auto& dic_interval =
+      s.optional("dic.interval", Kind::real, "Time between the vector files' stages", "s");
+  dic_interval.min = 0;
+  dic_interval.min_exclusive = true;
+  s.real("dic.start_time", 0.0, "Time of the first vector file, with dic.interval", "s");
+  auto& window = s.optional("dic.window", Kind::real,
+                            "What one vector averages (interrogation window), in the files' "
+                            "coordinate unit (default: the grid step)");
+  window.min = 0;
+  window.min_exclusive = true;
+  // Another solver's snapshots.
+  s.optional("sph.times", Kind::real_list, "Time of each snapshot file (without a time column)",
+             "s");
+  auto& sph_interval = s.optional("sph.interval", Kind::real, "Time between snapshot files", "s");
+  sph_interval.min = 0;
+  sph_interval.min_exclusive = true;
+  s.real("sph.start_time", 0.0, "Time of the first snapshot file, with sph.interval", "s");
+  s.optional("sph.plane", Kind::string,
+             "The solver axes seen by the camera: xy (default), xz or yz");
+  s.optional("sph.section", Kind::string,
+             "A 3-D run's section: axis=position,half_thickness (e.g. z=0.01,0.002)", "m");
+  auto& spacing = s.optional("sph.spacing", Kind::real,
+                             "Initial particle spacing, where the snapshots carry no volumes "
+                             "(and h = 1.2 spacing without resample.smoothing_length)",
+                             "m");
+  spacing.min = 0;
+  spacing.min_exclusive = true;
 
   auto& scale =
       s.optional("align.scale", Kind::real,
@@ -82,30 +138,99 @@ config::Schema compare_schema() {
   return s;
 }
 
+// grainflow's own files are HDF5; anything else is another tool's.
+bool is_grainflow_file(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return ext == ".h5" || ext == ".hdf5" || ext == ".H5";
+}
+
+// The keys that describe other tools' files make no sense with grainflow's own.
+void refuse_keys(const config::Config& c, std::initializer_list<const char*> keys,
+                 const std::string& input) {
+  for (const char* key : keys) {
+    if (c.has(key))
+      c.fail(key, "describes another tool's files; " + input + " is grainflow's own");
+  }
+}
+
+compare::MeasurementSeries open_measurement(const config::Config& c) {
+  const std::string input = c.string("input.dic");
+  if (is_grainflow_file(input)) {
+    refuse_keys(c, {"dic.columns", "dic.y_axis", "dic.scale", "dic.fps", "dic.times", "dic.interval", "dic.window"},
+                input);
+    return compare::open_dic_result(input);
+  }
+  compare::ExternalMeasurementParams p;
+  const std::string units = c.string("dic.units");
+  p.units = units == "px"   ? compare::LengthUnit::px
+            : units == "mm" ? compare::LengthUnit::mm
+            : units == "m"  ? compare::LengthUnit::m
+                            : compare::LengthUnit::unknown;
+  if (c.string("dic.vector_units") != "header")
+    p.vector_units = c.string("dic.vector_units");
+  if (c.has("dic.columns"))
+    p.columns = c.strings("dic.columns");
+  if (c.has("dic.y_axis")) {
+    const std::string y = c.string("dic.y_axis");
+    if (y != "up" && y != "down")
+      c.fail("dic.y_axis", "'" + y + "': expected up or down");
+    p.y_up = y == "up";
+  }
+  if (c.has("dic.scale"))
+    p.scale = c.real("dic.scale") * 1e-3;
+  if (c.has("dic.fps"))
+    p.fps = c.real("dic.fps");
+  if (c.has("dic.times"))
+    p.times = c.reals("dic.times");
+  if (c.has("dic.interval"))
+    p.interval = c.real("dic.interval");
+  p.start_time = c.real("dic.start_time");
+  if (c.has("dic.window"))
+    p.window = c.real("dic.window");
+  return compare::open_external_measurement(input, p);
+}
+
+compare::SimulationSeries open_simulation_series(const config::Config& c) {
+  const std::string input = c.string("input.sph");
+  if (is_grainflow_file(input)) {
+    refuse_keys(c, {"sph.times", "sph.interval", "sph.plane", "sph.section", "sph.spacing"}, input);
+    return compare::open_simulation(input);
+  }
+  compare::ExternalSimulationParams p;
+  if (c.has("sph.section"))
+    p.section = compare::parse_section(c.string("sph.section"));
+  if (c.has("sph.plane")) {
+    const std::string plane = c.string("sph.plane");
+    if (plane != "xy" && plane != "xz" && plane != "yz")
+      c.fail("sph.plane", "'" + plane + "': expected xy, xz or yz");
+    p.plane = {plane[0] - 'x', plane[1] - 'x'};
+  } else if (p.section) {
+    // The two axes the section does not cut, in order.
+    p.plane = p.section->axis == 0 ? std::array<int, 2>{1, 2}
+              : p.section->axis == 1 ? std::array<int, 2>{0, 2}
+                                     : std::array<int, 2>{0, 1};
+  }
+  if (c.has("sph.times"))
+    p.times = c.reals("sph.times");
+  if (c.has("sph.interval"))
+    p.interval = c.real("sph.interval");
+  p.start_time = c.real("sph.start_time");
+  if (c.has("sph.spacing"))
+    p.spacing = c.real("sph.spacing");
+  if (c.has("resample.smoothing_length"))
+    p.smoothing_length = c.real("resample.smoothing_length");
+  return compare::open_external_simulation(input, p);
+}
+
 void run_compare(const config::Config& c) {
-  const dic::DicResultReader dic(c.string("input.dic"));
-  if (dic.lagrangian()) {
-    // Its facets move with the material; the comparison resamples SPH onto a fixed grid.
-    throw InputError(c.string("input.dic") +
-                     ": a Lagrangian result; compare needs the Eulerian mode's fixed grid "
-                     "(correlate --mode eulerian)");
-  }
-  // Velocities are compared in m/s: a run correlated without a frame rate or a scale
-  // holds px or frames, which no simulation can be set against.
-  if (!dic.physical().fps_known || !dic.physical().scale_known) {
-    const bool both = !dic.physical().fps_known && !dic.physical().scale_known;
-    throw InputError(
-        c.string("input.dic") + ": correlated without " +
-        (both ? std::string("a frame rate or a scale")
-              : !dic.physical().fps_known ? "a frame rate" : "a scale") +
-        " (velocities in " + dic::velocity_unit(dic.physical()) +
-        "); compare needs m/s: rerun correlate with " +
-        (both ? "camera.fps and camera.scale (--fps, --scale)"
-              : !dic.physical().fps_known ? "camera.fps (--fps)" : "camera.scale (--scale)"));
-  }
-  const compare::SimulationSeries sim = compare::open_simulation(c.string("input.sph"));
+  const compare::MeasurementSeries dic = open_measurement(c);
+  const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
-  const auto& physical = dic.physical();
+  const auto& physical = dic.physical;
+  if (!c.has("align.scale") && !(physical.metres_per_px > 0)) {
+    throw ConfigError(dic.name + ": px coordinates and no pixel size: give --dic.scale or "
+                      "--align.scale (mm/px)");
+  }
   p.alignment.scale = c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px;
   p.alignment.origin_x = c.has("align.origin") ? c.reals("align.origin")[0] : physical.origin_x;
   p.alignment.origin_y = c.has("align.origin") ? c.reals("align.origin")[1] : physical.origin_y;
@@ -147,7 +272,7 @@ void run_compare(const config::Config& c) {
   files.output("the summary of output.file", sidecar_path(output, ".json"));
   if (!p.maps.folder.empty()) {
     files.output_series("a map of output.maps", (p.maps.folder / "stage_%04d.png").string(), 0,
-                        static_cast<std::int64_t>(dic.pairs()));
+                        static_cast<std::int64_t>(dic.times.size()));
   }
   files.output("output.video", p.maps.video);
   files.check();
@@ -193,7 +318,11 @@ Subcommand make_compare_command() {
       "averaged over each facet window and passed through the same integration matrix as\n"
       "the measurement, then subtracted (DIC - SPH). Pixels map to simulation coordinates\n"
       "through the DIC run's camera calibration unless align.* says otherwise.\n"
-      "  grainflow compare --dic run.h5 --sph sim.h5 -o cmp.h5 --maps maps/";
+      "  grainflow compare --dic run.h5 --sph sim.h5 -o cmp.h5 --maps maps/\n"
+      "Other tools' data (docs/formats.md, \"Data from other tools\"): vector files per stage\n"
+      "and another solver's snapshots, e.g.\n"
+      "  grainflow compare --dic 'piv_%04d.dat' --dic.y_axis up --dic.interval 0.001 \\\n"
+      "      --sph run/PartFluid.pvd --sph.plane xz --sph.spacing 0.002 -o cmp.h5";
   command.schema = compare_schema;
   command.run = run_compare;
   return command;

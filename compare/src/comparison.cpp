@@ -50,18 +50,6 @@ const std::vector<std::pair<std::string, std::string>>& field_specs() {
   return specs;
 }
 
-FacetLayout layout_of(const dic::DicResultReader& dic) {
-  FacetLayout layout;
-  for (int ix = 0; ix < dic.nx(); ++ix)
-    layout.centre_x.push_back(dic.x()[static_cast<std::size_t>(ix)]);
-  for (int iy = 0; iy < dic.ny(); ++iy) {
-    layout.centre_y.push_back(dic.y()[static_cast<std::size_t>(iy) * dic.nx()]);
-  }
-  layout.facet_width = dic.facet_width();
-  layout.facet_height = dic.facet_height();
-  return layout;
-}
-
 ParticleField particle_field(const ParticleSnapshot& s) {
   if (s.vx.size() != s.size())
     throw InputError("simulation snapshot holds no velocities");
@@ -171,7 +159,8 @@ std::string summary_json(const ComparisonSummary& summary, const fs::path& outpu
 }
 
 // Snapshots are loaded as the stages need them; only the two around the current time
-// are kept.
+// are kept. Without stable ids no particle can be followed from one snapshot to the
+// next, so the snapshot nearest in time stands for the instant (SimulationSeries).
 class SnapshotCache {
  public:
   explicit SnapshotCache(const SimulationSeries& sim) : sim_(sim) {}
@@ -179,7 +168,10 @@ class SnapshotCache {
     std::size_t k = 0;
     while (k + 2 < sim_.times.size() && sim_.times[k + 1] < t)
       ++k;
-    const std::size_t k1 = std::min(k + 1, sim_.times.size() - 1);
+    std::size_t k1 = std::min(k + 1, sim_.times.size() - 1);
+    if (!sim_.stable_ids) {
+      k = k1 = std::abs(sim_.times[k1] - t) < std::abs(sim_.times[k] - t) ? k1 : k;
+    }
     for (auto it = cache_.begin(); it != cache_.end();) {
       it = (it->first != k && it->first != k1) ? cache_.erase(it) : std::next(it);
     }
@@ -188,7 +180,7 @@ class SnapshotCache {
         cache_.emplace(i, sim_.load(i));
     }
     if (k == k1)
-      return interpolate_snapshots({cache_.at(k)}, t);
+      return sim_.stable_ids ? interpolate_snapshots({cache_.at(k)}, t) : cache_.at(k);
     return interpolate_snapshots({cache_.at(k), cache_.at(k1)}, t);
   }
 
@@ -198,7 +190,7 @@ class SnapshotCache {
 };
 
 struct MapRenderer {
-  const dic::DicResultReader& dic;
+  const MeasurementSeries& dic;
   const MapParams& params;
   dic::GridGeometry geometry;
   double speed_max = 1, difference_max = 1;
@@ -244,18 +236,25 @@ struct MapRenderer {
 
 }  // namespace
 
-ComparisonSummary run_comparison(const dic::DicResultReader& dic, const SimulationSeries& sim,
+ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationSeries& sim,
                                  const ComparisonParams& params_in, const fs::path& output,
                                  const std::string& config_toml) {
   ComparisonParams params = params_in;
   validate(params.alignment);
-  params.filter.integration_k = dic.integration_k();
+  params.filter.integration_k = dic.integration_k;
   if (sim.times.empty())
     throw InputError(sim.name + ": the simulation holds no snapshots");
-  if (dic.pairs() == 0)
-    throw InputError(dic.path().string() + ": the DIC result holds no pairs");
-  const FacetLayout layout = layout_of(dic);
+  if (dic.times.empty())
+    throw InputError(dic.name + ": the measurement holds no stages");
+  const FacetLayout& layout = dic.layout;
   const std::size_t n = layout.size();
+  const std::size_t pairs = dic.times.size();
+  // The grid point positions, row-major.
+  std::vector<double> grid_x(n), grid_y(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    grid_x[i] = layout.centre_x[i % static_cast<std::size_t>(layout.nx())];
+    grid_y[i] = layout.centre_y[i / static_cast<std::size_t>(layout.nx())];
+  }
   for (const auto& line : params.profiles) {
     if (line.samples < 2)
       throw ConfigError("profile '" + line.name + "': needs at least 2 samples");
@@ -270,24 +269,24 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
 
   // Which stages the simulation covers in time.
   std::vector<std::size_t> stages;
-  for (std::size_t p = 0; p < dic.pairs(); ++p) {
-    const double t = stage_to_sim_time(params.alignment, dic.time()[p]);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    const double t = stage_to_sim_time(params.alignment, dic.times[p]);
     if (t >= sim.times.front() - 1e-12 && t <= sim.times.back() + 1e-12)
       stages.push_back(p);
   }
   if (stages.empty()) {
     std::ostringstream message;
-    message << "no time overlap: the DIC stages of " << dic.path().string() << " span ["
-            << dic.time().front() << ", " << dic.time().back() << "] s, the simulation " << sim.name
+    message << "no time overlap: the DIC stages of " << dic.name << " span ["
+            << dic.times.front() << ", " << dic.times.back() << "] s, the simulation " << sim.name
             << " spans [" << sim.times.front() << ", " << sim.times.back() << "] s (time offset "
             << params.alignment.time_offset << " s)";
     throw InputError(message.str());
   }
 
   ComparisonSummary summary;
-  summary.skipped_stages = dic.pairs() - stages.size();
+  summary.skipped_stages = pairs - stages.size();
   if (summary.skipped_stages > 0) {
-    log::warn(summary.skipped_stages, " of ", dic.pairs(),
+    log::warn(summary.skipped_stages, " of ", pairs,
               " DIC stages lie outside the simulated time span and are skipped");
   }
 
@@ -296,19 +295,20 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     h5::File file(out.temp_path(), h5::File::Mode::create);
     file.write_header("compare", compare_format_version, config_toml);
     const hid_t root = file.id();
-    h5::write_attribute(root, "dic_file", dic.path().string());
+    h5::write_attribute(root, "dic_file", dic.name);
     h5::write_attribute(root, "sph_file", sim.name);
     h5::write_attribute(root, "integration_k",
                         static_cast<std::int64_t>(params.filter.integration_k));
-    const std::vector<hsize_t> dims{static_cast<hsize_t>(dic.ny()), static_cast<hsize_t>(dic.nx())};
-    h5::write_dataset(root, "/grid/x", dic.x().data(), dims, {"px", "facet centre, column"});
-    h5::write_dataset(root, "/grid/y", dic.y().data(), dims, {"px", "facet centre, row (down)"});
+    const std::vector<hsize_t> dims{static_cast<hsize_t>(layout.ny()),
+                                    static_cast<hsize_t>(layout.nx())};
+    h5::write_dataset(root, "/grid/x", grid_x.data(), dims, {"px", "facet centre, column"});
+    h5::write_dataset(root, "/grid/y", grid_y.data(), dims, {"px", "facet centre, row (down)"});
     {
       // The XDMF geometry: the facet centres in the DIC run's physical axes, as its own
       // file has them, so that both overlay in ParaView.
       std::vector<double> xy(2 * n);
       for (std::size_t i = 0; i < n; ++i)
-        dic::physical_position(dic.physical(), dic.x()[i], dic.y()[i], &xy[2 * i]);
+        dic::physical_position(dic.physical, grid_x[i], grid_y[i], &xy[2 * i]);
       h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
                         {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
     }
@@ -363,22 +363,25 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     for (const std::size_t p : stages) {
       if (interrupt_requested())
         throw Interrupted("interrupted: no comparison file was written");
-      const double sim_t = stage_to_sim_time(params.alignment, dic.time()[p]);
-      const SimulatedOnGrid simulated =
-          simulate_measurement(particle_field(cache.at(sim_t)), params.alignment, layout,
-                               params.resample, params.filter);
-      const auto status = dic.status(p);
-      std::vector<double> mvx = dic.field("vx", p), mvy = dic.field("vy", p);
-      if (dic.physical().y_up) {
-        for (double& v : mvy)
-          v = -v;  // to image axes
+      const ParticleSnapshot snapshot = cache.at(stage_to_sim_time(params.alignment, dic.times[p]));
+      // Without stable ids the nearest snapshot stands for the instant: its own time is
+      // the one compared.
+      const double sim_t = sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p])
+                                          : snapshot.time;
+      const SimulatedOnGrid simulated = simulate_measurement(
+          particle_field(snapshot), params.alignment, layout, params.resample, params.filter);
+      MeasuredStage measured = dic.load(p);
+      if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
+        throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
+                         std::to_string(measured.vx.size()) + " points, the grid " +
+                         std::to_string(n));
       }
+      std::vector<double>& mvx = measured.vx;
+      std::vector<double>& mvy = measured.vy;
       std::vector<std::uint8_t> both(n);
       std::vector<double> diff_x(n), diff_y(n), m_speed(n), s_speed(n), diff_speed(n);
       for (std::size_t i = 0; i < n; ++i) {
-        const bool usable = status[i] == dic::FacetStatus::valid ||
-                            status[i] == dic::FacetStatus::replaced ||
-                            status[i] == dic::FacetStatus::recovered;
+        const bool usable = measured.usable[i] != 0;
         both[i] = usable && simulated.covered[i];
         if (!usable)
           mvx[i] = mvy[i] = 0;
@@ -390,7 +393,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
         any_overlap = any_overlap || both[i];
       }
       StageMetrics stage;
-      stage.time = dic.time()[p];
+      stage.time = dic.times[p];
       stage.sim_time = sim_t;
       stage.vx = compare_fields(mvx, simulated.vx, both);
       stage.vy = compare_fields(mvy, simulated.vy, both);
@@ -409,7 +412,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
       both_stack.append(both.data());
       {
         const float nan = std::numeric_limits<float>::quiet_NaN();
-        const double flip = dic.physical().y_up ? -1.0 : 1.0;  // image y down to physical
+        const double flip = dic.physical.y_up ? -1.0 : 1.0;  // image y down to physical
         std::vector<float> xyz(3 * n);
         char group[32];
         std::snprintf(group, sizeof group, "/xdmf/%06zu/", summary.stages.size() - 1);
@@ -427,10 +430,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
                                         " (x, y, 0), the DIC run's physical axes, NaN where "
                                         "not covered"});
         };
-        append_viewer(0, mvx, mvy, [&](std::size_t i) {
-          return status[i] == dic::FacetStatus::valid || status[i] == dic::FacetStatus::replaced ||
-                 status[i] == dic::FacetStatus::recovered;
-        });
+        append_viewer(0, mvx, mvy, [&](std::size_t i) { return measured.usable[i] != 0; });
         append_viewer(1, simulated.vx, simulated.vy,
                       [&](std::size_t i) { return static_cast<bool>(simulated.covered[i]); });
         append_viewer(2, diff_x, diff_y, [&](std::size_t i) { return both[i] != 0; });
@@ -462,7 +462,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
       progress.advance();
     }
     if (!any_overlap) {
-      throw InputError("no spatial overlap: no DIC facet of " + dic.path().string() +
+      throw InputError("no spatial overlap: no DIC facet of " + dic.name +
                        " lies in the simulated material of " + sim.name +
                        " (check the alignment: scale, origin, y direction)");
     }
@@ -476,12 +476,12 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
   if (!params.maps.folder.empty() || !params.maps.video.empty()) {
     h5::File file(out.temp_path(), h5::File::Mode::read);
     MapRenderer maps{dic, params.maps, {}, 1, 1, nullptr, {}, nullptr, {}};
-    maps.geometry.nx = dic.nx();
-    maps.geometry.ny = dic.ny();
+    maps.geometry.nx = layout.nx();
+    maps.geometry.ny = layout.ny();
     maps.geometry.x0 = layout.centre_x.front();
     maps.geometry.y0 = layout.centre_y.front();
-    maps.geometry.step_x = dic.nx() > 1 ? layout.centre_x[1] - layout.centre_x[0] : 1;
-    maps.geometry.step_y = dic.ny() > 1 ? layout.centre_y[1] - layout.centre_y[0] : 1;
+    maps.geometry.step_x = layout.nx() > 1 ? layout.centre_x[1] - layout.centre_x[0] : 1;
+    maps.geometry.step_y = layout.ny() > 1 ? layout.centre_y[1] - layout.centre_y[0] : 1;
     double speed_max = 0, difference_max = 0;
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
       const auto both = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/both", s).data;
@@ -505,10 +505,12 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
     maps.speed_max = params.maps.speed_max.value_or(speed_max > 0 ? speed_max * 1.5 : 1.0);
     maps.difference_max =
         params.maps.difference_max.value_or(difference_max > 0 ? difference_max : 1.0);
-    try {
-      maps.images = std::make_unique<dic::ImageSeries>(dic.series());
-    } catch (const Error& error) {
-      log::warn("maps are drawn without the camera image: ", error.what());
+    if (dic.images) {
+      try {
+        maps.images = std::make_unique<dic::ImageSeries>(*dic.images);
+      } catch (const Error& error) {
+        log::warn("maps are drawn without the camera image: ", error.what());
+      }
     }
     const cv::Size image_size(static_cast<int>(layout.centre_x.back() + layout.facet_width),
                               static_cast<int>(layout.centre_y.back() + layout.facet_height));
@@ -523,7 +525,7 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
           h5::read_stack_entry<std::int64_t>(file.id(), "/stages/dic_pair", s).data[0]);
       cv::Mat image;
       if (maps.images) {
-        const int frame = static_cast<int>(dic.frame_a()[pair]);
+        const int frame = pair < dic.frame_a.size() ? static_cast<int>(dic.frame_a[pair]) : -1;
         if (frame >= 0 && frame < maps.images->size())
           image = maps.images->read(frame);
       }
@@ -592,8 +594,8 @@ ComparisonSummary run_comparison(const dic::DicResultReader& dic, const Simulati
   // XDMF sidecar of the comparison grid, once the file it points into is in place.
   {
     std::vector<xdmf::Grid> grids;
-    const std::vector<unsigned long long> dims{static_cast<unsigned long long>(dic.ny()),
-                                               static_cast<unsigned long long>(dic.nx())};
+    const std::vector<unsigned long long> dims{static_cast<unsigned long long>(layout.ny()),
+                                               static_cast<unsigned long long>(layout.nx())};
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
       char group[32];
       std::snprintf(group, sizeof group, "/xdmf/%06zu/", s);

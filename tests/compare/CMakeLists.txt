@@ -4,3 +4,4 @@ grainflow_add_test(NAME metrics_test SOURCES metrics_test.cpp LIBS grainflow::co
 grainflow_add_test(NAME render_test SOURCES render_test.cpp LIBS grainflow::compare LABELS unit)
 grainflow_add_test(NAME closed_loop_test SOURCES closed_loop_test.cpp LIBS grainflow::compare LABELS integration)
 grainflow_add_test(NAME simulation_file_test SOURCES simulation_file_test.cpp LIBS grainflow::compare LABELS integration)
+grainflow_add_test(NAME external_data_test SOURCES external_data_test.cpp LIBS grainflow::compare ZLIB::ZLIB LABELS integration)

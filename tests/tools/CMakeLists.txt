@@ -39,3 +39,16 @@ add_test(NAME install_test
                  -DVERSION=${PROJECT_VERSION} -DBUILD_TYPE=${GRAINFLOW_BUILD_TYPE}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_test PROPERTIES LABELS integration TIMEOUT 300)
+# Other tools' data through the program: the README's route for external files.
+grainflow_add_test(NAME external_compare_test SOURCES external_compare_test.cpp
+                   LIBS grainflow::common LABELS integration TIMEOUT 300)
+add_dependencies(external_compare_test grainflow)
+# VTK's own XML writers, every mode, against grainflow's reader of other solvers' snapshots.
+# Skipped (exit 77) without VTK's Python modules.
+if(GRAINFLOW_SYSTEM_PYTHON)
+  add_test(NAME vtk_writers_test
+           COMMAND ${GRAINFLOW_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/vtk_writers_test.py
+                   $<TARGET_FILE:grainflow> ${CMAKE_CURRENT_BINARY_DIR}/vtk_writers_test.d)
+  set_tests_properties(vtk_writers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
+                                                   TIMEOUT 300)
+endif()

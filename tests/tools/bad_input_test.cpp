@@ -477,6 +477,56 @@ std::vector<Case> bad_input_cases() {
       compare + "--dic '{ok}/dic.h5' --sph '{ok}/sim.h5' --align.origin 5000,5000", kInput,
       "no spatial overlap");
 
+  // Other tools' files (vector CSV/Tecplot, particle CSV, VTK series): what they lack or
+  // what the command line must say about them, named.
+  const std::string x = "other tools' files";
+  add(x, "vector CSV without a velocity column",
+      file("piv.csv", "x [mm], y [mm], zncc [-]\n1, 2, 0.9\n3, 2, 0.8\n"),
+      compare + "--dic '{d}/piv.csv' --dic.y_axis up --dic.times 0.001 --sph '{ok}/sim.h5'", kInput,
+      "{d}/piv.csv: no velocity columns (vx, vy) or displacement columns (u, v)");
+  add(x, "vector CSV without its y direction",
+      file("piv.csv", "x [mm], y [mm], vx [m/s], vy [m/s]\n1, 2, 0, 0\n3, 2, 0, 0\n"),
+      compare + "--dic '{d}/piv.csv' --dic.times 0.001 --sph '{ok}/sim.h5'", kUsage,
+      "{d}/piv.csv: declare the direction of the file's y axis (--dic.y_axis up|down)");
+  add(x, "Tecplot field with no unit for its vectors",
+      file("B0001.dat", "VARIABLES = \"x\", \"y\", \"Vx\", \"Vy\"\nZONE I=2, J=1, F=POINT\n"
+                        "1 2 0 0\n3 2 0 0\n"),
+      compare + "--dic '{d}/B0001.dat' --dic.units mm --dic.y_axis up --dic.times 0.001 "
+                "--sph '{ok}/sim.h5'",
+      kUsage, "{d}/B0001.dat: the header gives no unit for vx, vy: give --dic.vector_units");
+  add(x, "Tecplot zone larger than its data",
+      file("B0001.dat", "VARIABLES = \"x\" \"y\" \"u\" \"v\"\nZONE I=3, J=2\n1 2 0 0\n3 2 0 0\n"),
+      compare + "--dic '{d}/B0001.dat' --dic.y_axis up --dic.times 0.001 --sph '{ok}/sim.h5'",
+      kInput, "{d}/B0001.dat: the zone declares 6 points, the data hold 2");
+  add(x, "particle CSV without a velocity column", file("p.csv", "x,y,id\n0,0,1\n0.001,0,2\n"),
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p.csv' --sph.times 0 --sph.spacing 0.001", kInput,
+      "{d}/p.csv: no velocity column 'vx'");
+  add(x, "particle CSV series without times", file("p_0.csv", "x,y,vx,vy\n0,0,1,0\n"),
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%d.csv' --sph.spacing 0.001", kUsage,
+      "{d}/p_0.csv: no time column; give the snapshot times (--sph.times");
+  add(x, ".pvd naming a missing file",
+      file("run.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
+                      "<Collection>\n<DataSet timestep=\"0\" file=\"gone.vtp\"/>\n"
+                      "</Collection>\n</VTKFile>\n"),
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/run.pvd' --sph.spacing 0.001", kInput,
+      "{d}/run.pvd: names '{d}/gone.vtp', which does not exist");
+  add(x, "VTK file whose points array is cut short",
+      file("p.vtp", "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\"><PolyData>"
+                    "<Piece NumberOfPoints=\"2\"><Points><DataArray type=\"Float64\" "
+                    "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0</DataArray></Points>"
+                    "<PointData><DataArray type=\"Float64\" Name=\"Vel\" "
+                    "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 0 0 0</DataArray>"
+                    "</PointData></Piece></PolyData></VTKFile>\n"),
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p.vtp' --sph.times 0 --sph.spacing 0.001", kInput,
+      "{d}/p.vtp: DataArray 'Points': holds 5 values, the piece's 2 points need 6");
+  add(x, "3-D particle snapshot without a section",
+      file("p.csv", "x,y,z,vx,vy,vz,volume\n0,0,0,1,0,0,1e-9\n0,0,0.01,1,0,0,1e-9\n"),
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p.csv' --sph.times 0 --sph.spacing 0.001", kInput,
+      "{d}/p.csv: a 3-D snapshot (z from 0 to 0.01 m); compare it on a section: --sph.section z=");
+  add(x, "external keys with grainflow's own file", none,
+      compare + "--dic '{ok}/dic.h5' --sph '{ok}/sim.h5' --sph.spacing 0.001", kUsage,
+      "describes another tool's files; {ok}/sim.h5 is grainflow's own");
+
   // Outputs that cannot be written.
   const std::string o = "outputs";
   add(o, "image series under a regular file", regular_file,

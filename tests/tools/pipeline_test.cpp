@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cstdio>
 #include <filesystem>
 
 #include "grainflow/common/h5.h"
@@ -36,7 +37,7 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   REQUIRE(r.exit_code == 0);
   CHECK(fs::exists(dir / "f_05.png"));
   r = run_grainflow("correlate -q --images " + d + "f_%02d.png' --facet 24 --step 12" + camera +
-                    "--camera.y_axis up --camera.start_time 0.01 -o " + d + "dic.h5'");
+                    "--camera.y_axis up --camera.start_time 0.01 --csv -o " + d + "dic.h5'");
   REQUIRE(r.exit_code == 0);
   r = run_grainflow("compare -q --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +
                     "cmp.h5' --maps " + d + "maps' --profiles.lines 20,60,170,60");
@@ -61,6 +62,34 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   }
   const auto profile = grainflow::h5::dataset_dims(file.id(), "/profiles/line0/dic_speed");
   CHECK(profile == std::vector<hsize_t>{5, 101});
+
+  // The same measurement read as another tool's files: the --csv pair files, their
+  // displacements u, v [px] in image axes over one frame interval, the run's camera given
+  // on the command line. The metrics are the DIC file's to the CSV's rounding (1e-6 px).
+  r = run_grainflow("compare -q --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
+                    "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 --dic.window 24 " +
+                    "--dic.interval 0.001 --dic.start_time 0.0105 --align.origin 8,124 " +
+                    "--align.y_axis up --sph " + d + "sim.h5' -o " + d + "cmp_csv.h5'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  {
+    auto csv_file = grainflow::h5::open_grainflow_file(dir / "cmp_csv.h5", "compare");
+    for (const char* component : {"/metrics/vx", "/metrics/vy", "/metrics/speed"}) {
+      const auto a = grainflow::h5::read_dataset<double>(file.id(), component);
+      const auto b = grainflow::h5::read_dataset<double>(csv_file.id(), component);
+      REQUIRE(a.dims == b.dims);
+      for (std::size_t s = 0; s < 5; ++s) {
+        INFO(component << ", stage " << s);
+        CHECK(b.data[s * 7] == a.data[s * 7]);                               // count
+        CHECK(b.data[s * 7 + 2] == Approx(a.data[s * 7 + 2]).margin(1e-6));  // bias
+        CHECK(b.data[s * 7 + 3] == Approx(a.data[s * 7 + 3]).margin(1e-6));  // RMSE
+      }
+    }
+    const auto a = grainflow::h5::read_dataset<double>(file.id(), "/metrics/vy");
+    const auto b = grainflow::h5::read_dataset<double>(csv_file.id(), "/metrics/vy");
+    std::printf("DIC file vs its CSV pair files, stage 2: vy RMSE %.9f vs %.9f m/s\n",
+                a.data[2 * 7 + 3], b.data[2 * 7 + 3]);
+  }
 
   // Inputs that do not fit together: each a clear error with exit code 3.
   r = run_grainflow("compare --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +

@@ -1,7 +1,7 @@
 #pragma once
 // DSP vs SPH over a whole run (`grainflow compare`): for every DIC pair, the simulation's
 // particle velocities at the pair's time (linear in time between snapshots, particle by
-// particle), resampled onto the DIC facets and filtered the way the DIC measured
+// particle; the nearest snapshot where the particles have no stable ids), resampled onto the DIC facets and filtered the way the DIC measured
 // (measurement_filter.h), subtracted from the measurement; metrics per component and
 // stage, profiles along lines, an HDF5 file (kind "compare", docs/formats.md) with an
 // XDMF sidecar, a JSON summary, and maps (DIC | SPH | difference per row for vx, vy and
@@ -23,7 +23,7 @@
 #include "grainflow/compare/metrics.h"
 #include "grainflow/compare/render.h"
 #include "grainflow/compare/resample.h"
-#include "grainflow/dic/result_reader.h"
+#include "grainflow/compare/measurement.h"
 
 namespace grainflow::compare {
 
@@ -34,6 +34,9 @@ struct SimulationSeries {
   std::function<ParticleSnapshot(std::size_t)> load;  // snapshot k, velocities included
   std::function<WallLines(double)> walls;             // wall geometry at time t; may be empty
   double smoothing_length = 0;                        // the run's h [m]
+  // False where the snapshots carry no particle ids that follow a particle from one
+  // snapshot to the next: the comparison then takes the snapshot nearest in time.
+  bool stable_ids = true;
 };
 
 // A straight line in image pixels along which both fields are sampled (paper A fig. 15).
@@ -73,7 +76,7 @@ struct ComparisonSummary {
 
 // Writes `output` (HDF5), its .xmf and .json beside it, and the maps. InputError when the
 // two do not overlap in time or in space (naming both spans); ConfigError for a bad line.
-ComparisonSummary run_comparison(const dic::DicResultReader& dic, const SimulationSeries& sim,
+ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationSeries& sim,
                                  const ComparisonParams& params,
                                  const std::filesystem::path& output,
                                  const std::string& config_toml);

@@ -1,0 +1,323 @@
+#include "grainflow/compare/external_measurement.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "grainflow/common/error.h"
+#include "text_table.h"
+
+namespace fs = std::filesystem;
+
+namespace grainflow::compare {
+namespace {
+
+// Pixels of the virtual camera per grid step, for mm or m coordinates.
+constexpr double kPixelsPerStep = 8;
+
+std::string unit_name(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::px:
+      return "px";
+    case LengthUnit::mm:
+      return "mm";
+    case LengthUnit::m:
+      return "m";
+    case LengthUnit::unknown:
+      break;
+  }
+  return "";
+}
+
+LengthUnit parse_length(const std::string& unit) {
+  if (unit == "px" || unit == "pixel" || unit == "pixels")
+    return LengthUnit::px;
+  if (unit == "mm")
+    return LengthUnit::mm;
+  if (unit == "m")
+    return LengthUnit::m;
+  return LengthUnit::unknown;
+}
+
+// Metres per unit; px through the scale.
+double metres_per(LengthUnit u, const ExternalMeasurementParams& params,
+                  const std::string& where) {
+  switch (u) {
+    case LengthUnit::mm:
+      return 1e-3;
+    case LengthUnit::m:
+      return 1.0;
+    case LengthUnit::px:
+      if (!params.scale)
+        throw ConfigError(where + " is in px: give the object size of a pixel (--dic.scale, mm/px)");
+      return *params.scale;
+    case LengthUnit::unknown:
+      break;
+  }
+  throw ConfigError(where + " names no unit: give --dic.units px|mm|m");
+}
+
+// The columns of one file and how their values become image pixels and m/s.
+struct Columns {
+  int x = -1, y = -1, vx = -1, vy = -1, valid = -1, status = -1;
+  LengthUnit coordinates = LengthUnit::unknown;
+  double to_metres_per_second = 1;  // vector value -> m/s
+};
+
+Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& params) {
+  const std::string file = t.path.string();
+  Columns c;
+  if (!params.columns.empty() && params.columns.size() != 4)
+    throw ConfigError("dic.columns needs 4 names (x, y, vector x, vector y), not " +
+                      std::to_string(params.columns.size()));
+  const auto column = [&](std::size_t k, std::initializer_list<std::string_view> names) {
+    if (params.columns.empty())
+      return t.find(names);
+    const std::string name = detail::lower(params.columns[k]);
+    const int found = t.find({name});
+    if (found < 0)
+      throw InputError(file + ": no column '" + name + "' (dic.columns)");
+    return found;
+  };
+  c.x = column(0, {"x"});
+  c.y = column(1, {"y"});
+  if (c.x < 0 || c.y < 0) {
+    throw InputError(file + ": no '" + std::string(c.x < 0 ? "x" : "y") +
+                     "' column (the header names: " + [&] {
+                       std::string names;
+                       for (const auto& n : t.names)
+                         names += (names.empty() ? "" : ", ") + n;
+                       return names;
+                     }() + ")");
+  }
+  c.vx = column(2, {"vx"});
+  c.vy = column(3, {"vy"});
+  if (c.vx < 0 || c.vy < 0) {
+    c.vx = t.find({"u"});
+    c.vy = t.find({"v"});
+  }
+  if (c.vx < 0 || c.vy < 0) {
+    throw InputError(file + ": no velocity columns (vx, vy) or displacement columns (u, v)");
+  }
+  c.valid = t.find({"valid", "isvalid", "is valid"});
+  c.status = t.find({"status"});
+
+  const auto unit_of = [&](int k) {
+    return t.units[static_cast<std::size_t>(k)];
+  };
+  const std::string xu = unit_of(c.x).empty() ? unit_name(params.units) : unit_of(c.x);
+  const std::string yu = unit_of(c.y).empty() ? unit_name(params.units) : unit_of(c.y);
+  if (xu != yu)
+    throw InputError(file + ": x is in '" + xu + "', y in '" + yu + "'");
+  c.coordinates = parse_length(xu);
+  if (c.coordinates == LengthUnit::unknown) {
+    if (xu.empty())
+      throw ConfigError(file + ": the header gives no unit for x and y: give --dic.units px|mm|m");
+    throw InputError(file + ": x is in '" + xu + "', not px, mm or m");
+  }
+
+  const std::string& vx_name = t.names[static_cast<std::size_t>(c.vx)];
+  const std::string& vy_name = t.names[static_cast<std::size_t>(c.vy)];
+  if (unit_of(c.vx) != unit_of(c.vy)) {
+    throw InputError(file + ": " + vx_name + " is in '" + unit_of(c.vx) + "', " + vy_name +
+                     " in '" + unit_of(c.vy) + "'");
+  }
+  const std::string vu = unit_of(c.vx).empty() ? detail::lower(params.vector_units) : unit_of(c.vx);
+  if (vu.empty()) {
+    throw ConfigError(file + ": the header gives no unit for " + vx_name + ", " + vy_name +
+                      ": give --dic.vector_units (m/s, mm/s, px/s; or m, mm, px for "
+                      "displacements over one frame interval)");
+  }
+  const std::string where = file + ": column " + vx_name;
+  const std::size_t slash = vu.find('/');
+  const LengthUnit length = parse_length(vu.substr(0, slash));
+  const std::string per = slash == std::string::npos ? "" : vu.substr(slash + 1);
+  if (length == LengthUnit::unknown || (per != "" && per != "s" && per != "frame")) {
+    throw InputError(where + " is in '" + vu + "', not a velocity (m/s, mm/s, px/s) or a "
+                     "displacement (m, mm, px, px/frame)");
+  }
+  c.to_metres_per_second = metres_per(length, params, where);
+  if (per != "s") {
+    if (!params.fps)
+      throw ConfigError(where + " holds displacements: give the frame rate (--dic.fps)");
+    c.to_metres_per_second *= *params.fps;
+  }
+  return c;
+}
+
+// Distinct values (within a tolerance) of a coordinate, ascending, and the check that
+// they are evenly spaced.
+std::vector<double> grid_axis(std::vector<double> v, const std::string& what) {
+  std::sort(v.begin(), v.end());
+  const double span = v.back() - v.front();
+  const double tolerance = 1e-6 * (span > 0 ? span : 1.0);
+  std::vector<double> axis;
+  for (const double x : v) {
+    if (axis.empty() || x - axis.back() > tolerance)
+      axis.push_back(x);
+  }
+  if (axis.size() >= 2) {
+    const double step = (axis.back() - axis.front()) / static_cast<double>(axis.size() - 1);
+    for (std::size_t i = 1; i < axis.size(); ++i) {
+      const double d = axis[i] - axis[i - 1];
+      if (std::abs(d - step) > 1e-3 * step) {
+        std::ostringstream m;
+        m << what << " values are not evenly spaced (step " << d << " at " << axis[i - 1]
+          << ", " << step << " on average): compare needs a regular grid";
+        throw InputError(m.str());
+      }
+    }
+  }
+  return axis;
+}
+
+struct Grid {
+  std::vector<double> file_x, file_y;  // the axis values in the file's unit, ascending
+  double step = 0;                     // the smaller grid step, file unit
+};
+
+std::size_t axis_index(const std::vector<double>& axis, double v) {
+  const double step =
+      axis.size() > 1 ? (axis.back() - axis.front()) / static_cast<double>(axis.size() - 1) : 1.0;
+  const double f = (v - axis.front()) / step;
+  const double r = std::round(f);
+  if (std::abs(f - r) > 1e-3 || r < 0 || r >= static_cast<double>(axis.size()))
+    return std::numeric_limits<std::size_t>::max();
+  return static_cast<std::size_t>(r);
+}
+
+}  // namespace
+
+MeasurementSeries open_external_measurement(const std::string& pattern,
+                                            const ExternalMeasurementParams& params) {
+  const std::vector<fs::path> files = detail::expand_file_series(pattern);
+  if (!params.y_up)
+    throw ConfigError(pattern + ": declare the direction of the file's y axis (--dic.y_axis up|down)");
+  const bool y_up = *params.y_up;
+
+  MeasurementSeries m;
+  m.name = files.size() == 1 ? files[0].string() : pattern;
+  if (!params.times.empty()) {
+    if (params.times.size() != files.size()) {
+      throw ConfigError("dic.times holds " + std::to_string(params.times.size()) + " times for the " +
+                        std::to_string(files.size()) + " files of '" + pattern + "'");
+    }
+    m.times = params.times;
+  } else if (params.interval) {
+    for (std::size_t k = 0; k < files.size(); ++k)
+      m.times.push_back(params.start_time + static_cast<double>(k) * *params.interval);
+  } else {
+    throw ConfigError(pattern + ": give the stage times (--dic.times t0,t1,.. one per file, or "
+                      "--dic.interval and --dic.start_time)");
+  }
+  for (std::size_t k = 1; k < m.times.size(); ++k) {
+    if (!(m.times[k] > m.times[k - 1]))
+      throw ConfigError("dic.times: the stage times must increase (" + std::to_string(m.times[k - 1]) +
+                        " then " + std::to_string(m.times[k]) + ")");
+  }
+
+  // The grid from the first file; every other file must hold points of the same grid.
+  const detail::Table first = detail::read_table(files[0]);
+  if (first.rows() == 0)
+    throw InputError(files[0].string() + ": holds no data row");
+  const Columns columns = find_columns(first, params);
+  Grid grid;
+  grid.file_x = grid_axis(first.columns[columns.x], files[0].string() + ": x");
+  grid.file_y = grid_axis(first.columns[columns.y], files[0].string() + ": y");
+  const auto step_of = [](const std::vector<double>& a) {
+    return a.size() > 1 ? (a.back() - a.front()) / static_cast<double>(a.size() - 1) : 0.0;
+  };
+  const double sx = step_of(grid.file_x), sy = step_of(grid.file_y);
+  grid.step = sx > 0 && sy > 0 ? std::min(sx, sy) : std::max(sx, sy);
+  if (!(grid.step > 0))
+    throw InputError(files[0].string() + ": the points do not span a grid (one point)");
+
+  // File coordinates -> image pixels: p = (X - x0) / s + margin, rows down.
+  const bool px = columns.coordinates == LengthUnit::px;
+  const double s = px ? 1.0 : grid.step / kPixelsPerStep;  // file unit per pixel
+  const double window_file = params.window.value_or(grid.step);
+  if (!(window_file > 0))
+    throw ConfigError("dic.window must be positive");
+  const int window_px = std::max(1, static_cast<int>(std::lround(window_file / s)));
+  const double margin = px ? 0.0 : 0.5 * window_px + 1.0;
+  const double x0 = px ? 0.0 : grid.file_x.front();
+  const double y0 = px ? 0.0 : (y_up ? grid.file_y.back() : grid.file_y.front());
+  const auto to_px_x = [=](double X) { return (X - x0) / s + margin; };
+  const auto to_px_y = [=](double Y) { return (y_up ? y0 - Y : Y - y0) / s + margin; };
+  for (const double X : grid.file_x)
+    m.layout.centre_x.push_back(to_px_x(X));
+  // Image rows run down: with y up the largest y is the first row.
+  std::vector<double> rows = grid.file_y;
+  if (y_up)
+    std::reverse(rows.begin(), rows.end());
+  for (const double Y : rows)
+    m.layout.centre_y.push_back(to_px_y(Y));
+  m.layout.facet_width = m.layout.facet_height = window_px;
+  m.integration_k = 1;
+  m.physical.fps_known = m.physical.scale_known = true;
+  if (px) {
+    // Pixel data carry no physical origin: the simulation origin at pixel (0, 0), y up,
+    // unless the alignment says otherwise.
+    m.physical.metres_per_px = params.scale.value_or(0.0);
+    m.physical.origin_x = m.physical.origin_y = 0;
+    m.physical.y_up = true;
+  } else {
+    const double metres = columns.coordinates == LengthUnit::mm ? 1e-3 : 1.0;
+    m.physical.metres_per_px = s * metres;
+    m.physical.origin_x = to_px_x(0.0);
+    m.physical.origin_y = to_px_y(0.0);
+    m.physical.y_up = y_up;
+  }
+
+  const std::size_t nx = grid.file_x.size(), ny = grid.file_y.size();
+  auto shared_grid = std::make_shared<const Grid>(grid);
+  m.load = [files, params, shared_grid, nx, ny, y_up](std::size_t k) {
+    const detail::Table t = detail::read_table(files.at(k));
+    const Columns c = find_columns(t, params);
+    const Grid& g = *shared_grid;
+    MeasuredStage stage;
+    stage.vx.assign(nx * ny, 0.0);
+    stage.vy.assign(nx * ny, 0.0);
+    stage.usable.assign(nx * ny, 0);
+    std::vector<std::uint8_t> seen(nx * ny, 0);
+    for (std::size_t r = 0; r < t.rows(); ++r) {
+      const double X = t.columns[c.x][r], Y = t.columns[c.y][r];
+      const std::size_t ix = axis_index(g.file_x, X), iy_file = axis_index(g.file_y, Y);
+      if (ix >= nx || iy_file >= ny) {
+        std::ostringstream message;
+        message << files[k].string() << ": point (" << X << ", " << Y << ") of row " << r + 1
+                << " is not on the grid of " << files[0].string();
+        throw InputError(message.str());
+      }
+      const std::size_t iy = y_up ? ny - 1 - iy_file : iy_file;
+      const std::size_t i = iy * nx + ix;
+      if (seen[i]) {
+        std::ostringstream message;
+        message << files[k].string() << ": point (" << X << ", " << Y << ") appears twice";
+        throw InputError(message.str());
+      }
+      seen[i] = 1;
+      const double vx = t.columns[c.vx][r] * c.to_metres_per_second;
+      const double vy = t.columns[c.vy][r] * c.to_metres_per_second * (y_up ? -1.0 : 1.0);
+      bool usable = std::isfinite(vx) && std::isfinite(vy);
+      if (c.valid >= 0)
+        usable = usable && t.columns[c.valid][r] != 0;
+      if (c.status >= 0) {
+        const double code = t.columns[c.status][r];
+        usable = usable && (code == 0 || code == 5 || code == 7);  // valid, replaced, recovered
+      }
+      if (usable) {
+        stage.usable[i] = 1;
+        stage.vx[i] = vx;
+        stage.vy[i] = vy;
+      }
+    }
+    return stage;
+  };
+  return m;
+}
+
+}  // namespace grainflow::compare

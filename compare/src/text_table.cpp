@@ -1,0 +1,368 @@
+#include "text_table.h"
+
+#include <fnmatch.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <regex>
+#include <sstream>
+
+#include "grainflow/common/error.h"
+
+namespace fs = std::filesystem;
+
+namespace grainflow::compare::detail {
+namespace {
+
+std::string trim(std::string_view s) {
+  std::size_t a = 0, b = s.size();
+  while (a < b && std::isspace(static_cast<unsigned char>(s[a])))
+    ++a;
+  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1])))
+    --b;
+  return std::string(s.substr(a, b - a));
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw InputError("cannot open '" + path.string() + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// "x [mm]", "\"Vx (m/s)\"", "u" -> name and unit.
+void split_name(std::string field, std::string& name, std::string& unit) {
+  field = trim(field);
+  if (field.size() >= 2 && (field.front() == '"' || field.front() == '\'') &&
+      field.back() == field.front())
+    field = trim(field.substr(1, field.size() - 2));
+  unit.clear();
+  const std::size_t open = field.find_first_of("[(");
+  if (open != std::string::npos) {
+    const char close = field[open] == '[' ? ']' : ')';
+    const std::size_t end = field.find(close, open);
+    unit = lower(trim(field.substr(open + 1, end == std::string::npos ? end : end - open - 1)));
+    field = trim(field.substr(0, open));
+  }
+  name = lower(field);
+}
+
+// A number, "nan" or "NaN"; false for anything else (an empty field included).
+bool parse_number(std::string_view text, double& value) {
+  const std::string s = trim(text);
+  if (s.empty())
+    return false;
+  char* end = nullptr;
+  value = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size();
+}
+
+std::vector<std::string> split_fields(const std::string& line, char separator) {
+  std::vector<std::string> fields;
+  if (separator == ' ') {
+    std::istringstream in(line);
+    for (std::string f; in >> f;)
+      fields.push_back(f);
+    return fields;
+  }
+  std::string field;
+  bool quoted = false;
+  for (const char c : line) {
+    if (c == '"')
+      quoted = !quoted;
+    if (c == separator && !quoted) {
+      fields.push_back(field);
+      field.clear();
+    } else {
+      field += c;
+    }
+  }
+  fields.push_back(field);
+  return fields;
+}
+
+bool skipped_line(const std::string& line) {
+  const std::string t = trim(line);
+  return t.empty() || t[0] == '#' || t[0] == '%';
+}
+
+// Natural order: digit runs compared by value.
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
+      std::size_t ei = i, ej = j;
+      while (ei < a.size() && std::isdigit(static_cast<unsigned char>(a[ei])))
+        ++ei;
+      while (ej < b.size() && std::isdigit(static_cast<unsigned char>(b[ej])))
+        ++ej;
+      const std::string da = a.substr(i, ei - i), db = b.substr(j, ej - j);
+      const std::string na = da.substr(std::min(da.find_first_not_of('0'), da.size()));
+      const std::string nb = db.substr(std::min(db.find_first_not_of('0'), db.size()));
+      if (na.size() != nb.size())
+        return na.size() < nb.size();
+      if (na != nb)
+        return na < nb;
+      i = ei;
+      j = ej;
+    } else {
+      if (a[i] != b[j])
+        return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+}  // namespace
+
+std::string lower(std::string text) {
+  for (char& c : text)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return text;
+}
+
+int Table::find(std::initializer_list<std::string_view> candidates) const {
+  for (const std::string_view c : candidates) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == c)
+        return static_cast<int>(i);
+    }
+  }
+  return -1;
+}
+
+Table read_delimited_table(const fs::path& path) {
+  std::istringstream in(read_text(path));
+  Table table;
+  table.path = path;
+  std::string line;
+  int line_number = 0;
+  char separator = ' ';
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    if (skipped_line(line))
+      continue;
+    for (const char s : {',', ';', '\t'}) {
+      if (line.find(s) != std::string::npos) {
+        separator = s;
+        break;
+      }
+    }
+    for (const std::string& field : split_fields(line, separator)) {
+      std::string name, unit;
+      split_name(field, name, unit);
+      table.names.push_back(name);
+      table.units.push_back(unit);
+    }
+    break;
+  }
+  if (table.names.empty())
+    throw InputError(path.string() + ": empty, no header row naming the columns");
+  double probe = 0;
+  if (parse_number(table.names[0], probe)) {
+    throw InputError(path.string() + ":" + std::to_string(line_number) +
+                     ": the first row holds numbers; a header row must name the columns "
+                     "(e.g. x [mm], y [mm], vx [m/s], vy [m/s])");
+  }
+  table.columns.assign(table.names.size(), {});
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    if (skipped_line(line))
+      continue;
+    const auto fields = split_fields(line, separator);
+    if (fields.size() != table.names.size()) {
+      throw InputError(path.string() + ":" + std::to_string(line_number) + ": " +
+                       std::to_string(fields.size()) + " fields, the header names " +
+                       std::to_string(table.names.size()));
+    }
+    for (std::size_t c = 0; c < fields.size(); ++c) {
+      double v = 0;
+      if (!parse_number(fields[c], v)) {
+        throw InputError(path.string() + ":" + std::to_string(line_number) + ": column '" +
+                         table.names[c] + "' holds '" + trim(fields[c]) + "', not a number");
+      }
+      table.columns[c].push_back(v);
+    }
+  }
+  return table;
+}
+
+Table read_tecplot(const fs::path& path) {
+  const std::string text = read_text(path);
+  Table table;
+  table.path = path;
+  // The header runs up to the first line that starts with a number.
+  std::istringstream in(text);
+  std::string line, header, data;
+  bool in_data = false;
+  int zones = 0;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#')
+      continue;
+    const bool numeric = std::isdigit(static_cast<unsigned char>(t[0])) || t[0] == '-' ||
+                         t[0] == '+' || t[0] == '.' || lower(t.substr(0, 3)) == "nan";
+    if (!numeric && lower(t.substr(0, 4)) == "zone")
+      ++zones;
+    if (numeric)
+      in_data = true;
+    else if (in_data)
+      throw InputError(path.string() + ": a second zone or text after the data ('" +
+                       t.substr(0, 40) + "'); one zone per file is read");
+    (in_data ? data : header) += t + "\n";
+  }
+  if (zones > 1)
+    throw InputError(path.string() + ": " + std::to_string(zones) + " zones; one zone per file is read");
+  const std::string upper_header = [&] {
+    std::string u = header;
+    for (char& c : u)
+      c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return u;
+  }();
+  const std::size_t vars = upper_header.find("VARIABLES");
+  if (vars == std::string::npos)
+    throw InputError(path.string() + ": a Tecplot file without a VARIABLES line");
+  std::size_t at = header.find('=', vars);
+  const std::size_t zone = upper_header.find("ZONE", vars);
+  const std::string list = header.substr(at + 1, (zone == std::string::npos ? header.size() : zone) - at - 1);
+  if (list.find('"') != std::string::npos) {
+    for (std::size_t q = list.find('"'); q != std::string::npos; q = list.find('"', q)) {
+      const std::size_t end = list.find('"', q + 1);
+      if (end == std::string::npos)
+        throw InputError(path.string() + ": unmatched quote in VARIABLES");
+      std::string name, unit;
+      split_name(list.substr(q + 1, end - q - 1), name, unit);
+      table.names.push_back(name);
+      table.units.push_back(unit);
+      q = end + 1;
+    }
+  } else {
+    std::string names = list;
+    std::replace(names.begin(), names.end(), ',', ' ');
+    for (const std::string& f : split_fields(names, ' ')) {
+      std::string name, unit;
+      split_name(f, name, unit);
+      table.names.push_back(name);
+      table.units.push_back(unit);
+    }
+  }
+  if (table.names.empty())
+    throw InputError(path.string() + ": VARIABLES names no variable");
+  // Zone size and packing.
+  std::size_t points = 0;
+  if (zone != std::string::npos) {
+    // Keys are I, J, K (the zone's size) and F or DATAPACKING; T="title" may hold anything.
+    static const std::regex key_value(R"re((?:^|[\s,])(I|J|K|F|DATAPACKING)\s*=\s*"?([A-Z0-9]+))re");
+    const std::string z = std::regex_replace(upper_header.substr(zone + 4), std::regex(R"re("[^"]*")re"),
+                                             "\"\"");
+    std::size_t count = 1;
+    bool sized = false;
+    for (auto it = std::sregex_iterator(z.begin(), z.end(), key_value); it != std::sregex_iterator();
+         ++it) {
+      const std::string key = (*it)[1], value = (*it)[2];
+      if (key == "I" || key == "J" || key == "K") {
+        double v = 0;
+        if (!parse_number(value, v) || v < 1)
+          throw InputError(path.string() + ": ZONE " + key + " = '" + value + "' is not a size");
+        count *= static_cast<std::size_t>(v);
+        sized = true;
+      } else if (value == "BLOCK") {
+        throw InputError(path.string() + ": BLOCK data packing; only POINT (one row per point) "
+                         "is read");
+      }
+    }
+    if (sized)
+      points = count;
+  }
+  table.columns.assign(table.names.size(), {});
+  std::istringstream din(data);
+  std::size_t values = 0;
+  for (std::string word; din >> word;) {
+    std::replace(word.begin(), word.end(), ',', ' ');
+    std::istringstream win(word);
+    for (std::string w; win >> w;) {
+      double v = 0;
+      if (!parse_number(w, v))
+        throw InputError(path.string() + ": '" + w + "' in the data is not a number");
+      table.columns[values % table.names.size()].push_back(v);
+      ++values;
+    }
+  }
+  if (values % table.names.size() != 0) {
+    throw InputError(path.string() + ": " + std::to_string(values) + " values are not a whole number of rows of " +
+                     std::to_string(table.names.size()) + " variables");
+  }
+  if (points != 0 && table.rows() != points) {
+    throw InputError(path.string() + ": the zone declares " + std::to_string(points) + " points, the data hold " +
+                     std::to_string(table.rows()));
+  }
+  return table;
+}
+
+Table read_table(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in)
+    throw InputError("cannot open '" + path.string() + "'");
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::string t = lower(trim(line));
+    if (t.empty() || t[0] == '#')
+      continue;
+    for (const char* keyword : {"title", "variables", "zone"}) {
+      if (t.rfind(keyword, 0) == 0)
+        return read_tecplot(path);
+    }
+    break;
+  }
+  return read_delimited_table(path);
+}
+
+std::vector<fs::path> expand_file_series(const std::string& pattern) {
+  std::vector<fs::path> files;
+  if (pattern.find('%') != std::string::npos) {
+    auto name = [&](int i) {
+      char buffer[4096];
+      std::snprintf(buffer, sizeof buffer, pattern.c_str(), i);
+      return fs::path(buffer);
+    };
+    int first = fs::exists(name(0)) ? 0 : 1;
+    for (int i = first; fs::exists(name(i)); ++i)
+      files.push_back(name(i));
+  } else if (fs::path(pattern).filename().string().find_first_of("*?") != std::string::npos) {
+    const fs::path p(pattern);
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    const std::string glob = p.filename().string();
+    std::error_code error;
+    for (const auto& entry : fs::directory_iterator(dir, error)) {
+      const std::string f = entry.path().filename().string();
+      if (entry.is_regular_file() && fnmatch(glob.c_str(), f.c_str(), 0) == 0)
+        files.push_back(p.has_parent_path() ? dir / f : fs::path(f));
+    }
+    std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
+      return natural_less(a.filename().string(), b.filename().string());
+    });
+  } else if (fs::exists(pattern)) {
+    files.push_back(pattern);
+  }
+  if (files.empty())
+    throw InputError("no file matches '" + pattern + "'");
+  return files;
+}
+
+}  // namespace grainflow::compare::detail

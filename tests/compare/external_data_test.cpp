@@ -1,0 +1,395 @@
+// Other tools' data through the comparison. A grainflow run written out as a CSV series
+// and as a .pvd + .vtp series (by writers in this file, which share nothing with the
+// readers) and read back as another solver's gives the metrics of the run itself; a
+// DualSPHysics-style .vtu series (x-z plane, Float32, zlib-compressed base64 appended
+// data) against a DaVis-style Tecplot field built from a known velocity gives the offset
+// put into the field; a 3-D run cut by a section gives the in-plane field.
+
+#include <zlib.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "grainflow/common/config.h"
+#include "grainflow/common/error.h"
+#include "grainflow/compare/comparison.h"
+#include "grainflow/compare/external_measurement.h"
+#include "grainflow/compare/external_simulation.h"
+#include "grainflow/compare/simulation_file.h"
+#include "grainflow/sph/run.h"
+#include "grainflow/sph/scenario.h"
+
+using namespace grainflow;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("grainflow_external_data_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const auto b = [&](std::size_t k) {
+      return k < bytes.size() ? static_cast<unsigned char>(bytes[k]) : 0u;
+    };
+    const unsigned v = (b(i) << 16) | (b(i + 1) << 8) | b(i + 2);
+    out += table[(v >> 18) & 63];
+    out += table[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+template <typename T>
+std::string raw_bytes(const std::vector<T>& v) {
+  return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+template <typename H>
+std::string with_header(const std::string& data) {
+  const H n = static_cast<H>(data.size());
+  return std::string(reinterpret_cast<const char*>(&n), sizeof n) + data;
+}
+
+// One zlib block, with VTK's header (blocks, block size, last block size, compressed size).
+std::string zlib_block(const std::string& data) {
+  uLongf size = compressBound(static_cast<uLong>(data.size()));
+  std::string out(size, '\0');
+  REQUIRE(compress2(reinterpret_cast<Bytef*>(out.data()), &size,
+                    reinterpret_cast<const Bytef*>(data.data()), static_cast<uLong>(data.size()),
+                    6) == Z_OK);
+  out.resize(size);
+  const std::uint64_t header[4] = {1, data.size(), data.size(), size};
+  return std::string(reinterpret_cast<const char*>(header), sizeof header) + out;
+}
+
+std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+compare::ComparisonSummary run(const compare::MeasurementSeries& m,
+                               const compare::SimulationSeries& sim,
+                               const compare::ComparisonParams& p, const fs::path& out) {
+  return compare::run_comparison(m, sim, p, out, "");
+}
+
+void check_same_metrics(const compare::ComparisonSummary& a, const compare::ComparisonSummary& b) {
+  REQUIRE(a.stages.size() == b.stages.size());
+  for (std::size_t s = 0; s < a.stages.size(); ++s) {
+    for (const auto component : {&compare::StageMetrics::vx, &compare::StageMetrics::vy,
+                                 &compare::StageMetrics::speed}) {
+      const compare::Metrics &x = a.stages[s].*component, &y = b.stages[s].*component;
+      CHECK(x.count == y.count);
+      CHECK(x.bias == Approx(y.bias).margin(1e-12));
+      CHECK(x.rmse == Approx(y.rmse).margin(1e-12));
+      CHECK(x.pearson == Approx(y.pearson).margin(1e-10));
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("a grainflow run read back as CSV and VTK files gives its own metrics", "[compare]") {
+  const fs::path dir = scratch("roundtrip");
+  const fs::path h5 = dir / "run.h5";
+  const config::Config c = config::Config::resolve(
+      sph::scenario_schema(),
+      fs::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "column_collapse.toml",
+      {{"particles.spacing", "0.005", ""},
+       {"time.end", "0.02", ""},
+       {"output.snapshot_interval", "0.005", ""},
+       {"output.file", h5.string(), "-o"}});
+  sph::RunOptions o = sph::run_options(c);
+  o.progress = false;
+  o.threads = 1;
+  sph::run_simulation(sph::build_scenario(c), c, o);
+  const compare::SimulationSeries own = compare::open_simulation(h5);
+  REQUIRE(own.times.size() == 5);
+
+  // The snapshots as CSV (volume column) and as VTK PolyData (DualSPHysics names: Vel, Idp,
+  // Mass, Rhop), the points inline base64, Vel appended raw, the rest ASCII.
+  std::ostringstream pvd;
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  std::vector<double> csv_times;
+  for (std::size_t k = 0; k < own.times.size(); ++k) {
+    const sph::Snapshot s = sph::read_snapshot(h5, static_cast<std::int64_t>(k));
+    const sph::Particles& p = s.particles;
+    char name[64];
+    std::snprintf(name, sizeof name, "part_%02zu.csv", k);
+    std::ofstream csv(dir / name);
+    csv << "# written by external_data_test\nx [m], y [m], vx [m/s], vy [m/s], id, volume, time [s]\n";
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      csv << number(p.x[i]) << ", " << number(p.y[i]) << ", " << number(p.vx[i]) << ", "
+          << number(p.vy[i]) << ", " << p.id[i] << ", " << number(p.mass[i] / p.density[i])
+          << ", " << number(s.time) << "\n";
+    }
+    std::vector<double> points, vel;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      points.insert(points.end(), {p.x[i], p.y[i], 0.0});
+      vel.insert(vel.end(), {p.vx[i], p.vy[i], 0.0});
+    }
+    std::snprintf(name, sizeof name, "PartFluid_%04zu.vtp", k);
+    std::ofstream vtp(dir / name, std::ios::binary);
+    vtp << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
+           "byte_order=\"LittleEndian\">\n<PolyData>\n<Piece NumberOfPoints=\""
+        << p.size() << "\" NumberOfVerts=\"0\">\n<Points>\n"
+        << "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">\n"
+        << base64(with_header<std::uint32_t>(raw_bytes(points))) << "\n</DataArray>\n</Points>\n"
+        << "<PointData>\n<DataArray type=\"Int64\" Name=\"Idp\" format=\"ascii\">\n";
+    for (std::size_t i = 0; i < p.size(); ++i)
+      vtp << p.id[i] << (i % 8 == 7 ? "\n" : " ");
+    vtp << "\n</DataArray>\n<DataArray type=\"Float64\" Name=\"Mass\" format=\"ascii\">";
+    for (std::size_t i = 0; i < p.size(); ++i)
+      vtp << " " << number(p.mass[i]);
+    vtp << "</DataArray>\n<DataArray type=\"Float64\" Name=\"Rhop\" format=\"ascii\">";
+    for (std::size_t i = 0; i < p.size(); ++i)
+      vtp << " " << number(p.density[i]);
+    vtp << "</DataArray>\n<DataArray type=\"Float64\" Name=\"Vel\" NumberOfComponents=\"3\" "
+           "format=\"appended\" offset=\"0\"/>\n</PointData>\n</Piece>\n</PolyData>\n"
+        << "<AppendedData encoding=\"raw\">\n_" << with_header<std::uint32_t>(raw_bytes(vel))
+        << "\n</AppendedData>\n</VTKFile>\n";
+    pvd << "<DataSet timestep=\"" << number(s.time) << "\" group=\"\" part=\"0\" file=\"" << name
+        << "\"/>\n";
+  }
+  pvd << "</Collection>\n</VTKFile>\n";
+  std::ofstream(dir / "PartFluid.pvd") << pvd.str();
+
+  // A measured field at stage times between the snapshots (particles followed by id), a
+  // uniform velocity over a grid that covers the column and the air beside it.
+  compare::MeasurementSeries m;
+  m.name = "uniform field";
+  for (int ix = 0; ix < 30; ++ix)
+    m.layout.centre_x.push_back(8 + 8 * ix);
+  for (int iy = 0; iy < 14; ++iy)
+    m.layout.centre_y.push_back(8 + 8 * iy);
+  m.layout.facet_width = m.layout.facet_height = 16;
+  m.times = {0.0025, 0.0075, 0.0125, 0.0175};
+  m.load = [n = m.layout.size()](std::size_t k) {
+    compare::MeasuredStage s;
+    s.vx.assign(n, 0.01 * static_cast<double>(k));
+    s.vy.assign(n, 0.02);
+    s.usable.assign(n, 1);
+    return s;
+  };
+  compare::ComparisonParams p;
+  p.alignment.scale = 1e-3;
+  p.alignment.origin_x = 0;
+  p.alignment.origin_y = 110;
+  p.resample.smoothing_length = own.smoothing_length;
+
+  compare::ExternalSimulationParams e;  // volumes and times are in the files, h given
+  e.smoothing_length = own.smoothing_length;
+  const auto reference = run(m, own, p, dir / "own.h5");
+  const auto csv = run(m, compare::open_external_simulation((dir / "part_*.csv").string(), e), p,
+                       dir / "csv.h5");
+  const auto vtk =
+      run(m, compare::open_external_simulation((dir / "PartFluid.pvd").string(), e), p,
+          dir / "vtk.h5");
+  REQUIRE(reference.stages.size() == 4);
+  CHECK(reference.stages[1].vy.count > 50);
+  CHECK(reference.stages[1].vy.rmse > 1e-3);  // the column moves: a field to agree on
+  check_same_metrics(reference, csv);
+  check_same_metrics(reference, vtk);
+  std::printf("run vs CSV vs VTK copy, stage 1: vy RMSE %.12g, %.12g, %.12g m/s\n",
+              reference.stages[1].vy.rmse, csv.stages[1].vy.rmse, vtk.stages[1].vy.rmse);
+
+  // Without ids the snapshot nearest in time stands for the stage.
+  {
+    std::ofstream a(dir / "noid_0.csv"), b(dir / "noid_1.csv");
+    a << "x,y,vx,vy\n0,0,1,0\n0.001,0,1,0\n";
+    b << "x,y,vx,vy\n0,0,3,0\n0.001,0,3,0\n";
+  }
+  compare::ExternalSimulationParams ne;
+  ne.times = {0.0, 1.0};
+  ne.spacing = 0.001;
+  const auto noid = compare::open_external_simulation((dir / "noid_%d.csv").string(), ne);
+  CHECK_FALSE(noid.stable_ids);
+  CHECK(noid.smoothing_length == Approx(1.2e-3));
+  CHECK(noid.load(1).volume[0] == Approx(1e-6));
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// The known flow of the hand-made files [m/s], x and z in m, t in s.
+double flow_vx(double x, double z, double t) {
+  (void)x;
+  return 0.1 + 0.5 * z + 2.0 * t;
+}
+double flow_vz(double x, double z, double t) {
+  (void)t;
+  return -0.2 + 0.3 * x + 0.4 * z;
+}
+
+// DualSPHysics-style 2-D output: the x-z plane at y = 0, Float32 arrays, Idp, Rhop and
+// Mass, as an UnstructuredGrid of vertex cells; appended base64 with zlib-compressed
+// blocks and UInt64 headers.
+void write_dualsphysics_vtu(const fs::path& path, double t, double dp) {
+  std::vector<float> points, vel, rhop, mass;
+  std::vector<std::uint32_t> idp;
+  std::vector<std::int32_t> connectivity, offsets;
+  std::vector<std::uint8_t> types;
+  const int nx = 60, nz = 40;
+  for (int k = 0; k < nz; ++k) {
+    for (int i = 0; i < nx; ++i) {
+      const double x = (i + 0.5) * dp, z = (k + 0.5) * dp;
+      points.insert(points.end(), {static_cast<float>(x), 0.0f, static_cast<float>(z)});
+      vel.insert(vel.end(), {static_cast<float>(flow_vx(x, z, t)), 0.0f,
+                             static_cast<float>(flow_vz(x, z, t))});
+      rhop.push_back(1000.0f);
+      mass.push_back(static_cast<float>(1000.0 * dp * dp));
+      idp.push_back(static_cast<std::uint32_t>(k * nx + i));
+      connectivity.push_back(static_cast<std::int32_t>(idp.back()));
+      offsets.push_back(static_cast<std::int32_t>(idp.back() + 1));
+      types.push_back(1);
+    }
+  }
+  std::string appended;
+  std::ostringstream xml;
+  const auto array = [&](const char* name, const char* type, int components, const std::string& raw,
+                         const char* section) {
+    (void)section;
+    xml << "<DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\""
+        << components << "\" format=\"appended\" offset=\"" << appended.size() << "\"/>\n";
+    appended += base64(zlib_block(raw));
+  };
+  const std::size_t n = idp.size();
+  xml << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" "
+         "byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+         "<UnstructuredGrid>\n<Piece NumberOfPoints=\""
+      << n << "\" NumberOfCells=\"" << n << "\">\n<PointData>\n";
+  array("Idp", "UInt32", 1, raw_bytes(idp), "point");
+  array("Vel", "Float32", 3, raw_bytes(vel), "point");
+  array("Rhop", "Float32", 1, raw_bytes(rhop), "point");
+  array("Mass", "Float32", 1, raw_bytes(mass), "point");
+  xml << "</PointData>\n<Points>\n";
+  array("Points", "Float32", 3, raw_bytes(points), "points");
+  xml << "</Points>\n<Cells>\n";
+  array("connectivity", "Int32", 1, raw_bytes(connectivity), "cells");
+  array("offsets", "Int32", 1, raw_bytes(offsets), "cells");
+  array("types", "UInt8", 1, raw_bytes(types), "cells");
+  xml << "</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"base64\">\n   _"
+      << appended << "\n</AppendedData>\n</VTKFile>\n";
+  std::ofstream(path, std::ios::binary) << xml.str();
+}
+
+// DaVis-style Tecplot export of the flow plus an offset in x, x and y in mm, y up, Vx and Vy
+// in m/s (units given on the command line, not in the file), isValid 0 on one column.
+void write_davis_tecplot(const fs::path& path, double t, double offset_vx) {
+  std::ofstream out(path);
+  out << "TITLE = \"B00001\"\nVARIABLES = \"x\", \"y\", \"Vx\", \"Vy\", \"isValid\"\n"
+         "ZONE T=\"Frame 0\", I=11, J=6, F=POINT\n";
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 11; ++i) {
+      const double x = 10.0 + 4.0 * i, y = 30.0 - 4.0 * j;  // mm, top row first
+      const double vx = flow_vx(x * 1e-3, y * 1e-3, t) + offset_vx;
+      const double vy = flow_vz(x * 1e-3, y * 1e-3, t);
+      out << x << " " << y << " " << number(vx) << " " << number(vy) << " " << (i == 10 ? 0 : 1)
+          << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]") {
+  const fs::path dir = scratch("dualsphysics");
+  const double dp = 1e-3;
+  std::ofstream pvd(dir / "PartFluid.pvd");
+  pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (int k = 0; k < 3; ++k) {
+    char name[64];
+    std::snprintf(name, sizeof name, "PartFluid_%04d.vtu", k);
+    write_dualsphysics_vtu(dir / name, 0.01 * k, dp);
+    pvd << "    <DataSet timestep=\"" << 0.01 * k << "\" group=\"\" part=\"0\" file=\"" << name
+        << "\"/>\n";
+  }
+  pvd << "  </Collection>\n</VTKFile>\n";
+  pvd.close();
+  const double offset = 0.01;
+  write_davis_tecplot(dir / "B00001.dat", 0.005, offset);
+  write_davis_tecplot(dir / "B00002.dat", 0.015, offset);
+
+  compare::ExternalMeasurementParams mp;
+  mp.units = compare::LengthUnit::mm;
+  mp.vector_units = "m/s";
+  mp.y_up = true;
+  mp.interval = 0.01;
+  mp.start_time = 0.005;
+  const compare::MeasurementSeries m =
+      compare::open_external_measurement((dir / "B*.dat").string(), mp);
+  REQUIRE(m.times.size() == 2);
+  compare::ExternalSimulationParams sp;
+  sp.plane = {0, 2};  // x-z
+  const compare::SimulationSeries sim =
+      compare::open_external_simulation((dir / "PartFluid.pvd").string(), sp);
+  CHECK(sim.stable_ids);
+  CHECK(sim.smoothing_length == 0);  // h must come from the command line here
+  compare::ComparisonParams p;
+  p.alignment.scale = m.physical.metres_per_px;
+  p.alignment.origin_x = m.physical.origin_x;
+  p.alignment.origin_y = m.physical.origin_y;
+  p.alignment.y_up = m.physical.y_up;
+  p.resample.smoothing_length = 1.2 * dp;
+  const auto summary = compare::run_comparison(m, sim, p, dir / "cmp.h5", "");
+  REQUIRE(summary.stages.size() == 2);
+  for (const auto& s : summary.stages) {
+    CHECK(s.vx.count == 60);  // 11 x 6, one column not valid
+    // DIC - SPH: the offset in x; in image axes (y down) vy is -vz, both sides alike.
+    CHECK(s.vx.bias == Approx(offset).margin(2e-6));
+    CHECK(s.vx.rmse == Approx(offset).margin(2e-6));
+    CHECK(std::abs(s.vy.bias) < 2e-6);
+    CHECK(s.vy.rmse < 2e-6);
+    std::printf("DaVis vs DualSPHysics at t = %g s: vx bias %.9f, vy RMSE %.3g m/s\n", s.time,
+                s.vx.bias, s.vy.rmse);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("a 3-D run is compared on a section", "[compare]") {
+  const fs::path dir = scratch("section");
+  // A 3-D lattice, dp = 1 mm, 40 x 30 x 20; the velocity (x + z, y) m/s... at two times.
+  for (int k = 0; k < 2; ++k) {
+    std::ofstream csv(dir / ("p" + std::to_string(k) + ".csv"));
+    csv << "x,y,z,vx,vy,vz,time\n";
+    for (int c = 0; c < 20; ++c)
+      for (int b = 0; b < 30; ++b)
+        for (int a = 0; a < 40; ++a) {
+          const double x = (a + 0.5) * 1e-3, y = (b + 0.5) * 1e-3, z = (c + 0.5) * 1e-3;
+          csv << x << "," << y << "," << z << "," << x + 10 * z << "," << y << ",9," << k << "\n";
+        }
+  }
+  compare::ExternalSimulationParams sp;
+  sp.section = compare::parse_section("z=0.0105,0.0011");  // z = 10.5 +- 1.1 mm: two layers
+  sp.spacing = 1e-3;
+  const auto sim = compare::open_external_simulation((dir / "p*.csv").string(), sp);
+  REQUIRE(sim.times == std::vector<double>{0.0, 1.0});
+  const compare::ParticleSnapshot s = sim.load(0);
+  REQUIRE(s.size() == 2 * 40 * 30);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    CHECK(s.vx[i] == Approx(s.x[i] + (s.id[i] < 1200 ? 0.0095 : 0.0105) * 10).margin(1e-9));
+    CHECK(s.volume[i] == Approx(1e-9 / 2.2e-3));
+  }
+  // Without a section the 3-D run is refused, naming the axis to cut.
+  CHECK_THROWS_WITH(compare::open_external_simulation((dir / "p*.csv").string(), {}),
+                    Catch::Contains("a 3-D snapshot (z from") &&
+                        Catch::Contains("--sph.section z="));
+  CHECK_THROWS_WITH(compare::parse_section("z=0.01"), Catch::Contains("axis=position,half_thickness"));
+  fs::remove_all(dir);
+}
