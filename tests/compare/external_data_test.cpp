@@ -5,8 +5,10 @@
 // data) against a DaVis-style Tecplot field built from a known velocity gives the offset
 // put into the field; a 3-D run cut by a section gives the in-plane field.
 
+#include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
@@ -89,8 +91,10 @@ compare::ComparisonSummary run(const compare::MeasurementSeries& m,
   return compare::run_comparison(m, sim, p, out, "");
 }
 
-void check_same_metrics(const compare::ComparisonSummary& a, const compare::ComparisonSummary& b) {
+// The largest difference of bias and RMSE over the stages and components [m/s].
+double check_same_metrics(const compare::ComparisonSummary& a, const compare::ComparisonSummary& b) {
   REQUIRE(a.stages.size() == b.stages.size());
+  double largest = 0;
   for (std::size_t s = 0; s < a.stages.size(); ++s) {
     for (const auto component : {&compare::StageMetrics::vx, &compare::StageMetrics::vy,
                                  &compare::StageMetrics::speed}) {
@@ -98,9 +102,14 @@ void check_same_metrics(const compare::ComparisonSummary& a, const compare::Comp
       CHECK(x.count == y.count);
       CHECK(x.bias == Approx(y.bias).margin(1e-12));
       CHECK(x.rmse == Approx(y.rmse).margin(1e-12));
-      CHECK(x.pearson == Approx(y.pearson).margin(1e-10));
+      largest = std::max({largest, std::abs(x.bias - y.bias), std::abs(x.rmse - y.rmse)});
+      // r is undefined (NaN) where the measured field is uniform; then on both sides.
+      CHECK(std::isnan(x.pearson) == std::isnan(y.pearson));
+      if (!std::isnan(x.pearson))
+        CHECK(x.pearson == Approx(y.pearson).margin(1e-10));
     }
   }
+  return largest;
 }
 
 }  // namespace
@@ -204,10 +213,12 @@ TEST_CASE("a grainflow run read back as CSV and VTK files gives its own metrics"
   REQUIRE(reference.stages.size() == 4);
   CHECK(reference.stages[1].vy.count > 50);
   CHECK(reference.stages[1].vy.rmse > 1e-3);  // the column moves: a field to agree on
-  check_same_metrics(reference, csv);
-  check_same_metrics(reference, vtk);
-  std::printf("run vs CSV vs VTK copy, stage 1: vy RMSE %.12g, %.12g, %.12g m/s\n",
-              reference.stages[1].vy.rmse, csv.stages[1].vy.rmse, vtk.stages[1].vy.rmse);
+  const double csv_difference = check_same_metrics(reference, csv);
+  const double vtk_difference = check_same_metrics(reference, vtk);
+  std::printf("run vs CSV vs VTK copy, stage 1: vy RMSE %.12g, %.12g, %.12g m/s; largest "
+              "difference of a bias or RMSE: %.3g (CSV), %.3g (VTK) m/s\n",
+              reference.stages[1].vy.rmse, csv.stages[1].vy.rmse, vtk.stages[1].vy.rmse,
+              csv_difference, vtk_difference);
 
   // Without ids the snapshot nearest in time stands for the stage.
   {
@@ -337,16 +348,17 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
   REQUIRE(m.times.size() == 2);
   compare::ExternalSimulationParams sp;
   sp.plane = {0, 2};  // x-z
+  sp.smoothing_length = 1.2 * dp;  // the volumes are in the files (Mass / Rhop)
   const compare::SimulationSeries sim =
       compare::open_external_simulation((dir / "PartFluid.pvd").string(), sp);
   CHECK(sim.stable_ids);
-  CHECK(sim.smoothing_length == 0);  // h must come from the command line here
+  CHECK(sim.load(1).volume[0] == Approx(dp * dp).epsilon(1e-6));
   compare::ComparisonParams p;
   p.alignment.scale = m.physical.metres_per_px;
   p.alignment.origin_x = m.physical.origin_x;
   p.alignment.origin_y = m.physical.origin_y;
   p.alignment.y_up = m.physical.y_up;
-  p.resample.smoothing_length = 1.2 * dp;
+  p.resample.smoothing_length = sim.smoothing_length;
   const auto summary = compare::run_comparison(m, sim, p, dir / "cmp.h5", "");
   REQUIRE(summary.stages.size() == 2);
   for (const auto& s : summary.stages) {
@@ -364,7 +376,7 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
 
 TEST_CASE("a 3-D run is compared on a section", "[compare]") {
   const fs::path dir = scratch("section");
-  // A 3-D lattice, dp = 1 mm, 40 x 30 x 20; the velocity (x + z, y) m/s... at two times.
+  // A 3-D lattice, dp = 1 mm, 40 x 30 x 20 mm, the velocity (x + 10 z, y, 9) m/s, twice.
   for (int k = 0; k < 2; ++k) {
     std::ofstream csv(dir / ("p" + std::to_string(k) + ".csv"));
     csv << "x,y,z,vx,vy,vz,time\n";
@@ -376,15 +388,16 @@ TEST_CASE("a 3-D run is compared on a section", "[compare]") {
         }
   }
   compare::ExternalSimulationParams sp;
-  sp.section = compare::parse_section("z=0.0105,0.0011");  // z = 10.5 +- 1.1 mm: two layers
+  sp.section = compare::parse_section("z=0.011,0.001");  // the layers z = 10.5 and 11.5 mm
   sp.spacing = 1e-3;
   const auto sim = compare::open_external_simulation((dir / "p*.csv").string(), sp);
   REQUIRE(sim.times == std::vector<double>{0.0, 1.0});
   const compare::ParticleSnapshot s = sim.load(0);
   REQUIRE(s.size() == 2 * 40 * 30);
   for (std::size_t i = 0; i < s.size(); ++i) {
-    CHECK(s.vx[i] == Approx(s.x[i] + (s.id[i] < 1200 ? 0.0095 : 0.0105) * 10).margin(1e-9));
-    CHECK(s.volume[i] == Approx(1e-9 / 2.2e-3));
+    CHECK(s.vx[i] == Approx(s.x[i] + (s.id[i] < 1200 ? 0.0105 : 0.0115) * 10).margin(1e-9));
+    CHECK(s.vy[i] == s.y[i]);
+    CHECK(s.volume[i] == Approx(1e-9 / 2e-3));  // dp^3 over the 2 mm slab: 2 layers, S = 1
   }
   // Without a section the 3-D run is refused, naming the axis to cut.
   CHECK_THROWS_WITH(compare::open_external_simulation((dir / "p*.csv").string(), {}),
