@@ -53,8 +53,9 @@ config::Schema compare_schema() {
       s.optional("dic.scale", Kind::real, "Object size of one pixel of px vector files", "mm/px");
   dic_scale.min = 0;
   dic_scale.min_exclusive = true;
-  auto& dic_fps = s.optional("dic.fps", Kind::real,
-                             "Frame rate, for displacement columns (u, v per frame interval)", "1/s");
+  auto& dic_fps =
+      s.optional("dic.fps", Kind::real,
+                 "Frame rate, for displacement columns (u, v per frame interval)", "1/s");
   dic_fps.min = 0;
   dic_fps.min_exclusive = true;
   s.optional("dic.times", Kind::real_list, "Stage time of each vector file", "s");
@@ -156,7 +157,9 @@ void refuse_keys(const config::Config& c, std::initializer_list<const char*> key
 compare::MeasurementSeries open_measurement(const config::Config& c) {
   const std::string input = c.string("input.dic");
   if (is_grainflow_file(input)) {
-    refuse_keys(c, {"dic.columns", "dic.y_axis", "dic.scale", "dic.fps", "dic.times", "dic.interval", "dic.window"},
+    refuse_keys(c,
+                {"dic.columns", "dic.y_axis", "dic.scale", "dic.fps", "dic.times", "dic.interval",
+                 "dic.window"},
                 input);
     return compare::open_dic_result(input);
   }
@@ -206,7 +209,7 @@ compare::SimulationSeries open_simulation_series(const config::Config& c) {
     p.plane = {plane[0] - 'x', plane[1] - 'x'};
   } else if (p.section) {
     // The two axes the section does not cut, in order.
-    p.plane = p.section->axis == 0 ? std::array<int, 2>{1, 2}
+    p.plane = p.section->axis == 0   ? std::array<int, 2>{1, 2}
               : p.section->axis == 1 ? std::array<int, 2>{0, 2}
                                      : std::array<int, 2>{0, 1};
   }
@@ -228,7 +231,8 @@ void run_compare(const config::Config& c) {
   compare::ComparisonParams p;
   const auto& physical = dic.physical;
   if (!c.has("align.scale") && !(physical.metres_per_px > 0)) {
-    throw ConfigError(dic.name + ": px coordinates and no pixel size: give --dic.scale or "
+    throw ConfigError(dic.name +
+                      ": px coordinates and no pixel size: give --dic.scale or "
                       "--align.scale (mm/px)");
   }
   p.alignment.scale = c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px;

@@ -276,9 +276,9 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
   }
   if (stages.empty()) {
     std::ostringstream message;
-    message << "no time overlap: the DIC stages of " << dic.name << " span ["
-            << dic.times.front() << ", " << dic.times.back() << "] s, the simulation " << sim.name
-            << " spans [" << sim.times.front() << ", " << sim.times.back() << "] s (time offset "
+    message << "no time overlap: the DIC stages of " << dic.name << " span [" << dic.times.front()
+            << ", " << dic.times.back() << "] s, the simulation " << sim.name << " spans ["
+            << sim.times.front() << ", " << sim.times.back() << "] s (time offset "
             << params.alignment.time_offset << " s)";
     throw InputError(message.str());
   }
@@ -366,8 +366,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       const ParticleSnapshot snapshot = cache.at(stage_to_sim_time(params.alignment, dic.times[p]));
       // Without stable ids the nearest snapshot stands for the instant: its own time is
       // the one compared.
-      const double sim_t = sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p])
-                                          : snapshot.time;
+      const double sim_t =
+          sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
       const SimulatedOnGrid simulated = simulate_measurement(
           particle_field(snapshot), params.alignment, layout, params.resample, params.filter);
       MeasuredStage measured = dic.load(p);

@@ -43,8 +43,7 @@ LengthUnit parse_length(const std::string& unit) {
 }
 
 // Metres per unit; px through the scale.
-double metres_per(LengthUnit u, const ExternalMeasurementParams& params,
-                  const std::string& where) {
+double metres_per(LengthUnit u, const ExternalMeasurementParams& params, const std::string& where) {
   switch (u) {
     case LengthUnit::mm:
       return 1e-3;
@@ -52,7 +51,8 @@ double metres_per(LengthUnit u, const ExternalMeasurementParams& params,
       return 1.0;
     case LengthUnit::px:
       if (!params.scale)
-        throw ConfigError(where + " is in px: give the object size of a pixel (--dic.scale, mm/px)");
+        throw ConfigError(where +
+                          " is in px: give the object size of a pixel (--dic.scale, mm/px)");
       return *params.scale;
     case LengthUnit::unknown:
       break;
@@ -86,12 +86,14 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   c.y = column(1, {"y"});
   if (c.x < 0 || c.y < 0) {
     throw InputError(file + ": no '" + std::string(c.x < 0 ? "x" : "y") +
-                     "' column (the header names: " + [&] {
+                     "' column (the header names: " +
+                     [&] {
                        std::string names;
                        for (const auto& n : t.names)
                          names += (names.empty() ? "" : ", ") + n;
                        return names;
-                     }() + ")");
+                     }() +
+                     ")");
   }
   c.vx = column(2, {"vx"});
   c.vy = column(3, {"vy"});
@@ -105,9 +107,7 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   c.valid = t.find({"valid", "isvalid", "is valid"});
   c.status = t.find({"status"});
 
-  const auto unit_of = [&](int k) {
-    return t.units[static_cast<std::size_t>(k)];
-  };
+  const auto unit_of = [&](int k) { return t.units[static_cast<std::size_t>(k)]; };
   const std::string xu = unit_of(c.x).empty() ? unit_name(params.units) : unit_of(c.x);
   const std::string yu = unit_of(c.y).empty() ? unit_name(params.units) : unit_of(c.y);
   if (xu != yu)
@@ -136,7 +136,8 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   const LengthUnit length = parse_length(vu.substr(0, slash));
   const std::string per = slash == std::string::npos ? "" : vu.substr(slash + 1);
   if (length == LengthUnit::unknown || (per != "" && per != "s" && per != "frame")) {
-    throw InputError(where + " is in '" + vu + "', not a velocity (m/s, mm/s, px/s) or a "
+    throw InputError(where + " is in '" + vu +
+                     "', not a velocity (m/s, mm/s, px/s) or a "
                      "displacement (m, mm, px, px/frame)");
   }
   c.to_metres_per_second = metres_per(length, params, where);
@@ -165,8 +166,8 @@ std::vector<double> grid_axis(std::vector<double> v, const std::string& what) {
       const double d = axis[i] - axis[i - 1];
       if (std::abs(d - step) > 1e-3 * step) {
         std::ostringstream m;
-        m << what << " values are not evenly spaced (step " << d << " at " << axis[i - 1]
-          << ", " << step << " on average): compare needs a regular grid";
+        m << what << " values are not evenly spaced (step " << d << " at " << axis[i - 1] << ", "
+          << step << " on average): compare needs a regular grid";
         throw InputError(m.str());
       }
     }
@@ -195,28 +196,32 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
                                             const ExternalMeasurementParams& params) {
   const std::vector<fs::path> files = detail::expand_file_series(pattern);
   if (!params.y_up)
-    throw ConfigError(pattern + ": declare the direction of the file's y axis (--dic.y_axis up|down)");
+    throw ConfigError(pattern +
+                      ": declare the direction of the file's y axis (--dic.y_axis up|down)");
   const bool y_up = *params.y_up;
 
   MeasurementSeries m;
   m.name = files.size() == 1 ? files[0].string() : pattern;
   if (!params.times.empty()) {
     if (params.times.size() != files.size()) {
-      throw ConfigError("dic.times holds " + std::to_string(params.times.size()) + " times for the " +
-                        std::to_string(files.size()) + " files of '" + pattern + "'");
+      throw ConfigError("dic.times holds " + std::to_string(params.times.size()) +
+                        " times for the " + std::to_string(files.size()) + " files of '" + pattern +
+                        "'");
     }
     m.times = params.times;
   } else if (params.interval) {
     for (std::size_t k = 0; k < files.size(); ++k)
       m.times.push_back(params.start_time + static_cast<double>(k) * *params.interval);
   } else {
-    throw ConfigError(pattern + ": give the stage times (--dic.times t0,t1,.. one per file, or "
+    throw ConfigError(pattern +
+                      ": give the stage times (--dic.times t0,t1,.. one per file, or "
                       "--dic.interval and --dic.start_time)");
   }
   for (std::size_t k = 1; k < m.times.size(); ++k) {
     if (!(m.times[k] > m.times[k - 1]))
-      throw ConfigError("dic.times: the stage times must increase (" + std::to_string(m.times[k - 1]) +
-                        " then " + std::to_string(m.times[k]) + ")");
+      throw ConfigError("dic.times: the stage times must increase (" +
+                        std::to_string(m.times[k - 1]) + " then " + std::to_string(m.times[k]) +
+                        ")");
   }
 
   // The grid from the first file; every other file must hold points of the same grid.

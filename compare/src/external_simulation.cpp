@@ -21,8 +21,8 @@ constexpr double kDefaultHFactor = 1.2;
 struct RawParticles {
   std::array<std::vector<double>, 3> position;  // z empty for a 2-D file
   std::array<std::vector<double>, 3> velocity;
-  std::vector<std::int64_t> id;                 // empty without ids
-  std::vector<double> volume;                   // empty without volumes
+  std::vector<std::int64_t> id;  // empty without ids
+  std::vector<double> volume;    // empty without volumes
   std::size_t size() const { return position[0].size(); }
 };
 
@@ -46,12 +46,14 @@ RawParticles read_csv_particles(const fs::path& path, double* time) {
   const std::string file = path.string();
   RawParticles p;
   const char* axes[3] = {"x", "y", "z"};
-  const std::initializer_list<std::string_view> vel_names[3] = {{"vx", "u"}, {"vy", "v"}, {"vz", "w"}};
+  const std::initializer_list<std::string_view> vel_names[3] = {
+      {"vx", "u"}, {"vy", "v"}, {"vz", "w"}};
   for (int a = 0; a < 3; ++a) {
     const int c = t.find({axes[a]});
     if (c < 0) {
       if (a < 2)
-        throw InputError(file + ": no '" + axes[a] + "' column (the header names: " + list_names(t.names) + ")");
+        throw InputError(file + ": no '" + axes[a] +
+                         "' column (the header names: " + list_names(t.names) + ")");
       continue;
     }
     const double f = unit_factor(t.units[c], false, file + ": column " + axes[a]);
@@ -90,7 +92,8 @@ RawParticles read_csv_particles(const fs::path& path, double* time) {
   return p;
 }
 
-const detail::VtkArray* find_array(const detail::VtkPoints& v, std::initializer_list<std::string_view> names) {
+const detail::VtkArray* find_array(const detail::VtkPoints& v,
+                                   std::initializer_list<std::string_view> names) {
   for (const std::string_view n : names) {
     for (const auto& [name, array] : v.arrays) {
       if (detail::lower(name) == n)
@@ -117,7 +120,8 @@ RawParticles read_vtk_particles(const fs::path& path) {
         p.velocity[a][i] = vel->values[i * vel->components + a];
     }
   } else {
-    const std::initializer_list<std::string_view> names[3] = {{"vx", "u"}, {"vy", "v"}, {"vz", "w"}};
+    const std::initializer_list<std::string_view> names[3] = {
+        {"vx", "u"}, {"vy", "v"}, {"vz", "w"}};
     for (int a = 0; a < 3; ++a) {
       if (const detail::VtkArray* c = find_array(v, names[a]); c && c->components == 1)
         p.velocity[a] = c->values;
@@ -127,10 +131,13 @@ RawParticles read_vtk_particles(const fs::path& path) {
     std::vector<std::string> names;
     for (const auto& [name, array] : v.arrays)
       names.push_back(name);
-    throw InputError(file + ": no velocity point data (an array named Vel or Velocity, or vx, vy); "
-                     "the file holds " + list_names(names));
+    throw InputError(file +
+                     ": no velocity point data (an array named Vel or Velocity, or vx, vy); "
+                     "the file holds " +
+                     list_names(names));
   }
-  if (const detail::VtkArray* id = find_array(v, {"id", "idp", "ids", "particle_id"}); id && id->components == 1) {
+  if (const detail::VtkArray* id = find_array(v, {"id", "idp", "ids", "particle_id"});
+      id && id->components == 1) {
     for (const double x : id->values)
       p.id.push_back(static_cast<std::int64_t>(std::llround(x)));
   }
@@ -176,7 +183,8 @@ RawParticles read_snapshot(const std::vector<fs::path>& files) {
 PlaneSection parse_section(std::string_view text) {
   const std::string s(text);
   const auto fail = [&] {
-    return ConfigError("sph.section = '" + s + "': expected axis=position,half_thickness in m, "
+    return ConfigError("sph.section = '" + s +
+                       "': expected axis=position,half_thickness in m, "
                        "e.g. z=0.01,0.002");
   };
   if (s.size() < 3 || s[1] != '=' || (s[0] != 'x' && s[0] != 'y' && s[0] != 'z'))
@@ -222,8 +230,9 @@ SimulationSeries open_external_simulation(const std::string& input,
       snapshots.push_back({f});
     if (!params.times.empty()) {
       if (params.times.size() != files.size()) {
-        throw ConfigError("sph.times holds " + std::to_string(params.times.size()) + " times for the " +
-                          std::to_string(files.size()) + " files of '" + input + "'");
+        throw ConfigError("sph.times holds " + std::to_string(params.times.size()) +
+                          " times for the " + std::to_string(files.size()) + " files of '" + input +
+                          "'");
       }
       times = params.times;
     } else if (params.interval) {
@@ -235,20 +244,22 @@ SimulationSeries open_external_simulation(const std::string& input,
         double t = 0;
         read_csv_particles(f, &t);
         if (!std::isfinite(t)) {
-          throw ConfigError(f.string() + ": no time column; give the snapshot times (--sph.times "
+          throw ConfigError(f.string() +
+                            ": no time column; give the snapshot times (--sph.times "
                             "t0,t1,.. one per file, or --sph.interval and --sph.start_time)");
         }
         times.push_back(t);
       }
     } else {
-      throw ConfigError(input + ": give the snapshot times (--sph.times t0,t1,.. one per file, or "
+      throw ConfigError(input +
+                        ": give the snapshot times (--sph.times t0,t1,.. one per file, or "
                         "--sph.interval and --sph.start_time), or a .pvd that lists them");
     }
     for (std::size_t k = 1; k < times.size(); ++k) {
       if (!(times[k] > times[k - 1]))
-        throw InputError(input + ": the snapshot times must increase (" + std::to_string(times[k - 1]) +
-                         " s, then " + std::to_string(times[k]) + " s, at " +
-                         snapshots[k][0].string() + ")");
+        throw InputError(input + ": the snapshot times must increase (" +
+                         std::to_string(times[k - 1]) + " s, then " + std::to_string(times[k]) +
+                         " s, at " + snapshots[k][0].string() + ")");
     }
   }
 
@@ -263,31 +274,38 @@ SimulationSeries open_external_simulation(const std::string& input,
   if (first.size() == 0)
     throw InputError(first_name + ": holds no particle");
   if (!params.section && !first.position[third].empty()) {
-    const auto [lo, hi] = std::minmax_element(first.position[third].begin(), first.position[third].end());
+    const auto [lo, hi] =
+        std::minmax_element(first.position[third].begin(), first.position[third].end());
     if (*hi - *lo > 1e-9 * std::max(1.0, std::abs(*hi))) {
       std::ostringstream m;
-      m << first_name << ": a 3-D snapshot (" << "xyz"[third] << " from " << *lo << " to " << *hi
-        << " m); compare it on a section: --sph.section " << "xyz"[third] << "=position,half_thickness";
+      m << first_name << ": a 3-D snapshot ("
+        << "xyz"[third] << " from " << *lo << " to " << *hi
+        << " m); compare it on a section: --sph.section "
+        << "xyz"[third] << "=position,half_thickness";
       throw InputError(m.str());
     }
   }
   if (params.section && first.position[params.section->axis].empty())
-    throw InputError(first_name + ": a 2-D snapshot (no " + std::string(1, "xyz"[params.section->axis]) +
+    throw InputError(first_name + ": a 2-D snapshot (no " +
+                     std::string(1, "xyz"[params.section->axis]) +
                      " coordinate) cannot be cut by sph.section");
   const bool volumes = !first.volume.empty();
   if (!volumes && !params.spacing) {
-    throw ConfigError(first_name + ": no particle volumes (a volume column, or mass and density): "
+    throw ConfigError(first_name +
+                      ": no particle volumes (a volume column, or mass and density): "
                       "give the particle spacing (--sph.spacing, m)");
   }
   if (!params.smoothing_length && !params.spacing) {
-    throw ConfigError(input + ": give the kernel h of the resampling (--resample.smoothing_length, m) "
+    throw ConfigError(input +
+                      ": give the kernel h of the resampling (--resample.smoothing_length, m) "
                       "or the particle spacing (--sph.spacing, m; h = 1.2 spacing)");
   }
 
   SimulationSeries sim;
   sim.name = input;
   sim.times = times;
-  sim.smoothing_length = params.smoothing_length.value_or(kDefaultHFactor * params.spacing.value_or(0));
+  sim.smoothing_length =
+      params.smoothing_length.value_or(kDefaultHFactor * params.spacing.value_or(0));
   sim.stable_ids = !first.id.empty();
   sim.walls = [](double) { return WallLines{}; };
   sim.load = [snapshots, times, params, plane, volumes, ids = sim.stable_ids](std::size_t k) {
@@ -297,7 +315,8 @@ SimulationSeries open_external_simulation(const std::string& input,
       throw InputError(name + ": its columns differ from the first snapshot's (ids, volumes)");
     for (const int a : plane) {
       if (raw.position[a].empty() || raw.velocity[a].empty())
-        throw InputError(name + ": no " + std::string(1, "xyz"[a]) + " position or velocity for the camera plane");
+        throw InputError(name + ": no " + std::string(1, "xyz"[a]) +
+                         " position or velocity for the camera plane");
     }
     const double dp = params.spacing.value_or(0);
     ParticleSnapshot s;

@@ -20,13 +20,15 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   const dic::PhysicalParams& physical = dic->physical();
   if (!physical.fps_known || !physical.scale_known) {
     const bool both = !physical.fps_known && !physical.scale_known;
-    throw InputError(
-        path.string() + ": correlated without " +
-        (both ? std::string("a frame rate or a scale")
-              : !physical.fps_known ? "a frame rate" : "a scale") +
-        " (velocities in " + dic::velocity_unit(physical) + "); compare needs m/s: rerun correlate with " +
-        (both ? "camera.fps and camera.scale (--fps, --scale)"
-              : !physical.fps_known ? "camera.fps (--fps)" : "camera.scale (--scale)"));
+    throw InputError(path.string() + ": correlated without " +
+                     (both                  ? std::string("a frame rate or a scale")
+                      : !physical.fps_known ? "a frame rate"
+                                            : "a scale") +
+                     " (velocities in " + dic::velocity_unit(physical) +
+                     "); compare needs m/s: rerun correlate with " +
+                     (both                  ? "camera.fps and camera.scale (--fps, --scale)"
+                      : !physical.fps_known ? "camera.fps (--fps)"
+                                            : "camera.scale (--scale)"));
   }
   if (dic->pairs() == 0)
     throw InputError(path.string() + ": the DIC result holds no pairs");

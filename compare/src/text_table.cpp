@@ -9,7 +9,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "grainflow/common/error.h"
@@ -228,19 +230,55 @@ Table read_tecplot(const fs::path& path) {
     (in_data ? data : header) += t + "\n";
   }
   if (zones > 1)
-    throw InputError(path.string() + ": " + std::to_string(zones) + " zones; one zone per file is read");
-  const std::string upper_header = [&] {
-    std::string u = header;
+    throw InputError(path.string() + ": " + std::to_string(zones) +
+                     " zones; one zone per file is read");
+  // The header as records, each from its keyword (outside quotes) to the next: a
+  // VARIABLES list may run over several lines, and DaVis puts DATASETAUXDATA lines
+  // between it and the ZONE.
+  std::map<std::string, std::string> records;
+  {
+    static const std::set<std::string> keywords{"TITLE",      "FILETYPE",       "VARIABLES",
+                                                "ZONE",       "DATASETAUXDATA", "AUXDATA",
+                                                "VARAUXDATA", "TEXT",           "GEOMETRY"};
+    std::string current;
+    bool quoted = false;
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      const char c = header[i];
+      if (c == '"')
+        quoted = !quoted;
+      const bool word_start = !quoted && std::isalpha(static_cast<unsigned char>(c)) &&
+                              (i == 0 || std::isspace(static_cast<unsigned char>(header[i - 1])) ||
+                               header[i - 1] == ',');
+      if (word_start) {
+        std::size_t e = i;
+        while (e < header.size() &&
+               (std::isalpha(static_cast<unsigned char>(header[e])) || header[e] == '_'))
+          ++e;
+        std::string word = header.substr(i, e - i);
+        for (char& ch : word)
+          ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+        if (keywords.count(word)) {
+          current = word;
+          records[current];  // a second ZONE record was refused above
+          i = e - 1;
+          continue;
+        }
+      }
+      if (!current.empty())
+        records[current] += c;
+    }
+  }
+  if (!records.count("VARIABLES"))
+    throw InputError(path.string() + ": a Tecplot file without a VARIABLES line");
+  std::string list = records["VARIABLES"];
+  if (const std::size_t eq = list.find('='); eq != std::string::npos)
+    list = list.substr(eq + 1);
+  const std::string upper_zone = [&] {
+    std::string u = records.count("ZONE") ? records["ZONE"] : std::string();
     for (char& c : u)
       c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     return u;
   }();
-  const std::size_t vars = upper_header.find("VARIABLES");
-  if (vars == std::string::npos)
-    throw InputError(path.string() + ": a Tecplot file without a VARIABLES line");
-  std::size_t at = header.find('=', vars);
-  const std::size_t zone = upper_header.find("ZONE", vars);
-  const std::string list = header.substr(at + 1, (zone == std::string::npos ? header.size() : zone) - at - 1);
   if (list.find('"') != std::string::npos) {
     for (std::size_t q = list.find('"'); q != std::string::npos; q = list.find('"', q)) {
       const std::size_t end = list.find('"', q + 1);
@@ -266,15 +304,16 @@ Table read_tecplot(const fs::path& path) {
     throw InputError(path.string() + ": VARIABLES names no variable");
   // Zone size and packing.
   std::size_t points = 0;
-  if (zone != std::string::npos) {
+  if (!upper_zone.empty()) {
     // Keys are I, J, K (the zone's size) and F or DATAPACKING; T="title" may hold anything.
-    static const std::regex key_value(R"re((?:^|[\s,])(I|J|K|F|DATAPACKING)\s*=\s*"?([A-Z0-9]+))re");
-    const std::string z = std::regex_replace(upper_header.substr(zone + 4), std::regex(R"re("[^"]*")re"),
-                                             "\"\"");
+    static const std::regex key_value(
+        R"re((?:^|[\s,])(I|J|K|F|DATAPACKING)\s*=\s*"?([A-Z0-9]+))re");
+    const std::string z =
+        std::regex_replace(" " + upper_zone, std::regex(R"re("[^"]*")re"), "\"\"");
     std::size_t count = 1;
     bool sized = false;
-    for (auto it = std::sregex_iterator(z.begin(), z.end(), key_value); it != std::sregex_iterator();
-         ++it) {
+    for (auto it = std::sregex_iterator(z.begin(), z.end(), key_value);
+         it != std::sregex_iterator(); ++it) {
       const std::string key = (*it)[1], value = (*it)[2];
       if (key == "I" || key == "J" || key == "K") {
         double v = 0;
@@ -283,7 +322,8 @@ Table read_tecplot(const fs::path& path) {
         count *= static_cast<std::size_t>(v);
         sized = true;
       } else if (value == "BLOCK") {
-        throw InputError(path.string() + ": BLOCK data packing; only POINT (one row per point) "
+        throw InputError(path.string() +
+                         ": BLOCK data packing; only POINT (one row per point) "
                          "is read");
       }
     }
@@ -305,12 +345,13 @@ Table read_tecplot(const fs::path& path) {
     }
   }
   if (values % table.names.size() != 0) {
-    throw InputError(path.string() + ": " + std::to_string(values) + " values are not a whole number of rows of " +
+    throw InputError(path.string() + ": " + std::to_string(values) +
+                     " values are not a whole number of rows of " +
                      std::to_string(table.names.size()) + " variables");
   }
   if (points != 0 && table.rows() != points) {
-    throw InputError(path.string() + ": the zone declares " + std::to_string(points) + " points, the data hold " +
-                     std::to_string(table.rows()));
+    throw InputError(path.string() + ": the zone declares " + std::to_string(points) +
+                     " points, the data hold " + std::to_string(table.rows()));
   }
   return table;
 }

@@ -15,7 +15,8 @@ namespace grainflow::compare::detail {
 struct Table {
   std::filesystem::path path;
   std::vector<std::string> names;  // lower case, without quotes and unit
-  std::vector<std::string> units;  // lower case, from "[unit]" or "(unit)" after the name; "" if none
+  std::vector<std::string>
+      units;  // lower case, from "[unit]" or "(unit)" after the name; "" if none
   std::vector<std::vector<double>> columns;
   std::size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
   // Index of the first column called any of `candidates` (lower case), or -1.

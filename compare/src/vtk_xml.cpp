@@ -72,7 +72,8 @@ bool next_tag(const std::string& s, std::size_t pos, Tag& tag) {
         continue;
       }
       std::string key;
-      while (i < s.size() && s[i] != '=' && s[i] != '>' && !std::isspace(static_cast<unsigned char>(s[i])))
+      while (i < s.size() && s[i] != '=' && s[i] != '>' &&
+             !std::isspace(static_cast<unsigned char>(s[i])))
         key += s[i++];
       while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i])))
         ++i;
@@ -208,14 +209,17 @@ double value_of(const unsigned char* p, const std::string& type, bool big_endian
     u = (u << 8) | b[i];
   if (type[0] == 'I' && n < 8 && (u >> (8 * n - 1)) & 1)
     u |= ~std::uint64_t{0} << (8 * n);  // sign extension
-  return type[0] == 'I' ? static_cast<double>(static_cast<std::int64_t>(u)) : static_cast<double>(u);
+  return type[0] == 'I' ? static_cast<double>(static_cast<std::int64_t>(u))
+                        : static_cast<double>(u);
 }
 
 // The decoded bytes of one binary block (header, then data), decompressed.
-std::vector<unsigned char> binary_block(ByteSource& src, const Layout& layout, const std::string& what) {
+std::vector<unsigned char> binary_block(ByteSource& src, const Layout& layout,
+                                        const std::string& what) {
   const int hw = layout.header_bytes;
   if (!layout.zlib) {
-    const std::uint64_t n = read_uint(src.need(static_cast<std::size_t>(hw), what), hw, layout.big_endian);
+    const std::uint64_t n =
+        read_uint(src.need(static_cast<std::size_t>(hw), what), hw, layout.big_endian);
     const unsigned char* p = src.need(static_cast<std::size_t>(hw + n), what);
     return std::vector<unsigned char>(p + hw, p + hw + n);
   }
@@ -251,7 +255,7 @@ std::vector<unsigned char> binary_block(ByteSource& src, const Layout& layout, c
 struct ArraySpec {
   std::string name, type, format;
   int components = 1;
-  std::size_t offset = 0;                   // appended
+  std::size_t offset = 0;                    // appended
   std::size_t content = 0, content_end = 0;  // inline
   bool points = false;
   std::size_t piece_points = 0;
@@ -273,16 +277,19 @@ VtkPoints read_vtk_points(const fs::path& path) {
       seen_vtk = true;
       const std::string type = tag.attributes["type"];
       if (type != "PolyData" && type != "UnstructuredGrid")
-        throw InputError(file + ": a VTK '" + type + "' file; PolyData (.vtp) or UnstructuredGrid (.vtu) is read");
+        throw InputError(file + ": a VTK '" + type +
+                         "' file; PolyData (.vtp) or UnstructuredGrid (.vtu) is read");
       layout.big_endian = tag.attributes["byte_order"] == "BigEndian";
       if (tag.attributes.count("header_type"))
         layout.header_bytes = tag.attributes["header_type"] == "UInt64" ? 8 : 4;
       const std::string compressor = tag.attributes["compressor"];
       if (!compressor.empty() && compressor != "vtkZLibDataCompressor")
-        throw InputError(file + ": compressor " + compressor + "; only zlib (vtkZLibDataCompressor) or none is read");
+        throw InputError(file + ": compressor " + compressor +
+                         "; only zlib (vtkZLibDataCompressor) or none is read");
       layout.zlib = !compressor.empty();
     } else if (tag.name == "Piece" && !tag.closing) {
-      piece_points = static_cast<std::size_t>(std::strtoull(tag.attributes["NumberOfPoints"].c_str(), nullptr, 10));
+      piece_points = static_cast<std::size_t>(
+          std::strtoull(tag.attributes["NumberOfPoints"].c_str(), nullptr, 10));
     } else if (tag.name == "Points") {
       in_points = !tag.closing && !tag.empty;
     } else if (tag.name == "PointData") {
@@ -303,7 +310,8 @@ VtkPoints read_vtk_points(const fs::path& path) {
         throw InputError(file + ": DataArray '" + a.name + "': NumberOfComponents " +
                          tag.attributes["NumberOfComponents"]);
       if (a.format == "appended") {
-        a.offset = static_cast<std::size_t>(std::strtoull(tag.attributes["offset"].c_str(), nullptr, 10));
+        a.offset =
+            static_cast<std::size_t>(std::strtoull(tag.attributes["offset"].c_str(), nullptr, 10));
       } else if (!tag.empty) {
         a.content = tag.end;
         a.content_end = text.find("</DataArray>", tag.end);
@@ -331,7 +339,8 @@ VtkPoints read_vtk_points(const fs::path& path) {
   VtkPoints out;
   bool have_points = false;
   for (const ArraySpec& a : specs) {
-    const std::string what = file + ": DataArray '" + (a.points ? std::string("Points") : a.name) + "'";
+    const std::string what =
+        file + ": DataArray '" + (a.points ? std::string("Points") : a.name) + "'";
     const std::size_t count = a.piece_points * static_cast<std::size_t>(a.components);
     std::vector<double> values;
     values.reserve(count);
@@ -346,8 +355,10 @@ VtkPoints read_vtk_points(const fs::path& path) {
         char* stop = nullptr;
         const double v = std::strtod(p, &stop);
         if (stop == p)
-          throw InputError(what + ": '" + std::string(p, std::min<std::size_t>(12, static_cast<std::size_t>(end - p))) +
-                           "' is not a number");
+          throw InputError(
+              what + ": '" +
+              std::string(p, std::min<std::size_t>(12, static_cast<std::size_t>(end - p))) +
+              "' is not a number");
         values.push_back(v);
         p = stop;
       }
@@ -409,8 +420,10 @@ std::vector<PvdEntry> read_pvd(const fs::path& path) {
     char* end = nullptr;
     const double t = std::strtod(step.c_str(), &end);
     if (end == step.c_str() || !std::isfinite(t))
-      throw InputError(path.string() + ": DataSet '" + file + "': timestep '" + step + "' is not a number");
-    const fs::path resolved = fs::path(file).is_absolute() ? fs::path(file) : path.parent_path() / file;
+      throw InputError(path.string() + ": DataSet '" + file + "': timestep '" + step +
+                       "' is not a number");
+    const fs::path resolved =
+        fs::path(file).is_absolute() ? fs::path(file) : path.parent_path() / file;
     entries.push_back({t, resolved});
   }
   if (!collection)

@@ -26,8 +26,8 @@ struct VtkArray {
 };
 
 struct VtkPoints {
-  std::vector<double> points;             // x, y, z per point
-  std::map<std::string, VtkArray> arrays; // point data by Name
+  std::vector<double> points;              // x, y, z per point
+  std::map<std::string, VtkArray> arrays;  // point data by Name
   std::size_t size() const { return points.size() / 3; }
 };
 

@@ -92,12 +92,13 @@ compare::ComparisonSummary run(const compare::MeasurementSeries& m,
 }
 
 // The largest difference of bias and RMSE over the stages and components [m/s].
-double check_same_metrics(const compare::ComparisonSummary& a, const compare::ComparisonSummary& b) {
+double check_same_metrics(const compare::ComparisonSummary& a,
+                          const compare::ComparisonSummary& b) {
   REQUIRE(a.stages.size() == b.stages.size());
   double largest = 0;
   for (std::size_t s = 0; s < a.stages.size(); ++s) {
-    for (const auto component : {&compare::StageMetrics::vx, &compare::StageMetrics::vy,
-                                 &compare::StageMetrics::speed}) {
+    for (const auto component :
+         {&compare::StageMetrics::vx, &compare::StageMetrics::vy, &compare::StageMetrics::speed}) {
       const compare::Metrics &x = a.stages[s].*component, &y = b.stages[s].*component;
       CHECK(x.count == y.count);
       CHECK(x.bias == Approx(y.bias).margin(1e-12));
@@ -142,11 +143,12 @@ TEST_CASE("a grainflow run read back as CSV and VTK files gives its own metrics"
     char name[64];
     std::snprintf(name, sizeof name, "part_%02zu.csv", k);
     std::ofstream csv(dir / name);
-    csv << "# written by external_data_test\nx [m], y [m], vx [m/s], vy [m/s], id, volume, time [s]\n";
+    csv << "# written by external_data_test\nx [m], y [m], vx [m/s], vy [m/s], id, volume, time "
+           "[s]\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
       csv << number(p.x[i]) << ", " << number(p.y[i]) << ", " << number(p.vx[i]) << ", "
-          << number(p.vy[i]) << ", " << p.id[i] << ", " << number(p.mass[i] / p.density[i])
-          << ", " << number(s.time) << "\n";
+          << number(p.vy[i]) << ", " << p.id[i] << ", " << number(p.mass[i] / p.density[i]) << ", "
+          << number(s.time) << "\n";
     }
     std::vector<double> points, vel;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -207,18 +209,18 @@ TEST_CASE("a grainflow run read back as CSV and VTK files gives its own metrics"
   const auto reference = run(m, own, p, dir / "own.h5");
   const auto csv = run(m, compare::open_external_simulation((dir / "part_*.csv").string(), e), p,
                        dir / "csv.h5");
-  const auto vtk =
-      run(m, compare::open_external_simulation((dir / "PartFluid.pvd").string(), e), p,
-          dir / "vtk.h5");
+  const auto vtk = run(m, compare::open_external_simulation((dir / "PartFluid.pvd").string(), e), p,
+                       dir / "vtk.h5");
   REQUIRE(reference.stages.size() == 4);
   CHECK(reference.stages[1].vy.count > 50);
   CHECK(reference.stages[1].vy.rmse > 1e-3);  // the column moves: a field to agree on
   const double csv_difference = check_same_metrics(reference, csv);
   const double vtk_difference = check_same_metrics(reference, vtk);
-  std::printf("run vs CSV vs VTK copy, stage 1: vy RMSE %.12g, %.12g, %.12g m/s; largest "
-              "difference of a bias or RMSE: %.3g (CSV), %.3g (VTK) m/s\n",
-              reference.stages[1].vy.rmse, csv.stages[1].vy.rmse, vtk.stages[1].vy.rmse,
-              csv_difference, vtk_difference);
+  std::printf(
+      "run vs CSV vs VTK copy, stage 1: vy RMSE %.12g, %.12g, %.12g m/s; largest "
+      "difference of a bias or RMSE: %.3g (CSV), %.3g (VTK) m/s\n",
+      reference.stages[1].vy.rmse, csv.stages[1].vy.rmse, vtk.stages[1].vy.rmse, csv_difference,
+      vtk_difference);
 
   // Without ids the snapshot nearest in time stands for the stage.
   {
@@ -282,7 +284,8 @@ void write_dualsphysics_vtu(const fs::path& path, double t, double dp) {
   };
   const std::size_t n = idp.size();
   xml << "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" "
-         "byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+         "byte_order=\"LittleEndian\" header_type=\"UInt64\" "
+         "compressor=\"vtkZLibDataCompressor\">\n"
          "<UnstructuredGrid>\n<Piece NumberOfPoints=\""
       << n << "\" NumberOfCells=\"" << n << "\">\n<PointData>\n";
   array("Idp", "UInt32", 1, raw_bytes(idp), "point");
@@ -301,11 +304,13 @@ void write_dualsphysics_vtu(const fs::path& path, double t, double dp) {
 }
 
 // DaVis-style Tecplot export of the flow plus an offset in x, x and y in mm, y up, Vx and Vy
-// in m/s (units given on the command line, not in the file), isValid 0 on one column.
+// in m/s (units given on the command line, not in the file), isValid 0 on one column; the
+// variables over two lines, an auxiliary-data line before the zone.
 void write_davis_tecplot(const fs::path& path, double t, double offset_vx) {
   std::ofstream out(path);
-  out << "TITLE = \"B00001\"\nVARIABLES = \"x\", \"y\", \"Vx\", \"Vy\", \"isValid\"\n"
-         "ZONE T=\"Frame 0\", I=11, J=6, F=POINT\n";
+  out << "TITLE = \"B00001\"\nVARIABLES = \"x\", \"y\", \"Vx\", \"Vy\",\n  \"isValid\"\n"
+         "DATASETAUXDATA Application=\"DaVis\"\n"
+         "ZONE T=\"Frame 0\", I=11, J=6, F=POINT, STRANDID=1, SOLUTIONTIME=0\n";
   for (int j = 0; j < 6; ++j) {
     for (int i = 0; i < 11; ++i) {
       const double x = 10.0 + 4.0 * i, y = 30.0 - 4.0 * j;  // mm, top row first
@@ -347,7 +352,7 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
       compare::open_external_measurement((dir / "B*.dat").string(), mp);
   REQUIRE(m.times.size() == 2);
   compare::ExternalSimulationParams sp;
-  sp.plane = {0, 2};  // x-z
+  sp.plane = {0, 2};               // x-z
   sp.smoothing_length = 1.2 * dp;  // the volumes are in the files (Mass / Rhop)
   const compare::SimulationSeries sim =
       compare::open_external_simulation((dir / "PartFluid.pvd").string(), sp);
@@ -400,9 +405,10 @@ TEST_CASE("a 3-D run is compared on a section", "[compare]") {
     CHECK(s.volume[i] == Approx(1e-9 / 2e-3));  // dp^3 over the 2 mm slab: 2 layers, S = 1
   }
   // Without a section the 3-D run is refused, naming the axis to cut.
-  CHECK_THROWS_WITH(compare::open_external_simulation((dir / "p*.csv").string(), {}),
-                    Catch::Contains("a 3-D snapshot (z from") &&
-                        Catch::Contains("--sph.section z="));
-  CHECK_THROWS_WITH(compare::parse_section("z=0.01"), Catch::Contains("axis=position,half_thickness"));
+  CHECK_THROWS_WITH(
+      compare::open_external_simulation((dir / "p*.csv").string(), {}),
+      Catch::Contains("a 3-D snapshot (z from") && Catch::Contains("--sph.section z="));
+  CHECK_THROWS_WITH(compare::parse_section("z=0.01"),
+                    Catch::Contains("axis=position,half_thickness"));
   fs::remove_all(dir);
 }

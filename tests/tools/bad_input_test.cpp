@@ -489,10 +489,12 @@ std::vector<Case> bad_input_cases() {
       compare + "--dic '{d}/piv.csv' --dic.times 0.001 --sph '{ok}/sim.h5'", kUsage,
       "{d}/piv.csv: declare the direction of the file's y axis (--dic.y_axis up|down)");
   add(x, "Tecplot field with no unit for its vectors",
-      file("B0001.dat", "VARIABLES = \"x\", \"y\", \"Vx\", \"Vy\"\nZONE I=2, J=1, F=POINT\n"
-                        "1 2 0 0\n3 2 0 0\n"),
-      compare + "--dic '{d}/B0001.dat' --dic.units mm --dic.y_axis up --dic.times 0.001 "
-                "--sph '{ok}/sim.h5'",
+      file("B0001.dat",
+           "VARIABLES = \"x\", \"y\", \"Vx\", \"Vy\"\nZONE I=2, J=1, F=POINT\n"
+           "1 2 0 0\n3 2 0 0\n"),
+      compare +
+          "--dic '{d}/B0001.dat' --dic.units mm --dic.y_axis up --dic.times 0.001 "
+          "--sph '{ok}/sim.h5'",
       kUsage, "{d}/B0001.dat: the header gives no unit for vx, vy: give --dic.vector_units");
   add(x, "Tecplot zone larger than its data",
       file("B0001.dat", "VARIABLES = \"x\" \"y\" \"u\" \"v\"\nZONE I=3, J=2\n1 2 0 0\n3 2 0 0\n"),
@@ -505,18 +507,20 @@ std::vector<Case> bad_input_cases() {
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%d.csv' --sph.spacing 0.001", kUsage,
       "{d}/p_0.csv: no time column; give the snapshot times (--sph.times");
   add(x, ".pvd naming a missing file",
-      file("run.pvd", "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
-                      "<Collection>\n<DataSet timestep=\"0\" file=\"gone.vtp\"/>\n"
-                      "</Collection>\n</VTKFile>\n"),
+      file("run.pvd",
+           "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
+           "<Collection>\n<DataSet timestep=\"0\" file=\"gone.vtp\"/>\n"
+           "</Collection>\n</VTKFile>\n"),
       compare + "--dic '{ok}/dic.h5' --sph '{d}/run.pvd' --sph.spacing 0.001", kInput,
       "{d}/run.pvd: names '{d}/gone.vtp', which does not exist");
   add(x, "VTK file whose points array is cut short",
-      file("p.vtp", "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\"><PolyData>"
-                    "<Piece NumberOfPoints=\"2\"><Points><DataArray type=\"Float64\" "
-                    "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0</DataArray></Points>"
-                    "<PointData><DataArray type=\"Float64\" Name=\"Vel\" "
-                    "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 0 0 0</DataArray>"
-                    "</PointData></Piece></PolyData></VTKFile>\n"),
+      file("p.vtp",
+           "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\"><PolyData>"
+           "<Piece NumberOfPoints=\"2\"><Points><DataArray type=\"Float64\" "
+           "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0</DataArray></Points>"
+           "<PointData><DataArray type=\"Float64\" Name=\"Vel\" "
+           "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 0 0 0</DataArray>"
+           "</PointData></Piece></PolyData></VTKFile>\n"),
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p.vtp' --sph.times 0 --sph.spacing 0.001", kInput,
       "{d}/p.vtp: DataArray 'Points': holds 5 values, the piece's 2 points need 6");
   add(x, "3-D particle snapshot without a section",

@@ -18,9 +18,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kOmega = 5.0;                   // rad/s, counter-clockwise in x-z
+constexpr double kOmega = 5.0;                      // rad/s, counter-clockwise in x-z
 constexpr double kCentreX = 0.03, kCentreZ = 0.02;  // m
-constexpr double kOffset = 0.005;                // m/s, added to the PIV's v
+constexpr double kOffset = 0.005;                   // m/s, added to the PIV's v
 
 double rotation_vx(double, double z) {
   return -kOmega * (z - kCentreZ);
@@ -47,13 +47,15 @@ TEST_CASE("the README's external CSV field against an external VTK run", "[exter
   for (int k = 0; k < 4; ++k) {
     char name[64];
     std::snprintf(name, sizeof name, "PartFluid_%04d.vtp", k);
-    pvd << "<DataSet timestep=\"" << number(0.002 * k) << "\" group=\"\" part=\"0\" file=\""
-        << name << "\"/>\n";
+    pvd << "<DataSet timestep=\"" << number(0.002 * k) << "\" group=\"\" part=\"0\" file=\"" << name
+        << "\"/>\n";
     std::ofstream vtp(dir / "run" / name);
     const int n = 60 * 40;
     vtp << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" "
            "byte_order=\"LittleEndian\">\n<PolyData>\n<Piece NumberOfPoints=\""
-        << n << "\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+        << n
+        << "\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+           "format=\"ascii\">\n";
     std::string vel, idp;
     for (int j = 0; j < 40; ++j) {
       for (int i = 0; i < 60; ++i) {
@@ -64,7 +66,8 @@ TEST_CASE("the README's external CSV field against an external VTK run", "[exter
       }
     }
     vtp << "</DataArray>\n</Points>\n<PointData>\n"
-        << "<DataArray type=\"UInt32\" Name=\"Idp\" format=\"ascii\">\n" << idp << "</DataArray>\n"
+        << "<DataArray type=\"UInt32\" Name=\"Idp\" format=\"ascii\">\n"
+        << idp << "</DataArray>\n"
         << "<DataArray type=\"Float32\" Name=\"Vel\" NumberOfComponents=\"3\" format=\"ascii\">\n"
         << vel << "</DataArray>\n</PointData>\n</Piece>\n</PolyData>\n</VTKFile>\n";
   }
@@ -105,9 +108,9 @@ TEST_CASE("the README's external CSV field against an external VTK run", "[exter
   REQUIRE(vy.dims == std::vector<hsize_t>{3, 7});
   for (std::size_t s = 0; s < 3; ++s) {
     INFO("stage " << s);
-    CHECK(vy.data[s * 7] == 21 * 13);           // every vector compared
-    CHECK(vx.data[s * 7 + 2] == Approx(0).margin(1e-6));   // bias
-    CHECK(vx.data[s * 7 + 3] < 1e-6);                      // RMSE
+    CHECK(vy.data[s * 7] == 21 * 13);                     // every vector compared
+    CHECK(vx.data[s * 7 + 2] == Approx(0).margin(1e-6));  // bias
+    CHECK(vx.data[s * 7 + 3] < 1e-6);                     // RMSE
     CHECK(vy.data[s * 7 + 2] == Approx(-kOffset).margin(1e-6));
     CHECK(vy.data[s * 7 + 3] == Approx(kOffset).margin(1e-6));
   }

@@ -1,11 +1,11 @@
 #pragma once
 // DSP vs SPH over a whole run (`grainflow compare`): for every DIC pair, the simulation's
 // particle velocities at the pair's time (linear in time between snapshots, particle by
-// particle; the nearest snapshot where the particles have no stable ids), resampled onto the DIC facets and filtered the way the DIC measured
-// (measurement_filter.h), subtracted from the measurement; metrics per component and
-// stage, profiles along lines, an HDF5 file (kind "compare", docs/formats.md) with an
-// XDMF sidecar, a JSON summary, and maps (DIC | SPH | difference per row for vx, vy and
-// |v|, one PNG per stage and an MP4/AVI of the series).
+// particle; the nearest snapshot where the particles have no stable ids), resampled onto the DIC
+// facets and filtered the way the DIC measured (measurement_filter.h), subtracted from the
+// measurement; metrics per component and stage, profiles along lines, an HDF5 file (kind "compare",
+// docs/formats.md) with an XDMF sidecar, a JSON summary, and maps (DIC | SPH | difference per row
+// for vx, vy and |v|, one PNG per stage and an MP4/AVI of the series).
 //
 // Velocities are compared in image axes (x right, y down) in m/s, so the DIC's choice of
 // physical y direction does not matter.
@@ -19,11 +19,11 @@
 #include <vector>
 
 #include "grainflow/compare/alignment.h"
+#include "grainflow/compare/measurement.h"
 #include "grainflow/compare/measurement_filter.h"
 #include "grainflow/compare/metrics.h"
 #include "grainflow/compare/render.h"
 #include "grainflow/compare/resample.h"
-#include "grainflow/compare/measurement.h"
 
 namespace grainflow::compare {
 

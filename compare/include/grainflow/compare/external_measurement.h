@@ -36,17 +36,17 @@ struct ExternalMeasurementParams {
   // Of the vectors where the header names no unit: m/s, mm/s, px/s (velocities) or m, mm,
   // px (displacements); empty: the header must say.
   std::string vector_units;
-  std::optional<bool> y_up;                // the file's y axis (coordinates and vectors)
+  std::optional<bool> y_up;  // the file's y axis (coordinates and vectors)
   // The columns to read, x, y, vector x, vector y, where the names above do not pick them
   // (grainflow's pair CSV holds u, v [px] in image axes beside vx, vy in physical axes).
   std::vector<std::string> columns;
-  std::optional<double> scale;             // [m/px], for px values
-  std::optional<double> fps;               // [1/s], for displacement columns
-  std::vector<double> times;               // stage times [s], one per file, or
-  std::optional<double> interval;          // the time between stages [s] from
-  double start_time = 0;                   // the first stage's [s]
-  std::optional<double> window;            // what one vector averages, in the file's
-                                           // coordinate unit (default: the grid step)
+  std::optional<double> scale;     // [m/px], for px values
+  std::optional<double> fps;       // [1/s], for displacement columns
+  std::vector<double> times;       // stage times [s], one per file, or
+  std::optional<double> interval;  // the time between stages [s] from
+  double start_time = 0;           // the first stage's [s]
+  std::optional<double> window;    // what one vector averages, in the file's
+                                   // coordinate unit (default: the grid step)
 };
 
 // `pattern`: one file, a printf pattern or a glob (text_table.h). InputError naming the

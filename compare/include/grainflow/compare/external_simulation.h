@@ -31,7 +31,7 @@
 namespace grainflow::compare {
 
 struct PlaneSection {
-  int axis = 2;  // 0, 1, 2: the plane is normal to x, y or z
+  int axis = 2;                             // 0, 1, 2: the plane is normal to x, y or z
   double position = 0, half_thickness = 0;  // [m]
 };
 
@@ -39,12 +39,12 @@ struct PlaneSection {
 PlaneSection parse_section(std::string_view text);
 
 struct ExternalSimulationParams {
-  std::array<int, 2> plane{0, 1};        // the solver axes seen as the camera's x and y
-  std::optional<PlaneSection> section;   // for a 3-D run
-  std::vector<double> times;             // one per file, where the files carry no time, or
-  std::optional<double> interval;        // the time between snapshots [s] from
-  double start_time = 0;                 // the first one's [s]
-  std::optional<double> spacing;         // the initial particle spacing dp [m]
+  std::array<int, 2> plane{0, 1};          // the solver axes seen as the camera's x and y
+  std::optional<PlaneSection> section;     // for a 3-D run
+  std::vector<double> times;               // one per file, where the files carry no time, or
+  std::optional<double> interval;          // the time between snapshots [s] from
+  double start_time = 0;                   // the first one's [s]
+  std::optional<double> spacing;           // the initial particle spacing dp [m]
   std::optional<double> smoothing_length;  // h of the resampling [m]; default 1.2 dp
 };
 

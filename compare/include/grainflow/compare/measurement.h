@@ -20,18 +20,18 @@
 namespace grainflow::compare {
 
 struct MeasuredStage {
-  std::vector<double> vx, vy;         // image axes [m/s], row-major ny x nx; 0 where unusable
-  std::vector<std::uint8_t> usable;   // 1 where the tool measured the point
+  std::vector<double> vx, vy;        // image axes [m/s], row-major ny x nx; 0 where unusable
+  std::vector<std::uint8_t> usable;  // 1 where the tool measured the point
 };
 
 struct MeasurementSeries {
-  std::string name;             // for messages: the file or the file pattern
-  FacetLayout layout;           // grid points [px] and the window each vector stands for
-  int integration_k = 1;        // the k x k smoothing the measurement applied (odd)
+  std::string name;       // for messages: the file or the file pattern
+  FacetLayout layout;     // grid points [px] and the window each vector stands for
+  int integration_k = 1;  // the k x k smoothing the measurement applied (odd)
   // The measurement's pixel <-> metre calibration: the default alignment and the
   // physical axes of the XDMF geometry.
   dic::PhysicalParams physical;
-  std::vector<double> times;    // stage times [s], ascending
+  std::vector<double> times;  // stage times [s], ascending
   std::function<MeasuredStage(std::size_t)> load;
   // The camera images behind the maps, where the measurement names them: the series and
   // the position in it of each stage's first frame.
