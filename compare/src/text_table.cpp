@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "grainflow/common/error.h"
+#include "grainflow/dic/image_output.h"
 
 namespace fs = std::filesystem;
 
@@ -377,11 +378,14 @@ Table read_table(const fs::path& path) {
 std::vector<fs::path> expand_file_series(const std::string& pattern) {
   std::vector<fs::path> files;
   if (pattern.find('%') != std::string::npos) {
-    auto name = [&](int i) {
-      char buffer[4096];
-      std::snprintf(buffer, sizeof buffer, pattern.c_str(), i);
-      return fs::path(buffer);
-    };
+    // The pattern is the user's: one integer conversion, the rest literal ("%%" is '%'),
+    // checked before it reaches printf (format_frame_name checks the field width).
+    const std::regex one_number(R"re(([^%]|%%)*%[0-9]*[diu]([^%]|%%)*)re");
+    if (!std::regex_match(pattern, one_number)) {
+      throw ConfigError("file pattern '" + pattern +
+                        "': needs exactly one integer conversion like %04d (a literal % as %%)");
+    }
+    auto name = [&](int i) { return fs::path(dic::format_frame_name(pattern, i)); };
     int first = fs::exists(name(0)) ? 0 : 1;
     for (int i = first; fs::exists(name(i)); ++i)
       files.push_back(name(i));

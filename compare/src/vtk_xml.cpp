@@ -122,10 +122,14 @@ class ByteSource {
   // The first n bytes; InputError (via `what`) when the text ends before.
   const unsigned char* need(std::size_t n, const std::string& what) {
     if (!base64_) {
-      if (pos_ + n > end_)
+      if (n > end_ - pos_)
         throw InputError(what + ": the data end before the array does");
       return reinterpret_cast<const unsigned char*>(text_.data() + pos_);
     }
+    // Four characters make at most three bytes: a size the text cannot hold is refused
+    // before anything is decoded (a corrupt header may say 2^64).
+    if (n > out_.size() && (n - out_.size()) / 3 > (end_ - pos_) / 4 + 1)
+      throw InputError(what + ": the data end before the array does");
     while (out_.size() < n) {
       int group[4];
       int k = 0;
@@ -220,6 +224,9 @@ std::vector<unsigned char> binary_block(ByteSource& src, const Layout& layout,
   if (!layout.zlib) {
     const std::uint64_t n =
         read_uint(src.need(static_cast<std::size_t>(hw), what), hw, layout.big_endian);
+    // Checked before hw + n is formed: a corrupt header of 2^64 - 1 would wrap it.
+    if (n > (std::uint64_t{1} << 40))
+      throw InputError(what + ": a block header of " + std::to_string(n) + " bytes");
     const unsigned char* p = src.need(static_cast<std::size_t>(hw + n), what);
     return std::vector<unsigned char>(p + hw, p + hw + n);
   }
@@ -229,15 +236,24 @@ std::vector<unsigned char> binary_block(ByteSource& src, const Layout& layout,
   const std::uint64_t last_size = read_uint(h + 2 * hw, hw, layout.big_endian);
   if (blocks > (1u << 24))
     throw InputError(what + ": " + std::to_string(blocks) + " compressed blocks");
+  // zlib expands by at most about 1032:1; a block size beyond that of the whole file is a
+  // corrupt header, refused before the memory for it is asked for.
+  if (block_size > (std::uint64_t{1} << 32) || last_size > block_size)
+    throw InputError(what + ": compressed block size " + std::to_string(block_size) + " bytes");
   const std::size_t header = static_cast<std::size_t>((3 + blocks) * hw);
   h = src.need(header, what);
   std::vector<std::uint64_t> sizes(blocks);
   std::uint64_t total = 0;
   for (std::uint64_t b = 0; b < blocks; ++b) {
     sizes[b] = read_uint(h + (3 + b) * hw, hw, layout.big_endian);
+    if (sizes[b] > (std::uint64_t{1} << 32))
+      throw InputError(what + ": compressed block of " + std::to_string(sizes[b]) + " bytes");
     total += sizes[b];
   }
   const unsigned char* p = src.need(static_cast<std::size_t>(header + total), what) + header;
+  if (blocks * block_size / 1100 > total + 1024)
+    throw InputError(what + ": " + std::to_string(blocks * block_size) + " bytes from " +
+                     std::to_string(total) + " compressed: a corrupt header");
   std::vector<unsigned char> out;
   for (std::uint64_t b = 0; b < blocks; ++b) {
     const std::uint64_t expected = (b + 1 == blocks && last_size != 0) ? last_size : block_size;
@@ -343,7 +359,7 @@ VtkPoints read_vtk_points(const fs::path& path) {
         file + ": DataArray '" + (a.points ? std::string("Points") : a.name) + "'";
     const std::size_t count = a.piece_points * static_cast<std::size_t>(a.components);
     std::vector<double> values;
-    values.reserve(count);
+    values.reserve(std::min(count, text.size()));  // NumberOfPoints is the file's word
     if (a.format == "ascii") {
       const char* p = text.data() + a.content;
       const char* end = text.data() + a.content_end;

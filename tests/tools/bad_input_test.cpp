@@ -523,6 +523,21 @@ std::vector<Case> bad_input_cases() {
            "</PointData></Piece></PolyData></VTKFile>\n"),
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p.vtp' --sph.times 0 --sph.spacing 0.001", kInput,
       "{d}/p.vtp: DataArray 'Points': holds 5 values, the piece's 2 points need 6");
+  add(
+      x, "VTK appended block whose header claims 2^64 bytes",
+      [](const fs::path& d) {
+        write_bytes(d / "p.vtp",
+                    "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" "
+                    "header_type=\"UInt64\"><PolyData><Piece NumberOfPoints=\"1\"><Points>"
+                    "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" "
+                    "offset=\"0\"/></Points></Piece></PolyData><AppendedData encoding=\"raw\">_" +
+                        std::string(8, '\xff') + "</AppendedData></VTKFile>\n");
+      },
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p.vtp' --sph.times 0 --sph.spacing 0.001", kInput,
+      "{d}/p.vtp: DataArray 'Points': a block header of 18446744073709551615 bytes");
+  add(x, "particle file pattern with a string conversion", none,
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%s.csv' --sph.times 0 --sph.spacing 0.001",
+      kUsage, "file pattern '{d}/p_%s.csv': needs exactly one integer conversion like %04d");
   add(x, "3-D particle snapshot without a section",
       file("p.csv", "x,y,z,vx,vy,vz,volume\n0,0,0,1,0,0,1e-9\n0,0,0.01,1,0,0,1e-9\n"),
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p.csv' --sph.times 0 --sph.spacing 0.001", kInput,
