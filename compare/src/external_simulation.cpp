@@ -212,6 +212,9 @@ SimulationSeries open_external_simulation(const std::string& input,
   std::vector<double> times;
   const std::string ext = detail::lower(fs::path(input).extension().string());
   if (ext == ".pvd") {
+    if (!params.times.empty() || params.interval)
+      throw ConfigError(input +
+                        ": a .pvd gives the snapshot times; leave out sph.times and sph.interval");
     if (!fs::exists(input))
       throw InputError(input + ": no such file");
     for (const detail::PvdEntry& e : detail::read_pvd(input)) {
@@ -338,6 +341,14 @@ SimulationSeries open_external_simulation(const std::string& input,
     }
     if (s.size() == 0)
       throw InputError(name + ": no particle lies in sph.section");
+    if (ids) {
+      // Interpolation in time matches particles by id: two with one id would be mixed up.
+      std::vector<std::int64_t> sorted = s.id;
+      std::sort(sorted.begin(), sorted.end());
+      const auto twice = std::adjacent_find(sorted.begin(), sorted.end());
+      if (twice != sorted.end())
+        throw InputError(name + ": particle id " + std::to_string(*twice) + " appears twice");
+    }
     return s;
   };
   return sim;

@@ -148,22 +148,36 @@ Table read_delimited_table(const fs::path& path) {
   std::istringstream in(read_text(path));
   Table table;
   table.path = path;
-  std::string line;
-  int line_number = 0;
+  std::string line, last_comment, first_data;
+  int line_number = 0, first_data_line = 0;
   char separator = ' ';
+  double probe = 0;
   while (std::getline(in, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
-    if (skipped_line(line))
+    if (skipped_line(line)) {
+      const std::string t = trim(line);
+      if (!t.empty())
+        last_comment = trim(t.substr(1));
       continue;
+    }
+    // OpenPIV (numpy's savetxt) writes its header as a comment, "# x y u v flags mask":
+    // a first row of numbers takes the comment above it as its header.
+    std::string header = line;
+    const std::string first_field = trim(line).substr(0, trim(line).find_first_of(",;\t "));
+    if (!last_comment.empty() && parse_number(first_field, probe)) {
+      header = last_comment;
+      first_data = line;
+      first_data_line = line_number;
+    }
     for (const char s : {',', ';', '\t'}) {
-      if (line.find(s) != std::string::npos) {
+      if (header.find(s) != std::string::npos) {
         separator = s;
         break;
       }
     }
-    for (const std::string& field : split_fields(line, separator)) {
+    for (const std::string& field : split_fields(header, separator)) {
       std::string name, unit;
       split_name(field, name, unit);
       table.names.push_back(name);
@@ -173,15 +187,19 @@ Table read_delimited_table(const fs::path& path) {
   }
   if (table.names.empty())
     throw InputError(path.string() + ": empty, no header row naming the columns");
-  double probe = 0;
   if (parse_number(table.names[0], probe)) {
     throw InputError(path.string() + ":" + std::to_string(line_number) +
                      ": the first row holds numbers; a header row must name the columns "
                      "(e.g. x [mm], y [mm], vx [m/s], vy [m/s])");
   }
   table.columns.assign(table.names.size(), {});
-  while (std::getline(in, line)) {
-    ++line_number;
+  for (bool first = !first_data.empty(); first || std::getline(in, line); first = false) {
+    if (first) {
+      line = first_data;
+      line_number = first_data_line;
+    } else {
+      ++line_number;
+    }
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
     if (skipped_line(line))

@@ -376,6 +376,43 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
     std::printf("DaVis vs DualSPHysics at t = %g s: vx bias %.9f, vy RMSE %.3g m/s\n", s.time,
                 s.vx.bias, s.vy.rmse);
   }
+
+  // The same flow as an OpenPIV text file: its header a comment, tab-separated, pixel
+  // coordinates (0.5 mm/px, rows down from z = 40 mm) and displacements in px per frame at
+  // 1000 fps, image axes; the alignment puts the run's origin at pixel (0, 80), y up.
+  {
+    std::ofstream txt(dir / "openpiv_001.txt");
+    txt << "# x\ty\tu\tv\tflags\tmask\n";
+    for (int j = 0; j < 6; ++j) {
+      for (int i = 0; i < 11; ++i) {
+        const double x_mm = 10.0 + 4.0 * i, z_mm = 30.0 - 4.0 * j;
+        const double vx = flow_vx(x_mm * 1e-3, z_mm * 1e-3, 0.005) + offset;
+        const double vz = flow_vz(x_mm * 1e-3, z_mm * 1e-3, 0.005);
+        txt << x_mm / 0.5 << "\t" << (40.0 - z_mm) / 0.5 << "\t" << number(vx / 0.5) << "\t"
+            << number(-vz / 0.5) << "\t0\t0\n";  // m/s over 0.5 mm/px at 1000 fps
+      }
+    }
+  }
+  compare::ExternalMeasurementParams op;
+  op.units = compare::LengthUnit::px;
+  op.vector_units = "px";
+  op.scale = 0.5e-3;
+  op.fps = 1000;
+  op.y_up = false;
+  op.times = {0.005};
+  op.window = 8;  // px: the 4 mm grid step
+  const compare::MeasurementSeries piv =
+      compare::open_external_measurement((dir / "openpiv_%03d.txt").string(), op);
+  compare::ComparisonParams pp = p;
+  pp.alignment.scale = 0.5e-3;
+  pp.alignment.origin_x = 0;
+  pp.alignment.origin_y = 80;
+  pp.alignment.y_up = true;
+  const auto openpiv = compare::run_comparison(piv, sim, pp, dir / "openpiv.h5", "");
+  REQUIRE(openpiv.stages.size() == 1);
+  CHECK(openpiv.stages[0].vx.count == 66);
+  CHECK(openpiv.stages[0].vx.bias == Approx(offset).margin(2e-6));
+  CHECK(openpiv.stages[0].vy.rmse < 2e-6);
   fs::remove_all(dir);
 }
 
