@@ -39,8 +39,7 @@ config::Schema compare_schema() {
 
   // Another tool's vector files: what their columns do not say.
   s.choice("dic.units", "header", {"header", "px", "mm", "m"},
-           "Unit of the vector files' coordinates (and displacements) where the header names "
-           "none in brackets");
+           "Unit of the vector files' x, y where the header names none in brackets");
   s.choice("dic.vector_units", "header", {"header", "m/s", "mm/s", "px/s", "m", "mm", "px"},
            "Unit of the vector files' vectors where the header names none: a velocity, or a "
            "displacement over one frame interval (with dic.fps)");
@@ -325,7 +324,7 @@ Subcommand make_compare_command() {
       "  grainflow compare --dic run.h5 --sph sim.h5 -o cmp.h5 --maps maps/\n"
       "Other tools' data (docs/formats.md, \"Data from other tools\"): vector files per stage\n"
       "and another solver's snapshots, e.g.\n"
-      "  grainflow compare --dic 'piv_%04d.dat' --dic.y_axis up --dic.interval 0.001 \\\n"
+      "  grainflow compare --dic 'piv_%04d.csv' --dic.y_axis up --dic.interval 0.001 \\\n"
       "      --sph run/PartFluid.pvd --sph.plane xz --sph.spacing 0.002 -o cmp.h5";
   command.schema = compare_schema;
   command.run = run_compare;
