@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of tests/fuzz (clang, ASan + UBSan, ./build-fuzz) and runs
 # each for a while:   scripts/fuzz.sh [SECONDS] [TARGET ...]
-# SECONDS per target (default 600); targets: config image h5 (default: all, one after the
+# SECONDS per target (default 600); targets: config image h5 external (default: all, one after the
 # other). The checked-in corpus tests/fuzz/corpus/<target> seeds each run and is not
 # written; what the run adds goes to build-fuzz/corpus/<target>, a crashing input to
 # build-fuzz/findings/<target>/, the log to build-fuzz/fuzz-<target>.log. A finding fails
@@ -16,7 +16,7 @@ command -v clang++ >/dev/null || apt-get install -y -qq --no-install-recommends 
 seconds=${1:-600}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(config image h5)
+[ ${#targets[@]} -gt 0 ] || targets=(config image h5 external)
 
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DGRAINFLOW_FUZZ=ON -DGRAINFLOW_OPENMP=OFF -DGRAINFLOW_BENCHMARKS=OFF >/dev/null

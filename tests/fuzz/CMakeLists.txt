@@ -3,10 +3,11 @@
 # corpus/<name>/ through it (seeds and the regressions of fixed crashes), so the ordinary
 # suite checks the corpus with any compiler; with GRAINFLOW_FUZZ (clang) it is also
 # linked with libFuzzer as fuzz_<name>.
-set(GRAINFLOW_FUZZ_TARGETS config image h5)
+set(GRAINFLOW_FUZZ_TARGETS config image h5 external)
 set(fuzz_libs_config grainflow::commands)
 set(fuzz_libs_image grainflow::dic)
 set(fuzz_libs_h5 grainflow::commands grainflow::compare grainflow::sph grainflow::dic)
+set(fuzz_libs_external grainflow::compare)
 
 foreach(name IN LISTS GRAINFLOW_FUZZ_TARGETS)
   add_executable(replay_fuzz_${name} fuzz_${name}.cpp replay_main.cpp)
