@@ -225,7 +225,7 @@ compare::SimulationSeries open_simulation_series(const config::Config& c) {
 }
 
 void run_compare(const config::Config& c) {
-  const compare::MeasurementSeries dic = open_measurement(c);
+  compare::MeasurementSeries dic = open_measurement(c);
   const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
   const auto& physical = dic.physical;
@@ -235,6 +235,10 @@ void run_compare(const config::Config& c) {
                       "--align.scale (mm/px)");
   }
   p.alignment.scale = c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px;
+  // px vector files without dic.scale: the alignment's scale is also their calibration
+  // (the comparison's XDMF geometry).
+  if (!(dic.physical.metres_per_px > 0))
+    dic.physical.metres_per_px = p.alignment.scale;
   p.alignment.origin_x = c.has("align.origin") ? c.reals("align.origin")[0] : physical.origin_x;
   p.alignment.origin_y = c.has("align.origin") ? c.reals("align.origin")[1] : physical.origin_y;
   const std::string y_axis = c.string("align.y_axis");
