@@ -195,7 +195,9 @@ compare::MeasurementSeries open_measurement(const config::Config& c) {
 compare::SimulationSeries open_simulation_series(const config::Config& c) {
   const std::string input = c.string("input.sph");
   if (is_grainflow_file(input)) {
-    refuse_keys(c, {"sph.times", "sph.interval", "sph.plane", "sph.section", "sph.spacing"}, input);
+    refuse_keys(c, {"sph.times", "sph.interval", "sph.plane", "sph.spacing"}, input);
+    if (c.has("sph.section"))
+      return compare::open_simulation(input, compare::parse_section(c.string("sph.section")));
     return compare::open_simulation(input);
   }
   compare::ExternalSimulationParams p;

@@ -12,7 +12,8 @@
 
 namespace grainflow::compare {
 
-SimulationSeries open_simulation(const std::filesystem::path& path) {
+SimulationSeries open_simulation(const std::filesystem::path& path,
+                                 std::optional<PlaneSection> section) {
   SimulationSeries sim;
   sim.name = path.string();
   std::string config_toml;
@@ -37,6 +38,15 @@ SimulationSeries open_simulation(const std::filesystem::path& path) {
   // M/(2π r ρ); a mirrored particle has the id −(id + 1) (unique, stable for the
   // interpolation by id); the axis itself is no wall there.
   const bool mirrored = scenario->setup.params.geometry == sph::Geometry::axisymmetric;
+  const bool three_d = scenario->setup.params.geometry == sph::Geometry::three_d;
+  if (three_d && !section)
+    throw InputError(path.string() + ": a 3-D run; compare it on a section through the "
+                                     "material, --sph.section z=POSITION,HALF_THICKNESS [m]");
+  if (section && !three_d)
+    throw ConfigError("sph.section: " + path.string() + " is a 2-D run, it has no section");
+  if (section && section->axis != 2)
+    throw ConfigError("sph.section: a grainflow 3-D run is seen in its x-y plane (y up): "
+                      "cut it along z");
   sim.walls = [scenario, mirrored](double t) {
     WallLines lines;
     for (const sph::Wall& wall : scenario->setup.walls) {
@@ -60,9 +70,21 @@ SimulationSeries open_simulation(const std::filesystem::path& path) {
     }
     return lines;
   };
-  sim.load = [path, mirrored](std::size_t k) {
-    const sph::Snapshot snapshot = sph::read_snapshot(path, static_cast<std::int64_t>(k));
-    const sph::Particles& p = snapshot.particles;
+  sim.load = [path, mirrored, section](std::size_t k) {
+    sph::Snapshot snapshot = sph::read_snapshot(path, static_cast<std::int64_t>(k));
+    sph::Particles& p = snapshot.particles;
+    if (section) {
+      std::vector<std::uint8_t> keep(p.size());
+      for (std::size_t i = 0; i < p.size(); ++i)
+        keep[i] = std::abs(p.z[i] - section->position) <= section->half_thickness;
+      p.compact(keep);
+      if (p.size() == 0)
+        throw InputError(path.string() + ": no particle lies in sph.section at snapshot " +
+                         std::to_string(k));
+      // From here on a volume is an area in the plane.
+      for (std::size_t i = 0; i < p.size(); ++i)
+        p.mass[i] /= 2.0 * section->half_thickness;
+    }
     ParticleSnapshot s;
     s.time = snapshot.time;
     s.id = p.id;
