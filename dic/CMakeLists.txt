@@ -2,6 +2,7 @@
 # series with known truth that its tests and benchmarks run on.
 add_library(grainflow_dic
   src/bspline.cpp
+  src/camera_file.cpp
   src/correlator.cpp
   src/eulerian.cpp
   src/facet_grid.cpp

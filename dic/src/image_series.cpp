@@ -13,6 +13,7 @@
 
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
+#include "camera_file.h"
 #include "grainflow/dic/image_output.h"
 #include "image_header.h"
 
@@ -332,7 +333,23 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) : max_image_mb_(params
     if (!regular_file_present(source, "image series"))
       throw InputError("image series '" + source + "': no such file");
     container_ = source;
-    if (is_video(source)) {
+    if (is_camera_file(source)) {
+      kind_ = Kind::camera;
+      camera_ = std::make_unique<CameraFile>(source);
+      check_decoded_size(source, camera_->size().width, camera_->size().height,
+                         params.max_image_mb);
+      pages_ = indices(camera_->frames());
+      const CameraInfo& recorded = camera_->info();
+      CameraInfo info = recorded;
+      info.frame_numbers.clear();
+      info.times.clear();
+      for (int k : pages_) {
+        names_.push_back(source + " frame " + std::to_string(k));
+        info.frame_numbers.push_back(recorded.frame_numbers[static_cast<std::size_t>(k)]);
+        info.times.push_back(recorded.times[static_cast<std::size_t>(k)]);
+      }
+      camera_info_ = std::move(info);
+    } else if (is_video(source)) {
       kind_ = Kind::video;
       video_ = std::make_unique<Video>();
       // File backends only: with CAP_ANY OpenCV also tries camera backends on a file it
@@ -379,6 +396,12 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) : max_image_mb_(params
   size_ = first.size();
 }
 
+std::vector<std::string> ImageSeries::files() const {
+  if (camera_)
+    return camera_->files();
+  return container_.empty() ? files_ : std::vector<std::string>{container_};
+}
+
 ImageSeries::~ImageSeries() = default;
 ImageSeries::ImageSeries(ImageSeries&&) noexcept = default;
 ImageSeries& ImageSeries::operator=(ImageSeries&&) noexcept = default;
@@ -420,6 +443,9 @@ cv::Mat ImageSeries::read(int i) {
           ++video_->next;
         break;
       }
+      case Kind::camera:
+        raw = camera_->read(pages_[static_cast<std::size_t>(i)]);
+        break;
     }
   } catch (const cv::Exception&) {
     raw.release();
@@ -431,14 +457,15 @@ cv::Mat ImageSeries::read(int i) {
                      names_.front() + "' is " + size_text(size_) + " px");
   }
   // Grey levels of 8- and 16-bit frames differ by a factor of 256: a series that mixes
-  // them is not one recording.
-  if (!size_.empty() && depth_bits(raw) != bit_depth_) {
-    throw InputError("image '" + name + "' is " + std::to_string(depth_bits(raw)) +
+  // them is not one recording. A camera file's depth is its header's.
+  const int bits = camera_info_ ? camera_info_->bit_depth : depth_bits(raw);
+  if (!size_.empty() && bits != bit_depth_) {
+    throw InputError("image '" + name + "' is " + std::to_string(bits) +
                      "-bit, the first frame '" + names_.front() + "' is " +
                      std::to_string(bit_depth_) + "-bit");
   }
   if (size_.empty())
-    bit_depth_ = depth_bits(raw);
+    bit_depth_ = bits;
   return to_grey_float(raw);
 }
 

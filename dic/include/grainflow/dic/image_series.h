@@ -10,15 +10,24 @@
 //     a readable file (a dangling link, a FIFO) is an InputError, or with allow_gaps
 //     skipped with a warning;
 //   - a multi-page TIFF (one file, pages as frames);
-//   - a video file (.avi, .mp4, .mov, .mkv), frames decoded in order.
+//   - a video file (.avi, .mp4, .mov, .mkv), frames decoded in order;
+//   - a high-speed camera recording: Photron FASTCAM (.cih or .cihx header, given or found
+//     beside the .mraw of the same name) or Phantom (.cine); start/end/stride are positions
+//     in the file, and its header's frame rate, trigger-relative frame numbers and bit depth
+//     are kept in camera() (docs/formats.md says which variants are read).
 // 8- and 16-bit grey are kept at full precision (CV_32F grey levels, 0..255 or 0..65535);
-// colour is converted to grey (BT.601). A missing or corrupt frame, or one whose size or
-// bit depth differs from the first, is an InputError naming the file (and page or frame).
+// colour is converted to grey (BT.601); a camera's 10..16-bit grey levels are kept as
+// stored (0..4095 for 12 bits). A missing or corrupt frame, or one whose size or bit depth
+// differs from the first, is an InputError naming the file (and page or frame); so is a
+// camera file whose header lacks a field, declares a variant that is not read, or
+// promises more frames than the file holds (the message names the file and the field).
 //
 // Threading: not thread-safe (file and decoder state); read from one thread.
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,13 +42,29 @@ struct ImageSeriesParams {
   int stride = 1;           // > 0
   bool allow_gaps = false;  // skip missing frames of a pattern, unreadable glob matches
   // A frame whose header declares more than this, decoded as 4-byte grey levels, is a
-  // ConfigError naming the file before it is decoded (PNG, JPEG, TIFF, BMP, PNM, video).
+  // ConfigError naming the file before it is decoded (PNG, JPEG, TIFF, BMP, PNM, video,
+  // camera files).
   double max_image_mb = 1024;
+};
+
+class CameraFile;  // the reader of camera files, internal to the library
+
+// What a camera file's header says about the frames of a series read from it.
+struct CameraInfo {
+  std::string format;  // "Photron MRAW" or "Phantom cine"
+  double fps = 0;      // record rate [1/s]
+  int bit_depth = 0;   // significant bits per pixel (8, 10, 12, 14 or 16)
+  // Per frame of the series: its number counted from the trigger (frame 0; negative before
+  // it), and its time from the trigger [s]: the file's time stamp where it has one (a
+  // Phantom time block, times_recorded), else frame number / fps.
+  std::vector<std::int64_t> frame_numbers;
+  std::vector<double> times;
+  bool times_recorded = false;
 };
 
 class ImageSeries {
  public:
-  enum class Kind { pattern, glob, multipage, video };
+  enum class Kind { pattern, glob, multipage, video, camera };
 
   // Resolves the frame list and reads the first frame (its size and depth define the
   // series). InputError when nothing matches, a listed file is missing or not a regular
@@ -57,11 +82,12 @@ class ImageSeries {
   // "img_0007.tif", "stack.tif page 7", "movie.avi frame 7": for messages and files.
   const std::string& name(int i) const { return names_[static_cast<std::size_t>(i)]; }
 
-  // The files the series reads: one per frame (pattern, glob), or the one container
-  // (multi-page TIFF, video); for checking that no output of a run overwrites them.
-  std::vector<std::string> files() const {
-    return container_.empty() ? files_ : std::vector<std::string>{container_};
-  }
+  // The files the series reads: one per frame (pattern, glob), the one container
+  // (multi-page TIFF, video, cine) or a header and its data (.cih and .mraw); for checking
+  // that no output of a run overwrites them.
+  std::vector<std::string> files() const;
+  // Set for a camera file (Kind::camera), empty otherwise.
+  const std::optional<CameraInfo>& camera() const { return camera_info_; }
   // Frame i (0-based position in the series) as CV_32F grey levels.
   cv::Mat read(int i);
 
@@ -75,6 +101,8 @@ class ImageSeries {
   cv::Size size_;
   int bit_depth_ = 8;
   std::unique_ptr<Video> video_;
+  std::unique_ptr<CameraFile> camera_;
+  std::optional<CameraInfo> camera_info_;
   double max_image_mb_ = 1024;
 };
 
