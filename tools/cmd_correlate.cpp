@@ -2,6 +2,7 @@
 // and strain-rate fields (Eulerian mode). Reads the configuration, builds the library's
 // parameter structs, runs the pairs and writes the result file.
 
+#include <cmath>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
@@ -30,8 +31,8 @@ using config::Kind;
 config::Schema correlate_schema() {
   config::Schema s;
   s.required("input.images", Kind::string,
-             "Image series: printf pattern (img_%04d.tif), glob (frames/*.png), multi-page TIFF "
-             "or video")
+             "Image series: printf pattern (img_%04d.tif), glob (frames/*.png), multi-page TIFF, "
+             "video, or a camera file (Photron .cihx/.cih/.mraw, Phantom .cine)")
       .cli_alias = "--images";
   s.integer("input.start", 0, "First frame (pattern number, or position in glob/pages/video)").min =
       0;
@@ -113,8 +114,8 @@ config::Schema correlate_schema() {
   s.integer("pairs.reference", 0, "Reference frame of the fixed scheme (series position)").min = 0;
 
   auto& fps = s.optional("camera.fps", Kind::real,
-                         "Frame rate of the recording (unset: times in frames, velocities per "
-                         "frame)",
+                         "Frame rate of the recording (unset: a camera file's own, else times in "
+                         "frames, velocities per frame)",
                          "1/s");
   fps.min = 0;
   fps.min_exclusive = true;
@@ -129,7 +130,10 @@ config::Schema correlate_schema() {
                             "Pixel position of the physical origin x, y (default 0, 0)", "px");
   origin.list_size = 2;
   s.choice("camera.y_axis", "down", {"down", "up"}, "Direction of physical y");
-  s.real("camera.start_time", 0.0, "Time of the first frame (needs camera.fps)", "s");
+  s.real("camera.start_time", 0.0,
+         "Time of the first frame (needs camera.fps; unset with a camera file: its time from the "
+         "trigger)",
+         "s");
 
   s.required("output.file", Kind::string, "Result file (HDF5; an .xmf sidecar is written beside)")
       .cli_alias = "-o,--output";
@@ -309,9 +313,50 @@ Setup read_setup(const config::Config& c) {
   }
   s.physical.y_up = c.string("camera.y_axis") == "up";
   s.physical.start_time = c.real("camera.start_time");
-  if (!s.physical.fps_known && s.physical.start_time != 0)
-    c.fail("camera.start_time", "is in seconds and needs camera.fps (--fps)");
   return s;
+}
+
+// A camera file's header knows the frame rate and when its frames were taken: they are the
+// defaults of camera.fps and camera.start_time, so that a run on a .cihx or .cine counts in
+// seconds from the trigger without being told the rate again (and cannot be told a wrong
+// one by a forgotten --fps). A value given on the command line or in a file still wins.
+void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
+                        dic::PhysicalParams& physical) {
+  const auto& camera = series.camera();
+  if (camera) {
+    const std::string& header = series.files().front();
+    const bool fps_from_file = !physical.fps_known;
+    if (fps_from_file) {
+      physical.fps = camera->fps;
+      physical.fps_known = true;
+      log::info("correlate: ", camera->fps, " fps from '", header, "'");
+    } else if (physical.fps != camera->fps) {
+      log::warn("correlate: camera.fps = ", physical.fps, " (", c.origin("camera.fps").describe(),
+                ") instead of the ", camera->fps, " fps that '", header, "' records");
+    }
+    const config::Origin& origin = c.origin("camera.start_time");
+    if (!origin.command_line && origin.file.empty()) {
+      physical.start_time = fps_from_file ? camera->times.front()
+                                          : static_cast<double>(camera->frame_numbers.front()) /
+                                                physical.fps;
+    }
+    // Velocities take the frames as evenly spaced at 1/fps; time stamps that say otherwise
+    // (a cine's time block) are reported, not silently ignored.
+    if (camera->times_recorded) {
+      const double dt = physical.stride / physical.fps;
+      for (std::size_t k = 1; k < camera->times.size(); ++k) {
+        const double step = camera->times[k] - camera->times[k - 1];
+        if (std::abs(step - dt) > 0.01 * dt) {
+          log::warn("correlate: the time stamps of '", header, "' are ", step, " s apart at frame ",
+                    k, ", not ", dt, " s (1/fps x stride): times and velocities assume ",
+                    physical.fps, " fps");
+          break;
+        }
+      }
+    }
+  }
+  if (!physical.fps_known && physical.start_time != 0)
+    c.fail("camera.start_time", "is in seconds and needs camera.fps (--fps)");
 }
 
 // One warning for a run that writes pixels or frames instead of metres and seconds.
@@ -363,13 +408,14 @@ void check_against_image(const config::Config& c, const Setup& s, cv::Size image
 }
 
 void run_correlate(const config::Config& c) {
-  const Setup setup = read_setup(c);
-  warn_missing_units(setup.physical);
+  Setup setup = read_setup(c);
   const auto threads = c.integer("run.threads");
   if (threads > 0)  // 0 leaves OpenMP's default (all cores, or OMP_NUM_THREADS)
     dic::set_facet_threads(static_cast<int>(threads));
 
   dic::ImageSeries series(setup.series);
+  take_camera_timing(c, series, setup.physical);
+  warn_missing_units(setup.physical);
   check_against_image(c, setup, series.frame_size());
   cv::Mat mask;
   if (setup.mask)
@@ -489,6 +535,8 @@ Subcommand make_correlate_command() {
       "displacement * scale * fps / delta. Example:\n"
       "  grainflow correlate --images 'img_%04d.tif' --facet 32 --step 16 --fps 4000 \\\n"
       "      --scale 0.1 -o run.h5\n"
+      "A Photron (.cihx, .cih with its .mraw) or Phantom (.cine) recording is read directly;\n"
+      "its header gives the frame rate and the times from the trigger.\n"
       "A killed or interrupted run continues where it stopped with the same command line\n"
       "and --resume. With --mode lagrangian the facets of the first frame follow the\n"
       "material through the series instead (reference updates, lost and recovered facets,\n"
