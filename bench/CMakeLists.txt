@@ -16,3 +16,7 @@ target_link_libraries(dic_tracking_bench PRIVATE grainflow::dic grainflow::openm
 add_executable(sph_run_diff sph_run_diff.cpp)
 target_link_libraries(sph_run_diff PRIVATE grainflow::compare grainflow::openmp grainflow::warnings
                                            grainflow::options)
+
+add_executable(camera_read_bench camera_read_bench.cpp)
+target_link_libraries(camera_read_bench PRIVATE grainflow::dic grainflow::warnings
+                                                grainflow::options)

@@ -336,9 +336,9 @@ void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
     }
     const config::Origin& origin = c.origin("camera.start_time");
     if (!origin.command_line && origin.file.empty()) {
-      physical.start_time = fps_from_file ? camera->times.front()
-                                          : static_cast<double>(camera->frame_numbers.front()) /
-                                                physical.fps;
+      physical.start_time = fps_from_file
+                                ? camera->times.front()
+                                : static_cast<double>(camera->frame_numbers.front()) / physical.fps;
     }
     // Velocities take the frames as evenly spaced at 1/fps; time stamps that say otherwise
     // (a cine's time block) are reported, not silently ignored.

@@ -249,15 +249,16 @@ constexpr std::size_t kSetupLength = 142;
 constexpr std::size_t kSetupFrameRate = 768;
 constexpr std::size_t kSetupRealBpp = 896;
 constexpr std::size_t kSetupFrameRateDouble = 13472;
-constexpr std::uint32_t kTimeOnlyBlock = 1002;  // tagged block: a TIME64 per image
+constexpr std::uint32_t kTimeOnlyBlock = 1002;              // tagged block: a TIME64 per image
 constexpr std::uint32_t kPacked10 = 256, kPacked12 = 1024;  // biCompression
 
 // TIME64: 32.32 fixed-point seconds since 1970, the fraction first.
 double time64_difference(const unsigned char* t, const unsigned char* reference) {
   const auto seconds = static_cast<std::int64_t>(little(t + 4, 4)) -
                        static_cast<std::int64_t>(little(reference + 4, 4));
-  const double fraction = (static_cast<double>(little(t, 4)) -
-                           static_cast<double>(little(reference, 4))) / 4294967296.0;
+  const double fraction =
+      (static_cast<double>(little(t, 4)) - static_cast<double>(little(reference, 4))) /
+      4294967296.0;
   return static_cast<double>(seconds) + fraction;
 }
 
@@ -300,8 +301,8 @@ void CameraFile::open_photron(const std::string& path) {
   const PhotronHeader header(header_file);
   const std::string format = header.text(kFileFormat);
   if (lower(format) != "mraw") {
-    throw InputError("Photron header '" + header_file + "': " + header.name(kFileFormat) +
-                     " is '" + format + "': only MRaw recordings are read (a recording saved as " +
+    throw InputError("Photron header '" + header_file + "': " + header.name(kFileFormat) + " is '" +
+                     format + "': only MRaw recordings are read (a recording saved as " +
                      "TIFF or other images is read as a pattern or a glob)");
   }
   info_.format = "Photron MRAW";
@@ -382,7 +383,9 @@ void CameraFile::open_cine(const std::string& path) {
     throw fail("Version " + std::to_string(version) + " (32-bit image offsets) is not read");
   if (compression != 0) {
     throw fail("Compression " + std::to_string(compression) +
-               (compression == 1 ? " (JPEG)" : compression == 2 ? " (colour sensor raw)" : "") +
+               (compression == 1   ? " (JPEG)"
+                : compression == 2 ? " (colour sensor raw)"
+                                   : "") +
                " is not read: only uncompressed grey cines (Compression 0)");
   }
   if (image_count == 0 || image_count > (1u << 30))
@@ -402,8 +405,9 @@ void CameraFile::open_cine(const std::string& path) {
   // A positive biHeight is a bottom-up bitmap, as in Windows' BITMAPINFOHEADER.
   bottom_up_ = height > 0;
   if (bi_compression == kPacked10) {
-    throw fail("biCompression 256 (packed 10-bit, a non-linear code) is not read: save the cine "
-               "uncompressed from the camera software");
+    throw fail(
+        "biCompression 256 (packed 10-bit, a non-linear code) is not read: save the cine "
+        "uncompressed from the camera software");
   }
   if (bi_compression == kPacked12) {
     packing_ = Packing::u12_big;
@@ -437,8 +441,8 @@ void CameraFile::open_cine(const std::string& path) {
     throw fail("SETUP FrameRate is 0: no frame rate");
   info_.fps = fps;
   const auto real_bpp = little(setup + kSetupRealBpp, 4);
-  info_.bit_depth = packing_ == Packing::u8       ? 8
-                    : packing_ == Packing::u12_big ? 12
+  info_.bit_depth = packing_ == Packing::u8          ? 8
+                    : packing_ == Packing::u12_big   ? 12
                     : real_bpp > 8 && real_bpp <= 16 ? static_cast<int>(real_bpp)
                                                      : 16;
 
@@ -490,7 +494,8 @@ void CameraFile::open_data() {
 }
 
 std::uint64_t CameraFile::frame_bytes() const {
-  const auto pixels = static_cast<std::uint64_t>(size_.width) * static_cast<std::uint64_t>(size_.height);
+  const auto pixels =
+      static_cast<std::uint64_t>(size_.width) * static_cast<std::uint64_t>(size_.height);
   switch (packing_) {
     case Packing::u8:
       return pixels;
@@ -515,14 +520,13 @@ cv::Mat CameraFile::read(int k) {
       throw InputError("Phantom cine " + frame + ": its annotation lies past the end: truncated");
     const std::uint64_t annotation = little(word, 4);
     if (annotation < 8 || annotation > (1u << 20))
-      throw InputError("Phantom cine " + frame + ": annotation size " +
-                       std::to_string(annotation) + " (corrupt)");
+      throw InputError("Phantom cine " + frame + ": annotation size " + std::to_string(annotation) +
+                       " (corrupt)");
     if (!read_at(data_, block + annotation - 4, word, 4))
       throw InputError("Phantom cine " + frame + ": truncated");
     if (little(word, 4) < frame_bytes()) {
-      throw InputError("Phantom cine " + frame + ": image size " +
-                       std::to_string(little(word, 4)) + " bytes, the frame needs " +
-                       std::to_string(frame_bytes()) + " (corrupt)");
+      throw InputError("Phantom cine " + frame + ": image size " + std::to_string(little(word, 4)) +
+                       " bytes, the frame needs " + std::to_string(frame_bytes()) + " (corrupt)");
     }
     at = block + annotation;
   }

@@ -56,9 +56,9 @@ class CameraFile {
   CameraInfo info_;
   cv::Size size_;
   Packing packing_ = Packing::u8;
-  bool bottom_up_ = false;           // rows stored bottom row first (a cine's biHeight > 0)
-  std::string data_file_;            // the file that holds the pixels
-  std::vector<std::string> files_;   // header (if separate) and data file
+  bool bottom_up_ = false;              // rows stored bottom row first (a cine's biHeight > 0)
+  std::string data_file_;               // the file that holds the pixels
+  std::vector<std::string> files_;      // header (if separate) and data file
   std::vector<std::uint64_t> offsets_;  // cine: per frame, its annotation block
   std::ifstream data_;
   std::vector<unsigned char> buffer_;  // one frame's bytes

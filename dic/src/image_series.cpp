@@ -11,9 +11,9 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "camera_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
-#include "camera_file.h"
 #include "grainflow/dic/image_output.h"
 #include "image_header.h"
 
@@ -460,9 +460,8 @@ cv::Mat ImageSeries::read(int i) {
   // them is not one recording. A camera file's depth is its header's.
   const int bits = camera_info_ ? camera_info_->bit_depth : depth_bits(raw);
   if (!size_.empty() && bits != bit_depth_) {
-    throw InputError("image '" + name + "' is " + std::to_string(bits) +
-                     "-bit, the first frame '" + names_.front() + "' is " +
-                     std::to_string(bit_depth_) + "-bit");
+    throw InputError("image '" + name + "' is " + std::to_string(bits) + "-bit, the first frame '" +
+                     names_.front() + "' is " + std::to_string(bit_depth_) + "-bit");
   }
   if (size_.empty())
     bit_depth_ = bits;

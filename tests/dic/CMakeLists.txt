@@ -15,6 +15,8 @@ grainflow_add_test(NAME dic_plot_test SOURCES plot_test.cpp LIBS grainflow::dic 
                    TIMEOUT 60)
 grainflow_add_test(NAME dic_image_series_test SOURCES image_series_test.cpp LIBS grainflow::dic
                    LABELS unit TIMEOUT 60)
+grainflow_add_test(NAME dic_camera_series_test SOURCES camera_series_test.cpp LIBS grainflow::dic
+                   LABELS unit TIMEOUT 60)
 grainflow_add_test(NAME dic_facet_grid_test SOURCES facet_grid_test.cpp LIBS grainflow::dic
                    LABELS unit TIMEOUT 60)
 grainflow_add_test(NAME dic_fft_correlator_test SOURCES fft_correlator_test.cpp

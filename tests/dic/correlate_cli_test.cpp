@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -12,6 +13,7 @@
 
 #include "../tools/run_program.h"
 #include "../tools/xdmf_check.h"
+#include "camera_file_writer.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/synth.h"
 
@@ -110,6 +112,71 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   CHECK_THAT(xml, Catch::Contains("GeometryType=\"XY\""));
   // 3 pairs, each with geometry, 2 vectors and 6 scalars.
   CHECK(test::check_xdmf_file(dir / "out" / "run.xmf") == 3 * 9);
+}
+
+// A high-speed camera's own files as the input: a 12-bit packed .mraw with its .cihx, no
+// --fps. The frame rate comes from the header (velocities in m/s without being told it), the
+// times count from the trigger, and the packed grey levels carry the speckle as well as a
+// PNG series does (the same bias bound as above).
+TEST_CASE("correlate reads a Photron 12-bit .mraw with the frame rate of its header",
+          "[cli][dic][camera]") {
+  const fs::path dir = scratch("mraw");
+  dic::SpeckleParams speckle;
+  speckle.width = 192;
+  speckle.height = 160;
+  speckle.seed = 5;
+  const dic::SpecklePattern pattern(speckle);
+  dic::MotionParams motion;
+  motion.ux = kUx;
+  motion.uy = kUy;
+  dic::CameraParams camera;
+  camera.width = 192;
+  camera.height = 160;
+  camera.bit_depth = 16;
+  test::PhotronRecording recording;
+  recording.xml = true;
+  recording.fps = 5000;
+  recording.start_frame = -2;
+  for (int n = 0; n < 3; ++n) {
+    cv::Mat twelve;  // the 16-bit rendering to 12 bits, as the camera would quantise it
+    dic::render_frame(pattern, dic::Motion(motion), n, camera)
+        .convertTo(twelve, CV_16U, 4095.0 / 65535.0);
+    recording.frames.push_back(twelve);
+  }
+  const fs::path header = test::write_photron(dir / "rec", recording);
+  const fs::path out = dir / "run.h5";
+  const auto r = run_grainflow("correlate --images " + q(header) +
+                               " --facet 32 --step 16 --scale 0.5 -o " + q(out));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("5000 fps from '" + header.string() + "'"));
+  CHECK_THAT(r.output, !Catch::Contains("no frame rate"));
+
+  h5::File file = h5::open_grainflow_file(out, "dic");
+  CHECK(h5::read_real_attribute(file.id(), "fps") == 5000);
+  const auto time = h5::read_dataset<double>(file.id(), "/stages/time");
+  REQUIRE(time.size() == 2);
+  CHECK(time.data[0] == Approx(-1.5 / 5000));  // midpoint of frames -2 and -1 of the trigger
+  const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", 1);
+  const auto u = h5::read_stack_entry<float>(file.id(), "/fields/u", 1);
+  const auto v = h5::read_stack_entry<float>(file.id(), "/fields/v", 1);
+  const auto vx = h5::read_stack_entry<float>(file.id(), "/fields/vx", 1);
+  double sum_u = 0, sum_v = 0, sum_vx = 0;
+  std::size_t valid = 0;
+  for (std::size_t i = 0; i < status.size(); ++i) {
+    if (status.data[i] != 0)
+      continue;
+    ++valid;
+    sum_u += u.data[i];
+    sum_v += v.data[i];
+    sum_vx += vx.data[i];
+  }
+  REQUIRE(valid >= 70);  // of 99, as for the PNG series
+  // The bias of the mean [px], as bounded above for each facet.
+  CHECK(std::abs(sum_u / valid - kUx) < 0.01);
+  CHECK(std::abs(sum_v / valid - kUy) < 0.01);
+  const double px_to_velocity = 0.5e-3 * 5000;  // scale [m/px] x fps from the header
+  CHECK(std::abs(sum_vx / valid - kUx * px_to_velocity) < 0.01 * px_to_velocity);
 }
 
 TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {

@@ -31,6 +31,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../dic/camera_file_writer.h"
 #include "grainflow/common/h5.h"
 #include "run_program.h"
 
@@ -102,6 +103,17 @@ void write_series(const fs::path& dir, const std::string& stem = "f", const char
     std::snprintf(name, sizeof name, "%s_%02d%s", stem.c_str(), n, ext);
     write_image(dir / name, speckle(64, 64, n, depth));
   }
+}
+
+// `count` speckle frames of 64x64 px, 12-bit grey levels in 16-bit pixels (a camera's).
+std::vector<cv::Mat> camera_frames(int count) {
+  std::vector<cv::Mat> frames;
+  for (int n = 0; n < count; ++n) {
+    cv::Mat twelve;
+    speckle(64, 64, n, CV_16U).convertTo(twelve, CV_16U, 4095.0 / 65535.0);
+    frames.push_back(twelve);
+  }
+  return frames;
 }
 
 // The first bytes of a PNG that declares `side` x `side` px: enough for the header to be
@@ -325,6 +337,62 @@ std::vector<Case> bad_input_cases() {
       g, "explicit last frame that is missing", [](const fs::path& d) { write_series(d); },
       correlate + "--images '{d}/f_%02d.png' --input.end 5", kInput,
       "image '{d}/f_03.png' of the series");
+
+  // High-speed camera files: truncated, a header field missing, variants that are not read.
+  const std::string cam = "camera files";
+  add(
+      cam, "truncated 12-bit .mraw",
+      [](const fs::path& d) {
+        grainflow::test::PhotronRecording r;
+        r.frames = camera_frames(3);
+        r.xml = true;
+        r.cut_bytes = 1;
+        grainflow::test::write_photron(d / "rec", r);
+      },
+      correlate + "--images '{d}/rec.cihx'", kInput,
+      "Photron data '{d}/rec.mraw': 18431 bytes, fewer than the 3 frames of 6144 bytes that "
+      "<frameInfo/totalFrame> in '{d}/rec.cihx' declares: truncated");
+  add(
+      cam, ".cih without its image width",
+      [](const fs::path& d) {
+        grainflow::test::PhotronRecording r;
+        r.frames = camera_frames(3);
+        r.omit = "Image Width";
+        grainflow::test::write_photron(d / "rec", r);
+      },
+      correlate + "--images '{d}/rec.cih'", kInput,
+      "Photron header '{d}/rec.cih': no field 'Image Width'");
+  add(
+      cam, ".mraw of 24-bit colour",
+      [](const fs::path& d) {
+        grainflow::test::PhotronRecording r;
+        r.frames = camera_frames(3);
+        r.bits = 24;
+        r.colour_type = "Color";
+        grainflow::test::write_photron(d / "rec", r);
+      },
+      correlate + "--images '{d}/rec.mraw'", kInput,
+      "Photron header '{d}/rec.cih': 'Color Bit' is 24: unsupported bit depth");
+  add(
+      cam, "packed 10-bit cine",
+      [](const fs::path& d) {
+        grainflow::test::CineRecording r;
+        r.frames = camera_frames(3);
+        r.bi_compression = 256;
+        grainflow::test::write_cine(d / "rec.cine", r);
+      },
+      correlate + "--images '{d}/rec.cine'", kInput,
+      "Phantom cine '{d}/rec.cine': biCompression 256 (packed 10-bit");
+  add(
+      cam, "cine cut inside its second frame",
+      [](const fs::path& d) {
+        grainflow::test::CineRecording r;
+        r.frames = camera_frames(2);
+        r.cut_bytes = 10;
+        grainflow::test::write_cine(d / "rec.cine", r);
+      },
+      correlate + "--images '{d}/rec.cine'", kInput,
+      "'{d}/rec.cine' frame 1: truncated (8182 of 8192 bytes)");
 
   // Masks.
   const std::string m = "masks";
