@@ -324,7 +324,7 @@ void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
                         dic::PhysicalParams& physical) {
   const auto& camera = series.camera();
   if (camera) {
-    const std::string& header = series.files().front();
+    const std::string header = series.files().front();  // files() is a copy
     const bool fps_from_file = !physical.fps_known;
     if (fps_from_file) {
       physical.fps = camera->fps;

@@ -106,8 +106,10 @@ constexpr PhotronField kEffectiveSide{"EffectiveBit Side", "imageDataInfo/effect
 std::optional<std::pair<std::size_t, std::size_t>> xml_element(const std::string& xml,
                                                                std::size_t begin, std::size_t end,
                                                                std::string_view name) {
-  const std::string open = "<" + std::string(name);
-  const std::string close = "</" + std::string(name) + ">";
+  // Built by appending: GCC 12 misreports "<" + std::string(name) as an overlapping copy.
+  std::string open = "<", close = "</";
+  open.append(name);
+  close.append(name).append(">");
   for (std::size_t at = xml.find(open, begin); at != std::string::npos && at < end;
        at = xml.find(open, at + 1)) {
     const std::size_t after = at + open.size();

@@ -172,11 +172,12 @@ TEST_CASE("correlate reads a Photron 12-bit .mraw with the frame rate of its hea
     sum_vx += vx.data[i];
   }
   REQUIRE(valid >= 70);  // of 99, as for the PNG series
+  const auto n = static_cast<double>(valid);
   // The bias of the mean [px], as bounded above for each facet.
-  CHECK(std::abs(sum_u / valid - kUx) < 0.01);
-  CHECK(std::abs(sum_v / valid - kUy) < 0.01);
+  CHECK(std::abs(sum_u / n - kUx) < 0.01);
+  CHECK(std::abs(sum_v / n - kUy) < 0.01);
   const double px_to_velocity = 0.5e-3 * 5000;  // scale [m/px] x fps from the header
-  CHECK(std::abs(sum_vx / valid - kUx * px_to_velocity) < 0.01 * px_to_velocity);
+  CHECK(std::abs(sum_vx / n - kUx * px_to_velocity) < 0.01 * px_to_velocity);
 }
 
 TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {
