@@ -342,20 +342,21 @@ void CameraFile::open_photron(const std::string& path) {
     log::warn("Photron header '", header_file, "': ", header.name(kColorType), " is '", *type,
               "': the frames are read as grey levels (a colour sensor's mosaic as it is)");
   }
-  info_.frame_numbers.resize(static_cast<std::size_t>(frames));
-  for (std::int64_t k = 0; k < frames; ++k)
-    info_.frame_numbers[static_cast<std::size_t>(k)] = start + k;
   data_file_ = data_file;
   files_ = {header_file, data_file};
-
-  const std::uint64_t needed = static_cast<std::uint64_t>(frames) * frame_bytes();
+  // Checked before anything is sized by the header: a corrupt Total Frame or resolution
+  // is then a message, not an allocation of gigabytes. Divided, not multiplied: 2^30
+  // frames of 2^40 bytes do not fit in 64 bits.
   const std::uint64_t size = size_of(data_file, "Photron data");
-  if (size < needed) {
+  if (frame_bytes() > size / static_cast<std::uint64_t>(frames)) {
     throw InputError("Photron data '" + data_file + "': " + std::to_string(size) +
                      " bytes, fewer than the " + std::to_string(frames) + " frames of " +
                      std::to_string(frame_bytes()) + " bytes that " + header.name(kTotalFrame) +
                      " in '" + header_file + "' declares: truncated");
   }
+  info_.frame_numbers.resize(static_cast<std::size_t>(frames));
+  for (std::int64_t k = 0; k < frames; ++k)
+    info_.frame_numbers[static_cast<std::size_t>(k)] = start + k;
 }
 
 void CameraFile::open_cine(const std::string& path) {
@@ -448,8 +449,10 @@ void CameraFile::open_cine(const std::string& path) {
                     : real_bpp > 8 && real_bpp <= 16 ? static_cast<int>(real_bpp)
                                                      : 16;
 
-  std::vector<unsigned char> table(static_cast<std::size_t>(image_count) * 8);
-  if (!read_at(in, off_image_offsets, table.data(), table.size())) {
+  // Checked before the table is allocated, so that a corrupt ImageCount is a message.
+  const bool table_fits = off_image_offsets + 8 * image_count <= file_size;
+  std::vector<unsigned char> table(table_fits ? static_cast<std::size_t>(8 * image_count) : 0);
+  if (!table_fits || !read_at(in, off_image_offsets, table.data(), table.size())) {
     throw fail("the image offsets at OffImageOffsets " + std::to_string(off_image_offsets) +
                " are cut short (" + std::to_string(image_count) + " images): truncated");
   }
@@ -459,7 +462,7 @@ void CameraFile::open_cine(const std::string& path) {
     offsets_[k] = little(table.data() + 8 * k, 8);
     info_.frame_numbers[k] = static_cast<std::int64_t>(first_image) + static_cast<std::int64_t>(k);
     // Annotation size and image size (8 bytes) before the pixels at least.
-    if (offsets_[k] + 8 + frame_bytes() > file_size) {
+    if (offsets_[k] > file_size || file_size - offsets_[k] < 8 + frame_bytes()) {
       throw fail("image " + std::to_string(k) + " at offset " + std::to_string(offsets_[k]) +
                  " ends past the end of the file (" + std::to_string(file_size) +
                  " bytes): truncated");
@@ -492,7 +495,6 @@ void CameraFile::open_data() {
   data_.open(data_file_, std::ios::binary);
   if (!data_)
     throw InputError("camera file '" + data_file_ + "': cannot open");
-  buffer_.resize(static_cast<std::size_t>(frame_bytes()));
 }
 
 std::uint64_t CameraFile::frame_bytes() const {
@@ -532,6 +534,9 @@ cv::Mat CameraFile::read(int k) {
     }
     at = block + annotation;
   }
+  // Sized at the first read, after the series has checked the frame against
+  // run.max_image_mb.
+  buffer_.resize(static_cast<std::size_t>(frame_bytes()));
   data_.clear();
   data_.seekg(static_cast<std::streamoff>(at));
   data_.read(reinterpret_cast<char*>(buffer_.data()), static_cast<std::streamsize>(buffer_.size()));

@@ -1,14 +1,17 @@
 // Fuzz target: the image-series loader on arbitrary file contents.
 //
-// The input is written to disk and opened three ways, as `grainflow correlate` would:
-// as one (possibly multi-page) TIFF; as a two-frame printf pattern whose frames are both
-// the input; and as a two-frame glob whose second frame is a small valid PNG (so that a
-// first frame of another size must be refused). Every frame of each series is read and
-// must come back as CV_32F grey of the series' size. OpenCV picks the decoder from the
-// file's signature, not its name, so every codec OpenCV was built with is reached.
+// The input is written to disk and opened as `grainflow correlate` would: as one (possibly
+// multi-page) TIFF; as a two-frame printf pattern whose frames are both the input; as a
+// two-frame glob whose second frame is a small valid PNG (so that a first frame of another
+// size must be refused); as a Phantom .cine; and as a Photron .cih and .cihx header beside
+// a 64 KiB .mraw of fixed bytes (so that what the header declares meets a real data file).
+// Every frame of each series is read and must come back as CV_32F grey of the series'
+// size. OpenCV picks the decoder from the file's signature, not its name, so every codec
+// OpenCV was built with is reached.
 
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -79,5 +82,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     params.source = (folder / "glob_*.tif").string();
     read_all(params);
   });
+  expect_user_errors([&] {
+    grainflow::dic::ImageSeriesParams params;
+    params.source = write_input("rec.cine", data, size).string();
+    read_all(params);
+  });
+  const std::vector<std::uint8_t> mraw(65536, 0x5a);
+  write_input("rec.mraw", mraw.data(), mraw.size());
+  for (const char* header : {"rec.cih", "rec.cihx"}) {
+    expect_user_errors([&] {
+      grainflow::dic::ImageSeriesParams params;
+      params.source = write_input(header, data, size).string();
+      read_all(params);
+    });
+    std::filesystem::remove(folder / header);  // the .mraw would find it next time
+  }
   return 0;
 }
