@@ -34,8 +34,9 @@ config::Schema correlate_schema() {
              "Image series: printf pattern (img_%04d.tif), glob (frames/*.png), multi-page TIFF, "
              "video, or a camera file (Photron .cihx/.cih/.mraw, Phantom .cine)")
       .cli_alias = "--images";
-  s.integer("input.start", 0, "First frame (pattern number, or position in glob/pages/video)").min =
-      0;
+  s.integer("input.start", 0,
+            "First frame (pattern number, or position in glob/pages/video/camera file)")
+      .min = 0;
   s.integer("input.end", -1, "Last frame, inclusive (-1: to the last one)").min = -1;
   s.integer("input.stride", 1, "Use every n-th frame").min = 1;
   s.boolean("input.allow_gaps", false,
@@ -318,8 +319,8 @@ Setup read_setup(const config::Config& c) {
 
 // A camera file's header knows the frame rate and when its frames were taken: they are the
 // defaults of camera.fps and camera.start_time, so that a run on a .cihx or .cine counts in
-// seconds from the trigger without being told the rate again (and cannot be told a wrong
-// one by a forgotten --fps). A value given on the command line or in a file still wins.
+// seconds from the trigger without being told the rate again, and in the file's own rate
+// rather than one copied by hand. A value given on the command line or in a file wins.
 void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
                         dic::PhysicalParams& physical) {
   const auto& camera = series.camera();
