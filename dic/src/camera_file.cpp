@@ -400,7 +400,7 @@ void CameraFile::open_cine(const std::string& path) {
   const std::int32_t width = little_i32(bitmap + 4), height = little_i32(bitmap + 8);
   const auto bit_count = little(bitmap + 14, 2);
   const auto bi_compression = little(bitmap + 16, 4);
-  if (width <= 0 || width > (1 << 20) || height == 0 || std::abs(height) > (1 << 20)) {
+  if (width <= 0 || width > (1 << 20) || height == 0 || height < -(1 << 20) || height > (1 << 20)) {
     throw fail("biWidth " + std::to_string(width) + ", biHeight " + std::to_string(height) +
                ": not an image size");
   }
@@ -548,7 +548,7 @@ cv::Mat CameraFile::read(int k) {
 
   cv::Mat out(size_, packing_ == Packing::u8 ? CV_8U : CV_16U);
   const unsigned char* p = buffer_.data();
-  const auto pixels = static_cast<std::size_t>(size_.area());
+  const std::size_t pixels = static_cast<std::size_t>(size_.width) * size_.height;
   if (packing_ == Packing::u8) {
     std::memcpy(out.data, p, pixels);
   } else if (packing_ == Packing::u16_little) {
