@@ -40,8 +40,9 @@ SimulationSeries open_simulation(const std::filesystem::path& path,
   const bool mirrored = scenario->setup.params.geometry == sph::Geometry::axisymmetric;
   const bool three_d = scenario->setup.params.geometry == sph::Geometry::three_d;
   if (three_d && !section)
-    throw InputError(path.string() + ": a 3-D run; compare it on a section through the "
-                                     "material, --sph.section z=POSITION,HALF_THICKNESS [m]");
+    throw InputError(path.string() + ": a 3-D run, seen on a plane section only: compare "
+                                     "--sph.section z=POSITION,HALF_THICKNESS [m] (render does "
+                                     "not draw 3-D runs yet)");
   if (section && !three_d)
     throw ConfigError("sph.section: " + path.string() + " is a 2-D run, it has no section");
   if (section && section->axis != 2)

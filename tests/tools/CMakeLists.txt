@@ -43,6 +43,11 @@ set_tests_properties(install_test PROPERTIES LABELS integration TIMEOUT 300)
 grainflow_add_test(NAME external_compare_test SOURCES external_compare_test.cpp
                    LIBS grainflow::common LABELS integration TIMEOUT 300)
 add_dependencies(external_compare_test grainflow)
+# A 3-D run simulated, restarted and compared on a plane section through the program.
+grainflow_add_test(NAME simulate_3d_test SOURCES simulate_3d_test.cpp
+                   LIBS grainflow::common LABELS integration TIMEOUT 300)
+add_dependencies(simulate_3d_test grainflow)
+set_tests_properties(simulate_3d_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 # VTK's own XML writers, every mode, against grainflow's reader of other solvers' snapshots.
 # Skipped (exit 77) without VTK's Python modules.
 if(GRAINFLOW_SYSTEM_PYTHON)
