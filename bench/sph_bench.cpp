@@ -31,6 +31,15 @@ std::vector<long> parse_list(const char* text) {
   return out;
 }
 
+// Sand: Drucker–Prager φ 30°, moduli × 0.01.
+Material bench_material() {
+  Material m;
+  m.density = 1540.0;
+  m.elastic = {15e6 * 0.01, 7e6 * 0.01};
+  m.model = DruckerPrager{30.0, 0.0, 0.0, {}};
+  return m;
+}
+
 // A column of aspect ratio 2 (height 2 × width) with `target` particles, released at t = 0
 // against a back wall on a floor long enough for the runout; axisymmetric: a cylinder of
 // that radius, the back wall its axis (frictionless), the floor through the axis.
@@ -39,10 +48,7 @@ Solver make_column(long target, bool axisymmetric) {
   const long nx = std::lround(std::sqrt(static_cast<double>(target) / 2.0));
   const double dx = width / static_cast<double>(nx);
   const long ny = 2 * nx;
-  Material m;
-  m.density = 1540.0;
-  m.elastic = {15e6 * 0.01, 7e6 * 0.01};
-  m.model = DruckerPrager{30.0, 0.0, 0.0, {}};
+  const Material m = bench_material();
   SolverSetup setup;
   setup.params.spacing = dx;
   setup.materials = {m};
@@ -81,10 +87,7 @@ Solver3 make_column_3d(long target) {
   const long nx = std::lround(std::cbrt(static_cast<double>(target) / 2.0));
   const double dx = width / static_cast<double>(nx);
   const long ny = 2 * nx;
-  Material m;
-  m.density = 1540.0;
-  m.elastic = {15e6 * 0.01, 7e6 * 0.01};
-  m.model = DruckerPrager{30.0, 0.0, 0.0, {}};
+  const Material m = bench_material();
   SolverSetup setup;
   setup.params.geometry = Geometry::three_d;
   setup.params.spacing = dx;

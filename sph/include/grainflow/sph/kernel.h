@@ -77,39 +77,11 @@ inline double kernel_derivative(const Kernel& k, double r) {
   return -5.0 * k.alpha * q * t * t * t * k.inv_h;
 }
 
-// W and the gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F xᵢⱼ, for n neighbours within
-// the support: on entry w[m] holds r², gx[m] and gy[m] the components of xᵢⱼ; on return
-// w[m] = W, gx[m] and gy[m] those of ∇ᵢWᵢⱼ. Without branches, so that the loop runs in
-// vector registers; F needs no division inside R < 1 (cubic spline) or anywhere
-// (Wendland C2), and is finite at r = 0.
-inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy) {
-  const double a = k.alpha, ih = k.inv_h, ih2 = ih * ih;
-  if (k.type == KernelType::cubic_spline) {
-    for (std::size_t m = 0; m < n; ++m) {
-      const double r = std::sqrt(w[m]), q = r * ih, t = 2.0 - q;
-      const bool inner = q < 1.0;
-      const double w_in = a * (2.0 / 3.0 - q * q + 0.5 * q * q * q);
-      const double w_out = a * (1.0 / 6.0) * t * t * t;
-      const double f_in = a * (1.5 * q - 2.0) * ih2;
-      const double f_out = -0.5 * a * ih * t * t / (inner ? 1.0 : r);
-      const double f = inner ? f_in : f_out;
-      w[m] = inner ? w_in : w_out;
-      gx[m] *= f;
-      gy[m] *= f;
-    }
-    return;
-  }
-  const bool one_d = k.dim == 1;
-  for (std::size_t m = 0; m < n; ++m) {
-    const double q = std::sqrt(w[m]) * ih, t = 1.0 - 0.5 * q;
-    const double f = one_d ? -3.0 * a * ih2 * t * t : -5.0 * a * ih2 * t * t * t;
-    w[m] = one_d ? a * t * t * t * (1.5 * q + 1.0) : a * t * t * t * t * (2.0 * q + 1.0);
-    gx[m] *= f;
-    gy[m] *= f;
-  }
-}
+namespace detail {
 
-// The same in 3-D: gz[m] holds the third component of xᵢⱼ on entry, of ∇ᵢWᵢⱼ on return.
+// kernel_terms for 2-D (gz unused) and 3-D lists: one loop body, so that the two cannot
+// drift apart; `Three` is a template parameter so that the 2-D loop has no third array.
+template <bool Three>
 inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy,
                          double* gz) {
   const double a = k.alpha, ih = k.inv_h, ih2 = ih * ih;
@@ -125,18 +97,38 @@ inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, 
       w[m] = inner ? w_in : w_out;
       gx[m] *= f;
       gy[m] *= f;
-      gz[m] *= f;
+      if constexpr (Three)
+        gz[m] *= f;
     }
     return;
   }
+  const bool one_d = k.dim == 1;
   for (std::size_t m = 0; m < n; ++m) {
     const double q = std::sqrt(w[m]) * ih, t = 1.0 - 0.5 * q;
-    const double f = -5.0 * a * ih2 * t * t * t;
-    w[m] = a * t * t * t * t * (2.0 * q + 1.0);
+    const double f = one_d ? -3.0 * a * ih2 * t * t : -5.0 * a * ih2 * t * t * t;
+    w[m] = one_d ? a * t * t * t * (1.5 * q + 1.0) : a * t * t * t * t * (2.0 * q + 1.0);
     gx[m] *= f;
     gy[m] *= f;
-    gz[m] *= f;
+    if constexpr (Three)
+      gz[m] *= f;
   }
+}
+
+}  // namespace detail
+
+// W and the gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F xᵢⱼ, for n neighbours within
+// the support: on entry w[m] holds r², gx[m] and gy[m] the components of xᵢⱼ; on return
+// w[m] = W, gx[m] and gy[m] those of ∇ᵢWᵢⱼ. Without branches, so that the loop runs in
+// vector registers; F needs no division inside R < 1 (cubic spline) or anywhere
+// (Wendland C2), and is finite at r = 0.
+inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy) {
+  detail::kernel_terms<false>(k, n, w, gx, gy, nullptr);
+}
+
+// The same in 3-D: gz[m] holds the third component of xᵢⱼ on entry, of ∇ᵢWᵢⱼ on return.
+inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy,
+                         double* gz) {
+  detail::kernel_terms<true>(k, n, w, gx, gy, gz);
 }
 
 }  // namespace grainflow::sph
