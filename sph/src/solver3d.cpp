@@ -243,27 +243,21 @@ std::size_t Solver3::bytes_per_particle() const {
          (nb_.index.size() + wall_nb_.index.size()) * (pair + sizeof(std::uint32_t)) / n;
 }
 
-// Which walls are there; a gate that opened leaves the wall cell list.
+// Which walls are there; a gate that opened leaves the candidate rows, rebuilt without it.
 void Solver3::place_walls() {
   const std::size_t nwalls = setup_.walls_3d.size();
   std::vector<std::uint8_t> present(nwalls);
   for (std::size_t w = 0; w < nwalls; ++w)
     present[w] = wall_present(w) ? 1 : 0;
-  if (present == walls_.present && !walls_.active.empty())
+  if (present == walls_.present && walls_.placed)
     return;
+  walls_.placed = true;
   walls_.present = present;
   candidates_valid_ = false;
   walls_.active.clear();
   for (std::size_t k = 0; k < walls_.points.size(); ++k)
     if (present[static_cast<std::size_t>(walls_.points[k].wall)])
       walls_.active.push_back(static_cast<std::uint32_t>(k));
-  std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
-  for (std::size_t a = 0; a < walls_.active.size(); ++a) {
-    ax[a] = walls_.x[walls_.active[a]];
-    ay[a] = walls_.y[walls_.active[a]];
-    az[a] = walls_.z[walls_.active[a]];
-  }
-  walls_.cells.build(ax.data(), ay.data(), az.data(), ax.size(), kernel_.support());
 }
 
 // The safeguard of the bulk (a particle found within Δx/4 of a surface or behind it is

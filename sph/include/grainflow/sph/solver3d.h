@@ -107,8 +107,8 @@ class Solver3 {
     std::vector<double> vx, vy, vz, rho;                  // extrapolated
     std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
     std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
+    bool placed = false;                                  // `present` and `active` are set
     std::vector<std::uint32_t> active;                    // the points of present walls
-    CellList3 cells;                                      // of the active points
     std::vector<std::uint32_t> used;  // the points within a bulk particle's support
     PairRows material;                // per used point, the bulk particles around it
   };
