@@ -204,6 +204,9 @@ Schema scenario_schema() {
     block.optional("cylinder", Kind::real_list,
                    "3d: a vertical cylinder [centre_x, centre_z, radius, y_min, y_max]", "m")
         .list_size = 5;
+    block.boolean("clip_to_walls", false,
+                  "3d: drop the block's particles behind or within dx/2 of a wall instead of "
+                  "refusing the overlap (a cylinder of material filling a cone)");
     block.optional("velocity", Kind::real_list,
                    "initial velocity [vx, vy] (3d: [vx, vy, vz]; default initial.*)", "m/s");
     block.optional("stress", Kind::string,
@@ -532,6 +535,8 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
     for (const char* key : {"cuboid", "cylinder"})
       if (t.has(key))
         t.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
+    if (t.boolean("clip_to_walls"))
+      t.fail("clip_to_walls", "a 3d key in a 2-D scenario (scenario.geometry)");
     if (t.has("velocity") && t.reals("velocity").size() != 2)
       t.fail("velocity", "needs [vx, vy] in 2-D");
     if (t.has("box") == t.has("polygon"))
@@ -722,7 +727,17 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
   Particles all;
   all.dim = 3;
   auto add_block = [&](Particles p, const Config& t, const std::string& key,
-                       const std::vector<double>& v, const std::string& stress) {
+                       const std::vector<double>& v, const std::string& stress, bool clip) {
+    if (clip) {
+      std::vector<std::uint8_t> keep(p.size(), 1);
+      for (const Wall3& w : s.setup.walls_3d)
+        for (std::size_t i = 0; i < p.size(); ++i)
+          if (surface_distance(w, {p.x[i], p.y[i], p.z[i]}).distance < 0.5 * dx)
+            keep[i] = 0;
+      p.compact(keep);
+      if (p.size() == 0)
+        t.fail(key, "lies behind the walls entirely (clip_to_walls)");
+    }
     check_overlap_3d(t, s.setup.walls_3d, p, dx, key);
     p.vx.assign(p.size(), v[0]);
     p.vy.assign(p.size(), v[1]);
@@ -769,7 +784,7 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
         keep[i] = column.x[i] > 0.0 && column.z[i] > 0.0;
       column.compact(keep);
     }
-    add_block(std::move(column), c, "column.width", v0, c.string("initial.stress"));
+    add_block(std::move(column), c, "column.width", v0, c.string("initial.stress"), false);
   } else if (s.type == "custom") {
     if (!c.has("rig.domain") || !c.has("rig.domain_z"))
       c.fail("scenario.type", "a custom 3d rig needs rig.domain and rig.domain_z");
@@ -813,7 +828,8 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
       if (t.has("velocity") && t.reals("velocity").size() != 3)
         t.fail("velocity", "needs [vx, vy, vz] in 3d");
       add_block(std::move(p), t, key, t.has("velocity") ? t.reals("velocity") : v0,
-                t.has("stress") ? t.string("stress") : c.string("initial.stress"));
+                t.has("stress") ? t.string("stress") : c.string("initial.stress"),
+                t.boolean("clip_to_walls"));
     }
     if (c.has("rig.gauge"))
       c.fail("rig.gauge", "2-D only for now");
@@ -903,6 +919,9 @@ Scenario build_scenario(const Config& c) {
     build_3d(c, s, m, -sp.gravity_y);
     return s;
   }
+
+  if (c.string("column.symmetry") != "full")
+    c.fail("column.symmetry", "a 3d key in a 2-D scenario (scenario.geometry)");
 
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill

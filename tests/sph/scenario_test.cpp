@@ -49,6 +49,23 @@ TEST_CASE("every bundled scenario builds", "[sph][scenario]") {
     CHECK(s.particles.size() >= e.min_particles);
     CHECK_FALSE(s.setup.walls.empty());
   }
+  for (Expect e : {Expect{"column_collapse_3d.toml", "column_collapse", 3000},
+                   Expect{"conical_hopper_3d.toml", "custom", 6000}}) {
+    INFO(e.file);
+    const sph::Scenario s = sph::build_scenario(resolve(e.file, {}));
+    CHECK(s.type == e.type);
+    CHECK(s.particles.dim == 3);
+    CHECK(s.particles.size() >= e.min_particles);
+    CHECK(s.setup.params.geometry == sph::Geometry::three_d);
+    CHECK_FALSE(s.setup.walls_3d.empty());
+    CHECK(s.setup.walls.empty());
+  }
+  // The quarter of the 3-D column: the particles of the whole cylinder with x, z > 0.
+  const sph::Scenario whole = sph::build_scenario(resolve("column_collapse_3d.toml", {}));
+  const sph::Scenario quarter = sph::build_scenario(
+      resolve("column_collapse_3d.toml", {{"column.symmetry", "quarter", "--column.symmetry"}}));
+  CHECK(4 * quarter.particles.size() == whole.particles.size());
+  CHECK(quarter.setup.walls_3d.size() == 3);
   const sph::Scenario silo = sph::build_scenario(resolve("silo_discharge.toml", {}));
   CHECK(silo.setup.outlets.size() == 1);
   CHECK(std::holds_alternative<sph::Krieg>(silo.setup.materials[0].model));
@@ -61,6 +78,12 @@ TEST_CASE("every bundled scenario builds", "[sph][scenario]") {
 
 TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
   const std::string column = "column_collapse.toml";
+  CHECK_THAT(error_of(column, {{"column.symmetry", "quarter", "--column.symmetry"}}),
+             Catch::Contains("column.symmetry") && Catch::Contains("3d key"));
+  CHECK_THAT(error_of("column_collapse_3d.toml", {{"walls.depth", "0.02", "--walls.depth"}}),
+             Catch::Contains("walls.depth"));
+  CHECK_THAT(error_of("silo_discharge.toml", {{"scenario.geometry", "3d", "--scenario.geometry"}}),
+             Catch::Contains("scenario.type") && Catch::Contains("2-D only"));
   CHECK_THAT(error_of(column, {{"particles.spacing", "0", "--particles.spacing"}}),
              Catch::Contains("particles.spacing"));
   CHECK_THAT(error_of(column, {{"particles.spacing", "-0.001", "--particles.spacing"}}),
