@@ -6,8 +6,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <mutex>
-#include <set>
 #include <system_error>
 
 #include "grainflow/common/error.h"
@@ -58,36 +58,47 @@ namespace {
 // A run killed between writing a temporary and renaming it leaves "<stem>.part<pid><ext>"
 // behind (an XDMF sidecar is rewritten after every snapshot, so a SIGKILL often finds one).
 // The next writer of the same output removes those whose process is gone; a live process
-// with that pid, grainflow or not, keeps its file. Once per output and process: a folder
-// of thousands of frames is not listed at every stage.
+// with that pid, grainflow or not, keeps its file. Each folder is listed once per process,
+// the first time something is written into it, and its temporaries indexed by output
+// name: an image series of thousands of frames is not listed at every frame (that made
+// writing N frames cost N² directory entries).
 void remove_stale_temporaries(const fs::path& final) {
   static std::mutex mutex;
-  static std::set<fs::path> cleaned;
-  {
-    std::lock_guard lock(mutex);
-    if (!cleaned.insert(final).second)
-      return;
-  }
-  const std::string prefix = final.stem().string() + ".part", suffix = final.extension().string();
-  std::error_code ec;
+  // Per folder, the temporaries found when it was listed, by "<stem><ext>" of their output.
+  static std::map<fs::path, std::multimap<std::string, std::pair<fs::path, pid_t>>> index;
   fs::path folder = final.parent_path();
   if (folder.empty())
     folder = ".";
-  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
-      continue;
-    const std::string digits =
-        name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-    if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos)
-      continue;
-    const pid_t pid = static_cast<pid_t>(std::stol(digits));
-    if (pid == getpid() || (::kill(pid, 0) != 0 && errno == ESRCH)) {
-      std::error_code ignored;  // best effort: a file we cannot remove is left as it was
-      fs::remove(it->path(), ignored);
+  std::lock_guard lock(mutex);
+  auto [entry, first] = index.try_emplace(folder);
+  auto& found = entry->second;
+  if (first) {
+    std::error_code ec;
+    for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      const std::size_t at = name.rfind(".part");
+      if (at == std::string::npos || at == 0)
+        continue;
+      const std::size_t digits_end = name.find_first_not_of("0123456789", at + 5);
+      const std::size_t length = (digits_end == std::string::npos ? name.size() : digits_end) - at - 5;
+      if (length == 0 || length > 9)
+        continue;
+      const std::string ext = digits_end == std::string::npos ? "" : name.substr(digits_end);
+      if (!ext.empty() && (ext[0] != '.' || ext.find('.', 1) != std::string::npos))
+        continue;
+      found.emplace(name.substr(0, at) + ext,
+                    std::pair{it->path(), static_cast<pid_t>(std::stol(name.substr(at + 5, length)))});
     }
   }
+  const auto [begin, stop] = found.equal_range(final.stem().string() + final.extension().string());
+  for (auto it = begin; it != stop; ++it) {
+    const pid_t pid = it->second.second;
+    if (pid == getpid() || (::kill(pid, 0) != 0 && errno == ESRCH)) {
+      std::error_code ignored;  // best effort: a file we cannot remove is left as it was
+      fs::remove(it->second.first, ignored);
+    }
+  }
+  found.erase(begin, stop);
 }
 
 }  // namespace

@@ -179,17 +179,24 @@ TEST_CASE("an atomic output appears only when committed", "[h5]") {
   std::string content;
   in >> content;
   CHECK(content == "whole");
-  // A killed run's temporary is removed by the next writer of the same output (the first
-  // one in a process), a live process's is not.
-  const fs::path stale = scratch("later.part999999999.txt");
-  const fs::path live = scratch("later.part" + std::to_string(getppid()) + ".txt");
-  const fs::path other = scratch("later.partial.txt");
-  for (const fs::path& p : {stale, live, other})
+  // A killed run's temporary is removed by the next writer of the same output, a live
+  // process's is not; the folder is listed the first time this process writes into it,
+  // so the temporaries are there before that (as a killed run's are).
+  const fs::path folder = scratch("later");
+  fs::create_directories(folder);
+  const fs::path stale = folder / "later.part999999999.txt";
+  const fs::path live = folder / ("later.part" + std::to_string(getppid()) + ".txt");
+  const fs::path other = folder / "later.partial.txt";
+  const fs::path frame = folder / "frame_0002.part999999998.png";
+  for (const fs::path& p : {stale, live, other, frame})
     std::ofstream(p) << "left";
-  grainflow::write_text_file_atomic(scratch("later.txt"), "again");
+  grainflow::write_text_file_atomic(folder / "later.txt", "again");
   CHECK_FALSE(fs::exists(stale));
   CHECK(fs::exists(live));
   CHECK(fs::exists(other));
+  CHECK(fs::exists(frame));  // another output's, removed when that one is written
+  grainflow::write_text_file_atomic(folder / "frame_0002.png", "frame");
+  CHECK_FALSE(fs::exists(frame));
   CHECK_THROWS_WITH(grainflow::AtomicOutput("/proc/no-such-folder/x.txt"),
                     Catch::Contains("cannot create folder '/proc/no-such-folder'"));
   CHECK_THROWS_WITH(grainflow::AtomicOutput(target / "x.txt"), Catch::Contains("is not a folder"));
