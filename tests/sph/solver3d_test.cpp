@@ -2,7 +2,8 @@
 // frictionless box keeps the weight above as its vertical stress (dx = 4 mm, 12 × 20 × 12
 // particles, stiffness × 0.01); results do not depend
 // on the thread count; a restart from the state of a step reproduces the uninterrupted
-// run bit for bit; walls of every shape keep the material out; mass is conserved.
+// run bit for bit; walls of every shape keep the material out; mass is conserved; a block
+// slides by Coulomb's law; an elastic pulse travels at the P-wave speed.
 #include <omp.h>
 
 #include <catch2/catch.hpp>
@@ -243,4 +244,62 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
   for (double vz : solver.particles().vz)
     z_spread = std::max(z_spread, std::abs(vz));
   CHECK(z_spread < 1e-3);
+}
+
+// A compression pulse in a bar confined by a frictionless box (uniaxial strain) travels
+// at the P-wave speed sqrt((K + 4G/3)/ρ), as in 2-D (elastic_wave_test), within 3 %.
+// Measured at dx 2 mm (6 × 6 particles across): 122.9 m/s against 125.7 (−2.2 %).
+TEST_CASE("3-D elastic compression pulse travels at sqrt((K + 4G/3)/rho)", "[sph][3d]") {
+  const double dx = 2e-3, length = 0.3, side = 0.012;
+  Material m;
+  m.density = 1540.0;
+  m.elastic = {15e6, 7e6};
+  m.model = DruckerPrager{30.0, 0.0, 1e9, {}};  // cohesion large enough to stay elastic
+  const double c = sound_speed(m);
+  SolverSetup setup = box_setup(dx, m, side, 0.0);
+  setup.walls_3d[0].max = {length, side, side};
+  setup.domain = {-0.05, length + 0.05, -0.05, side + 0.05, -0.05, side + 0.05};
+  setup.params.gravity_y = 0.0;
+  setup.params.artificial_stress = 0.0;
+  Particles p = cuboid(length, side, side, dx, m);
+  // A right-going pulse v = v0 exp(−((x − x0)/w)²) with σ_xx = −ρ c v (a simple wave).
+  const double v0 = 0.01, x0 = 0.06, w = 0.015;
+  const double modulus = m.elastic.p_wave_modulus(),
+               lateral = m.elastic.bulk_modulus - 2.0 * m.elastic.shear_modulus / 3.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double v = v0 * std::exp(-std::pow((p.x[i] - x0) / w, 2));
+    const double strain = -v / c;
+    p.vx[i] = v;
+    p.sxx[i] = modulus * strain;
+    p.syy[i] = p.szz[i] = lateral * strain;
+    p.density[i] = m.density * (1.0 - strain);
+  }
+  Solver3 solver(setup, std::move(p));
+  // The peak of vx along the bar's central line of particles (a parabola through the
+  // largest value and its neighbours).
+  const double centre = (std::floor(0.5 * side / dx) + 0.5) * dx;
+  auto peak = [&] {
+    const Particles& q = solver.particles();
+    std::map<long, double> line;
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (std::abs(q.y[i] - centre) < 0.5 * dx && std::abs(q.z[i] - centre) < 0.5 * dx)
+        line[std::lround(q.x[i] / dx - 0.5)] = q.vx[i];
+    auto best = line.begin();
+    for (auto it = line.begin(); it != line.end(); ++it)
+      if (it->second > best->second)
+        best = it;
+    const double left = line.count(best->first - 1) ? line[best->first - 1] : 0.0;
+    const double right = line.count(best->first + 1) ? line[best->first + 1] : 0.0;
+    const double x = (static_cast<double>(best->first) + 0.5) * dx;
+    const double denom = left - 2.0 * best->second + right;
+    return denom != 0.0 ? x + 0.5 * dx * (left - right) / denom : x;
+  };
+  while (solver.time() < 0.05 / c)
+    solver.step();
+  const double t1 = solver.time(), x1 = peak();
+  while (solver.time() < 0.2 / c)
+    solver.step();
+  const double measured = (peak() - x1) / (solver.time() - t1);
+  INFO("c = " << c << " m/s, measured " << measured << " m/s");
+  CHECK(measured == Approx(c).epsilon(0.03));
 }
