@@ -16,6 +16,7 @@
 
 #include "grainflow/common/error.h"
 #include "grainflow/dic/image_output.h"
+#include "grainflow/dic/image_series.h"
 
 namespace fs = std::filesystem;
 
@@ -94,36 +95,6 @@ std::vector<std::string> split_fields(const std::string& line, char separator) {
 bool skipped_line(const std::string& line) {
   const std::string t = trim(line);
   return t.empty() || t[0] == '#' || t[0] == '%';
-}
-
-// Natural order: digit runs compared by value.
-bool natural_less(const std::string& a, const std::string& b) {
-  std::size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
-        std::isdigit(static_cast<unsigned char>(b[j]))) {
-      std::size_t ei = i, ej = j;
-      while (ei < a.size() && std::isdigit(static_cast<unsigned char>(a[ei])))
-        ++ei;
-      while (ej < b.size() && std::isdigit(static_cast<unsigned char>(b[ej])))
-        ++ej;
-      const std::string da = a.substr(i, ei - i), db = b.substr(j, ej - j);
-      const std::string na = da.substr(std::min(da.find_first_not_of('0'), da.size()));
-      const std::string nb = db.substr(std::min(db.find_first_not_of('0'), db.size()));
-      if (na.size() != nb.size())
-        return na.size() < nb.size();
-      if (na != nb)
-        return na < nb;
-      i = ei;
-      j = ej;
-    } else {
-      if (a[i] != b[j])
-        return a[i] < b[j];
-      ++i;
-      ++j;
-    }
-  }
-  return a.size() - i < b.size() - j;
 }
 
 }  // namespace
@@ -418,7 +389,7 @@ std::vector<fs::path> expand_file_series(const std::string& pattern) {
         files.push_back(p.has_parent_path() ? dir / f : fs::path(f));
     }
     std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
-      return natural_less(a.filename().string(), b.filename().string());
+      return dic::natural_less(a.filename().string(), b.filename().string());
     });
   } else if (fs::exists(pattern)) {
     files.push_back(pattern);
