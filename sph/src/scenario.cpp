@@ -245,15 +245,16 @@ Schema scenario_schema() {
     wall.boolean("acts_beyond_ends", true,
                  "false for a wall whose ends rest on another surface (a shoe on a plate)");
     wall.optional("removed_at", Kind::real, "a gate: removed at this time", "s").min = 0.0;
-    wall.optional("direction", Kind::real_list, "direction of motion [dx, dy] (unit on use)", "-")
-        .list_size = 2;
+    wall.optional("direction", Kind::real_list,
+                  "direction of motion [dx, dy] (3d: [dx, dy, dz]; unit on use; default +x)", "-");
     wall.optional("pass_start", Kind::real_list, "start time of each pass of the motion", "s");
     wall.optional("pass_distance", Kind::real_list, "signed distance of each pass", "m");
     wall.optional("pass_speed", Kind::real_list, "top speed of each pass (> 0)", "m/s");
     wall.optional("pass_acceleration", Kind::real_list, "acceleration of each pass (> 0)",
                   "m/s^2");
     s.tables("rig.walls", std::move(wall),
-             "custom rig: rigid walls (polylines), fixed or moving by trapezoidal passes");
+             "custom rig: rigid walls (polylines; 3d: shapes), fixed or moving by trapezoidal "
+             "passes");
     config::Schema outlet;
     outlet.optional("box", Kind::real_list,
                     "[x_min, x_max, y_max]: particles in x_min < x < x_max below y_max leave", "m")
@@ -452,6 +453,50 @@ std::vector<Eigen::Vector2d> points_of(const Config& t, const std::string& key,
   return out;
 }
 
+// The motion of a wall of a custom rig (walls.h): passes from the pass_* keys along
+// `direction` (2 components in 2-D, 3 in 3-D; default +x), none without them.
+template <class Vector>
+BasicWallMotion<Vector> motion_of(const Config& t) {
+  BasicWallMotion<Vector> motion;
+  const char* pass_keys[] = {"pass_start", "pass_distance", "pass_speed", "pass_acceleration"};
+  const bool moving = t.has("pass_distance");
+  for (const char* key : pass_keys)
+    if (t.has(key) != moving)
+      t.fail(key, "the motion needs pass_start, pass_distance, pass_speed and "
+                  "pass_acceleration, one entry per pass");
+  if (!moving) {
+    if (t.has("direction"))
+      t.fail("direction", "a direction of motion without passes (pass_distance ...)");
+    return motion;
+  }
+  const std::size_t n = t.reals("pass_distance").size();
+  for (const char* key : pass_keys)
+    if (t.reals(key).size() != n)
+      t.fail(key, "needs one entry per pass (" + std::to_string(n) + ")");
+  Vector u = Vector::UnitX();
+  if (t.has("direction")) {
+    const std::vector<double>& dir = t.reals("direction");
+    if (dir.size() != static_cast<std::size_t>(u.size()))
+      t.fail("direction", "needs " + std::to_string(u.size()) + " components in a " +
+                              (u.size() == 3 ? "3d" : "2-D") + " rig");
+    for (Eigen::Index a = 0; a < u.size(); ++a)
+      u[a] = dir[static_cast<std::size_t>(a)];
+  }
+  if (!(u.norm() > 0.0))
+    t.fail("direction", "must not be zero");
+  motion.direction = u.normalized();
+  for (std::size_t q = 0; q < n; ++q) {
+    MotionPass pass{t.reals("pass_start")[q], t.reals("pass_distance")[q],
+                    t.reals("pass_speed")[q], t.reals("pass_acceleration")[q]};
+    if (!(pass.speed > 0.0))
+      t.fail("pass_speed", "every speed must be > 0");
+    if (!(pass.acceleration > 0.0))
+      t.fail("pass_acceleration", "every acceleration must be > 0");
+    motion.passes.push_back(pass);
+  }
+  return motion;
+}
+
 // A custom rig (scenario.type = "custom"): the rig.* keys' blocks of material, walls,
 // outlets, gauge and domain. Each block is filled on the one lattice of the spacing
 // (particle centres at (i + ½) dx, (j + ½) dx from the origin), so that blocks side by
@@ -488,33 +533,7 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
       if (c.boolean("gas.enabled"))
         t.fail("removed_at", "a gate is not supported with gas.enabled");
     }
-    const char* pass_keys[] = {"pass_start", "pass_distance", "pass_speed", "pass_acceleration"};
-    const bool moving = t.has("pass_distance");
-    for (const char* key : pass_keys)
-      if (t.has(key) != moving)
-        t.fail(key, "the motion needs pass_start, pass_distance, pass_speed and "
-                    "pass_acceleration, one entry per pass");
-    if (moving) {
-      const std::size_t n = t.reals("pass_distance").size();
-      for (const char* key : pass_keys)
-        if (t.reals(key).size() != n)
-          t.fail(key, "needs one entry per pass (" + std::to_string(n) + ")");
-      const std::vector<double> dir =
-          t.has("direction") ? t.reals("direction") : std::vector<double>{1.0, 0.0};
-      const Eigen::Vector2d u(dir[0], dir[1]);
-      if (!(u.norm() > 0.0))
-        t.fail("direction", "must not be zero");
-      w.motion.direction = u.normalized();
-      for (std::size_t q = 0; q < n; ++q) {
-        MotionPass pass{t.reals("pass_start")[q], t.reals("pass_distance")[q],
-                        t.reals("pass_speed")[q], t.reals("pass_acceleration")[q]};
-        if (!(pass.speed > 0.0))
-          t.fail("pass_speed", "every speed must be > 0");
-        if (!(pass.acceleration > 0.0))
-          t.fail("pass_acceleration", "every acceleration must be > 0");
-        w.motion.passes.push_back(pass);
-      }
-    }
+    w.motion = motion_of<Eigen::Vector2d>(t);
     s.setup.walls.push_back(std::move(w));
   }
   for (const auto& t : c.tables("rig.outlets")) {
@@ -663,9 +682,6 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
     t.fail("points", "a polyline is a 2-D wall; a 3d wall has a shape");
   if (!t.has("shape"))
     t.fail("shape", "a wall of a 3d rig needs its shape (plane, box, cylinder or cone)");
-  if (t.has("pass_distance") || t.has("direction"))
-    t.fail(t.has("direction") ? "direction" : "pass_distance",
-           "moving walls are 2-D only for now");
   auto need = [&](const char* key) {
     if (!t.has(key))
       t.fail("shape", "a " + t.string("shape") + " needs " + key);
@@ -714,6 +730,7 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
   }
   if (t.has("removed_at"))
     w.removed_at = t.real("removed_at");
+  w.motion = motion_of<Eigen::Vector3d>(t);
   return w;
 }
 

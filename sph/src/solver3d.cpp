@@ -243,9 +243,32 @@ std::size_t Solver3::bytes_per_particle() const {
          (nb_.index.size() + wall_nb_.index.size()) * (pair + sizeof(std::uint32_t)) / n;
 }
 
-// Which walls are there; a gate that opened leaves the candidate rows, rebuilt without it.
+// Where the walls are and which are there; a gate that opened leaves the candidate rows,
+// rebuilt without it.
 void Solver3::place_walls() {
   const std::size_t nwalls = setup_.walls_3d.size();
+  walls_.d.resize(nwalls, Eigen::Vector3d::Zero());
+  walls_.v.resize(nwalls, Eigen::Vector3d::Zero());
+  walls_.a.resize(nwalls, Eigen::Vector3d::Zero());
+  walls_.d_built.resize(nwalls, Eigen::Vector3d::Zero());
+  bool moving = false;
+  for (std::size_t w = 0; w < nwalls; ++w) {
+    const WallMotion3& m = setup_.walls_3d[w].motion;
+    if (!m.moves())
+      continue;
+    moving = true;
+    walls_.d[w] = wall_displacement(m, time_);
+    walls_.v[w] = wall_velocity(m, time_);
+    walls_.a[w] = wall_acceleration(m, time_);
+  }
+  if (moving)
+    for (std::size_t k = 0; k < walls_.points.size(); ++k) {
+      const WallPoint3& q = walls_.points[k];
+      const Eigen::Vector3d& d = walls_.d[static_cast<std::size_t>(q.wall)];
+      walls_.x[k] = q.x + d.x();
+      walls_.y[k] = q.y + d.y();
+      walls_.z[k] = q.z + d.z();
+    }
   std::vector<std::uint8_t> present(nwalls);
   for (std::size_t w = 0; w < nwalls; ++w)
     present[w] = wall_present(w) ? 1 : 0;
@@ -277,10 +300,13 @@ void Solver3::enforce_walls() {
         continue;
       const Wall3& wall = setup_.walls_3d[w];
       const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
-      const SurfaceDistance s = surface_distance(wall, x);
+      // A moving wall's shape is its rest position: the particle is seen from there, and
+      // its velocity relative to the wall's.
+      const SurfaceDistance s = surface_distance(wall, x - walls_.d[w]);
       if (!(s.distance < limit) || s.distance < -kernel_.support())
         continue;
-      Eigen::Vector3d v(p_.vx[i], p_.vy[i], p_.vz[i]);
+      const Eigen::Vector3d& vw = walls_.v[w];
+      Eigen::Vector3d v = Eigen::Vector3d(p_.vx[i], p_.vy[i], p_.vz[i]) - vw;
       const double vn = v.dot(s.normal);
       if (vn < 0.0) {
         v -= vn * s.normal;
@@ -290,6 +316,7 @@ void Solver3::enforce_walls() {
             v *= std::max(0.0, 1.0 - wall.friction * (-vn) / slip);
         }
       }
+      v += vw;
       if (!free_grain && s.distance < gap) {
         const Eigen::Vector3d back = x + (gap - s.distance) * s.normal;
         p_.x[i] = back.x();
@@ -365,7 +392,12 @@ bool Solver3::candidates_stale() const {
     const double dz = p_.z[i] - z_built_[i];
     moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
   }
-  return 2.0 * std::sqrt(moved2) >= sp.neighbour_skin * sp.spacing;
+  double wall_moved2 = 0.0;
+  for (std::size_t w = 0; w < walls_.d.size(); ++w)
+    wall_moved2 = std::max(wall_moved2, (walls_.d[w] - walls_.d_built[w]).squaredNorm());
+  // A pair comes closer by at most the sum of the two displacements.
+  const double moved = std::sqrt(moved2);
+  return moved + std::max(moved, std::sqrt(wall_moved2)) >= sp.neighbour_skin * sp.spacing;
 }
 
 void Solver3::build_candidates() {
@@ -390,6 +422,7 @@ void Solver3::build_candidates() {
   x_built_ = p_.x;
   y_built_ = p_.y;
   z_built_ = p_.z;
+  walls_.d_built = walls_.d;
   candidates_valid_ = true;
 }
 
@@ -437,8 +470,9 @@ void Solver3::build_neighbours() {
 }
 
 // Wall velocity (solver.h; Adami et al. 2012, eqs. 22–23): the Shepard average of the
-// bulk's velocity, its normal part mirrored (fixed walls: about zero); in an edge region
-// the whole vector.
+// bulk's velocity, its normal part relative to the wall's mirrored (the normal velocity
+// about the wall's, the tangential part kept: free slip); in an edge region the whole
+// vector, 2 v_w − v̄.
 void Solver3::extrapolate_wall_velocity() {
   const auto na = static_cast<std::ptrdiff_t>(walls_.used.size());
   const PairRows& rows = walls_.material;
@@ -455,10 +489,12 @@ void Solver3::extrapolate_wall_velocity() {
       sw += w;
       e += w * Eigen::Vector3d(p_.vx[j], p_.vy[j], p_.vz[j]);
     }
+    const Eigen::Vector3d& vw = walls_.v[static_cast<std::size_t>(wp.wall)];
     if (sw > 0.0)
       e /= sw;
     const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
-    const Eigen::Vector3d v = wp.corner ? Eigen::Vector3d(-e) : Eigen::Vector3d(e - 2.0 * e.dot(nrm) * nrm);
+    const Eigen::Vector3d v = wp.corner ? Eigen::Vector3d(2.0 * vw - e)
+                                        : Eigen::Vector3d(e - 2.0 * (e - vw).dot(nrm) * nrm);
     walls_.vx[k] = v.x();
     walls_.vy[k] = v.y();
     walls_.vz[k] = v.z();
@@ -503,12 +539,14 @@ void Solver3::extrapolate_wall_stress() {
     }
     s /= sw;
     const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
-    const double b = g.norm();
+    // The body force in the wall's frame.
+    const Eigen::Vector3d f = g - walls_.a[static_cast<std::size_t>(wp.wall)];
+    const double b = f.norm();
     if (wp.corner && b > 0.0) {
-      const Eigen::Vector3d u = g / b;
-      s -= (g.dot(h) / sw) * (u * u.transpose());
+      const Eigen::Vector3d u = f / b;
+      s -= (f.dot(h) / sw) * (u * u.transpose());
     } else if (!wp.corner) {
-      s -= (g.dot(nrm) * h.dot(nrm) / sw) * (nrm * nrm.transpose());
+      s -= (f.dot(nrm) * h.dot(nrm) / sw) * (nrm * nrm.transpose());
       // Mirror the shear traction: σ' = σ − 2 (n⊗t + t⊗n) with t the tangential part
       // of σn (the normal and tangential-tangential parts are kept).
       const Eigen::Vector3d traction = s * nrm;
@@ -623,7 +661,7 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
   const PairField& fi = pair_[i];
   const double rho_i = fi.rho, ci = fi.c;
   WallTerm t;
-  Eigen::Vector3d nw(0.0, 0.0, 0.0);
+  Eigen::Vector3d nw(0.0, 0.0, 0.0), vw_sum(0.0, 0.0, 0.0);
   double mu_w = 0.0, sw = 0.0;
   for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
     const std::uint32_t k = wall_nb_.index[q];
@@ -657,15 +695,17 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
     const WallPoint3& wp = walls_.points[k];
     nw += w * Eigen::Vector3d(wp.nx, wp.ny, wp.nz);
     mu_w += setup_.walls_3d[static_cast<std::size_t>(wp.wall)].friction * w;
+    vw_sum += w * walls_.v[static_cast<std::size_t>(wp.wall)];
     sw += w;
   }
   const double nn = nw.norm();
   if (sw > 0.0 && nn > 0.0) {
-    // Coulomb friction: against the slip (fixed walls), at most μ times the normal wall
-    // force, never more than stops the slip within the step.
+    // Coulomb friction: against the slip relative to the walls, at most μ times the
+    // normal wall force, never more than stops the slip within the step.
     const Eigen::Vector3d nrm = nw / nn;
     const double a_n = t.a.dot(nrm);
-    const Eigen::Vector3d slip = vi - vi.dot(nrm) * nrm;
+    const Eigen::Vector3d rel = vi - vw_sum / sw;
+    const Eigen::Vector3d slip = rel - rel.dot(nrm) * nrm;
     const double s = slip.norm();
     if (a_n > 0.0 && s > 0.0)
       t.friction = -std::min(mu_w / sw * a_n, s / dt) * slip / s;

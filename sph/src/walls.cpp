@@ -51,15 +51,15 @@ void evaluate(const MotionPass& pass, double tau, double& s, double& v, double& 
 }
 
 template <int Which>
-Eigen::Vector2d motion_sum(const WallMotion& motion, double t) {
+double motion_sum(const std::vector<MotionPass>& passes, double t) {
   double total = 0.0;
-  for (const MotionPass& pass : motion.passes) {
+  for (const MotionPass& pass : passes) {
     double s = 0.0, v = 0.0, a = 0.0;
     evaluate(pass, t - pass.start_time, s, v, a);
     const double sign = pass.distance < 0.0 ? -1.0 : 1.0;
     total += sign * (Which == 0 ? s : Which == 1 ? v : a);
   }
-  return total * motion.direction;
+  return total;
 }
 
 Eigen::Vector2d left_normal(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -73,14 +73,14 @@ double pass_duration(const MotionPass& pass) {
   return profile(pass).total;
 }
 
-Eigen::Vector2d wall_displacement(const WallMotion& motion, double t) {
-  return motion_sum<0>(motion, t);
+double motion_travel(const std::vector<MotionPass>& passes, double t) {
+  return motion_sum<0>(passes, t);
 }
-Eigen::Vector2d wall_velocity(const WallMotion& motion, double t) {
-  return motion_sum<1>(motion, t);
+double motion_speed(const std::vector<MotionPass>& passes, double t) {
+  return motion_sum<1>(passes, t);
 }
-Eigen::Vector2d wall_acceleration(const WallMotion& motion, double t) {
-  return motion_sum<2>(motion, t);
+double motion_acceleration(const std::vector<MotionPass>& passes, double t) {
+  return motion_sum<2>(passes, t);
 }
 
 PolylineProximity polyline_proximity(const std::vector<Eigen::Vector2d>& pts,

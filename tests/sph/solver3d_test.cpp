@@ -3,7 +3,7 @@
 // particles, stiffness × 0.01); results do not depend
 // on the thread count; a restart from the state of a step reproduces the uninterrupted
 // run bit for bit; walls of every shape keep the material out; mass is conserved; a block
-// slides by Coulomb's law; an elastic pulse travels at the P-wave speed.
+// slides by Coulomb's law, also on a floor that moves; an elastic pulse travels at the P-wave speed.
 #include <omp.h>
 
 #include <catch2/catch.hpp>
@@ -244,6 +244,82 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
   for (double vz : solver.particles().vz)
     z_spread = std::max(z_spread, std::abs(vz));
   CHECK(z_spread < 1e-3);
+}
+
+// A moving wall (walls3d.h): a floor that starts moving under a block drags it with
+// Coulomb's friction, a = μ g relative to the floor, until the block moves with the
+// floor; the friction acts on the slip relative to the wall, not on the block's own
+// velocity. The block is the incline test's (cohesive, moduli × 0.1). Measured at dx
+// 2.5 mm: 3.027 m/s² against μ g = 2.943 (+2.9 %: the particle-wise friction caps add
+// up to a little more than μ times the load, docs/sph.md "Walls"; the incline's −3.0 %
+// is the same bound), then 0.29999 m/s with the floor's 0.3 m/s. A free-slip floor
+// (μ = 0) leaves the block at rest: at most 0.11 mm/s.
+TEST_CASE("a 3-D floor that moves drags a block at mu g until it moves with it",
+          "[sph][3d]") {
+  const double dx = 0.0025, g = 9.81, speed = 0.3;
+  Material m = test::sand(30.0, 0.1);
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
+  auto run = [&](double mu, double until, auto&& on_step) {
+    SolverSetup setup;
+    setup.params.geometry = Geometry::three_d;
+    setup.params.spacing = dx;
+    setup.params.gravity_y = -g;
+    setup.materials = {m};
+    Wall3 floor;
+    floor.name = "belt";
+    floor.friction = mu;
+    // Up to speed within 6 ms, then at 0.3 m/s to the end of the run.
+    floor.motion.direction = {1.0, 0.0, 0.0};
+    floor.motion.passes = {{0.01, 0.06, speed, 50.0}};
+    setup.walls_3d = {floor};
+    setup.domain = {-0.05, 0.15, -0.05, 0.1, -0.05, 0.07};
+    Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
+    test::set_lithostatic(p, 0.02, 0.5, g);
+    Solver3 solver(setup, std::move(p));
+    while (solver.time() < until) {
+      solver.step();
+      on_step(solver);
+    }
+    return solver.particles();
+  };
+  auto mean_vx = [](const Particles& p) {
+    double s = 0.0;
+    for (double v : p.vx)
+      s += v;
+    return s / static_cast<double>(p.size());
+  };
+  SECTION("with friction") {
+    const double mu = 0.3;
+    // Least squares of the mean vx against (1, t) while the block slips (t in
+    // 0.03–0.09 s; it reaches the floor's speed at about 0.11 s).
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    const Particles end = run(mu, 0.2, [&](const Solver3& s) {
+      const double t = s.time();
+      if (t < 0.03 || t > 0.09 || s.step_count() % 10 != 0)
+        return;
+      const Eigen::Vector2d b(1.0, t);
+      a += b * b.transpose();
+      rhs += b * mean_vx(s.particles());
+    });
+    const double fitted = a.ldlt().solve(rhs)(1);
+    INFO("a = " << fitted << " m/s^2, mu g = " << mu * g);
+    CHECK(fitted == Approx(mu * g).epsilon(0.04));
+    INFO("block at " << mean_vx(end) << " m/s with the floor at " << speed);
+    CHECK(mean_vx(end) == Approx(speed).epsilon(0.01));
+    double vy = 0.0;
+    for (double v : end.vy)
+      vy = std::max(vy, std::abs(v));
+    CHECK(vy < 0.01);  // the block stays on the floor
+  }
+  SECTION("free slip") {
+    const Particles end = run(0.0, 0.1, [](const Solver3&) {});
+    double v = 0.0;
+    for (std::size_t i = 0; i < end.size(); ++i)
+      v = std::max(v, std::abs(end.vx[i]));
+    INFO("fastest vx " << v << " m/s");
+    CHECK(v < 1e-3);
+  }
 }
 
 // A compression pulse in a bar confined by a frictionless box (uniaxial strain) travels

@@ -18,8 +18,12 @@
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
 // diameter Δx (perfectly inelastic normal impact, Coulomb impulse on the slip), as in 2-D.
 //
-// Not yet in 3-D: moving walls, the gas phase, triangle-mesh walls, the Verlet lists and
-// vector lanes of the 2-D solver's pair loops (docs/sph.md, "3-D").
+// Moving walls (walls3d.h) carry their dummies along; the dummies' velocity is
+// extrapolated about the wall's, the friction opposes the slip relative to it, and the
+// hydrostatic increment feels g − a_wall.
+//
+// Not yet in 3-D: the gas phase, triangle-mesh walls, the vector lanes of the 2-D
+// solver's pair loops (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
 // list's, stable in particle index) and writes only its own particle, so results are
@@ -106,6 +110,9 @@ class Solver3 {
     std::vector<double> x, y, z;                          // positions
     std::vector<double> vx, vy, vz, rho;                  // extrapolated
     std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
+    // Per wall at the current time: displacement from the rest position, velocity and
+    // acceleration; and the displacement when the candidate rows were built.
+    std::vector<Eigen::Vector3d> d, v, a, d_built;
     std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
     bool placed = false;                                  // `present` and `active` are set
     std::vector<std::uint32_t> active;                    // the points of present walls

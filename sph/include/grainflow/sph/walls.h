@@ -31,16 +31,37 @@ struct MotionPass {
   double acceleration = 5.0;  // [m/s²], > 0
 };
 
-struct WallMotion {
-  Eigen::Vector2d direction{1.0, 0.0};  // unit vector
+// A rigid translation along a fixed direction by passes; 2-D walls move in the plane,
+// 3-D walls (walls3d.h) in space.
+template <class Vector>
+struct BasicWallMotion {
+  Vector direction = Vector::UnitX();  // unit vector
   std::vector<MotionPass> passes;
+  bool moves() const { return !passes.empty(); }
 };
+using WallMotion = BasicWallMotion<Eigen::Vector2d>;
+using WallMotion3 = BasicWallMotion<Eigen::Vector3d>;
 
 // Duration of one pass.
 double pass_duration(const MotionPass& pass);
-Eigen::Vector2d wall_displacement(const WallMotion& motion, double t);
-Eigen::Vector2d wall_velocity(const WallMotion& motion, double t);
-Eigen::Vector2d wall_acceleration(const WallMotion& motion, double t);
+// The signed distance travelled along the direction by time t, and its first and second
+// time derivatives: the sums over the passes.
+double motion_travel(const std::vector<MotionPass>& passes, double t);
+double motion_speed(const std::vector<MotionPass>& passes, double t);
+double motion_acceleration(const std::vector<MotionPass>& passes, double t);
+
+template <class Vector>
+Vector wall_displacement(const BasicWallMotion<Vector>& motion, double t) {
+  return motion_travel(motion.passes, t) * motion.direction;
+}
+template <class Vector>
+Vector wall_velocity(const BasicWallMotion<Vector>& motion, double t) {
+  return motion_speed(motion.passes, t) * motion.direction;
+}
+template <class Vector>
+Vector wall_acceleration(const BasicWallMotion<Vector>& motion, double t) {
+  return motion_acceleration(motion.passes, t) * motion.direction;
+}
 
 struct Wall {
   std::string name;

@@ -18,6 +18,10 @@
 //   cone      a hopper: the material inside a cone about the vertical axis whose radius
 //             is `radius` at y_min and grows with `half_angle` up to y_max.
 //
+// A wall may move rigidly on a prescribed path (the fill shoe of a die filling): its
+// dummies move with it, their velocity is extrapolated about the wall's and the
+// hydrostatic increment feels g − a_wall, as in 2-D.
+//
 // An outlet is a box; particles entering it are removed and counted as discharged.
 //
 // Threading: value types and pure functions.
@@ -26,6 +30,8 @@
 #include <limits>
 #include <string>
 #include <vector>
+
+#include "grainflow/sph/walls.h"
 
 namespace grainflow::sph {
 
@@ -45,6 +51,9 @@ struct Wall3 {
   double friction = 0.6;                  // Coulomb coefficient μ
   // A gate: from this time on the wall is gone [s].
   double removed_at = std::numeric_limits<double>::infinity();
+  // A rigid translation by trapezoidal passes (walls.h), as 2-D walls move; the shape
+  // above is its rest position. No passes: fixed.
+  WallMotion3 motion;
 };
 
 struct Outlet3 {
