@@ -425,3 +425,71 @@ TEST_CASE("bad custom rigs name the table and the key", "[sph][scenario]") {
                           {{"scenario.geometry", "axisymmetric", ""}}),
              Catch::Contains("rig.blocks[1].box") && Catch::Contains("axis"));
 }
+
+namespace {
+
+// A small 3-D custom rig: a box floor, a moving shoe-like plane, a cuboid block.
+const char* kCustom3d = R"(
+[scenario]
+type = "custom"
+geometry = "3d"
+[particles]
+spacing = 0.005
+[material]
+name = "sand"
+density = 1540.0
+bulk_modulus = 15e6
+shear_modulus = 7e6
+friction_angle = 30.0
+stiffness_scale = 0.01
+[time]
+end = 0.5
+[rig]
+domain = [-0.05, 0.3, -0.05, 0.2]
+domain_z = [-0.05, 0.1]
+[[rig.walls]]
+name = "floor"
+shape = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 1.0, 0.0]
+[[rig.blocks]]
+cuboid = [0.0, 0.0, 0.0, 0.05, 0.05, 0.05]
+)";
+
+const char* kPusher = R"(
+[[rig.walls]]
+name = "pusher"
+shape = "plane"
+point = [-0.01, 0.0, 0.0]
+normal = [1.0, 0.0, 0.0]
+)";
+
+}  // namespace
+
+TEST_CASE("3d custom rigs: moving walls and bad tables", "[sph][scenario][3d]") {
+  const std::string rig = kCustom3d;
+  const sph::Scenario s = custom(rig + kPusher +
+                                 "direction = [2.0, 0.0, 0.0]\npass_start = [0.1, 0.5]\n"
+                                 "pass_distance = [0.05, -0.05]\npass_speed = [0.2, 0.2]\n"
+                                 "pass_acceleration = [5.0, 5.0]\n");
+  REQUIRE(s.setup.walls_3d.size() == 2);
+  const sph::WallMotion3& motion = s.setup.walls_3d[1].motion;
+  CHECK_FALSE(s.setup.walls_3d[0].motion.moves());
+  REQUIRE(motion.passes.size() == 2);
+  CHECK((motion.direction - Eigen::Vector3d::UnitX()).norm() < 1e-15);
+  CHECK(motion.passes[1].distance == -0.05);
+  CHECK(sph::wall_displacement(motion, 0.45).x() == Approx(0.05));  // 0.29 s per pass
+  CHECK(sph::wall_displacement(motion, 1.0).norm() < 1e-15);  // forward and back
+  CHECK_THAT(custom_error(rig + kPusher + "direction = [1.0, 0.0]\npass_start = [0.1]\n"
+                                          "pass_distance = [0.05]\npass_speed = [0.2]\n"
+                                          "pass_acceleration = [5.0]\n"),
+             Catch::Contains("rig.walls[2].direction") && Catch::Contains("3 components"));
+  CHECK_THAT(custom_error(rig + kPusher + "pass_distance = [0.05]\n"),
+             Catch::Contains("rig.walls[2].pass_start"));
+  CHECK_THAT(custom_error(rig + kPusher + "direction = [0.0, 0.0, 1.0]\n"),
+             Catch::Contains("rig.walls[2].direction") && Catch::Contains("without passes"));
+  CHECK_THAT(custom_error(rig + "[[rig.walls]]\npoints = [0.0, 0.3, 0.0, 0.0]\n"),
+             Catch::Contains("rig.walls[2].points") && Catch::Contains("2-D wall"));
+  CHECK_THAT(custom_error(rig + "[[rig.walls]]\nshape = \"box\"\nmin = [0.0, 0.0, 0.0]\n"),
+             Catch::Contains("rig.walls[2].shape") && Catch::Contains("needs max"));
+}
