@@ -55,6 +55,10 @@ config::Schema render_schema() {
   frames.max = 1000000;
   frames.cli_alias = "-n,--frames";
 
+  s.optional("sph.section", Kind::string,
+             "A 3-D run seen through a glass wall: z=position,half_thickness, the particles "
+             "within half_thickness of the plane z = position (e.g. z=0.0025,0.0025)",
+             "m");
   s.boolean("walls.draw", true, "Draw the walls as the camera sees them");
   auto& thickness = s.real("walls.thickness", 3.0, "Drawn wall thickness", "px");
   thickness.min = 1;
@@ -88,7 +92,11 @@ void run_render(const config::Config& c) {
   p.images = image_output_params(c, p.fps);
   p.truth_path = truth_output(c);
   // The configuration is checked in full before the simulation is read.
-  compare::SimulationSeries sim = compare::open_simulation(c.string("simulation"));
+  compare::SimulationSeries sim =
+      c.has("sph.section")
+          ? compare::open_simulation(c.string("simulation"),
+                                     compare::parse_section(c.string("sph.section")))
+          : compare::open_simulation(c.string("simulation"));
   p.start_time = c.has("time.start") ? c.real("time.start") : sim.times.front();
   p.frames = static_cast<int>(c.integer("time.frames"));
   if (!c.boolean("walls.draw"))

@@ -40,17 +40,33 @@ SimulationSeries open_simulation(const std::filesystem::path& path,
   const bool mirrored = scenario->setup.params.geometry == sph::Geometry::axisymmetric;
   const bool three_d = scenario->setup.params.geometry == sph::Geometry::three_d;
   if (three_d && !section)
-    throw InputError(path.string() + ": a 3-D run, seen on a plane section only: compare "
-                                     "--sph.section z=POSITION,HALF_THICKNESS [m] (render does "
-                                     "not draw 3-D runs yet)");
+    throw InputError(path.string() + ": a 3-D run, seen on a plane section only: "
+                                     "--sph.section z=POSITION,HALF_THICKNESS [m]");
   if (section && !three_d)
     throw ConfigError("sph.section: " + path.string() + " is a 2-D run, it has no section");
   if (section && section->axis != 2)
     throw ConfigError("sph.section: a grainflow 3-D run is seen in its x-y plane (y up): "
                       "cut it along z");
-  sim.walls = [scenario, mirrored](double t) {
+  const double section_z = section ? section->position : 0.0;
+  sim.walls = [scenario, mirrored, section_z](double t) {
     WallLines lines;
+    // A 3-D run's walls are their traces on the section's plane.
+    const sph::Domain& dom = scenario->setup.domain;
+    const sph::Box3 box{{dom.x_min, dom.y_min, dom.z_min}, {dom.x_max, dom.y_max, dom.z_max}};
+    for (const sph::Wall3& wall : scenario->setup.walls_3d) {
+      if (t >= wall.removed_at)
+        continue;
+      for (const auto& trace :
+           sph::section_traces(wall, sph::wall_displacement(wall.motion, t), section_z, box)) {
+        std::vector<std::array<double, 2>> line;
+        for (const Eigen::Vector2d& q : trace)
+          line.push_back({q.x(), q.y()});
+        lines.push_back(std::move(line));
+      }
+    }
     for (const sph::Wall& wall : scenario->setup.walls) {
+      if (t >= wall.removed_at)  // a gate that has opened
+        continue;
       const Eigen::Vector2d d = sph::wall_displacement(wall.motion, t);
       bool on_axis = true;
       std::vector<std::array<double, 2>> line;

@@ -124,4 +124,125 @@ std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, doub
   return points;
 }
 
+namespace {
+
+using Trace = std::vector<Eigen::Vector2d>;
+
+// The part of the segment a–b inside the rectangle [lo, hi] (Liang & Barsky 1984); false
+// where none is.
+bool clip_segment(Eigen::Vector2d& a, Eigen::Vector2d& b, const Eigen::Vector2d& lo,
+                  const Eigen::Vector2d& hi) {
+  double t0 = 0.0, t1 = 1.0;
+  const Eigen::Vector2d d = b - a;
+  for (int axis = 0; axis < 2; ++axis)
+    for (const auto& [p, q] : {std::pair{-d[axis], a[axis] - lo[axis]},
+                               std::pair{d[axis], hi[axis] - a[axis]}}) {
+      if (p == 0.0) {
+        if (q < 0.0)
+          return false;
+        continue;
+      }
+      const double r = q / p;
+      if (p < 0.0)
+        t0 = std::max(t0, r);
+      else
+        t1 = std::min(t1, r);
+    }
+  if (t0 > t1)
+    return false;
+  const Eigen::Vector2d a0 = a;
+  a = a0 + t0 * d;
+  b = a0 + t1 * d;
+  return true;
+}
+
+// A polyline clipped to the rectangle: the pieces inside it.
+void add_clipped(const Trace& line, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+                 std::vector<Trace>& out) {
+  Trace piece;
+  for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+    Eigen::Vector2d a = line[k], b = line[k + 1];
+    if (!clip_segment(a, b, lo, hi)) {
+      if (piece.size() > 1)
+        out.push_back(std::move(piece));
+      piece.clear();
+      continue;
+    }
+    if (piece.empty() || (piece.back() - a).norm() > 0.0) {
+      if (piece.size() > 1)
+        out.push_back(piece);
+      piece = {a};
+    }
+    piece.push_back(b);
+  }
+  if (piece.size() > 1)
+    out.push_back(std::move(piece));
+}
+
+}  // namespace
+
+std::vector<std::vector<Eigen::Vector2d>> section_traces(const Wall3& w, const Eigen::Vector3d& d,
+                                                         double z0, const Box3& box,
+                                                         int samples) {
+  std::vector<Trace> out;
+  // In the wall's rest frame; the traces are shifted by d at the end.
+  const double z = z0 - d.z();
+  const Eigen::Vector2d shift(d.x(), d.y());
+  const Eigen::Vector2d lo = box.min.head<2>() - shift, hi = box.max.head<2>() - shift;
+  const double far = 2.0 * ((hi - lo).norm() + 1.0);
+  switch (w.shape) {
+    case Wall3::Shape::plane: {
+      // n_x x + n_y y = n·point − n_z z: a line along (−n_y, n_x).
+      const Eigen::Vector2d n(w.normal.x(), w.normal.y());
+      if (n.norm() < 1e-12)
+        break;
+      const double c = w.normal.dot(w.point) - w.normal.z() * z;
+      const Eigen::Vector2d foot = c / n.squaredNorm() * n, t(-n.y(), n.x());
+      const Eigen::Vector2d u = t.normalized();
+      add_clipped({foot - far * u, foot + far * u}, lo, hi, out);
+      break;
+    }
+    case Wall3::Shape::box:
+      if (z < w.min.z() || z > w.max.z())
+        break;
+      add_clipped({{w.min.x(), w.min.y()},
+                   {w.max.x(), w.min.y()},
+                   {w.max.x(), w.max.y()},
+                   {w.min.x(), w.max.y()},
+                   {w.min.x(), w.min.y()}},
+                  lo, hi, out);
+      break;
+    case Wall3::Shape::cylinder:
+    case Wall3::Shape::cone: {
+      // Radius at height y; the surface meets the plane where it exceeds |z − centre_z|.
+      const double off = std::abs(z - w.centre_z);
+      const double tan_t = w.shape == Wall3::Shape::cone
+                               ? std::tan(w.half_angle_deg * std::numbers::pi / 180.0)
+                               : 0.0;
+      const int n = w.shape == Wall3::Shape::cone ? std::max(samples, 2) : 2;
+      for (double side : {-1.0, 1.0}) {
+        Trace line;
+        for (int k = 0; k < n; ++k) {
+          const double y = w.y_min + (w.y_max - w.y_min) * k / (n - 1);
+          const double r = w.radius + (y - w.y_min) * tan_t;
+          if (r <= off) {
+            if (line.size() > 1)
+              add_clipped(line, lo, hi, out);
+            line.clear();
+            continue;
+          }
+          line.emplace_back(w.centre_x + side * std::sqrt(r * r - off * off), y);
+        }
+        if (line.size() > 1)
+          add_clipped(line, lo, hi, out);
+      }
+      break;
+    }
+  }
+  for (Trace& line : out)
+    for (Eigen::Vector2d& q : line)
+      q += shift;
+  return out;
+}
+
 }  // namespace grainflow::sph

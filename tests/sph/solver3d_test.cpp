@@ -379,3 +379,62 @@ TEST_CASE("3-D elastic compression pulse travels at sqrt((K + 4G/3)/rho)", "[sph
   INFO("c = " << c << " m/s, measured " << measured << " m/s");
   CHECK(measured == Approx(c).epsilon(0.03));
 }
+
+// What a camera sees of the walls through a glass wall z = z0 (walls3d.h).
+TEST_CASE("3-D walls traced on a plane section", "[sph][3d]") {
+  const Box3 box{{-0.1, -0.1, -0.1}, {0.2, 0.3, 0.1}};
+  const Eigen::Vector3d still(0.0, 0.0, 0.0);
+  Wall3 floor;  // y = 0, the material above
+  auto traces = section_traces(floor, still, 0.0, box);
+  REQUIRE(traces.size() == 1);
+  REQUIRE(traces[0].size() == 2);
+  CHECK(std::min(traces[0][0].x(), traces[0][1].x()) == Approx(-0.1));
+  CHECK(std::max(traces[0][0].x(), traces[0][1].x()) == Approx(0.2));
+  CHECK(std::abs(traces[0][0].y()) < 1e-15);
+  // Moved by (0.01, 0.02, 0.5): the trace moves in the plane, z does not matter.
+  traces = section_traces(floor, {0.01, 0.02, 0.5}, 0.0, box);
+  REQUIRE(traces.size() == 1);
+  CHECK(traces[0][0].y() == Approx(0.02));
+  Wall3 glass;  // the glass itself has no trace
+  glass.normal = {0.0, 0.0, 1.0};
+  glass.point = {0.0, 0.0, -0.05};
+  CHECK(section_traces(glass, still, 0.0, box).empty());
+
+  Wall3 container;
+  container.shape = Wall3::Shape::box;
+  container.min = {0.0, 0.0, 0.0};
+  container.max = {0.1, 1.0, 0.1};  // open above the domain
+  traces = section_traces(container, still, 0.05, box);
+  // The floor and the right side up to the domain's top; the left side down from it.
+  REQUIRE(traces.size() == 2);
+  CHECK(traces[0].size() == 3);
+  CHECK(traces[0][2].y() == Approx(0.3));
+  CHECK(traces[1].size() == 2);
+  CHECK(traces[1][1].x() == 0.0);
+  CHECK(section_traces(container, still, 0.15, box).empty());
+
+  Wall3 tube;
+  tube.shape = Wall3::Shape::cylinder;
+  tube.radius = 0.05;
+  tube.y_min = 0.0;
+  tube.y_max = 0.2;
+  traces = section_traces(tube, still, 0.03, box);
+  REQUIRE(traces.size() == 2);
+  for (const auto& t : traces) {
+    CHECK(std::abs(t[0].x()) == Approx(0.04));  // √(0.05² − 0.03²)
+    CHECK(t.front().x() == t.back().x());
+  }
+  Wall3 hopper;
+  hopper.shape = Wall3::Shape::cone;
+  hopper.radius = 0.01;
+  hopper.half_angle_deg = 45.0;
+  hopper.y_min = 0.0;
+  hopper.y_max = 0.05;
+  traces = section_traces(hopper, still, 0.0, box, 11);
+  REQUIRE(traces.size() == 2);
+  for (const auto& t : traces) {
+    REQUIRE(t.size() == 11);
+    for (const auto& q : t)
+      CHECK(std::abs(q.x()) == Approx(0.01 + q.y()));
+  }
+}

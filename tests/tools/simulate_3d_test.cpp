@@ -2,7 +2,8 @@
 // 50 kPa, sliding on a frictionless floor plane at 0.1 m/s), a restart from one of its snapshots that ends in
 // the same bits, and `compare` of the run on a plane section against a measured field of
 // the same velocity (an external CSV in mm and m/s, y up): the bias is the SPH field's own
-// deviation from a rigid slide. Without a section the comparison is refused.
+// deviation from a rigid slide. Without a section the comparison is refused. Then the
+// closed loop on that section: rendered, correlated and compared.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -113,5 +114,37 @@ snapshot_interval = 0.005
   }
   std::printf("3-D section: vx bias %.2e m/s, vy bias %.2e m/s at stage 0\n", vx.data[2],
               vy.data[2]);
+
+  // The closed loop through a glass wall: the section rendered as a camera sees it (the
+  // floor drawn where the plane cuts it), correlated, and compared with the same section.
+  const std::string camera = " --scale 0.2 --camera.origin 20,110 --fps 1000 ";
+  r = grainflow::test::run_shell(cd + "render -q run.h5 --sph.section z=0.01,0.003 "
+                                      "--camera.width 256 --camera.height 128" + camera +
+                                 "--time.start 0.005 -n 6 -o 'f_%02d.png' --truth truth.h5 2>&1");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  r = grainflow::test::run_shell(cd + "render -q run.h5 -o 'g_%02d.png' 2>&1");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("--sph.section"));
+  r = grainflow::test::run_shell(cd + "correlate -q --images 'f_%02d.png' --facet 24 --step 12" +
+                                 camera + "--camera.y_axis up --camera.start_time 0.005 -o dic.h5 2>&1");
+  REQUIRE(r.exit_code == 0);
+  r = grainflow::test::run_shell(cd + "compare -q --dic dic.h5 --sph run.h5 --sph.section "
+                                      "z=0.01,0.003 -o loop.h5 2>&1");
+  REQUIRE(r.exit_code == 0);
+  {
+    auto loop = grainflow::h5::open_grainflow_file(dir / "loop.h5", "compare");
+    const auto lx = grainflow::h5::read_dataset<double>(loop.id(), "/metrics/vx");
+    const std::size_t cols = lx.dims[1];
+    for (std::size_t s = 0; s < lx.dims[0]; ++s) {
+      INFO("closed loop, stage " << s << ": " << lx.data[s * cols] << " vectors, vx bias "
+                                  << lx.data[s * cols + 2] << ", RMSE " << lx.data[s * cols + 3]);
+      CHECK(lx.data[s * cols] >= 20);                              // the block's inside
+      CHECK(std::abs(lx.data[s * cols + 2]) < 2e-3);               // against 0.1 m/s
+      CHECK(lx.data[s * cols + 3] < 4e-3);
+    }
+    std::printf("3-D closed loop on the section, stage 0: %g vectors, vx bias %.2e, RMSE %.2e m/s\n",
+                lx.data[0], lx.data[2], lx.data[3]);
+  }
   fs::remove_all(dir);
 }

@@ -86,4 +86,13 @@ struct WallPoint3 {
 std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, double dx, int layers,
                                          const Box3& box);
 
+// Where the surface of `wall`, displaced by `d` from its rest position, meets the plane
+// z = z0, as polylines in (x, y) within the rectangle of the domain `box` (a camera that
+// looks along z through a glass wall sees the walls so). A plane parallel to z = z0 (the
+// glass itself) and a wall the plane misses have no trace; a cone's curves are sampled
+// at `samples` heights.
+std::vector<std::vector<Eigen::Vector2d>> section_traces(const Wall3& wall,
+                                                         const Eigen::Vector3d& d, double z0,
+                                                         const Box3& box, int samples = 64);
+
 }  // namespace grainflow::sph
