@@ -60,18 +60,28 @@ void write_grid(std::ostream& out, const std::string& h5_name, const Grid& grid,
   if (with_time)
     out << in << "<Time Value=\"" << grid.time << "\"/>\n";
   std::vector<unsigned long long> node_dims;
+  const std::vector<unsigned long long>& g = grid.geometry.dims;
   if (grid.topology == Grid::Topology::structured_2d) {
     node_dims = {grid.ny, grid.nx};
     // One layer of a 3DSMesh: the legacy reader reads a 2DSMesh's vectors out of bounds.
     out << in << "<Topology TopologyType=\"3DSMesh\" Dimensions=\"1 " << grid.ny << " " << grid.nx
         << "\"/>\n";
-  } else {
+  } else if (grid.topology == Grid::Topology::polyvertex) {
     node_dims = {grid.nx};
     out << in << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << grid.nx
         << "\" NodesPerElement=\"1\"/>\n";
+  } else {
+    const bool triangles = grid.topology == Grid::Topology::triangles;
+    assert(grid.connectivity.dims.size() == 2 && grid.connectivity.dims[0] == grid.nx &&
+           grid.connectivity.dims[1] == (triangles ? 3u : 2u));
+    node_dims = {product(g, g.size() - 1)};
+    out << in << "<Topology TopologyType=\"" << (triangles ? "Triangle" : "Polyline")
+        << "\" NumberOfElements=\"" << grid.nx << "\" NodesPerElement=\""
+        << (triangles ? 3 : 2) << "\">\n";
+    write_item(out, h5_name, grid.connectivity, in + "  ");
+    out << in << "</Topology>\n";
   }
   const unsigned long long points = product(node_dims, node_dims.size());
-  const std::vector<unsigned long long>& g = grid.geometry.dims;
   assert(!g.empty() && (g.back() == 2 || g.back() == 3));
   assert(product(g, g.size() - 1) == points);
   (void)points;

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "grainflow/common/atomic_file.h"
@@ -167,6 +168,88 @@ xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n, int dim) {
   return grid;
 }
 
+// The walls as one surface for viewers (docs/formats.md, /walls/surface): 3-D walls as
+// triangles within the domain (walls3d.h wall_surface), 2-D polylines as segments in the
+// plane z = 0; each vertex knows its wall, so that a moving wall's vertices follow it.
+struct WallMesh {
+  std::vector<Eigen::Vector3d> vertices;  // at rest
+  std::vector<std::int32_t> wall;         // per vertex
+  std::vector<std::int32_t> cells;        // cell_nodes indices per cell
+  int cell_nodes = 2;
+  bool moving = false;
+  std::size_t cell_count() const { return cells.size() / static_cast<std::size_t>(cell_nodes); }
+};
+
+WallMesh wall_mesh(const SolverSetup& setup) {
+  WallMesh m;
+  const Domain& d = setup.domain;
+  const Box3 box{{d.x_min, d.y_min, d.z_min}, {d.x_max, d.y_max, d.z_max}};
+  for (std::size_t w = 0; w < setup.walls_3d.size(); ++w) {
+    m.cell_nodes = 3;
+    m.moving = m.moving || setup.walls_3d[w].motion.moves();
+    const TriangleSurface surface = wall_surface(setup.walls_3d[w], box);
+    const auto base = static_cast<std::int32_t>(m.vertices.size());
+    m.vertices.insert(m.vertices.end(), surface.vertices.begin(), surface.vertices.end());
+    m.wall.resize(m.vertices.size(), static_cast<std::int32_t>(w));
+    for (const auto& t : surface.triangles)
+      for (std::uint32_t k : t)
+        m.cells.push_back(base + static_cast<std::int32_t>(k));
+  }
+  for (std::size_t w = 0; w < setup.walls.size(); ++w) {
+    const Wall& wall = setup.walls[w];
+    m.moving = m.moving || wall.motion.moves();
+    const auto base = static_cast<std::int32_t>(m.vertices.size());
+    for (const Eigen::Vector2d& q : wall.points)
+      m.vertices.emplace_back(q.x(), q.y(), 0.0);
+    m.wall.resize(m.vertices.size(), static_cast<std::int32_t>(w));
+    for (std::int32_t k = 0; k + 1 < static_cast<std::int32_t>(wall.points.size()); ++k) {
+      m.cells.push_back(base + k);
+      m.cells.push_back(base + k + 1);
+    }
+  }
+  return m;
+}
+
+// Where the wall vertices are at time t, and their velocity, interleaved.
+void place_wall_mesh(const WallMesh& m, const SolverSetup& setup, double t,
+                     std::vector<double>& xyz, std::vector<float>& velocity) {
+  xyz.assign(3 * m.vertices.size(), 0.0);
+  velocity.assign(3 * m.vertices.size(), 0.0f);
+  for (std::size_t k = 0; k < m.vertices.size(); ++k) {
+    const auto w = static_cast<std::size_t>(m.wall[k]);
+    Eigen::Vector3d d = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+    if (!setup.walls_3d.empty()) {
+      d = wall_displacement(setup.walls_3d[w].motion, t);
+      v = wall_velocity(setup.walls_3d[w].motion, t);
+    } else {
+      d.head<2>() = wall_displacement(setup.walls[w].motion, t);
+      v.head<2>() = wall_velocity(setup.walls[w].motion, t);
+    }
+    for (int a = 0; a < 3; ++a) {
+      xyz[3 * k + a] = m.vertices[k][a] + d[a];
+      velocity[3 * k + a] = static_cast<float>(v[a]);
+    }
+  }
+}
+
+// The walls' grid of snapshot `index`: the surface at rest, or where the snapshot put it.
+xdmf::Grid wall_grid(std::size_t index, double time, hsize_t vertices, hsize_t cells,
+                     int cell_nodes, bool moving) {
+  xdmf::Grid grid;
+  grid.topology = cell_nodes == 3 ? xdmf::Grid::Topology::triangles : xdmf::Grid::Topology::segments;
+  grid.time = time;
+  grid.nx = cells;
+  grid.connectivity = {"/walls/surface/cells", {cells, static_cast<hsize_t>(cell_nodes)}, "Int", 4};
+  const std::string at = moving ? snapshot_group(index) + "/wall_" : "/walls/surface/";
+  grid.geometry = {at + "xyz", {vertices, 3}, "Float", 8};
+  grid.attributes.push_back({"velocity", xdmf::Attribute::Type::vector,
+                             xdmf::Attribute::Center::node,
+                             {at + "velocity", {vertices, 3}, "Float", 4}});
+  grid.attributes.push_back({"wall", xdmf::Attribute::Type::scalar, xdmf::Attribute::Center::node,
+                             {"/walls/surface/wall", {vertices}, "Int", 4}});
+  return grid;
+}
+
 class ResultWriter {
  public:
   // A new file.
@@ -214,6 +297,25 @@ class ResultWriter {
       h5::write_attribute(g.get(), "friction", wall.friction);
       h5::write_attribute(g.get(), "shape", std::string(shape_name(wall.shape)));
     }
+    walls_ = wall_mesh(s.setup);
+    if (!walls_.vertices.empty()) {
+      std::vector<double> xyz;
+      std::vector<float> velocity;
+      place_wall_mesh(walls_, s.setup, -std::numeric_limits<double>::infinity(), xyz, velocity);
+      const hsize_t nv = walls_.vertices.size();
+      h5::Handle g = h5::create_group(file_.id(), "/walls/surface");
+      h5::write_dataset(file_.id(), "/walls/surface/xyz", xyz.data(), {nv, 3},
+                        {"m", "wall surface vertices at rest: the XDMF geometry of the walls"});
+      h5::write_dataset(file_.id(), "/walls/surface/velocity", velocity.data(), {nv, 3},
+                        {"m/s", "wall velocity at rest (zero)"});
+      h5::write_dataset(file_.id(), "/walls/surface/wall", walls_.wall.data(), {nv},
+                        {"-", "wall index (/walls/K) of each vertex"});
+      h5::write_dataset(file_.id(), "/walls/surface/cells", walls_.cells.data(),
+                        {walls_.cell_count(), static_cast<hsize_t>(walls_.cell_nodes)},
+                        {"-", walls_.cell_nodes == 3 ? "triangles: vertex indices"
+                                                     : "segments: vertex indices"});
+      h5::write_attribute(g.get(), "moving", std::int64_t{walls_.moving ? 1 : 0});
+    }
     dim_ = s.particles.dim;
     file_.flush();
   }
@@ -243,8 +345,21 @@ class ResultWriter {
     dim_ = h5::has_attribute(root, "dimensions")
                ? static_cast<int>(h5::read_integer_attribute(root, "dimensions"))
                : 2;
+    if (h5::exists(root, "/walls/surface/cells")) {
+      // The walls as the run that wrote the file laid them out (the vertices at rest,
+      // their walls); a resumed run places them with its own scenario's motion.
+      const auto xyz = h5::read_dataset<double>(root, "/walls/surface/xyz");
+      const auto cells = h5::read_dataset<std::int32_t>(root, "/walls/surface/cells");
+      walls_.wall = h5::read_dataset<std::int32_t>(root, "/walls/surface/wall").data;
+      for (std::size_t k = 0; k + 2 < xyz.data.size(); k += 3)
+        walls_.vertices.emplace_back(xyz.data[k], xyz.data[k + 1], xyz.data[k + 2]);
+      walls_.cells = cells.data;
+      walls_.cell_nodes = static_cast<int>(cells.dims.at(1));
+      h5::Handle g = h5::open_group(root, "/walls/surface");
+      walls_.moving = h5::read_integer_attribute(g.get(), "moving") != 0;
+    }
     for (std::size_t k = 0; k < keep; ++k)
-      grids_.push_back(snapshot_grid(k, times[k], static_cast<hsize_t>(counts[k]), dim_));
+      add_grids(k, times[k], static_cast<hsize_t>(counts[k]));
     if (!xmf_.empty())  // none beside a device
       xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
@@ -256,7 +371,8 @@ class ResultWriter {
     // snapshot left it (see h5::File::reserve). Object headers and the stacks' chunks
     // take a few kilobytes; the slack covers them many times over.
     std::uint64_t bytes =
-        p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + 2 * sizeof(double) + 3 * sizeof(float));
+        p.size() * (sizeof(std::int32_t) + sizeof(std::int64_t) + 2 * sizeof(double) + 3 * sizeof(float)) +
+        (walls_.moving ? walls_.vertices.size() * (3 * sizeof(double) + 3 * sizeof(float)) : 0);
     for (const Field& f : fields(p))
       bytes += f.data->size() * sizeof(double);
     if (const GasPhase* gas = gas_of(solver))
@@ -298,6 +414,16 @@ class ResultWriter {
                           {"m/s", "velocity (vx, vy, 0): the XDMF vector"});
       }
     }
+    if (walls_.moving) {
+      std::vector<double> xyz;
+      std::vector<float> velocity;
+      place_wall_mesh(walls_, solver.setup(), solver.time(), xyz, velocity);
+      const hsize_t nv = walls_.vertices.size();
+      h5::write_dataset(file_.id(), group + "/wall_xyz", xyz.data(), {nv, 3},
+                        {"m", "wall surface vertices (/walls/surface) at this time"});
+      h5::write_dataset(file_.id(), group + "/wall_velocity", velocity.data(), {nv, 3},
+                        {"m/s", "wall velocity at the surface vertices"});
+    }
     if (const GasPhase* gas = gas_of(solver)) {
       const std::vector<double> state = gas->state();
       h5::write_dataset(file_.id(), group + "/gas_state", state.data(), {state.size()},
@@ -320,7 +446,7 @@ class ResultWriter {
     ++count_;
     file_.flush();
 
-    grids_.push_back(snapshot_grid(count_ - 1, solver.time(), n, dim_));
+    add_grids(count_ - 1, solver.time(), n);
     if (!xmf_.empty())  // none beside a device
       xdmf::write_time_series(xmf_, file_.path().filename().string(), grids_);
   }
@@ -340,7 +466,17 @@ class ResultWriter {
   std::optional<h5::Stack<std::int64_t>> steps_, counts_;
   std::optional<h5::Stack<double>> times_;
   std::filesystem::path xmf_;
-  std::vector<xdmf::Grid> grids_;
+  // Per snapshot the particles' grid and, where there are walls, theirs.
+  void add_grids(std::size_t index, double time, hsize_t particles) {
+    std::vector<xdmf::Grid> step{snapshot_grid(index, time, particles, dim_)};
+    if (!walls_.vertices.empty())
+      step.push_back(wall_grid(index, time, walls_.vertices.size(), walls_.cell_count(),
+                               walls_.cell_nodes, walls_.moving));
+    grids_.push_back(std::move(step));
+  }
+
+  std::vector<std::vector<xdmf::Grid>> grids_;
+  WallMesh walls_;
   std::size_t count_ = 0;
   int dim_ = 2;
 };

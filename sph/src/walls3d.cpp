@@ -1,5 +1,7 @@
 #include "grainflow/sph/walls3d.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -180,6 +182,117 @@ void add_clipped(const Trace& line, const Eigen::Vector2d& lo, const Eigen::Vect
 }
 
 }  // namespace
+
+namespace {
+
+// A convex polygon (in order) as a fan of triangles.
+void add_polygon(const std::vector<Eigen::Vector3d>& polygon, TriangleSurface& out) {
+  if (polygon.size() < 3)
+    return;
+  const auto base = static_cast<std::uint32_t>(out.vertices.size());
+  out.vertices.insert(out.vertices.end(), polygon.begin(), polygon.end());
+  for (std::uint32_t k = 1; k + 1 < polygon.size(); ++k)
+    out.triangles.push_back({base, base + k, base + k + 1});
+}
+
+// The polygon where the plane through `point` with unit `normal` cuts the box: the
+// crossings of the box's twelve edges, ordered by angle about their centroid.
+std::vector<Eigen::Vector3d> plane_in_box(const Eigen::Vector3d& point, const Eigen::Vector3d& normal,
+                                          const Box3& box) {
+  std::vector<Eigen::Vector3d> hits;
+  auto corner = [&](int c) {
+    return Eigen::Vector3d((c & 1) ? box.max.x() : box.min.x(), (c & 2) ? box.max.y() : box.min.y(),
+                           (c & 4) ? box.max.z() : box.min.z());
+  };
+  for (int a = 0; a < 8; ++a)
+    for (int bit : {1, 2, 4}) {
+      if (a & bit)
+        continue;
+      const Eigen::Vector3d p = corner(a), q = corner(a | bit);
+      const double dp = normal.dot(p - point), dq = normal.dot(q - point);
+      if ((dp < 0.0) == (dq < 0.0) && dp != 0.0)
+        continue;
+      if (dp == dq)
+        continue;  // the edge lies in the plane; its ends are other edges' crossings
+      hits.push_back(p + (dp / (dp - dq)) * (q - p));
+    }
+  if (hits.size() < 3)
+    return {};
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& h : hits)
+    centre += h;
+  centre /= static_cast<double>(hits.size());
+  const Eigen::Vector3d u = (hits[0] - centre).normalized(), v = normal.cross(u);
+  std::sort(hits.begin(), hits.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::atan2((a - centre).dot(v), (a - centre).dot(u)) <
+           std::atan2((b - centre).dot(v), (b - centre).dot(u));
+  });
+  // Crossings at a corner of the box come once from each of its edges.
+  std::vector<Eigen::Vector3d> polygon;
+  for (const auto& h : hits)
+    if (polygon.empty() || (h - polygon.back()).norm() > 1e-12)
+      polygon.push_back(h);
+  if (polygon.size() > 1 && (polygon.front() - polygon.back()).norm() <= 1e-12)
+    polygon.pop_back();
+  return polygon;
+}
+
+}  // namespace
+
+TriangleSurface wall_surface(const Wall3& w, const Box3& box, int segments) {
+  TriangleSurface out;
+  switch (w.shape) {
+    case Wall3::Shape::plane:
+      add_polygon(plane_in_box(w.point, w.normal, box), out);
+      break;
+    case Wall3::Shape::box: {
+      const Eigen::Vector3d lo = w.min.cwiseMax(box.min), hi = w.max.cwiseMin(box.max);
+      for (int a = 0; a < 3; ++a)
+        for (double side : {w.min[a], w.max[a]}) {
+          if (side < box.min[a] || side > box.max[a])
+            continue;  // the face lies outside the domain (an open top)
+          const int b = (a + 1) % 3, c = (a + 2) % 3;
+          if (!(lo[b] < hi[b] && lo[c] < hi[c]))
+            continue;
+          std::vector<Eigen::Vector3d> face(4, Eigen::Vector3d::Zero());
+          const double bs[] = {lo[b], hi[b], hi[b], lo[b]}, cs[] = {lo[c], lo[c], hi[c], hi[c]};
+          for (int k = 0; k < 4; ++k) {
+            face[k][a] = side;
+            face[k][b] = bs[k];
+            face[k][c] = cs[k];
+          }
+          add_polygon(face, out);
+        }
+      break;
+    }
+    case Wall3::Shape::cylinder:
+    case Wall3::Shape::cone: {
+      const double y0 = std::max(w.y_min, box.min.y()), y1 = std::min(w.y_max, box.max.y());
+      if (!(y0 < y1))
+        break;
+      const double tan_t = w.shape == Wall3::Shape::cone
+                               ? std::tan(w.half_angle_deg * std::numbers::pi / 180.0)
+                               : 0.0;
+      const double r0 = w.radius + (y0 - w.y_min) * tan_t, r1 = w.radius + (y1 - w.y_min) * tan_t;
+      const int n = std::max(segments, 3);
+      const auto base = static_cast<std::uint32_t>(out.vertices.size());
+      for (int k = 0; k < n; ++k) {
+        const double phi = 2.0 * std::numbers::pi * k / n;
+        const double c = std::cos(phi), s = std::sin(phi);
+        out.vertices.emplace_back(w.centre_x + r0 * c, y0, w.centre_z + r0 * s);
+        out.vertices.emplace_back(w.centre_x + r1 * c, y1, w.centre_z + r1 * s);
+      }
+      for (int k = 0; k < n; ++k) {
+        const std::uint32_t a = base + 2 * static_cast<std::uint32_t>(k);
+        const std::uint32_t b = base + 2 * static_cast<std::uint32_t>((k + 1) % n);
+        out.triangles.push_back({a, b, a + 1});
+        out.triangles.push_back({b, b + 1, a + 1});
+      }
+      break;
+    }
+  }
+  return out;
+}
 
 std::vector<std::vector<Eigen::Vector2d>> section_traces(const Wall3& w, const Eigen::Vector3d& d,
                                                          double z0, const Box3& box,

@@ -45,9 +45,10 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   CHECK_THAT(r.output, Catch::Contains("compared 5 stages"));
   CHECK(fs::exists(dir / "cmp.json"));
   CHECK(fs::exists(dir / "cmp.xmf"));
-  // 5 stages: geometry, 3 vectors, both; 7 snapshots: geometry, velocity and 6 scalars.
+  // 5 stages: geometry, 3 vectors, both; 7 snapshots: geometry, velocity and 6 scalars,
+  // and the walls' cells, geometry, velocity and wall index.
   CHECK(grainflow::test::check_xdmf_file(dir / "cmp.xmf") == 5 * 5);
-  CHECK(grainflow::test::check_xdmf_file(dir / "sim.xmf") == 7 * 8);
+  CHECK(grainflow::test::check_xdmf_file(dir / "sim.xmf") == 7 * (8 + 4));
   CHECK(grainflow::test::check_xdmf_file(dir / "dic.xmf") == 5 * 9);
   CHECK(fs::exists(dir / "maps" / "stage_0004.png"));
 

@@ -3,7 +3,8 @@
 // (XY or XYZ), no JOIN, every HDF DataItem naming a dataset of the HDF5 file whose shape
 // holds as many values as the item declares, with the same trailing dimensions (a 3DSMesh
 // layer's items carry a leading 1), and every attribute one value (scalar) or three
-// (vector) per node of its grid's topology.
+// (vector) per node of its grid's topology (for cells of triangles or segments, per point
+// of its geometry).
 
 #include <catch2/catch.hpp>
 #include <filesystem>
@@ -55,10 +56,19 @@ inline std::size_t check_xdmf_file(const std::filesystem::path& xmf) {
     const std::string grid = (*g)[1];
     std::smatch topo, geom;
     REQUIRE(std::regex_search(grid, topo, topo_re));
-    const unsigned long long points = product_of(parse_dims(topo[2]));
+    unsigned long long points = product_of(parse_dims(topo[2]));
     REQUIRE(std::regex_search(grid, geom, geom_re));
     const std::string type = geom[1];
     CHECK((type == "XY" || type == "XYZ"));
+    if (topo[1] == "Triangle" || topo[1] == "Polyline") {
+      // Cells with their nodes by index: the nodes are the geometry's points.
+      std::smatch item;
+      const std::string after = grid.substr(static_cast<std::size_t>(geom.position(0)));
+      REQUIRE(std::regex_search(after, item, item_re));
+      const auto geometry = parse_dims(item[1]);
+      REQUIRE(geometry.size() == 2);
+      points = geometry[0];
+    }
     for (auto a = std::sregex_iterator(grid.begin(), grid.end(), attr_re);
          a != std::sregex_iterator(); ++a) {
       const unsigned long long per_node = (*a)[1] == "Vector" ? 3 : 1;

@@ -3,11 +3,12 @@
 Usage: xdmf_readers_test.py GRAINFLOW SCRATCH_DIR
 
 Generates small files of each kind with the program itself (synth truth, Eulerian and
-Lagrangian DIC with seeded generations, SPH, compare), then loads each with every XDMF
-reader available (ParaView: XDMFReader (legacy), Xdmf3ReaderS, Xdmf3ReaderT; or VTK's
+Lagrangian DIC with seeded generations, SPH in 2-D and in 3-D with a moving wall,
+compare), then loads each with every XDMF reader available (ParaView: XDMFReader (legacy), Xdmf3ReaderS, Xdmf3ReaderT; or VTK's
 vtkXdmfReader / vtkXdmf3Reader) and checks, at the first and last time step: points > 0,
 every array one tuple per point, vectors 3 components, geometry in metres (its extent
-matches the HDF5 file's scale), and NaN exactly where a DIC facet is not valid.
+matches the HDF5 file's scale), NaN exactly where a DIC facet is not valid, and the
+SPH walls as a block of cells.
 
 Exits 77 (CTest SKIP_RETURN_CODE) when no XDMF reader is installed.
 """
@@ -131,6 +132,44 @@ def generate(grainflow, d):
          "--particles.spacing", "0.002", "--material.stiffness_scale", "0.01", "--time.end",
          "0.02", "--output.snapshot_interval", "0.005", "--output.file",
          os.path.join(d, "sim.h5")])
+    # 3-D with a wall that moves: its surface is written per snapshot.
+    with open(os.path.join(d, "rig3d.toml"), "w") as f:
+        f.write("""[scenario]
+type = "custom"
+geometry = "3d"
+[particles]
+spacing = 0.005
+[material]
+density = 1540.0
+bulk_modulus = 15e6
+shear_modulus = 7e6
+friction_angle = 30.0
+stiffness_scale = 0.01
+[time]
+end = 0.02
+[output]
+snapshot_interval = 0.01
+[rig]
+domain = [-0.05, 0.15, -0.05, 0.1]
+domain_z = [-0.05, 0.07]
+[[rig.walls]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [0.1, 0.2, 0.02]
+[[rig.walls]]
+shape = "plane"
+point = [0.06, 0.0, 0.0]
+normal = [-1.0, 0.0, 0.0]
+direction = [1.0, 0.0, 0.0]
+pass_start = [0.0]
+pass_distance = [0.02]
+pass_speed = [0.5]
+pass_acceleration = [50.0]
+[[rig.blocks]]
+cuboid = [0.0, 0.0, 0.0, 0.05, 0.03, 0.02]
+""")
+    run([grainflow, "simulate", "-q", "--config", os.path.join(d, "rig3d.toml"), "-o",
+         os.path.join(d, "sim3d.h5")])
     camera = ["--scale", "0.25", "--camera.origin", "8,124", "--fps", "1000"]
     run([grainflow, "render", "-q", os.path.join(d, "sim.h5"), "--camera.width", "128",
          "--camera.height", "128", *camera, "--time.start", "0.005", "-n", "4", "-o",
@@ -146,6 +185,7 @@ def generate(grainflow, d):
         "dic": (os.path.join(d, "dic.xmf"), None),
         "lagrangian": (os.path.join(d, "track.xmf"), None),
         "sph": (os.path.join(d, "sim.xmf"), None),
+        "sph3d": (os.path.join(d, "sim3d.xmf"), None),
         "compare": (os.path.join(d, "cmp.xmf"), None),
     }
 
@@ -204,7 +244,10 @@ def check_file(reader_name, kind, path, extent):
     for t in (times[0], times[-1]) if times else ():
         total = 0
         x_min, x_max = math.inf, -math.inf
+        wall_cells = 0
         for ds in leaves(fetch(t)):
+            if ds.GetPointData().GetArray("wall") is not None:
+                wall_cells += ds.GetNumberOfCells()
             if ds.GetNumberOfPoints() > 0:
                 b = ds.GetBounds()
                 x_min, x_max = min(x_min, b[0]), max(x_max, b[1])
@@ -221,6 +264,9 @@ def check_file(reader_name, kind, path, extent):
                             % (kind, reader_name, t, x_max - x_min))
         if total == 0:
             problems.append("%s %s t=%g: 0 points" % (kind, reader_name, t))
+        # The walls: a block of segments (2-D) or triangles (3-D) beside the particles.
+        if kind.startswith("sph") and wall_cells == 0:
+            problems.append("%s %s t=%g: no wall cells" % (kind, reader_name, t))
     problems = [p for p in problems if p]
     for p in problems:
         print("FAIL:", p)

@@ -2,8 +2,9 @@
 // XDMF 3 sidecar files so that ParaView and VisIt open grainflow's HDF5 files: a temporal
 // collection of grids whose arrays are hyperslabs of the stacks in the HDF5 file.
 //
-// Supported: 2-D structured grids with explicit node coordinates and particle sets
-// (Polyvertex). Only what every XDMF reader of ParaView 5.11 (legacy XDMFReader,
+// Supported: 2-D structured grids with explicit node coordinates, particle sets
+// (Polyvertex), and surfaces of triangles or lines of 2-node segments (walls), whose cells
+// list their nodes by index into the geometry. Only what every XDMF reader of ParaView 5.11 (legacy XDMFReader,
 // Xdmf3ReaderS/T) reads alike is written, as tests/tools/xdmf_readers_test.py checks: the
 // Xdmf3 readers crash on X_Y geometry and skip hyperslabs, the legacy reader misreads a
 // vector built as a JOIN or a hyperslab, and reads a 2DSMesh's vectors out of bounds. So
@@ -39,10 +40,14 @@ struct Attribute {
 };
 
 struct Grid {
-  enum class Topology { structured_2d, polyvertex } topology = Topology::structured_2d;
+  enum class Topology { structured_2d, polyvertex, triangles, segments };
+  Topology topology = Topology::structured_2d;
   double time = 0.0;
-  // structured_2d: node counts (ny, nx); polyvertex: point count in nx (ny unused).
+  // structured_2d: node counts (ny, nx); polyvertex: point count in nx (ny unused);
+  // triangles, segments: the cell count in nx, the node count is the geometry's.
   unsigned long long nx = 0, ny = 0;
+  // triangles, segments: the nodes of each cell, [nx, 3] or [nx, 2] (Int).
+  DataRef connectivity;
   // Node coordinates, interleaved: dims = the node dims and 2 (XY) or 3 (XYZ).
   DataRef geometry;
   std::vector<Attribute> attributes;

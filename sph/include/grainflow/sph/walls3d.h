@@ -27,6 +27,8 @@
 // Threading: value types and pure functions.
 
 #include <Eigen/Core>
+#include <array>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -85,6 +87,15 @@ struct WallPoint3 {
 // solid within layers·dx of the surface.
 std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, double dx, int layers,
                                          const Box3& box);
+
+// The surface of `wall` at rest within the domain `box` as triangles, for viewers: a
+// plane's polygon where it cuts the box, a box's faces, a cylinder's or a cone's mantle
+// in `segments` facets around the axis.
+struct TriangleSurface {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+};
+TriangleSurface wall_surface(const Wall3& wall, const Box3& box, int segments = 48);
 
 // Where the surface of `wall`, displaced by `d` from its rest position, meets the plane
 // z = z0, as polylines in (x, y) within the rectangle of the domain `box` (a camera that
