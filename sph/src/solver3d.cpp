@@ -440,7 +440,8 @@ void Solver3::build_neighbours() {
   // Their transpose: per wall point some particle reads (of a floor under a column, a
   // few per cent of its points), the bulk particles around it in index order, with the
   // same W. Only these points' state is extrapolated.
-  std::vector<std::uint32_t> slot(walls_.points.size(), 0);
+  std::vector<std::uint32_t>& slot = walls_.slot;
+  slot.assign(walls_.points.size(), 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q)
       ++slot[wall_nb_.index[q]];
@@ -578,7 +579,8 @@ void Solver3::update_rates_and_stress(double dt) {
     const auto i = static_cast<std::size_t>(ii);
     volume_[i] = p_.mass[i] / p_.density[i];
   }
-  std::vector<double> rate(p_.size(), 0.0);
+  std::vector<double>& rate = rate_;
+  rate.assign(p_.size(), 0.0);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);

@@ -118,6 +118,7 @@ class Solver3 {
     std::vector<std::uint32_t> active;                    // the points of present walls
     std::vector<std::uint32_t> used;  // the points within a bulk particle's support
     PairRows material;                // per used point, the bulk particles around it
+    std::vector<std::uint32_t> slot;  // scratch of the rows' layout, one per point
   };
 
   void place_walls();
@@ -167,6 +168,7 @@ class Solver3 {
   };
   std::vector<PairField> pair_;
   std::vector<double> volume_;
+  std::vector<double> rate_;  // dρ/dt of the step, applied after the stress update
 };
 
 }  // namespace grainflow::sph
