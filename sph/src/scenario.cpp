@@ -221,9 +221,9 @@ Schema scenario_schema() {
     wall.optional("points", Kind::real_list,
                   "2-D: polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
     wall.optional("shape", Kind::string,
-                  "3d: plane (point, normal), box (min, max: the material inside), cylinder "
-                  "(axis, radius, y_range, inside) or cone (axis, radius at y_range's start, "
-                  "half_angle: a hopper)")
+                  "3d: plane (point, normal), box (min, max, inside: the material inside or "
+                  "around a solid block), cylinder (axis, radius, y_range, inside) or cone "
+                  "(axis, radius at y_range's start, half_angle: a hopper)")
         .choices = {"plane", "box", "cylinder", "cone"};
     wall.optional("point", Kind::real_list, "3d plane: a point on it", "m").list_size = 3;
     wall.optional("normal", Kind::real_list, "3d plane: its normal towards the material", "-")
@@ -239,7 +239,8 @@ Schema scenario_schema() {
     wall.optional("y_range", Kind::real_list, "3d cylinder, cone: [y_min, y_max]", "m")
         .list_size = 2;
     wall.optional("half_angle", Kind::real, "3d cone: angle from the vertical", "deg").min = 0.0;
-    wall.boolean("inside", true, "3d cylinder: the material inside (false: around a post)");
+    wall.boolean("inside", true,
+                 "3d box, cylinder: the material inside (false: around a solid block or a post)");
     wall.optional("friction", Kind::real, "Coulomb coefficient (default walls.friction)", "-")
         .min = 0.0;
     wall.boolean("acts_beyond_ends", true,
@@ -702,6 +703,7 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
     w.shape = Wall3::Shape::box;
     w.min = vector3(t, "min");
     w.max = vector3(t, "max");
+    w.material_inside = t.boolean("inside");
     if (!(w.min.array() < w.max.array()).all())
       t.fail("max", "needs every coordinate above min's");
   } else {

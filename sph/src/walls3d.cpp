@@ -63,8 +63,15 @@ SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p) {
       s.distance = w.normal.dot(p - w.point);
       s.normal = w.normal;
       return s;
-    case Wall3::Shape::box:
-      return box_distance(w, p);
+    case Wall3::Shape::box: {
+      s = box_distance(w, p);
+      if (!w.material_inside) {  // a solid block: the material around it
+        s.distance = -s.distance;
+        s.normal = -s.normal;
+        s.edge = false;  // the dummies inside a block are nearest to one of its faces
+      }
+      return s;
+    }
     case Wall3::Shape::cylinder: {
       if (p.y() < w.y_min || p.y() > w.y_max) {
         s.distance = kFar;

@@ -438,3 +438,56 @@ TEST_CASE("3-D walls traced on a plane section", "[sph][3d]") {
       CHECK(std::abs(q.x()) == Approx(0.01 + q.y()));
   }
 }
+
+// A box with the material around it (a solid block: a plate, a shoe's wall) is the
+// material-inside box turned inside out; its dummies lie inside it, each nearest to one
+// face, and a material block resting on it loads it with its weight (measured: 0.1179 N
+// against 0.1209 N, −2.5 %, dx 2 mm, 10 particles across).
+TEST_CASE("a 3-D solid block is the inside-out box", "[sph][3d]") {
+  Wall3 container;
+  container.shape = Wall3::Shape::box;
+  container.min = {0.0, -0.01, 0.0};
+  container.max = {0.04, 0.0, 0.03};
+  Wall3 block = container;
+  block.material_inside = false;
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.01, -0.002, 0.01), Eigen::Vector3d(0.05, 0.01, -0.02),
+        Eigen::Vector3d(0.02, 0.004, 0.015), Eigen::Vector3d(-0.001, -0.005, 0.03)}) {
+    const SurfaceDistance a = surface_distance(container, p), b = surface_distance(block, p);
+    CHECK(b.distance == -a.distance);
+    CHECK((b.normal + a.normal).norm() == 0.0);
+  }
+  const std::vector<WallPoint3> dummies = make_wall_points(block, 0, 0.002, 3, {});
+  CHECK(dummies.size() == 20 * 5 * 15);  // every lattice point: 10 mm is within 3 dx of a face
+  for (const WallPoint3& q : dummies)
+    CHECK(surface_distance(block, {q.x, q.y, q.z}).distance < 0.0);
+  CHECK_FALSE(std::any_of(dummies.begin(), dummies.end(), [](const WallPoint3& q) {
+    return q.corner;
+  }));
+
+  // A strong block at rest on it, at stiffness x 0.1, undamped for 0.05 s: the load
+  // on the solid block is the weight.
+  const double dx = 0.002, g = 9.81;
+  Material m = test::sand(30.0, 0.1);
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.materials = {m};
+  setup.walls_3d = {block};
+  setup.domain = {-0.05, 0.09, -0.05, 0.1, -0.05, 0.08};
+  Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
+  for (double& x : p.x)
+    x += 0.01;
+  for (double& z : p.z)
+    z += 0.005;
+  test::set_lithostatic(p, 0.02, 0.5, g);
+  const double weight = mass_of(p) * g;
+  Solver3 solver(setup, std::move(p));
+  while (solver.time() < 0.05)
+    solver.step();
+  const double load = -solver.wall_loads().force[0].y();
+  INFO("load " << load << " N against the weight " << weight << " N");
+  CHECK(load == Approx(weight).epsilon(0.05));
+  CHECK(solver.wall_corrections() == 0);
+}

@@ -11,7 +11,9 @@
 //   plane     the half-space behind a plane through `point` with `normal` towards the
 //             material (a floor, an incline, a back wall); bounded by the domain;
 //   box       the material inside the box [min, max], the solid around it (a die cavity,
-//             a container; a top above the domain leaves it open);
+//             a container; a top above the domain leaves it open), or with
+//             material_inside false a solid block with the material around it (a plate,
+//             a wall of a fill shoe, a silo floor beside its slot);
 //   cylinder  a tube about the vertical axis through (centre_x, centre_z) of `radius`,
 //             between y_min and y_max, the material inside (the tube of a column
 //             collapse, a silo) or outside (a post);
@@ -49,7 +51,7 @@ struct Wall3 {
   double radius = 0.0;                    // cylinder; cone: at y_min
   double y_min = 0.0, y_max = 0.0;        // cylinder, cone
   double half_angle_deg = 30.0;           // cone, from the vertical
-  bool material_inside = true;            // cylinder
+  bool material_inside = true;            // cylinder, box
   double friction = 0.6;                  // Coulomb coefficient μ
   // A gate: from this time on the wall is gone [s].
   double removed_at = std::numeric_limits<double>::infinity();
