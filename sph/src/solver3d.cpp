@@ -170,11 +170,19 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
     };
     return (c(q.x) << 42) | (c(q.y) << 21) | c(q.z);
   };
+  // Overlapping solids are their union: a wall's dummy inside an earlier wall's solid
+  // (at rest) is that wall's or no one's, so that a solid pushed into another (a fill
+  // shoe's walls reaching into the plate it slides on, a silo's side walls into its
+  // floor) leaves no dummies with the normal of a buried face.
   for (std::size_t w = 0; w < setup_.walls_3d.size(); ++w)
     for (const WallPoint3& q :
-         make_wall_points(setup_.walls_3d[w], static_cast<int>(w), sp.spacing, layers, box))
-      if (taken.insert(key(q)).second)
+         make_wall_points(setup_.walls_3d[w], static_cast<int>(w), sp.spacing, layers, box)) {
+      bool buried = false;
+      for (std::size_t v = 0; v < w && !buried; ++v)
+        buried = surface_distance(setup_.walls_3d[v], {q.x, q.y, q.z}).distance < 0.0;
+      if (!buried && taken.insert(key(q)).second)
         walls_.points.push_back(q);
+    }
   const std::size_t nw = walls_.points.size();
   for (auto* v : {&walls_.x, &walls_.y, &walls_.z, &walls_.vx, &walls_.vy, &walls_.vz,
                   &walls_.sxx, &walls_.syy, &walls_.szz, &walls_.sxy, &walls_.sxz, &walls_.syz})
