@@ -1,81 +1,75 @@
 #!/usr/bin/env python3
-"""Writes the closed triangle meshes (ASCII STL, metres) of the 3-D die-filling rig in
-data/scenarios/die_filling_3d.toml: paper A's rig (shoe 50 x 55 mm, die 20 x 24 mm),
-20 mm deep between the faces.
+"""Writes the closed triangle meshes (ASCII STL, metres) of the 3-D die-filling rig of
+data/scenarios/die_filling_3d.toml: paper A's rig (shoe 50 x 55 mm, die 20 x 24 mm,
+fill shoe 5 mm before the die), 20 mm deep between the faces (z = 0 to 20 mm).
 
-  die_filling_3d_plate.stl  the base plate with the die's pocket: its profile in x-y
-                            (the plate's top at y = 0, the pocket from x = 55 to 75 mm,
-                            24 mm deep) extruded over the whole depth and beyond it
+  die_filling_3d_plate.stl  the base plate, top at y = 0, with the die's pocket
+                            (x 55 to 75 mm, 24 mm deep, z 0 to 20 mm): the die's floor,
+                            walls and faces are the pocket's sides
   die_filling_3d_shoe.stl   the fill shoe at rest: back wall, lid and front wall, 4 mm
-                            thick, inside x 0 to 50 mm and y 0 to 55 mm, extruded over
-                            the depth and beyond it
+                            thick, around x 0 to 50 mm and y 0 to 55 mm, reaching 8 mm
+                            into the plate, over the depth and 4 mm beyond it
 
-The die's and the shoe's faces (z = 0 and z = 20 mm) are boxes of the scenario file.
+The shoe's walls reach into the plate so that its dummy particles below the plate's top
+are buried in the plate and dropped (walls3d: a dummy inside an earlier wall's solid);
+the shoe then ends on the plate as the 2-D shoe's walls do. The shoe's faces (z = 0 and
+z = 20 mm, sand on Plexiglas) are boxes of the scenario file.
+
+Each solid is a union of cells of a rectilinear grid, and its surface the cell faces
+between solid and empty cells, so that every edge is shared by exactly two triangles.
 Usage: make-die-filling-3d-meshes.py [OUTPUT_DIR] (default: data/scenarios).
 """
 
+import itertools
 import os
 import sys
 
 SHOE_W, SHOE_H = 0.05, 0.055
 GAP, DIE_W, DIE_D = 0.005, 0.02, 0.024
 DEPTH = 0.02
-T = 0.004  # wall and plate thickness beyond the surfaces (at least the dummy layers)
+WALL = 0.004        # the shoe's wall thickness and the plate beyond the faces
+INTO_PLATE = 0.008  # how far the shoe's walls reach into the plate
+PLATE = 0.008       # the plate under the die's floor
 DIE_LEFT = SHOE_W + GAP
 DIE_RIGHT = DIE_LEFT + DIE_W
 TRAVEL = 2.0 * GAP + DIE_W + SHOE_W  # the shoe's forward pass
 PLATE_START, PLATE_END = -SHOE_W, DIE_RIGHT + SHOE_W + 0.02 + TRAVEL
-Z0, Z1 = -T, DEPTH + T
 
 
-def area(poly):
-    return 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(poly, poly[1:] + poly[:1]))
+def grid_surface(xs, ys, zs, solid):
+    """Outward triangles of the union of the solid cells (i, j, k) of the grid."""
+    breaks = (xs, ys, zs)
+    shape = (len(xs) - 1, len(ys) - 1, len(zs) - 1)
 
+    def is_solid(c):
+        return all(0 <= c[a] < shape[a] for a in range(3)) and solid(*c)
 
-def ear_clip(poly):
-    """Triangles (index triples) of a simple counter-clockwise polygon."""
-    idx = list(range(len(poly)))
     tris = []
-
-    def convex(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0
-
-    def inside(p, a, b, c):
-        def side(u, v, w):
-            return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
-        return side(a, b, p) >= 0 and side(b, c, p) >= 0 and side(c, a, p) >= 0
-
-    while len(idx) > 3:
-        for k in range(len(idx)):
-            i, j, l = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
-            a, b, c = poly[i], poly[j], poly[l]
-            if not convex(a, b, c):
-                continue
-            if any(inside(poly[m], a, b, c) for m in idx if m not in (i, j, l)):
-                continue
-            tris.append((i, j, l))
-            idx.pop(k)
-            break
-        else:
-            sys.exit("polygon could not be triangulated")
-    tris.append(tuple(idx))
-    return tris
-
-
-def extrude(poly):
-    """Outward-facing triangles of the polygon (counter-clockwise in x-y) from Z0 to Z1."""
-    if area(poly) < 0:
-        poly = poly[::-1]
-    tris = []
-    for i, j, k in ear_clip(poly):
-        top = [poly[i], poly[j], poly[k]]
-        tris.append([(p[0], p[1], Z1) for p in top])            # normal +z
-        tris.append([(p[0], p[1], Z0) for p in top[::-1]])      # normal -z
-    for a, b in zip(poly, poly[1:] + poly[:1]):
-        # The side below edge a -> b faces right of it: outward for a counter-clockwise
-        # polygon.
-        tris.append([(a[0], a[1], Z0), (b[0], b[1], Z0), (b[0], b[1], Z1)])
-        tris.append([(a[0], a[1], Z0), (b[0], b[1], Z1), (a[0], a[1], Z1)])
+    for cell in itertools.product(*(range(n) for n in shape)):
+        if not solid(*cell):
+            continue
+        for axis in range(3):
+            for step in (-1, 1):
+                other = list(cell)
+                other[axis] += step
+                if is_solid(other):
+                    continue
+                # The face of the cell towards `other`, wound so that its normal points
+                # there (out of the solid).
+                b, c = (axis + 1) % 3, (axis + 2) % 3
+                at = breaks[axis][cell[axis] + (1 if step > 0 else 0)]
+                lo_b, hi_b = breaks[b][cell[b]], breaks[b][cell[b] + 1]
+                lo_c, hi_c = breaks[c][cell[c]], breaks[c][cell[c] + 1]
+                corners = [(lo_b, lo_c), (hi_b, lo_c), (hi_b, hi_c), (lo_b, hi_c)]
+                if step < 0:
+                    corners.reverse()
+                quad = []
+                for u, v in corners:
+                    p = [0.0, 0.0, 0.0]
+                    p[axis], p[b], p[c] = at, u, v
+                    quad.append(tuple(p))
+                tris.append([quad[0], quad[1], quad[2]])
+                tris.append([quad[0], quad[2], quad[3]])
     return tris
 
 
@@ -93,13 +87,18 @@ def write_stl(path, name, tris):
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
         os.path.dirname(os.path.abspath(__file__)), "..", "data", "scenarios")
-    bottom = -DIE_D - T
-    plate = [(PLATE_START, bottom), (PLATE_END, bottom), (PLATE_END, 0.0), (DIE_RIGHT, 0.0),
-             (DIE_RIGHT, -DIE_D), (DIE_LEFT, -DIE_D), (DIE_LEFT, 0.0), (PLATE_START, 0.0)]
-    shoe = [(-T, 0.0), (0.0, 0.0), (0.0, SHOE_H), (SHOE_W, SHOE_H), (SHOE_W, 0.0),
-            (SHOE_W + T, 0.0), (SHOE_W + T, SHOE_H + T), (-T, SHOE_H + T)]
-    write_stl(os.path.join(out, "die_filling_3d_plate.stl"), "plate", extrude(plate))
-    write_stl(os.path.join(out, "die_filling_3d_shoe.stl"), "shoe", extrude(shoe))
+    zs = [-WALL, 0.0, DEPTH, DEPTH + WALL]
+    # The plate: every cell but the pocket (x between the die's edges, above its floor,
+    # between the faces).
+    plate = grid_surface([PLATE_START, DIE_LEFT, DIE_RIGHT, PLATE_END],
+                         [-DIE_D - PLATE, -DIE_D, 0.0], zs,
+                         lambda i, j, k: not (i == 1 and j == 1 and k == 1))
+    # The shoe: back wall, front wall and lid over the whole depth; the cavity open below.
+    shoe = grid_surface([-WALL, 0.0, SHOE_W, SHOE_W + WALL],
+                        [-INTO_PLATE, SHOE_H, SHOE_H + WALL], zs,
+                        lambda i, j, k: not (i == 1 and j == 0))
+    write_stl(os.path.join(out, "die_filling_3d_plate.stl"), "plate", plate)
+    write_stl(os.path.join(out, "die_filling_3d_shoe.stl"), "shoe", shoe)
 
 
 if __name__ == "__main__":

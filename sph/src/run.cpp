@@ -509,7 +509,7 @@ SeriesRow measure(const S& solver, const Gauge& gauge) {
     if (solver.material_neighbours(i) >= kFrontNeighbours)
       r.front = std::max(r.front, reach);
     if (gauge.active && p.x[i] > gauge.x_min && p.x[i] < gauge.x_max && p.y[i] > gauge.y_min &&
-        p.y[i] < gauge.y_max) {
+        p.y[i] < gauge.y_max && (p.dim != 3 || (p.z[i] > gauge.z_min && p.z[i] < gauge.z_max))) {
       r.gauge_mass += p.mass[i];
       r.gauge_fall = std::max(r.gauge_fall, -p.vy[i]);
     }

@@ -192,6 +192,8 @@ Schema scenario_schema() {
              "reports",
              "m")
       .list_size = 4;
+  s.optional("rig.gauge_z", Kind::real_list, "custom 3d rig: the gauge's [z_min, z_max]", "m")
+      .list_size = 2;
   {
     config::Schema block;
     block.optional("box", Kind::real_list, "a rectangle [x_min, y_min, x_max, y_max]", "m")
@@ -512,8 +514,9 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
   if (!(d[0] < d[1] && d[2] < d[3]))
     c.fail("rig.domain", "needs x_min < x_max and y_min < y_max");
   s.setup.domain = {d[0], d[1], d[2], d[3]};
-  if (c.has("rig.domain_z"))
-    c.fail("rig.domain_z", "a 3d key in a 2-D scenario (scenario.geometry)");
+  for (const char* key : {"rig.domain_z", "rig.gauge_z"})
+    if (c.has(key))
+      c.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
   const config::Tables& walls = c.tables("rig.walls");
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const Config& t = *walls[k];
@@ -611,7 +614,12 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
     if (!(g[0] < g[1] && g[2] < g[3]))
       c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
     const double area = ring ? std::numbers::pi * (g[1] * g[1] - g[0] * g[0]) : g[1] - g[0];
-    s.gauge = {true, g[0], g[1], g[2], g[3], m.density * area * (g[3] - g[2])};
+    s.gauge.active = true;
+    s.gauge.x_min = g[0];
+    s.gauge.x_max = g[1];
+    s.gauge.y_min = g[2];
+    s.gauge.y_max = g[3];
+    s.gauge.capacity_mass = m.density * area * (g[3] - g[2]);
   }
 }
 
@@ -850,8 +858,19 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
                 t.has("stress") ? t.string("stress") : c.string("initial.stress"),
                 t.boolean("clip_to_walls"));
     }
-    if (c.has("rig.gauge"))
-      c.fail("rig.gauge", "2-D only for now");
+    if (c.has("rig.gauge") != c.has("rig.gauge_z"))
+      c.fail(c.has("rig.gauge") ? "rig.gauge" : "rig.gauge_z",
+             "a 3d gauge needs both rig.gauge and rig.gauge_z");
+    if (c.has("rig.gauge")) {
+      const std::vector<double>& g = c.reals("rig.gauge");
+      const std::vector<double>& gz = c.reals("rig.gauge_z");
+      if (!(g[0] < g[1] && g[2] < g[3]))
+        c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
+      if (!(gz[0] < gz[1]))
+        c.fail("rig.gauge_z", "needs z_min < z_max");
+      s.gauge = {true, g[0], g[1], g[2], g[3], gz[0], gz[1],
+                 m.density * (g[1] - g[0]) * (g[3] - g[2]) * (gz[1] - gz[0])};
+    }
   } else {
     c.fail("scenario.type", s.type + " is 2-D only for now; describe a 3d rig as custom");
   }
@@ -1022,7 +1041,12 @@ Scenario build_scenario(const Config& c) {
     // grain does not end the run by leaving the domain.
     const double far = std::numeric_limits<double>::infinity();
     s.setup.outlets = {{-far, -sw, far}, {plate_end + travel, far, far}};
-    s.gauge = {true, die_left, die_right, -dd, 0.0, m.density * dw * dd};
+    s.gauge.active = true;
+    s.gauge.x_min = die_left;
+    s.gauge.x_max = die_right;
+    s.gauge.y_min = -dd;
+    s.gauge.y_max = 0.0;
+    s.gauge.capacity_mass = m.density * dw * dd;
     // The gas grid: the die and a shoe width either side of it, from below the die's
     // floor to the middle of the shoe's head space, whose air is at atmospheric pressure
     // (its volume only trades places with the die's). The plate lies on cell faces.

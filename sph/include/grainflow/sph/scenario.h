@@ -13,6 +13,7 @@
 //
 // Threading: pure functions of an immutable Config.
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,7 +28,10 @@ config::Schema scenario_schema();
 struct Gauge {
   bool active = false;
   double x_min = 0.0, x_max = 0.0, y_min = 0.0, y_max = 0.0;
-  double capacity_mass = 0.0;  // ρ₀ × area [kg/m], for the fill ratio
+  // 3-D: the box's z range (2-D: unbounded).
+  double z_min = -std::numeric_limits<double>::infinity();
+  double z_max = std::numeric_limits<double>::infinity();
+  double capacity_mass = 0.0;  // ρ₀ × area [kg/m] (3-D: × volume [kg]), for the fill ratio
 };
 
 struct Scenario {
