@@ -25,6 +25,7 @@ add_library(grainflow_dic
   src/synth.cpp
   src/synth_series.cpp
   src/tracking_file.cpp
+  src/uncertainty.cpp
   src/validation.cpp
 )
 add_library(grainflow::dic ALIAS grainflow_dic)

@@ -74,6 +74,16 @@ config::Schema correlate_schema() {
   auto& pass_margin =
       s.integer("correlation.pass_margin", 4, "Search margin of every pass after the first", "px");
   pass_margin.min = 1;
+  auto& noise = s.optional(
+      "correlation.noise_level", Kind::real,
+      "Noise standard deviation of every image, for the uncertainties sigma_u, sigma_v (unset: "
+      "estimated per pair by correlation.noise_estimator)",
+      "grey levels");
+  noise.min = 0;
+  s.choice("correlation.noise_estimator", "residual", {"residual", "image"},
+           "Noise estimate per pair: the median residual of the converged IC-GN facets "
+           "(calibrated), or Immerkaer's estimator on each image (counts fine texture as "
+           "noise: overestimates on speckle)");
   s.choice("subpixel.method", "gaussian", {"gaussian", "parabolic", "gaussian_2d"},
            "Subpixel fit of the correlation peak")
       .cli_alias = "--subpixel";
@@ -286,6 +296,9 @@ Setup read_setup(const config::Config& c) {
   cp.refinement = dic::refinement_from_name(c.string("refine.method"));
   cp.icgn.max_iterations = static_cast<int>(c.integer("refine.max_iterations"));
   cp.icgn.tolerance = c.real("refine.tolerance");
+  if (c.has("correlation.noise_level"))
+    cp.uncertainty.noise_level = c.real("correlation.noise_level");
+  cp.uncertainty.estimator = dic::noise_estimator_from_name(c.string("correlation.noise_estimator"));
   cp.validation.min_zncc = c.real("validation.min_zncc");
   cp.validation.min_peak_ratio = c.real("validation.min_peak_ratio");
   cp.validation.median_test = c.boolean("validation.median_test");

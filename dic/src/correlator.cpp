@@ -1,6 +1,7 @@
 #include "grainflow/dic/correlator.h"
 
 #include <cmath>
+#include <limits>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -36,6 +37,10 @@ PairCorrelator::PairCorrelator(const FacetGrid& grid, const CorrelationParams& p
   if (params.integration_k <= 0 || params.integration_k % 2 == 0) {
     throw ConfigError("integration matrix size " + std::to_string(params.integration_k) +
                       ": must be odd and positive");
+  }
+  if (std::isnan(params.uncertainty.noise_level)) {
+    throw ConfigError("noise level is NaN: give a level in grey levels, or a negative one to "
+                      "estimate it");
   }
   if (params.search_margin < 1 || params.pass_margin < 1) {
     throw ConfigError("search margins must be at least 1 px");
@@ -144,6 +149,13 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     const IcgnRefiner refiner(*reference_spline, *target_spline, params_.icgn);
     const int fw = grid_.params().facet_width, fh = grid_.params().facet_height;
     const auto count = static_cast<std::ptrdiff_t>(field.size());
+    // What the uncertainty needs of each converged facet (uncertainty.h).
+    std::vector<std::array<double, 36>> hessian(field.size());
+    std::vector<double> residual(field.size(), 0), ratio(field.size(), 1);
+    std::vector<double> attenuation(field.size(), 1);
+    const bool residual_noise = params_.uncertainty.noise_level < 0 &&
+                                params_.uncertainty.estimator == NoiseEstimator::residual;
+    std::vector<unsigned char> converged(field.size(), 0);
 #pragma omp parallel for schedule(dynamic, 8)
     for (std::ptrdiff_t i = 0; i < count; ++i) {
       if (field.status[i] != FacetStatus::valid)
@@ -168,6 +180,35 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       field.dvdy[i] = r.p[5];
       field.zncc[i] = static_cast<float>(r.zncc);
       field.iterations[i] = r.iterations;
+      hessian[i] = r.hessian;
+      if (residual_noise)
+        attenuation[i] = target_noise_attenuation(r.p, x0 + 0.5 * (fw - 1), y0 + 0.5 * (fh - 1), fw, fh);
+      residual[i] = r.residual_variance;
+      ratio[i] = r.intensity_ratio;
+      converged[i] = 1;
+    }
+    // The noise of both images, then every converged facet's uncertainty. The residual
+    // estimate is taken before validation on purpose: it is a median, and the facets that
+    // validation rejects are few.
+    double noise_reference = params_.uncertainty.noise_level;
+    double noise_target = noise_reference;
+    if (noise_reference < 0) {
+      if (params_.uncertainty.estimator == NoiseEstimator::image) {
+        noise_reference = image_noise_level(reference);
+        noise_target = image_noise_level(target);
+      } else {
+        noise_reference = noise_target =
+            residual_noise_level(residual, ratio, attenuation, converged);
+      }
+    }
+    field.noise_level = noise_reference;
+    for (std::size_t i = 0; i < field.size(); ++i) {
+      if (!converged[i])
+        continue;
+      const DisplacementUncertainty sigma =
+          displacement_uncertainty(hessian[i], fw, fh, noise_reference, noise_target, ratio[i]);
+      field.sigma_u[i] = sigma.u;
+      field.sigma_v[i] = sigma.v;
     }
   } else {
     // Without refinement a peak on the border of the search range may lie beyond it.
@@ -178,7 +219,18 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     }
   }
   validate(field, params_.validation);
+  // Only valid facets keep an uncertainty: an outlier's, or a replaced one's, is not known.
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    if (field.status[i] != FacetStatus::valid) {
+      field.sigma_u[i] = field.sigma_v[i] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
   apply_integration_matrix(field, params_.integration_k);
+  const auto& gp = grid_.params();
+  apply_integration_matrix_uncertainty(field.sigma_u, field, params_.integration_k,
+                                       gp.facet_width, gp.facet_height);
+  apply_integration_matrix_uncertainty(field.sigma_v, field, params_.integration_k,
+                                       gp.facet_width, gp.facet_height);
   return field;
 }
 

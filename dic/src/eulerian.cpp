@@ -1,6 +1,7 @@
 #include "grainflow/dic/eulerian.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "grainflow/common/error.h"
 
@@ -83,10 +84,14 @@ Kinematics kinematics(const Field& field, const FacetGrid& grid, const FramePair
   const double to_velocity = physical.metres_per_px / k.dt;
   k.vx.resize(field.size());
   k.vy.resize(field.size());
+  k.sigma_vx.resize(field.size());
+  k.sigma_vy.resize(field.size());
   std::vector<std::uint8_t> usable(field.size());
   for (std::size_t i = 0; i < field.size(); ++i) {
     k.vx[i] = field.u[i] * to_velocity;
     k.vy[i] = (physical.y_up ? -field.v[i] : field.v[i]) * to_velocity;
+    k.sigma_vx[i] = field.sigma_u[i] * std::abs(to_velocity);
+    k.sigma_vy[i] = field.sigma_v[i] * std::abs(to_velocity);
     usable[i] = field.usable(i) ? 1 : 0;
   }
   std::vector<double> x_m, y_m;

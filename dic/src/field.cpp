@@ -1,6 +1,7 @@
 #include "grainflow/dic/field.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace grainflow::dic {
 
@@ -51,6 +52,9 @@ Field::Field(int nx_, int ny_) : nx(nx_), ny(ny_) {
   peak_ratio.assign(n, 0.0f);
   iterations.assign(n, 0);
   status.assign(n, FacetStatus::masked);
+  sigma_u.assign(n, std::numeric_limits<double>::quiet_NaN());
+  sigma_v.assign(n, std::numeric_limits<double>::quiet_NaN());
+  noise_level = std::numeric_limits<double>::quiet_NaN();
 }
 
 std::size_t Field::count(FacetStatus s) const {

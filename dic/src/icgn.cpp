@@ -295,6 +295,7 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
     const Vector6 gradient = reference_sum.sd_f - ratio * (sums.sd_g - g_mean * reference_sum.sd);
     result.zncc = (sums.fg - g_mean * f_sum) / (f_norm * g_norm);
     result.iterations = iter;
+    result.intensity_ratio = ratio;
     const Vector6 dp = -solver.solve(gradient);
     std::array<double, 6> delta{};
     for (int i = 0; i < 6; ++i)
@@ -325,6 +326,16 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
       }
     }
   }
+  // What the uncertainty needs, once per facet: the Hessian already made, and the residual
+  // from the last iteration's sums (sum r^2 = 2 |f|^2 (1 - ZNCC) for r = f - ratio
+  // (g - g_mean); the last step was below the tolerance, so the parameters it was computed
+  // at are the converged ones to well under the random error).
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j)
+      result.hessian[static_cast<std::size_t>(6 * i + j)] = reference_sum.hessian(i, j);
+  }
+  const int dof = std::max(n - 8, 1);
+  result.residual_variance = std::max(2.0 * f_norm_sq * (1.0 - result.zncc), 0.0) / dof;
   result.ok = true;
   return result;
 }

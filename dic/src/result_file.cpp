@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <limits>
 #include <cstdio>
+#include <cstring>
 #include <optional>
 #include <sstream>
 
@@ -20,11 +21,15 @@ namespace fs = std::filesystem;
 namespace {
 
 // 2: the /xdmf group (interleaved geometry, 3-component vectors, NaN where not valid).
-constexpr int kFormatVersion = 2;
+// 3: the standard uncertainties /fields/sigma_u, sigma_v, sigma_vx, sigma_vy and
+//    /stages/noise_level (readers of files 1 and 2 find no such fields).
+constexpr int kFormatVersion = 3;
 
 // The viewer's copies in /xdmf/NNNNNN (docs/formats.md): the scalars with NaN where a
 // facet is not valid.
 const char* const kViewerScalars[] = {"exx", "eyy", "exy", "vorticity"};
+// ... and the uncertainties, in their own units.
+const char* const kViewerUncertainties[] = {"sigma_u", "sigma_v", "sigma_vx", "sigma_vy"};
 
 struct FieldStack {
   std::string name;
@@ -46,6 +51,10 @@ const std::pair<const char*, h5::Meta> kFieldSpecs[] = {
     {"vorticity", {"1/s", "vorticity dvy/dx - dvx/dy"}},
     {"zncc", {"-", "zero-normalised cross-correlation"}},
     {"peak_ratio", {"-", "highest / second correlation peak"}},
+    {"sigma_u", {"px", "standard uncertainty of u (IC-GN Hessian and image noise; NaN: none)"}},
+    {"sigma_v", {"px", "standard uncertainty of v (IC-GN Hessian and image noise; NaN: none)"}},
+    {"sigma_vx", {"m/s", "standard uncertainty of vx (NaN: none)"}},
+    {"sigma_vy", {"m/s", "standard uncertainty of vy (NaN: none)"}},
 };
 
 }  // namespace
@@ -61,6 +70,7 @@ struct DicResultWriter::Impl {
   std::optional<h5::Stack<std::uint8_t>> status;
   std::optional<h5::Stack<std::int32_t>> iterations;
   std::optional<h5::Stack<std::int64_t>> frame_a, frame_b;
+  std::optional<h5::Stack<double>> noise_level;
   std::optional<h5::Stack<double>> dt, time;  // time last: its length counts finished pairs
   std::vector<double> times;
   PhysicalParams physical;
@@ -95,6 +105,10 @@ struct DicResultWriter::Impl {
                     h5::Meta{"-", "first frame of the pair (series position)"});
     frame_b.emplace(root, "/stages/frame_b", std::vector<hsize_t>{},
                     h5::Meta{"-", "second frame of the pair (series position)"});
+    noise_level.emplace(root, "/stages/noise_level", std::vector<hsize_t>{},
+                        h5::Meta{"grey levels",
+                                 "noise standard deviation per image the uncertainties were "
+                                 "computed with (estimated or given; NaN: none)"});
     dt.emplace(root, "/stages/dt", std::vector<hsize_t>{},
                layout::in_run_units(physical, {"s", "time between the frames of the pair"}));
     time.emplace(root, "/stages/time", std::vector<hsize_t>{},
@@ -121,6 +135,7 @@ struct DicResultWriter::Impl {
     iterations.emplace(layout::open_resume_stack<std::int32_t>(root, path, "/fields/iterations", dims));
     frame_a.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_a", {}));
     frame_b.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_b", {}));
+    noise_level.emplace(layout::open_resume_stack<double>(root, path, "/stages/noise_level", {}));
     dt.emplace(layout::open_resume_stack<double>(root, path, "/stages/dt", {}));
     time.emplace(layout::open_resume_stack<double>(root, path, "/stages/time", {}));
 
@@ -140,6 +155,7 @@ struct DicResultWriter::Impl {
     check_length(iterations->size(), "/fields/iterations");
     check_length(frame_a->size(), "/stages/frame_a");
     check_length(frame_b->size(), "/stages/frame_b");
+    check_length(noise_level->size(), "/stages/noise_level");
     check_length(dt->size(), "/stages/dt");
     if (finished > check.pairs.size()) {
       throw InputError(path.string() + " holds " + std::to_string(finished) +
@@ -173,6 +189,7 @@ struct DicResultWriter::Impl {
     iterations->truncate(finished);
     frame_a->truncate(finished);
     frame_b->truncate(finished);
+    noise_level->truncate(finished);
     dt->truncate(finished);
     time->truncate(finished);
     // A viewer group is written before /stages/time: one beyond the finished pairs is
@@ -217,6 +234,14 @@ struct DicResultWriter::Impl {
       return k.strain.eyy;
     if (name == "exy")
       return k.strain.exy;
+    if (name == "sigma_u")
+      return f.sigma_u;
+    if (name == "sigma_v")
+      return f.sigma_v;
+    if (name == "sigma_vx")
+      return k.sigma_vx;
+    if (name == "sigma_vy")
+      return k.sigma_vy;
     return k.strain.vorticity;
   }
 
@@ -255,6 +280,15 @@ struct DicResultWriter::Impl {
       h5::write_dataset(root, group + name, buffer.data(), dims,
                         {rate_unit(physical), std::string(name) + ", NaN where not valid"});
     }
+    for (const char* name : kViewerUncertainties) {
+      const auto& values = values_of(name, r);
+      for (std::size_t i = 0; i < n; ++i)
+        buffer[i] = shown[i] ? static_cast<float>(values[i]) : std::numeric_limits<float>::quiet_NaN();
+      const bool velocity = name[std::strlen(name) - 2] == 'v';
+      h5::write_dataset(root, group + name, buffer.data(), dims,
+                        {velocity ? velocity_unit(physical) : std::string("px"),
+                         std::string(name) + ", standard uncertainty, NaN where none"});
+    }
     h5::write_dataset(root, group + "zncc", r.field.zncc.data(), dims,
                       {"-", "zero-normalised cross-correlation"});
     std::vector<std::uint8_t> codes(n);
@@ -273,6 +307,10 @@ struct DicResultWriter::Impl {
                                              {"eyy"},
                                              {"exy"},
                                              {"vorticity"},
+                                             {"sigma_u"},
+                                             {"sigma_v"},
+                                             {"sigma_vx"},
+                                             {"sigma_vy"},
                                              {"zncc"},
                                              {"status", false, "UChar", 1}}};
     if (!xmf.empty())  // none beside a device
@@ -302,7 +340,7 @@ void DicResultWriter::append(const PairResult& result) {
   // Room for the pair first, so that a full disk leaves the file as the last pair left it
   // (h5::File::reserve): a chunk of every stack (one entry, or 4 KiB of small ones).
   const std::uint64_t entry = std::max<std::uint64_t>(n * sizeof(double), 4096);
-  m.file.reserve((m.fields.size() + 18) * entry + (std::uint64_t{1} << 16));
+  m.file.reserve((m.fields.size() + 23) * entry + (std::uint64_t{1} << 16));
   std::vector<float> buffer(n);
   for (auto& f : m.fields) {
     if (f.name == "zncc") {
@@ -327,6 +365,7 @@ void DicResultWriter::append(const PairResult& result) {
   m.frame_a->append(&a);
   m.frame_b->append(&b);
   m.append_viewer(result, m.times.size());
+  m.noise_level->append(&result.field.noise_level);
   m.dt->append(&result.kinematics.dt);
   m.time->append(&result.kinematics.time);
   m.file.flush();
@@ -356,15 +395,19 @@ const fs::path& DicResultWriter::xdmf_path() const {
 void write_pair_csv(const fs::path& path, const FacetGrid& grid, const PairResult& result,
                     const std::string& velocity_units) {
   std::string text = "x [px], y [px], u [px], v [px], vx [" + velocity_units + "], vy [" +
-                     velocity_units + "], zncc [-], status [-]\n";
+                     velocity_units + "], zncc [-], status [-], sigma_u [px], sigma_v [px], " +
+                     "sigma_vx [" + velocity_units + "], sigma_vy [" + velocity_units + "]\n";
   text.reserve(text.size() + grid.size() * 96);
   char line[256];
   for (std::size_t i = 0; i < grid.size(); ++i) {
-    std::snprintf(line, sizeof line, "%.1f, %.1f, %.6f, %.6f, %.9g, %.9g, %.5f, %d\n",
+    std::snprintf(line, sizeof line,
+                  "%.1f, %.1f, %.6f, %.6f, %.9g, %.9g, %.5f, %d, %.6g, %.6g, %.6g, %.6g\n",
                   grid.centre_x(i), grid.centre_y(i), result.field.u[i], result.field.v[i],
                   result.kinematics.vx[i], result.kinematics.vy[i],
                   static_cast<double>(result.field.zncc[i]),
-                  static_cast<int>(result.field.status[i]));
+                  static_cast<int>(result.field.status[i]), result.field.sigma_u[i],
+                  result.field.sigma_v[i], result.kinematics.sigma_vx[i],
+                  result.kinematics.sigma_vy[i]);
     text += line;
   }
   write_text_file_atomic(path, text);

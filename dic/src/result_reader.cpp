@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <limits>
 
 #include "grainflow/common/error.h"
 #include "result_layout.h"
@@ -12,7 +13,9 @@ namespace grainflow::dic {
 namespace {
 // The newest layout of a "dic" file this reader knows (the writer's kFormatVersion in
 // result_file.cpp; docs/formats.md).
-constexpr int kNewestFormatVersion = 2;  // 2 added /xdmf; /fields are as in 1
+// 2 added /xdmf; 3 added the uncertainties (/fields/sigma_*, /stages/noise_level); the
+// other /fields are as in 1.
+constexpr int kNewestFormatVersion = 3;
 }  // namespace
 
 DicResultReader::DicResultReader(const std::filesystem::path& path)
@@ -77,6 +80,11 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
   frame_a_ = h5::read_dataset<std::int64_t>(root, "/stages/frame_a").data;
   frame_b_ = h5::read_dataset<std::int64_t>(root, "/stages/frame_b").data;
   dt_.resize(n);
+  noise_level_.assign(n, std::numeric_limits<double>::quiet_NaN());
+  if (h5::exists(root, "/stages/noise_level")) {
+    const auto stored = h5::read_dataset<double>(root, "/stages/noise_level").data;
+    std::copy_n(stored.begin(), std::min(stored.size(), n), noise_level_.begin());
+  }
   frame_a_.resize(n);
   frame_b_.resize(n);
   if (lagrangian_)

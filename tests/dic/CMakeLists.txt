@@ -35,3 +35,5 @@ grainflow_add_test(NAME dic_interrupt_test SOURCES interrupt_test.cpp LIBS grain
 add_dependencies(dic_interrupt_test grainflow)
 grainflow_add_test(NAME dic_lagrangian_test SOURCES lagrangian_test.cpp LIBS grainflow::dic
                    LABELS integration TIMEOUT 600)
+grainflow_add_test(NAME dic_uncertainty_test SOURCES uncertainty_test.cpp LIBS grainflow::dic
+                   LABELS integration TIMEOUT 120)

@@ -20,6 +20,7 @@
 #include "grainflow/dic/field.h"
 #include "grainflow/dic/icgn.h"
 #include "grainflow/dic/subpixel.h"
+#include "grainflow/dic/uncertainty.h"
 #include "grainflow/dic/validation.h"
 
 namespace grainflow::dic {
@@ -40,13 +41,14 @@ struct CorrelationParams {
   Refinement refinement = Refinement::icgn;
   IcgnParams icgn;
   ValidationParams validation;
-  int integration_k = 1;  // odd; 1 = none
+  UncertaintyParams uncertainty;  // sigma_u, sigma_v of IC-GN facets (uncertainty.h)
+  int integration_k = 1;          // odd; 1 = none
 };
 
 class PairCorrelator {
  public:
   // Throws ConfigError for inconsistent parameters (even integration_k, a coarse facet
-  // not larger than the facet, negative margins).
+  // not larger than the facet, negative margins, a noise level that is NaN).
   PairCorrelator(const FacetGrid& grid, const CorrelationParams& params);
   ~PairCorrelator();
 

@@ -71,7 +71,11 @@ struct Kinematics {
   double time = 0;             // midpoint of the pair [s]
   double dt = 0;               // time between the two frames [s]
   std::vector<double> vx, vy;  // [m/s]
-  StrainField strain;          // [1/s]
+  // Standard uncertainty of vx, vy: sigma_u, sigma_v times scale / |dt| (the velocity is
+  // the displacement times scale / dt; the frame times are exact) [m/s]; NaN where the
+  // field has none.
+  std::vector<double> sigma_vx, sigma_vy;
+  StrainField strain;  // [1/s]
 };
 
 // Physical coordinates of the grid points [m] (row-major ny x nx).

@@ -43,6 +43,13 @@ struct Field {
   std::vector<float> peak_ratio;               // highest / second correlation peak [-]
   std::vector<std::int32_t> iterations;        // IC-GN iterations (0: not refined)
   std::vector<FacetStatus> status;
+  // Standard uncertainty of u and v from the IC-GN Hessian and the image noise
+  // (uncertainty.h) [px]; NaN where there is none (no IC-GN, a facet that is not valid,
+  // a replaced outlier).
+  std::vector<double> sigma_u, sigma_v;
+  // The noise standard deviation per image the uncertainty was computed with [grey
+  // levels] (estimated or given); NaN when none.
+  double noise_level = 0;
 
   std::size_t size() const { return status.size(); }
   std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy) * nx + ix; }

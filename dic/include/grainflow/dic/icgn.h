@@ -37,6 +37,15 @@ struct IcgnResult {
   bool converged = false;
   bool ok = false;          // false: Hessian singular, divergence, or left_image
   bool left_image = false;  // the warped facet reached past the target's pixel centres
+  // For the standard uncertainty (uncertainty.h), at the converged parameters (ok only):
+  // the 6 x 6 Gauss-Newton Hessian sum sd sd^T of the reference facet, row-major
+  // [grey level^2 px^-2 times the moments of the shape parameters]; the ZNSSD residual
+  // per pixel in reference grey levels, sum r^2 / (n - 8) [grey level^2] (six shape
+  // parameters, the offset and the scale of the normalisation); and the scale
+  // |f - f_mean| / |g - g_mean| that carries the target's noise into the residual [-].
+  std::array<double, 36> hessian{};
+  double residual_variance = 0;
+  double intensity_ratio = 1;
 };
 
 // The reference side of IC-GN: the interpolant's values and exact gradients at every pixel

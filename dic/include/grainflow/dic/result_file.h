@@ -82,9 +82,11 @@ class DicResultWriter {
 };
 
 // Writes one pair as CSV (atomically) with the header
-// "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-]" (the
-// velocities in `velocity_units`, velocity_unit() of the run); status is the numeric code
-// of field.h.
+// "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-], sigma_u [px],
+// sigma_v [px], sigma_vx [m/s], sigma_vy [m/s]" (the velocities in `velocity_units`,
+// velocity_unit() of the run; the uncertainties last, so the columns before them are
+// where they always were); status is the numeric code of field.h, "nan" an uncertainty
+// that is not known.
 void write_pair_csv(const std::filesystem::path& path, const FacetGrid& grid,
                     const PairResult& result, const std::string& velocity_units = "m/s");
 

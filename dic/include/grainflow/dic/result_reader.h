@@ -48,6 +48,9 @@ class DicResultReader {
   const std::vector<double>& dt() const { return dt_; }      // [s]
   const std::vector<std::int64_t>& frame_a() const { return frame_a_; }
   const std::vector<std::int64_t>& frame_b() const { return frame_b_; }
+  // The noise level per image each pair's uncertainties were computed with [grey levels]
+  // (uncertainty.h); NaN for every pair of a file written before it was stored.
+  const std::vector<double>& noise_level() const { return noise_level_; }
 
   // One field ("u", "v", "vx", "vy", "exx", "zncc", ...) of one pair, row-major; an
   // InputError names the field or the pair when it is not there.
@@ -75,7 +78,7 @@ class DicResultReader {
   std::filesystem::path path_;
   h5::File file_;
   int nx_ = 0, ny_ = 0, facet_width_ = 0, facet_height_ = 0, integration_k_ = 1;
-  std::vector<double> x_, y_, time_, dt_;
+  std::vector<double> x_, y_, time_, dt_, noise_level_;
   std::vector<std::int64_t> frame_a_, frame_b_;
   PhysicalParams physical_;
   ImageSeriesParams series_;
