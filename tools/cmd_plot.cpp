@@ -42,12 +42,18 @@ namespace {
 namespace fs = std::filesystem;
 using config::Kind;
 
-const std::vector<std::string> kQuantities{"speed", "u",    "v",      "vx",        "vy",
-                                           "exx",   "eyy",  "exy",    "vorticity", "E_xx",
-                                           "E_yy",  "E_xy", "eng_xx", "eng_yy",    "eng_shear"};
+const std::vector<std::string> kQuantities{
+    "speed", "u",      "v",      "vx",        "vy",      "exx",     "eyy",      "exy",
+    "vorticity", "sigma_u", "sigma_v", "sigma_vx", "sigma_vy", "E_xx", "E_yy", "E_xy",
+    "eng_xx", "eng_yy", "eng_shear"};
 // Fields only a Lagrangian (tracked) result holds.
 bool tracking_only(const std::string& quantity) {
   return quantity.rfind("E_", 0) == 0 || quantity.rfind("eng_", 0) == 0;
+}
+// The standard uncertainties (dic/uncertainty.h): fields of Eulerian results since file
+// format 3; magnitudes, drawn on a perceptual map.
+bool uncertainty(const std::string& quantity) {
+  return quantity.rfind("sigma_", 0) == 0;
 }
 
 config::Schema plot_schema() {
@@ -59,8 +65,9 @@ config::Schema plot_schema() {
   s.boolean("plot.all", false, "Draw every stage (output.file is then a printf pattern)");
   s.choice("plot.quantity", "speed", kQuantities,
            "Quantity in colour: speed |v|, displacement u/v, velocity vx/vy, strain rate, "
-           "vorticity; of a Lagrangian result also Green-Lagrange E_* and engineering eng_* "
-           "strain")
+           "vorticity, the standard uncertainty sigma_u/sigma_v [px] or sigma_vx/sigma_vy of "
+           "an Eulerian result; of a Lagrangian result also Green-Lagrange E_* and engineering "
+           "eng_* strain")
       .cli_alias = "--quantity";
   std::vector<std::string> maps{"auto"};
   for (const auto& name : dic::colormap_names())
@@ -166,6 +173,16 @@ class ResultReader {
     if (tracking_only(quantity) && !file_.lagrangian()) {
       throw InputError(path().string() + ": '" + quantity +
                        "' is a field of Lagrangian results; this one is Eulerian");
+    }
+    if (uncertainty(quantity)) {
+      if (file_.lagrangian()) {
+        throw InputError(path().string() + ": '" + quantity +
+                         "' is a field of Eulerian results; this one is Lagrangian");
+      }
+      if (!file_.has_field(quantity)) {
+        throw InputError(path().string() + ": no '" + quantity +
+                         "': the file was written before uncertainties were stored (format 3)");
+      }
     }
     Stage s;
     s.time = file_.time()[index];
@@ -472,8 +489,9 @@ void run_plot(const config::Config& c) {
 
   const std::string map_name = c.string("plot.colormap");
   const dic::Colormap map = map_name != "auto" ? dic::colormap_from_name(map_name)
-                                               : (quantity == "speed" ? dic::Colormap::viridis
-                                                                      : dic::Colormap::diverging);
+                                               : (quantity == "speed" || uncertainty(quantity)
+                                                      ? dic::Colormap::viridis
+                                                      : dic::Colormap::diverging);
 
   const ResultReader result(input);
   const std::size_t count = result.stages();

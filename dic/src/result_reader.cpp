@@ -190,6 +190,10 @@ std::vector<FacetStatus> DicResultReader::status(std::size_t pair) const {
   return out;
 }
 
+bool DicResultReader::has_field(const std::string& name) const {
+  return h5::exists(file_.id(), "/fields/" + name);
+}
+
 h5::Meta DicResultReader::meta(const std::string& name) const {
   return h5::read_meta(file_.id(), "/fields/" + name);
 }

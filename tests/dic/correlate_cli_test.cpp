@@ -84,12 +84,25 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   const auto u = h5::read_stack_entry<float>(file.id(), "/fields/u", 2);
   const auto vx = h5::read_stack_entry<float>(file.id(), "/fields/vx", 2);
   const auto vy = h5::read_stack_entry<float>(file.id(), "/fields/vy", 2);
+  const auto sigma_u = h5::read_stack_entry<float>(file.id(), "/fields/sigma_u", 2);
+  const auto sigma_vx = h5::read_stack_entry<float>(file.id(), "/fields/sigma_vx", 2);
+  const auto noise = h5::read_dataset<double>(file.id(), "/stages/noise_level");
+  REQUIRE(noise.size() == 3);
+  // 8-bit rounding alone: 1/sqrt(12) = 0.29 grey levels of noise.
+  CHECK(noise.data[2] > 0.15);
+  CHECK(noise.data[2] < 0.6);
+  CHECK(h5::read_meta(file.id(), "/fields/sigma_vx").units == "m/s");
   REQUIRE(status.dims == std::vector<hsize_t>{9, 11});
   std::size_t valid = 0;
   for (std::size_t i = 0; i < status.size(); ++i) {
-    if (status.data[i] != 0)
+    if (status.data[i] != 0) {
+      CHECK(std::isnan(sigma_u.data[i]));
       continue;
+    }
     ++valid;
+    CHECK(sigma_u.data[i] > 0);
+    CHECK(sigma_u.data[i] < 0.005);
+    CHECK(sigma_vx.data[i] == Approx(sigma_u.data[i] * 0.5e-3 * 200).epsilon(1e-5));
     // Per facet (the random error over facets is below 0.001 px).
     CHECK(u.data[i] == Approx(kUx).margin(0.01));
     CHECK(vx.data[i] == Approx(kUx * 0.5e-3 * 200).margin(0.01 * 0.5e-3 * 200));
@@ -100,7 +113,8 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   std::ifstream csv(dir / "out" / "run_pair_0001.csv");
   std::string header;
   std::getline(csv, header);
-  CHECK(header == "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-]");
+  CHECK(header == "x [px], y [px], u [px], v [px], vx [m/s], vy [m/s], zncc [-], status [-], "
+                  "sigma_u [px], sigma_v [px], sigma_vx [m/s], sigma_vy [m/s]");
   std::size_t lines = 0;
   for (std::string line; std::getline(csv, line);)
     ++lines;
@@ -110,8 +124,9 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   CHECK_THAT(xml, Catch::Contains("TopologyType=\"3DSMesh\" Dimensions=\"1 9 11\""));
   CHECK_THAT(xml, Catch::Contains("run.h5:/xdmf/000000/velocity"));
   CHECK_THAT(xml, Catch::Contains("GeometryType=\"XY\""));
-  // 3 pairs, each with geometry, 2 vectors and 6 scalars.
-  CHECK(test::check_xdmf_file(dir / "out" / "run.xmf") == 3 * 9);
+  CHECK_THAT(xml, Catch::Contains("run.h5:/xdmf/000002/sigma_u"));
+  // 3 pairs, each with geometry, 2 vectors and 10 scalars.
+  CHECK(test::check_xdmf_file(dir / "out" / "run.xmf") == 3 * 13);
 }
 
 // A high-speed camera's own files as the input: a 12-bit packed .mraw with its .cihx, no
@@ -257,6 +272,18 @@ TEST_CASE("bad input: one clear message naming the file or key, non-zero exit", 
     r = run_grainflow("correlate" + images + " -c " + q(dir / "run.toml") + " -o " + q(out));
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.output, Catch::Contains("run.toml:2: camera.fps = -25.0: must be greater than 0"));
+  }
+  SECTION("bad noise level") {
+    auto r = run_grainflow("correlate" + images + " --correlation.noise_level -1 -o " + q(out));
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("correlation.noise_level"));
+    CHECK_THAT(r.output, Catch::Contains("must be at least 0"));
+    std::ofstream(dir / "noise.toml") << "[correlation]\nnoise_level = nan\n";
+    r = run_grainflow("correlate" + images + " -c " + q(dir / "noise.toml") + " -o " + q(out));
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("correlation.noise_level"));
+    CHECK_THAT(r.output, Catch::Contains("must be a finite number"));
+    CHECK_FALSE(fs::exists(out));
   }
   SECTION("zero step") {
     const auto r = run_grainflow("correlate" + images + " --step 0 -o " + q(out));

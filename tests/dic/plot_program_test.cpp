@@ -1,12 +1,15 @@
 // `grainflow plot` end to end: synth -> correlate -> plot on a small shear-band series.
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "../tools/run_program.h"
+#include "grainflow/common/h5.h"
 #include "grainflow/dic/plot.h"
+#include "grainflow/dic/result_reader.h"
 
 namespace fs = std::filesystem;
 using grainflow::test::run_grainflow;
@@ -159,6 +162,59 @@ TEST_CASE("plot writes every stage and a video on one colour scale", "[plot][pro
   size = {};
   CHECK(count_frames(kDir / "run.mp4", size) == 3);
   CHECK(size == expected);
+}
+
+TEST_CASE("plot draws the standard uncertainty; a file without it still reads",
+          "[plot][program]") {
+  make_series();
+  const fs::path png = kDir / "sigma.png";
+  const auto result =
+      run_grainflow("plot " + run_file() + " --stage 1 --quantity sigma_u -o " + png.string());
+  INFO(result.output);
+  REQUIRE(result.exit_code == 0);
+  const cv::Mat picture = cv::imread(png.string(), cv::IMREAD_COLOR);
+  REQUIRE(!picture.empty());
+  const cv::Mat frame = cv::imread((kDir / "frame_001.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat base = display_image(frame, 0.5);
+  // The static facets are drawn, in viridis (a magnitude), not left transparent.
+  const auto& viridis = colormap_lut(Colormap::viridis);
+  for (int y : {60, 100, 140}) {
+    const cv::Vec3d colour =
+        overlay_colour(picture.at<cv::Vec3b>(30 + y, 8 + 20), base.at<cv::Vec3b>(y, 20), 0.6);
+    double nearest = 1e9;
+    for (const auto& entry : viridis)
+      nearest = std::min(nearest, distance(colour, entry));
+    CHECK(nearest < 25);
+    CHECK(picture.at<cv::Vec3b>(30 + y, 8 + 20) != base.at<cv::Vec3b>(y, 20));
+  }
+
+  // A file of format 2 (no uncertainties): the same run with them removed.
+  const fs::path old = kDir / "format2.h5";
+  fs::copy_file(run_file(), old, fs::copy_options::overwrite_existing);
+  {
+    grainflow::h5::File file(old, grainflow::h5::File::Mode::read_write);
+    for (const char* name : {"/fields/sigma_u", "/fields/sigma_v", "/fields/sigma_vx",
+                             "/fields/sigma_vy", "/stages/noise_level"}) {
+      REQUIRE(H5Ldelete(file.id(), name, H5P_DEFAULT) >= 0);
+    }
+    grainflow::h5::write_attribute(file.id(), "grainflow_format_version", std::int64_t{2});
+  }
+  const DicResultReader reader(old);
+  CHECK(reader.pairs() == 3);
+  CHECK(reader.field("u", 1).size() == reader.size());
+  CHECK_FALSE(reader.has_field("sigma_u"));
+  CHECK(std::isnan(reader.noise_level()[1]));
+  const auto speed = run_grainflow("plot " + old.string() + " --stage 1 -o " +
+                                   (kDir / "old_speed.png").string());
+  CHECK(speed.exit_code == 0);
+  const auto sigma = run_grainflow("plot " + old.string() + " --stage 1 --quantity sigma_u -o " +
+                                   (kDir / "old_sigma.png").string());
+  CHECK(sigma.exit_code == 3);
+  CHECK_THAT(sigma.output, Catch::Contains("format2.h5") && Catch::Contains("sigma_u") &&
+                               Catch::Contains("before uncertainties were stored"));
+  // The new file's noise level: 8-bit rounding plus the synth series' noise.
+  const DicResultReader current(run_file());
+  CHECK(current.noise_level()[1] > 0.1);
 }
 
 TEST_CASE("plot errors name the file, the key or the stage", "[plot][program]") {

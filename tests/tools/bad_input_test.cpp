@@ -1109,5 +1109,5 @@ TEST_CASE("bad input: the valid inputs the cases start from are accepted", "[bad
   const fs::path ok = valid_folder();
   const auto r = grainflow::test::run_grainflow("info '" + (ok / "dic.h5").string() + "'");
   CHECK(r.exit_code == kOk);
-  CHECK_THAT(r.output, Catch::Contains("dic (format 2)"));
+  CHECK_THAT(r.output, Catch::Contains("dic (format 3)"));
 }

@@ -81,6 +81,9 @@ void check_units(const fs::path& file, const std::string& length, const std::str
   CHECK(h5::read_meta(f.id(), "/fields/exx").units == rate);
   CHECK(h5::read_meta(f.id(), "/fields/vorticity").units == rate);
   CHECK(h5::read_meta(f.id(), "/fields/u").units == "px");
+  CHECK(h5::read_meta(f.id(), "/fields/sigma_u").units == "px");
+  CHECK(h5::read_meta(f.id(), "/fields/sigma_vx").units == velocity);
+  CHECK(h5::read_meta(f.id(), "/xdmf/000000/sigma_vy").units == velocity);
   CHECK(h5::read_meta(f.id(), "/grid/x").units == "px");
   CHECK(h5::read_meta(f.id(), "/grid/x_m").units == length);
   CHECK(h5::read_meta(f.id(), "/xdmf/xy").units == length);

@@ -48,7 +48,7 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   // 5 stages: geometry, 3 vectors, both; 7 snapshots: geometry, velocity and 6 scalars.
   CHECK(grainflow::test::check_xdmf_file(dir / "cmp.xmf") == 5 * 5);
   CHECK(grainflow::test::check_xdmf_file(dir / "sim.xmf") == 7 * 8);
-  CHECK(grainflow::test::check_xdmf_file(dir / "dic.xmf") == 5 * 9);
+  CHECK(grainflow::test::check_xdmf_file(dir / "dic.xmf") == 5 * 13);
   CHECK(fs::exists(dir / "maps" / "stage_0004.png"));
 
   auto file = grainflow::h5::open_grainflow_file(dir / "cmp.h5", "compare");

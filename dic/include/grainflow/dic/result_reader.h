@@ -57,6 +57,9 @@ class DicResultReader {
   std::vector<double> field(const std::string& name, std::size_t pair) const;
   std::vector<FacetStatus> status(std::size_t pair) const;
   h5::Meta meta(const std::string& name) const;
+  // Whether the file holds the field /fields/<name> (files before format 3 hold no
+  // sigma_*).
+  bool has_field(const std::string& name) const;
 
   // The seeded facet generations of a Lagrangian run (/generations/<id>), by id: the
   // sites (ix0, iy0, nx x ny) of the grid they cover, their reference positions and the
