@@ -155,6 +155,10 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     std::vector<double> attenuation(field.size(), 1);
     const bool residual_noise = params_.uncertainty.noise_level < 0 &&
                                 params_.uncertainty.estimator == NoiseEstimator::residual;
+    // The residual estimate is a median: every n-th facet, at most about 4096 of them,
+    // pins it down to a percent and keeps its cost out of dense grids.
+    const std::size_t noise_stride = std::max<std::size_t>(1, field.size() / 4096);
+    std::vector<unsigned char> noise_sample(field.size(), 0);
     std::vector<unsigned char> converged(field.size(), 0);
 #pragma omp parallel for schedule(dynamic, 8)
     for (std::ptrdiff_t i = 0; i < count; ++i) {
@@ -181,11 +185,14 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       field.zncc[i] = static_cast<float>(r.zncc);
       field.iterations[i] = r.iterations;
       hessian[i] = r.hessian;
-      if (residual_noise)
-        attenuation[i] = target_noise_attenuation(r.p, x0 + 0.5 * (fw - 1), y0 + 0.5 * (fh - 1), fw, fh);
       residual[i] = r.residual_variance;
       ratio[i] = r.intensity_ratio;
       converged[i] = 1;
+      if (residual_noise && static_cast<std::size_t>(i) % noise_stride == 0) {
+        attenuation[i] =
+            target_noise_attenuation(r.p, x0 + 0.5 * (fw - 1), y0 + 0.5 * (fh - 1), fw, fh);
+        noise_sample[i] = 1;
+      }
     }
     // The noise of both images, then every converged facet's uncertainty. The residual
     // estimate is taken before validation on purpose: it is a median, and the facets that
@@ -198,11 +205,12 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
         noise_target = image_noise_level(target);
       } else {
         noise_reference = noise_target =
-            residual_noise_level(residual, ratio, attenuation, converged);
+            residual_noise_level(residual, ratio, attenuation, noise_sample);
       }
     }
     field.noise_level = noise_reference;
-    for (std::size_t i = 0; i < field.size(); ++i) {
+#pragma omp parallel for schedule(static)
+    for (std::ptrdiff_t i = 0; i < count; ++i) {
       if (!converged[i])
         continue;
       const DisplacementUncertainty sigma =

@@ -117,7 +117,7 @@ double spline_gradient_noise_variance() {
 
 double target_noise_attenuation(const std::array<double, 6>& p, double centre_x,
                                 double centre_y, int width, int height) {
-  constexpr int samples = 8;
+  constexpr int samples = 4;
   double sum = 0;
   for (int r = 0; r < samples; ++r) {
     const double dy = ((r + 0.5) / samples - 0.5) * height;
@@ -164,10 +164,13 @@ DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& h
   const double gradient_noise =
       spline_gradient_noise_variance() * noise_reference * noise_reference;
   const Matrix6 pattern_part = h - gradient_noise * Matrix6(d.asDiagonal());
-  Eigen::LDLT<Matrix6> a(pattern_part);
-  if (a.info() != Eigen::Success || !(a.vectorD().minCoeff() > 0))
+  // Cholesky: A is symmetric and, unless the noise swamps the pattern, positive definite
+  // (a failed factorisation says it is not). Cheaper than a pivoting LDLT: this runs for
+  // every facet.
+  Eigen::LLT<Matrix6> a(pattern_part);
+  if (a.info() != Eigen::Success)
     a.compute(h);
-  if (a.info() != Eigen::Success || !(a.vectorD().minCoeff() > 0))
+  if (a.info() != Eigen::Success)
     return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   // cov(p) = A^-1 M A^-1 with M = s^2 A + ratio^2 s_g^2 c s_f^2 D: the pattern's part of
   // the steepest-descent images times both noises, and the reference noise's gradients

@@ -27,7 +27,7 @@
 // the noise gradients meet the target's noise, but not the reference's own (the spline
 // gradient at a pixel is an antisymmetric combination of its neighbours, so
 // sum_k grad n_f,k n_f,k cancels in pairs). The plain 2 s^2 H^-1 underestimates sigma by
-// some 10 % at 3 % noise on the test patterns (c s^2 is a fifth of <|grad f|^2> there),
+// 10-15 % at 3 % noise on the test patterns (c s^2 is a fifth of <|grad f|^2> there),
 // hence the full form. The standard uncertainty of u is the sqrt of the (u, u) entry of
 // cov(p) with the full 6 x 6 matrices, not the inverse of the 2 x 2 translational block:
 // the gradient parameters are estimated together with u and share its error. Systematic errors are not in sigma: interpolation bias (below
@@ -43,7 +43,7 @@
 //    interpolant smooths the noise between samples, though not the pattern, whose
 //    gradients lie well below the spline's roll-off, so the error sees the full s_g^2).
 //    The pair's s^2 is the median of residual_variance_i / (1 + ratio_i^2 a_i) over the
-//    converged facets (robust against a facet whose residual is raised by a misfit, such
+//    converged facets (every n-th of them in grids of more than 4096 facets) (robust against a facet whose residual is raised by a misfit, such
 //    as one that straddles a shear band);
 //  - or, on request, from each image alone by Immerkaer's Laplacian-difference estimator
 //    (Immerkaer 1996, "Fast noise variance estimation", CVIU 64:300,
@@ -95,7 +95,7 @@ double spline_gradient_noise_variance();
 
 // The mean over a facet of w x h pixels centred at (centre_x, centre_y) of the variance
 // of the interpolated unit noise at its points warped by p (icgn.h order): the product
-// of spline_noise_variance of the subpixel parts in x and y, sampled on 8 x 8 points.
+// of spline_noise_variance of the subpixel parts in x and y, sampled on 4 x 4 points.
 double target_noise_attenuation(const std::array<double, 6>& p, double centre_x,
                                 double centre_y, int width, int height);
 
