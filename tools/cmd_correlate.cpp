@@ -76,8 +76,8 @@ config::Schema correlate_schema() {
   pass_margin.min = 1;
   auto& noise = s.optional(
       "correlation.noise_level", Kind::real,
-      "Noise standard deviation of every image, for the uncertainties sigma_u, sigma_v (unset: "
-      "estimated per pair by correlation.noise_estimator)",
+      "Noise standard deviation of every image, for the uncertainties sigma_u, sigma_v of the "
+      "Eulerian mode (unset: estimated per pair by correlation.noise_estimator)",
       "grey levels");
   noise.min = 0;
   s.choice("correlation.noise_estimator", "residual", {"residual", "image"},

@@ -8,6 +8,7 @@
 // from different threads are safe (the correlators rely on that).
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -49,7 +50,7 @@ struct Field {
   std::vector<double> sigma_u, sigma_v;
   // The noise standard deviation per image the uncertainty was computed with [grey
   // levels] (estimated or given); NaN when none.
-  double noise_level = 0;
+  double noise_level = std::numeric_limits<double>::quiet_NaN();
 
   std::size_t size() const { return status.size(); }
   std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy) * nx + ix; }
