@@ -48,12 +48,18 @@ class DicResultReader {
   const std::vector<double>& dt() const { return dt_; }      // [s]
   const std::vector<std::int64_t>& frame_a() const { return frame_a_; }
   const std::vector<std::int64_t>& frame_b() const { return frame_b_; }
+  // The noise level per image each pair's uncertainties were computed with [grey levels]
+  // (uncertainty.h); NaN for every pair of a file written before it was stored.
+  const std::vector<double>& noise_level() const { return noise_level_; }
 
   // One field ("u", "v", "vx", "vy", "exx", "zncc", ...) of one pair, row-major; an
   // InputError names the field or the pair when it is not there.
   std::vector<double> field(const std::string& name, std::size_t pair) const;
   std::vector<FacetStatus> status(std::size_t pair) const;
   h5::Meta meta(const std::string& name) const;
+  // Whether the file holds the field /fields/<name> (files before format 3 hold no
+  // sigma_*).
+  bool has_field(const std::string& name) const;
 
   // The seeded facet generations of a Lagrangian run (/generations/<id>), by id: the
   // sites (ix0, iy0, nx x ny) of the grid they cover, their reference positions and the
@@ -75,7 +81,7 @@ class DicResultReader {
   std::filesystem::path path_;
   h5::File file_;
   int nx_ = 0, ny_ = 0, facet_width_ = 0, facet_height_ = 0, integration_k_ = 1;
-  std::vector<double> x_, y_, time_, dt_;
+  std::vector<double> x_, y_, time_, dt_, noise_level_;
   std::vector<std::int64_t> frame_a_, frame_b_;
   PhysicalParams physical_;
   ImageSeriesParams series_;
