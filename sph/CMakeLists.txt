@@ -4,6 +4,7 @@ add_library(grainflow_sph
   src/drucker_prager.cpp
   src/gas.cpp
   src/krieg.cpp
+  src/mesh.cpp
   src/material.cpp
   src/particles.cpp
   src/run.cpp

@@ -115,6 +115,8 @@ const char* shape_name(Wall3::Shape shape) {
       return "cylinder";
     case Wall3::Shape::cone:
       return "cone";
+    case Wall3::Shape::mesh:
+      return "mesh";
   }
   return "plane";
 }

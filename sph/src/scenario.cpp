@@ -1,11 +1,13 @@
 #include "grainflow/sph/scenario.h"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <sstream>
 
 #include "grainflow/common/error.h"
+#include "grainflow/sph/mesh.h"
 
 namespace grainflow::sph {
 
@@ -222,9 +224,10 @@ Schema scenario_schema() {
                   "2-D: polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
     wall.optional("shape", Kind::string,
                   "3d: plane (point, normal), box (min, max: the material inside), cylinder "
-                  "(axis, radius, y_range, inside) or cone (axis, radius at y_range's start, "
-                  "half_angle: a hopper)")
-        .choices = {"plane", "box", "cylinder", "cone"};
+                  "(axis, radius, y_range, inside), cone (axis, radius at y_range's start, "
+                  "half_angle: a hopper) or mesh (file, scale, offset, inside: a closed "
+                  "triangle mesh)")
+        .choices = {"plane", "box", "cylinder", "cone", "mesh"};
     wall.optional("point", Kind::real_list, "3d plane: a point on it", "m").list_size = 3;
     wall.optional("normal", Kind::real_list, "3d plane: its normal towards the material", "-")
         .list_size = 3;
@@ -239,7 +242,20 @@ Schema scenario_schema() {
     wall.optional("y_range", Kind::real_list, "3d cylinder, cone: [y_min, y_max]", "m")
         .list_size = 2;
     wall.optional("half_angle", Kind::real, "3d cone: angle from the vertical", "deg").min = 0.0;
-    wall.boolean("inside", true, "3d cylinder: the material inside (false: around a post)");
+    wall.optional("inside", Kind::boolean,
+                  "3d cylinder: the material inside (the default; false: around a post); mesh: "
+                  "the material inside the closed surface, the solid around it (default false: "
+                  "the mesh is the solid, the material outside)");
+    wall.optional("file", Kind::string,
+                  "3d mesh: STL file (ASCII or binary) of a closed surface, relative to the "
+                  "scenario file's folder");
+    positive(wall.optional("scale", Kind::real,
+                           "3d mesh: factor on the file's coordinates (default 1; 0.001 for mm)",
+                           "-"));
+    wall.optional("offset", Kind::real_list,
+                  "3d mesh: [x, y, z] added to the file's coordinates after scaling (default 0)",
+                  "m")
+        .list_size = 3;
     wall.optional("friction", Kind::real, "Coulomb coefficient (default walls.friction)", "-")
         .min = 0.0;
     wall.boolean("acts_beyond_ends", true,
@@ -472,7 +488,7 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const Config& t = *walls[k];
     for (const char* key : {"shape", "point", "normal", "min", "max", "axis", "radius", "y_range",
-                            "half_angle"})
+                            "half_angle", "inside", "file", "scale", "offset"})
       if (t.has(key))
         t.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
     if (!t.has("points"))
@@ -654,15 +670,38 @@ Eigen::Vector3d vector3(const Config& t, const std::string& key) {
   return {v[0], v[1], v[2]};
 }
 
+// A mesh wall's closed surface: the STL file (relative to `folder`, the scenario file's,
+// when relative; the current directory without one), scaled and offset.
+std::shared_ptr<const MeshSurface> mesh_of(const Config& t, const std::filesystem::path& folder) {
+  std::filesystem::path file = t.string("file");
+  if (file.is_relative())
+    file = folder / file;
+  TriangleMesh mesh;
+  try {
+    mesh = read_stl(file);
+  } catch (const std::runtime_error& e) {
+    t.fail("file", e.what());
+  }
+  const double scale = t.has("scale") ? t.real("scale") : 1.0;
+  const Eigen::Vector3d offset = t.has("offset") ? vector3(t, "offset") : Eigen::Vector3d::Zero();
+  for (Eigen::Vector3d& v : mesh.vertices)
+    v = scale * v + offset;
+  try {
+    return std::make_shared<const MeshSurface>(std::move(mesh));
+  } catch (const std::runtime_error& e) {
+    t.fail("file", file.string() + ": " + e.what());
+  }
+}
+
 // A wall of a custom 3-D rig from its table.
-Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
+Wall3 wall_3d(const Config& t, std::size_t k, double mu, const std::filesystem::path& folder) {
   Wall3 w;
   w.name = t.string("name").empty() ? "wall " + std::to_string(k + 1) : t.string("name");
   w.friction = t.has("friction") ? t.real("friction") : mu;
   if (t.has("points"))
     t.fail("points", "a polyline is a 2-D wall; a 3d wall has a shape");
   if (!t.has("shape"))
-    t.fail("shape", "a wall of a 3d rig needs its shape (plane, box, cylinder or cone)");
+    t.fail("shape", "a wall of a 3d rig needs its shape (plane, box, cylinder, cone or mesh)");
   if (t.has("pass_distance") || t.has("direction"))
     t.fail(t.has("direction") ? "direction" : "pass_distance",
            "moving walls are 2-D only for now");
@@ -671,7 +710,16 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
       t.fail("shape", "a " + t.string("shape") + " needs " + key);
   };
   const std::string shape = t.string("shape");
-  if (shape == "plane") {
+  if (shape != "mesh")
+    for (const char* key : {"file", "scale", "offset"})
+      if (t.has(key))
+        t.fail(key, "a key of a mesh wall (shape = \"mesh\")");
+  if (shape == "mesh") {
+    need("file");
+    w.shape = Wall3::Shape::mesh;
+    w.mesh = mesh_of(t, folder);
+    w.material_inside = t.has("inside") && t.boolean("inside");
+  } else if (shape == "plane") {
     need("point");
     need("normal");
     w.shape = Wall3::Shape::plane;
@@ -700,13 +748,13 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
     w.y_max = t.reals("y_range")[1];
     if (!(w.y_min < w.y_max))
       t.fail("y_range", "needs y_min < y_max");
-    w.material_inside = t.boolean("inside");
+    w.material_inside = !t.has("inside") || t.boolean("inside");
     if (shape == "cone") {
       need("half_angle");
       w.half_angle_deg = t.real("half_angle");
       if (!(w.half_angle_deg > 0.0 && w.half_angle_deg < 90.0))
         t.fail("half_angle", "give an angle from the vertical between 0 and 90 degrees");
-      if (!t.boolean("inside"))
+      if (!w.material_inside)
         t.fail("inside", "a cone holds the material inside");
     } else if (!(w.radius > 0.0)) {
       t.fail("radius", "must be > 0");
@@ -719,7 +767,7 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu) {
 
 // A 3-D scenario: the column collapse (a cylinder of radius column.width and height
 // column.height on a floor, released at once: Lube et al. 2004, paper C) or a custom
-// rig of cuboid and cylinder blocks and plane, box, cylinder and cone walls.
+// rig of cuboid and cylinder blocks and plane, box, cylinder, cone and mesh walls.
 void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) {
   const double dx = s.setup.params.spacing, mu = c.real("walls.friction");
   const std::vector<double> v0{c.real("initial.velocity_x"), c.real("initial.velocity_y"),
@@ -794,8 +842,9 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
       c.fail("rig.domain", "needs x_min < x_max, y_min < y_max and (rig.domain_z) z_min < z_max");
     s.setup.domain = {d[0], d[1], d[2], d[3], dz[0], dz[1]};
     const config::Tables& walls = c.tables("rig.walls");
+    const std::filesystem::path folder = c.source_file().parent_path();
     for (std::size_t k = 0; k < walls.size(); ++k)
-      s.setup.walls_3d.push_back(wall_3d(*walls[k], k, mu));
+      s.setup.walls_3d.push_back(wall_3d(*walls[k], k, mu, folder));
     for (const auto& t : c.tables("rig.outlets")) {
       if (!t->has("cuboid"))
         t->fail(t->has("box") ? "box" : "cuboid", "an outlet of a 3d rig is a cuboid");

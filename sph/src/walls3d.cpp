@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace grainflow::sph {
 
@@ -86,6 +87,16 @@ SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p) {
       s.normal = -std::cos(t) * r.e + std::sin(t) * Eigen::Vector3d::UnitY();
       return s;
     }
+    case Wall3::Shape::mesh: {
+      if (!w.mesh)
+        throw std::logic_error("mesh wall '" + w.name + "' without its mesh");
+      // The mesh's distance is positive outside its closed surface, its normal outward.
+      const MeshDistance m = w.mesh->distance(p);
+      s.distance = w.material_inside ? -m.distance : m.distance;
+      s.normal = w.material_inside ? Eigen::Vector3d(-m.normal) : m.normal;
+      s.edge = m.sharp;
+      return s;
+    }
   }
   return s;
 }
@@ -99,6 +110,11 @@ std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, doub
   if (wall.shape == Wall3::Shape::box) {
     lo = lo.cwiseMax(wall.min - pad);
     hi = hi.cwiseMin(wall.max + pad);
+  } else if (wall.shape == Wall3::Shape::mesh) {
+    if (!wall.mesh)
+      throw std::logic_error("mesh wall '" + wall.name + "' without its mesh");
+    lo = lo.cwiseMax(wall.mesh->min() - pad);
+    hi = hi.cwiseMin(wall.mesh->max() + pad);
   } else if (wall.shape != Wall3::Shape::plane) {
     double rmax = wall.radius + reach;
     if (wall.shape == Wall3::Shape::cone)

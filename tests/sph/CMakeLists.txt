@@ -30,5 +30,11 @@ grainflow_add_test(NAME sph_solver3d_test SOURCES solver3d_test.cpp
                    LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)
 set_tests_properties(sph_solver3d_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
+# Mesh walls: the STL reader, the signed distance against the built-in box, and 3-D runs
+# with mesh walls bit for bit those with the built-in shapes.
+grainflow_add_test(NAME sph_mesh_test SOURCES mesh_test.cpp
+                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)
+set_tests_properties(sph_mesh_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+
 grainflow_add_test(NAME sph_determinism_test SOURCES determinism_test.cpp
                    LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)

@@ -16,7 +16,12 @@
 //             between y_min and y_max, the material inside (the tube of a column
 //             collapse, a silo) or outside (a post);
 //   cone      a hopper: the material inside a cone about the vertical axis whose radius
-//             is `radius` at y_min and grows with `half_angle` up to y_max.
+//             is `radius` at y_min and grows with `half_angle` up to y_max;
+//   mesh      a closed triangle mesh (an STL file: mesh.h), the solid inside its surface
+//             and the material outside (a punch, an obstacle), or with material_inside
+//             the material inside and the solid around it (a die or container given as
+//             its cavity's surface); its sharp edges and corners (faces more than 10°
+//             apart) are edges, those between coplanar triangles are not.
 //
 // An outlet is a box; particles entering it are removed and counted as discharged.
 //
@@ -24,13 +29,16 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "grainflow/sph/mesh.h"
 
 namespace grainflow::sph {
 
 struct Wall3 {
-  enum class Shape { plane, box, cylinder, cone };
+  enum class Shape { plane, box, cylinder, cone, mesh };
   std::string name;
   Shape shape = Shape::plane;
   Eigen::Vector3d point{0.0, 0.0, 0.0};   // plane
@@ -41,7 +49,8 @@ struct Wall3 {
   double radius = 0.0;                    // cylinder; cone: at y_min
   double y_min = 0.0, y_max = 0.0;        // cylinder, cone
   double half_angle_deg = 30.0;           // cone, from the vertical
-  bool material_inside = true;            // cylinder
+  bool material_inside = true;            // cylinder, mesh (set false for a solid mesh)
+  std::shared_ptr<const MeshSurface> mesh;  // mesh: shared, so that copies are cheap
   double friction = 0.6;                  // Coulomb coefficient μ
   // A gate: from this time on the wall is gone [s].
   double removed_at = std::numeric_limits<double>::infinity();
