@@ -682,6 +682,10 @@ std::shared_ptr<const MeshSurface> mesh_of(const Config& t, const std::filesyste
   } catch (const std::runtime_error& e) {
     t.fail("file", e.what());
   }
+  // Closed in the file's own coordinates, where its defects are looked for.
+  if (const MeshDefects defects = find_defects(mesh); !defects.closed())
+    t.fail("file", file.string() + ": the mesh is not closed: " + defects.describe() +
+                       " in the file's coordinates");
   const double scale = t.has("scale") ? t.real("scale") : 1.0;
   const Eigen::Vector3d offset = t.has("offset") ? vector3(t, "offset") : Eigen::Vector3d::Zero();
   for (Eigen::Vector3d& v : mesh.vertices)

@@ -1,9 +1,14 @@
 // The scenario files resolve and build; bad input ends in a ConfigError naming the key.
 #include <catch2/catch.hpp>
+#include <array>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
+#include <random>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
@@ -424,4 +429,167 @@ TEST_CASE("bad custom rigs name the table and the key", "[sph][scenario]") {
                                  "[[rig.blocks]]\nbox = [-0.01, 0.0, 0.1, 0.1]\n",
                           {{"scenario.geometry", "axisymmetric", ""}}),
              Catch::Contains("rig.blocks[1].box") && Catch::Contains("axis"));
+}
+
+namespace {
+
+// A box [lo, hi] as an ASCII STL of 12 facets facing outward; `facets` fewer leaves it
+// open.
+void write_box_stl(const std::filesystem::path& path, const Eigen::Vector3d& lo,
+                   const Eigen::Vector3d& hi, int facets = 12) {
+  std::ofstream out(path);
+  out.precision(17);
+  out << "solid box\n";
+  int written = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int side : {-1, 1}) {
+      int u = (a + 1) % 3, v = (a + 2) % 3;
+      if (side < 0)
+        std::swap(u, v);
+      auto corner = [&](int i, int j) {
+        Eigen::Vector3d p;
+        p[a] = side < 0 ? lo[a] : hi[a];
+        p[u] = i ? hi[u] : lo[u];
+        p[v] = j ? hi[v] : lo[v];
+        return p;
+      };
+      for (const auto& t : {std::array{corner(0, 0), corner(1, 0), corner(1, 1)},
+                            std::array{corner(0, 0), corner(1, 1), corner(0, 1)}}) {
+        if (written++ >= facets)
+          continue;
+        out << "facet normal 0 0 0\nouter loop\n";
+        for (const Eigen::Vector3d& p : t)
+          out << "vertex " << p.x() << " " << p.y() << " " << p.z() << "\n";
+        out << "endloop\nendfacet\n";
+      }
+    }
+  out << "endsolid box\n";
+}
+
+// A 3-D custom rig with one wall and one block, written as `name` in `dir`.
+std::filesystem::path write_rig(const std::filesystem::path& dir, const std::string& name,
+                                const std::string& wall, const std::string& block,
+                                const std::string& geometry = "3d") {
+  std::ofstream(dir / name) << "[scenario]\ntype = \"custom\"\ngeometry = \"" << geometry << R"("
+[particles]
+spacing = 0.005
+[material]
+density = 1540.0
+bulk_modulus = 15e6
+shear_modulus = 7e6
+friction_angle = 30.0
+stiffness_scale = 0.01
+[time]
+end = 0.1
+[output]
+file = "unused.h5"
+[rig]
+domain = [-0.05, 0.15, -0.05, 0.15]
+)" << (geometry == "3d" ? "domain_z = [-0.05, 0.15]\n" : "")
+                            << "[[rig.walls]]\n" << wall << "[[rig.blocks]]\n" << block;
+  return dir / name;
+}
+
+sph::Scenario build_file(const std::filesystem::path& file) {
+  return sph::build_scenario(Config::resolve(sph::scenario_schema(), file, {}));
+}
+
+std::string build_error(const std::filesystem::path& file) {
+  try {
+    build_file(file);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST_CASE("3-D mesh walls from STL files: the keys and bad input", "[sph][scenario][mesh]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() /
+                       ("grainflow-scenario-mesh-" + std::to_string(std::random_device{}()));
+  fs::create_directories(dir / "parts");
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
+  } cleanup{dir};
+  // A die in millimetres, 42 × 62 × 42, in a folder beside the scenario files (relative to
+  // their folder).
+  write_box_stl(dir / "parts" / "die.stl", {-1, -1, -1}, {41, 61, 41});
+  const std::string die = "name = \"die\"\nshape = \"mesh\"\nfile = \"parts/die.stl\"\n"
+                          "scale = 0.001\noffset = [0.01, 0.0, 0.01]\n";
+  const std::string fill = "cuboid = [0.01, 0.0, 0.01, 0.05, 0.04, 0.05]\n";
+  const sph::Scenario in_die = build_file(write_rig(dir, "die.toml", die + "inside = true\n", fill));
+  REQUIRE(in_die.setup.walls_3d.size() == 1);
+  const sph::Wall3& w = in_die.setup.walls_3d[0];
+  CHECK(w.shape == sph::Wall3::Shape::mesh);
+  CHECK(w.name == "die");
+  CHECK(w.material_inside);
+  REQUIRE(w.mesh);
+  CHECK(w.mesh->mesh().triangles.size() == 12);
+  CHECK((w.mesh->min() - Eigen::Vector3d(0.009, -0.001, 0.009)).norm() < 1e-15);
+  CHECK((w.mesh->max() - Eigen::Vector3d(0.051, 0.061, 0.051)).norm() < 1e-15);
+  // The same as the built-in box.
+  const std::string box =
+      "shape = \"box\"\nmin = [0.009, -0.001, 0.009]\nmax = [0.051, 0.061, 0.051]\n";
+  const sph::Scenario in_box = build_file(write_rig(dir, "box.toml", box, fill));
+  CHECK(in_die.particles.size() == in_box.particles.size());
+  CHECK(in_die.particles.size() == 8 * 8 * 8);
+
+  // Material overlapping the die's walls is refused, or clipped to them.
+  const std::string wide = "cuboid = [0.0, 0.0, 0.0, 0.06, 0.04, 0.06]\n";
+  CHECK_THAT(build_error(write_rig(dir, "over.toml", die + "inside = true\n", wide)),
+             Catch::Contains("rig.blocks[1].cuboid") && Catch::Contains("overlaps the wall 'die'"));
+  const sph::Scenario clipped =
+      build_file(write_rig(dir, "clip.toml", die + "inside = true\n", wide + "clip_to_walls = true\n"));
+  const sph::Scenario clipped_box = build_file(write_rig(dir, "clip_box.toml", box, wide + "clip_to_walls = true\n"));
+  CHECK(clipped.particles.size() == clipped_box.particles.size());
+  CHECK(clipped.particles.size() < 12 * 8 * 12);
+
+  // By default the mesh is the solid and the material lies outside: a block through it,
+  // and one far inside it (detected all the same), are refused; clipped, the block
+  // keeps only what lies outside.
+  CHECK_FALSE(build_file(write_rig(dir, "post.toml", die, "cuboid = [0.06, 0.0, 0.0, 0.1, 0.04, 0.04]\n"))
+                  .setup.walls_3d[0]
+                  .material_inside);
+  CHECK_THAT(build_error(write_rig(dir, "through.toml", die, wide)),
+             Catch::Contains("overlaps the wall 'die'"));
+  CHECK_THAT(build_error(write_rig(dir, "deep.toml", die, "cuboid = [0.025, 0.02, 0.025, 0.035, 0.03, 0.035]\n")),
+             Catch::Contains("overlaps the wall 'die'"));
+  const sph::Scenario around =
+      build_file(write_rig(dir, "around.toml", die, wide + "clip_to_walls = true\n"));
+  CHECK(around.particles.size() + clipped.particles.size() < 12 * 8 * 12);
+  for (std::size_t i = 0; i < around.particles.size(); ++i) {
+    const Eigen::Vector3d p(around.particles.x[i], around.particles.y[i], around.particles.z[i]);
+    CHECK(sph::surface_distance(around.setup.walls_3d[0], p).distance >= 0.0025 - 1e-12);
+  }
+
+  // Bad input names the key.
+  CHECK_THAT(build_error(write_rig(dir, "missing.toml", "shape = \"mesh\"\nfile = \"nowhere.stl\"\n", fill)),
+             Catch::Contains("rig.walls[1].file") && Catch::Contains("nowhere.stl") &&
+                 Catch::Contains("cannot be opened"));
+  std::ofstream(dir / "notes.stl") << "These are notes about a die, not a mesh; long enough to "
+                                      "be taken for a binary STL if it were one.\n";
+  CHECK_THAT(build_error(write_rig(dir, "notes.toml", "shape = \"mesh\"\nfile = \"notes.stl\"\n", fill)),
+             Catch::Contains("rig.walls[1].file") && Catch::Contains("not an STL"));
+  write_box_stl(dir / "open.stl", {0, 0, 0}, {40, 60, 40}, 11);
+  CHECK_THAT(build_error(write_rig(dir, "open.toml", "shape = \"mesh\"\nfile = \"open.stl\"\n", fill)),
+             Catch::Contains("rig.walls[1].file") && Catch::Contains("not closed") &&
+                 Catch::Contains("3 open edges"));
+  CHECK_THAT(build_error(write_rig(dir, "nofile.toml", "shape = \"mesh\"\n", fill)),
+             Catch::Contains("rig.walls[1].shape") && Catch::Contains("needs file"));
+  CHECK_THAT(build_error(write_rig(dir, "scale.toml", box + "scale = 0.001\n", fill)),
+             Catch::Contains("rig.walls[1].scale") && Catch::Contains("mesh"));
+  std::string zero = die;
+  zero.replace(zero.find("scale = 0.001"), 13, "scale = 0.0");
+  CHECK_THAT(build_error(write_rig(dir, "zero.toml", zero, fill)),
+             Catch::Contains("scale"));
+  CHECK_THAT(build_error(write_rig(dir, "plane.toml",
+                                   "points = [0.0, 0.0, 0.1, 0.0]\nfile = \"parts/die.stl\"\n",
+                                   "box = [0.0, 0.0, 0.05, 0.05]\n", "plane_strain")),
+             Catch::Contains("rig.walls[1].file") && Catch::Contains("3d key in a 2-D"));
 }
