@@ -283,6 +283,91 @@ struct Offset {
   double distance2;
 };
 
+// Splits the triangles order[begin, end) in two and returns where the second part
+// begins: at the binned surface area heuristic's best plane (Wald 2007, "On fast
+// construction of SAH-based bounding volume hierarchies"), the cost of a part its
+// triangle count times its box's area, the area over which a query ray (here a ball)
+// would touch it. It puts the flat faces of a box or a die into boxes of their own,
+// thin, whose distance bound is tight, where a median split would put parts of
+// opposite faces in one box whose bound is zero all through the inside. Where all the
+// centroids fall into one bin, at the median along the longest extent.
+std::uint32_t split(std::vector<std::uint32_t>& order, std::uint32_t begin, std::uint32_t end,
+                    const Eigen::Vector3d& clo, const Eigen::Vector3d& chi,
+                    const std::vector<MeshSurface::Triangle>& faces,
+                    const std::vector<Eigen::Vector3d>& centroid) {
+  constexpr int kBins = 32;
+  struct Bin {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+    std::uint32_t count = 0;
+    void add(const Eigen::Vector3d& l, const Eigen::Vector3d& h) {
+      lo = lo.cwiseMin(l);
+      hi = hi.cwiseMax(h);
+    }
+    double area() const {
+      if (count == 0)
+        return 0.0;
+      const Eigen::Vector3d e = hi - lo;
+      return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+    }
+  };
+  const Eigen::Vector3d extent = chi - clo;
+  auto bin_of = [&](std::uint32_t t, int axis) {
+    const double f = (centroid[t][axis] - clo[axis]) / extent[axis] * kBins;
+    return std::clamp(static_cast<int>(f), 0, kBins - 1);
+  };
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best_axis = -1, best_bin = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (!(extent[axis] > 0.0))
+      continue;
+    std::array<Bin, kBins> bins;
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const MeshSurface::Triangle& f = faces[order[i]];
+      Bin& b = bins[static_cast<std::size_t>(bin_of(order[i], axis))];
+      b.add(f.a.cwiseMin(f.b).cwiseMin(f.c), f.a.cwiseMax(f.b).cwiseMax(f.c));
+      ++b.count;
+    }
+    // The cost of the planes between bins k − 1 and k, from both ends.
+    std::array<double, kBins> left_cost{};
+    Bin left;
+    for (int k = 1; k < kBins; ++k) {
+      const Bin& b = bins[static_cast<std::size_t>(k - 1)];
+      left.add(b.lo, b.hi);
+      left.count += b.count;
+      left_cost[static_cast<std::size_t>(k)] = left.area() * left.count;
+    }
+    Bin right;
+    for (int k = kBins - 1; k >= 1; --k) {
+      const Bin& b = bins[static_cast<std::size_t>(k)];
+      right.add(b.lo, b.hi);
+      right.count += b.count;
+      if (right.count == 0 || right.count == end - begin)
+        continue;
+      const double cost = left_cost[static_cast<std::size_t>(k)] + right.area() * right.count;
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_axis = axis;
+        best_bin = k;
+      }
+    }
+  }
+  if (best_axis >= 0) {
+    const auto at = std::partition(order.begin() + begin, order.begin() + end,
+                                   [&](std::uint32_t t) { return bin_of(t, best_axis) < best_bin; });
+    return static_cast<std::uint32_t>(at - order.begin());
+  }
+  int axis = 0;
+  extent.maxCoeff(&axis);
+  const std::uint32_t mid = begin + (end - begin) / 2;
+  std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                   [&](std::uint32_t x, std::uint32_t y) {
+                     return centroid[x][axis] < centroid[y][axis] ||
+                            (centroid[x][axis] == centroid[y][axis] && x < y);
+                   });
+  return mid;
+}
+
 }  // namespace
 
 // -------------------------------------------------------------------------- public
@@ -482,8 +567,8 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
     }
   }
 
-  // The hierarchy: boxes split at the median of their triangles' centroids along the
-  // longest extent of the centroids, down to leaves of at most four triangles.
+  // The hierarchy: boxes split where the surface area heuristic puts it, down to leaves
+  // of at most four triangles.
   std::vector<std::uint32_t> order(nt);
   for (std::uint32_t t = 0; t < nt; ++t)
     order[t] = t;
@@ -491,7 +576,7 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
   for (std::uint32_t t = 0; t < nt; ++t)
     centroid[t] = (faces[t].a + faces[t].b + faces[t].c) / 3.0;
   constexpr std::uint32_t kLeaf = 4;
-  nodes_.reserve(2 * nt / kLeaf + 2);
+  nodes_.reserve(2 * static_cast<std::size_t>(nt));
   nodes_.push_back({});
   struct Pending {
     std::uint32_t node, begin, end;
@@ -515,14 +600,7 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
       node.count = job.end - job.begin;
       continue;
     }
-    int axis = 0;
-    (chi - clo).maxCoeff(&axis);
-    const std::uint32_t mid = job.begin + (job.end - job.begin) / 2;
-    std::nth_element(order.begin() + job.begin, order.begin() + mid, order.begin() + job.end,
-                     [&](std::uint32_t x, std::uint32_t y) {
-                       return centroid[x][axis] < centroid[y][axis] ||
-                              (centroid[x][axis] == centroid[y][axis] && x < y);
-                     });
+    const std::uint32_t mid = split(order, job.begin, job.end, clo, chi, faces, centroid);
     const auto children = static_cast<std::uint32_t>(nodes_.size());
     node.first = children;
     node.count = 0;

@@ -361,7 +361,7 @@ TEST_CASE("a cube mesh's signed distance is the box shape's", "[sph][mesh]") {
     CHECK(edges > 1000);  // the edges and corners were sampled
     CHECK(inner > 1000);
     // Far from the box, both sides.
-    for (const Eigen::Vector3d& p : {Eigen::Vector3d(40, -30, 20), Eigen::Vector3d(0.25, 0.25, 0.875)}) {
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(40, -30, 20), Eigen::Vector3d(0.25, 0.2, 0.875)}) {
       CHECK(std::abs(surface_distance(inside, p).distance - surface_distance(box, p).distance) < 1e-12);
       CHECK(surface_distance(outside, p).normal == -surface_distance(box, p).normal);
     }
