@@ -18,7 +18,7 @@
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
 // diameter Δx (perfectly inelastic normal impact, Coulomb impulse on the slip), as in 2-D.
 //
-// Not yet in 3-D: moving walls, the gas phase, triangle-mesh walls, the Verlet lists and
+// Not yet in 3-D: moving walls, the gas phase, the Verlet lists and
 // vector lanes of the 2-D solver's pair loops (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
