@@ -56,7 +56,8 @@ bool begins_with_solid(const std::string& data) {
   std::size_t i = 0;
   while (i < data.size() && is_space(data[i]))
     ++i;
-  return data.size() - i >= 5 && equal_ignoring_case(std::string_view(data).substr(i, 5), "solid") &&
+  return data.size() - i >= 5 &&
+         equal_ignoring_case(std::string_view(data).substr(i, 5), "solid") &&
          (data.size() - i == 5 || is_space(data[i + 5]));
 }
 
@@ -237,7 +238,8 @@ constexpr double kCoplanarCos = 1.0 - 1e-12;
 const double kSharpCos = std::cos(10.0 * std::numbers::pi / 180.0);
 
 // The squared distance from p to the box [lo, hi] (0 inside).
-double box_distance2(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+double box_distance2(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                     const Eigen::Vector3d& hi) {
   return (p.cwiseMax(lo).cwiseMin(hi) - p).squaredNorm();
 }
 
@@ -286,8 +288,8 @@ struct Offset {
 // Splits the triangles order[begin, end) in two and returns where the second part
 // begins: at the binned surface area heuristic's best plane (Wald 2007, "On fast
 // construction of SAH-based bounding volume hierarchies"), the cost of a part its
-// triangle count times its box's area, the area over which a query ray (here a ball)
-// would touch it. It puts the flat faces of a box or a die into boxes of their own,
+// triangle count times its box's surface area (how likely a query is to reach into
+// it). It puts the flat faces of a box or a die into boxes of their own,
 // thin, whose distance bound is tight, where a median split would put parts of
 // opposite faces in one box whose bound is zero all through the inside. Where all the
 // centroids fall into one bin, at the median along the longest extent.
@@ -353,8 +355,9 @@ std::uint32_t split(std::vector<std::uint32_t>& order, std::uint32_t begin, std:
     }
   }
   if (best_axis >= 0) {
-    const auto at = std::partition(order.begin() + begin, order.begin() + end,
-                                   [&](std::uint32_t t) { return bin_of(t, best_axis) < best_bin; });
+    const auto at =
+        std::partition(order.begin() + begin, order.begin() + end,
+                       [&](std::uint32_t t) { return bin_of(t, best_axis) < best_bin; });
     return static_cast<std::uint32_t>(at - order.begin());
   }
   int axis = 0;
@@ -394,8 +397,8 @@ TriangleMesh read_stl(const std::filesystem::path& path) {
                                " triangles, 84 + 50 * " + std::to_string(count) + " = " +
                                std::to_string(expected) + " bytes, but the file has " +
                                std::to_string(data.size());
-    fail(path, (data.size() < expected ? "a truncated binary STL: " : "not a binary STL: ") +
-                   counts);
+    fail(path,
+         (data.size() < expected ? "a truncated binary STL: " : "not a binary STL: ") + counts);
   }
   if (mesh.triangles.empty())
     fail(path, "holds no triangle");
@@ -445,7 +448,8 @@ MeshDefects find_defects(const TriangleMesh& mesh) {
       continue;
     }
     for (int k = 0; k < 3; ++k) {
-      const std::uint32_t u = v[static_cast<std::size_t>(k)], w = v[static_cast<std::size_t>((k + 1) % 3)];
+      const std::uint32_t u = v[static_cast<std::size_t>(k)],
+                          w = v[static_cast<std::size_t>((k + 1) % 3)];
       Uses& e = uses[edge_key(u, w)];
       ++(u < w ? e.forward : e.backward);
     }
@@ -456,7 +460,8 @@ MeshDefects find_defects(const TriangleMesh& mesh) {
       continue;
     for (int k = 0; k < 3 && !have_example; ++k) {
       const auto& v = mesh.triangles[t];
-      const std::uint32_t u = v[static_cast<std::size_t>(k)], w = v[static_cast<std::size_t>((k + 1) % 3)];
+      const std::uint32_t u = v[static_cast<std::size_t>(k)],
+                          w = v[static_cast<std::size_t>((k + 1) % 3)];
       const Uses& e = uses.at(edge_key(u, w));
       if (!(e.forward == 1 && e.backward == 1))
         example(0.5 * (mesh.vertices[u] + mesh.vertices[w]));
@@ -482,6 +487,9 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
       if (v >= mesh_.vertices.size())
         throw std::runtime_error("a triangle refers to vertex " + std::to_string(v) + " of " +
                                  std::to_string(mesh_.vertices.size()));
+  for (const Eigen::Vector3d& v : mesh_.vertices)
+    if (!v.allFinite())
+      throw std::runtime_error("the mesh has a non-finite vertex");
   const MeshDefects defects = find_defects(mesh_);
   if (!defects.closed())
     throw std::runtime_error("the mesh is not closed: " + defects.describe());
@@ -495,8 +503,9 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
   const Eigen::Vector3d o = 0.5 * (min_ + max_);
   const auto nt = static_cast<std::uint32_t>(mesh_.triangles.size());
   for (std::uint32_t t = 0; t < nt; ++t)
-    volume_ += (corner(mesh_, t, 0) - o).dot((corner(mesh_, t, 1) - o).cross(corner(mesh_, t, 2) - o)) /
-               6.0;
+    volume_ +=
+        (corner(mesh_, t, 0) - o).dot((corner(mesh_, t, 1) - o).cross(corner(mesh_, t, 2) - o)) /
+        6.0;
   if (!(std::abs(volume_) > 0.0))
     throw std::runtime_error("the mesh encloses no volume");
   if (volume_ < 0.0) {
@@ -692,13 +701,14 @@ MeshDistance MeshSurface::distance(const Eigen::Vector3d& p) const {
   const bool coplanar = on_edge ? edges_[t.edge[k]].coplanar : vertices_[t.vertex[k]].coplanar;
   r.sharp = on_edge ? edges_[t.edge[k]].sharp : vertices_[t.vertex[k]].sharp;
   const double d = o.v.norm();
-  // Outside where the offset is on the pseudo-normal's side (Bærentzen & Aanæs 2005,
-  // theorem 1).
+  // Outside where the offset is on the pseudo-normal's side (Bærentzen & Aanæs 2005:
+  // right for the nearest point of a closed, consistently oriented mesh).
   const double side = o.v.dot(pseudo) < 0.0 ? -1.0 : 1.0;
   r.distance = side * d;
   // Within one plane the face's normal; elsewhere the direction from the nearest point
   // (the distance's gradient, continuous across the regions of the features).
-  r.normal = coplanar || d == 0.0 ? Eigen::Vector3d(pseudo.normalized()) : Eigen::Vector3d(side * o.v / d);
+  r.normal =
+      coplanar || d == 0.0 ? Eigen::Vector3d(pseudo.normalized()) : Eigen::Vector3d(side * o.v / d);
   return r;
 }
 

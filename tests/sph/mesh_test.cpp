@@ -6,9 +6,9 @@
 // as a slab, bit for bit the run with the built-in shapes.
 #include <omp.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
 #include <bit>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,10 +20,10 @@
 
 #include <Eigen/Geometry>
 
-#include "scenes.h"
 #include "grainflow/sph/mesh.h"
 #include "grainflow/sph/solver3d.h"
 #include "grainflow/sph/walls3d.h"
+#include "scenes.h"
 
 using namespace grainflow::sph;
 namespace fs = std::filesystem;
@@ -177,8 +177,8 @@ double brute_distance(const TriangleMesh& m, const Eigen::Vector3d& p) {
     const Eigen::Vector3d q = p - n.dot(p - a) * n;
     const bool inside = (b - a).cross(q - a).dot(n) >= 0.0 && (c - b).cross(q - b).dot(n) >= 0.0 &&
                         (a - c).cross(q - c).dot(n) >= 0.0;
-    const double d = inside ? std::abs(n.dot(p - a))
-                            : std::min({segment(a, b), segment(b, c), segment(c, a)});
+    const double d =
+        inside ? std::abs(n.dot(p - a)) : std::min({segment(a, b), segment(b, c), segment(c, a)});
     best = std::min(best, d);
   }
   return best;
@@ -188,14 +188,16 @@ double brute_distance(const TriangleMesh& m, const Eigen::Vector3d& p) {
 TriangleMesh icosphere(double radius, int levels) {
   const double g = (1.0 + std::sqrt(5.0)) / 2.0;
   TriangleMesh m;
-  for (const auto& v : {Eigen::Vector3d(-1, g, 0), Eigen::Vector3d(1, g, 0), Eigen::Vector3d(-1, -g, 0),
-                        Eigen::Vector3d(1, -g, 0), Eigen::Vector3d(0, -1, g), Eigen::Vector3d(0, 1, g),
-                        Eigen::Vector3d(0, -1, -g), Eigen::Vector3d(0, 1, -g), Eigen::Vector3d(g, 0, -1),
-                        Eigen::Vector3d(g, 0, 1), Eigen::Vector3d(-g, 0, -1), Eigen::Vector3d(-g, 0, 1)})
+  for (const auto& v :
+       {Eigen::Vector3d(-1, g, 0), Eigen::Vector3d(1, g, 0), Eigen::Vector3d(-1, -g, 0),
+        Eigen::Vector3d(1, -g, 0), Eigen::Vector3d(0, -1, g), Eigen::Vector3d(0, 1, g),
+        Eigen::Vector3d(0, -1, -g), Eigen::Vector3d(0, 1, -g), Eigen::Vector3d(g, 0, -1),
+        Eigen::Vector3d(g, 0, 1), Eigen::Vector3d(-g, 0, -1), Eigen::Vector3d(-g, 0, 1)})
     m.vertices.push_back(v.normalized() * radius);
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int l = 0; l < levels; ++l) {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> middle;
     auto mid = [&](std::uint32_t a, std::uint32_t b) {
@@ -270,8 +272,9 @@ TEST_CASE("bad STL files are refused with the reason", "[sph][mesh]") {
   CHECK_THAT(read_error(dir.path / "short.stl"), Catch::Contains("not an STL"));
   CHECK_THAT(read_error(dir.path / "missing.stl"),
              Catch::Contains("missing.stl") && Catch::Contains("cannot be opened"));
-  std::ofstream(dir.path / "nan.stl") << "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
-                                         "vertex 1 0 nan\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n";
+  std::ofstream(dir.path / "nan.stl")
+      << "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
+         "vertex 1 0 nan\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n";
   CHECK_THAT(read_error(dir.path / "nan.stl"),
              Catch::Contains("line 5") && Catch::Contains("non-finite"));
   std::ofstream(dir.path / "cut.stl") << "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n"
@@ -294,7 +297,8 @@ TEST_CASE("open and inside-out meshes", "[sph][mesh]") {
   CHECK(d.open_edges == 3);
   CHECK(d.nonmanifold_edges == 0);
   CHECK_FALSE(d.closed());
-  CHECK_THROWS_WITH(MeshSurface(open), Catch::Contains("not closed") && Catch::Contains("3 open edges"));
+  CHECK_THROWS_WITH(MeshSurface(open),
+                    Catch::Contains("not closed") && Catch::Contains("3 open edges"));
 
   // One triangle turned: its three edges run the same way as their neighbours'.
   TriangleMesh turned = box_mesh({0, 0, 0}, {1, 1, 1});
@@ -349,8 +353,10 @@ TEST_CASE("a cube mesh's signed distance is the box shape's", "[sph][mesh]") {
       const SurfaceDistance b = surface_distance(box, p);
       const SurfaceDistance m = surface_distance(inside, p);
       const SurfaceDistance o = surface_distance(outside, p);
-      worst = std::max({worst, std::abs(m.distance - b.distance), std::abs(o.distance + b.distance)});
-      worst_normal = std::max({worst_normal, (m.normal - b.normal).norm(), (o.normal + b.normal).norm()});
+      worst =
+          std::max({worst, std::abs(m.distance - b.distance), std::abs(o.distance + b.distance)});
+      worst_normal =
+          std::max({worst_normal, (m.normal - b.normal).norm(), (o.normal + b.normal).norm()});
       CHECK(m.edge == b.edge);
       CHECK(o.edge == b.edge);
       edges += b.edge;
@@ -361,8 +367,10 @@ TEST_CASE("a cube mesh's signed distance is the box shape's", "[sph][mesh]") {
     CHECK(edges > 1000);  // the edges and corners were sampled
     CHECK(inner > 1000);
     // Far from the box, both sides.
-    for (const Eigen::Vector3d& p : {Eigen::Vector3d(40, -30, 20), Eigen::Vector3d(0.25, 0.2, 0.875)}) {
-      CHECK(std::abs(surface_distance(inside, p).distance - surface_distance(box, p).distance) < 1e-12);
+    for (const Eigen::Vector3d& p :
+         {Eigen::Vector3d(40, -30, 20), Eigen::Vector3d(0.25, 0.2, 0.875)}) {
+      CHECK(std::abs(surface_distance(inside, p).distance - surface_distance(box, p).distance) <
+            1e-12);
       CHECK(surface_distance(outside, p).normal == -surface_distance(box, p).normal);
     }
   }
@@ -411,7 +419,8 @@ Particles cuboid(const Eigen::Vector3d& lo, const Eigen::Vector3d& size, double 
   for (long k = 0; k < nz; ++k)
     for (long j = 0; j < ny; ++j)
       for (long i = 0; i < nx; ++i)
-        p.add(lo.x() + (static_cast<double>(i) + 0.5) * dx, lo.y() + (static_cast<double>(j) + 0.5) * dx,
+        p.add(lo.x() + (static_cast<double>(i) + 0.5) * dx,
+              lo.y() + (static_cast<double>(j) + 0.5) * dx,
               lo.z() + (static_cast<double>(k) + 0.5) * dx, m.density * dx * dx * dx, m.density, 0,
               id++);
   return p;
@@ -544,15 +553,17 @@ TEST_CASE("timing: a 3-D run in a box and in box meshes", "[.][timing]") {
         sum += surface_distance(*w, q).distance;
     const double ns = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
                       static_cast<double>(50 * lattice.size()) * 1e9;
-    WARN((w == &builtin ? "built-in box" : "10092 triangles") << ", material lattice: " << ns << " ns per query (sum " << sum << ")");
+    WARN((w == &builtin ? "built-in box" : "10092 triangles")
+         << ", material lattice: " << ns << " ns per query (sum " << sum << ")");
   }
   for (const Wall3* w : {&builtin, &fine}) {
     double sum = 0.0;
     const auto t0 = std::chrono::steady_clock::now();
     for (const auto& q : points)
       sum += surface_distance(*w, q).distance;
-    const double ns =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / static_cast<double>(points.size()) * 1e9;
-    WARN((w == &builtin ? "built-in box" : "10092 triangles") << ": " << ns << " ns per query (sum " << sum << ")");
+    const double ns = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                      static_cast<double>(points.size()) * 1e9;
+    WARN((w == &builtin ? "built-in box" : "10092 triangles")
+         << ": " << ns << " ns per query (sum " << sum << ")");
   }
 }

@@ -73,7 +73,7 @@ class MeshSurface {
   MeshDistance distance(const Eigen::Vector3d& p) const;
 
   const TriangleMesh& mesh() const { return mesh_; }  // oriented outward
-  bool flipped() const { return flipped_; }          // whether the input was inside out
+  bool flipped() const { return flipped_; }           // whether the input was inside out
   double volume() const { return volume_; }
   const Eigen::Vector3d& min() const { return min_; }  // the bounding box
   const Eigen::Vector3d& max() const { return max_; }
@@ -86,8 +86,8 @@ class MeshSurface {
     std::array<std::uint32_t, 3> edge{};    // ab, bc, ca
   };
   struct Edge {
-    Eigen::Vector3d origin = Eigen::Vector3d::Zero();     // the lower-numbered vertex
-    Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // to the other, unit
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();         // the lower-numbered vertex
+    Eigen::Vector3d direction = Eigen::Vector3d::Zero();      // to the other, unit
     Eigen::Vector3d pseudo_normal = Eigen::Vector3d::Zero();  // the sum of the face normals
     bool coplanar = false, sharp = false;
   };
