@@ -223,10 +223,10 @@ Schema scenario_schema() {
     wall.optional("points", Kind::real_list,
                   "2-D: polyline x0, y0, x1, y1, ...; the material lies on its left", "m");
     wall.optional("shape", Kind::string,
-                  "3d: plane (point, normal), box (min, max: the material inside), cylinder "
-                  "(axis, radius, y_range, inside), cone (axis, radius at y_range's start, "
-                  "half_angle: a hopper) or mesh (file, scale, offset, inside: a closed "
-                  "triangle mesh)")
+                  "3d: plane (point, normal), box (min, max, inside: the material inside or "
+                  "around a solid block), cylinder (axis, radius, y_range, inside), cone (axis, "
+                  "radius at y_range's start, half_angle: a hopper) or mesh (file, scale, "
+                  "offset, inside: a closed triangle mesh)")
         .choices = {"plane", "box", "cylinder", "cone", "mesh"};
     wall.optional("point", Kind::real_list, "3d plane: a point on it", "m").list_size = 3;
     wall.optional("normal", Kind::real_list, "3d plane: its normal towards the material", "-")
@@ -243,7 +243,8 @@ Schema scenario_schema() {
         .list_size = 2;
     wall.optional("half_angle", Kind::real, "3d cone: angle from the vertical", "deg").min = 0.0;
     wall.optional("inside", Kind::boolean,
-                  "3d cylinder: the material inside (the default; false: around a post); mesh: "
+                  "3d box, cylinder: the material inside (the default; false: around a solid "
+                  "block or a post); mesh: "
                   "the material inside the closed surface, the solid around it (default false: "
                   "the mesh is the solid, the material outside)");
     wall.optional("file", Kind::string,
@@ -261,15 +262,16 @@ Schema scenario_schema() {
     wall.boolean("acts_beyond_ends", true,
                  "false for a wall whose ends rest on another surface (a shoe on a plate)");
     wall.optional("removed_at", Kind::real, "a gate: removed at this time", "s").min = 0.0;
-    wall.optional("direction", Kind::real_list, "direction of motion [dx, dy] (unit on use)", "-")
-        .list_size = 2;
+    wall.optional("direction", Kind::real_list,
+                  "direction of motion [dx, dy] (3d: [dx, dy, dz]; unit on use; default +x)", "-");
     wall.optional("pass_start", Kind::real_list, "start time of each pass of the motion", "s");
     wall.optional("pass_distance", Kind::real_list, "signed distance of each pass", "m");
     wall.optional("pass_speed", Kind::real_list, "top speed of each pass (> 0)", "m/s");
     wall.optional("pass_acceleration", Kind::real_list, "acceleration of each pass (> 0)",
                   "m/s^2");
     s.tables("rig.walls", std::move(wall),
-             "custom rig: rigid walls (polylines), fixed or moving by trapezoidal passes");
+             "custom rig: rigid walls (polylines; 3d: shapes), fixed or moving by trapezoidal "
+             "passes");
     config::Schema outlet;
     outlet.optional("box", Kind::real_list,
                     "[x_min, x_max, y_max]: particles in x_min < x < x_max below y_max leave", "m")
@@ -468,6 +470,50 @@ std::vector<Eigen::Vector2d> points_of(const Config& t, const std::string& key,
   return out;
 }
 
+// The motion of a wall of a custom rig (walls.h): passes from the pass_* keys along
+// `direction` (2 components in 2-D, 3 in 3-D; default +x), none without them.
+template <class Vector>
+BasicWallMotion<Vector> motion_of(const Config& t) {
+  BasicWallMotion<Vector> motion;
+  const char* pass_keys[] = {"pass_start", "pass_distance", "pass_speed", "pass_acceleration"};
+  const bool moving = t.has("pass_distance");
+  for (const char* key : pass_keys)
+    if (t.has(key) != moving)
+      t.fail(key, "the motion needs pass_start, pass_distance, pass_speed and "
+                  "pass_acceleration, one entry per pass");
+  if (!moving) {
+    if (t.has("direction"))
+      t.fail("direction", "a direction of motion without passes (pass_distance ...)");
+    return motion;
+  }
+  const std::size_t n = t.reals("pass_distance").size();
+  for (const char* key : pass_keys)
+    if (t.reals(key).size() != n)
+      t.fail(key, "needs one entry per pass (" + std::to_string(n) + ")");
+  Vector u = Vector::UnitX();
+  if (t.has("direction")) {
+    const std::vector<double>& dir = t.reals("direction");
+    if (dir.size() != static_cast<std::size_t>(u.size()))
+      t.fail("direction", "needs " + std::to_string(u.size()) + " components in a " +
+                              (u.size() == 3 ? "3d" : "2-D") + " rig");
+    for (Eigen::Index a = 0; a < u.size(); ++a)
+      u[a] = dir[static_cast<std::size_t>(a)];
+  }
+  if (!(u.norm() > 0.0))
+    t.fail("direction", "must not be zero");
+  motion.direction = u.normalized();
+  for (std::size_t q = 0; q < n; ++q) {
+    MotionPass pass{t.reals("pass_start")[q], t.reals("pass_distance")[q],
+                    t.reals("pass_speed")[q], t.reals("pass_acceleration")[q]};
+    if (!(pass.speed > 0.0))
+      t.fail("pass_speed", "every speed must be > 0");
+    if (!(pass.acceleration > 0.0))
+      t.fail("pass_acceleration", "every acceleration must be > 0");
+    motion.passes.push_back(pass);
+  }
+  return motion;
+}
+
 // A custom rig (scenario.type = "custom"): the rig.* keys' blocks of material, walls,
 // outlets, gauge and domain. Each block is filled on the one lattice of the spacing
 // (particle centres at (i + ½) dx, (j + ½) dx from the origin), so that blocks side by
@@ -504,33 +550,7 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
       if (c.boolean("gas.enabled"))
         t.fail("removed_at", "a gate is not supported with gas.enabled");
     }
-    const char* pass_keys[] = {"pass_start", "pass_distance", "pass_speed", "pass_acceleration"};
-    const bool moving = t.has("pass_distance");
-    for (const char* key : pass_keys)
-      if (t.has(key) != moving)
-        t.fail(key, "the motion needs pass_start, pass_distance, pass_speed and "
-                    "pass_acceleration, one entry per pass");
-    if (moving) {
-      const std::size_t n = t.reals("pass_distance").size();
-      for (const char* key : pass_keys)
-        if (t.reals(key).size() != n)
-          t.fail(key, "needs one entry per pass (" + std::to_string(n) + ")");
-      const std::vector<double> dir =
-          t.has("direction") ? t.reals("direction") : std::vector<double>{1.0, 0.0};
-      const Eigen::Vector2d u(dir[0], dir[1]);
-      if (!(u.norm() > 0.0))
-        t.fail("direction", "must not be zero");
-      w.motion.direction = u.normalized();
-      for (std::size_t q = 0; q < n; ++q) {
-        MotionPass pass{t.reals("pass_start")[q], t.reals("pass_distance")[q],
-                        t.reals("pass_speed")[q], t.reals("pass_acceleration")[q]};
-        if (!(pass.speed > 0.0))
-          t.fail("pass_speed", "every speed must be > 0");
-        if (!(pass.acceleration > 0.0))
-          t.fail("pass_acceleration", "every acceleration must be > 0");
-        w.motion.passes.push_back(pass);
-      }
-    }
+    w.motion = motion_of<Eigen::Vector2d>(t);
     s.setup.walls.push_back(std::move(w));
   }
   for (const auto& t : c.tables("rig.outlets")) {
@@ -706,9 +726,6 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu, const std::filesystem::
     t.fail("points", "a polyline is a 2-D wall; a 3d wall has a shape");
   if (!t.has("shape"))
     t.fail("shape", "a wall of a 3d rig needs its shape (plane, box, cylinder, cone or mesh)");
-  if (t.has("pass_distance") || t.has("direction"))
-    t.fail(t.has("direction") ? "direction" : "pass_distance",
-           "moving walls are 2-D only for now");
   auto need = [&](const char* key) {
     if (!t.has(key))
       t.fail("shape", "a " + t.string("shape") + " needs " + key);
@@ -738,6 +755,7 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu, const std::filesystem::
     w.shape = Wall3::Shape::box;
     w.min = vector3(t, "min");
     w.max = vector3(t, "max");
+    w.material_inside = !t.has("inside") || t.boolean("inside");
     if (!(w.min.array() < w.max.array()).all())
       t.fail("max", "needs every coordinate above min's");
   } else {
@@ -766,6 +784,7 @@ Wall3 wall_3d(const Config& t, std::size_t k, double mu, const std::filesystem::
   }
   if (t.has("removed_at"))
     w.removed_at = t.real("removed_at");
+  w.motion = motion_of<Eigen::Vector3d>(t);
   return w;
 }
 

@@ -567,3 +567,31 @@ TEST_CASE("timing: a 3-D run in a box and in box meshes", "[.][timing]") {
          << ": " << ns << " ns per query (sum " << sum << ")");
   }
 }
+
+TEST_CASE("a mesh wall for viewers: its triangles and its trace on a section", "[sph][mesh]") {
+  const Eigen::Vector3d lo(0.0, 0.0, 0.0), hi(0.04, 0.06, 0.02);
+  const Wall3 mesh = mesh_wall(box_mesh(lo, hi, 2), true);
+  const Wall3 box = builtin_box(lo, hi);
+  const Box3 domain{{-0.01, -0.01, -0.01}, {0.05, 0.07, 0.03}};
+  CHECK(wall_surface(mesh, domain).triangles.size() == 12 * 4);
+  // Beyond the domain, nothing.
+  CHECK(wall_surface(mesh, Box3{{1, 1, 1}, {2, 2, 2}}).triangles.empty());
+  // Its trace on z = 0.013 (moved by d) is the box's rectangle, cut into segments.
+  const Eigen::Vector3d d(0.003, -0.002, 0.001);
+  double length = 0.0, box_length = 0.0;
+  Eigen::Vector2d lo2 = Eigen::Vector2d::Constant(1.0), hi2 = -lo2;
+  for (const auto& line : section_traces(mesh, d, 0.013, domain))
+    for (std::size_t k = 0; k + 1 < line.size(); ++k) {
+      length += (line[k + 1] - line[k]).norm();
+      lo2 = lo2.cwiseMin(line[k]).cwiseMin(line[k + 1]);
+      hi2 = hi2.cwiseMax(line[k]).cwiseMax(line[k + 1]);
+    }
+  for (const auto& line : section_traces(box, d, 0.013, domain))
+    for (std::size_t k = 0; k + 1 < line.size(); ++k)
+      box_length += (line[k + 1] - line[k]).norm();
+  CHECK(length == Approx(box_length).epsilon(1e-12));
+  CHECK(length == Approx(2.0 * (0.04 + 0.06)).epsilon(1e-12));
+  CHECK((lo2 - Eigen::Vector2d(0.003, -0.002)).norm() < 1e-15);
+  CHECK((hi2 - Eigen::Vector2d(0.043, 0.058)).norm() < 1e-15);
+  CHECK(section_traces(mesh, d, 0.5, domain).empty());  // the plane misses it
+}

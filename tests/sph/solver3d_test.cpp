@@ -3,7 +3,7 @@
 // particles, stiffness × 0.01); results do not depend
 // on the thread count; a restart from the state of a step reproduces the uninterrupted
 // run bit for bit; walls of every shape keep the material out; mass is conserved; a block
-// slides by Coulomb's law; an elastic pulse travels at the P-wave speed.
+// slides by Coulomb's law, also on a floor that moves; an elastic pulse travels at the P-wave speed.
 #include <omp.h>
 
 #include <catch2/catch.hpp>
@@ -246,6 +246,82 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
   CHECK(z_spread < 1e-3);
 }
 
+// A moving wall (walls3d.h): a floor that starts moving under a block drags it with
+// Coulomb's friction, a = μ g relative to the floor, until the block moves with the
+// floor; the friction acts on the slip relative to the wall, not on the block's own
+// velocity. The block is the incline test's (cohesive, moduli × 0.1). Measured at dx
+// 2.5 mm: 3.027 m/s² against μ g = 2.943 (+2.9 %: the particle-wise friction caps add
+// up to a little more than μ times the load, docs/sph.md "Walls"; the incline's −3.0 %
+// is the same bound), then 0.29999 m/s with the floor's 0.3 m/s. A free-slip floor
+// (μ = 0) leaves the block at rest: at most 0.11 mm/s.
+TEST_CASE("a 3-D floor that moves drags a block at mu g until it moves with it",
+          "[sph][3d]") {
+  const double dx = 0.0025, g = 9.81, speed = 0.3;
+  Material m = test::sand(30.0, 0.1);
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
+  auto run = [&](double mu, double until, auto&& on_step) {
+    SolverSetup setup;
+    setup.params.geometry = Geometry::three_d;
+    setup.params.spacing = dx;
+    setup.params.gravity_y = -g;
+    setup.materials = {m};
+    Wall3 floor;
+    floor.name = "belt";
+    floor.friction = mu;
+    // Up to speed within 6 ms, then at 0.3 m/s to the end of the run.
+    floor.motion.direction = {1.0, 0.0, 0.0};
+    floor.motion.passes = {{0.01, 0.06, speed, 50.0}};
+    setup.walls_3d = {floor};
+    setup.domain = {-0.05, 0.15, -0.05, 0.1, -0.05, 0.07};
+    Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
+    test::set_lithostatic(p, 0.02, 0.5, g);
+    Solver3 solver(setup, std::move(p));
+    while (solver.time() < until) {
+      solver.step();
+      on_step(solver);
+    }
+    return solver.particles();
+  };
+  auto mean_vx = [](const Particles& p) {
+    double s = 0.0;
+    for (double v : p.vx)
+      s += v;
+    return s / static_cast<double>(p.size());
+  };
+  SECTION("with friction") {
+    const double mu = 0.3;
+    // Least squares of the mean vx against (1, t) while the block slips (t in
+    // 0.03–0.09 s; it reaches the floor's speed at about 0.11 s).
+    Eigen::Matrix2d a = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    const Particles end = run(mu, 0.2, [&](const Solver3& s) {
+      const double t = s.time();
+      if (t < 0.03 || t > 0.09 || s.step_count() % 10 != 0)
+        return;
+      const Eigen::Vector2d b(1.0, t);
+      a += b * b.transpose();
+      rhs += b * mean_vx(s.particles());
+    });
+    const double fitted = a.ldlt().solve(rhs)(1);
+    INFO("a = " << fitted << " m/s^2, mu g = " << mu * g);
+    CHECK(fitted == Approx(mu * g).epsilon(0.04));
+    INFO("block at " << mean_vx(end) << " m/s with the floor at " << speed);
+    CHECK(mean_vx(end) == Approx(speed).epsilon(0.01));
+    double vy = 0.0;
+    for (double v : end.vy)
+      vy = std::max(vy, std::abs(v));
+    CHECK(vy < 0.01);  // the block stays on the floor
+  }
+  SECTION("free slip") {
+    const Particles end = run(0.0, 0.1, [](const Solver3&) {});
+    double v = 0.0;
+    for (std::size_t i = 0; i < end.size(); ++i)
+      v = std::max(v, std::abs(end.vx[i]));
+    INFO("fastest vx " << v << " m/s");
+    CHECK(v < 1e-3);
+  }
+}
+
 // A compression pulse in a bar confined by a frictionless box (uniaxial strain) travels
 // at the P-wave speed sqrt((K + 4G/3)/ρ), as in 2-D (elastic_wave_test), within 3 %.
 // Measured at dx 2 mm (6 × 6 particles across): 122.9 m/s against 125.7 (−2.2 %).
@@ -302,4 +378,116 @@ TEST_CASE("3-D elastic compression pulse travels at sqrt((K + 4G/3)/rho)", "[sph
   const double measured = (peak() - x1) / (solver.time() - t1);
   INFO("c = " << c << " m/s, measured " << measured << " m/s");
   CHECK(measured == Approx(c).epsilon(0.03));
+}
+
+// What a camera sees of the walls through a glass wall z = z0 (walls3d.h).
+TEST_CASE("3-D walls traced on a plane section", "[sph][3d]") {
+  const Box3 box{{-0.1, -0.1, -0.1}, {0.2, 0.3, 0.1}};
+  const Eigen::Vector3d still(0.0, 0.0, 0.0);
+  Wall3 floor;  // y = 0, the material above
+  auto traces = section_traces(floor, still, 0.0, box);
+  REQUIRE(traces.size() == 1);
+  REQUIRE(traces[0].size() == 2);
+  CHECK(std::min(traces[0][0].x(), traces[0][1].x()) == Approx(-0.1));
+  CHECK(std::max(traces[0][0].x(), traces[0][1].x()) == Approx(0.2));
+  CHECK(std::abs(traces[0][0].y()) < 1e-15);
+  // Moved by (0.01, 0.02, 0.5): the trace moves in the plane, z does not matter.
+  traces = section_traces(floor, {0.01, 0.02, 0.5}, 0.0, box);
+  REQUIRE(traces.size() == 1);
+  CHECK(traces[0][0].y() == Approx(0.02));
+  Wall3 glass;  // the glass itself has no trace
+  glass.normal = {0.0, 0.0, 1.0};
+  glass.point = {0.0, 0.0, -0.05};
+  CHECK(section_traces(glass, still, 0.0, box).empty());
+
+  Wall3 container;
+  container.shape = Wall3::Shape::box;
+  container.min = {0.0, 0.0, 0.0};
+  container.max = {0.1, 1.0, 0.1};  // open above the domain
+  traces = section_traces(container, still, 0.05, box);
+  // The floor and the right side up to the domain's top; the left side down from it.
+  REQUIRE(traces.size() == 2);
+  CHECK(traces[0].size() == 3);
+  CHECK(traces[0][2].y() == Approx(0.3));
+  CHECK(traces[1].size() == 2);
+  CHECK(traces[1][1].x() == 0.0);
+  CHECK(section_traces(container, still, 0.15, box).empty());
+
+  Wall3 tube;
+  tube.shape = Wall3::Shape::cylinder;
+  tube.radius = 0.05;
+  tube.y_min = 0.0;
+  tube.y_max = 0.2;
+  traces = section_traces(tube, still, 0.03, box);
+  REQUIRE(traces.size() == 2);
+  for (const auto& t : traces) {
+    CHECK(std::abs(t[0].x()) == Approx(0.04));  // √(0.05² − 0.03²)
+    CHECK(t.front().x() == t.back().x());
+  }
+  Wall3 hopper;
+  hopper.shape = Wall3::Shape::cone;
+  hopper.radius = 0.01;
+  hopper.half_angle_deg = 45.0;
+  hopper.y_min = 0.0;
+  hopper.y_max = 0.05;
+  traces = section_traces(hopper, still, 0.0, box, 11);
+  REQUIRE(traces.size() == 2);
+  for (const auto& t : traces) {
+    REQUIRE(t.size() == 11);
+    for (const auto& q : t)
+      CHECK(std::abs(q.x()) == Approx(0.01 + q.y()));
+  }
+}
+
+// A box with the material around it (a solid block: a plate, a shoe's wall) is the
+// material-inside box turned inside out; its dummies lie inside it, each nearest to one
+// face, and a material block resting on it loads it with its weight (measured: 0.1179 N
+// against 0.1209 N, −2.5 %, dx 2 mm, 10 particles across).
+TEST_CASE("a 3-D solid block is the inside-out box", "[sph][3d]") {
+  Wall3 container;
+  container.shape = Wall3::Shape::box;
+  container.min = {0.0, -0.01, 0.0};
+  container.max = {0.04, 0.0, 0.03};
+  Wall3 block = container;
+  block.material_inside = false;
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.01, -0.002, 0.01), Eigen::Vector3d(0.05, 0.01, -0.02),
+        Eigen::Vector3d(0.02, 0.004, 0.015), Eigen::Vector3d(-0.001, -0.005, 0.03)}) {
+    const SurfaceDistance a = surface_distance(container, p), b = surface_distance(block, p);
+    CHECK(b.distance == -a.distance);
+    CHECK((b.normal + a.normal).norm() == 0.0);
+  }
+  const std::vector<WallPoint3> dummies = make_wall_points(block, 0, 0.002, 3, {});
+  CHECK(dummies.size() == 20 * 5 * 15);  // every lattice point: 10 mm is within 3 dx of a face
+  for (const WallPoint3& q : dummies)
+    CHECK(surface_distance(block, {q.x, q.y, q.z}).distance < 0.0);
+  CHECK_FALSE(std::any_of(dummies.begin(), dummies.end(), [](const WallPoint3& q) {
+    return q.corner;
+  }));
+
+  // A strong block at rest on it, at stiffness x 0.1, undamped for 0.05 s: the load
+  // on the solid block is the weight.
+  const double dx = 0.002, g = 9.81;
+  Material m = test::sand(30.0, 0.1);
+  m.model = DruckerPrager{30.0, 0.0, 5e4, {}};
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.materials = {m};
+  setup.walls_3d = {block};
+  setup.domain = {-0.05, 0.09, -0.05, 0.1, -0.05, 0.08};
+  Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
+  for (double& x : p.x)
+    x += 0.01;
+  for (double& z : p.z)
+    z += 0.005;
+  test::set_lithostatic(p, 0.02, 0.5, g);
+  const double weight = mass_of(p) * g;
+  Solver3 solver(setup, std::move(p));
+  while (solver.time() < 0.05)
+    solver.step();
+  const double load = -solver.wall_loads().force[0].y();
+  INFO("load " << load << " N against the weight " << weight << " N");
+  CHECK(load == Approx(weight).epsilon(0.05));
+  CHECK(solver.wall_corrections() == 0);
 }
