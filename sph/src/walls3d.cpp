@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace grainflow::sph {
 
@@ -95,6 +96,16 @@ SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p) {
       s.normal = -std::cos(t) * r.e + std::sin(t) * Eigen::Vector3d::UnitY();
       return s;
     }
+    case Wall3::Shape::mesh: {
+      if (!w.mesh)
+        throw std::logic_error("mesh wall '" + w.name + "' without its mesh");
+      // The mesh's distance is positive outside its closed surface, its normal outward.
+      const MeshDistance m = w.mesh->distance(p);
+      s.distance = w.material_inside ? -m.distance : m.distance;
+      s.normal = w.material_inside ? Eigen::Vector3d(-m.normal) : m.normal;
+      s.edge = m.sharp;
+      return s;
+    }
   }
   return s;
 }
@@ -108,6 +119,11 @@ std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, doub
   if (wall.shape == Wall3::Shape::box) {
     lo = lo.cwiseMax(wall.min - pad);
     hi = hi.cwiseMin(wall.max + pad);
+  } else if (wall.shape == Wall3::Shape::mesh) {
+    if (!wall.mesh)
+      throw std::logic_error("mesh wall '" + wall.name + "' without its mesh");
+    lo = lo.cwiseMax(wall.mesh->min() - pad);
+    hi = hi.cwiseMin(wall.mesh->max() + pad);
   } else if (wall.shape != Wall3::Shape::plane) {
     double rmax = wall.radius + reach;
     if (wall.shape == Wall3::Shape::cone)
@@ -297,6 +313,20 @@ TriangleSurface wall_surface(const Wall3& w, const Box3& box, int segments) {
       }
       break;
     }
+    case Wall3::Shape::mesh: {
+      if (!w.mesh)
+        break;
+      // The mesh's own triangles whose boxes meet the domain.
+      const TriangleMesh& m = w.mesh->mesh();
+      out.vertices = m.vertices;
+      for (const auto& t : m.triangles) {
+        const Eigen::Vector3d a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];
+        const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+        if ((lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all())
+          out.triangles.push_back(t);
+      }
+      break;
+    }
   }
   return out;
 }
@@ -355,6 +385,28 @@ std::vector<std::vector<Eigen::Vector2d>> section_traces(const Wall3& w, const E
         }
         if (line.size() > 1)
           add_clipped(line, lo, hi, out);
+      }
+      break;
+    }
+    case Wall3::Shape::mesh: {
+      if (!w.mesh)
+        break;
+      // Each triangle the plane crosses gives a segment between the crossings of its two
+      // edges whose ends lie on either side (a vertex on the plane counts as above it).
+      const TriangleMesh& m = w.mesh->mesh();
+      for (const auto& t : m.triangles) {
+        Trace segment;
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d& a = m.vertices[t[static_cast<std::size_t>(k)]];
+          const Eigen::Vector3d& b = m.vertices[t[static_cast<std::size_t>((k + 1) % 3)]];
+          const double da = a.z() - z, db = b.z() - z;
+          if ((da >= 0.0) == (db >= 0.0))
+            continue;
+          const Eigen::Vector3d q = a + (da / (da - db)) * (b - a);
+          segment.emplace_back(q.x(), q.y());
+        }
+        if (segment.size() == 2)
+          add_clipped(segment, lo, hi, out);
       }
       break;
     }

@@ -22,7 +22,7 @@
 // extrapolated about the wall's, the friction opposes the slip relative to it, and the
 // hydrostatic increment feels g − a_wall.
 //
-// Not yet in 3-D: the gas phase, triangle-mesh walls, the vector lanes of the 2-D
+// Not yet in 3-D: the gas phase, the vector lanes of the 2-D
 // solver's pair loops (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell

@@ -18,7 +18,12 @@
 //             between y_min and y_max, the material inside (the tube of a column
 //             collapse, a silo) or outside (a post);
 //   cone      a hopper: the material inside a cone about the vertical axis whose radius
-//             is `radius` at y_min and grows with `half_angle` up to y_max.
+//             is `radius` at y_min and grows with `half_angle` up to y_max;
+//   mesh      a closed triangle mesh (an STL file: mesh.h), the solid inside its surface
+//             and the material outside (a punch, an obstacle), or with material_inside
+//             the material inside and the solid around it (a die or container given as
+//             its cavity's surface); its sharp edges and corners (faces more than 10°
+//             apart) are edges, those between coplanar triangles are not.
 //
 // A wall may move rigidly on a prescribed path (the fill shoe of a die filling): its
 // dummies move with it, their velocity is extrapolated about the wall's and the
@@ -32,15 +37,17 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "grainflow/sph/mesh.h"
 #include "grainflow/sph/walls.h"
 
 namespace grainflow::sph {
 
 struct Wall3 {
-  enum class Shape { plane, box, cylinder, cone };
+  enum class Shape { plane, box, cylinder, cone, mesh };
   std::string name;
   Shape shape = Shape::plane;
   Eigen::Vector3d point{0.0, 0.0, 0.0};   // plane
@@ -51,7 +58,8 @@ struct Wall3 {
   double radius = 0.0;                    // cylinder; cone: at y_min
   double y_min = 0.0, y_max = 0.0;        // cylinder, cone
   double half_angle_deg = 30.0;           // cone, from the vertical
-  bool material_inside = true;            // cylinder, box
+  bool material_inside = true;            // cylinder, box, mesh (false: a solid mesh)
+  std::shared_ptr<const MeshSurface> mesh;  // mesh: shared, so that copies are cheap
   double friction = 0.6;                  // Coulomb coefficient μ
   // A gate: from this time on the wall is gone [s].
   double removed_at = std::numeric_limits<double>::infinity();
@@ -92,7 +100,7 @@ std::vector<WallPoint3> make_wall_points(const Wall3& wall, int wall_index, doub
 
 // The surface of `wall` at rest within the domain `box` as triangles, for viewers: a
 // plane's polygon where it cuts the box, a box's faces, a cylinder's or a cone's mantle
-// in `segments` facets around the axis.
+// in `segments` facets around the axis, a mesh's triangles that reach into the box.
 struct TriangleSurface {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<std::array<std::uint32_t, 3>> triangles;
@@ -103,7 +111,7 @@ TriangleSurface wall_surface(const Wall3& wall, const Box3& box, int segments = 
 // z = z0, as polylines in (x, y) within the rectangle of the domain `box` (a camera that
 // looks along z through a glass wall sees the walls so). A plane parallel to z = z0 (the
 // glass itself) and a wall the plane misses have no trace; a cone's curves are sampled
-// at `samples` heights.
+// at `samples` heights; a mesh's trace is a segment per triangle the plane crosses.
 std::vector<std::vector<Eigen::Vector2d>> section_traces(const Wall3& wall,
                                                          const Eigen::Vector3d& d, double z0,
                                                          const Box3& box, int samples = 64);
