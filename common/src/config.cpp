@@ -600,6 +600,7 @@ Config Config::resolve_text(const Schema& schema, std::string_view toml_text,
                             const std::string& name, const std::vector<Override>& overrides,
                             bool require_all) {
   Config config = Builder::defaults(std::make_shared<const Schema>(schema), "");
+  config.source_file_ = name;
   if (!name.empty() || !toml_text.empty()) {
     toml::table table;
     try {

@@ -16,7 +16,7 @@ SimulationSeries open_simulation(const std::filesystem::path& path,
                                  std::optional<PlaneSection> section) {
   SimulationSeries sim;
   sim.name = path.string();
-  std::string config_toml;
+  std::string config_toml, scenario_folder;
   {
     h5::File file = h5::open_grainflow_file(path, "sph", nullptr, sph::kResultFormatVersion);
     // The length of /snapshots/time is the number of finished snapshots.
@@ -27,9 +27,15 @@ SimulationSeries open_simulation(const std::filesystem::path& path,
     if (sim.times.empty())
       throw InputError(path.string() + ": holds no snapshot");
     config_toml = h5::read_string_attribute(file.id(), "config");
+    if (h5::has_attribute(file.id(), "scenario_folder"))
+      scenario_folder = h5::read_string_attribute(file.id(), "scenario_folder");
   }
-  // The walls and h come from the scenario the run was made with.
-  const auto config = config::Config::resolve_text(sph::scenario_schema(), config_toml, sim.name);
+  // The walls and h come from the scenario the run was made with; its relative paths (a
+  // mesh wall's STL file) from the folder of its scenario file.
+  const std::filesystem::path source =
+      scenario_folder.empty() ? path : std::filesystem::path(scenario_folder) / path.filename();
+  const auto config =
+      config::Config::resolve_text(sph::scenario_schema(), config_toml, source.string());
   const auto scenario = std::make_shared<const sph::Scenario>(sph::build_scenario(config));
   sim.smoothing_length = scenario->setup.params.h_factor * scenario->setup.params.spacing;
   // An axisymmetric run is seen as its r–z plane mirrored about the axis: the section

@@ -624,6 +624,10 @@ MeshSurface::MeshSurface(TriangleMesh mesh) : mesh_(std::move(mesh)) {
 }
 
 MeshDistance MeshSurface::distance(const Eigen::Vector3d& p) const {
+  return distance(p, std::numeric_limits<double>::infinity());
+}
+
+MeshDistance MeshSurface::distance(const Eigen::Vector3d& p, double within) const {
   // The offset of p from a triangle's nearest feature, by that feature's own formula.
   auto offset = [&](const Triangle& t, Nearest n) -> Offset {
     switch (n.feature) {
@@ -646,8 +650,8 @@ MeshDistance MeshSurface::distance(const Eigen::Vector3d& p) const {
   };
 
   // Nearest box first; a box no nearer than the best triangle so far is skipped.
-  double best = std::numeric_limits<double>::infinity();
-  std::uint32_t best_triangle = 0;
+  double best = within * within;
+  std::uint32_t best_triangle = std::numeric_limits<std::uint32_t>::max();
   Nearest best_feature;
   struct Visit {
     std::uint32_t node;
@@ -686,9 +690,13 @@ MeshDistance MeshSurface::distance(const Eigen::Vector3d& p) const {
       stack[depth++] = near;
   }
 
+  MeshDistance r;
+  if (best_triangle == std::numeric_limits<std::uint32_t>::max()) {
+    r.distance = std::numeric_limits<double>::infinity();  // nothing within `within`
+    return r;
+  }
   const Triangle& t = triangles_[best_triangle];
   const Offset o = offset(t, best_feature);
-  MeshDistance r;
   if (best_feature.feature == Feature::face) {
     r.distance = t.normal.dot(p - t.a);
     r.normal = t.normal;

@@ -268,6 +268,14 @@ class ResultWriter {
     times_.emplace(file_.id(), "/snapshots/time", std::vector<hsize_t>{},
                    h5::Meta{"s", "simulated time of each snapshot"});
     h5::write_attribute(file_.id(), "scenario_type", s.type);
+    // Where the configuration's relative paths (a mesh wall's STL file) lead, so that
+    // the stored configuration rebuilds the same rig from anywhere (compare, render).
+    {
+      std::error_code ec;
+      const std::filesystem::path folder =
+          std::filesystem::absolute(c.source_file().parent_path(), ec);
+      h5::write_attribute(file_.id(), "scenario_folder", ec ? std::string() : folder.string());
+    }
     h5::write_attribute(file_.id(), "spacing", s.setup.params.spacing);
     h5::write_attribute(file_.id(), "dimensions", std::int64_t{s.particles.dim});
     h5::write_attribute(file_.id(), "stiffness_scale", s.stiffness_scale);

@@ -310,7 +310,7 @@ void Solver3::enforce_walls() {
       const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
       // A moving wall's shape is its rest position: the particle is seen from there, and
       // its velocity relative to the wall's.
-      const SurfaceDistance s = surface_distance(wall, x - walls_.d[w]);
+      const SurfaceDistance s = surface_distance(wall, x - walls_.d[w], kernel_.support());
       if (!(s.distance < limit) || s.distance < -kernel_.support())
         continue;
       const Eigen::Vector3d& vw = walls_.v[w];

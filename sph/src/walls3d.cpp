@@ -58,6 +58,10 @@ SurfaceDistance box_distance(const Wall3& w, const Eigen::Vector3d& p) {
 }  // namespace
 
 SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p) {
+  return surface_distance(w, p, std::numeric_limits<double>::infinity());
+}
+
+SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p, double within) {
   SurfaceDistance s;
   switch (w.shape) {
     case Wall3::Shape::plane:
@@ -100,7 +104,7 @@ SurfaceDistance surface_distance(const Wall3& w, const Eigen::Vector3d& p) {
       if (!w.mesh)
         throw std::logic_error("mesh wall '" + w.name + "' without its mesh");
       // The mesh's distance is positive outside its closed surface, its normal outward.
-      const MeshDistance m = w.mesh->distance(p);
+      const MeshDistance m = w.mesh->distance(p, within);
       s.distance = w.material_inside ? -m.distance : m.distance;
       s.normal = w.material_inside ? Eigen::Vector3d(-m.normal) : m.normal;
       s.edge = m.sharp;

@@ -98,7 +98,8 @@ class Config {
   // --print-config, which then shows them as required and not set).
   static Config resolve(const Schema& schema, const std::optional<std::filesystem::path>& file,
                         const std::vector<Override>& overrides = {}, bool require_all = true);
-  // Resolves from TOML text already in memory (`name` is used in messages).
+  // Resolves from TOML text already in memory (`name` is used in messages, and is the
+  // source_file() whose folder the configuration's relative paths lead from).
   static Config resolve_text(const Schema& schema, std::string_view toml_text,
                              const std::string& name, const std::vector<Override>& overrides = {},
                              bool require_all = true);

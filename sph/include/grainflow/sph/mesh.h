@@ -71,6 +71,10 @@ class MeshSurface {
   explicit MeshSurface(TriangleMesh mesh);
 
   MeshDistance distance(const Eigen::Vector3d& p) const;
+  // The same where the surface is nearer than `within`; farther, the distance is +∞ on
+  // either side (the search stops at `within`: the solver's per-step contact test needs
+  // only the surface within the kernel support).
+  MeshDistance distance(const Eigen::Vector3d& p, double within) const;
 
   const TriangleMesh& mesh() const { return mesh_; }  // oriented outward
   bool flipped() const { return flipped_; }           // whether the input was inside out

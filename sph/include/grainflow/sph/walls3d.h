@@ -81,6 +81,9 @@ struct SurfaceDistance {
   bool edge = false;
 };
 SurfaceDistance surface_distance(const Wall3& wall, const Eigen::Vector3d& p);
+// The same where the surface is nearer than `within`; where it is not, a distance of
+// +∞ or the exact one (a mesh's search stops at `within`, the analytic shapes are exact).
+SurfaceDistance surface_distance(const Wall3& wall, const Eigen::Vector3d& p, double within);
 
 struct Box3 {
   Eigen::Vector3d min{-1.0, -1.0, -1.0}, max{1.0, 1.0, 1.0};
