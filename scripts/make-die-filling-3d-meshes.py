@@ -7,13 +7,13 @@ fill shoe 5 mm before the die), 20 mm deep between the faces (z = 0 to 20 mm).
                             (x 55 to 75 mm, 24 mm deep, z 0 to 20 mm): the die's floor,
                             walls and faces are the pocket's sides
   die_filling_3d_shoe.stl   the fill shoe at rest: back wall, lid and front wall, 4 mm
-                            thick, around x 0 to 50 mm and y 0 to 55 mm, reaching 8 mm
-                            into the plate, over the depth and 4 mm beyond it
+                            thick, around x 0 to 50 mm and y 0 to 55 mm, standing on the
+                            plate, over the depth and 4 mm beyond it
 
-The shoe's walls reach into the plate so that its dummy particles below the plate's top
-are buried in the plate and dropped (walls3d: a dummy inside an earlier wall's solid);
-the shoe then ends on the plate as the 2-D shoe's walls do. The shoe's faces (z = 0 and
-z = 20 mm, sand on Plexiglas) are boxes of the scenario file.
+The shoe's dummy particles nearest to its bottom face, which lies on the plate, are
+dropped (solver3d: a moving wall's dummy whose nearest surface point is on a fixed
+wall), so the shoe ends on the plate as the 2-D shoe's walls do. The shoe's faces
+(z = 0 and z = 20 mm, sand on Plexiglas) are boxes of the scenario file.
 
 Each solid is a union of cells of a rectilinear grid, and its surface the cell faces
 between solid and empty cells, so that every edge is shared by exactly two triangles.
@@ -28,7 +28,6 @@ SHOE_W, SHOE_H = 0.05, 0.055
 GAP, DIE_W, DIE_D = 0.005, 0.02, 0.024
 DEPTH = 0.02
 WALL = 0.004        # the shoe's wall thickness and the plate beyond the faces
-INTO_PLATE = 0.008  # how far the shoe's walls reach into the plate
 PLATE = 0.008       # the plate under the die's floor
 DIE_LEFT = SHOE_W + GAP
 DIE_RIGHT = DIE_LEFT + DIE_W
@@ -95,7 +94,7 @@ def main():
                          lambda i, j, k: not (i == 1 and j == 1 and k == 1))
     # The shoe: back wall, front wall and lid over the whole depth; the cavity open below.
     shoe = grid_surface([-WALL, 0.0, SHOE_W, SHOE_W + WALL],
-                        [-INTO_PLATE, SHOE_H, SHOE_H + WALL], zs,
+                        [0.0, SHOE_H, SHOE_H + WALL], zs,
                         lambda i, j, k: not (i == 1 and j == 0))
     write_stl(os.path.join(out, "die_filling_3d_plate.stl"), "plate", plate)
     write_stl(os.path.join(out, "die_filling_3d_shoe.stl"), "shoe", shoe)

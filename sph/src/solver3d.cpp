@@ -171,15 +171,26 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
     return (c(q.x) << 42) | (c(q.y) << 21) | c(q.z);
   };
   // Overlapping solids are their union: a wall's dummy inside an earlier wall's solid
-  // (at rest) is that wall's or no one's, so that a solid pushed into another (a fill
-  // shoe's walls reaching into the plate it slides on, a silo's side walls into its
-  // floor) leaves no dummies with the normal of a buried face.
-  for (std::size_t w = 0; w < setup_.walls_3d.size(); ++w)
+  // (at rest) is that wall's or no one's, so that a solid pushed into another (a silo's
+  // side walls into its floor) leaves no dummies with the normal of a buried face. A
+  // moving wall's dummy whose nearest surface point lies on a fixed wall (the face a fill
+  // shoe's walls slide on the plate with) is dropped too: the shoe ends on the plate, as
+  // a 2-D wall that does not act beyond its ends, and does not drag the die's top along.
+  const std::vector<Wall3>& walls3 = setup_.walls_3d;
+  for (std::size_t w = 0; w < walls3.size(); ++w)
     for (const WallPoint3& q :
-         make_wall_points(setup_.walls_3d[w], static_cast<int>(w), sp.spacing, layers, box)) {
+         make_wall_points(walls3[w], static_cast<int>(w), sp.spacing, layers, box)) {
+      const Eigen::Vector3d p(q.x, q.y, q.z);
       bool buried = false;
       for (std::size_t v = 0; v < w && !buried; ++v)
-        buried = surface_distance(setup_.walls_3d[v], {q.x, q.y, q.z}).distance < 0.0;
+        buried = surface_distance(walls3[v], p).distance < 0.0;
+      if (!buried && walls3[w].motion.moves()) {
+        const SurfaceDistance own = surface_distance(walls3[w], p);
+        const Eigen::Vector3d foot = p - own.distance * own.normal;
+        for (std::size_t v = 0; v < walls3.size() && !buried; ++v)
+          buried = !walls3[v].motion.moves() &&
+                   surface_distance(walls3[v], foot).distance < 0.25 * sp.spacing;
+      }
       if (!buried && taken.insert(key(q)).second)
         walls_.points.push_back(q);
     }

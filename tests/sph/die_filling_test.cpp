@@ -18,6 +18,8 @@
 #include <vector>
 
 #include "grainflow/sph/scenario.h"
+#include "grainflow/sph/solver3d.h"
+#include "scenario_files.h"
 #include "scenes.h"
 
 using namespace grainflow;
@@ -186,4 +188,55 @@ TEST_CASE("the passing shoe's walls do not drag the die's material below their e
   CHECK(std::abs(cut.top_shift) < 1e-4);
   CHECK(reaching.fastest > 0.1);
   CHECK(reaching.top_shift > 2e-4);
+}
+
+// The bundled 3-D die filling (data/scenarios/die_filling_3d.toml: the plate with the
+// die's pocket and the shoe as STL meshes, the shoe and its faces moving) at dx 2.5 mm
+// (1,920 particles, 8 across the die), the shoe at 400 mm/s with 10 m/s²: it completes
+// with no particle inside a wall, the mass conserved, the material carried along by the
+// shoe and some of it in the die. Measured: fill ratio 0.549; the no-penetration
+// safeguard fired 262,523 times in the run (19,104 with the plate alone), where a 2-D
+// die filling needs it a few dozen times: not yet understood (docs/validation.md).
+TEST_CASE("3-D die filling with mesh walls and a moving shoe", "[sph][die][3d]") {
+  sph::Scenario s = sph::build_scenario(
+      sph::test::resolve_scenario("die_filling_3d.toml", {{"particles.spacing", "0.0025", ""}}));
+  double stop = 0.0;
+  for (sph::Wall3& w : s.setup.walls_3d)
+    for (sph::MotionPass& pass : w.motion.passes) {
+      pass.speed = 0.4;
+      pass.acceleration = 10.0;
+      stop = std::max(stop, sph::pass_duration(pass));
+    }
+  const double mass0 = static_cast<double>(s.particles.size()) * s.particles.mass[0];
+  sph::Solver3 solver(s.setup, s.particles);
+  while (solver.time() < stop + 0.1) {
+    solver.step();
+    if (solver.step_count() % 500 == 0)
+      REQUIRE(sph::test::all_finite(solver.particles()));
+  }
+  const sph::Particles& p = solver.particles();
+  CHECK(solver.total_mass() + solver.discharged_mass() == Approx(mass0).epsilon(1e-12));
+  // Nothing inside a wall where the walls are now.
+  std::size_t inside = 0;
+  for (const sph::Wall3& w : s.setup.walls_3d) {
+    const Eigen::Vector3d d = sph::wall_displacement(w.motion, solver.time());
+    for (std::size_t i = 0; i < p.size(); ++i)
+      inside += sph::surface_distance(w, Eigen::Vector3d(p.x[i], p.y[i], p.z[i]) - d).distance < 0.0;
+  }
+  CHECK(inside == 0);
+  const double fill = sph::test::gauge_fill_ratio(p, s.gauge);
+  // The shoe moved 80 mm: what is left above the plate went with it.
+  double above = 0.0, x_above = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.y[i] > 0.0) {
+      above += p.mass[i];
+      x_above += p.mass[i] * p.x[i];
+    }
+  INFO("fill ratio " << fill << ", mean x above the plate " << x_above / above << " m, "
+                     << solver.wall_corrections() << " wall corrections");
+  CHECK(fill > 0.2);
+  CHECK(fill <= 1.1);
+  CHECK(x_above / above > 0.08);  // it started at 0.025 m
+  std::printf("3-D die filling at 400 mm/s, dx 2.5 mm: fill ratio %.3f, %lld wall corrections\n",
+              fill, static_cast<long long>(solver.wall_corrections()));
 }

@@ -59,7 +59,8 @@ inline void set_lithostatic(Particles& p, double top, double k0, double g = 9.81
 inline double gauge_fill_ratio(const Particles& p, const Gauge& g) {
   double inside = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.x[i] > g.x_min && p.x[i] < g.x_max && p.y[i] > g.y_min && p.y[i] < g.y_max)
+    if (p.x[i] > g.x_min && p.x[i] < g.x_max && p.y[i] > g.y_min && p.y[i] < g.y_max &&
+        (p.dim != 3 || (p.z[i] > g.z_min && p.z[i] < g.z_max)))
       inside += p.mass[i];
   return inside / g.capacity_mass;
 }
