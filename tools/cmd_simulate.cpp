@@ -67,6 +67,10 @@ void run_simulate(const config::Config& config) {
   if (scenario.gauge.active)
     std::cout << "die fill ratio " << s.gauge_fill_ratio << ", largest fall speed in the die "
               << s.max_gauge_fall_speed << " m/s\n";
+  if (s.wall_corrections > 0)
+    std::cout << "the walls' safeguard put particles back " << s.wall_corrections
+              << " times (a particle of the bulk found within a quarter spacing of a wall; "
+                 "docs/sph.md)\n";
 }
 
 }  // namespace
