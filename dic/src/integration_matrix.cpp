@@ -6,11 +6,15 @@
 
 namespace grainflow::dic {
 
-void apply_integration_matrix(std::vector<double>& values, const Field& field, int k) {
+void check_integration_matrix_size(int k) {
   if (k <= 0 || k % 2 == 0) {
     throw ConfigError("integration matrix size " + std::to_string(k) +
                       ": must be odd and positive");
   }
+}
+
+void apply_integration_matrix(std::vector<double>& values, const Field& field, int k) {
+  check_integration_matrix_size(k);
   if (k == 1)
     return;
   const int half = k / 2;

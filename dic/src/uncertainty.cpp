@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "grainflow/common/error.h"
+#include "grainflow/dic/integration_matrix.h"
 
 namespace grainflow::dic {
 
@@ -187,10 +188,7 @@ DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& h
 
 void apply_integration_matrix_uncertainty(std::vector<double>& sigma, const Field& field, int k,
                                           int facet_width, int facet_height) {
-  if (k <= 0 || k % 2 == 0) {
-    throw ConfigError("integration matrix size " + std::to_string(k) +
-                      ": must be odd and positive");
-  }
+  check_integration_matrix_size(k);
   if (k == 1)
     return;
   const int half = k / 2;

@@ -16,6 +16,9 @@ namespace grainflow::dic {
 // Throws ConfigError for an even or non-positive k.
 void apply_integration_matrix(std::vector<double>& values, const Field& field, int k);
 
+// ConfigError for an even or non-positive k (the sizes every function here accepts).
+void check_integration_matrix_size(int k);
+
 // Applies it to u, v and the four gradients of `field`.
 void apply_integration_matrix(Field& field, int k);
 

@@ -20,10 +20,12 @@
 //
 // Moving walls (walls3d.h) carry their dummies along; the dummies' velocity is
 // extrapolated about the wall's, the friction opposes the slip relative to it, and the
-// hydrostatic increment feels g − a_wall.
+// hydrostatic increment feels g − a_wall. Solids that overlap are their union: a wall's
+// dummy inside an earlier wall's solid is dropped, and a moving wall's dummy whose
+// nearest surface point lies on a fixed wall (a fill shoe's face on the plate).
 //
-// Not yet in 3-D: the gas phase, the vector lanes of the 2-D
-// solver's pair loops (docs/sph.md, "3-D").
+// Not yet in 3-D: the gas phase, the vector lanes of the 2-D solver's pair loops
+// (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
 // list's, stable in particle index) and writes only its own particle, so results are
