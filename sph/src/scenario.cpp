@@ -472,6 +472,21 @@ std::vector<Eigen::Vector2d> points_of(const Config& t, const std::string& key,
   return out;
 }
 
+// The box of rig.gauge (its capacity is the caller's: an area in 2-D, a ring in
+// axisymmetry, a volume in 3-D).
+Gauge gauge_box(const Config& c) {
+  const std::vector<double>& g = c.reals("rig.gauge");
+  if (!(g[0] < g[1] && g[2] < g[3]))
+    c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
+  Gauge box;
+  box.active = true;
+  box.x_min = g[0];
+  box.x_max = g[1];
+  box.y_min = g[2];
+  box.y_max = g[3];
+  return box;
+}
+
 // The motion of a wall of a custom rig (walls.h): passes from the pass_* keys along
 // `direction` (2 components in 2-D, 3 in 3-D; default +x), none without them.
 template <class Vector>
@@ -626,16 +641,11 @@ void build_rig(const Config& c, Scenario& s, const Material& m, double g_normal)
   for (std::size_t i = 0; i < s.particles.size(); ++i)
     s.particles.id[i] = static_cast<std::int64_t>(i);
   if (c.has("rig.gauge")) {
-    const std::vector<double>& g = c.reals("rig.gauge");
-    if (!(g[0] < g[1] && g[2] < g[3]))
-      c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
-    const double area = ring ? std::numbers::pi * (g[1] * g[1] - g[0] * g[0]) : g[1] - g[0];
-    s.gauge.active = true;
-    s.gauge.x_min = g[0];
-    s.gauge.x_max = g[1];
-    s.gauge.y_min = g[2];
-    s.gauge.y_max = g[3];
-    s.gauge.capacity_mass = m.density * area * (g[3] - g[2]);
+    s.gauge = gauge_box(c);
+    const Gauge& g = s.gauge;
+    const double area =
+        ring ? std::numbers::pi * (g.x_max * g.x_max - g.x_min * g.x_min) : g.x_max - g.x_min;
+    s.gauge.capacity_mass = m.density * area * (g.y_max - g.y_min);
   }
 }
 
@@ -915,14 +925,14 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
       c.fail(c.has("rig.gauge") ? "rig.gauge" : "rig.gauge_z",
              "a 3d gauge needs both rig.gauge and rig.gauge_z");
     if (c.has("rig.gauge")) {
-      const std::vector<double>& g = c.reals("rig.gauge");
+      s.gauge = gauge_box(c);
       const std::vector<double>& gz = c.reals("rig.gauge_z");
-      if (!(g[0] < g[1] && g[2] < g[3]))
-        c.fail("rig.gauge", "needs x_min < x_max and y_min < y_max");
       if (!(gz[0] < gz[1]))
         c.fail("rig.gauge_z", "needs z_min < z_max");
-      s.gauge = {true, g[0], g[1], g[2], g[3], gz[0], gz[1],
-                 m.density * (g[1] - g[0]) * (g[3] - g[2]) * (gz[1] - gz[0])};
+      Gauge& g = s.gauge;
+      g.z_min = gz[0];
+      g.z_max = gz[1];
+      g.capacity_mass = m.density * (g.x_max - g.x_min) * (g.y_max - g.y_min) * (g.z_max - g.z_min);
     }
   } else {
     c.fail("scenario.type", s.type + " is 2-D only for now; describe a 3d rig as custom");
