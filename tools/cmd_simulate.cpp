@@ -69,7 +69,7 @@ void run_simulate(const config::Config& config) {
               << s.max_gauge_fall_speed << " m/s\n";
   if (s.wall_corrections > 0)
     std::cout << "the walls' safeguard put particles back " << s.wall_corrections
-              << " times (a particle of the bulk found within a quarter spacing of a wall; "
+              << " times (a particle of the bulk found behind a wall; "
                  "docs/sph.md)\n";
 }
 

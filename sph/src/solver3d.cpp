@@ -170,12 +170,15 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
     };
     return (c(q.x) << 42) | (c(q.y) << 21) | c(q.z);
   };
-  // Overlapping solids are their union: a wall's dummy inside an earlier wall's solid
-  // (at rest) is that wall's or no one's, so that a solid pushed into another (a silo's
-  // side walls into its floor) leaves no dummies with the normal of a buried face. A
-  // moving wall's dummy whose nearest surface point lies on a fixed wall (the face a fill
-  // shoe's walls slide on the plate with) is dropped too: the shoe ends on the plate, as
-  // a 2-D wall that does not act beyond its ends, and does not drag the die's top along.
+  // Overlapping solids are their union: a wall's dummy inside an earlier wall's solid is
+  // that wall's or no one's, so that a solid pushed into another (a silo's side walls into
+  // its floor) leaves no dummies with the normal of a buried face. Only a solid at rest,
+  // or one moving with the wall, buries its dummies: a fixed wall's dummies inside a
+  // moving solid are where that solid will have gone. A moving wall's dummy whose nearest
+  // surface point lies on or behind a fixed wall (the face a fill shoe's walls slide on the
+  // plate with, a pusher's edge against a side wall) is dropped too: the shoe ends on the
+  // plate, as a 2-D wall that does not act beyond its ends, and does not drag the die's
+  // top along; the fixed wall's own dummies fill that corner.
   const std::vector<Wall3>& walls3 = setup_.walls_3d;
   for (std::size_t w = 0; w < walls3.size(); ++w)
     for (const WallPoint3& q :
@@ -183,7 +186,8 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
       const Eigen::Vector3d p(q.x, q.y, q.z);
       bool buried = false;
       for (std::size_t v = 0; v < w && !buried; ++v)
-        buried = surface_distance(walls3[v], p).distance < 0.0;
+        buried = (!walls3[v].motion.moves() || walls3[v].motion == walls3[w].motion) &&
+                 surface_distance(walls3[v], p).distance < 0.0;
       if (!buried && walls3[w].motion.moves()) {
         const SurfaceDistance own = surface_distance(walls3[w], p);
         const Eigen::Vector3d foot = p - own.distance * own.normal;
@@ -302,9 +306,10 @@ void Solver3::place_walls() {
       walls_.active.push_back(static_cast<std::uint32_t>(k));
 }
 
-// The safeguard of the bulk (a particle found within Δx/4 of a surface or behind it is
-// put back with its velocity into the wall removed) and the contact of free grains
-// (rigid grains of diameter Δx: inelastic normal impact, Coulomb impulse on the slip).
+// The safeguard of the bulk, as in 2-D (solver.cpp): a particle found behind a surface is
+// put back Δx/4 in front of it with its velocity into the wall removed; nearer than that
+// but in front it is left to the dummies. And the contact of free grains (rigid grains of
+// diameter Δx: inelastic normal impact, Coulomb impulse on the slip).
 void Solver3::enforce_walls() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double gap = 0.25 * setup_.params.spacing, radius = 0.5 * setup_.params.spacing;
@@ -313,7 +318,7 @@ void Solver3::enforce_walls() {
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const bool free_grain = !count_.empty() && !in_bulk(i);
-    const double limit = free_grain ? radius : gap;
+    const double limit = free_grain ? radius : 0.0;
     for (std::size_t w = 0; w < setup_.walls_3d.size(); ++w) {
       if (!walls_.present[w])
         continue;
@@ -336,13 +341,13 @@ void Solver3::enforce_walls() {
         }
       }
       v += vw;
-      if (!free_grain && s.distance < gap) {
+      if (!free_grain) {
         const Eigen::Vector3d back = x + (gap - s.distance) * s.normal;
         p_.x[i] = back.x();
         p_.y[i] = back.y();
         p_.z[i] = back.z();
         ++corrections;
-      } else if (free_grain && s.distance < 0.0) {
+      } else if (s.distance < 0.0) {
         const Eigen::Vector3d back = x + (radius - s.distance) * s.normal;
         p_.x[i] = back.x();
         p_.y[i] = back.y();

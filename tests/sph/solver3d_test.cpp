@@ -322,6 +322,62 @@ TEST_CASE("a 3-D floor that moves drags a block at mu g until it moves with it",
   }
 }
 
+// A plane pusher (moving) between a floor and two side walls (fixed, listed after it):
+// the edges where the pusher meets the side walls are covered once, by the side walls'
+// dummies. When the pusher's solid buried the side walls' dummies behind it while its
+// own dummies behind the side walls were dropped, those edges had none, and the particle
+// in the corner of pusher, floor and side wall started with 5.85 m/s² toward the pusher
+// and the side wall (0.24 now, as in each two-wall edge: 0.32 in 2-D too). The push then
+// goes on without a particle found behind a wall.
+TEST_CASE("a 3-D pusher meeting fixed side walls leaves no edge without dummies", "[sph][3d]") {
+  const double dx = 0.005;
+  SolverSetup setup;
+  setup.params.geometry = Geometry::three_d;
+  setup.params.spacing = dx;
+  setup.params.gravity_y = -9.81;
+  setup.materials = {test::sand(30.0, 0.01)};
+  auto plane = [](const char* name, Eigen::Vector3d point, Eigen::Vector3d normal, double mu) {
+    Wall3 w;
+    w.name = name;
+    w.shape = Wall3::Shape::plane;
+    w.point = point;
+    w.normal = normal;
+    w.friction = mu;
+    return w;
+  };
+  Wall3 pusher = plane("pusher", {0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, 0.6);
+  pusher.motion.direction = {1.0, 0.0, 0.0};
+  pusher.motion.passes = {{0.0, 0.05, 0.1, 2.0}};
+  setup.walls_3d = {plane("floor", {0.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, 0.6), pusher,
+                    plane("front", {0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 0.0),
+                    plane("back", {0.0, 0.0, 0.04}, {0.0, 0.0, -1.0}, 0.0)};
+  setup.domain = {-0.02, 0.15, -0.02, 0.06, -0.02, 0.06};
+  Particles p = cuboid(0.08, 0.04, 0.04, dx, setup.materials[0]);
+  test::set_lithostatic(p, 0.04, 0.5);
+  Solver3 solver(setup, std::move(p));
+  const Particles& start = solver.particles();
+  auto nearest = [&](double x, double y, double z) {
+    std::size_t best = 0;
+    for (std::size_t i = 0; i < start.size(); ++i)
+      if (std::hypot(start.x[i] - x, start.y[i] - y, start.z[i] - z) <
+          std::hypot(start.x[best] - x, start.y[best] - y, start.z[best] - z))
+        best = i;
+    return best;
+  };
+  const std::size_t corner = nearest(0.5 * dx, 0.5 * dx, 0.5 * dx);
+  const std::size_t edge = nearest(0.5 * dx, 0.5 * dx, 0.02 - 0.5 * dx);
+  INFO("corner a = (" << start.ax[corner] << ", " << start.ay[corner] << ", " << start.az[corner]
+                      << "), pusher-floor edge ax " << start.ax[edge]);
+  CHECK(std::abs(start.ax[corner]) < 1.0);
+  CHECK(std::abs(start.az[corner]) < 1.0);
+  CHECK(std::abs(start.ax[edge]) < 1.0);
+  while (solver.time() < 0.15)
+    solver.step();
+  CHECK(solver.wall_corrections() == 0);
+  for (std::size_t i = 0; i < solver.particles().size(); ++i)
+    REQUIRE(solver.particles().x[i] > wall_displacement(pusher.motion, solver.time()).x());
+}
+
 // A compression pulse in a bar confined by a frictionless box (uniaxial strain) travels
 // at the P-wave speed sqrt((K + 4G/3)/ρ), as in 2-D (elastic_wave_test), within 3 %.
 // Measured at dx 2 mm (6 × 6 particles across): 122.9 m/s against 125.7 (−2.2 %).

@@ -29,6 +29,7 @@ struct MotionPass {
   double distance = 0.0;      // [m], signed
   double speed = 0.1;         // [m/s], > 0
   double acceleration = 5.0;  // [m/s²], > 0
+  bool operator==(const MotionPass&) const = default;
 };
 
 // A rigid translation along a fixed direction by passes; 2-D walls move in the plane,
@@ -38,6 +39,7 @@ struct BasicWallMotion {
   Vector direction = Vector::UnitX();  // unit vector
   std::vector<MotionPass> passes;
   bool moves() const { return !passes.empty(); }
+  bool operator==(const BasicWallMotion&) const = default;
 };
 using WallMotion = BasicWallMotion<Eigen::Vector2d>;
 using WallMotion3 = BasicWallMotion<Eigen::Vector3d>;
