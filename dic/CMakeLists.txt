@@ -16,6 +16,8 @@ add_library(grainflow_dic
   src/lagrangian.cpp
   src/motion.cpp
   src/plot.cpp
+  src/mat_file.cpp
+  src/result_export.cpp
   src/result_file.cpp
   src/result_layout.cpp
   src/result_reader.cpp

@@ -4,6 +4,7 @@
 add_library(grainflow_commands STATIC
   cmd_compare.cpp
   cmd_correlate.cpp
+  cmd_export.cpp
   cmd_info.cpp
   cmd_plot.cpp
   cmd_render.cpp

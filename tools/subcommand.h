@@ -35,5 +35,6 @@ Subcommand make_simulate_command();
 Subcommand make_plot_command();
 Subcommand make_render_command();
 Subcommand make_compare_command();
+Subcommand make_export_command();
 
 }  // namespace grainflow::tools

@@ -57,3 +57,17 @@ if(GRAINFLOW_SYSTEM_PYTHON)
   set_tests_properties(vtk_writers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
                                                    TIMEOUT 300)
 endif()
+# `grainflow export` in every format, read back by compare's readers of other tools' files
+# and by HDF5 (the .mat file).
+grainflow_add_test(NAME export_test SOURCES export_test.cpp LIBS grainflow::compare
+                   LABELS integration TIMEOUT 300)
+add_dependencies(export_test grainflow)
+# The VTK export opened with ParaView's PVD reader, value for value against the CSV export.
+# Skipped (exit 77) without ParaView's Python modules.
+if(GRAINFLOW_SYSTEM_PYTHON)
+  add_test(NAME export_readers_test
+           COMMAND ${GRAINFLOW_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/export_readers_test.py
+                   $<TARGET_FILE:grainflow> ${CMAKE_CURRENT_BINARY_DIR}/export_readers_test.d)
+  set_tests_properties(export_readers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
+                                                      TIMEOUT 300)
+endif()
