@@ -15,7 +15,7 @@ using config::Kind;
 
 config::Schema export_schema() {
   config::Schema s;
-  s.required("input.file", Kind::string, "DIC result file (grainflow correlate, Eulerian)");
+  s.required("input.file", Kind::string, "DIC result file (grainflow correlate)");
   s.required("output.file", Kind::string,
              "Output: .csv/.txt, .dat/.tec (Tecplot), .mat (MATLAB v7.3) or .pvd (VTK); a "
              "printf pattern (out/v_%04d.csv) writes one CSV or Tecplot file per stage")
@@ -78,10 +78,11 @@ Subcommand make_export_command() {
   command.name = "export";
   command.summary = "Write a correlate result as CSV, Tecplot, MATLAB .mat or VTK";
   command.description =
-      "Converts an Eulerian DIC result to the formats other tools load, in physical axes\n"
-      "and the run's units (m, s, m/s; px and frames for a run without scale or frame\n"
-      "rate): CSV with stage and time columns, Tecplot ASCII (a zone per stage), MATLAB\n"
-      "v7.3 (ny x nx x stages arrays), or a ParaView collection of .vtu grids.\n"
+      "Converts a DIC result (Eulerian or Lagrangian) to the formats other tools load, in\n"
+      "physical axes and the run's units (m, s, m/s; px and frames for a run without\n"
+      "scale or frame rate): CSV with stage and time columns, Tecplot ASCII (a zone per\n"
+      "stage), MATLAB v7.3 (ny x nx x stages arrays), or a ParaView collection of .vtu\n"
+      "grids.\n"
       "  grainflow export run.h5 -o out/v_%04d.csv\n"
       "  grainflow export run.h5 -o run.mat";
   command.positional_key = "input.file";

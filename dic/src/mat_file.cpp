@@ -54,8 +54,8 @@ void write_array(const std::filesystem::path& path, hid_t loc, const std::string
   h5::Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
   h5::Handle dataset(
       H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-  if (!dataset.valid() || H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                                   data) < 0) {
+  if (!dataset.valid() ||
+      H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) {
     fail(path, "variable " + name);
   }
   write_ascii_attribute(path, dataset.get(), "MATLAB_class", matlab_class);
@@ -65,8 +65,8 @@ void write_char_dataset(const std::filesystem::path& path, hid_t loc, const std:
                         const std::string& text) {
   std::vector<std::uint16_t> units(text.begin(), text.end());
   const std::vector<hsize_t> size{1, units.size()};
-  write_array(path, loc, name, units.data(), units.size(), size, H5T_STD_U16LE,
-              H5T_NATIVE_UINT16, "char");
+  write_array(path, loc, name, units.data(), units.size(), size, H5T_STD_U16LE, H5T_NATIVE_UINT16,
+              "char");
   h5::Handle dataset(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
   write_int32_attribute(path, dataset.get(), "MATLAB_int_decode", 2);
 }
@@ -101,8 +101,7 @@ void MatFile::write_char(const std::string& name, const std::string& text) {
 
 void MatFile::write_char_struct(const std::string& name,
                                 const std::vector<std::pair<std::string, std::string>>& fields) {
-  h5::Handle group(
-      H5Gcreate2(file_.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  h5::Handle group(H5Gcreate2(file_.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   if (!group.valid())
     fail(path_, "variable " + name);
   write_ascii_attribute(path_, group.get(), "MATLAB_class", "struct");
@@ -139,8 +138,8 @@ void MatFile::close() {
   std::tm utc{};
   gmtime_r(&now, &utc);
   std::strftime(created, sizeof created, "%a %b %d %H:%M:%S %Y", &utc);
-  std::string text = std::string("MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: ") +
-                     created + " HDF5 schema 1.00 .";
+  std::string text = std::string("MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: ") + created +
+                     " HDF5 schema 1.00 .";
   text.resize(116, ' ');
   char header[128];
   std::memcpy(header, text.data(), 116);

@@ -25,6 +25,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct Column {
   std::string name, unit;
   bool masked = true;  // NaN where the facet is not usable
+  bool fixed = false;  // the same at every stage: a grid (the MATLAB file holds it once)
   std::vector<double> values;
 };
 
@@ -52,39 +53,59 @@ Stage read_stage(const DicResultReader& r, std::size_t index) {
                     rate = rate_unit(physical);
   const double scale = physical.metres_per_px;
   const double flip = physical.y_up ? -1.0 : 1.0;
+  const bool lagrangian = r.lagrangian();
   Stage s;
   s.index = index;
   s.time = r.time()[index];
   s.dt = r.dt()[index];
 
-  Column x{"x", length, false, {}}, y{"y", length, false, {}};
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    double xy[2];
-    physical_position(physical, r.x()[i], r.y()[i], xy);
-    x.values.push_back(xy[0]);
-    y.values.push_back(xy[1]);
-  }
-  s.columns.push_back(std::move(x));
-  s.columns.push_back(std::move(y));
-  // The file's u, v are image-axis pixels; the export's are the physical axes' lengths,
-  // like every other vector in it.
-  const auto scaled = [&](const std::string& field, double factor) {
-    std::vector<double> v = r.field(field, index);
+  const auto field = [&](const std::string& name) { return r.field_as_stored(name, index); };
+  const auto scaled = [&](const std::string& name, double factor) {
+    std::vector<double> v = field(name);
     for (double& value : v)
       value *= factor;
     return v;
   };
-  s.columns.push_back({"u", length, true, scaled("u", scale)});
-  s.columns.push_back({"v", length, true, scaled("v", scale * flip)});
-  s.columns.push_back({"vx", velocity, true, r.field("vx", index)});
-  s.columns.push_back({"vy", velocity, true, r.field("vy", index)});
+  // The facet centres of the grid: the Eulerian points, the Lagrangian material points'
+  // reference positions.
+  Column x0{lagrangian ? "x0" : "x", length, false, true, {}};
+  Column y0{lagrangian ? "y0" : "y", length, false, true, {}};
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    double xy[2];
+    physical_position(physical, r.x()[i], r.y()[i], xy);
+    x0.values.push_back(xy[0]);
+    y0.values.push_back(xy[1]);
+  }
+  if (lagrangian) {
+    // Where the material point is at this stage (where it was last seen, once lost).
+    s.columns.push_back({"x", length, false, false, field("x_m")});
+    s.columns.push_back({"y", length, false, false, field("y_m")});
+  }
+  s.columns.push_back(std::move(x0));
+  s.columns.push_back(std::move(y0));
+  // The file's u, v are image-axis pixels; the export's are the physical axes' lengths,
+  // like every other vector in it.
+  s.columns.push_back({"u", length, true, false, scaled("u", scale)});
+  s.columns.push_back({"v", length, true, false, scaled("v", scale * flip)});
+  s.columns.push_back({"vx", velocity, true, false, field("vx")});
+  s.columns.push_back({"vy", velocity, true, false, field("vy")});
   for (const char* strain : {"exx", "eyy", "exy", "vorticity"}) {
     if (r.has_field(strain))
-      s.columns.push_back({strain, rate, true, r.field(strain, index)});
+      s.columns.push_back({strain, rate, true, false, field(strain)});
   }
-  s.columns.push_back({"zncc", "-", false, r.field("zncc", index)});
+  if (lagrangian) {
+    for (const char* strain : {"E_xx", "E_yy", "E_xy", "eng_xx", "eng_yy", "eng_shear"}) {
+      if (r.has_field(strain)) {
+        s.columns.push_back(
+            {strain, std::string(strain) == "eng_shear" ? "rad" : "-", true, false, field(strain)});
+      }
+    }
+  }
+  s.columns.push_back({"zncc", "-", false, false, field("zncc")});
+  if (lagrangian && r.has_field("reference_stage"))
+    s.columns.push_back({"reference_stage", "-", false, false, field("reference_stage")});
   const std::vector<FacetStatus> status = r.status(index);
-  Column code{"status", "-", false, {}};
+  Column code{"status", "-", false, false, {}};
   for (const FacetStatus f : status) {
     code.values.push_back(static_cast<double>(f));
     s.usable.push_back(usable(f) ? 1 : 0);
@@ -92,10 +113,10 @@ Stage read_stage(const DicResultReader& r, std::size_t index) {
   s.columns.push_back(std::move(code));
   // An uncertainty has no sign: it is scaled, never flipped.
   if (r.has_field("sigma_u")) {
-    s.columns.push_back({"sigma_u", length, true, scaled("sigma_u", scale)});
-    s.columns.push_back({"sigma_v", length, true, scaled("sigma_v", scale)});
-    s.columns.push_back({"sigma_vx", velocity, true, r.field("sigma_vx", index)});
-    s.columns.push_back({"sigma_vy", velocity, true, r.field("sigma_vy", index)});
+    s.columns.push_back({"sigma_u", length, true, false, scaled("sigma_u", scale)});
+    s.columns.push_back({"sigma_v", length, true, false, scaled("sigma_v", scale)});
+    s.columns.push_back({"sigma_vx", velocity, true, false, field("sigma_vx")});
+    s.columns.push_back({"sigma_vy", velocity, true, false, field("sigma_vy")});
   }
   for (Column& c : s.columns) {
     if (!c.masked)
@@ -360,7 +381,7 @@ void write_mat(const DicResultReader& r, const std::vector<Stage>& stages, Pendi
     std::vector<std::pair<std::string, std::string>> units;
     const PhysicalParams& physical = r.physical();
     for (const Column& c : stages.front().columns) {
-      if (c.name == "x" || c.name == "y") {
+      if (c.fixed) {
         std::vector<double> g(nx * ny);
         for (std::size_t iy = 0; iy < ny; ++iy) {
           for (std::size_t ix = 0; ix < nx; ++ix)
@@ -423,10 +444,10 @@ std::optional<ExportFormat> export_format_of(const std::string& output) {
 }
 
 std::vector<fs::path> export_outputs(const DicResultReader& r, const ExportParams& p) {
-  if (r.lagrangian()) {
-    throw InputError(r.path().string() +
-                     ": a Lagrangian result; export writes Eulerian results only (correlate "
-                     "--mode eulerian)");
+  if (!r.generations().empty()) {
+    throw InputError(r.path().string() + ": holds " + std::to_string(r.generations().size()) +
+                     " seeded facet generations (tracking.seed), which export does not write "
+                     "yet; correlate without tracking.seed to export the tracked grid");
   }
   if (r.pairs() == 0)
     throw InputError(r.path().string() + ": the DIC result holds no pairs");

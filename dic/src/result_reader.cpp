@@ -178,6 +178,18 @@ std::vector<double> DicResultReader::field(const std::string& name, std::size_t 
   return std::vector<double>(values.begin(), values.end());
 }
 
+std::vector<double> DicResultReader::field_as_stored(const std::string& name,
+                                                     std::size_t pair) const {
+  const std::string dataset = "/fields/" + name;
+  if (!h5::exists(file_.id(), dataset))
+    throw InputError(path_.string() + ": no field '" + name + "'");
+  if (pair >= pairs()) {
+    throw InputError(path_.string() + ": pair " + std::to_string(pair) + " does not exist (" +
+                     std::to_string(pairs()) + " pairs)");
+  }
+  return entry<double>(dataset, pair, size());
+}
+
 std::vector<FacetStatus> DicResultReader::status(std::size_t pair) const {
   if (pair >= pairs()) {
     throw InputError(path_.string() + ": pair " + std::to_string(pair) + " does not exist (" +

@@ -31,7 +31,7 @@ const std::vector<Schema>& schemas() {
     for (const Subcommand& command :
          {make_synth_command(), make_correlate_command(), make_plot_command(),
           make_simulate_command(), make_render_command(), make_compare_command(),
-          make_info_command()}) {
+          make_info_command(), make_export_command()}) {
       out.push_back(command.schema());
     }
     return out;

@@ -52,8 +52,8 @@ const fs::path& series() {
 fs::path correlate(const std::string& name, const std::string& options) {
   const fs::path file = scratch() / (name + ".h5");
   if (!fs::exists(file)) {
-    const auto r = run_grainflow("correlate -q --images " + q(series()) +
-                                 " --facet 32 --step 16 " + options + " -o " + q(file));
+    const auto r = run_grainflow("correlate -q --images " + q(series()) + " --facet 32 --step 16 " +
+                                 options + " -o " + q(file));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
   }
@@ -233,8 +233,8 @@ TEST_CASE("Tecplot export reads back through compare's Tecplot reader", "[export
   // Every stage into one file: a zone per stage, with its time.
   export_ok(q(scaled()) + " -o " + q(dir / "all.tec"));
   const std::string text = text_of(dir / "all.tec");
-  CHECK(text.rfind("TITLE = \"grainflow export of scaled.h5\"\nVARIABLES = \"x [m]\", \"y [m]\"", 0) ==
-        0);
+  CHECK(text.rfind("TITLE = \"grainflow export of scaled.h5\"\nVARIABLES = \"x [m]\", \"y [m]\"",
+                   0) == 0);
   CHECK(count(text, "\nZONE T=") == 3);
   CHECK(count(text, "I=7, J=5, DATAPACKING=POINT") == 3);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -406,9 +406,75 @@ TEST_CASE("bad exports are refused and leave nothing behind", "[export]") {
   CHECK(fs::file_size(scaled()) == before);
   CHECK(fs::last_write_time(scaled()) == time_before);
 
-  // A Lagrangian result is not exported (yet), and says so.
-  const fs::path tracked =
-      correlate("tracked", "--mode lagrangian --fps 1000 --scale 0.1");
-  refused(q(tracked) + " -o " + q(dir / "t.csv"), 3, "Lagrangian");
   CHECK(fs::is_empty(dir));
+}
+
+TEST_CASE("a Lagrangian result exports the moving material points", "[export]") {
+  const fs::path file = correlate("tracked", "--mode lagrangian --fps 1000 --scale 0.1");
+  const dic::DicResultReader r(file);
+  REQUIRE(r.lagrangian());
+  REQUIRE(r.pairs() == 4);
+  const fs::path dir = scratch() / "tracked";
+
+  // CSV: current and reference positions, the displacement accumulated since stage 0.
+  export_ok(q(file) + " -o " + q(dir / "t.csv"));
+  const std::string text = text_of(dir / "t.csv");
+  CHECK(text.rfind("stage [-], time [s], x [m], y [m], x0 [m], y0 [m], u [m], v [m], vx [m/s], "
+                   "vy [m/s], exx [1/s], eyy [1/s], exy [1/s], vorticity [1/s], E_xx [-], "
+                   "E_yy [-], E_xy [-], eng_xx [-], eng_yy [-], eng_shear [rad], zncc [-], "
+                   "reference_stage [-], status [-]\n",
+                   0) == 0);
+  std::istringstream rows(text.substr(text.find('\n') + 1));
+  std::size_t last_stage_valid = 0;
+  for (std::string line; std::getline(rows, line);) {
+    double stage = 0, time = 0, x = 0, y = 0, x0 = 0, y0 = 0, u = 0, v = 0;
+    REQUIRE(std::sscanf(line.c_str(), "%lf, %lf, %lf, %lf, %lf, %lf, %lf, %lf", &stage, &time, &x,
+                        &y, &x0, &y0, &u, &v) == 8);
+    if (stage == 3 && std::isfinite(u)) {
+      // Three frames of (0.4, -0.2) px at 0.1 mm/px, y down.
+      CHECK(u == Approx(1.2e-4).margin(0.05e-4));
+      CHECK(v == Approx(-0.6e-4).margin(0.05e-4));
+      CHECK(x - x0 == Approx(u).margin(1e-12));
+      CHECK(y - y0 == Approx(v).margin(1e-12));
+      ++last_stage_valid;
+    }
+  }
+  CHECK(last_stage_valid > 20);
+
+  // VTK: the points are where the material is at each stage.
+  export_ok(q(file) + " -o " + q(dir / "vtk" / "t.pvd"));
+  compare::ExternalSimulationParams params;
+  params.spacing = 1.6e-3;
+  const compare::SimulationSeries sim =
+      compare::open_external_simulation((dir / "vtk" / "t.pvd").string(), params);
+  REQUIRE(sim.times.size() == 4);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const compare::ParticleSnapshot s = sim.load(k);
+    REQUIRE(s.x.size() == r.size());
+    const auto x = r.field_as_stored("x_m", k), y = r.field_as_stored("y_m", k);
+    const auto vx = r.field_as_stored("vx", k);
+    const auto codes = r.status(k);
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      INFO("stage " << k << " point " << i);
+      CHECK(s.x[i] == x[i]);
+      CHECK(s.y[i] == y[i]);
+      CHECK((usable(codes[i]) ? same(s.vx[i], vx[i], 1.0) : std::isnan(s.vx[i])));
+    }
+  }
+
+  // MATLAB: x, y change with the stage (ny x nx x N), x0, y0 do not (ny x nx).
+  export_ok(q(file) + " -o " + q(dir / "t.mat"));
+  h5::File f(dir / "t.mat", h5::File::Mode::read);
+  CHECK(h5::dataset_dims(f.id(), "x") == std::vector<hsize_t>{4, 7, 5});
+  CHECK(h5::dataset_dims(f.id(), "x0") == std::vector<hsize_t>{7, 5});
+  CHECK(h5::dataset_dims(f.id(), "E_xx") == std::vector<hsize_t>{4, 7, 5});
+  const auto u = h5::read_dataset<double>(f.id(), "u").data;
+  const auto stored = r.field_as_stored("u", 3);
+  const auto codes = r.status(3);
+  for (std::size_t iy = 0; iy < 5; ++iy) {
+    for (std::size_t ix = 0; ix < 7; ++ix) {
+      const std::size_t i = iy * 7 + ix, m = 3 * 35 + ix * 5 + iy;
+      CHECK((usable(codes[i]) ? u[m] == stored[i] * r.physical().metres_per_px : std::isnan(u[m])));
+    }
+  }
 }

@@ -1,5 +1,5 @@
 #pragma once
-// An Eulerian DIC result (kind "dic", result_reader.h) written in the formats other tools
+// A DIC result (kind "dic", result_reader.h) written in the formats other tools
 // load, in physical axes and the run's own units (m, s, m/s and 1/s; px and frames where
 // the run was correlated without a scale or a frame rate: result_reader's physical()):
 //   csv      one row per facet, `time` and `stage` columns, units in brackets in the
@@ -14,7 +14,9 @@
 //            stage (quads between the facet centres, base64 binary arrays)
 // Displacements u, v are converted to the length unit in physical axes like vx, vy (v
 // flips sign with y_axis = up); sigma_u, sigma_v likewise. Facets whose status is not
-// valid, replaced or recovered carry NaN (or, CSV only, no row); status is kept.
+// valid, replaced or recovered carry NaN (or, CSV only, no row); status is kept. A
+// Lagrangian result adds where each material point is at the stage (x, y; x0, y0 at
+// stage 0) and its strains; its seeded generations are not written.
 // docs/formats.md, "Exports".
 //
 // Every file is written under a temporary name and renamed only once all of them are
@@ -50,8 +52,8 @@ struct ExportParams {
 // The files an export writes, for the check against its input before anything is opened.
 // ConfigError naming the output or the stage: a stage beyond the result's, a pattern for
 // a format that writes one file, `omit_invalid` for a grid format, a VTK output not
-// named .pvd. InputError naming the file for a Lagrangian result (not exported yet) or one
-// without stages.
+// named .pvd. InputError naming the file for a result without stages or with seeded
+// facet generations (not exported yet).
 std::vector<std::filesystem::path> export_outputs(const DicResultReader& result,
                                                   const ExportParams& params);
 

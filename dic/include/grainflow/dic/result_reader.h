@@ -55,6 +55,9 @@ class DicResultReader {
   // One field ("u", "v", "vx", "vy", "exx", "zncc", ...) of one pair, row-major; an
   // InputError names the field or the pair when it is not there.
   std::vector<double> field(const std::string& name, std::size_t pair) const;
+  // The same at the precision the file stores it: field() rounds to float32, which loses
+  // the float64 positions and displacements of a Lagrangian run.
+  std::vector<double> field_as_stored(const std::string& name, std::size_t pair) const;
   std::vector<FacetStatus> status(std::size_t pair) const;
   h5::Meta meta(const std::string& name) const;
   // Whether the file holds the field /fields/<name> (files before format 3 hold no
