@@ -1,5 +1,6 @@
 #include "mat_file.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -63,7 +64,10 @@ void write_array(const std::filesystem::path& path, hid_t loc, const std::string
 
 void write_char_dataset(const std::filesystem::path& path, hid_t loc, const std::string& name,
                         const std::string& text) {
-  std::vector<std::uint16_t> units(text.begin(), text.end());
+  // One code unit per byte: exact for ASCII; other bytes of a UTF-8 path read as Latin-1.
+  std::vector<std::uint16_t> units;
+  for (const char c : text)
+    units.push_back(static_cast<unsigned char>(c));
   const std::vector<hsize_t> size{1, units.size()};
   write_array(path, loc, name, units.data(), units.size(), size, H5T_STD_U16LE, H5T_NATIVE_UINT16,
               "char");
@@ -89,10 +93,43 @@ void MatFile::write_double(const std::string& name, const std::vector<double>& c
               H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, "double");
 }
 
-void MatFile::write_uint8(const std::string& name, const std::vector<std::uint8_t>& column_major,
-                          const std::vector<hsize_t>& size) {
-  write_array(path_, file_.get(), name, column_major.data(), column_major.size(), size,
-              H5T_STD_U8LE, H5T_NATIVE_UINT8, "uint8");
+void MatFile::create_array(const std::string& name, const std::vector<hsize_t>& size, Class type) {
+  const std::vector<hsize_t> dims = hdf5_dims(size);
+  h5::Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+  h5::Handle dataset(H5Dcreate2(file_.get(), name.c_str(),
+                                type == Class::uint8 ? H5T_STD_U8LE : H5T_IEEE_F64LE, space.get(),
+                                H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (!dataset.valid())
+    fail(path_, "variable " + name);
+  write_ascii_attribute(path_, dataset.get(), "MATLAB_class",
+                        type == Class::uint8 ? "uint8" : "double");
+}
+
+void MatFile::write_slice(const std::string& name, hsize_t index,
+                          const std::vector<double>& column_major) {
+  h5::Handle dataset(H5Dopen2(file_.get(), name.c_str(), H5P_DEFAULT));
+  if (!dataset.valid())
+    throw std::logic_error("mat: no variable " + name);
+  h5::Handle space(H5Dget_space(dataset.get()));
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 1)));
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  // The last MATLAB dimension is HDF5's first.
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = index;
+  count[0] = 1;
+  std::size_t slice = 1;
+  for (std::size_t k = 1; k < dims.size(); ++k)
+    slice *= dims[k];
+  if (index >= dims[0] || column_major.size() != slice)
+    throw std::logic_error("mat: slice " + std::to_string(index) + " of " + name + " does not fit");
+  H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
+  h5::Handle memory(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  // HDF5 converts the doubles to the dataset's type (the status codes to uint8).
+  if (H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, memory.get(), space.get(), H5P_DEFAULT,
+               column_major.data()) < 0) {
+    fail(path_, "variable " + name);
+  }
 }
 
 void MatFile::write_char(const std::string& name, const std::string& text) {

@@ -27,11 +27,15 @@ class MatFile {
  public:
   // Creates (truncates) `path` with the user block; OutputError naming it on failure.
   explicit MatFile(const std::filesystem::path& path);
+  enum class Class { double_, uint8 };
   // Values in MATLAB's column-major order for a MATLAB array of size `size` (d0 x d1 ...).
   void write_double(const std::string& name, const std::vector<double>& column_major,
                     const std::vector<hsize_t>& size);
-  void write_uint8(const std::string& name, const std::vector<std::uint8_t>& column_major,
-                   const std::vector<hsize_t>& size);
+  // An array filled one slice of its last dimension at a time (a stage of a d0 x d1 x N
+  // stack), so that no more than one slice is held in memory.
+  void create_array(const std::string& name, const std::vector<hsize_t>& size, Class type);
+  // Slice `index` of the last dimension, column-major; stored as the array's class.
+  void write_slice(const std::string& name, hsize_t index, const std::vector<double>& column_major);
   // A 1 x n char row vector (ASCII text).
   void write_char(const std::string& name, const std::string& text);
   // A scalar struct of char fields, in the given order.

@@ -1,6 +1,7 @@
 #include "grainflow/dic/result_export.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -152,9 +153,9 @@ std::vector<std::size_t> stages_of(const DicResultReader& r, const ExportParams&
 // NAME_NNNN.vtu beside NAME.pvd, at least 4 digits, as many as the last stage needs.
 fs::path vtu_path(const fs::path& pvd, std::size_t stage, std::size_t last) {
   const int digits = std::max(4, static_cast<int>(std::to_string(last).size()));
-  char number[32];
-  std::snprintf(number, sizeof number, "_%0*zu", digits, stage);
-  return pvd.parent_path() / (pvd.stem().string() + number + ".vtu");
+  char suffix[32];
+  std::snprintf(suffix, sizeof suffix, "_%0*zu", digits, stage);
+  return pvd.parent_path() / (pvd.stem().string() + suffix + ".vtu");
 }
 
 std::string number(double v) {
@@ -328,16 +329,12 @@ std::string xml_escaped(const std::string& s) {
   return out;
 }
 
-// Column-major values of MATLAB's ny x nx x N array from row-major stages.
-std::vector<double> matlab_stack(const std::vector<Stage>& stages, const std::string& name,
-                                 std::size_t nx, std::size_t ny) {
-  std::vector<double> out(nx * ny * stages.size());
-  for (std::size_t n = 0; n < stages.size(); ++n) {
-    const Column& c = stages[n].column(name);
-    for (std::size_t iy = 0; iy < ny; ++iy) {
-      for (std::size_t ix = 0; ix < nx; ++ix)
-        out[n * nx * ny + ix * ny + iy] = c.values[iy * nx + ix];
-    }
+// A stage's column as MATLAB's column-major ny x nx slice.
+std::vector<double> matlab_slice(const Column& c, std::size_t nx, std::size_t ny) {
+  std::vector<double> out(nx * ny);
+  for (std::size_t iy = 0; iy < ny; ++iy) {
+    for (std::size_t ix = 0; ix < nx; ++ix)
+      out[ix * ny + iy] = c.values[iy * nx + ix];
   }
   return out;
 }
@@ -349,18 +346,6 @@ class PendingOutputs {
     outputs_.push_back(std::make_unique<AtomicOutput>(path));
     return *outputs_.back();
   }
-  void write_text(const fs::path& path, const std::string& text) {
-    AtomicOutput& out = add(path);
-    errno = 0;
-    std::ofstream file(out.temp_path(), std::ios::binary);
-    file << text;
-    file.flush();
-    if (!file) {
-      const int error = errno;
-      throw OutputError("cannot write '" + path.string() +
-                        "': " + (error != 0 ? std::strerror(error) : "write failed"));
-    }
-  }
   void commit() {
     for (auto& out : outputs_)
       out->commit();
@@ -370,43 +355,133 @@ class PendingOutputs {
   std::vector<std::unique_ptr<AtomicOutput>> outputs_;
 };
 
-void write_mat(const DicResultReader& r, const std::vector<Stage>& stages, PendingOutputs& pending,
+// A text output written piece by piece (a stage at a time) into its temporary file.
+class TextOutput {
+ public:
+  TextOutput(PendingOutputs& pending, const fs::path& path)
+      : path_(path), file_(pending.add(path).temp_path(), std::ios::binary) {
+    check();
+  }
+  void write(const std::string& text) {
+    errno = 0;
+    file_ << text;
+    check();
+  }
+  void close() {
+    errno = 0;
+    file_.close();
+    check();
+  }
+
+ private:
+  void check() {
+    if (file_)
+      return;
+    const int error = errno;
+    throw OutputError("cannot write '" + path_.string() +
+                      "': " + (error != 0 ? std::strerror(error) : "write failed"));
+  }
+  fs::path path_;
+  std::ofstream file_;
+};
+
+// The stages are read one at a time: a long run's fields need not fit in memory.
+using Stages = std::vector<std::size_t>;
+
+void write_csv(const DicResultReader& r, const ExportParams& p, const Stages& stages,
+               const std::vector<fs::path>& files, PendingOutputs& pending) {
+  const std::string time = time_unit(r.physical());
+  std::unique_ptr<TextOutput> out;
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const Stage s = read_stage(r, stages[k]);
+    if (!out || is_pattern(p.output)) {
+      if (out)
+        out->close();
+      out = std::make_unique<TextOutput>(pending, files[is_pattern(p.output) ? k : 0]);
+      out->write(csv_header(s, time));
+    }
+    std::string text;
+    append_csv_rows(text, s, p.omit_invalid);
+    out->write(text);
+  }
+  out->close();
+}
+
+void write_tecplot(const DicResultReader& r, const ExportParams& p, const Stages& stages,
+                   const std::vector<fs::path>& files, PendingOutputs& pending) {
+  std::unique_ptr<TextOutput> out;
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const Stage s = read_stage(r, stages[k]);
+    if (!out || is_pattern(p.output)) {
+      if (out)
+        out->close();
+      out = std::make_unique<TextOutput>(pending, files[is_pattern(p.output) ? k : 0]);
+      out->write(tecplot_header(r, s));
+    }
+    std::string text;
+    append_tecplot_zone(text, r, s);
+    out->write(text);
+  }
+  out->close();
+}
+
+void write_vtk(const DicResultReader& r, const Stages& stages, const std::vector<fs::path>& files,
+               PendingOutputs& pending) {
+  std::string pvd =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+      "byte_order=\"LittleEndian\">\n  <Collection>\n";
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    const Stage s = read_stage(r, stages[k]);
+    TextOutput vtu(pending, files[k]);
+    vtu.write(vtu_text(r, s));
+    vtu.close();
+    pvd += "    <DataSet timestep=\"" + number(s.time) + "\" part=\"0\" file=\"" +
+           xml_escaped(files[k].filename().string()) + "\"/>\n";
+  }
+  pvd += "  </Collection>\n</VTKFile>\n";
+  TextOutput collection(pending, files.back());
+  collection.write(pvd);
+  collection.close();
+}
+
+void write_mat(const DicResultReader& r, const Stages& stages, PendingOutputs& pending,
                const fs::path& path) {
   AtomicOutput& out = pending.add(path);
   try {
     mat::MatFile file(out.temp_path());
     const std::size_t nx = static_cast<std::size_t>(r.nx()), ny = static_cast<std::size_t>(r.ny());
     const hsize_t n = stages.size();
-    const std::vector<hsize_t> grid{ny, nx}, stack{ny, nx, n}, vector{n, 1};
+    std::vector<double> time, dt, index;
     std::vector<std::pair<std::string, std::string>> units;
-    const PhysicalParams& physical = r.physical();
-    for (const Column& c : stages.front().columns) {
-      if (c.fixed) {
-        std::vector<double> g(nx * ny);
-        for (std::size_t iy = 0; iy < ny; ++iy) {
-          for (std::size_t ix = 0; ix < nx; ++ix)
-            g[ix * ny + iy] = c.values[iy * nx + ix];
+    for (std::size_t k = 0; k < stages.size(); ++k) {
+      const Stage s = read_stage(r, stages[k]);
+      if (k == 0) {
+        // The grids once, the stacks made to be filled stage by stage.
+        for (const Column& c : s.columns) {
+          if (c.fixed) {
+            file.write_double(c.name, matlab_slice(c, nx, ny), {ny, nx});
+          } else {
+            file.create_array(
+                c.name, {ny, nx, n},
+                c.name == "status" ? mat::MatFile::Class::uint8 : mat::MatFile::Class::double_);
+          }
+          units.emplace_back(c.name, c.unit);
         }
-        file.write_double(c.name, g, grid);
-      } else if (c.name == "status") {
-        const std::vector<double> codes = matlab_stack(stages, c.name, nx, ny);
-        file.write_uint8(c.name, {codes.begin(), codes.end()}, stack);
-      } else {
-        file.write_double(c.name, matlab_stack(stages, c.name, nx, ny), stack);
       }
-      units.emplace_back(c.name, c.unit);
-    }
-    std::vector<double> time, dt, stage;
-    for (const Stage& s : stages) {
+      for (const Column& c : s.columns) {
+        if (!c.fixed)
+          file.write_slice(c.name, k, matlab_slice(c, nx, ny));
+      }
       time.push_back(s.time);
       dt.push_back(s.dt);
-      stage.push_back(static_cast<double>(s.index));
+      index.push_back(static_cast<double>(s.index));
     }
-    file.write_double("time", time, vector);
-    file.write_double("dt", dt, vector);
-    file.write_double("stage", stage, vector);
-    units.emplace_back("time", time_unit(physical));
-    units.emplace_back("dt", time_unit(physical));
+    file.write_double("time", time, {n, 1});
+    file.write_double("dt", dt, {n, 1});
+    file.write_double("stage", index, {n, 1});
+    const std::string t = time_unit(r.physical());
+    units.emplace_back("time", t);
+    units.emplace_back("dt", t);
     units.emplace_back("stage", "-");
     file.write_char_struct("units", units);
     file.write_char("source", r.path().string());
@@ -492,58 +567,22 @@ std::vector<fs::path> export_outputs(const DicResultReader& r, const ExportParam
 ExportSummary export_result(const DicResultReader& r, const ExportParams& p) {
   ExportSummary summary;
   summary.files = export_outputs(r, p);
-  std::vector<Stage> stages;
-  for (const std::size_t k : stages_of(r, p))
-    stages.push_back(read_stage(r, k));
+  const Stages stages = stages_of(r, p);
   summary.stages = stages.size();
-  const std::string time = time_unit(r.physical());
   PendingOutputs pending;
-  const bool pattern = is_pattern(p.output);
   switch (p.format) {
     case ExportFormat::csv:
-      if (pattern) {
-        for (std::size_t k = 0; k < stages.size(); ++k) {
-          std::string text = csv_header(stages[k], time);
-          append_csv_rows(text, stages[k], p.omit_invalid);
-          pending.write_text(summary.files[k], text);
-        }
-      } else {
-        std::string text = csv_header(stages.front(), time);
-        for (const Stage& s : stages)
-          append_csv_rows(text, s, p.omit_invalid);
-        pending.write_text(summary.files.front(), text);
-      }
+      write_csv(r, p, stages, summary.files, pending);
       break;
     case ExportFormat::tecplot:
-      if (pattern) {
-        for (std::size_t k = 0; k < stages.size(); ++k) {
-          std::string text = tecplot_header(r, stages[k]);
-          append_tecplot_zone(text, r, stages[k]);
-          pending.write_text(summary.files[k], text);
-        }
-      } else {
-        std::string text = tecplot_header(r, stages.front());
-        for (const Stage& s : stages)
-          append_tecplot_zone(text, r, s);
-        pending.write_text(summary.files.front(), text);
-      }
+      write_tecplot(r, p, stages, summary.files, pending);
       break;
     case ExportFormat::mat:
       write_mat(r, stages, pending, summary.files.front());
       break;
-    case ExportFormat::vtk: {
-      std::string pvd =
-          "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
-          "byte_order=\"LittleEndian\">\n  <Collection>\n";
-      for (std::size_t k = 0; k < stages.size(); ++k) {
-        pending.write_text(summary.files[k], vtu_text(r, stages[k]));
-        pvd += "    <DataSet timestep=\"" + number(stages[k].time) + "\" part=\"0\" file=\"" +
-               xml_escaped(summary.files[k].filename().string()) + "\"/>\n";
-      }
-      pvd += "  </Collection>\n</VTKFile>\n";
-      pending.write_text(summary.files.back(), pvd);
+    case ExportFormat::vtk:
+      write_vtk(r, stages, summary.files, pending);
       break;
-    }
   }
   pending.commit();
   return summary;

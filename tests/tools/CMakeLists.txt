@@ -62,6 +62,17 @@ endif()
 grainflow_add_test(NAME export_test SOURCES export_test.cpp LIBS grainflow::compare
                    LABELS integration TIMEOUT 300)
 add_dependencies(export_test grainflow)
+# The .mat file as matio (a MAT-file library of its own, Debian's matio-tools) reads it.
+find_program(GRAINFLOW_MATDUMP matdump)
+if(GRAINFLOW_MATDUMP)
+  target_compile_definitions(export_test PRIVATE GRAINFLOW_MATDUMP="${GRAINFLOW_MATDUMP}")
+  add_test(NAME export_matio_test COMMAND export_test "[matio]")
+  set_tests_properties(export_matio_test PROPERTIES LABELS integration TIMEOUT 300
+                       WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+else()
+  target_compile_definitions(export_test PRIVATE GRAINFLOW_MATDUMP="")
+  message(STATUS "matdump (matio-tools) not found: export_matio_test is not registered")
+endif()
 # The VTK export opened with ParaView's PVD reader, value for value against the CSV export.
 # Skipped (exit 77) without ParaView's Python modules.
 if(GRAINFLOW_SYSTEM_PYTHON)

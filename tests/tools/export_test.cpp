@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "grainflow/common/h5.h"
@@ -477,4 +478,60 @@ TEST_CASE("a Lagrangian result exports the moving material points", "[export]") 
       CHECK((usable(codes[i]) ? u[m] == stored[i] * r.physical().metres_per_px : std::isnan(u[m])));
     }
   }
+}
+
+// MATLAB's view of the file through matio (its `matdump`, built with HDF5), a reader of
+// v7.3 files that grainflow did not write: sizes rows x columns x stages, classes, values.
+// Hidden from the default run: its own CTest, registered where CMake finds matdump.
+TEST_CASE("the MATLAB export as matio reads it", "[.matio]") {
+  const dic::DicResultReader r(scaled());
+  const fs::path file = scratch() / "matio" / "run.mat";
+  export_ok(q(scaled()) + " -o " + q(file));
+  const auto whos = test::run_shell(std::string("'") + GRAINFLOW_MATDUMP + "' -f whos " + q(file));
+  INFO(whos.output);
+  REQUIRE(whos.exit_code == 0);
+  std::map<std::string, std::pair<std::string, std::string>> variables;  // size, class
+  std::istringstream lines(whos.output);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream words(line);
+    std::string name, size, bytes, matlab_class;
+    if (words >> name >> size >> bytes >> matlab_class)
+      variables[name] = {size, matlab_class};
+  }
+  using Variable = std::pair<std::string, std::string>;
+  CHECK(variables["x"] == Variable{"5x7", "mxDOUBLE_CLASS"});
+  CHECK(variables["y"] == Variable{"5x7", "mxDOUBLE_CLASS"});
+  for (const char* name : {"u", "v", "vx", "vy", "exx", "vorticity", "zncc", "sigma_u"})
+    CHECK(variables[name] == Variable{"5x7x3", "mxDOUBLE_CLASS"});
+  CHECK(variables["status"] == Variable{"5x7x3", "mxUINT8_CLASS"});
+  CHECK(variables["time"] == Variable{"3x1", "mxDOUBLE_CLASS"});
+  CHECK(variables["units"] == Variable{"1x1", "mxSTRUCT_CLASS"});
+  CHECK(variables["source"].second == "mxCHAR_CLASS");
+
+  // vx(:,:,1) in MATLAB (matio counts from 0), row by row: row iy holds the facets of image
+  // row iy, left to right.
+  const auto dump =
+      test::run_shell(std::string("'") + GRAINFLOW_MATDUMP + "' -d " + q(file) + " vx");
+  INFO(dump.output);
+  REQUIRE(dump.exit_code == 0);
+  std::istringstream values(dump.output.substr(dump.output.find("vx(:,:,0) =") + 11));
+  const auto vx = r.field("vx", 0);
+  const auto codes = r.status(0);
+  std::size_t numbers = 0;
+  for (std::size_t i = 0; i < 35; ++i) {
+    std::string word;
+    values >> word;
+    INFO("row " << i / 7 << " column " << i % 7 << ": " << word);
+    if (usable(codes[i])) {
+      CHECK(std::stod(word) == Approx(vx[i]).epsilon(1e-5));  // matdump prints 6 digits
+      ++numbers;
+    } else {
+      CHECK(word == "nan");
+    }
+  }
+  CHECK(numbers > 20);
+  const auto units =
+      test::run_shell(std::string("'") + GRAINFLOW_MATDUMP + "' -d " + q(file) + " units");
+  CHECK(units.output.find("Name: vx") != std::string::npos);
+  CHECK(units.output.find("m/s") != std::string::npos);
 }
