@@ -15,6 +15,9 @@ option(GRAINFLOW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(GRAINFLOW_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(GRAINFLOW_TESTS "Build the tests in tests/" ON)
 option(GRAINFLOW_NATIVE "Optimise for the building machine (-march=native)" OFF)
+option(GRAINFLOW_PYTHON
+       "Build the grainflow Python module in python/ (needs pybind11 and NumPy; off where they are missing)"
+       ON)
 option(GRAINFLOW_FUZZ
        "Instrument for libFuzzer (ASan + UBSan) and build the fuzz targets in tests/fuzz (clang)"
        OFF)
@@ -61,11 +64,18 @@ endif()
 configure_file(cmake/build_info.h.in
                "${CMAKE_CURRENT_BINARY_DIR}/generated/grainflow/build_info.h" @ONLY)
 
+# The Python module links the libraries into a shared object, so they are built as
+# position-independent code when it is built (cmake/GrainflowPython.cmake).
+include(GrainflowPython)
+
 add_subdirectory(common)
 add_subdirectory(dic)
 add_subdirectory(sph)
 add_subdirectory(compare)
 add_subdirectory(tools)
+if(GRAINFLOW_PYTHON_MODULE)
+  add_subdirectory(python)
+endif()
 
 # cmake --install build --prefix P: the program in P/bin, the scenarios and demo
 # configurations in P/share/grainflow/data, the documentation in P/share/doc/grainflow.

@@ -20,6 +20,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   catch2 \
   libcli11-dev \
   libtomlplusplus-dev \
+  pybind11-dev python3-dev python3-numpy python3-pytest \
   >/dev/null
 echo "grainflow: build dependencies installed"
 # --with-viewers: ParaView's Python readers, for the test that opens every XDMF sidecar

@@ -282,7 +282,32 @@ Handle crash_safe_creation() {
   return fcpl;
 }
 
+bool read_locking = true;
+
+// The access properties of a file opened for reading: the default ones, or without the
+// file lock (set_read_file_locking).
+Handle read_access(const fs::path& path) {
+  if (read_locking)
+    return Handle();
+#if H5_VERSION_GE(1, 10, 7)
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (!fapl.valid() || H5Pset_file_locking(fapl.get(), false, true) < 0)
+    throw InputError(path.string() + ": cannot switch HDF5 file locking off");
+  return fapl;
+#else
+  throw InputError(path.string() + ": this HDF5 (" H5_VERS_INFO
+                   ") cannot open a file without locking it (needs 1.10.7)");
+#endif
+}
+
 }  // namespace
+
+void set_read_file_locking(bool enabled) {
+  read_locking = enabled;
+}
+bool read_file_locking() {
+  return read_locking;
+}
 
 File::File(const fs::path& path, Mode mode) : path_(path) {
   silence_library_errors();
@@ -309,9 +334,9 @@ File::File(const fs::path& path, Mode mode) : path_(path) {
       H5Eclear2(H5E_DEFAULT);
       throw InputError(path.string() + ": not an HDF5 file");
     }
-    const Handle fapl = mode == Mode::read ? Handle() : crash_safe_access();
+    const Handle fapl = mode == Mode::read ? read_access(path) : crash_safe_access();
     id = H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR,
-                 mode == Mode::read ? H5P_DEFAULT : fapl.get());
+                 fapl.valid() ? fapl.get() : H5P_DEFAULT);
     if (id < 0)
       fail_read("cannot open HDF5 file '" + path.string() + "'");
   }

@@ -37,6 +37,8 @@ add_test(NAME install_test
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/install_test_prefix
                  -DVERSION=${PROJECT_VERSION} -DBUILD_TYPE=${GRAINFLOW_BUILD_TYPE}
+                 "-DPYTHON=$<$<BOOL:${GRAINFLOW_PYTHON_MODULE}>:${Python3_EXECUTABLE}>"
+                 "-DPYTHON_DIR=${GRAINFLOW_INSTALL_PYTHONDIR}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_test PROPERTIES LABELS integration TIMEOUT 300)
 # Other tools' data through the program: the README's route for external files.

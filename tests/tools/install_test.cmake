@@ -2,7 +2,10 @@
 # run from an empty folder outside the source tree: --version names the version, the build
 # and the installed data folder; a bundled scenario named as in the README
 # (data/scenarios/...) is found in the installed data and simulated for a millisecond.
-# cmake -DBUILD_DIR=... -DPREFIX=... -DVERSION=... -P install_test.cmake
+# With -DPYTHON=<interpreter> (the Python module is built), the installed module in
+# PREFIX/PYTHON_DIR is imported from there and reads that run.
+# cmake -DBUILD_DIR=... -DPREFIX=... -DVERSION=... [-DPYTHON=... -DPYTHON_DIR=...]
+#       -P install_test.cmake
 
 file(REMOVE_RECURSE "${PREFIX}")
 execute_process(COMMAND "${CMAKE_COMMAND}" --install "${BUILD_DIR}" --prefix "${PREFIX}"
@@ -60,4 +63,23 @@ execute_process(COMMAND "${program}" simulate --config data/scenarios/no_such.to
 string(FIND "${err}" "File does not exist: data/scenarios/no_such.toml" at)
 if(NOT rc EQUAL 2 OR at EQUAL -1)
   message(FATAL_ERROR "a missing configuration gave ${rc}:\n${err}")
+endif()
+
+# The installed Python module, found through PYTHONPATH only (no source or build tree on it),
+# reads the installed program's run.
+if(PYTHON)
+  set(module_dir "${PREFIX}/${PYTHON_DIR}")
+  file(GLOB module "${module_dir}/grainflow*.so")
+  if(NOT module)
+    message(FATAL_ERROR "the Python module is not installed in ${module_dir}")
+  endif()
+  execute_process(COMMAND "${CMAKE_COMMAND}" -E env "PYTHONPATH=${module_dir}" "${PYTHON}" -c
+                          "import grainflow; s = grainflow.read_simulation('run.h5'); print(grainflow.__file__, len(s['time']), len(s['snapshots'][0]['x']))"
+                  WORKING_DIRECTORY "${work}"
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message(STATUS "installed Python module: ${out}")
+  string(FIND "${out}" "${module_dir}/grainflow" at)
+  if(NOT rc EQUAL 0 OR at EQUAL -1)
+    message(FATAL_ERROR "the installed Python module failed (${rc}):\n${out}\n${err}")
+  endif()
 endif()

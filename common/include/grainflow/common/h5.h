@@ -160,6 +160,16 @@ std::vector<ObjectInfo> list_objects(hid_t file);
 File open_grainflow_file(const std::filesystem::path& path, const std::string& expected_kind,
                          int* format_version = nullptr, int newest_version = 0);
 
+// HDF5 (1.10 and later) locks a file for as long as it is open, exclusively for a writer,
+// so a reader cannot open the file of a run that is still writing it, and a reader that
+// holds a file open keeps a writer (--resume) out. With read locking off, files opened
+// with Mode::read take no lock: a reader opens a running run's file and sees what its
+// last flush left (every finished stage), and never blocks the writer. Process-wide,
+// on by default; the Python module turns it off. Without H5Pset_file_locking (HDF5 before
+// 1.10.7) turning it off is an InputError at the next open.
+void set_read_file_locking(bool enabled);
+bool read_file_locking();
+
 // Switches HDF5's automatic error printing off (done once; harmless to repeat).
 void silence_library_errors();
 

@@ -1,0 +1,74 @@
+"""Reading a file that a running `grainflow simulate` holds open for writing: the module
+reads its finished snapshots and does not stop the writer; HDF5's default file lock keeps
+other readers out unless HDF5_USE_FILE_LOCKING=FALSE (h5dump stands for h5py here: the
+same library and the same variable)."""
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import grainflow
+from conftest import COLUMN, grainflow_binary
+
+
+def snapshots(path):
+    try:
+        return len(grainflow.read_simulation(path, snapshots=[])["time"])
+    except grainflow.InputError:
+        return 0  # not created yet, or no snapshot in it yet
+
+
+def wait_for(path, count, writer, seconds=120):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        assert writer.poll() is None, f"the writer stopped early: {writer.stderr.read()}"
+        n = snapshots(path)
+        if n >= count:
+            return n
+        time.sleep(0.05)
+    pytest.fail(f"{path} did not reach {count} snapshots in {seconds} s")
+
+
+def test_read_while_simulate_writes(tmp_path):
+    out = tmp_path / "live.h5"
+    env = {k: v for k, v in os.environ.items() if k != "HDF5_USE_FILE_LOCKING"}
+    env["OMP_NUM_THREADS"] = "1"
+    writer = subprocess.Popen(
+        [grainflow_binary(), "simulate", "-q", *COLUMN, "--time.end", "100",
+         "--output.snapshot_interval", "0.002", "--output.file", str(out)],
+        stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        seen = wait_for(out, 2, writer)
+        s = grainflow.read_simulation(out)
+        assert writer.poll() is None  # read while the writer holds the file
+        assert len(s["snapshots"]) >= seen
+        np.testing.assert_allclose(s["time"][:2], [0, 0.002], atol=1e-9)
+        assert all(len(snap["x"]) == 300 for snap in s["snapshots"])
+        assert s["attributes"]["complete"] == 0
+
+        h5dump = shutil.which("h5dump")
+        if h5dump:
+            locked = subprocess.run([h5dump, "-H", str(out)], capture_output=True, text=True,
+                                    env=env)
+            assert locked.returncode != 0
+            assert "lock" in (locked.stdout + locked.stderr).lower()
+            unlocked = subprocess.run([h5dump, "-H", str(out)], capture_output=True, text=True,
+                                      env={**env, "HDF5_USE_FILE_LOCKING": "FALSE"})
+            assert unlocked.returncode == 0, unlocked.stderr
+            assert "/snapshots" in unlocked.stdout
+        else:
+            print("h5dump not installed (hdf5-tools): the default lock is not shown")
+
+        # The writer goes on while being read.
+        assert wait_for(out, len(s["snapshots"]) + 2, writer) >= len(s["snapshots"]) + 2
+    finally:
+        if writer.poll() is None:
+            writer.send_signal(signal.SIGINT)
+        writer.wait(120)
+    assert writer.returncode == 130  # stopped by the interrupt, as a user's Ctrl-C
+    done = grainflow.read_simulation(out, snapshots=[])
+    assert len(done["time"]) >= seen + 2
