@@ -7,11 +7,13 @@
 // a running `grainflow correlate` or `simulate` is writing reads as its finished stages.
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <pybind11/numpy.h>
@@ -104,22 +106,57 @@ py::dict attributes(hid_t file, const std::string& path) {
 struct Group {
   py::dict data, units, long_names;
 };
+// The names of the datasets directly in `group` (not below it: a long run's snapshot
+// groups are not visited to read its stage lists).
+std::vector<std::string> dataset_names(hid_t group) {
+  std::vector<std::string> names;
+  hsize_t index = 0;
+  const herr_t status = H5Literate(
+      group, H5_INDEX_NAME, H5_ITER_INC, &index,
+      [](hid_t loc, const char* name, const H5L_info_t*, void* out) -> herr_t {
+        H5O_info_t info;
+        if (H5Oget_info_by_name2(loc, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) >= 0 &&
+            info.type == H5O_TYPE_DATASET)
+          static_cast<std::vector<std::string>*>(out)->push_back(name);
+        return 0;
+      },
+      &names);
+  if (status < 0)
+    throw InputError("cannot list a group (HDF5 error)");
+  return names;
+}
+
+// The stored element type of a dataset as list_objects names it ("float32", "int64", ...).
+std::string stored_type(hid_t loc, const std::string& name) {
+  const h5::Handle dataset(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
+  const h5::Handle type(H5Dget_type(dataset.get()));
+  const std::size_t bits = 8 * H5Tget_size(type.get());
+  switch (H5Tget_class(type.get())) {
+    case H5T_FLOAT:
+      return bits == 32 ? "float32" : "float64";
+    case H5T_INTEGER:
+      return (H5Tget_sign(type.get()) == H5T_SGN_2 ? "int" : "uint") + std::to_string(bits);
+    default:
+      return "other";
+  }
+}
+
 Group read_group(hid_t file, const std::string& group) {
   Group g;
   if (!h5::exists(file, group))
     return g;
   const h5::Handle loc = h5::open_group(file, group);
-  for (auto info : h5::list_objects(loc.get())) {
-    const std::string name = info.path.substr(1);  // relative to the group: "/x"
-    if (info.is_group || name.find('/') != std::string::npos)
-      continue;
+  for (const auto& name : dataset_names(loc.get())) {
+    h5::ObjectInfo info;
     info.path = name;
+    info.dtype = stored_type(loc.get(), name);
     py::object value = read_dataset(loc.get(), info);
     if (value.is_none())
       continue;
+    const h5::Meta meta = h5::read_meta(loc.get(), name);
     g.data[name.c_str()] = value;
-    g.units[name.c_str()] = info.units;
-    g.long_names[name.c_str()] = info.long_name;
+    g.units[name.c_str()] = meta.units;
+    g.long_names[name.c_str()] = meta.long_name;
   }
   return g;
 }
@@ -127,10 +164,12 @@ Group read_group(hid_t file, const std::string& group) {
 py::dict header(hid_t file) {
   py::dict h;
   const py::dict root = attributes(file, "/");
-  h["kind"] = root.contains("grainflow_kind") ? root["grainflow_kind"] : py::none();
-  h["format_version"] =
-      root.contains("grainflow_format_version") ? root["grainflow_format_version"] : py::none();
-  h["config"] = root.contains("config") ? root["config"] : py::none();
+  const auto get = [&](const char* name) -> py::object {
+    return root.contains(name) ? py::object(root[name]) : py::object(py::none());
+  };
+  h["kind"] = get("grainflow_kind");
+  h["format_version"] = get("grainflow_format_version");
+  h["config"] = get("config");
   h["attributes"] = root;
   return h;
 }
@@ -233,8 +272,8 @@ py::dict read_dic(const std::filesystem::path& path, std::optional<std::vector<s
   r["dt"] = to_array(reader.dt(), {static_cast<py::ssize_t>(pairs)});
   r["frame_a"] = to_array(reader.frame_a(), {static_cast<py::ssize_t>(pairs)});
   r["frame_b"] = to_array(reader.frame_b(), {static_cast<py::ssize_t>(pairs)});
-  units["time"] = stages.units.contains("time") ? stages.units["time"] : py::str("s");
-  units["dt"] = stages.units.contains("dt") ? stages.units["dt"] : py::str("s");
+  units["time"] = dic::time_unit(reader.physical());
+  units["dt"] = dic::time_unit(reader.physical());
   r["noise_level"] = to_array(reader.noise_level(), {static_cast<py::ssize_t>(pairs)});
   units["noise_level"] = "grey levels";
 
@@ -394,8 +433,8 @@ py::dict read_compare(const std::filesystem::path& path) {
   r["metrics"] = metrics.data;
   if (h5::exists(file.id(), "/metrics/vx")) {
     const py::dict a = attributes(file.id(), "/metrics/vx");
-    if (a.contains("columns"))
-      r["metric_columns"] = a["columns"];
+    if (a.contains("columns"))  // "count coverage bias ...": one name per column
+      r["metric_columns"] = py::str(a["columns"]).attr("split")();
   }
   py::dict profiles;
   if (h5::exists(file.id(), "/profiles")) {
@@ -414,28 +453,51 @@ py::dict read_compare(const std::filesystem::path& path) {
   return r;
 }
 
+// A read that meets a running writer's flush can find the file between two of its writes
+// (the superblock naming an end of file the raw data has not reached yet, a group being
+// rewritten): HDF5 then refuses to open or list it. Such a read is tried again for up to a
+// second before its error is raised; a missing file or one that is no HDF5 file fails at
+// once.
+template <class Read>
+py::dict retrying(const std::filesystem::path& path, Read read) {
+  constexpr int attempts = 20;
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return read();
+    } catch (const InputError&) {
+      std::error_code ec;
+      const bool hdf5 = std::filesystem::is_regular_file(path, ec) && H5Fis_hdf5(path.c_str()) > 0;
+      H5Eclear2(H5E_DEFAULT);
+      if (attempt == attempts || !hdf5)
+        throw;
+    }
+    py::gil_scoped_release unlocked;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
 }  // namespace
 
 void bind_readers(py::module_& m) {
-  m.def("read", &read_file, py::arg("path"),
+  m.def("read", [](const std::filesystem::path& p) { return retrying(p, [&] { return read_file(p); }); }, py::arg("path"),
         R"(Every dataset of an HDF5 file (any grainflow result) as a NumPy array in its stored
 type, by its path ('/fields/u'): a dict with datasets, units and long_names (path ->
 string), attributes (the root attributes), kind, format_version and config.)");
-  m.def("read_dic", &read_dic, py::arg("path"), py::kw_only(), py::arg("fields") = py::none(),
+  m.def("read_dic", [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) { return retrying(p, [&] { return read_dic(p, f); }); }, py::arg("path"), py::kw_only(), py::arg("fields") = py::none(),
         R"(A DIC result of `grainflow correlate` (Eulerian or Lagrangian), read by the engine's
 reader: x, y (facet centres, ny x nx [px]); time, dt, frame_a, frame_b, noise_level (one
 per finished pair); fields (name -> pairs x ny x nx, every field or those named in
 `fields`; status as uint8); units (name -> unit); stages (every /stages dataset);
 camera (fps [1/s], scale [m/px], origin [px], y_axis, start_time: None where the run was
 given none); facet, integration_k, complete, lagrangian, generations, config.)");
-  m.def("read_tracking", &read_tracking, py::arg("path"), py::kw_only(),
+  m.def("read_tracking", [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) { return retrying(p, [&] { return read_tracking(p, f); }); }, py::arg("path"), py::kw_only(),
         py::arg("fields") = py::none(),
         R"(A Lagrangian tracking result (`grainflow correlate --mode lagrangian`), as read_dic
 reads it: fields x, y (current positions), u, v (accumulated), the strains, ...; stages
 with the reference updates and the valid, recovered and lost counts; generations (each
 with its sites, reference positions x0, y0 and fields over the stages it was tracked).
 InputError for an Eulerian result.)");
-  m.def("read_simulation", &read_simulation, py::arg("path"), py::kw_only(),
+  m.def("read_simulation", [](const std::filesystem::path& p, std::optional<std::string> section, std::optional<std::vector<std::size_t>> which) { return retrying(p, [&] { return read_simulation(p, section, which); }); }, py::arg("path"), py::kw_only(),
         py::arg("section") = py::none(), py::arg("snapshots") = py::none(),
         R"(An SPH run of `grainflow simulate`, read as `grainflow compare` reads it: time (one per
 finished snapshot [s]), smoothing_length [m], stable_ids, walls (polylines at the first
@@ -444,7 +506,7 @@ snapshot (all, or the indices in `snapshots`), with x, y [m], vx, vy [m/s], volu
 [m^2 per metre], id and the file's other particle arrays (stress, density, ...) with their
 units. A 3-D run needs `section`, 'z=0.01,0.005' (the particles within 5 mm of z = 10 mm,
 as --sph.section).)");
-  m.def("read_compare", &read_compare, py::arg("path"),
+  m.def("read_compare", [](const std::filesystem::path& p) { return retrying(p, [&] { return read_compare(p); }); }, py::arg("path"),
         R"(A result of `grainflow compare`: x, y (the DIC grid [px]), time, sim_time, dic_pair;
 fields (dic_vx, sph_vx, diff_vx, both, ... stages x ny x nx [m/s]); metrics (vx, vy,
 speed: stages x 7, columns in metric_columns); profiles; units.)");

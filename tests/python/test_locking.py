@@ -39,14 +39,14 @@ def test_read_while_simulate_writes(tmp_path):
     env["OMP_NUM_THREADS"] = "1"
     writer = subprocess.Popen(
         [grainflow_binary(), "simulate", "-q", *COLUMN, "--time.end", "100",
-         "--output.snapshot_interval", "0.002", "--output.file", str(out)],
+         "--output.snapshot_interval", "0.01", "--output.file", str(out)],
         stderr=subprocess.PIPE, text=True, env=env)
     try:
         seen = wait_for(out, 2, writer)
         s = grainflow.read_simulation(out)
         assert writer.poll() is None  # read while the writer holds the file
         assert len(s["snapshots"]) >= seen
-        np.testing.assert_allclose(s["time"][:2], [0, 0.002], atol=1e-9)
+        np.testing.assert_allclose(s["time"][:2], [0, 0.01], atol=1e-4)
         assert all(len(snap["x"]) == 300 for snap in s["snapshots"])
         assert s["attributes"]["complete"] == 0
 
@@ -56,10 +56,16 @@ def test_read_while_simulate_writes(tmp_path):
                                     env=env)
             assert locked.returncode != 0
             assert "lock" in (locked.stdout + locked.stderr).lower()
-            unlocked = subprocess.run([h5dump, "-H", str(out)], capture_output=True, text=True,
-                                      env={**env, "HDF5_USE_FILE_LOCKING": "FALSE"})
+            # Without the lock h5dump opens it; a read that meets the writer's flush can find
+            # the file between two writes and fails (the module tries again), so a few tries.
+            for _ in range(20):
+                unlocked = subprocess.run([h5dump, "-H", str(out)], capture_output=True,
+                                          text=True, env={**env, "HDF5_USE_FILE_LOCKING": "FALSE"})
+                if unlocked.returncode == 0:
+                    break
+                time.sleep(0.05)
             assert unlocked.returncode == 0, unlocked.stderr
-            assert "/snapshots" in unlocked.stdout
+            assert 'GROUP "snapshots"' in unlocked.stdout
         else:
             print("h5dump not installed (hdf5-tools): the default lock is not shown")
 

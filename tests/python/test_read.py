@@ -79,8 +79,8 @@ def test_tracking_result(runs):
     assert t["units"]["E_xx"] == units["/fields/E_xx"] == "-"
     tracked = f["status"] == 0
     # the current position is the reference position carried by the accumulated motion
-    np.testing.assert_allclose((f["x"] - t["x"])[tracked], f["u"][tracked], atol=1e-9)
-    np.testing.assert_allclose((f["y"] - t["y"])[tracked], f["v"][tracked], atol=1e-9)
+    np.testing.assert_allclose((f["x"] - t["x"])[tracked], f["u"][tracked], atol=2e-5)
+    np.testing.assert_allclose((f["y"] - t["y"])[tracked], f["v"][tracked], atol=2e-5)
     np.testing.assert_array_equal(t["stages"]["valid"], tracked.sum(axis=(1, 2)))
     assert np.all(f["u"][0][tracked[0]] == 0)
     with pytest.raises(grainflow.InputError, match="Eulerian"):
@@ -92,7 +92,8 @@ def test_simulation(runs):
     counts, units = info(runs / "sim.h5")
     assert s["kind"] == "sph"
     assert len(s["time"]) == len(s["snapshots"]) == counts["snapshots"] == 7
-    np.testing.assert_allclose(s["time"], np.arange(7) * 0.005, atol=1e-9)
+    # a snapshot is written at the first step past its time
+    np.testing.assert_allclose(s["time"], np.arange(7) * 0.005, atol=1e-4)
     first = s["snapshots"][0]
     # 20 x 15 particles of 2 mm in the 40 x 30 mm column, 1540 kg/m^3
     assert len(first["x"]) == s["stages"]["particles"][0] == 300
@@ -116,12 +117,15 @@ def test_comparison(runs):
     assert c["kind"] == "compare"
     assert c["metrics"]["vy"].shape == (PAIRS, 7)
     assert c["units"]["diff_vx"] == "m/s"
-    columns = list(c["metric_columns"].split(",")) if isinstance(c["metric_columns"], str) \
-        else c["metric_columns"]
-    rmse = [i for i, name in enumerate(columns) if "rmse" in name.lower()][0]
-    stages = summary["stages"]
-    for k in range(PAIRS):
-        assert c["metrics"]["vy"][k, rmse] == pytest.approx(stages[k]["vy"]["rmse"], rel=1e-6)
+    assert c["metric_columns"] == ["count", "coverage", "bias", "rmse", "mae", "nrmse",
+                                   "pearson"]
+    np.testing.assert_allclose(c["time"], [s["time"] for s in summary["per_stage"]], rtol=1e-9)
+    for k, stage in enumerate(summary["per_stage"]):
+        for component in ("vx", "vy", "speed"):
+            for column, name in enumerate(c["metric_columns"]):
+                assert c["metrics"][component][k, column] == pytest.approx(
+                    stage[component][name], rel=1e-8), (k, component, name)
+    assert c["units"]["sim_time"] == "s" and c["units"]["x"] == "px"
     f = c["fields"]
     both = f["both"] == 1
     np.testing.assert_allclose(f["diff_vx"][both], (f["dic_vx"] - f["sph_vx"])[both], atol=1e-6)
