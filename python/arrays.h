@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
 #include <pybind11/numpy.h>
+#include <opencv2/core.hpp>
 
 namespace grainflow::python {
 

@@ -50,9 +50,9 @@ struct CorrelateArguments {
 void check(const CorrelateArguments& a) {
   const auto& g = a.grid;
   const auto& c = a.correlation;
-  require(g.facet_width >= 1 && g.facet_height >= 1 && g.facet_width <= 4096 &&
-              g.facet_height <= 4096,
-          "facet", "must be 1 to 4096 px");
+  require(
+      g.facet_width >= 1 && g.facet_height >= 1 && g.facet_width <= 4096 && g.facet_height <= 4096,
+      "facet", "must be 1 to 4096 px");
   require(g.step_x >= 1 && g.step_y >= 1, "step", "must be at least 1 px");
   require(g.min_active_fraction >= 0 && g.min_active_fraction <= 1, "min_fraction",
           "must be in [0, 1]");
@@ -152,9 +152,8 @@ void bind_correlate(py::module_& m) {
          int search_margin, std::vector<int> coarse_facets, int pass_margin,
          const std::string& subpixel, const std::string& refine, int max_iterations,
          double tolerance, double min_zncc, double min_peak_ratio, bool median_test,
-         double median_threshold, double median_epsilon, bool replace_outliers,
-         int integration_k, std::optional<double> noise_level,
-         const std::string& noise_estimator, int threads) {
+         double median_threshold, double median_epsilon, bool replace_outliers, int integration_k,
+         std::optional<double> noise_level, const std::string& noise_estimator, int threads) {
         CorrelateArguments a;
         const auto [fw, fh] = width_height(facet);
         const auto [sx, sy] = width_height(step);
@@ -212,13 +211,12 @@ where none is known) and noise_level; units (name -> unit).)",
       py::arg("step") = 16, py::arg("roi") = py::none(), py::arg("mask") = py::none(),
       py::arg("min_fraction") = 0.5, py::arg("search_margin") = 16,
       py::arg("coarse_facets") = std::vector<int>{}, py::arg("pass_margin") = 4,
-      py::arg("subpixel") = "gaussian", py::arg("refine") = "icgn",
-      py::arg("max_iterations") = 20, py::arg("tolerance") = 1e-3, py::arg("min_zncc") = 0.6,
-      py::arg("min_peak_ratio") = 1.0, py::arg("median_test") = true,
-      py::arg("median_threshold") = 2.0, py::arg("median_epsilon") = 0.1,
-      py::arg("replace_outliers") = false, py::arg("integration_k") = 1,
-      py::arg("noise_level") = py::none(), py::arg("noise_estimator") = "residual",
-      py::arg("threads") = 0);
+      py::arg("subpixel") = "gaussian", py::arg("refine") = "icgn", py::arg("max_iterations") = 20,
+      py::arg("tolerance") = 1e-3, py::arg("min_zncc") = 0.6, py::arg("min_peak_ratio") = 1.0,
+      py::arg("median_test") = true, py::arg("median_threshold") = 2.0,
+      py::arg("median_epsilon") = 0.1, py::arg("replace_outliers") = false,
+      py::arg("integration_k") = 1, py::arg("noise_level") = py::none(),
+      py::arg("noise_estimator") = "residual", py::arg("threads") = 0);
 }
 
 }  // namespace grainflow::python

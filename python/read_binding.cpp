@@ -203,16 +203,16 @@ py::dict camera(const dic::PhysicalParams& p) {
   c["y_axis"] = p.y_up ? "up" : "down";
   c["start_time"] = p.start_time;
   c["stride"] = p.stride;
-  c["units"] = py::dict(py::arg("fps") = "1/s", py::arg("scale") = "m/px",
-                        py::arg("origin") = "px", py::arg("start_time") = dic::time_unit(p));
+  c["units"] = py::dict(py::arg("fps") = "1/s", py::arg("scale") = "m/px", py::arg("origin") = "px",
+                        py::arg("start_time") = dic::time_unit(p));
   return c;
 }
 
 // The fields of one facet grid over every pair: name -> pairs x ny x nx.
 template <class Read>
 void put_fields(py::dict& fields, py::dict& units, const dic::DicResultReader& reader,
-                const std::vector<std::string>& names, std::size_t first, std::size_t count,
-                int nx, int ny, Read read) {
+                const std::vector<std::string>& names, std::size_t first, std::size_t count, int nx,
+                int ny, Read read) {
   const std::size_t points = static_cast<std::size_t>(nx) * ny;
   for (const auto& name : names) {
     std::vector<double> stacked(count * points);
@@ -225,7 +225,8 @@ void put_fields(py::dict& fields, py::dict& units, const dic::DicResultReader& r
   }
 }
 
-py::dict read_dic(const std::filesystem::path& path, std::optional<std::vector<std::string>> wanted) {
+py::dict read_dic(const std::filesystem::path& path,
+                  std::optional<std::vector<std::string>> wanted) {
   const dic::DicResultReader reader(path);
   std::vector<std::string> names;
   const h5::File file(path, h5::File::Mode::read);
@@ -314,7 +315,8 @@ py::dict read_dic(const std::filesystem::path& path, std::optional<std::vector<s
   return r;
 }
 
-py::dict read_tracking(const std::filesystem::path& path, std::optional<std::vector<std::string>> fields) {
+py::dict read_tracking(const std::filesystem::path& path,
+                       std::optional<std::vector<std::string>> fields) {
   py::dict r = read_dic(path, std::move(fields));
   if (!r["lagrangian"].cast<bool>()) {
     throw InputError(path.string() +
@@ -479,35 +481,56 @@ py::dict retrying(const std::filesystem::path& path, Read read) {
 }  // namespace
 
 void bind_readers(py::module_& m) {
-  m.def("read", [](const std::filesystem::path& p) { return retrying(p, [&] { return read_file(p); }); }, py::arg("path"),
-        R"(Every dataset of an HDF5 file (any grainflow result) as a NumPy array in its stored
+  m.def(
+      "read",
+      [](const std::filesystem::path& p) { return retrying(p, [&] { return read_file(p); }); },
+      py::arg("path"),
+      R"(Every dataset of an HDF5 file (any grainflow result) as a NumPy array in its stored
 type, by its path ('/fields/u'): a dict with datasets, units and long_names (path ->
 string), attributes (the root attributes), kind, format_version and config.)");
-  m.def("read_dic", [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) { return retrying(p, [&] { return read_dic(p, f); }); }, py::arg("path"), py::kw_only(), py::arg("fields") = py::none(),
-        R"(A DIC result of `grainflow correlate` (Eulerian or Lagrangian), read by the engine's
+  m.def(
+      "read_dic",
+      [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) {
+        return retrying(p, [&] { return read_dic(p, f); });
+      },
+      py::arg("path"), py::kw_only(), py::arg("fields") = py::none(),
+      R"(A DIC result of `grainflow correlate` (Eulerian or Lagrangian), read by the engine's
 reader: x, y (facet centres, ny x nx [px]); time, dt, frame_a, frame_b, noise_level (one
 per finished pair); fields (name -> pairs x ny x nx, every field or those named in
 `fields`; status as uint8); units (name -> unit); stages (every /stages dataset);
 camera (fps [1/s], scale [m/px], origin [px], y_axis, start_time: None where the run was
 given none); facet, integration_k, complete, lagrangian, generations, config.)");
-  m.def("read_tracking", [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) { return retrying(p, [&] { return read_tracking(p, f); }); }, py::arg("path"), py::kw_only(),
-        py::arg("fields") = py::none(),
-        R"(A Lagrangian tracking result (`grainflow correlate --mode lagrangian`), as read_dic
+  m.def(
+      "read_tracking",
+      [](const std::filesystem::path& p, std::optional<std::vector<std::string>> f) {
+        return retrying(p, [&] { return read_tracking(p, f); });
+      },
+      py::arg("path"), py::kw_only(), py::arg("fields") = py::none(),
+      R"(A Lagrangian tracking result (`grainflow correlate --mode lagrangian`), as read_dic
 reads it: fields x, y (current positions), u, v (accumulated), the strains, ...; stages
 with the reference updates and the valid, recovered and lost counts; generations (each
 with its sites, reference positions x0, y0 and fields over the stages it was tracked).
 InputError for an Eulerian result.)");
-  m.def("read_simulation", [](const std::filesystem::path& p, std::optional<std::string> section, std::optional<std::vector<std::size_t>> which) { return retrying(p, [&] { return read_simulation(p, section, which); }); }, py::arg("path"), py::kw_only(),
-        py::arg("section") = py::none(), py::arg("snapshots") = py::none(),
-        R"(An SPH run of `grainflow simulate`, read as `grainflow compare` reads it: time (one per
+  m.def(
+      "read_simulation",
+      [](const std::filesystem::path& p, std::optional<std::string> section,
+         std::optional<std::vector<std::size_t>> which) {
+        return retrying(p, [&] { return read_simulation(p, section, which); });
+      },
+      py::arg("path"), py::kw_only(), py::arg("section") = py::none(),
+      py::arg("snapshots") = py::none(),
+      R"(An SPH run of `grainflow simulate`, read as `grainflow compare` reads it: time (one per
 finished snapshot [s]), smoothing_length [m], stable_ids, walls (polylines at the first
 snapshot [m]), stages (step, particles, ...), and snapshots: a list of dicts, one per
 snapshot (all, or the indices in `snapshots`), with x, y [m], vx, vy [m/s], volume
 [m^2 per metre], id and the file's other particle arrays (stress, density, ...) with their
 units. A 3-D run needs `section`, 'z=0.01,0.005' (the particles within 5 mm of z = 10 mm,
 as --sph.section).)");
-  m.def("read_compare", [](const std::filesystem::path& p) { return retrying(p, [&] { return read_compare(p); }); }, py::arg("path"),
-        R"(A result of `grainflow compare`: x, y (the DIC grid [px]), time, sim_time, dic_pair;
+  m.def(
+      "read_compare",
+      [](const std::filesystem::path& p) { return retrying(p, [&] { return read_compare(p); }); },
+      py::arg("path"),
+      R"(A result of `grainflow compare`: x, y (the DIC grid [px]), time, sim_time, dic_pair;
 fields (dic_vx, sph_vx, diff_vx, both, ... stages x ny x nx [m/s]); metrics (vx, vy,
 speed: stages x 7, columns in metric_columns); profiles; units.)");
 }

@@ -3,8 +3,8 @@
 // exact displacement of every reference pixel, as the truth file holds it.
 
 #include <array>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,13 +49,12 @@ void check(const SynthArguments& a) {
   require(a.speckle.intensity_min > 0 && a.speckle.intensity_max <= 1 &&
               a.speckle.intensity_max >= a.speckle.intensity_min,
           "intensity", "must be (min, max) with 0 < min <= max <= 1");
-  require(a.speckle.background >= 0 && a.speckle.background < 1, "background",
-          "must be in [0, 1)");
+  require(a.speckle.background >= 0 && a.speckle.background < 1, "background", "must be in [0, 1)");
   require(a.camera.noise_sigma >= 0 && a.camera.noise_sigma <= 1, "noise", "must be in [0, 1]");
   require(a.camera.full_well >= 0, "full_well", "must not be negative");
   require(a.camera.blur_sigma >= 0, "blur", "must not be negative");
-  const double jacobian = dic::min_jacobian_over_image(dic::Motion(a.motion), a.width, a.height,
-                                                       a.frames - 1);
+  const double jacobian =
+      dic::min_jacobian_over_image(dic::Motion(a.motion), a.width, a.height, a.frames - 1);
   require(jacobian > 0.05, "motion",
           "folds or crushes the material by the last frame (det(I + grad u) = " +
               std::to_string(jacobian) + "): use a smaller motion or fewer frames");
@@ -112,8 +111,8 @@ py::dict synthesise(const SynthArguments& a) {
   auto* out = static_cast<unsigned char*>(images.mutable_data());
   for (int n = 0; n < n_frames; ++n) {
     for (int y = 0; y < h; ++y) {
-      std::memcpy(out + (static_cast<std::size_t>(n) * pixels + y * w) * bytes,
-                  frames[n].ptr(y), w * bytes);
+      std::memcpy(out + (static_cast<std::size_t>(n) * pixels + y * w) * bytes, frames[n].ptr(y),
+                  w * bytes);
     }
   }
   py::dict result;
@@ -143,13 +142,12 @@ void bind_synth(py::module_& m) {
   m.def(
       "synthesise",
       [](int frames, int width, int height, const std::string& motion, double ux, double uy,
-         double angle, std::optional<std::array<double, 2>> centre,
-         std::array<double, 4> gradient, double amplitude, double period,
-         const std::string& component, const std::string& along, double plug_velocity,
-         double plug_width, double band_width, double density, std::array<double, 2> radius,
-         std::array<double, 2> intensity, double background, std::uint64_t seed, int bit_depth,
-         double contrast, double offset, double blur, double noise, double full_well,
-         std::uint64_t noise_seed,
+         double angle, std::optional<std::array<double, 2>> centre, std::array<double, 4> gradient,
+         double amplitude, double period, const std::string& component, const std::string& along,
+         double plug_velocity, double plug_width, double band_width, double density,
+         std::array<double, 2> radius, std::array<double, 2> intensity, double background,
+         std::uint64_t seed, int bit_depth, double contrast, double offset, double blur,
+         double noise, double full_well, std::uint64_t noise_seed,
          std::optional<py::array_t<double, py::array::c_style | py::array::forcecast>> points) {
         SynthArguments a;
         a.frames = frames;
@@ -209,9 +207,8 @@ x width, float64 [px]: the exact displacement of every reference pixel), with po
       py::arg("angle") = 0.0, py::arg("centre") = py::none(),
       py::arg("gradient") = std::array<double, 4>{0, 0, 0, 0}, py::arg("amplitude") = 0.0,
       py::arg("period") = 64.0, py::arg("component") = "x", py::arg("along") = "x",
-      py::arg("plug_velocity") = 0.0, py::arg("plug_width") = 128.0,
-      py::arg("band_width") = 16.0, py::arg("density") = 0.5,
-      py::arg("radius") = std::array<double, 2>{2.0, 4.0},
+      py::arg("plug_velocity") = 0.0, py::arg("plug_width") = 128.0, py::arg("band_width") = 16.0,
+      py::arg("density") = 0.5, py::arg("radius") = std::array<double, 2>{2.0, 4.0},
       py::arg("intensity") = std::array<double, 2>{0.6, 1.0}, py::arg("background") = 0.1,
       py::arg("seed") = 1, py::arg("bit_depth") = 8, py::arg("contrast") = 1.0,
       py::arg("offset") = 0.0, py::arg("blur") = 0.0, py::arg("noise") = 0.0,

@@ -296,7 +296,7 @@ Handle read_access(const fs::path& path) {
   return fapl;
 #else
   throw InputError(path.string() + ": this HDF5 (" H5_VERS_INFO
-                   ") cannot open a file without locking it (needs 1.10.7)");
+                                   ") cannot open a file without locking it (needs 1.10.7)");
 #endif
 }
 

@@ -149,6 +149,46 @@ TEST_CASE("a process killed in the middle of a stage leaves the file as its last
   CHECK(h5::read_dataset<double>(file.id(), last).data[499] == flushed - 1);
 }
 
+TEST_CASE("without read locking a file that another process writes opens", "[h5]") {
+  const fs::path path = scratch("held.h5");
+  int ready[2], done[2];
+  REQUIRE(pipe(ready) == 0);
+  REQUIRE(pipe(done) == 0);
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {  // the writer: one flushed stage, then the file stays open
+    h5::File file(path, h5::File::Mode::create);
+    h5::Stack<double> stack(file.id(), "/stages/time", {}, {"s", "time"});
+    const double t = 0.5;
+    stack.append(&t);
+    file.flush();
+    char c = 1;
+    if (write(ready[1], &c, 1) != 1 || read(done[0], &c, 1) != 1)
+      _exit(2);
+    _exit(0);
+  }
+  char c = 0;
+  REQUIRE(read(ready[0], &c, 1) == 1);
+  CHECK(h5::read_file_locking());
+  try {
+    h5::File locked(path, h5::File::Mode::read);
+    FAIL("a file held open for writing opened with HDF5's lock");
+  } catch (const grainflow::InputError& e) {
+    CHECK_THAT(e.what(), Catch::Contains("held.h5") && Catch::Contains("lock"));
+  }
+  h5::set_read_file_locking(false);
+  {
+    h5::File unlocked(path, h5::File::Mode::read);
+    const auto time = h5::read_dataset<double>(unlocked.id(), "/stages/time");
+    CHECK(time.data == std::vector<double>{0.5});
+  }
+  h5::set_read_file_locking(true);
+  REQUIRE(write(done[1], &c, 1) == 1);
+  int status = 0;
+  waitpid(child, &status, 0);
+  CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
+}
+
 TEST_CASE("bad files are input errors that name the file", "[h5]") {
   const fs::path text = scratch("not_hdf5.h5");
   std::ofstream(text) << "hello";
