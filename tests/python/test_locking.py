@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import grainflow
-from conftest import COLUMN, grainflow_binary
+from conftest import COLUMN, grainflow_binary, run
 
 
 def snapshots(path):
@@ -78,3 +78,36 @@ def test_read_while_simulate_writes(tmp_path):
     assert writer.returncode == 130  # stopped by the interrupt, as a user's Ctrl-C
     done = grainflow.read_simulation(out, snapshots=[])
     assert len(done["time"]) >= seen + 2
+
+
+def test_read_while_correlate_writes(tmp_path):
+    run("synth", "-q", "--motion", "translation", "--ux", "0.3", "--uy", "0.1", "--frames", "120",
+        "--image.width", "256", "--image.height", "256", "-o", tmp_path / "f_%03d.png",
+        "--truth", tmp_path / "truth.h5")
+    out = tmp_path / "live.h5"
+    writer = subprocess.Popen(
+        [grainflow_binary(), "correlate", "-q", "--images", str(tmp_path / "f_%03d.png"),
+         "--facet", "21", "--step", "4", "--fps", "1000", "--scale", "0.1", "-o", str(out)],
+        stderr=subprocess.PIPE, text=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    try:
+        deadline = time.monotonic() + 120
+        pairs = 0
+        while pairs < 2 and time.monotonic() < deadline:
+            assert writer.poll() is None, f"the writer stopped early: {writer.stderr.read()}"
+            try:
+                d = grainflow.read_dic(out, fields=["u", "v"])
+                pairs = len(d["time"])
+            except grainflow.InputError:
+                pass  # not created yet
+            time.sleep(0.05)
+        assert pairs >= 2
+        assert writer.poll() is None  # read while the writer holds the file
+        assert not d["complete"]
+        valid = d["fields"]["status"] == 0
+        assert abs(np.median(d["fields"]["u"][valid]) - 0.3) < 0.01
+        assert abs(np.median(d["fields"]["v"][valid]) - 0.1) < 0.01
+    finally:
+        if writer.poll() is None:
+            writer.send_signal(signal.SIGINT)
+        writer.wait(120)
+    assert writer.returncode == 130
