@@ -194,9 +194,9 @@ TEST_CASE("the passing shoe's walls do not drag the die's material below their e
 // die's pocket and the shoe as STL meshes, the shoe and its faces moving) at dx 2.5 mm
 // (1,920 particles, 8 across the die), the shoe at 400 mm/s with 10 m/s²: it completes
 // with no particle inside a wall, the mass conserved, the material carried along by the
-// shoe and some of it in the die. Measured: fill ratio 0.549; the no-penetration
-// safeguard fired 262,523 times in the run, where a 2-D die filling needs it a few times:
-// it fires where a wall pushes the material in 3-D, not yet understood (docs/sph.md).
+// shoe and some of it in the die. Measured: fill ratio 0.552; the no-penetration
+// safeguard put back a particle found behind a wall 325 times (docs/sph.md, "The
+// safeguard").
 TEST_CASE("3-D die filling with mesh walls and a moving shoe", "[sph][die][3d]") {
   sph::Scenario s = sph::build_scenario(
       sph::test::resolve_scenario("die_filling_3d.toml", {{"particles.spacing", "0.0025", ""}}));

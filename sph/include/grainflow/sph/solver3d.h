@@ -21,8 +21,10 @@
 // Moving walls (walls3d.h) carry their dummies along; the dummies' velocity is
 // extrapolated about the wall's, the friction opposes the slip relative to it, and the
 // hydrostatic increment feels g − a_wall. Solids that overlap are their union: a wall's
-// dummy inside an earlier wall's solid is dropped, and a moving wall's dummy whose
-// nearest surface point lies on a fixed wall (a fill shoe's face on the plate).
+// dummy inside an earlier wall's solid at rest (or moving with it) is dropped, and so is
+// a moving wall's dummy whose nearest surface point lies on a fixed wall (a fill shoe's
+// face on the plate). The safeguard puts back a particle of the bulk found behind a
+// surface, as in 2-D.
 //
 // Not yet in 3-D: the gas phase, the vector lanes of the 2-D solver's pair loops
 // (docs/sph.md, "3-D").
