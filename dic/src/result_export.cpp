@@ -388,9 +388,12 @@ class TextOutput {
 // The stages are read one at a time: a long run's fields need not fit in memory.
 using Stages = std::vector<std::size_t>;
 
-void write_csv(const DicResultReader& r, const ExportParams& p, const Stages& stages,
-               const std::vector<fs::path>& files, PendingOutputs& pending) {
-  const std::string time = time_unit(r.physical());
+// One text file per stage (an output pattern) or one for every stage: `header` starts a
+// file, `append` adds a stage to it.
+template <class Header, class Append>
+void write_text(const DicResultReader& r, const ExportParams& p, const Stages& stages,
+                const std::vector<fs::path>& files, PendingOutputs& pending, Header&& header,
+                Append&& append) {
   std::unique_ptr<TextOutput> out;
   for (std::size_t k = 0; k < stages.size(); ++k) {
     const Stage s = read_stage(r, stages[k]);
@@ -398,31 +401,28 @@ void write_csv(const DicResultReader& r, const ExportParams& p, const Stages& st
       if (out)
         out->close();
       out = std::make_unique<TextOutput>(pending, files[is_pattern(p.output) ? k : 0]);
-      out->write(csv_header(s, time));
+      out->write(header(s));
     }
     std::string text;
-    append_csv_rows(text, s, p.omit_invalid);
+    append(text, s);
     out->write(text);
   }
   out->close();
 }
 
+void write_csv(const DicResultReader& r, const ExportParams& p, const Stages& stages,
+               const std::vector<fs::path>& files, PendingOutputs& pending) {
+  const std::string time = time_unit(r.physical());
+  write_text(
+      r, p, stages, files, pending, [&](const Stage& s) { return csv_header(s, time); },
+      [&](std::string& text, const Stage& s) { append_csv_rows(text, s, p.omit_invalid); });
+}
+
 void write_tecplot(const DicResultReader& r, const ExportParams& p, const Stages& stages,
                    const std::vector<fs::path>& files, PendingOutputs& pending) {
-  std::unique_ptr<TextOutput> out;
-  for (std::size_t k = 0; k < stages.size(); ++k) {
-    const Stage s = read_stage(r, stages[k]);
-    if (!out || is_pattern(p.output)) {
-      if (out)
-        out->close();
-      out = std::make_unique<TextOutput>(pending, files[is_pattern(p.output) ? k : 0]);
-      out->write(tecplot_header(r, s));
-    }
-    std::string text;
-    append_tecplot_zone(text, r, s);
-    out->write(text);
-  }
-  out->close();
+  write_text(
+      r, p, stages, files, pending, [&](const Stage& s) { return tecplot_header(r, s); },
+      [&](std::string& text, const Stage& s) { append_tecplot_zone(text, r, s); });
 }
 
 void write_vtk(const DicResultReader& r, const Stages& stages, const std::vector<fs::path>& files,

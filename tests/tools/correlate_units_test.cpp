@@ -56,20 +56,6 @@ Run correlate(const std::string& name, const std::string& camera) {
   return run;
 }
 
-std::string text_of(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::size_t count(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
-    ++n;
-  return n;
-}
-
 void check_units(const fs::path& file, const std::string& length, const std::string& time) {
   const std::string velocity = length + "/" + time;
   const std::string rate = "1/" + time;
@@ -101,8 +87,8 @@ const char* const kBoth =
 
 TEST_CASE("a run without frame rate and scale says so and writes px/frame", "[units]") {
   const Run run = correlate("bare", "");
-  CHECK(count(run.program.output, "warning") == 1);
-  CHECK(count(run.program.output, kBoth) == 1);
+  CHECK(test::occurrences(run.program.output, "warning") == 1);
+  CHECK(test::occurrences(run.program.output, kBoth) == 1);
   CHECK(run.program.output.find("velocities in px/frame") != std::string::npos);
   check_units(run.file, "px", "frame");
 
@@ -121,9 +107,9 @@ TEST_CASE("a run without frame rate and scale says so and writes px/frame", "[un
     for (std::size_t i = 0; i < vx.data.size(); ++i)
       CHECK(vx.data[i] == Approx(u.data[i]).margin(1e-6));
   }
-  const std::string csv = text_of(scratch() / "bare_pair_0000.csv");
+  const std::string csv = test::file_text(scratch() / "bare_pair_0000.csv");
   CHECK(csv.rfind("x [px], y [px], u [px], v [px], vx [px/frame], vy [px/frame]", 0) == 0);
-  CHECK(text_of(scratch() / "bare.xmf").find("m/s") == std::string::npos);
+  CHECK(test::file_text(scratch() / "bare.xmf").find("m/s") == std::string::npos);
 
   // The plot's colour bar takes the dataset's units.
   const auto plot = run_grainflow("plot '" + run.file.string() + "' --quantity vx -o '" +
@@ -146,7 +132,7 @@ TEST_CASE("a run without frame rate and scale says so and writes px/frame", "[un
 TEST_CASE("a run with only one of frame rate and scale names the other", "[units]") {
   SECTION("scale given") {
     const Run run = correlate("scale_only", "--scale 0.5");
-    CHECK(count(run.program.output, "warning") == 1);
+    CHECK(test::occurrences(run.program.output, "warning") == 1);
     CHECK(run.program.output.find("no frame rate (camera.fps, --fps) given") != std::string::npos);
     CHECK(run.program.output.find("camera.scale") == std::string::npos);
     check_units(run.file, "m", "frame");
@@ -158,7 +144,7 @@ TEST_CASE("a run with only one of frame rate and scale names the other", "[units
   }
   SECTION("frame rate given") {
     const Run run = correlate("fps_only", "--fps 2000");
-    CHECK(count(run.program.output, "warning") == 1);
+    CHECK(test::occurrences(run.program.output, "warning") == 1);
     CHECK(run.program.output.find("no scale (camera.scale, --scale) given") != std::string::npos);
     CHECK(run.program.output.find("camera.fps") == std::string::npos);
     check_units(run.file, "px", "s");
@@ -208,6 +194,6 @@ TEST_CASE("a scaled run is in m and s, its velocities scale * fps times px/frame
   CHECK(x_m.data[0] == Approx((x.data[0] - 8) * 1e-4));
   const auto time = h5::read_dataset<double>(b.id(), "/stages/time");
   CHECK(time.data[0] == Approx(0.5 / 4000));
-  const std::string csv = text_of(scratch() / "scaled_pair_0000.csv");
+  const std::string csv = test::file_text(scratch() / "scaled_pair_0000.csv");
   CHECK(csv.rfind("x [px], y [px], u [px], v [px], vx [m/s], vy [m/s]", 0) == 0);
 }

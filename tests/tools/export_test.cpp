@@ -151,20 +151,6 @@ void check_measurement(const dic::DicResultReader& r, const std::string& pattern
   CHECK(compared > stages.size() * 20);  // most of the 35 facets of a stage are valid
 }
 
-std::string text_of(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::size_t count(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
-    ++n;
-  return n;
-}
-
 compare::ExternalMeasurementParams y_up_params() {
   compare::ExternalMeasurementParams p;
   p.y_up = true;
@@ -185,7 +171,7 @@ TEST_CASE("CSV export reads back through compare's CSV reader", "[export]") {
   CHECK_FALSE(fs::exists(dir / "v_0003.csv"));
   check_measurement(r, (dir / "v_%04d.csv").string(), {0, 1, 2}, y_up_params());
 
-  const std::string text = text_of(dir / "v_0001.csv");
+  const std::string text = test::file_text(dir / "v_0001.csv");
   const std::string header = text.substr(0, text.find('\n'));
   CHECK(header ==
         "stage [-], time [s], x [m], y [m], u [m], v [m], vx [m/s], vy [m/s], exx [1/s], "
@@ -217,8 +203,8 @@ TEST_CASE("CSV export reads back through compare's CSV reader", "[export]") {
     for (const auto s : r.status(k))
       usable_facets += usable(s);
   }
-  const std::string long_text = text_of(all);
-  CHECK(count(long_text, "\n") == usable_facets + 1);
+  const std::string long_text = test::file_text(all);
+  CHECK(test::occurrences(long_text, "\n") == usable_facets + 1);
 }
 
 TEST_CASE("Tecplot export reads back through compare's Tecplot reader", "[export]") {
@@ -233,11 +219,11 @@ TEST_CASE("Tecplot export reads back through compare's Tecplot reader", "[export
 
   // Every stage into one file: a zone per stage, with its time.
   export_ok(q(scaled()) + " -o " + q(dir / "all.tec"));
-  const std::string text = text_of(dir / "all.tec");
+  const std::string text = test::file_text(dir / "all.tec");
   CHECK(text.rfind("TITLE = \"grainflow export of scaled.h5\"\nVARIABLES = \"x [m]\", \"y [m]\"",
                    0) == 0);
-  CHECK(count(text, "\nZONE T=") == 3);
-  CHECK(count(text, "I=7, J=5, DATAPACKING=POINT") == 3);
+  CHECK(test::occurrences(text, "\nZONE T=") == 3);
+  CHECK(test::occurrences(text, "I=7, J=5, DATAPACKING=POINT") == 3);
   for (std::size_t k = 0; k < 3; ++k) {
     const std::size_t at = text.find("ZONE T=\"stage " + std::to_string(k) + "\"");
     REQUIRE(at != std::string::npos);
@@ -367,7 +353,7 @@ TEST_CASE("an unscaled result exports in px and frames", "[export]") {
   const dic::DicResultReader r(file);
   const fs::path dir = scratch() / "unscaled";
   export_ok(q(file) + " -o " + q(dir / "v_%04d.csv"));
-  const std::string text = text_of(dir / "v_0000.csv");
+  const std::string text = test::file_text(dir / "v_0000.csv");
   CHECK(text.rfind("stage [-], time [frame], x [px], y [px], u [px], v [px], vx [px/frame], "
                    "vy [px/frame]",
                    0) == 0);
@@ -419,7 +405,7 @@ TEST_CASE("a Lagrangian result exports the moving material points", "[export]") 
 
   // CSV: current and reference positions, the displacement accumulated since stage 0.
   export_ok(q(file) + " -o " + q(dir / "t.csv"));
-  const std::string text = text_of(dir / "t.csv");
+  const std::string text = test::file_text(dir / "t.csv");
   CHECK(text.rfind("stage [-], time [s], x [m], y [m], x0 [m], y0 [m], u [m], v [m], vx [m/s], "
                    "vy [m/s], exx [1/s], eyy [1/s], exy [1/s], vorticity [1/s], E_xx [-], "
                    "E_yy [-], E_xy [-], eng_xx [-], eng_yy [-], eng_shear [rad], zncc [-], "

@@ -8,6 +8,8 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -70,6 +72,22 @@ inline std::vector<std::string> column_collapse_args(const std::filesystem::path
           "--output.snapshot_interval", "0", "--output.snapshot_every", "20",
           "--output.series_every", series_every, "--solver.threads", threads, "-o",
           output.string()};
+}
+
+// The whole text of a file the program wrote.
+inline std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// How often `what` occurs in `text` (overlapping occurrences counted).
+inline std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+    ++n;
+  return n;
 }
 
 }  // namespace grainflow::test
