@@ -9,6 +9,14 @@ find_package(tomlplusplus REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+# cairo: figures as SVG and PDF (dic/vector_figure.h). Optional: without it `plot` writes
+# PNG only and refuses .svg/.pdf with a message saying so.
+pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+if(CAIRO_FOUND)
+  message(STATUS "grainflow: cairo ${CAIRO_VERSION}: plot writes SVG and PDF figures")
+else()
+  message(STATUS "grainflow: cairo not found (Debian: libcairo2-dev): plot writes PNG only")
+endif()
 
 # FFTW's threading libraries have no pkg-config file of their own.
 find_library(FFTW3F_THREADS_LIBRARY NAMES fftw3f_threads REQUIRED)

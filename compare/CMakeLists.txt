@@ -13,6 +13,7 @@ add_library(grainflow_compare
   src/render_series.cpp
   src/resample.cpp
   src/simulation_file.cpp
+  src/snapshot_plot.cpp
   src/text_table.cpp
   src/vtk_xml.cpp
 )

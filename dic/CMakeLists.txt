@@ -27,9 +27,14 @@ add_library(grainflow_dic
   src/tracking_file.cpp
   src/uncertainty.cpp
   src/validation.cpp
+  src/vector_figure.cpp
 )
 add_library(grainflow::dic ALIAS grainflow_dic)
 target_include_directories(grainflow_dic PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(grainflow_dic
   PUBLIC grainflow::common grainflow::opencv Eigen3::Eigen
   PRIVATE grainflow::fftw grainflow::openmp grainflow::warnings tomlplusplus::tomlplusplus)
+if(TARGET PkgConfig::CAIRO)
+  target_link_libraries(grainflow_dic PRIVATE PkgConfig::CAIRO)
+  target_compile_definitions(grainflow_dic PRIVATE GRAINFLOW_HAVE_CAIRO)
+endif()

@@ -20,6 +20,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   catch2 \
   libcli11-dev \
   libtomlplusplus-dev \
+  libcairo2-dev \
   >/dev/null
 echo "grainflow: build dependencies installed"
 # --with-viewers: ParaView's Python readers, for the test that opens every XDMF sidecar

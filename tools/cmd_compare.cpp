@@ -130,11 +130,18 @@ config::Schema compare_schema() {
                  "Colour limit of the velocity maps (default: from the series)", "m/s");
   speed_max.min = 0;
   speed_max.min_exclusive = true;
-  auto& diff_max =
-      s.optional("maps.difference_max", Kind::real,
-                 "Symmetric colour limit of the differences (default: from the series)", "m/s");
+  auto& diff_max = s.optional("maps.difference_max", Kind::real,
+                              "Symmetric colour limit of the differences (default: "
+                              "maps.difference_percentile of |DIC - SPH| over the series)",
+                              "m/s");
   diff_max.min = 0;
   diff_max.min_exclusive = true;
+  auto& percentile = s.real("maps.difference_percentile", 98.0,
+                            "Percentile of |DIC - SPH| (vx, vy, |v|, every stage) that sets the "
+                            "difference maps' limits without maps.difference_max",
+                            "%");
+  percentile.min = 50;
+  percentile.max = 100;
   return s;
 }
 
@@ -271,6 +278,7 @@ void run_compare(const config::Config& c) {
     p.maps.speed_max = c.real("maps.speed_max");
   if (c.has("maps.difference_max"))
     p.maps.difference_max = c.real("maps.difference_max");
+  p.maps.difference_percentile = c.real("maps.difference_percentile");
 
   const std::filesystem::path output = c.string("output.file");
   RunFiles files(c);

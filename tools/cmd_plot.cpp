@@ -1,6 +1,9 @@
 // `grainflow plot`: pictures of a DIC result file (kind "dic"): for one stage, or every
 // stage, the camera image under a semi-transparent colour map of one quantity with
-// quiver arrows and a colour bar, as PNG files and/or one MP4/AVI video.
+// quiver arrows and a colour bar, as PNG files and/or one MP4/AVI video; axes in mm (px
+// for an unscaled result) and a scale bar. Of an SPH result file (kind "sph"): one
+// snapshot's particles as discs coloured by a per-particle quantity, with its walls
+// (compare/snapshot_plot.h).
 //
 // A stage is one entry of the result stacks (one frame pair), numbered from 0 like the
 // per-pair CSV files. It is drawn over the first frame of its pair, found through the
@@ -14,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,10 +33,13 @@
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
 #include "grainflow/common/progress.h"
+#include "grainflow/compare/external_simulation.h"
+#include "grainflow/compare/snapshot_plot.h"
 #include "grainflow/dic/field.h"
 #include "grainflow/dic/image_series.h"
 #include "grainflow/dic/plot.h"
 #include "grainflow/dic/result_reader.h"
+#include "grainflow/dic/vector_figure.h"
 #include "run_files.h"
 #include "subcommand.h"
 
@@ -43,9 +50,9 @@ namespace fs = std::filesystem;
 using config::Kind;
 
 const std::vector<std::string> kQuantities{
-    "speed", "u",      "v",      "vx",        "vy",      "exx",     "eyy",      "exy",
-    "vorticity", "sigma_u", "sigma_v", "sigma_vx", "sigma_vy", "E_xx", "E_yy", "E_xy",
-    "eng_xx", "eng_yy", "eng_shear"};
+    "speed", "u",         "v",       "vx",      "vy",       "exx",      "eyy",
+    "exy",   "vorticity", "sigma_u", "sigma_v", "sigma_vx", "sigma_vy", "E_xx",
+    "E_yy",  "E_xy",      "eng_xx",  "eng_yy",  "eng_shear"};
 // Fields only a Lagrangian (tracked) result holds.
 bool tracking_only(const std::string& quantity) {
   return quantity.rfind("E_", 0) == 0 || quantity.rfind("eng_", 0) == 0;
@@ -58,16 +65,28 @@ bool uncertainty(const std::string& quantity) {
 
 config::Schema plot_schema() {
   config::Schema s;
-  s.required("input.file", Kind::string, "DIC result file written by grainflow correlate (.h5)");
+  s.required("input.file", Kind::string,
+             "DIC result file written by grainflow correlate, or SPH result file written by "
+             "grainflow simulate (.h5)");
   auto& stage = s.integer("plot.stage", 0, "Stage (frame pair) to draw, from 0");
   stage.min = 0;
   stage.cli_alias = "--stage";
+  auto& snapshot = s.optional("plot.snapshot", Kind::integer,
+                              "Snapshot of an SPH result to draw, from 0 (default: the last)");
+  snapshot.min = 0;
+  snapshot.cli_alias = "--snapshot";
+  s.optional("sph.section", Kind::string,
+             "A 3-D SPH run's section: axis=position,half_thickness (e.g. z=0.01,0.002)", "m");
+  auto& size = s.integer("plot.size", 800, "Longer side of an SPH snapshot's picture", "px");
+  size.min = 64;
+  size.max = 8192;
   s.boolean("plot.all", false, "Draw every stage (output.file is then a printf pattern)");
-  s.choice("plot.quantity", "speed", kQuantities,
+  s.string("plot.quantity", "speed",
            "Quantity in colour: speed |v|, displacement u/v, velocity vx/vy, strain rate, "
            "vorticity, the standard uncertainty sigma_u/sigma_v [px] or sigma_vx/sigma_vy of "
            "an Eulerian result; of a Lagrangian result also Green-Lagrange E_* and engineering "
-           "eng_* strain")
+           "eng_* strain; of an SPH snapshot speed, vx, vy, vz, p, q, sxx, syy, sxy, szz, sxz, "
+           "syz, density, eps_p, volumetric_strain or material")
       .cli_alias = "--quantity";
   std::vector<std::string> maps{"auto"};
   for (const auto& name : dic::colormap_names())
@@ -99,10 +118,15 @@ config::Schema plot_schema() {
                          "%");
   stretch.min = 0;
   stretch.max = 49;
+  s.boolean("plot.axes", true,
+            "Axes with tick labels along the left and bottom edges, in mm (px for a result "
+            "without a scale)");
+  s.boolean("plot.scale_bar", true, "A scale bar in the picture's lower-right corner (with axes)");
   s.boolean("plot.require_images", false,
             "Fail when a source frame cannot be read (default: grey background and a warning)");
   s.optional("output.file", Kind::string,
-             "PNG file; with plot.all a printf pattern such as frames/stage_%04d.png")
+             "Picture: .png, or .svg/.pdf (vector, where built with cairo); with plot.all a "
+             "printf pattern such as frames/stage_%04d.png")
       .cli_alias = "-o,--output";
   s.optional("output.video", Kind::string, "Video of every stage: .mp4 (mp4v) or .avi").cli_alias =
       "--video";
@@ -383,6 +407,21 @@ void write_png(const fs::path& path, const cv::Mat& image) {
   out.commit();
 }
 
+// Pictures are PNG, or SVG/PDF where the build has cairo.
+void check_picture_extension(const config::Config& c, const std::string& output) {
+  const std::string ext = lower_extension(output);
+  if (dic::vector_format(output)) {
+    if (!dic::vector_figures_available()) {
+      c.fail("output.file", "'" + output +
+                                "': this grainflow was built without cairo (Debian: "
+                                "libcairo2-dev); it writes pictures as .png only");
+    }
+    return;
+  }
+  if (ext != ".png")
+    c.fail("output.file", "'" + output + "': pictures are written as .png, .svg or .pdf");
+}
+
 // The FOURCC for output.video: mp4v in .mp4; MJPG (default), FFV1 or mp4v in .avi.
 std::string video_fourcc(const config::Config& c) {
   const std::string ext = lower_extension(c.string("output.video"));
@@ -457,9 +496,133 @@ std::string format_time(double time, const dic::PhysicalParams& physical) {
   return text;
 }
 
+// Axes in mm through the run's calibration; in px where it had no scale.
+dic::PanelAxes image_axes(const dic::PhysicalParams& physical, bool scale_bar) {
+  dic::PanelAxes axes;
+  axes.origin_x = physical.origin_x;
+  axes.origin_y = physical.origin_y;
+  axes.y_up = physical.y_up;
+  axes.scale_bar = scale_bar;
+  if (physical.scale_known) {
+    axes.units_per_px = physical.metres_per_px * 1e3;
+    axes.unit = "mm";
+  }
+  return axes;
+}
+
+// Whether `path` is a grainflow SPH result (anything else goes the DIC way, whose reader
+// names what it is instead).
+bool is_sph_result(const fs::path& path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error))
+    return false;
+  try {
+    const h5::File file = h5::open_grainflow_file(path, "");
+    return h5::read_string_attribute(file.id(), "grainflow_kind") == "sph";
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string list;
+  for (const auto& name : names)
+    list += (list.empty() ? "" : ", ") + name;
+  return list;
+}
+
+// One snapshot of an SPH result: discs coloured by the quantity, the walls, axes in mm.
+void run_snapshot_plot(const config::Config& c, const fs::path& input) {
+  const std::string quantity = c.string("plot.quantity");
+  if (c.boolean("plot.all") || c.has("output.video")) {
+    c.fail(c.has("output.video") ? "output.video" : "plot.all",
+           input.string() + " is an SPH result: plot draws one snapshot of it (--snapshot N)");
+  }
+  if (!c.has("output.file"))
+    c.fail("output.file", "nothing to write: give -o FILE.png");
+  const fs::path output = c.string("output.file");
+  check_picture_extension(c, output.string());
+  const std::optional<compare::PlaneSection> section =
+      c.has("sph.section") ? std::optional(compare::parse_section(c.string("sph.section")))
+                           : std::nullopt;
+  const std::size_t count = compare::snapshot_count(input);
+  if (count == 0)
+    throw InputError(input.string() + ": holds no snapshot");
+  std::size_t index = count - 1;
+  if (c.has("plot.snapshot")) {
+    index = static_cast<std::size_t>(c.integer("plot.snapshot"));
+    if (index >= count) {
+      c.fail("plot.snapshot", "snapshot " + std::to_string(index) +
+                                  " does not exist: " + input.string() + " holds snapshots 0 to " +
+                                  std::to_string(count - 1));
+    }
+  }
+  const compare::SnapshotField field =
+      compare::read_snapshot_field(input, index, quantity, section);
+  const compare::SnapshotView view =
+      compare::fit_view(field, static_cast<int>(c.integer("plot.size")));
+
+  const std::string map_name = c.string("plot.colormap");
+  dic::ColourScale scale;
+  scale.map = map_name != "auto"                            ? dic::colormap_from_name(map_name)
+              : compare::snapshot_quantity_signed(quantity) ? dic::Colormap::diverging
+                                                            : dic::Colormap::viridis;
+  if (c.has("plot.limits")) {
+    const auto& limits = c.reals("plot.limits");
+    if (!(limits[1] > limits[0]))
+      c.fail("plot.limits", "needs lo < hi");
+    scale.lower = limits[0];
+    scale.upper = limits[1];
+  } else {
+    std::tie(scale.lower, scale.upper) = dic::automatic_limits(
+        field.values, std::vector<std::uint8_t>(field.values.size(), 1), scale.map);
+  }
+
+  dic::FigureParams figure;
+  figure.label = field.label;
+  figure.units = field.units;
+  if (c.boolean("plot.axes")) {
+    figure.axes = compare::snapshot_axes(view);
+    figure.axes->scale_bar = c.boolean("plot.scale_bar");
+  }
+  char time[48];
+  std::snprintf(time, sizeof time, "%.4g ms", field.time * 1e3);
+  figure.title = input.filename().string() + "  snapshot " + std::to_string(index) +
+                 "  t = " + time + (section ? "  section " + c.string("sph.section") : "");
+
+  RunFiles files(c);
+  files.input("input.file", input);
+  files.output("output.file", output);
+  files.check();
+  const OutputLock lock(output);
+  log::info("plot: ", field.label, " of ", field.x.size(), " particles, snapshot ", index, " of ",
+            input.string(), ", ", dic::colormap_name(scale.map), " from ", scale.lower, " to ",
+            scale.upper, " ", field.units);
+  if (dic::vector_format(output)) {
+    dic::write_vector_figure(output, {compare::snapshot_vector_panel(field, view, scale)}, scale,
+                             figure);
+  } else {
+    write_png(output, dic::compose_figure({compare::render_snapshot_panel(field, view, scale)},
+                                          scale, figure));
+  }
+  std::cout << "wrote " << output.string() << "\n";
+}
+
 void run_plot(const config::Config& c) {
   const fs::path input = c.string("input.file");
+  if (is_sph_result(input)) {
+    run_snapshot_plot(c, input);
+    return;
+  }
   const std::string quantity = c.string("plot.quantity");
+  if (std::find(kQuantities.begin(), kQuantities.end(), quantity) == kQuantities.end()) {
+    c.fail("plot.quantity",
+           "'" + quantity + "' is no quantity of a DIC result (known: " + join(kQuantities) + ")");
+  }
+  for (const char* key : {"plot.snapshot", "sph.section"}) {
+    if (c.has(key))
+      c.fail(key, "is for SPH results; " + input.string() + " is not one");
+  }
   const bool all = c.boolean("plot.all");
   const std::optional<std::string> output =
       c.has("output.file") ? std::optional(c.string("output.file")) : std::nullopt;
@@ -473,9 +636,8 @@ void run_plot(const config::Config& c) {
            "with --all the output must be a printf pattern with one integer "
            "conversion, such as frames/stage_%04d.png");
   }
-  if (output && lower_extension(*output) != ".png") {
-    c.fail("output.file", "'" + *output + "': pictures are written as .png");
-  }
+  if (output)
+    check_picture_extension(c, *output);
   const std::string fourcc = video ? video_fourcc(c) : std::string();
 
   dic::PanelParams panel;
@@ -543,6 +705,8 @@ void run_plot(const config::Config& c) {
   dic::FigureParams figure;
   figure.label = quantity_label(quantity);
   figure.units = result.meta(quantity).units;
+  if (c.boolean("plot.axes"))
+    figure.axes = image_axes(result.physical(), c.boolean("plot.scale_bar"));
   SourceFrames frames(result, c.boolean("plot.require_images"));
   RunFiles files(c);
   files.input("input.file", input);
@@ -564,6 +728,7 @@ void run_plot(const config::Config& c) {
   log::info("plot: ", quantity_label(quantity), " of ", stages.size(), " stage",
             stages.size() == 1 ? "" : "s", " of ", input.string(), ", ", dic::colormap_name(map),
             " from ", scale.lower, " to ", scale.upper, " ", figure.units);
+  const bool vector = output && dic::vector_format(*output).has_value();
   std::optional<Progress> progress;
   if (stages.size() > 1)
     progress.emplace("plot", static_cast<std::int64_t>(stages.size()), "stages");
@@ -580,11 +745,20 @@ void run_plot(const config::Config& c) {
     figure.title = input.filename().string() + "  stage " + std::to_string(k) + "  frames " +
                    std::to_string(s.frame_a) + "-" + std::to_string(s.frame_b) +
                    "  t = " + format_time(s.time, result.physical());
-    const cv::Mat picture =
-        dic::render_figure(image, {s.data}, scale, panel, figure, result.extent());
+    const cv::Mat drawn = dic::render_field_panel(image, s.data, scale, panel, result.extent());
+    cv::Mat picture;
+    if (writer || !vector)
+      picture = dic::compose_figure({drawn}, scale, figure);
     if (output && (all || k == chosen)) {
       last = all ? stage_path(*output, k) : fs::path(*output);
-      write_png(last, picture);
+      if (vector) {
+        dic::VectorPanel content;
+        content.size = drawn.size();
+        content.raster = drawn;
+        dic::write_vector_figure(last, {content}, scale, figure);
+      } else {
+        write_png(last, picture);
+      }
     }
     if (writer)
       writer->write(picture);
@@ -608,7 +782,9 @@ void run_plot(const config::Config& c) {
 Subcommand make_plot_command() {
   Subcommand command;
   command.name = "plot";
-  command.summary = "Draw a DIC result: colour map, arrows and colour bar over the camera image";
+  command.summary =
+      "Draw a DIC result (colour map, arrows, colour bar over the camera image) or an SPH "
+      "snapshot";
   command.description =
       "Draws one stage (frame pair) of a `grainflow correlate` result over its first frame:\n"
       "a semi-transparent colour map of one quantity (invalid facets transparent), quiver\n"
@@ -618,7 +794,12 @@ Subcommand make_plot_command() {
       "--video one MP4/AVI of the whole series on one colour scale. Examples:\n"
       "  grainflow plot run.h5 --stage 12 --quantity speed -o stage12.png\n"
       "  grainflow plot run.h5 --all --quantity u -o frames/stage_%04d.png --video run.mp4\n"
-      "  grainflow plot track.h5 --stage 30 --quantity E_xy -o strain30.png";
+      "  grainflow plot track.h5 --stage 30 --quantity E_xy -o strain30.png\n"
+      "Axes in mm (px without a scale) and a scale bar: --plot.axes false, --plot.scale_bar\n"
+      "false leave them out. An SPH result (grainflow simulate) is drawn as one snapshot's\n"
+      "particles coloured by a per-particle quantity, with the walls:\n"
+      "  grainflow plot sim.h5 --snapshot 4 --quantity p -o p4.png\n"
+      "  grainflow plot sim3d.h5 --snapshot 2 --sph.section z=0.01,0.002 -o section.png";
   command.schema = plot_schema;
   command.positional_key = "input.file";
   command.add_shorthands = add_shorthands;

@@ -189,11 +189,31 @@ class SnapshotCache {
   std::map<std::size_t, ParticleSnapshot> cache_;
 };
 
+// The maps' axes in mm from the DIC run's calibration, in px for an unscaled one.
+dic::PanelAxes map_axes(const dic::PhysicalParams& physical) {
+  dic::PanelAxes axes;
+  axes.origin_x = physical.origin_x;
+  axes.origin_y = physical.origin_y;
+  axes.y_up = physical.y_up;
+  if (physical.scale_known && physical.metres_per_px > 0) {
+    axes.units_per_px = physical.metres_per_px * 1e3;
+    axes.unit = "mm";
+  }
+  return axes;
+}
+
+std::string percentile_name(double percent) {
+  std::ostringstream text;
+  text << percent << "th percentile";
+  return text.str();
+}
+
 struct MapRenderer {
   const MeasurementSeries& dic;
   const MapParams& params;
   dic::GridGeometry geometry;
   double speed_max = 1, difference_max = 1;
+  dic::PanelAxes axes;
   std::unique_ptr<dic::ImageSeries> images;
   cv::VideoWriter video;
   std::unique_ptr<AtomicOutput> video_out;
@@ -225,8 +245,10 @@ struct MapRenderer {
     left.label = label;
     left.units = "m/s";
     left.title_height = 4;
+    left.axes = axes;
     dic::FigureParams right = left;
     right.label = "difference";
+    right.print_limits = true;
     cv::Mat row_image;
     cv::hconcat(dic::compose_figure({a, b}, values_scale, left),
                 dic::compose_figure({c}, diff_scale, right), row_image);
@@ -235,6 +257,12 @@ struct MapRenderer {
 };
 
 }  // namespace
+
+double difference_limit(const std::vector<double>& differences, double percent) {
+  const double limit = dic::magnitude_percentile(
+      differences, std::vector<std::uint8_t>(differences.size(), 1), percent);
+  return std::isfinite(limit) && limit > 0 ? limit : 1.0;
+}
 
 ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationSeries& sim,
                                  const ComparisonParams& params_in, const fs::path& output,
@@ -309,8 +337,9 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       std::vector<double> xy(2 * n);
       for (std::size_t i = 0; i < n; ++i)
         dic::physical_position(dic.physical, grid_x[i], grid_y[i], &xy[2 * i]);
-      h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
-                        {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
+      h5::write_dataset(
+          root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
+          {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
     }
     std::vector<h5::Stack<float>> field_stacks;
     for (const auto& [name, long_name] : field_specs()) {
@@ -475,14 +504,15 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
   // Maps, with colour limits fixed over the series (read back from the finished file).
   if (!params.maps.folder.empty() || !params.maps.video.empty()) {
     h5::File file(out.temp_path(), h5::File::Mode::read);
-    MapRenderer maps{dic, params.maps, {}, 1, 1, nullptr, {}, nullptr, {}};
+    MapRenderer maps{dic, params.maps, {}, 1, 1, map_axes(dic.physical), nullptr, {}, nullptr, {}};
     maps.geometry.nx = layout.nx();
     maps.geometry.ny = layout.ny();
     maps.geometry.x0 = layout.centre_x.front();
     maps.geometry.y0 = layout.centre_y.front();
     maps.geometry.step_x = layout.nx() > 1 ? layout.centre_x[1] - layout.centre_x[0] : 1;
     maps.geometry.step_y = layout.ny() > 1 ? layout.centre_y[1] - layout.centre_y[0] : 1;
-    double speed_max = 0, difference_max = 0;
+    double speed_max = 0;
+    std::vector<double> differences;
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
       const auto both = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/both", s).data;
       for (const char* name : {"dic_vx", "dic_vy", "sph_vx", "sph_vy"}) {
@@ -498,13 +528,18 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
             h5::read_stack_entry<float>(file.id(), std::string("/fields/") + name, s).data;
         for (std::size_t i = 0; i < n; ++i) {
           if (both[i])
-            difference_max = std::max(difference_max, std::abs(static_cast<double>(v[i])));
+            differences.push_back(static_cast<double>(v[i]));
         }
       }
     }
     maps.speed_max = params.maps.speed_max.value_or(speed_max > 0 ? speed_max * 1.5 : 1.0);
-    maps.difference_max =
-        params.maps.difference_max.value_or(difference_max > 0 ? difference_max : 1.0);
+    maps.difference_max = params.maps.difference_max.value_or(
+        difference_limit(differences, params.maps.difference_percentile));
+    log::info("compare maps: differences on +-", maps.difference_max, " m/s (",
+              params.maps.difference_max
+                  ? std::string("maps.difference_max")
+                  : percentile_name(params.maps.difference_percentile) + " of |DIC - SPH|",
+              ")");
     if (dic.images) {
       try {
         maps.images = std::make_unique<dic::ImageSeries>(*dic.images);
@@ -548,7 +583,11 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       title.precision(4);
       title << "stage " << pair << ", t = " << summary.stages[s].time * 1e3 << " ms (simulation "
             << summary.stages[s].sim_time * 1e3 << " ms), vy RMSE " << summary.stages[s].vy.rmse
-            << " m/s";
+            << " m/s; differences on +-" << maps.difference_max << " m/s ("
+            << (params.maps.difference_max
+                    ? std::string("maps.difference_max")
+                    : percentile_name(params.maps.difference_percentile) + " of |DIC - SPH|")
+            << ")";
       cv::Mat titled(figure.rows + 28, figure.cols, CV_8UC3, cv::Scalar(255, 255, 255));
       figure.copyTo(titled(cv::Rect(0, 28, figure.cols, figure.rows)));
       cv::putText(titled, title.str(), {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0),

@@ -119,22 +119,6 @@ int cell_of(double p, double origin, double step, int count) {
   return i >= 0 && i < count ? i : -1;
 }
 
-// Labels with as many decimals as the tick step needs; exponent form for the extremes.
-std::string tick_label(double value, double step) {
-  char text[32];
-  const double magnitude = std::max(std::abs(value), step);
-  if (value == 0) {
-    return "0";
-  }
-  if (magnitude >= 1e5 || step < 1e-3) {
-    std::snprintf(text, sizeof text, "%.2g", value);
-    return text;
-  }
-  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
-}
-
 void put_text(cv::Mat& image, const std::string& text, cv::Point baseline, double font_scale,
               const cv::Vec3b& colour) {
   cv::putText(image, text, baseline, cv::FONT_HERSHEY_SIMPLEX, font_scale,
@@ -243,7 +227,22 @@ void validate(const PanelParams& params) {
     throw ConfigError("plot font scale must be positive");
 }
 
+void validate(const PanelAxes& axes) {
+  if (!(axes.units_per_px > 0) || !std::isfinite(axes.units_per_px) ||
+      !std::isfinite(axes.origin_x) || !std::isfinite(axes.origin_y)) {
+    throw ConfigError("plot axes: the scale " + std::to_string(axes.units_per_px) + " " +
+                      axes.unit + "/px must be positive and the origin finite");
+  }
+  if (axes.ticks < 2)
+    throw ConfigError("plot axes: at least 2 ticks");
+}
+
 void validate(const FigureParams& params) {
+  if (params.axes) {
+    validate(*params.axes);
+    if (params.axis_left < 0 || params.axis_bottom < 0)
+      throw ConfigError("plot figure layout: the axis strips must be >= 0 px");
+  }
   if (params.title_height < 0 || params.margin < 0 || params.ticks < 2 ||
       params.colour_bar_width < 1 || params.colour_bar_area < params.colour_bar_width + 8 ||
       !(params.font_scale > 0)) {
@@ -513,12 +512,73 @@ std::vector<double> tick_values(double lower, double upper, int count) {
   return ticks;
 }
 
+std::string tick_label(double value, double step) {
+  if (value == 0)
+    return "0";
+  step = std::abs(step);
+  if (!(step > 0) || !std::isfinite(step))
+    step = std::abs(value);
+  char text[48];
+  // The step's leading decimal is the last one a label needs: ticks are multiples of
+  // 1, 2 or 5 times a power of ten.
+  const int step_exponent = static_cast<int>(std::floor(std::log10(step) + 1e-9));
+  const double magnitude = std::abs(value);
+  if (magnitude >= 1e6 || step_exponent < -6) {
+    const int value_exponent = static_cast<int>(std::floor(std::log10(magnitude) + 1e-9));
+    const int digits = std::max(1, value_exponent - step_exponent + 1);
+    std::snprintf(text, sizeof text, "%.*e", digits - 1, value);
+    return text;
+  }
+  std::snprintf(text, sizeof text, "%.*f", std::max(0, -step_exponent), value);
+  return text;
+}
+
+std::vector<std::string> tick_labels(const std::vector<double>& ticks) {
+  const double step = ticks.size() > 1 ? ticks[1] - ticks[0]
+                      : ticks.empty()  ? 1.0
+                                       : std::abs(ticks[0]);
+  std::vector<std::string> labels;
+  labels.reserve(ticks.size());
+  for (double value : ticks)
+    labels.push_back(tick_label(value, step));
+  return labels;
+}
+
+double magnitude_percentile(const std::vector<double>& values,
+                            const std::vector<std::uint8_t>& valid, double percent) {
+  std::vector<double> magnitudes;
+  for (std::size_t i = 0; i < values.size() && i < valid.size(); ++i) {
+    if (valid[i] != 0 && std::isfinite(values[i]))
+      magnitudes.push_back(std::abs(values[i]));
+  }
+  if (magnitudes.empty())
+    return std::nan("");
+  std::sort(magnitudes.begin(), magnitudes.end());
+  const double rank =
+      std::clamp(percent, 0.0, 100.0) / 100.0 * static_cast<double>(magnitudes.size() - 1);
+  const auto below = static_cast<std::size_t>(std::floor(rank));
+  const std::size_t above = std::min(below + 1, magnitudes.size() - 1);
+  const double f = rank - static_cast<double>(below);
+  return (1 - f) * magnitudes[below] + f * magnitudes[above];
+}
+
+double round_length(double at_most) {
+  if (!(at_most > 0) || !std::isfinite(at_most))
+    return 0;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(at_most) + 1e-12));
+  for (double m : {5.0, 2.0, 1.0}) {
+    if (m * magnitude <= at_most * (1 + 1e-12))
+      return m * magnitude;
+  }
+  return magnitude;
+}
+
 ColourBar render_colour_bar(const ColourScale& scale, int height, const FigureParams& params) {
   validate(params);
   ColourBar bar;
   bar.image = cv::Mat(height, params.colour_bar_area, CV_8UC3,
                       cv::Scalar(params.background[0], params.background[1], params.background[2]));
-  const int header = 22, footer = 8;
+  const int header = params.print_limits ? 36 : 22, footer = 8;
   bar.ramp = cv::Rect(6, header, params.colour_bar_width, std::max(2, height - header - footer));
   if (bar.ramp.y + bar.ramp.height > height)
     return bar;  // too small to draw anything
@@ -533,7 +593,19 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
              params.colour_bar_area - 4) {
     heading_scale -= 0.05;
   }
-  put_text(bar.image, heading, cv::Point(2, header - 8), heading_scale, params.text_colour);
+  put_text(bar.image, heading, cv::Point(2, params.print_limits ? 14 : header - 8), heading_scale,
+           params.text_colour);
+  if (params.print_limits) {
+    char limits[64];
+    if (is_diverging(scale.map) &&
+        std::abs(scale.lower + scale.upper) <= 1e-9 * std::abs(scale.upper - scale.lower)) {
+      std::snprintf(limits, sizeof limits, "limits +-%.3g", scale.upper);
+    } else {
+      std::snprintf(limits, sizeof limits, "limits %.3g, %.3g", scale.lower, scale.upper);
+    }
+    put_text(bar.image, limits, cv::Point(2, header - 8), 0.8 * params.font_scale,
+             params.text_colour);
+  }
 
   const auto& lut = colormap_lut(scale.map);
   const int h = bar.ramp.height;
@@ -549,13 +621,14 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
                 text, 1);
 
   const auto ticks = tick_values(scale.lower, scale.upper, params.ticks);
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : std::abs(scale.upper - scale.lower);
-  for (double value : ticks) {
+  const auto labels = tick_labels(ticks);
+  for (std::size_t k = 0; k < ticks.size(); ++k) {
+    const double value = ticks[k];
     const double t = (value - scale.lower) / (scale.upper - scale.lower);
     const int row = bar.ramp.y + static_cast<int>(std::lround((1.0 - t) * (h - 1)));
     const int x = bar.ramp.x + bar.ramp.width + 1;
     cv::line(bar.image, cv::Point(x, row), cv::Point(x + 4, row), text, 1);
-    const std::string label = tick_label(value, step);
+    const std::string& label = labels[k];
     const cv::Size size =
         cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.8 * params.font_scale, 1, &baseline);
     put_text(bar.image, label, cv::Point(x + 7, row + size.height / 2), 0.8 * params.font_scale,
@@ -565,10 +638,114 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
 }
 
 cv::Size figure_size(cv::Size panel, int panel_count, const FigureParams& params) {
-  return {params.margin + panel_count * panel.width + (panel_count - 1) * params.margin +
+  const int left = params.axes ? params.axis_left : 0;
+  return {params.margin + left + panel_count * panel.width + (panel_count - 1) * params.margin +
               params.margin + params.colour_bar_area,
-          params.title_height + panel.height + params.margin};
+          params.title_height + panel.height + (params.axes ? params.axis_bottom : params.margin)};
 }
+
+cv::Point panel_origin(cv::Size panel, int k, const FigureParams& params) {
+  const int left = params.axes ? params.axis_left : 0;
+  return {params.margin + left + k * (panel.width + params.margin), params.title_height};
+}
+
+namespace {
+
+cv::Size text_size(const std::string& text, double font_scale) {
+  int baseline = 0;
+  return cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, font_scale, 1, &baseline);
+}
+
+// Tick marks and labels under panel k and, for the first, along its left edge; the axis
+// names; a scale bar in the first panel.
+void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigureParams& params) {
+  const PanelAxes& axes = *params.axes;
+  const cv::Scalar ink(params.text_colour[0], params.text_colour[1], params.text_colour[2]);
+  const double label_scale = 0.8 * params.font_scale;
+  const double s = axes.units_per_px;
+  // Pixel centres run from 0 to size - 1; the panel's outer edges are half a pixel out.
+  const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
+  const auto y_of = [&](double py) {
+    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * s;
+  };
+  const auto x_px = [&](double v) { return axes.origin_x + v / s; };
+  const auto y_px = [&](double v) {
+    return axes.y_up ? axes.origin_y - v / s : axes.origin_y + v / s;
+  };
+
+  const double x_lo = std::min(x_of(-0.5), x_of(panel.width - 0.5));
+  const double x_hi = std::max(x_of(-0.5), x_of(panel.width - 0.5));
+  const auto x_ticks = tick_values(x_lo, x_hi, axes.ticks);
+  const auto x_labels = tick_labels(x_ticks);
+  for (int k = 0; k < panel_count; ++k) {
+    const cv::Point o = panel_origin(panel, k, params);
+    const int bottom = o.y + panel.height;
+    cv::rectangle(figure, cv::Rect(o.x - 1, o.y - 1, panel.width + 2, panel.height + 2), ink, 1);
+    for (std::size_t t = 0; t < x_ticks.size(); ++t) {
+      const int x = o.x + static_cast<int>(std::lround(x_px(x_ticks[t])));
+      if (x < o.x || x >= o.x + panel.width)
+        continue;
+      cv::line(figure, {x, bottom}, {x, bottom + 4}, ink, 1);
+      const cv::Size size = text_size(x_labels[t], label_scale);
+      put_text(figure, x_labels[t], {x - size.width / 2, bottom + 6 + size.height}, label_scale,
+               params.text_colour);
+    }
+    const std::string name = "x [" + axes.unit + "]";
+    const cv::Size size = text_size(name, label_scale);
+    put_text(figure, name, {o.x + (panel.width - size.width) / 2, bottom + params.axis_bottom - 6},
+             label_scale, params.text_colour);
+  }
+
+  const cv::Point o = panel_origin(panel, 0, params);
+  const double y_lo = std::min(y_of(-0.5), y_of(panel.height - 0.5));
+  const double y_hi = std::max(y_of(-0.5), y_of(panel.height - 0.5));
+  const auto y_ticks = tick_values(y_lo, y_hi, axes.ticks);
+  const auto y_labels = tick_labels(y_ticks);
+  for (std::size_t t = 0; t < y_ticks.size(); ++t) {
+    const int y = o.y + static_cast<int>(std::lround(y_px(y_ticks[t])));
+    if (y < o.y || y >= o.y + panel.height)
+      continue;
+    cv::line(figure, {o.x - 5, y}, {o.x - 1, y}, ink, 1);
+    const cv::Size size = text_size(y_labels[t], label_scale);
+    put_text(figure, y_labels[t], {o.x - 7 - size.width, y + size.height / 2}, label_scale,
+             params.text_colour);
+  }
+  // The y axis' name, written upwards: drawn level, then turned.
+  const std::string name = "y [" + axes.unit + "]";
+  const cv::Size size = text_size(name, label_scale);
+  cv::Mat level(size.height + 6, size.width + 4, CV_8UC3,
+                cv::Scalar(params.background[0], params.background[1], params.background[2]));
+  put_text(level, name, {2, size.height + 2}, label_scale, params.text_colour);
+  cv::Mat upright;
+  cv::rotate(level, upright, cv::ROTATE_90_COUNTERCLOCKWISE);
+  const int top = o.y + std::max(0, (panel.height - upright.rows) / 2);
+  const int rows = std::min(upright.rows, figure.rows - top);
+  const int left = std::max(0, o.x - params.axis_left + 1);
+  if (rows > 0 && upright.cols <= o.x - left)
+    upright(cv::Rect(0, 0, upright.cols, rows))
+        .copyTo(figure(cv::Rect(left, top, upright.cols, rows)));
+
+  if (axes.scale_bar) {
+    const double length = round_length(0.25 * panel.width * s);
+    const int bar = static_cast<int>(std::lround(length / s));
+    if (bar >= 4) {
+      char text[48];
+      std::snprintf(text, sizeof text, "%g %s", length, axes.unit.c_str());
+      const cv::Size label = text_size(text, label_scale);
+      const int box_w = std::max(bar, label.width) + 12, box_h = label.height + 18;
+      const cv::Rect box(o.x + panel.width - box_w - 6, o.y + panel.height - box_h - 6, box_w,
+                         box_h);
+      if (box.x > o.x && box.y > o.y) {
+        cv::rectangle(figure, box, cv::Scalar(255, 255, 255), cv::FILLED);
+        const int x1 = box.x + box.width - 6, y = box.y + box.height - 6;
+        cv::rectangle(figure, cv::Rect(x1 - bar, y - 2, bar, 4), cv::Scalar(0, 0, 0), cv::FILLED);
+        put_text(figure, text, {x1 - bar / 2 - label.width / 2, y - 6}, label_scale, {0, 0, 0});
+      }
+    }
+  }
+}
+
+}  // namespace
 
 cv::Mat compose_figure(const std::vector<cv::Mat>& panels, const ColourScale& scale,
                        const FigureParams& params) {
@@ -586,16 +763,17 @@ cv::Mat compose_figure(const std::vector<cv::Mat>& panels, const ColourScale& sc
                  cv::Scalar(params.background[0], params.background[1], params.background[2]));
   for (int k = 0; k < n; ++k) {
     panels[static_cast<std::size_t>(k)].copyTo(
-        figure(cv::Rect(params.margin + k * (panel.width + params.margin), params.title_height,
-                        panel.width, panel.height)));
+        figure(cv::Rect(panel_origin(panel, k, params), panel)));
   }
   if (!params.title.empty()) {
     put_text(figure, params.title, cv::Point(params.margin, params.title_height - 9),
              params.font_scale, params.text_colour);
   }
+  if (params.axes)
+    draw_axes(figure, panel, n, params);
   const ColourBar bar = render_colour_bar(scale, panel.height, params);
-  bar.image.copyTo(figure(cv::Rect(params.margin + n * panel.width + n * params.margin,
-                                   params.title_height, bar.image.cols, bar.image.rows)));
+  const cv::Point right = panel_origin(panel, n, params);
+  bar.image.copyTo(figure(cv::Rect(right.x, params.title_height, bar.image.cols, bar.image.rows)));
   return figure;
 }
 

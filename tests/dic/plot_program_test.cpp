@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -10,6 +12,7 @@
 #include "grainflow/common/h5.h"
 #include "grainflow/dic/plot.h"
 #include "grainflow/dic/result_reader.h"
+#include "grainflow/dic/vector_figure.h"
 
 namespace fs = std::filesystem;
 using grainflow::test::run_grainflow;
@@ -44,6 +47,15 @@ void make_series() {
 std::string run_file() {
   return (kDir / "run.h5").string();
 }
+
+// The layout `plot` draws by default: axes (in mm) left of and under the panel.
+FigureParams default_figure() {
+  FigureParams figure;
+  figure.axes = PanelAxes{};
+  return figure;
+}
+const cv::Point kPanel = panel_origin({256, 192}, 0, default_figure());
+const cv::Size kPicture = figure_size({256, 192}, 1, default_figure());
 
 // The colour the map added at a pixel: (picture - (1 - alpha) * image) / alpha.
 cv::Vec3d overlay_colour(const cv::Vec3b& picture, const cv::Vec3b& image, double alpha) {
@@ -84,15 +96,17 @@ TEST_CASE("plot draws one stage of a correlated shear band over its frame", "[pl
   REQUIRE(result.exit_code == 0);
   const cv::Mat picture = cv::imread(png.string(), cv::IMREAD_COLOR);
   REQUIRE(!picture.empty());
-  const FigureParams figure;
-  CHECK(picture.size() == figure_size({256, 192}, 1, figure));
-  CHECK(picture.size() == cv::Size(8 + 256 + 8 + 120, 30 + 192 + 8));
+  CHECK(picture.size() == kPicture);
+  CHECK(picture.size() == cv::Size(8 + 64 + 256 + 8 + 120, 30 + 192 + 38));
+  CHECK(kPanel == cv::Point(8 + 64, 30));
 
-  // Stage 1 is drawn over frame 1 (the pair is 1-2); the panel starts at (8, 30).
+  // Stage 1 is drawn over frame 1 (the pair is 1-2); the panel starts at (72, 30).
   const cv::Mat frame = cv::imread((kDir / "frame_001.png").string(), cv::IMREAD_UNCHANGED);
   REQUIRE(!frame.empty());
   const cv::Mat base = display_image(frame, 0.5);
-  const auto panel_pixel = [&](int x, int y) { return picture.at<cv::Vec3b>(30 + y, 8 + x); };
+  const auto panel_pixel = [&](int x, int y) {
+    return picture.at<cv::Vec3b>(kPanel.y + y, kPanel.x + x);
+  };
   const auto& viridis = colormap_lut(Colormap::viridis);
   // Plug centre (x = 127, between arrow columns): 1.2 px/frame * 0.1 mm * 4000/s =
   // 0.48 m/s, the top of the scale; static material (x = 20): 0, the bottom.
@@ -105,6 +119,28 @@ TEST_CASE("plot draws one stage of a correlated shear band over its frame", "[pl
   // Right of the last facet's cell (centre 15.5 + 14 * 16 = 239.5, cell to 247.5) nothing
   // is drawn: the image shows through unchanged.
   CHECK(panel_pixel(255, 100) == base.at<cv::Vec3b>(100, 255));
+  // The x axis in mm (--scale 0.1 mm/px, origin at pixel 0): ticks every 5 mm, 50 px,
+  // and a 5 mm scale bar (a quarter of 25.6 mm rounded down) of 50 black pixels.
+  const auto dark_column = [&](int x) {
+    int dark = 0;
+    for (int y = 1; y <= 3; ++y) {
+      const cv::Vec3b c = picture.at<cv::Vec3b>(kPanel.y + 192 + y, kPanel.x + x);
+      dark += c[0] < 100 && c[1] < 100 && c[2] < 100;
+    }
+    return dark;
+  };
+  CHECK(dark_column(50) == 3);
+  CHECK(dark_column(150) == 3);
+  CHECK(dark_column(75) == 0);
+  int bar = 0;
+  for (int y = 150; y < 192; ++y) {
+    int run = 0;
+    for (int x = 128; x < 256; ++x) {
+      run = panel_pixel(x, y) == cv::Vec3b(0, 0, 0) ? run + 1 : 0;
+      bar = std::max(bar, run);
+    }
+  }
+  CHECK(bar == 50);
   // No temporary file is left beside the picture.
   for (const auto& entry : fs::directory_iterator(kDir)) {
     CHECK(entry.path().filename().string().find(".part") == std::string::npos);
@@ -120,14 +156,16 @@ TEST_CASE("plot finds a stage's frame through the series range the run read", "[
   INFO(correlate.output);
   REQUIRE(correlate.exit_code == 0);
   const fs::path png = kDir / "from1.png";
-  const auto result = run_grainflow("plot " + (kDir / "from1.h5").string() + " -o " + png.string());
+  // No scale bar: it would cover the lower end of the strip compared below.
+  const auto result = run_grainflow("plot " + (kDir / "from1.h5").string() +
+                                    " --plot.scale_bar false -o " + png.string());
   INFO(result.output);
   REQUIRE(result.exit_code == 0);
   const cv::Mat picture = cv::imread(png.string(), cv::IMREAD_COLOR);
   REQUIRE(!picture.empty());
   // The strip right of the facet grid (x >= 248) is the plain stretched frame.
   const cv::Rect strip(248, 0, 8, 192);
-  const cv::Mat shown = picture(cv::Rect(8 + strip.x, 30, strip.width, strip.height));
+  const cv::Mat shown = picture(cv::Rect(kPanel.x + strip.x, kPanel.y, strip.width, strip.height));
   const auto base = [&](const char* name) {
     return display_image(cv::imread((kDir / name).string(), cv::IMREAD_UNCHANGED), 0.5)(strip);
   };
@@ -142,7 +180,7 @@ TEST_CASE("plot writes every stage and a video on one colour scale", "[plot][pro
                                  (kDir / "run.avi").string());
   INFO(all.output);
   REQUIRE(all.exit_code == 0);
-  const cv::Size expected(8 + 256 + 8 + 120, 30 + 192 + 8);
+  const cv::Size expected = kPicture;
   for (int k = 0; k < 3; ++k) {
     char name[32];
     std::snprintf(name, sizeof name, "frames/stage_%04d.png", k);
@@ -164,8 +202,7 @@ TEST_CASE("plot writes every stage and a video on one colour scale", "[plot][pro
   CHECK(size == expected);
 }
 
-TEST_CASE("plot draws the standard uncertainty; a file without it still reads",
-          "[plot][program]") {
+TEST_CASE("plot draws the standard uncertainty; a file without it still reads", "[plot][program]") {
   make_series();
   const fs::path png = kDir / "sigma.png";
   const auto result =
@@ -179,13 +216,13 @@ TEST_CASE("plot draws the standard uncertainty; a file without it still reads",
   // The static facets are drawn, in viridis (a magnitude), not left transparent.
   const auto& viridis = colormap_lut(Colormap::viridis);
   for (int y : {60, 100, 140}) {
-    const cv::Vec3d colour =
-        overlay_colour(picture.at<cv::Vec3b>(30 + y, 8 + 20), base.at<cv::Vec3b>(y, 20), 0.6);
+    const cv::Vec3d colour = overlay_colour(picture.at<cv::Vec3b>(kPanel.y + y, kPanel.x + 20),
+                                            base.at<cv::Vec3b>(y, 20), 0.6);
     double nearest = 1e9;
     for (const auto& entry : viridis)
       nearest = std::min(nearest, distance(colour, entry));
     CHECK(nearest < 25);
-    CHECK(picture.at<cv::Vec3b>(30 + y, 8 + 20) != base.at<cv::Vec3b>(y, 20));
+    CHECK(picture.at<cv::Vec3b>(kPanel.y + y, kPanel.x + 20) != base.at<cv::Vec3b>(y, 20));
   }
 
   // A file of format 2 (no uncertainties): the same run with them removed.
@@ -204,8 +241,8 @@ TEST_CASE("plot draws the standard uncertainty; a file without it still reads",
   CHECK(reader.field("u", 1).size() == reader.size());
   CHECK_FALSE(reader.has_field("sigma_u"));
   CHECK(std::isnan(reader.noise_level()[1]));
-  const auto speed = run_grainflow("plot " + old.string() + " --stage 1 -o " +
-                                   (kDir / "old_speed.png").string());
+  const auto speed =
+      run_grainflow("plot " + old.string() + " --stage 1 -o " + (kDir / "old_speed.png").string());
   CHECK(speed.exit_code == 0);
   const auto sigma = run_grainflow("plot " + old.string() + " --stage 1 --quantity sigma_u -o " +
                                    (kDir / "old_sigma.png").string());
@@ -215,6 +252,39 @@ TEST_CASE("plot draws the standard uncertainty; a file without it still reads",
   // The new file's noise level: 8-bit rounding plus the synth series' noise.
   const DicResultReader current(run_file());
   CHECK(current.noise_level()[1] > 0.1);
+}
+
+TEST_CASE("plot writes a stage as SVG or PDF in the PNG's layout where built with cairo",
+          "[plot][program]") {
+  make_series();
+  const fs::path svg = kDir / "stage1.svg", pdf = kDir / "stage1.pdf";
+  const auto to_svg = run_grainflow("plot " + run_file() + " --stage 1 -o " + svg.string());
+  const auto to_pdf = run_grainflow("plot " + run_file() + " --stage 1 -o " + pdf.string());
+  if (!vector_figures_available()) {
+    CHECK(to_svg.exit_code == 2);
+    CHECK_THAT(to_svg.output, Catch::Contains("stage1.svg") && Catch::Contains("cairo"));
+    CHECK(!fs::exists(svg));
+    return;
+  }
+  INFO(to_svg.output << to_pdf.output);
+  REQUIRE(to_svg.exit_code == 0);
+  REQUIRE(to_pdf.exit_code == 0);
+  std::ifstream in(svg);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  CHECK(text.rfind("<?xml", 0) == 0);
+  CHECK_THAT(text, Catch::Contains("width=\"" + std::to_string(kPicture.width) + "pt\"") &&
+                       Catch::Contains("height=\"" + std::to_string(kPicture.height) + "pt\""));
+  // The camera image under its colour map is embedded once, as a picture of the panel's size.
+  std::size_t images = 0;
+  for (std::size_t at = text.find("<image"); at != std::string::npos;
+       at = text.find("<image", at + 1))
+    ++images;
+  CHECK(images == 1);
+  CHECK(text.find("</svg>") != std::string::npos);
+  std::ifstream pdf_in(pdf, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(pdf_in)), {});
+  CHECK(bytes.rfind("%PDF-", 0) == 0);
+  CHECK(bytes.size() > 20000);  // the embedded 256 x 192 picture
 }
 
 TEST_CASE("plot errors name the file, the key or the stage", "[plot][program]") {
@@ -276,8 +346,8 @@ TEST_CASE("plot without the source frames: grey background and a warning, or an 
   REQUIRE(!picture.empty());
   // The panel is the facets' extent (15.5 + 14 * 16 + 16.5 = 256 by 192): mid-grey where
   // nothing is drawn (right of the last facet centre's cell is x >= 247.5).
-  CHECK(picture.size() == cv::Size(8 + 256 + 8 + 120, 30 + 192 + 8));
-  CHECK(picture.at<cv::Vec3b>(30 + 100, 8 + 250) == cv::Vec3b(128, 128, 128));
+  CHECK(picture.size() == kPicture);
+  CHECK(picture.at<cv::Vec3b>(kPanel.y + 100, kPanel.x + 250) == cv::Vec3b(128, 128, 128));
 
   INFO(strict.output);
   CHECK(strict.exit_code == 3);

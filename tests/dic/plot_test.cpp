@@ -2,6 +2,9 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "grainflow/common/error.h"
 
@@ -341,4 +344,106 @@ TEST_CASE("a tracked field is drawn where the material went, cells deformed by F
   data.x[5] = std::nan("");
   const cv::Mat none = render_field_panel(image, data, scale, params);
   CHECK(cv::norm(none, base, cv::NORM_INF) == 0);
+}
+
+TEST_CASE("tick labels stay distinct and true to their values on narrow ranges", "[plot]") {
+  CHECK(tick_label(0.25, 0.05) == "0.25");
+  CHECK(tick_label(1.0002, 1e-4) == "1.0002");
+  CHECK(tick_label(-0.002, 0.002) == "-0.002");
+  CHECK(tick_label(1500000, 200) == "1.5000e+06");
+  const auto narrow = tick_labels(tick_values(1.0001, 1.0005, 5));
+  CHECK(narrow == std::vector<std::string>{"1.0001", "1.0002", "1.0003", "1.0004", "1.0005"});
+  // Ranges that once labelled every tick alike ("1", "1", ...).
+  const std::vector<std::pair<double, double>> ranges{
+      {1.0001, 1.0005},  {0.30001, 0.30009}, {12345.61, 12345.69}, {-2e-8, 3e-8},
+      {1.5e6, 1.5004e6}, {0.0199, 0.0201},   {-0.3, 0.3},          {7.0, 7.000003}};
+  for (const auto& [lower, upper] : ranges) {
+    const auto ticks = tick_values(lower, upper, 5);
+    const auto labels = tick_labels(ticks);
+    INFO(lower << " .. " << upper);
+    REQUIRE(ticks.size() >= 2);
+    REQUIRE(labels.size() == ticks.size());
+    const double step = ticks[1] - ticks[0];
+    for (std::size_t k = 0; k < ticks.size(); ++k) {
+      INFO(labels[k]);
+      // The label reads back as its tick, to well within half a step.
+      CHECK(std::abs(std::stod(labels[k]) - ticks[k]) < 0.01 * step);
+      if (k > 0)
+        CHECK(labels[k] != labels[k - 1]);
+    }
+  }
+}
+
+TEST_CASE("percentile limits follow the spread of a difference field, not its outliers", "[plot]") {
+  // |values| = 1 .. 100, a NaN and an invalid entry ignored: the 98th percentile is at
+  // rank 0.98 * 99 = 97.02 of the sorted magnitudes, 98.02.
+  std::vector<double> values;
+  for (int k = 1; k <= 100; ++k)
+    values.push_back(k % 2 ? -k : k);
+  values.push_back(std::nan(""));
+  values.push_back(1e9);
+  std::vector<std::uint8_t> valid(values.size(), 1);
+  valid.back() = 0;
+  CHECK(magnitude_percentile(values, valid, 98) == Approx(98.02).epsilon(1e-12));
+  CHECK(magnitude_percentile(values, valid, 100) == Approx(100));
+  CHECK(magnitude_percentile(values, valid, 0) == Approx(1));
+  CHECK(std::isnan(magnitude_percentile({}, {}, 98)));
+
+  // A difference field of 990 values evenly over [-0.05, 0.05] m/s and 10 outliers of
+  // +-0.3 m/s: the 98th percentile (rank 979.02 of 1000) is among the even ones,
+  // 0.05 * (979.02 - 484.5) / 494.5 ~ 0.0494 (the |value| grid runs 0 .. 0.05 in steps
+  // of 0.1/989, two entries per step), where the maximum would be 0.3.
+  std::vector<double> differences;
+  for (int k = 0; k < 990; ++k)
+    differences.push_back(-0.05 + 0.1 * k / 989.0);
+  for (int k = 0; k < 10; ++k)
+    differences.push_back(k % 2 ? 0.3 : -0.3);
+  const double limit =
+      magnitude_percentile(differences, std::vector<std::uint8_t>(differences.size(), 1), 98);
+  CHECK(limit == Approx(0.0494).margin(3e-4));
+  CHECK(round_length(7.3) == 5);
+  CHECK(round_length(0.034) == Approx(0.02));
+  CHECK(round_length(1.0) == 1);
+  CHECK(round_length(0) == 0);
+}
+
+TEST_CASE("axes in object units along the left and bottom edges, and a scale bar", "[plot]") {
+  const ColourScale scale{Colormap::viridis, 0, 1};
+  const cv::Mat panel(100, 200, CV_8UC3, cv::Scalar(128, 128, 128));
+  FigureParams params{.label = "|v|", .units = "m/s"};
+  params.axes =
+      PanelAxes{.units_per_px = 0.1, .origin_x = 0, .origin_y = 100, .y_up = true, .unit = "mm"};
+  const cv::Mat figure = compose_figure({panel}, scale, params);
+  CHECK(figure.size() == figure_size({200, 100}, 1, params));
+  CHECK(figure.size() == cv::Size(8 + 64 + 200 + 8 + 120, 30 + 100 + 38));
+  const cv::Point o = panel_origin({200, 100}, 0, params);
+  CHECK(o == cv::Point(8 + 64, 30));
+  // Without axes the layout is as before.
+  CHECK(panel_origin({200, 100}, 1, FigureParams{}) == cv::Point(8 + 200 + 8, 30));
+  const auto dark = [&](const cv::Rect& r) {
+    cv::Mat grey;
+    cv::cvtColor(figure(r), grey, cv::COLOR_BGR2GRAY);
+    return cv::countNonZero(grey < 100);
+  };
+  // Tick labels x = 0, 5, 10, 15 mm under the panel; y = 2, 4, ..., 10 mm left of it.
+  CHECK(dark(cv::Rect(o.x, o.y + 101, 200, 20)) > 60);
+  CHECK(dark(cv::Rect(8, o.y, 60, 100)) > 60);
+  // A tick mark under x = 10 mm (pixel column 100), none halfway between two ticks.
+  CHECK(dark(cv::Rect(o.x + 100, o.y + 101, 1, 3)) == 3);
+  CHECK(dark(cv::Rect(o.x + 75, o.y + 101, 1, 3)) == 0);
+  // The scale bar: 5 mm (a quarter of the 20 mm width rounded down to 1, 2, 5 x 10^k)
+  // = 50 px of black in the panel's lower-right corner.
+  int longest = 0;
+  for (int y = o.y + 60; y < o.y + 100; ++y) {
+    int run = 0;
+    for (int x = o.x + 100; x < o.x + 200; ++x) {
+      run = figure.at<cv::Vec3b>(y, x) == cv::Vec3b(0, 0, 0) ? run + 1 : 0;
+      longest = std::max(longest, run);
+    }
+  }
+  CHECK(longest == 50);
+  // Printed limits: a second heading line in the colour bar.
+  params.print_limits = true;
+  const ColourBar bar = render_colour_bar({Colormap::diverging, -0.0213, 0.0213}, 100, params);
+  CHECK(bar.ramp.y == 36);
 }

@@ -57,3 +57,13 @@ if(GRAINFLOW_SYSTEM_PYTHON)
   set_tests_properties(vtk_writers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
                                                    TIMEOUT 300)
 endif()
+# An SPH snapshot's SVG figure read back by Python's XML parser: one disc per particle.
+# Skipped (exit 77) where grainflow was built without cairo.
+if(GRAINFLOW_SYSTEM_PYTHON)
+  add_test(NAME svg_figure_test
+           COMMAND ${GRAINFLOW_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/svg_figure_test.py
+                   $<TARGET_FILE:grainflow> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/svg_figure_test.d)
+  set_tests_properties(svg_figure_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
+                                                  TIMEOUT 120)
+endif()

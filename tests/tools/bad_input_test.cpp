@@ -505,8 +505,8 @@ std::vector<Case> bad_input_cases() {
         out.close();
       },
       "info '{d}/odd.h5'", kInput, "{d}/odd.h5: attribute 'grainflow_kind' is not a string");
-  add(f, "simulation where a DIC result is expected", none, plot + "'{ok}/sim.h5'", kInput,
-      "{ok}/sim.h5: is a 'sph' file, expected a 'dic' file");
+  add(f, "DIC quantity of a simulation", none, plot + "'{ok}/sim.h5' --quantity exy", kUsage,
+      "plot.quantity: 'exy' is no quantity of an SPH snapshot (known: speed, vx");
   add(f, "DIC result where a simulation is expected", none, render + "'{ok}/dic.h5'", kInput,
       "{ok}/dic.h5: is a 'dic' file, expected a 'sph' file");
   add(f, "DIC result and simulation swapped", none,

@@ -52,7 +52,15 @@ struct MapParams {
   double video_fps = 10;
   std::optional<double> speed_max;       // colour limit of |v| (and of +-vx, vy) [m/s]
   std::optional<double> difference_max;  // symmetric limit of the differences [m/s]
+  // Without difference_max: the limit is this percentile of |difference| over every
+  // stage's vx, vy and |v| differences (difference_limit()), so that a few outliers at
+  // the material's edge do not wash out the rest of the map.
+  double difference_percentile = 98;
 };
+
+// The symmetric colour limit of difference maps: the `percent` percentile of |difference|
+// (dic::magnitude_percentile), 1 where there is none or it is zero.
+double difference_limit(const std::vector<double>& differences, double percent);
 
 struct ComparisonParams {
   Alignment alignment;

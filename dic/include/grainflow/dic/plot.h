@@ -115,6 +115,20 @@ double automatic_arrow_scale(const PanelData& data, int arrows_every);
 cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
                            const PanelParams& params, cv::Size size_if_empty = {});
 
+// Axes along the left and bottom edges of a figure's panels, in object units: image pixel
+// (x, y) lies at ((x - origin_x) * units_per_px, (y - origin_y) * units_per_px), the
+// second negated where y points up. `unit` names the units ("mm", or "px" for an
+// unscaled result with units_per_px = 1).
+struct PanelAxes {
+  double units_per_px = 1;
+  double origin_x = 0, origin_y = 0;  // [px] where the object's origin is
+  bool y_up = false;
+  std::string unit = "px";
+  int ticks = 5;          // about this many tick labels per axis
+  bool scale_bar = true;  // a bar of round length in the first panel's lower-right corner
+};
+void validate(const PanelAxes& axes);
+
 struct FigureParams {
   std::string title;          // the line above the panels ("stage 12, t = 3.1 ms")
   std::string label;          // quantity shown, for the colour bar ("|v|")
@@ -127,6 +141,14 @@ struct FigureParams {
   double font_scale = 0.5;
   cv::Vec3b background{255, 255, 255};
   cv::Vec3b text_colour{0, 0, 0};
+  // With axes: tick labels left of the first panel and under every panel, in these
+  // extra strips; without them a figure is as before.
+  std::optional<PanelAxes> axes;
+  int axis_left = 64;    // [px] strip left of the first panel
+  int axis_bottom = 38;  // [px] strip under the panels (instead of the margin)
+  // Print the colour limits themselves under the colour bar's heading ("limits +-0.021"),
+  // for limits that are not round numbers (the ticks then do not reach them).
+  bool print_limits = false;
 };
 void validate(const FigureParams& params);
 
@@ -138,16 +160,38 @@ struct ColourBar {
 // and labels at round values between the limits.
 ColourBar render_colour_bar(const ColourScale& scale, int height, const FigureParams& params);
 
-// Round tick values inside [lower, upper], about `count` of them.
+// Round tick values inside [lower, upper], about `count` of them: multiples of a step of
+// 1, 2 or 5 times a power of ten.
 std::vector<double> tick_values(double lower, double upper, int count);
+// A tick's label with the decimals its step needs, so that the labels of neighbouring
+// ticks differ however narrow the range ("1.0001", "1.0002"; exponent form only for
+// magnitudes of a million and more or steps below 1e-6).
+std::string tick_label(double value, double step);
+// The labels of tick_values(), from their spacing.
+std::vector<std::string> tick_labels(const std::vector<double>& ticks);
+
+// The `percent` percentile of |value| over the finite values where `valid` is non-zero,
+// linear between order statistics (rank percent/100 * (n - 1), as numpy's default);
+// NaN for an empty selection. Symmetric limits +-m from it follow the spread of a
+// difference field rather than its few largest outliers.
+double magnitude_percentile(const std::vector<double>& values,
+                            const std::vector<std::uint8_t>& valid, double percent);
+
+// A round length (1, 2 or 5 times a power of ten) no longer than `at_most`; 0 for
+// at_most <= 0.
+double round_length(double at_most);
 
 // Panels side by side (all the same size) under the title line, one colour bar on the
-// right. Size: width  = margin + n * panel_width + (n - 1) * margin + margin
+// right. Size: width  = margin [+ axis_left] + n * panel_width + (n - 1) * margin + margin
 //                       + colour_bar_area,
-//              height = title_height + panel_height + margin.
+//              height = title_height + panel_height + (axes ? axis_bottom : margin).
+// With axes, tick marks and labels run along the first panel's left edge and every
+// panel's bottom edge, and the first panel holds a scale bar.
 cv::Mat compose_figure(const std::vector<cv::Mat>& panels, const ColourScale& scale,
                        const FigureParams& params);
 cv::Size figure_size(cv::Size panel, int panel_count, const FigureParams& params);
+// Where panel k's top-left pixel sits in the figure.
+cv::Point panel_origin(cv::Size panel, int k, const FigureParams& params);
 
 // Every panel drawn over the same camera image on one colour scale, then composed: the
 // DIC | SPH | difference maps of a comparison, or a single panel. Each PanelData's

@@ -1,0 +1,337 @@
+#include "grainflow/dic/vector_figure.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "grainflow/common/atomic_file.h"
+#include "grainflow/common/error.h"
+
+#ifdef GRAINFLOW_HAVE_CAIRO
+#include <cairo-pdf.h>
+#include <cairo-svg.h>
+#include <cairo.h>
+#endif
+
+namespace grainflow::dic {
+
+std::optional<VectorFormat> vector_format(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  for (auto& ch : ext)
+    ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext == ".svg")
+    return VectorFormat::svg;
+  if (ext == ".pdf")
+    return VectorFormat::pdf;
+  return std::nullopt;
+}
+
+#ifndef GRAINFLOW_HAVE_CAIRO
+
+bool vector_figures_available() {
+  return false;
+}
+
+void write_vector_figure(const std::filesystem::path& path, const std::vector<VectorPanel>&,
+                         const ColourScale&, const FigureParams&) {
+  throw ConfigError("'" + path.string() +
+                    "': this grainflow was built without cairo (Debian: libcairo2-dev), so it "
+                    "writes pictures as .png only");
+}
+
+#else
+
+bool vector_figures_available() {
+  return true;
+}
+
+namespace {
+
+// Hershey simplex at font_scale s is about as tall as a sans-serif face of 24 s points.
+constexpr double kPointsPerFontScale = 24.0;
+
+struct CairoDeleter {
+  void operator()(cairo_t* c) const { cairo_destroy(c); }
+  void operator()(cairo_surface_t* s) const { cairo_surface_destroy(s); }
+};
+
+void set_colour(cairo_t* cr, const cv::Vec3b& bgr) {
+  cairo_set_source_rgb(cr, bgr[2] / 255.0, bgr[1] / 255.0, bgr[0] / 255.0);
+}
+
+double text_width(cairo_t* cr, const std::string& text) {
+  cairo_text_extents_t extents;
+  cairo_text_extents(cr, text.c_str(), &extents);
+  return extents.x_advance;
+}
+
+void show_text(cairo_t* cr, const std::string& text, double x, double baseline) {
+  cairo_move_to(cr, x, baseline);
+  cairo_show_text(cr, text.c_str());
+}
+
+void line(cairo_t* cr, double x0, double y0, double x1, double y1) {
+  cairo_move_to(cr, x0, y0);
+  cairo_line_to(cr, x1, y1);
+  cairo_stroke(cr);
+}
+
+void draw_panel(cairo_t* cr, const VectorPanel& panel, cv::Point origin) {
+  cairo_save(cr);
+  cairo_rectangle(cr, origin.x, origin.y, panel.size.width, panel.size.height);
+  cairo_clip(cr);
+  set_colour(cr, panel.background);
+  cairo_paint(cr);
+  cairo_translate(cr, origin.x, origin.y);
+  if (!panel.raster.empty()) {
+    cv::Mat bgra;
+    cv::cvtColor(panel.raster, bgra, cv::COLOR_BGR2BGRA);  // cairo's RGB24: B, G, R, x bytes
+    const int stride = cairo_format_stride_for_width(CAIRO_FORMAT_RGB24, bgra.cols);
+    cv::Mat padded(bgra.rows, stride / 4, CV_8UC4, cv::Scalar(0, 0, 0, 255));
+    bgra.copyTo(padded(cv::Rect(0, 0, bgra.cols, bgra.rows)));
+    std::unique_ptr<cairo_surface_t, CairoDeleter> image(cairo_image_surface_create_for_data(
+        padded.data, CAIRO_FORMAT_RGB24, bgra.cols, bgra.rows, stride));
+    cairo_set_source_surface(cr, image.get(), 0, 0);
+    // Each camera pixel stays a square when zoomed in, as in the PNG.
+    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
+    cairo_paint(cr);
+  }
+  // Panel coordinates are pixel centres: pixel i spans [i, i + 1) here.
+  for (const auto& disc : panel.discs) {
+    set_colour(cr, disc.colour);
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, disc.x + 0.5, disc.y + 0.5, disc.radius, 0, 2 * std::numbers::pi);
+    cairo_fill(cr);
+  }
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  for (const auto& polyline : panel.lines) {
+    if (polyline.points.size() < 2)
+      continue;
+    set_colour(cr, polyline.colour);
+    cairo_set_line_width(cr, polyline.width);
+    cairo_move_to(cr, polyline.points[0].x + 0.5, polyline.points[0].y + 0.5);
+    for (std::size_t k = 1; k < polyline.points.size(); ++k)
+      cairo_line_to(cr, polyline.points[k].x + 0.5, polyline.points[k].y + 0.5);
+    cairo_stroke(cr);
+  }
+  cairo_restore(cr);
+}
+
+// The raster draw_axes() in vector form: the same ticks at the same pixels.
+void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams& params) {
+  const PanelAxes& axes = *params.axes;
+  const double label_size = 0.8 * params.font_scale * kPointsPerFontScale;
+  const double s = axes.units_per_px;
+  const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
+  const auto y_of = [&](double py) {
+    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * s;
+  };
+  const auto x_px = [&](double v) { return axes.origin_x + v / s; };
+  const auto y_px = [&](double v) {
+    return axes.y_up ? axes.origin_y - v / s : axes.origin_y + v / s;
+  };
+  set_colour(cr, params.text_colour);
+  cairo_set_line_width(cr, 1);
+  cairo_set_font_size(cr, label_size);
+
+  const double x_lo = std::min(x_of(-0.5), x_of(panel.width - 0.5));
+  const double x_hi = std::max(x_of(-0.5), x_of(panel.width - 0.5));
+  const auto x_ticks = tick_values(x_lo, x_hi, axes.ticks);
+  const auto x_labels = tick_labels(x_ticks);
+  for (int k = 0; k < panel_count; ++k) {
+    const cv::Point o = panel_origin(panel, k, params);
+    const double bottom = o.y + panel.height;
+    cairo_rectangle(cr, o.x - 0.5, o.y - 0.5, panel.width + 1, panel.height + 1);
+    cairo_stroke(cr);
+    for (std::size_t t = 0; t < x_ticks.size(); ++t) {
+      const double x = o.x + std::round(x_px(x_ticks[t])) + 0.5;
+      if (x < o.x || x >= o.x + panel.width)
+        continue;
+      line(cr, x, bottom, x, bottom + 5);
+      show_text(cr, x_labels[t], x - 0.5 * text_width(cr, x_labels[t]),
+                bottom + 7 + label_size * 0.75);
+    }
+    const std::string name = "x [" + axes.unit + "]";
+    show_text(cr, name, o.x + 0.5 * (panel.width - text_width(cr, name)),
+              bottom + params.axis_bottom - 6);
+  }
+
+  const cv::Point o = panel_origin(panel, 0, params);
+  const double y_lo = std::min(y_of(-0.5), y_of(panel.height - 0.5));
+  const double y_hi = std::max(y_of(-0.5), y_of(panel.height - 0.5));
+  const auto y_ticks = tick_values(y_lo, y_hi, axes.ticks);
+  const auto y_labels = tick_labels(y_ticks);
+  for (std::size_t t = 0; t < y_ticks.size(); ++t) {
+    const double y = o.y + std::round(y_px(y_ticks[t])) + 0.5;
+    if (y < o.y || y >= o.y + panel.height)
+      continue;
+    line(cr, o.x - 5, y, o.x, y);
+    show_text(cr, y_labels[t], o.x - 7 - text_width(cr, y_labels[t]), y + 0.35 * label_size);
+  }
+  const std::string name = "y [" + axes.unit + "]";
+  cairo_save(cr);
+  cairo_translate(cr, o.x - params.axis_left + 2 + 0.8 * label_size,
+                  o.y + 0.5 * (panel.height + text_width(cr, name)));
+  cairo_rotate(cr, -0.5 * std::numbers::pi);
+  show_text(cr, name, 0, 0);
+  cairo_restore(cr);
+
+  if (axes.scale_bar) {
+    const double length = round_length(0.25 * panel.width * s);
+    const double bar = std::round(length / s);
+    if (bar >= 4) {
+      char text[48];
+      std::snprintf(text, sizeof text, "%g %s", length, axes.unit.c_str());
+      const double label_w = text_width(cr, text);
+      const double box_w = std::max(bar, label_w) + 12, box_h = 0.75 * label_size + 18;
+      const double bx = o.x + panel.width - box_w - 6, by = o.y + panel.height - box_h - 6;
+      if (bx > o.x && by > o.y) {
+        cairo_set_source_rgb(cr, 1, 1, 1);
+        cairo_rectangle(cr, bx, by, box_w, box_h);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0, 0, 0);
+        const double x1 = bx + box_w - 6, y = by + box_h - 6;
+        cairo_rectangle(cr, x1 - bar, y - 2, bar, 4);
+        cairo_fill(cr);
+        show_text(cr, text, x1 - 0.5 * bar - 0.5 * label_w, y - 6);
+        set_colour(cr, params.text_colour);
+      }
+    }
+  }
+}
+
+// render_colour_bar() in vector form, its top-left corner at `at`.
+void draw_colour_bar(cairo_t* cr, const ColourScale& scale, int height, const FigureParams& params,
+                     cv::Point at) {
+  const int header = params.print_limits ? 36 : 22, footer = 8;
+  const double ramp_x = at.x + 6, ramp_y = at.y + header;
+  const double ramp_h = std::max(2, height - header - footer);
+  if (header + ramp_h > height)
+    return;
+  const double font = params.font_scale * kPointsPerFontScale;
+  set_colour(cr, params.text_colour);
+  std::string heading = params.label;
+  if (!params.units.empty())
+    heading += (heading.empty() ? "[" : " [") + params.units + "]";
+  double heading_size = font;
+  cairo_set_font_size(cr, heading_size);
+  while (heading_size > 0.3 * kPointsPerFontScale &&
+         text_width(cr, heading) > params.colour_bar_area - 4) {
+    heading_size -= 0.05 * kPointsPerFontScale;
+    cairo_set_font_size(cr, heading_size);
+  }
+  show_text(cr, heading, at.x + 2, at.y + (params.print_limits ? 14 : header - 8));
+  cairo_set_font_size(cr, 0.8 * font);
+  if (params.print_limits) {
+    char limits[64];
+    if (is_diverging(scale.map) &&
+        std::abs(scale.lower + scale.upper) <= 1e-9 * std::abs(scale.upper - scale.lower)) {
+      std::snprintf(limits, sizeof limits, "limits +-%.3g", scale.upper);
+    } else {
+      std::snprintf(limits, sizeof limits, "limits %.3g, %.3g", scale.lower, scale.upper);
+    }
+    show_text(cr, limits, at.x + 2, at.y + header - 8);
+  }
+
+  // The ramp as a gradient through every colour of the map, the upper limit on top.
+  const auto& lut = colormap_lut(scale.map);
+  cairo_pattern_t* ramp = cairo_pattern_create_linear(0, ramp_y + ramp_h, 0, ramp_y);
+  for (std::size_t i = 0; i < lut.size(); ++i) {
+    cairo_pattern_add_color_stop_rgb(ramp,
+                                     static_cast<double>(i) / static_cast<double>(lut.size() - 1),
+                                     lut[i][2] / 255.0, lut[i][1] / 255.0, lut[i][0] / 255.0);
+  }
+  cairo_rectangle(cr, ramp_x, ramp_y, params.colour_bar_width, ramp_h);
+  cairo_set_source(cr, ramp);
+  cairo_fill(cr);
+  cairo_pattern_destroy(ramp);
+  set_colour(cr, params.text_colour);
+  cairo_set_line_width(cr, 1);
+  cairo_rectangle(cr, ramp_x - 0.5, ramp_y - 0.5, params.colour_bar_width + 1, ramp_h + 1);
+  cairo_stroke(cr);
+
+  const auto ticks = tick_values(scale.lower, scale.upper, params.ticks);
+  const auto labels = tick_labels(ticks);
+  for (std::size_t k = 0; k < ticks.size(); ++k) {
+    const double t = (ticks[k] - scale.lower) / (scale.upper - scale.lower);
+    const double row = ramp_y + std::round((1.0 - t) * (ramp_h - 1)) + 0.5;
+    const double x = ramp_x + params.colour_bar_width + 1;
+    line(cr, x, row, x + 4, row);
+    show_text(cr, labels[k], x + 7, row + 0.3 * font);
+  }
+}
+
+cairo_status_t write_to_file(void* closure, const unsigned char* data, unsigned int length) {
+  auto* file = static_cast<std::FILE*>(closure);
+  return std::fwrite(data, 1, length, file) == length ? CAIRO_STATUS_SUCCESS
+                                                      : CAIRO_STATUS_WRITE_ERROR;
+}
+
+}  // namespace
+
+void write_vector_figure(const std::filesystem::path& path, const std::vector<VectorPanel>& panels,
+                         const ColourScale& scale, const FigureParams& params) {
+  validate(params);
+  const auto format = vector_format(path);
+  if (!format)
+    throw ConfigError("'" + path.string() + "': vector figures are written as .svg or .pdf");
+  if (panels.empty())
+    throw std::invalid_argument("write_vector_figure: no panel");
+  const cv::Size panel = panels.front().size;
+  for (const auto& p : panels) {
+    if (p.size != panel ||
+        (!p.raster.empty() && (p.raster.size() != panel || p.raster.type() != CV_8UC3)))
+      throw std::invalid_argument(
+          "write_vector_figure: panels must all be of one size (BGR rasters)");
+  }
+  const int n = static_cast<int>(panels.size());
+  const cv::Size size = figure_size(panel, n, params);
+
+  AtomicOutput out(path);
+  std::FILE* file = std::fopen(out.temp_path().string().c_str(), "wb");
+  if (!file)
+    throw OutputError("cannot write " + path.string());
+  cairo_status_t status = CAIRO_STATUS_SUCCESS;
+  {
+    std::unique_ptr<cairo_surface_t, CairoDeleter> surface(
+        *format == VectorFormat::svg
+            ? cairo_svg_surface_create_for_stream(write_to_file, file, size.width, size.height)
+            : cairo_pdf_surface_create_for_stream(write_to_file, file, size.width, size.height));
+    std::unique_ptr<cairo_t, CairoDeleter> cr(cairo_create(surface.get()));
+    cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL,
+                           CAIRO_FONT_WEIGHT_NORMAL);
+    set_colour(cr.get(), params.background);
+    cairo_paint(cr.get());
+    for (int k = 0; k < n; ++k)
+      draw_panel(cr.get(), panels[static_cast<std::size_t>(k)], panel_origin(panel, k, params));
+    if (!params.title.empty()) {
+      set_colour(cr.get(), params.text_colour);
+      cairo_set_font_size(cr.get(), params.font_scale * kPointsPerFontScale);
+      show_text(cr.get(), params.title, params.margin, params.title_height - 9);
+    }
+    if (params.axes)
+      draw_axes(cr.get(), panel, n, params);
+    draw_colour_bar(cr.get(), scale, panel.height, params, panel_origin(panel, n, params));
+    status = cairo_status(cr.get());
+    cairo_surface_finish(surface.get());
+    if (status == CAIRO_STATUS_SUCCESS)
+      status = cairo_surface_status(surface.get());
+  }
+  const bool closed = std::fclose(file) == 0;
+  if (status != CAIRO_STATUS_SUCCESS || !closed) {
+    throw OutputError("cannot write " + path.string() + ": " +
+                      (closed ? cairo_status_to_string(status) : "write failed"));
+  }
+  out.commit();
+}
+
+#endif
+
+}  // namespace grainflow::dic
