@@ -9,9 +9,12 @@ find_package(tomlplusplus REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
-# cairo: figures as SVG and PDF (dic/vector_figure.h). Optional: without it `plot` writes
-# PNG only and refuses .svg/.pdf with a message saying so.
-pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+# cairo: figures as SVG and PDF (dic/vector_figure.h). Optional: without it (or with
+# -DGRAINFLOW_CAIRO=OFF) `plot` writes PNG only and refuses .svg/.pdf, saying why.
+option(GRAINFLOW_CAIRO "SVG and PDF figures through cairo, where it is installed" ON)
+if(GRAINFLOW_CAIRO)
+  pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+endif()
 if(CAIRO_FOUND)
   message(STATUS "grainflow: cairo ${CAIRO_VERSION}: plot writes SVG and PDF figures")
 else()
