@@ -12,6 +12,7 @@ add_library(grainflow_compare
   src/render.cpp
   src/render_series.cpp
   src/resample.cpp
+  src/series_plot.cpp
   src/simulation_file.cpp
   src/snapshot_plot.cpp
   src/text_table.cpp

@@ -3,7 +3,8 @@
 // quiver arrows and a colour bar, as PNG files and/or one MP4/AVI video; axes in mm (px
 // for an unscaled result) and a scale bar. Of an SPH result file (kind "sph"): one
 // snapshot's particles as discs coloured by a per-particle quantity, with its walls
-// (compare/snapshot_plot.h).
+// (compare/snapshot_plot.h). Of a CSV time series: chosen columns as lines
+// (compare/series_plot.h).
 //
 // A stage is one entry of the result stacks (one frame pair), numbered from 0 like the
 // per-pair CSV files. It is drawn over the first frame of its pair, found through the
@@ -34,6 +35,7 @@
 #include "grainflow/common/log.h"
 #include "grainflow/common/progress.h"
 #include "grainflow/compare/external_simulation.h"
+#include "grainflow/compare/series_plot.h"
 #include "grainflow/compare/snapshot_plot.h"
 #include "grainflow/dic/field.h"
 #include "grainflow/dic/image_series.h"
@@ -77,6 +79,10 @@ config::Schema plot_schema() {
   snapshot.cli_alias = "--snapshot";
   s.optional("sph.section", Kind::string,
              "A 3-D SPH run's section: axis=position,half_thickness (e.g. z=0.01,0.002)", "m");
+  s.optional("plot.series", Kind::string_list,
+             "Columns of a CSV time series to draw as lines (default: kinetic_energy)")
+      .cli_alias = "--series";
+  s.string("plot.x", "time", "The CSV column along the x axis of a line plot");
   auto& size = s.integer("plot.size", 800, "Longer side of an SPH snapshot's picture", "px");
   size.min = 64;
   size.max = 8192;
@@ -608,8 +614,54 @@ void run_snapshot_plot(const config::Config& c, const fs::path& input) {
   std::cout << "wrote " << output.string() << "\n";
 }
 
+// Columns of a CSV time series (simulate's output.series) as lines over plot.x.
+void run_series_plot(const config::Config& c, const fs::path& input) {
+  if (c.boolean("plot.all") || c.has("output.video")) {
+    c.fail(c.has("output.video") ? "output.video" : "plot.all",
+           input.string() + " is a time series: plot draws it as one line plot");
+  }
+  if (!c.has("output.file"))
+    c.fail("output.file", "nothing to write: give -o FILE.png");
+  const fs::path output = c.string("output.file");
+  check_picture_extension(c, output.string());
+  const std::vector<std::string> columns =
+      c.has("plot.series") ? c.strings("plot.series") : std::vector<std::string>{"kinetic_energy"};
+  const compare::SeriesColumns data =
+      compare::read_series_columns(input, c.string("plot.x"), columns);
+  const int longer = static_cast<int>(c.integer("plot.size"));
+  const dic::LineView view = dic::fit_line_view(data.series, {longer, longer * 9 / 16});
+  dic::FigureParams figure;
+  figure.colour_bar = false;
+  figure.axis_left = 80;
+  figure.title = input.filename().string();
+  if (c.boolean("plot.axes")) {
+    figure.axes = dic::line_axes(view, data.x_name, data.x_unit,
+                                 columns.size() == 1 ? data.series[0].name : "", data.y_unit);
+  }
+  RunFiles files(c);
+  files.input("input.file", input);
+  files.output("output.file", output);
+  files.check();
+  const OutputLock lock(output);
+  const cv::Mat panel = dic::render_line_panel(data.series, view);
+  const dic::ColourScale unused;
+  if (dic::vector_format(output)) {
+    dic::VectorPanel content;
+    content.size = panel.size();
+    content.raster = panel;
+    dic::write_vector_figure(output, {content}, unused, figure);
+  } else {
+    write_png(output, dic::compose_figure({panel}, unused, figure));
+  }
+  std::cout << "wrote " << output.string() << "\n";
+}
+
 void run_plot(const config::Config& c) {
   const fs::path input = c.string("input.file");
+  if (lower_extension(input) == ".csv") {
+    run_series_plot(c, input);
+    return;
+  }
   if (is_sph_result(input)) {
     run_snapshot_plot(c, input);
     return;
@@ -799,7 +851,9 @@ Subcommand make_plot_command() {
       "false leave them out. An SPH result (grainflow simulate) is drawn as one snapshot's\n"
       "particles coloured by a per-particle quantity, with the walls:\n"
       "  grainflow plot sim.h5 --snapshot 4 --quantity p -o p4.png\n"
-      "  grainflow plot sim3d.h5 --snapshot 2 --sph.section z=0.01,0.002 -o section.png";
+      "  grainflow plot sim3d.h5 --snapshot 2 --sph.section z=0.01,0.002 -o section.png\n"
+      "A CSV time series (simulate's output.series) is drawn as lines over plot.x:\n"
+      "  grainflow plot sim.csv --series runout,height -o shape.png";
   command.schema = plot_schema;
   command.positional_key = "input.file";
   command.add_shorthands = add_shorthands;

@@ -581,12 +581,12 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
           figure);
       std::ostringstream title;
       title.precision(4);
-      title << "stage " << pair << ", t = " << summary.stages[s].time * 1e3 << " ms (simulation "
+      // Short enough for the narrowest maps: the rule that chose the limits in a word.
+      title << "stage " << pair << ", t = " << summary.stages[s].time * 1e3 << " ms (sim. "
             << summary.stages[s].sim_time * 1e3 << " ms), vy RMSE " << summary.stages[s].vy.rmse
-            << " m/s; differences on +-" << maps.difference_max << " m/s ("
-            << (params.maps.difference_max
-                    ? std::string("maps.difference_max")
-                    : percentile_name(params.maps.difference_percentile) + " of |DIC - SPH|")
+            << " m/s, differences +-" << maps.difference_max << " m/s ("
+            << (params.maps.difference_max ? std::string("fixed")
+                                           : percentile_name(params.maps.difference_percentile))
             << ")";
       cv::Mat titled(figure.rows + 28, figure.cols, CV_8UC3, cv::Scalar(255, 255, 255));
       figure.copyTo(titled(cv::Rect(0, 28, figure.cols, figure.rows)));

@@ -640,7 +640,7 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
 cv::Size figure_size(cv::Size panel, int panel_count, const FigureParams& params) {
   const int left = params.axes ? params.axis_left : 0;
   return {params.margin + left + panel_count * panel.width + (panel_count - 1) * params.margin +
-              params.margin + params.colour_bar_area,
+              params.margin + (params.colour_bar ? params.colour_bar_area : 0),
           params.title_height + panel.height + (params.axes ? params.axis_bottom : params.margin)};
 }
 
@@ -663,14 +663,16 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
   const cv::Scalar ink(params.text_colour[0], params.text_colour[1], params.text_colour[2]);
   const double label_scale = 0.8 * params.font_scale;
   const double s = axes.units_per_px;
+  const double sy = axes.y_units_per_px > 0 ? axes.y_units_per_px : s;
+  const std::string& y_unit = axes.y_unit.empty() ? axes.unit : axes.y_unit;
   // Pixel centres run from 0 to size - 1; the panel's outer edges are half a pixel out.
   const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
   const auto y_of = [&](double py) {
-    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * s;
+    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * sy;
   };
   const auto x_px = [&](double v) { return axes.origin_x + v / s; };
   const auto y_px = [&](double v) {
-    return axes.y_up ? axes.origin_y - v / s : axes.origin_y + v / s;
+    return axes.y_up ? axes.origin_y - v / sy : axes.origin_y + v / sy;
   };
 
   const double x_lo = std::min(x_of(-0.5), x_of(panel.width - 0.5));
@@ -690,7 +692,7 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
       put_text(figure, x_labels[t], {x - size.width / 2, bottom + 6 + size.height}, label_scale,
                params.text_colour);
     }
-    const std::string name = "x [" + axes.unit + "]";
+    const std::string name = axes.x_name + " [" + axes.unit + "]";
     const cv::Size size = text_size(name, label_scale);
     put_text(figure, name, {o.x + (panel.width - size.width) / 2, bottom + params.axis_bottom - 6},
              label_scale, params.text_colour);
@@ -711,7 +713,7 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
              params.text_colour);
   }
   // The y axis' name, written upwards: drawn level, then turned.
-  const std::string name = "y [" + axes.unit + "]";
+  const std::string name = axes.y_name + " [" + y_unit + "]";
   const cv::Size size = text_size(name, label_scale);
   cv::Mat level(size.height + 6, size.width + 4, CV_8UC3,
                 cv::Scalar(params.background[0], params.background[1], params.background[2]));
@@ -725,7 +727,7 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
     upright(cv::Rect(0, 0, upright.cols, rows))
         .copyTo(figure(cv::Rect(left, top, upright.cols, rows)));
 
-  if (axes.scale_bar) {
+  if (axes.scale_bar && sy == s) {
     const double length = round_length(0.25 * panel.width * s);
     const int bar = static_cast<int>(std::lround(length / s));
     if (bar >= 4) {
@@ -771,10 +773,128 @@ cv::Mat compose_figure(const std::vector<cv::Mat>& panels, const ColourScale& sc
   }
   if (params.axes)
     draw_axes(figure, panel, n, params);
-  const ColourBar bar = render_colour_bar(scale, panel.height, params);
-  const cv::Point right = panel_origin(panel, n, params);
-  bar.image.copyTo(figure(cv::Rect(right.x, params.title_height, bar.image.cols, bar.image.rows)));
+  if (params.colour_bar) {
+    const ColourBar bar = render_colour_bar(scale, panel.height, params);
+    const cv::Point right = panel_origin(panel, n, params);
+    bar.image.copyTo(
+        figure(cv::Rect(right.x, params.title_height, bar.image.cols, bar.image.rows)));
+  }
   return figure;
+}
+
+LineView fit_line_view(const std::vector<LineSeries>& series, cv::Size size) {
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+  for (const auto& line : series) {
+    for (std::size_t i = 0; i < line.x.size() && i < line.y.size(); ++i) {
+      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i]))
+        continue;
+      x0 = std::min(x0, line.x[i]);
+      x1 = std::max(x1, line.x[i]);
+      y0 = std::min(y0, line.y[i]);
+      y1 = std::max(y1, line.y[i]);
+    }
+  }
+  const auto widen = [](double& lo, double& hi) {
+    if (!(lo <= hi)) {
+      lo = 0;
+      hi = 1;
+    } else if (!(hi > lo)) {
+      const double pad = lo != 0 ? 0.05 * std::abs(lo) : 1.0;
+      lo -= pad;
+      hi += pad;
+    }
+  };
+  widen(x0, x1);
+  widen(y0, y1);
+  // y from a round tick below the data to one above it, with a little room.
+  const auto y_ticks = tick_values(y0, y1, 5);
+  const double step = y_ticks.size() > 1 ? y_ticks[1] - y_ticks[0] : (y1 - y0);
+  LineView view;
+  view.size = size;
+  view.x0 = x0;
+  view.x1 = x1;
+  view.y0 = std::floor(y0 / step + 1e-9) * step;
+  view.y1 = std::ceil(y1 / step - 1e-9) * step;
+  const double room = 0.04 * (view.y1 - view.y0);
+  view.y0 -= room;
+  view.y1 += room;
+  return view;
+}
+
+cv::Vec3b series_colour(std::size_t k) {
+  // Okabe & Ito (2008), "Color Universal Design", as BGR; black last.
+  static constexpr std::array<std::array<std::uint8_t, 3>, 8> palette{{{178, 114, 0},
+                                                                       {0, 94, 213},
+                                                                       {115, 158, 0},
+                                                                       {167, 121, 204},
+                                                                       {0, 159, 230},
+                                                                       {233, 180, 86},
+                                                                       {66, 228, 240},
+                                                                       {0, 0, 0}}};
+  const auto& c = palette[k % palette.size()];
+  return {c[0], c[1], c[2]};
+}
+
+cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView& view,
+                          double line_width, double font_scale) {
+  cv::Mat panel(view.size, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int thickness = std::max(1, static_cast<int>(std::lround(line_width)));
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const cv::Vec3b c = series_colour(k);
+    std::vector<cv::Point> run;
+    const auto flush = [&] {
+      if (run.size() >= 2)
+        cv::polylines(panel, run, false, cv::Scalar(c[0], c[1], c[2]), thickness, cv::LINE_AA,
+                      kShift);
+      run.clear();
+    };
+    const LineSeries& line = series[k];
+    for (std::size_t i = 0; i < line.x.size() && i < line.y.size(); ++i) {
+      if (!std::isfinite(line.x[i]) || !std::isfinite(line.y[i])) {
+        flush();
+        continue;
+      }
+      const cv::Point2d p = view.pixel(line.x[i], line.y[i]);
+      run.push_back(fixed_point(p.x, p.y));
+    }
+    flush();
+  }
+  // The legend: a swatch and the name per series, in the upper-right corner.
+  int width = 0;
+  const double legend_scale = 0.8 * font_scale;
+  for (const auto& line : series)
+    width = std::max(width, text_size(line.name, legend_scale).width);
+  const int row = text_size("Ag", legend_scale).height + 8;
+  const cv::Rect box(view.size.width - width - 44, 6, width + 38,
+                     static_cast<int>(series.size()) * row + 6);
+  if (box.x > 0 && box.y + box.height < view.size.height) {
+    cv::rectangle(panel, box, cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::rectangle(panel, box, cv::Scalar(160, 160, 160), 1);
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      const int y = box.y + 4 + static_cast<int>(k) * row + row / 2;
+      const cv::Vec3b c = series_colour(k);
+      cv::line(panel, {box.x + 6, y}, {box.x + 26, y}, cv::Scalar(c[0], c[1], c[2]), thickness,
+               cv::LINE_AA);
+      put_text(panel, series[k].name, {box.x + 32, y + row / 2 - 5}, legend_scale, {0, 0, 0});
+    }
+  }
+  return panel;
+}
+
+PanelAxes line_axes(const LineView& view, const std::string& x_name, const std::string& x_unit,
+                    const std::string& y_name, const std::string& y_unit) {
+  PanelAxes axes;
+  axes.units_per_px = (view.x1 - view.x0) / (view.size.width - 1);
+  axes.y_units_per_px = (view.y1 - view.y0) / (view.size.height - 1);
+  axes.origin_x = -view.x0 / axes.units_per_px;
+  axes.origin_y = view.y1 / axes.y_units_per_px;
+  axes.y_up = true;
+  axes.unit = x_unit;
+  axes.y_unit = y_unit;
+  axes.x_name = x_name;
+  axes.y_name = y_name;
+  axes.scale_bar = false;
+  return axes;
 }
 
 cv::Mat render_figure(const cv::Mat& image, const std::vector<PanelData>& panels,

@@ -129,13 +129,15 @@ void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams&
   const PanelAxes& axes = *params.axes;
   const double label_size = 0.8 * params.font_scale * kPointsPerFontScale;
   const double s = axes.units_per_px;
+  const double sy = axes.y_units_per_px > 0 ? axes.y_units_per_px : s;
+  const std::string& y_unit = axes.y_unit.empty() ? axes.unit : axes.y_unit;
   const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
   const auto y_of = [&](double py) {
-    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * s;
+    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * sy;
   };
   const auto x_px = [&](double v) { return axes.origin_x + v / s; };
   const auto y_px = [&](double v) {
-    return axes.y_up ? axes.origin_y - v / s : axes.origin_y + v / s;
+    return axes.y_up ? axes.origin_y - v / sy : axes.origin_y + v / sy;
   };
   set_colour(cr, params.text_colour);
   cairo_set_line_width(cr, 1);
@@ -158,7 +160,7 @@ void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams&
       show_text(cr, x_labels[t], x - 0.5 * text_width(cr, x_labels[t]),
                 bottom + 7 + label_size * 0.75);
     }
-    const std::string name = "x [" + axes.unit + "]";
+    const std::string name = axes.x_name + " [" + axes.unit + "]";
     show_text(cr, name, o.x + 0.5 * (panel.width - text_width(cr, name)),
               bottom + params.axis_bottom - 6);
   }
@@ -175,7 +177,7 @@ void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams&
     line(cr, o.x - 5, y, o.x, y);
     show_text(cr, y_labels[t], o.x - 7 - text_width(cr, y_labels[t]), y + 0.35 * label_size);
   }
-  const std::string name = "y [" + axes.unit + "]";
+  const std::string name = axes.y_name + " [" + y_unit + "]";
   cairo_save(cr);
   cairo_translate(cr, o.x - params.axis_left + 2 + 0.8 * label_size,
                   o.y + 0.5 * (panel.height + text_width(cr, name)));
@@ -183,7 +185,7 @@ void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams&
   show_text(cr, name, 0, 0);
   cairo_restore(cr);
 
-  if (axes.scale_bar) {
+  if (axes.scale_bar && sy == s) {
     const double length = round_length(0.25 * panel.width * s);
     const double bar = std::round(length / s);
     if (bar >= 4) {
@@ -318,7 +320,8 @@ void write_vector_figure(const std::filesystem::path& path, const std::vector<Ve
     }
     if (params.axes)
       draw_axes(cr.get(), panel, n, params);
-    draw_colour_bar(cr.get(), scale, panel.height, params, panel_origin(panel, n, params));
+    if (params.colour_bar)
+      draw_colour_bar(cr.get(), scale, panel.height, params, panel_origin(panel, n, params));
     status = cairo_status(cr.get());
     cairo_surface_finish(surface.get());
     if (status == CAIRO_STATUS_SUCCESS)

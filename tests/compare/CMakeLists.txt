@@ -8,3 +8,6 @@ grainflow_add_test(NAME external_data_test SOURCES external_data_test.cpp LIBS g
 grainflow_add_test(NAME snapshot_plot_test SOURCES snapshot_plot_test.cpp LIBS grainflow::compare
                    LABELS integration TIMEOUT 120)
 add_dependencies(snapshot_plot_test grainflow)
+grainflow_add_test(NAME series_plot_test SOURCES series_plot_test.cpp LIBS grainflow::compare
+                   LABELS integration TIMEOUT 60)
+add_dependencies(series_plot_test grainflow)

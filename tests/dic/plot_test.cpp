@@ -410,7 +410,7 @@ TEST_CASE("percentile limits follow the spread of a difference field, not its ou
 TEST_CASE("axes in object units along the left and bottom edges, and a scale bar", "[plot]") {
   const ColourScale scale{Colormap::viridis, 0, 1};
   const cv::Mat panel(100, 200, CV_8UC3, cv::Scalar(128, 128, 128));
-  FigureParams params{.label = "|v|", .units = "m/s"};
+  FigureParams params{.title = "", .label = "|v|", .units = "m/s"};
   params.axes =
       PanelAxes{.units_per_px = 0.1, .origin_x = 0, .origin_y = 100, .y_up = true, .unit = "mm"};
   const cv::Mat figure = compose_figure({panel}, scale, params);

@@ -126,6 +126,11 @@ struct PanelAxes {
   std::string unit = "px";
   int ticks = 5;          // about this many tick labels per axis
   bool scale_bar = true;  // a bar of round length in the first panel's lower-right corner
+  // Line plots, whose axes are different quantities: y's own scale and unit (0 and
+  // empty: those of x; the scale bar is then left out) and the axes' names.
+  double y_units_per_px = 0;
+  std::string y_unit{};
+  std::string x_name = "x", y_name = "y";
 };
 void validate(const PanelAxes& axes);
 
@@ -143,12 +148,13 @@ struct FigureParams {
   cv::Vec3b text_colour{0, 0, 0};
   // With axes: tick labels left of the first panel and under every panel, in these
   // extra strips; without them a figure is as before.
-  std::optional<PanelAxes> axes;
+  std::optional<PanelAxes> axes{};
   int axis_left = 64;    // [px] strip left of the first panel
   int axis_bottom = 38;  // [px] strip under the panels (instead of the margin)
   // Print the colour limits themselves under the colour bar's heading ("limits +-0.021"),
   // for limits that are not round numbers (the ticks then do not reach them).
   bool print_limits = false;
+  bool colour_bar = true;  // false: no colour bar and no room for it (line plots)
 };
 void validate(const FigureParams& params);
 
@@ -199,5 +205,30 @@ cv::Point panel_origin(cv::Size panel, int k, const FigureParams& params);
 cv::Mat render_figure(const cv::Mat& image, const std::vector<PanelData>& panels,
                       const ColourScale& scale, const PanelParams& panel_params,
                       const FigureParams& figure_params, cv::Size size_if_empty = {});
+
+// Line plots of series over a common x (a run's time series): one polyline per series in
+// its own colour, a legend of their names in the upper-right corner, axes in the data's
+// units. NaN values break a line.
+struct LineSeries {
+  std::string name;
+  std::vector<double> x, y;
+};
+// The plot area: data limits widened to round ticks, and pixels.
+struct LineView {
+  double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  cv::Size size{640, 360};
+  cv::Point2d pixel(double x, double y) const {
+    return {(x - x0) / (x1 - x0) * (size.width - 1), (y1 - y) / (y1 - y0) * (size.height - 1)};
+  }
+};
+// Limits over the finite points of all series; a flat series gets a range around it.
+LineView fit_line_view(const std::vector<LineSeries>& series, cv::Size size);
+// Series k's colour: the colour-blind-safe palette of Okabe & Ito (2008), in turn.
+cv::Vec3b series_colour(std::size_t k);
+cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView& view,
+                          double line_width = 2, double font_scale = 0.5);
+// Axes for a panel drawn through `view`.
+PanelAxes line_axes(const LineView& view, const std::string& x_name, const std::string& x_unit,
+                    const std::string& y_name, const std::string& y_unit);
 
 }  // namespace grainflow::dic
