@@ -90,13 +90,19 @@ void draw_panel(cairo_t* cr, const VectorPanel& panel, cv::Point origin) {
   cairo_paint(cr);
   cairo_translate(cr, origin.x, origin.y);
   if (!panel.raster.empty()) {
-    cv::Mat bgra;
+    // The pixels go into memory cairo owns: the pattern that paints them lives on in
+    // cairo's state (and in the vector surface's snapshot) after this block.
+    std::unique_ptr<cairo_surface_t, CairoDeleter> image(
+        cairo_image_surface_create(CAIRO_FORMAT_RGB24, panel.raster.cols, panel.raster.rows));
+    if (cairo_surface_status(image.get()) != CAIRO_STATUS_SUCCESS)
+      throw OutputError("cannot make a picture of " + std::to_string(panel.raster.cols) + " x " +
+                        std::to_string(panel.raster.rows) + " px for the figure");
+    cairo_surface_flush(image.get());
+    const int stride = cairo_image_surface_get_stride(image.get());
+    cv::Mat bgra(panel.raster.rows, panel.raster.cols, CV_8UC4,
+                 cairo_image_surface_get_data(image.get()), static_cast<std::size_t>(stride));
     cv::cvtColor(panel.raster, bgra, cv::COLOR_BGR2BGRA);  // cairo's RGB24: B, G, R, x bytes
-    const int stride = cairo_format_stride_for_width(CAIRO_FORMAT_RGB24, bgra.cols);
-    cv::Mat padded(bgra.rows, stride / 4, CV_8UC4, cv::Scalar(0, 0, 0, 255));
-    bgra.copyTo(padded(cv::Rect(0, 0, bgra.cols, bgra.rows)));
-    std::unique_ptr<cairo_surface_t, CairoDeleter> image(cairo_image_surface_create_for_data(
-        padded.data, CAIRO_FORMAT_RGB24, bgra.cols, bgra.rows, stride));
+    cairo_surface_mark_dirty(image.get());
     cairo_set_source_surface(cr, image.get(), 0, 0);
     // Each camera pixel stays a square when zoomed in, as in the PNG.
     cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);

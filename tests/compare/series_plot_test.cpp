@@ -4,11 +4,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 
 #include "../tools/run_program.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/series_plot.h"
+#include "grainflow/dic/vector_figure.h"
 
 namespace fs = std::filesystem;
 using namespace grainflow;
@@ -74,6 +76,21 @@ TEST_CASE("plot draws a CSV time series as lines in its columns' units", "[plot]
   CHECK(picture.at<cv::Vec3b>(origin.y + static_cast<int>(std::lround(gap.y)),
                               origin.x + static_cast<int>(std::lround(gap.x))) ==
         cv::Vec3b(255, 255, 255));
+
+  // The same plot as SVG where built with cairo (its plot area an embedded picture).
+  const fs::path svg = dir / "lines.svg";
+  const auto vector =
+      run_grainflow("plot " + csv.string() + " --series rise,fall -o " + svg.string());
+  if (dic::vector_figures_available()) {
+    INFO(vector.output);
+    CHECK(vector.exit_code == 0);
+    std::ifstream in(svg);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    CHECK(text.rfind("<?xml", 0) == 0);
+    CHECK(text.find("</svg>") != std::string::npos);
+  } else {
+    CHECK(vector.exit_code == 2);
+  }
 
   const auto missing =
       run_grainflow("plot " + csv.string() + " --series rise,nope -o " + png.string());
