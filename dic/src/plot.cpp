@@ -637,10 +637,19 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
   return bar;
 }
 
+namespace {
+
+// Right of the last panel: the colour bar, or without one room for half the last x label.
+int right_area(const FigureParams& params) {
+  return params.colour_bar ? params.colour_bar_area : params.axes ? 24 : 0;
+}
+
+}  // namespace
+
 cv::Size figure_size(cv::Size panel, int panel_count, const FigureParams& params) {
   const int left = params.axes ? params.axis_left : 0;
   return {params.margin + left + panel_count * panel.width + (panel_count - 1) * params.margin +
-              params.margin + (params.colour_bar ? params.colour_bar_area : 0),
+              params.margin + right_area(params),
           params.title_height + panel.height + (params.axes ? params.axis_bottom : params.margin)};
 }
 

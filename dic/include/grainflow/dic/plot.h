@@ -154,7 +154,7 @@ struct FigureParams {
   // Print the colour limits themselves under the colour bar's heading ("limits +-0.021"),
   // for limits that are not round numbers (the ticks then do not reach them).
   bool print_limits = false;
-  bool colour_bar = true;  // false: no colour bar and no room for it (line plots)
+  bool colour_bar = true;  // false: no colour bar, 24 px right of the panels (line plots)
 };
 void validate(const FigureParams& params);
 
