@@ -1,5 +1,7 @@
 #include "grainflow/common/xdmf.h"
 
+#include <cstdio>
+
 #include <cassert>
 #include <sstream>
 
@@ -105,6 +107,12 @@ void write_grid(std::ostream& out, const std::string& h5_name, const Grid& grid,
 }
 
 }  // namespace
+
+std::string viewer_group(const std::string& group, std::size_t entry) {
+  char name[32];
+  std::snprintf(name, sizeof name, "/xdmf/%06zu", entry);
+  return group + name;
+}
 
 void write_time_series(const std::filesystem::path& xmf_path, const std::string& h5_name,
                        const std::vector<std::vector<Grid>>& steps) {

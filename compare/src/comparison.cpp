@@ -443,8 +443,7 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
         const float nan = std::numeric_limits<float>::quiet_NaN();
         const double flip = dic.physical.y_up ? -1.0 : 1.0;  // image y down to physical
         std::vector<float> xyz(3 * n);
-        char group[32];
-        std::snprintf(group, sizeof group, "/xdmf/%06zu/", summary.stages.size() - 1);
+        const std::string group = xdmf::viewer_group("", summary.stages.size() - 1) + "/";
         auto append_viewer = [&](std::size_t k, const std::vector<double>& vx,
                                  const std::vector<double>& vy, auto&& shown) {
           for (std::size_t i = 0; i < n; ++i) {
@@ -636,8 +635,7 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     const std::vector<unsigned long long> dims{static_cast<unsigned long long>(layout.ny()),
                                                static_cast<unsigned long long>(layout.nx())};
     for (std::size_t s = 0; s < summary.stages.size(); ++s) {
-      char group[32];
-      std::snprintf(group, sizeof group, "/xdmf/%06zu/", s);
+      const std::string group = xdmf::viewer_group("", s) + "/";
       xdmf::Grid grid;
       grid.time = summary.stages[s].time;
       grid.nx = dims[1];

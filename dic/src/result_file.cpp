@@ -11,6 +11,7 @@
 #include "grainflow/common/error.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/log.h"
+#include "grainflow/common/xdmf.h"
 #include "grainflow/dic/fft_correlator.h"
 #include "result_layout.h"
 
@@ -196,8 +197,8 @@ struct DicResultWriter::Impl {
     // the interrupted pair's; a missing one (before `finished`) is a corrupt file.
     layout::remove_viewer_groups(root, "", finished);
     for (hsize_t k = 0; k < finished; ++k) {
-      if (!h5::exists(root, layout::viewer_group("", k))) {
-        throw InputError(path.string() + ": no " + layout::viewer_group("", k) +
+      if (!h5::exists(root, xdmf::viewer_group("", k))) {
+        throw InputError(path.string() + ": no " + xdmf::viewer_group("", k) +
                          ": the file is corrupt and cannot be resumed");
       }
     }
@@ -257,7 +258,7 @@ struct DicResultWriter::Impl {
   void append_viewer(const PairResult& r, std::size_t index) {
     const std::size_t n = grid.size();
     const hid_t root = file.id();
-    const std::string group = layout::viewer_group("", index) + "/";
+    const std::string group = xdmf::viewer_group("", index) + "/";
     std::vector<bool> shown(n);
     for (std::size_t i = 0; i < n; ++i) {
       const FacetStatus s = r.field.status[i];

@@ -67,15 +67,9 @@ std::vector<float> viewer_vectors(const std::vector<double>& x, const std::vecto
   return out;
 }
 
-std::string viewer_group(const std::string& group, std::size_t entry) {
-  char name[32];
-  std::snprintf(name, sizeof name, "/xdmf/%06zu", entry);
-  return group + name;
-}
-
 void remove_viewer_groups(hid_t root, const std::string& group, std::size_t keep) {
-  for (std::size_t k = keep; h5::exists(root, viewer_group(group, k)); ++k)
-    H5Ldelete(root, viewer_group(group, k).c_str(), H5P_DEFAULT);
+  for (std::size_t k = keep; h5::exists(root, xdmf::viewer_group(group, k)); ++k)
+    H5Ldelete(root, xdmf::viewer_group(group, k).c_str(), H5P_DEFAULT);
 }
 
 void write_grid(hid_t root, const std::string& group, int nx, int ny, const std::vector<double>& x,
@@ -129,7 +123,7 @@ void write_xdmf(const std::filesystem::path& xmf, const std::filesystem::path& h
       return r;
     };
     for (std::size_t e = 0; e < mesh.stages && mesh.first_stage + e < times.size(); ++e) {
-      const std::string stage = viewer_group(mesh.group, e) + "/";
+      const std::string stage = xdmf::viewer_group(mesh.group, e) + "/";
       xdmf::Grid g;
       g.time = times[mesh.first_stage + e];
       g.nx = dims[1];

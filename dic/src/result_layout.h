@@ -43,11 +43,8 @@ std::vector<float> viewer_vectors(const std::vector<double>& x, const std::vecto
                                   const std::vector<bool>& shown, const PhysicalParams& physical,
                                   bool to_physical);
 
-// The XDMF readers of ParaView 5.11 do not read hyperslabs alike (the Xdmf3 readers skip
-// them, the legacy one misreads those of vectors), so what the sidecar shows of stage k is
-// whole datasets in the group viewer_group(group, k) = "<group>/xdmf/NNNNNN" (k from 0).
-std::string viewer_group(const std::string& group, std::size_t entry);
-// Removes the viewer groups of entries >= `keep` (resume).
+// What the sidecar shows of stage k is in the group xdmf::viewer_group(group, k)
+// (common/xdmf.h). Removes the viewer groups of entries >= `keep` (resume).
 void remove_viewer_groups(hid_t root, const std::string& group, std::size_t keep);
 
 // The XDMF sidecar of a facet-grid result: one 2DSMesh per finished stage (`times`),

@@ -7,6 +7,7 @@
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/h5.h"
+#include "grainflow/common/xdmf.h"
 #include "result_layout.h"
 
 namespace grainflow::dic {
@@ -154,7 +155,7 @@ struct GenerationStacks {
   void write_viewer(hid_t root, const TrackedField& s, const std::vector<double>& xy,
                     const PhysicalParams& physical) const {
     const std::size_t n = s.size();
-    const std::string at = layout::viewer_group(group, stages) + "/";
+    const std::string at = xdmf::viewer_group(group, stages) + "/";
     const std::vector<hsize_t> vector_dims{dims[0], dims[1], 3};
     h5::write_dataset(root, at + "xy", xy.data(), {dims[0], dims[1], 2},
                       {length_unit(physical), "mesh node (x_m, y_m): the XDMF geometry"});

@@ -53,6 +53,12 @@ struct Grid {
   std::vector<Attribute> attributes;
 };
 
+// The XDMF readers of ParaView 5.11 do not read hyperslabs alike (the Xdmf3 readers skip
+// them, the legacy one misreads those of vectors), so what a sidecar shows of entry k (a
+// stage, a snapshot) is whole datasets in the group "<group>/xdmf/NNNNNN" (k from 0),
+// written beside the data of record.
+std::string viewer_group(const std::string& group, std::size_t entry);
+
 // Writes `xmf_path` (atomically) describing `grids` as a time series; `h5_name` is the
 // HDF5 file name as seen from the XDMF file's folder. A reference whose dims do not fit
 // its grid is a programming error (assert).
