@@ -84,6 +84,25 @@ install(DIRECTORY data DESTINATION "${GRAINFLOW_INSTALL_DATADIR}")
 install(FILES README.md DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 install(DIRECTORY docs/ DESTINATION "${CMAKE_INSTALL_DOCDIR}")
 
+# A Debian package of what `cmake --install` puts in place, under /usr, its dependencies
+# found by dpkg-shlibdeps: `cd build && cpack` writes grainflow_<version>_<arch>.deb.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME grainflow)
+set(CPACK_PACKAGE_CONTACT "grainflow developers")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "granular flow: digital image correlation, SPH simulation and their comparison")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+if(GRAINFLOW_PYTHON_MODULE)
+  # The module is built for this interpreter's version and imports NumPy; dpkg-shlibdeps
+  # adds the libraries.
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS
+      "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), python3 (<< ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}.99), python3-numpy")
+endif()
+include(CPack)
+
 if(GRAINFLOW_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -41,6 +41,22 @@ add_test(NAME install_test
                  "-DPYTHON_DIR=${GRAINFLOW_INSTALL_PYTHONDIR}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_test PROPERTIES LABELS integration TIMEOUT 300)
+# The Debian package (cpack), unpacked away from the trees: its files, its dependencies
+# and the packaged program run from there. Needs dpkg-deb and dpkg-shlibdeps (dpkg-dev).
+find_program(GRAINFLOW_DPKG_DEB dpkg-deb)
+find_program(GRAINFLOW_DPKG_SHLIBDEPS dpkg-shlibdeps)
+if(GRAINFLOW_DPKG_DEB AND GRAINFLOW_DPKG_SHLIBDEPS)
+  add_test(NAME package_test
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test.d
+                   -DVERSION=${PROJECT_VERSION} -DCPACK=${CMAKE_CPACK_COMMAND}
+                   -DDPKG_DEB=${GRAINFLOW_DPKG_DEB}
+                   "-DPYTHON_DIR=$<$<BOOL:${GRAINFLOW_PYTHON_MODULE}>:${GRAINFLOW_INSTALL_PYTHONDIR}>"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
+  set_tests_properties(package_test PROPERTIES LABELS integration TIMEOUT 300)
+else()
+  message(STATUS "dpkg-deb or dpkg-shlibdeps not found: package_test is not registered")
+endif()
 # Other tools' data through the program: the README's route for external files.
 grainflow_add_test(NAME external_compare_test SOURCES external_compare_test.cpp
                    LIBS grainflow::common LABELS integration TIMEOUT 300)
