@@ -26,8 +26,9 @@ foreach(name kernel_test cell_list_test drucker_prager_test krieg_test scenario_
   set_tests_properties(sph_${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 endforeach()
 
+# About 120 s alone on one thread; the limit leaves room for a loaded machine.
 grainflow_add_test(NAME sph_solver3d_test SOURCES solver3d_test.cpp
-                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 300)
+                   LIBS grainflow::sph grainflow::openmp LABELS integration TIMEOUT 600)
 set_tests_properties(sph_solver3d_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # Mesh walls: the STL reader, the signed distance against the built-in box, and 3-D runs
