@@ -3,7 +3,8 @@
 // quiver arrows and a colour bar, as PNG files and/or one MP4/AVI video; axes in mm (px
 // for an unscaled result) and a scale bar. Of an SPH result file (kind "sph"): one
 // snapshot's particles as discs coloured by a per-particle quantity, with its walls
-// (compare/snapshot_plot.h). Of a CSV time series: chosen columns as lines
+// (compare/snapshot_plot.h). Of a CSV time series: chosen columns as lines; of a
+// comparison: one profile line at a stage, measured and simulated speed
 // (compare/series_plot.h).
 //
 // A stage is one entry of the result stacks (one frame pair), numbered from 0 like the
@@ -26,6 +27,7 @@
 #include <memory>
 #include <optional>
 #include <regex>
+#include <sstream>
 #include <tuple>
 
 #include "grainflow/common/atomic_file.h"
@@ -83,6 +85,10 @@ config::Schema plot_schema() {
              "Columns of a CSV time series to draw as lines (default: kinetic_energy)")
       .cli_alias = "--series";
   s.string("plot.x", "time", "The CSV column along the x axis of a line plot");
+  s.optional("plot.profile", Kind::string,
+             "Profile line of a comparison (compare --profiles.lines: line0, ...) to draw at "
+             "plot.stage: the measured and the simulated speed along it")
+      .cli_alias = "--profile";
   auto& size = s.integer("plot.size", 800, "Longer side of an SPH snapshot's picture", "px");
   size.min = 64;
   size.max = 8192;
@@ -516,17 +522,17 @@ dic::PanelAxes image_axes(const dic::PhysicalParams& physical, bool scale_bar) {
   return axes;
 }
 
-// Whether `path` is a grainflow SPH result (anything else goes the DIC way, whose reader
-// names what it is instead).
-bool is_sph_result(const fs::path& path) {
+// The kind of a grainflow result ("sph", "compare", ...), or "" for anything else (which
+// goes the DIC way, whose reader names what it is instead).
+std::string result_kind(const fs::path& path) {
   std::error_code error;
   if (!fs::is_regular_file(path, error))
-    return false;
+    return "";
   try {
     const h5::File file = h5::open_grainflow_file(path, "");
-    return h5::read_string_attribute(file.id(), "grainflow_kind") == "sph";
+    return h5::read_string_attribute(file.id(), "grainflow_kind");
   } catch (const Error&) {
-    return false;
+    return "";
   }
 }
 
@@ -614,30 +620,27 @@ void run_snapshot_plot(const config::Config& c, const fs::path& input) {
   std::cout << "wrote " << output.string() << "\n";
 }
 
-// Columns of a CSV time series (simulate's output.series) as lines over plot.x.
-void run_series_plot(const config::Config& c, const fs::path& input) {
+// One line plot (a CSV time series, a comparison's profile) to output.file: PNG, or SVG
+// and PDF with the plot area embedded as a picture.
+void write_line_plot(const config::Config& c, const fs::path& input,
+                     const compare::SeriesColumns& data, const std::string& title,
+                     const std::string& y_name) {
   if (c.boolean("plot.all") || c.has("output.video")) {
     c.fail(c.has("output.video") ? "output.video" : "plot.all",
-           input.string() + " is a time series: plot draws it as one line plot");
+           input.string() + " is drawn as one line plot");
   }
   if (!c.has("output.file"))
     c.fail("output.file", "nothing to write: give -o FILE.png");
   const fs::path output = c.string("output.file");
   check_picture_extension(c, output.string());
-  const std::vector<std::string> columns =
-      c.has("plot.series") ? c.strings("plot.series") : std::vector<std::string>{"kinetic_energy"};
-  const compare::SeriesColumns data =
-      compare::read_series_columns(input, c.string("plot.x"), columns);
   const int longer = static_cast<int>(c.integer("plot.size"));
   const dic::LineView view = dic::fit_line_view(data.series, {longer, longer * 9 / 16});
   dic::FigureParams figure;
   figure.colour_bar = false;
   figure.axis_left = 80;
-  figure.title = input.filename().string();
-  if (c.boolean("plot.axes")) {
-    figure.axes = dic::line_axes(view, data.x_name, data.x_unit,
-                                 columns.size() == 1 ? data.series[0].name : "", data.y_unit);
-  }
+  figure.title = title;
+  if (c.boolean("plot.axes"))
+    figure.axes = dic::line_axes(view, data.x_name, data.x_unit, y_name, data.y_unit);
   RunFiles files(c);
   files.input("input.file", input);
   files.output("output.file", output);
@@ -656,16 +659,49 @@ void run_series_plot(const config::Config& c, const fs::path& input) {
   std::cout << "wrote " << output.string() << "\n";
 }
 
+// Columns of a CSV time series (simulate's output.series) as lines over plot.x.
+void run_series_plot(const config::Config& c, const fs::path& input) {
+  const std::vector<std::string> columns =
+      c.has("plot.series") ? c.strings("plot.series") : std::vector<std::string>{"kinetic_energy"};
+  const compare::SeriesColumns data =
+      compare::read_series_columns(input, c.string("plot.x"), columns);
+  write_line_plot(c, input, data, input.filename().string(),
+                  columns.size() == 1 ? data.series[0].name : "");
+}
+
+// A comparison's profile line at plot.stage: the measured and the simulated speed along it.
+void run_profile_plot(const config::Config& c, const fs::path& input) {
+  if (!c.has("plot.profile")) {
+    c.fail("plot.profile", input.string() +
+                               " is a comparison: plot draws one of its profile lines "
+                               "(--profile NAME, e.g. line0)");
+  }
+  const std::string line = c.string("plot.profile");
+  const auto stage = static_cast<std::size_t>(c.integer("plot.stage"));
+  const compare::ProfileColumns data = compare::read_profile_series(input, line, stage);
+  std::ostringstream title;
+  title << input.filename().string() << "  " << line << ", stage " << stage << " of "
+        << data.stages << ", t = " << data.time * 1e3 << " ms";
+  write_line_plot(c, input, data.columns, title.str(), "speed");
+}
+
 void run_plot(const config::Config& c) {
   const fs::path input = c.string("input.file");
   if (lower_extension(input) == ".csv") {
     run_series_plot(c, input);
     return;
   }
-  if (is_sph_result(input)) {
+  const std::string kind = result_kind(input);
+  if (kind == "sph") {
     run_snapshot_plot(c, input);
     return;
   }
+  if (kind == "compare") {
+    run_profile_plot(c, input);
+    return;
+  }
+  if (c.has("plot.profile"))
+    c.fail("plot.profile", "is for comparisons (grainflow compare); " + input.string() + " is not one");
   const std::string quantity = c.string("plot.quantity");
   if (std::find(kQuantities.begin(), kQuantities.end(), quantity) == kQuantities.end()) {
     c.fail("plot.quantity",

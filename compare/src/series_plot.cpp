@@ -1,9 +1,11 @@
 #include "grainflow/compare/series_plot.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 
 #include "grainflow/common/error.h"
+#include "grainflow/common/h5.h"
 #include "text_table.h"
 
 namespace grainflow::compare {
@@ -73,6 +75,52 @@ SeriesColumns read_series_columns(const std::filesystem::path& path, const std::
     }
     out.series.push_back({table.names[k], table.columns[kx], table.columns[k]});
   }
+  return out;
+}
+
+ProfileColumns read_profile_series(const std::filesystem::path& compare_file,
+                                   const std::string& line, std::size_t stage) {
+  const h5::File file = h5::open_grainflow_file(compare_file, "compare");
+  const hid_t root = file.id();
+  const std::string base = "/profiles/" + line;
+  if (!h5::exists(root, base)) {
+    std::string names;
+    if (h5::exists(root, "/profiles")) {
+      const hid_t group = H5Gopen2(root, "/profiles", H5P_DEFAULT);
+      H5G_info_t info{};
+      H5Gget_info(group, &info);
+      for (hsize_t k = 0; k < info.nlinks; ++k) {
+        char name[256] = {};
+        H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name,
+                           H5P_DEFAULT);
+        names += (names.empty() ? "" : ", ") + std::string(name);
+      }
+      H5Gclose(group);
+    }
+    throw ConfigError("plot.profile: " + compare_file.string() + " has no profile line '" +
+                      line + "' (" + (names.empty() ? "none: compare --profiles.lines draws them"
+                                                    : "its lines: " + names) +
+                      ")");
+  }
+  ProfileColumns out;
+  out.stages = static_cast<std::size_t>(h5::dataset_dims(root, base + "/dic_speed").at(0));
+  if (stage >= out.stages) {
+    throw ConfigError("plot.stage: " + std::to_string(stage) + " is beyond the " +
+                      std::to_string(out.stages) + " stages of " + compare_file.string());
+  }
+  const h5::Array<double> xy = h5::read_dataset<double>(root, base + "/xy");
+  const auto st = static_cast<hsize_t>(stage);
+  const std::vector<double> dic = h5::read_stack_entry<double>(root, base + "/dic_speed", st).data;
+  const std::vector<double> sph = h5::read_stack_entry<double>(root, base + "/sph_speed", st).data;
+  out.time = h5::read_stack_entry<double>(root, "/stages/time", st).data.at(0);
+  const std::size_t samples = xy.size() / 2;
+  std::vector<double> distance(samples);
+  for (std::size_t k = 0; k < samples; ++k)
+    distance[k] = std::hypot(xy.data[2 * k] - xy.data[0], xy.data[2 * k + 1] - xy.data[1]);
+  out.columns.x_name = "distance along " + line;
+  out.columns.x_unit = "px";
+  out.columns.y_unit = "m/s";
+  out.columns.series = {{"DIC speed", distance, dic}, {"SPH speed", distance, sph}};
   return out;
 }
 

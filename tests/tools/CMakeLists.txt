@@ -1,6 +1,6 @@
 grainflow_add_test(NAME cli_test SOURCES cli_test.cpp LIBS grainflow::common LABELS integration)
 add_dependencies(cli_test grainflow)
-grainflow_add_test(NAME pipeline_test SOURCES pipeline_test.cpp LIBS grainflow::common
+grainflow_add_test(NAME pipeline_test SOURCES pipeline_test.cpp LIBS grainflow::compare
                    LABELS integration TIMEOUT 600)
 add_dependencies(pipeline_test grainflow)
 grainflow_add_test(NAME bad_input_test SOURCES bad_input_test.cpp LIBS grainflow::dic

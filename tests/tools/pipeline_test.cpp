@@ -4,10 +4,13 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "grainflow/common/h5.h"
+#include "grainflow/compare/series_plot.h"
 #include "run_program.h"
 #include "xdmf_check.h"
 
@@ -63,6 +66,31 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   }
   const auto profile = grainflow::h5::dataset_dims(file.id(), "/profiles/line0/dic_speed");
   CHECK(profile == std::vector<hsize_t>{5, 101});
+  // The profile as plot draws it: distance along the line (150 px long), the measured and
+  // the simulated speed agreeing where both cover it; a line the file lacks is named.
+  const auto line = grainflow::compare::read_profile_series(dir / "cmp.h5", "line0", 4);
+  REQUIRE(line.columns.series.size() == 2);
+  CHECK(line.stages == 5);
+  CHECK(line.columns.series[0].x.back() == Approx(150.0));
+  double sum = 0.0;
+  int both = 0;
+  for (std::size_t k = 0; k < 101; ++k) {
+    const double measured = line.columns.series[0].y[k], simulated = line.columns.series[1].y[k];
+    if (std::isfinite(measured) && std::isfinite(simulated)) {
+      sum += std::abs(measured - simulated);
+      ++both;
+    }
+  }
+  INFO(both << " samples covered, mean |DIC - SPH| " << sum / std::max(both, 1) << " m/s");
+  CHECK(both > 20);
+  CHECK(sum / both < 0.02);
+  r = run_grainflow("plot " + d + "cmp.h5' --profile line0 --stage 4 -o " + d + "profile.png'");
+  CHECK(r.exit_code == 0);
+  CHECK(fs::file_size(dir / "profile.png") > 1000);
+  r = run_grainflow("plot " + d + "cmp.h5' --profile line9 -o " + d + "profile9.png'");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("its lines: line0") != std::string::npos);
+  CHECK(!fs::exists(dir / "profile9.png"));
 
   // The same measurement read as another tool's files: the --csv pair files, their
   // displacements u, v [px] in image axes over one frame interval, the run's camera given

@@ -26,4 +26,18 @@ struct SeriesColumns {
 SeriesColumns read_series_columns(const std::filesystem::path& path, const std::string& x,
                                   const std::vector<std::string>& columns);
 
+// A `compare` result's profile line (compare --profiles.lines) at one stage: the
+// measured and the simulated speed [m/s] over the distance from the line's first point,
+// in px of the comparison's grid, NaN where the two do not both cover a sample. `time` is
+// the stage's DIC time, `stages` how many the file holds. ConfigError naming the line
+// (and listing the file's lines) for a line it lacks, or the stage for one it lacks;
+// InputError for a file that is not a comparison.
+struct ProfileColumns {
+  SeriesColumns columns;
+  double time = 0.0;
+  std::size_t stages = 0;
+};
+ProfileColumns read_profile_series(const std::filesystem::path& compare_file,
+                                   const std::string& line, std::size_t stage);
+
 }  // namespace grainflow::compare
