@@ -543,17 +543,23 @@ std::string join(const std::vector<std::string>& names) {
   return list;
 }
 
-// One snapshot of an SPH result: discs coloured by the quantity, the walls, axes in mm.
-void run_snapshot_plot(const config::Config& c, const fs::path& input) {
-  const std::string quantity = c.string("plot.quantity");
-  if (c.boolean("plot.all") || c.has("output.video")) {
-    c.fail(c.has("output.video") ? "output.video" : "plot.all",
-           input.string() + " is an SPH result: plot draws one snapshot of it (--snapshot N)");
-  }
+// The one picture a snapshot or a line plot is drawn into: output.file, of a picture
+// format; every stage or a video is refused (`what`: what the input is drawn as).
+fs::path single_picture(const config::Config& c, const fs::path& input, const std::string& what) {
+  if (c.boolean("plot.all") || c.has("output.video"))
+    c.fail(c.has("output.video") ? "output.video" : "plot.all", input.string() + what);
   if (!c.has("output.file"))
     c.fail("output.file", "nothing to write: give -o FILE.png");
   const fs::path output = c.string("output.file");
   check_picture_extension(c, output.string());
+  return output;
+}
+
+// One snapshot of an SPH result: discs coloured by the quantity, the walls, axes in mm.
+void run_snapshot_plot(const config::Config& c, const fs::path& input) {
+  const std::string quantity = c.string("plot.quantity");
+  const fs::path output =
+      single_picture(c, input, " is an SPH result: plot draws one snapshot of it (--snapshot N)");
   const std::optional<compare::PlaneSection> section =
       c.has("sph.section") ? std::optional(compare::parse_section(c.string("sph.section")))
                            : std::nullopt;
@@ -625,14 +631,7 @@ void run_snapshot_plot(const config::Config& c, const fs::path& input) {
 void write_line_plot(const config::Config& c, const fs::path& input,
                      const compare::SeriesColumns& data, const std::string& title,
                      const std::string& y_name) {
-  if (c.boolean("plot.all") || c.has("output.video")) {
-    c.fail(c.has("output.video") ? "output.video" : "plot.all",
-           input.string() + " is drawn as one line plot");
-  }
-  if (!c.has("output.file"))
-    c.fail("output.file", "nothing to write: give -o FILE.png");
-  const fs::path output = c.string("output.file");
-  check_picture_extension(c, output.string());
+  const fs::path output = single_picture(c, input, " is drawn as one line plot");
   const int longer = static_cast<int>(c.integer("plot.size"));
   const dic::LineView view = dic::fit_line_view(data.series, {longer, longer * 9 / 16});
   dic::FigureParams figure;
