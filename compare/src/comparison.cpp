@@ -327,6 +327,9 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     h5::write_attribute(root, "sph_file", sim.name);
     h5::write_attribute(root, "integration_k",
                         static_cast<std::int64_t>(params.filter.integration_k));
+    // The grid's pixels in metres, where the DIC run knows its scale (profiles in mm).
+    if (dic.physical.scale_known && dic.physical.metres_per_px > 0)
+      h5::write_attribute(root, "metres_per_px", dic.physical.metres_per_px);
     const std::vector<hsize_t> dims{static_cast<hsize_t>(layout.ny()),
                                     static_cast<hsize_t>(layout.nx())};
     h5::write_dataset(root, "/grid/x", grid_x.data(), dims, {"px", "facet centre, column"});

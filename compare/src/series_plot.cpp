@@ -113,12 +113,16 @@ ProfileColumns read_profile_series(const std::filesystem::path& compare_file,
   const std::vector<double> dic = h5::read_stack_entry<double>(root, base + "/dic_speed", st).data;
   const std::vector<double> sph = h5::read_stack_entry<double>(root, base + "/sph_speed", st).data;
   out.time = h5::read_stack_entry<double>(root, "/stages/time", st).data.at(0);
+  const bool scaled = h5::has_attribute(root, "metres_per_px");
+  const double unit = scaled ? h5::read_real_attribute(root, "metres_per_px") * 1e3 : 1.0;
   const std::size_t samples = xy.size() / 2;
   std::vector<double> distance(samples);
-  for (std::size_t k = 0; k < samples; ++k)
-    distance[k] = std::hypot(xy.data[2 * k] - xy.data[0], xy.data[2 * k + 1] - xy.data[1]);
+  for (std::size_t k = 0; k < samples; ++k) {
+    distance[k] =
+        unit * std::hypot(xy.data[2 * k] - xy.data[0], xy.data[2 * k + 1] - xy.data[1]);
+  }
   out.columns.x_name = "distance along " + line;
-  out.columns.x_unit = "px";
+  out.columns.x_unit = scaled ? "mm" : "px";
   out.columns.y_unit = "m/s";
   out.columns.series = {{"DIC speed", distance, dic}, {"SPH speed", distance, sph}};
   return out;

@@ -66,12 +66,15 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   }
   const auto profile = grainflow::h5::dataset_dims(file.id(), "/profiles/line0/dic_speed");
   CHECK(profile == std::vector<hsize_t>{5, 101});
-  // The profile as plot draws it: distance along the line (150 px long), the measured and
-  // the simulated speed agreeing where both cover it; a line the file lacks is named.
+  // The profile as plot draws it: distance along the line (150 px at 0.25 mm/px), the
+  // measured and the simulated speed agreeing where both cover it; a line the file lacks
+  // is named.
+  CHECK(grainflow::h5::read_real_attribute(file.id(), "metres_per_px") == Approx(0.25e-3));
   const auto line = grainflow::compare::read_profile_series(dir / "cmp.h5", "line0", 4);
   REQUIRE(line.columns.series.size() == 2);
   CHECK(line.stages == 5);
-  CHECK(line.columns.series[0].x.back() == Approx(150.0));
+  CHECK(line.columns.x_unit == "mm");
+  CHECK(line.columns.series[0].x.back() == Approx(37.5));
   double sum = 0.0;
   int both = 0;
   for (std::size_t k = 0; k < 101; ++k) {

@@ -28,7 +28,8 @@ SeriesColumns read_series_columns(const std::filesystem::path& path, const std::
 
 // A `compare` result's profile line (compare --profiles.lines) at one stage: the
 // measured and the simulated speed [m/s] over the distance from the line's first point,
-// in px of the comparison's grid, NaN where the two do not both cover a sample. `time` is
+// in mm where the file knows the grid's scale (its metres_per_px), else in px; NaN where
+// the two do not both cover a sample. `time` is
 // the stage's DIC time, `stages` how many the file holds. ConfigError naming the line
 // (and listing the file's lines) for a line it lacks, or the stage for one it lacks;
 // InputError for a file that is not a comparison.
