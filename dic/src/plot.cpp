@@ -668,65 +668,39 @@ cv::Size text_size(const std::string& text, double font_scale) {
 // Tick marks and labels under panel k and, for the first, along its left edge; the axis
 // names; a scale bar in the first panel.
 void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigureParams& params) {
-  const PanelAxes& axes = *params.axes;
+  const AxisMarks marks = axis_marks(*params.axes, panel);
   const cv::Scalar ink(params.text_colour[0], params.text_colour[1], params.text_colour[2]);
   const double label_scale = 0.8 * params.font_scale;
-  const double s = axes.units_per_px;
-  const double sy = axes.y_units_per_px > 0 ? axes.y_units_per_px : s;
-  const std::string& y_unit = axes.y_unit.empty() ? axes.unit : axes.y_unit;
-  // Pixel centres run from 0 to size - 1; the panel's outer edges are half a pixel out.
-  const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
-  const auto y_of = [&](double py) {
-    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * sy;
-  };
-  const auto x_px = [&](double v) { return axes.origin_x + v / s; };
-  const auto y_px = [&](double v) {
-    return axes.y_up ? axes.origin_y - v / sy : axes.origin_y + v / sy;
-  };
-
-  const double x_lo = std::min(x_of(-0.5), x_of(panel.width - 0.5));
-  const double x_hi = std::max(x_of(-0.5), x_of(panel.width - 0.5));
-  const auto x_ticks = tick_values(x_lo, x_hi, axes.ticks);
-  const auto x_labels = tick_labels(x_ticks);
   for (int k = 0; k < panel_count; ++k) {
     const cv::Point o = panel_origin(panel, k, params);
     const int bottom = o.y + panel.height;
     cv::rectangle(figure, cv::Rect(o.x - 1, o.y - 1, panel.width + 2, panel.height + 2), ink, 1);
-    for (std::size_t t = 0; t < x_ticks.size(); ++t) {
-      const int x = o.x + static_cast<int>(std::lround(x_px(x_ticks[t])));
-      if (x < o.x || x >= o.x + panel.width)
-        continue;
+    for (const AxisTick& tick : marks.x) {
+      const int x = o.x + tick.px;
       cv::line(figure, {x, bottom}, {x, bottom + 4}, ink, 1);
-      const cv::Size size = text_size(x_labels[t], label_scale);
-      put_text(figure, x_labels[t], {x - size.width / 2, bottom + 6 + size.height}, label_scale,
+      const cv::Size size = text_size(tick.label, label_scale);
+      put_text(figure, tick.label, {x - size.width / 2, bottom + 6 + size.height}, label_scale,
                params.text_colour);
     }
-    const std::string name = axes.x_name + " [" + axes.unit + "]";
-    const cv::Size size = text_size(name, label_scale);
-    put_text(figure, name, {o.x + (panel.width - size.width) / 2, bottom + params.axis_bottom - 6},
-             label_scale, params.text_colour);
+    const cv::Size size = text_size(marks.x_name, label_scale);
+    put_text(figure, marks.x_name,
+             {o.x + (panel.width - size.width) / 2, bottom + params.axis_bottom - 6}, label_scale,
+             params.text_colour);
   }
 
   const cv::Point o = panel_origin(panel, 0, params);
-  const double y_lo = std::min(y_of(-0.5), y_of(panel.height - 0.5));
-  const double y_hi = std::max(y_of(-0.5), y_of(panel.height - 0.5));
-  const auto y_ticks = tick_values(y_lo, y_hi, axes.ticks);
-  const auto y_labels = tick_labels(y_ticks);
-  for (std::size_t t = 0; t < y_ticks.size(); ++t) {
-    const int y = o.y + static_cast<int>(std::lround(y_px(y_ticks[t])));
-    if (y < o.y || y >= o.y + panel.height)
-      continue;
+  for (const AxisTick& tick : marks.y) {
+    const int y = o.y + tick.px;
     cv::line(figure, {o.x - 5, y}, {o.x - 1, y}, ink, 1);
-    const cv::Size size = text_size(y_labels[t], label_scale);
-    put_text(figure, y_labels[t], {o.x - 7 - size.width, y + size.height / 2}, label_scale,
+    const cv::Size size = text_size(tick.label, label_scale);
+    put_text(figure, tick.label, {o.x - 7 - size.width, y + size.height / 2}, label_scale,
              params.text_colour);
   }
   // The y axis' name, written upwards: drawn level, then turned.
-  const std::string name = axes.y_name + " [" + y_unit + "]";
-  const cv::Size size = text_size(name, label_scale);
+  const cv::Size size = text_size(marks.y_name, label_scale);
   cv::Mat level(size.height + 6, size.width + 4, CV_8UC3,
                 cv::Scalar(params.background[0], params.background[1], params.background[2]));
-  put_text(level, name, {2, size.height + 2}, label_scale, params.text_colour);
+  put_text(level, marks.y_name, {2, size.height + 2}, label_scale, params.text_colour);
   cv::Mat upright;
   cv::rotate(level, upright, cv::ROTATE_90_COUNTERCLOCKWISE);
   const int top = o.y + std::max(0, (panel.height - upright.rows) / 2);
@@ -736,27 +710,65 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
     upright(cv::Rect(0, 0, upright.cols, rows))
         .copyTo(figure(cv::Rect(left, top, upright.cols, rows)));
 
+  if (marks.bar_px > 0) {
+    const int bar = marks.bar_px;
+    const cv::Size label = text_size(marks.bar_label, label_scale);
+    const int box_w = std::max(bar, label.width) + 12, box_h = label.height + 18;
+    const cv::Rect box(o.x + panel.width - box_w - 6, o.y + panel.height - box_h - 6, box_w,
+                       box_h);
+    if (box.x > o.x && box.y > o.y) {
+      cv::rectangle(figure, box, cv::Scalar(255, 255, 255), cv::FILLED);
+      const int x1 = box.x + box.width - 6, y = box.y + box.height - 6;
+      cv::rectangle(figure, cv::Rect(x1 - bar, y - 2, bar, 4), cv::Scalar(0, 0, 0), cv::FILLED);
+      put_text(figure, marks.bar_label, {x1 - bar / 2 - label.width / 2, y - 6}, label_scale,
+               {0, 0, 0});
+    }
+  }
+}
+
+}  // namespace
+
+AxisMarks axis_marks(const PanelAxes& axes, cv::Size panel) {
+  const double s = axes.units_per_px;
+  const double sy = axes.y_units_per_px > 0 ? axes.y_units_per_px : s;
+  // Pixel centres run from 0 to size - 1; the panel's outer edges are half a pixel out.
+  const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
+  const auto y_of = [&](double py) {
+    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * sy;
+  };
+  const auto x_px = [&](double v) { return axes.origin_x + v / s; };
+  const auto y_px = [&](double v) {
+    return axes.y_up ? axes.origin_y - v / sy : axes.origin_y + v / sy;
+  };
+  // The ticks of [lo, hi] that fall on a pixel of the panel (0 to extent - 1).
+  const auto ticks = [&](double a, double b, int extent, auto&& to_px) {
+    const auto values = tick_values(std::min(a, b), std::max(a, b), axes.ticks);
+    const auto labels = tick_labels(values);
+    std::vector<AxisTick> out;
+    for (std::size_t t = 0; t < values.size(); ++t) {
+      const auto px = static_cast<int>(std::lround(to_px(values[t])));
+      if (px >= 0 && px < extent)
+        out.push_back({px, labels[t]});
+    }
+    return out;
+  };
+  AxisMarks marks;
+  marks.x = ticks(x_of(-0.5), x_of(panel.width - 0.5), panel.width, x_px);
+  marks.y = ticks(y_of(-0.5), y_of(panel.height - 0.5), panel.height, y_px);
+  marks.x_name = axes.x_name + " [" + axes.unit + "]";
+  marks.y_name = axes.y_name + " [" + (axes.y_unit.empty() ? axes.unit : axes.y_unit) + "]";
   if (axes.scale_bar && sy == s) {
     const double length = round_length(0.25 * panel.width * s);
     const int bar = static_cast<int>(std::lround(length / s));
     if (bar >= 4) {
       char text[48];
       std::snprintf(text, sizeof text, "%g %s", length, axes.unit.c_str());
-      const cv::Size label = text_size(text, label_scale);
-      const int box_w = std::max(bar, label.width) + 12, box_h = label.height + 18;
-      const cv::Rect box(o.x + panel.width - box_w - 6, o.y + panel.height - box_h - 6, box_w,
-                         box_h);
-      if (box.x > o.x && box.y > o.y) {
-        cv::rectangle(figure, box, cv::Scalar(255, 255, 255), cv::FILLED);
-        const int x1 = box.x + box.width - 6, y = box.y + box.height - 6;
-        cv::rectangle(figure, cv::Rect(x1 - bar, y - 2, bar, 4), cv::Scalar(0, 0, 0), cv::FILLED);
-        put_text(figure, text, {x1 - bar / 2 - label.width / 2, y - 6}, label_scale, {0, 0, 0});
-      }
+      marks.bar_px = bar;
+      marks.bar_label = text;
     }
   }
+  return marks;
 }
-
-}  // namespace
 
 cv::Mat compose_figure(const std::vector<cv::Mat>& panels, const ColourScale& scale,
                        const FigureParams& params) {

@@ -132,85 +132,54 @@ void draw_panel(cairo_t* cr, const VectorPanel& panel, cv::Point origin) {
 
 // The raster draw_axes() in vector form: the same ticks at the same pixels.
 void draw_axes(cairo_t* cr, cv::Size panel, int panel_count, const FigureParams& params) {
-  const PanelAxes& axes = *params.axes;
+  const AxisMarks marks = axis_marks(*params.axes, panel);
   const double label_size = 0.8 * params.font_scale * kPointsPerFontScale;
-  const double s = axes.units_per_px;
-  const double sy = axes.y_units_per_px > 0 ? axes.y_units_per_px : s;
-  const std::string& y_unit = axes.y_unit.empty() ? axes.unit : axes.y_unit;
-  const auto x_of = [&](double px) { return (px - axes.origin_x) * s; };
-  const auto y_of = [&](double py) {
-    return (axes.y_up ? axes.origin_y - py : py - axes.origin_y) * sy;
-  };
-  const auto x_px = [&](double v) { return axes.origin_x + v / s; };
-  const auto y_px = [&](double v) {
-    return axes.y_up ? axes.origin_y - v / sy : axes.origin_y + v / sy;
-  };
   set_colour(cr, params.text_colour);
   cairo_set_line_width(cr, 1);
   cairo_set_font_size(cr, label_size);
-
-  const double x_lo = std::min(x_of(-0.5), x_of(panel.width - 0.5));
-  const double x_hi = std::max(x_of(-0.5), x_of(panel.width - 0.5));
-  const auto x_ticks = tick_values(x_lo, x_hi, axes.ticks);
-  const auto x_labels = tick_labels(x_ticks);
   for (int k = 0; k < panel_count; ++k) {
     const cv::Point o = panel_origin(panel, k, params);
     const double bottom = o.y + panel.height;
     cairo_rectangle(cr, o.x - 0.5, o.y - 0.5, panel.width + 1, panel.height + 1);
     cairo_stroke(cr);
-    for (std::size_t t = 0; t < x_ticks.size(); ++t) {
-      const double x = o.x + std::round(x_px(x_ticks[t])) + 0.5;
-      if (x < o.x || x >= o.x + panel.width)
-        continue;
+    for (const AxisTick& tick : marks.x) {
+      const double x = o.x + tick.px + 0.5;
       line(cr, x, bottom, x, bottom + 5);
-      show_text(cr, x_labels[t], x - 0.5 * text_width(cr, x_labels[t]),
+      show_text(cr, tick.label, x - 0.5 * text_width(cr, tick.label),
                 bottom + 7 + label_size * 0.75);
     }
-    const std::string name = axes.x_name + " [" + axes.unit + "]";
-    show_text(cr, name, o.x + 0.5 * (panel.width - text_width(cr, name)),
+    show_text(cr, marks.x_name, o.x + 0.5 * (panel.width - text_width(cr, marks.x_name)),
               bottom + params.axis_bottom - 6);
   }
 
   const cv::Point o = panel_origin(panel, 0, params);
-  const double y_lo = std::min(y_of(-0.5), y_of(panel.height - 0.5));
-  const double y_hi = std::max(y_of(-0.5), y_of(panel.height - 0.5));
-  const auto y_ticks = tick_values(y_lo, y_hi, axes.ticks);
-  const auto y_labels = tick_labels(y_ticks);
-  for (std::size_t t = 0; t < y_ticks.size(); ++t) {
-    const double y = o.y + std::round(y_px(y_ticks[t])) + 0.5;
-    if (y < o.y || y >= o.y + panel.height)
-      continue;
+  for (const AxisTick& tick : marks.y) {
+    const double y = o.y + tick.px + 0.5;
     line(cr, o.x - 5, y, o.x, y);
-    show_text(cr, y_labels[t], o.x - 7 - text_width(cr, y_labels[t]), y + 0.35 * label_size);
+    show_text(cr, tick.label, o.x - 7 - text_width(cr, tick.label), y + 0.35 * label_size);
   }
-  const std::string name = axes.y_name + " [" + y_unit + "]";
   cairo_save(cr);
   cairo_translate(cr, o.x - params.axis_left + 2 + 0.8 * label_size,
-                  o.y + 0.5 * (panel.height + text_width(cr, name)));
+                  o.y + 0.5 * (panel.height + text_width(cr, marks.y_name)));
   cairo_rotate(cr, -0.5 * std::numbers::pi);
-  show_text(cr, name, 0, 0);
+  show_text(cr, marks.y_name, 0, 0);
   cairo_restore(cr);
 
-  if (axes.scale_bar && sy == s) {
-    const double length = round_length(0.25 * panel.width * s);
-    const double bar = std::round(length / s);
-    if (bar >= 4) {
-      char text[48];
-      std::snprintf(text, sizeof text, "%g %s", length, axes.unit.c_str());
-      const double label_w = text_width(cr, text);
-      const double box_w = std::max(bar, label_w) + 12, box_h = 0.75 * label_size + 18;
-      const double bx = o.x + panel.width - box_w - 6, by = o.y + panel.height - box_h - 6;
-      if (bx > o.x && by > o.y) {
-        cairo_set_source_rgb(cr, 1, 1, 1);
-        cairo_rectangle(cr, bx, by, box_w, box_h);
-        cairo_fill(cr);
-        cairo_set_source_rgb(cr, 0, 0, 0);
-        const double x1 = bx + box_w - 6, y = by + box_h - 6;
-        cairo_rectangle(cr, x1 - bar, y - 2, bar, 4);
-        cairo_fill(cr);
-        show_text(cr, text, x1 - 0.5 * bar - 0.5 * label_w, y - 6);
-        set_colour(cr, params.text_colour);
-      }
+  if (marks.bar_px > 0) {
+    const double bar = marks.bar_px;
+    const double label_w = text_width(cr, marks.bar_label);
+    const double box_w = std::max(bar, label_w) + 12, box_h = 0.75 * label_size + 18;
+    const double bx = o.x + panel.width - box_w - 6, by = o.y + panel.height - box_h - 6;
+    if (bx > o.x && by > o.y) {
+      cairo_set_source_rgb(cr, 1, 1, 1);
+      cairo_rectangle(cr, bx, by, box_w, box_h);
+      cairo_fill(cr);
+      cairo_set_source_rgb(cr, 0, 0, 0);
+      const double x1 = bx + box_w - 6, y = by + box_h - 6;
+      cairo_rectangle(cr, x1 - bar, y - 2, bar, 4);
+      cairo_fill(cr);
+      show_text(cr, marks.bar_label, x1 - 0.5 * bar - 0.5 * label_w, y - 6);
+      set_colour(cr, params.text_colour);
     }
   }
 }

@@ -187,6 +187,21 @@ double magnitude_percentile(const std::vector<double>& values,
 // at_most <= 0.
 double round_length(double at_most);
 
+// What a panel's axes show, for the raster and the vector figure alike: the ticks inside
+// the panel (pixels from its left or top edge) with their labels, the axis names with
+// their units, and the scale bar (bar_px 0: none; only where x and y share a scale).
+struct AxisTick {
+  int px = 0;
+  std::string label;
+};
+struct AxisMarks {
+  std::vector<AxisTick> x, y;
+  std::string x_name, y_name;  // "name [unit]"
+  int bar_px = 0;
+  std::string bar_label;  // "5 mm"
+};
+AxisMarks axis_marks(const PanelAxes& axes, cv::Size panel);
+
 // Panels side by side (all the same size) under the title line, one colour bar on the
 // right. Size: width  = margin [+ axis_left] + n * panel_width + (n - 1) * margin + margin
 //                       + colour_bar_area,
