@@ -106,6 +106,9 @@ config::Schema compare_schema() {
                        "Kernel h of the resampling (default: the run's h)", "m");
   h.min = 0;
   h.min_exclusive = true;
+  s.choice("resample.method", "mls", {"mls", "shepard"},
+           "Particles onto the DIC grid: moving least squares (exact for linear fields, at "
+           "free surfaces too) or the Shepard sum");
   auto& support =
       s.real("resample.min_support", 0.5, "Kernel sum below which a point has too little material");
   support.min = 0;
@@ -258,6 +261,8 @@ void run_compare(const config::Config& c) {
                                     ? c.real("resample.smoothing_length")
                                     : sim.smoothing_length;
   p.resample.min_support = c.real("resample.min_support");
+  p.resample.method = c.string("resample.method") == "shepard" ? compare::ResampleMethod::shepard
+                                                               : compare::ResampleMethod::mls;
   p.filter.sample_step = static_cast<int>(c.integer("filter.sample_step"));
   p.filter.min_covered_fraction = c.real("filter.min_fraction");
   if (c.has("profiles.lines")) {

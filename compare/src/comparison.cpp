@@ -27,7 +27,7 @@ namespace grainflow::compare {
 namespace {
 
 // 2: the /xdmf group (geometry in metres, interleaved; 3-component vectors with NaN).
-constexpr int compare_format_version = 2;
+constexpr int compare_format_version = 3;
 
 // The viewer's vectors in /xdmf/NNNNNN, in the DIC run's physical axes (whole datasets per
 // stage: ParaView's XDMF readers do not read hyperslabs alike).

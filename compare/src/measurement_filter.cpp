@@ -87,9 +87,10 @@ SimulatedOnGrid simulate_measurement(const ParticleField& particles, const Align
       const std::size_t s = sat_index(i + 1, j + 1);
       sat_c[s] =
           c + sat_c[sat_index(i, j + 1)] + sat_c[sat_index(i + 1, j)] - sat_c[sat_index(i, j)];
-      sat_x[s] = c * lattice.vx[k] + sat_x[sat_index(i, j + 1)] + sat_x[sat_index(i + 1, j)] -
+      const double vx = c > 0 ? lattice.vx[k] : 0.0, vy = c > 0 ? lattice.vy[k] : 0.0;
+      sat_x[s] = c * vx + sat_x[sat_index(i, j + 1)] + sat_x[sat_index(i + 1, j)] -
                  sat_x[sat_index(i, j)];
-      sat_y[s] = c * lattice.vy[k] + sat_y[sat_index(i, j + 1)] + sat_y[sat_index(i + 1, j)] -
+      sat_y[s] = c * vy + sat_y[sat_index(i, j + 1)] + sat_y[sat_index(i + 1, j)] -
                  sat_y[sat_index(i, j)];
     }
   }

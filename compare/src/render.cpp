@@ -239,6 +239,9 @@ PixelDisplacement true_displacement(const ParticleSnapshot& from, const Particle
   ResampleParams params;
   params.smoothing_length = smoothing_length;
   params.min_support = min_support;
+  // The Shepard sum: the rendered series and their truth stay what they were (the pixels
+  // at the material's edge move with the centroid of the particles around them).
+  params.method = ResampleMethod::shepard;
   const PointSamples s = resample(moving, qx, qy, params);
   PixelDisplacement out;
   out.u.create(height, width, CV_32F);

@@ -62,7 +62,7 @@ TEST_CASE("points without material around them are masked, the surface is half",
   CHECK(s.covered[0] == 1);
   CHECK(s.support[1] == Approx(0.5).margin(0.05));  // on the free surface
   CHECK(s.covered[2] == 0);
-  CHECK(s.vx[2] == 0);
+  CHECK(std::isnan(s.vx[2]));  // flagged, never 0
   CHECK(s.support[3] == 0);
   params.smoothing_length = 0;
   CHECK_THROWS_AS(resample(particles, {0.0}, {0.0}, params), grainflow::ConfigError);
@@ -119,4 +119,58 @@ TEST_CASE("facets beyond the material are masked by the filter", "[resample]") {
   CHECK(g.covered[1] == 0);
   // A linear field's window mean is its value at the window centre.
   CHECK(g.vx[0] == Approx(0.2 + 3.0 * 0.005 - 1.0 * 0.005).epsilon(1e-3));
+}
+
+TEST_CASE("a rotating disc's velocity at its rim: moving least squares exact, Shepard not",
+          "[resample]") {
+  // Rigid rotation about the centre: a linear field, which the Shepard sum returns as its
+  // value at the centroid of the neighbours, so that it errs where they lie on one side.
+  const double dx = 5e-4, h = 1.2 * dx, radius = 0.01, omega = 20.0;  // ω R = 0.2 m/s
+  ParticleField p;
+  for (double y = -radius + 0.5 * dx; y < radius; y += dx)
+    for (double x = -radius + 0.5 * dx; x < radius; x += dx)
+      if (std::hypot(x, y) < radius) {
+        p.x.push_back(x);
+        p.y.push_back(y);
+        p.vx.push_back(-omega * y);
+        p.vy.push_back(omega * x);
+        p.volume.push_back(dx * dx);
+      }
+  std::vector<double> qx, qy;
+  for (double y = -radius - h; y < radius + h; y += 0.37 * dx)
+    for (double x = -radius - h; x < radius + h; x += 0.41 * dx) {
+      qx.push_back(x);
+      qy.push_back(y);
+    }
+  ResampleParams params;
+  params.smoothing_length = h;
+  auto worst = [&](ResampleMethod method, bool rim) {
+    params.method = method;
+    const auto s = resample(p, qx, qy, params);
+    double e = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < qx.size(); ++i) {
+      const double r = std::hypot(qx[i], qy[i]);
+      if (!s.covered[i]) {
+        CHECK(std::isnan(s.vx[i]));  // flagged, never 0
+        continue;
+      }
+      if (rim ? r < radius - 2.0 * h : r > radius - 3.0 * h)
+        continue;
+      ++count;
+      e = std::max(e, std::hypot(s.vx[i] + omega * qy[i], s.vy[i] - omega * qx[i]));
+    }
+    REQUIRE(count > 100);
+    return e;
+  };
+  const double mls_rim = worst(ResampleMethod::mls, true);
+  const double mls_inside = worst(ResampleMethod::mls, false);
+  const double shepard_rim = worst(ResampleMethod::shepard, true);
+  const double shepard_inside = worst(ResampleMethod::shepard, false);
+  INFO("largest error [m/s]: MLS rim " << mls_rim << ", inside " << mls_inside
+                                       << "; Shepard rim " << shepard_rim << ", inside "
+                                       << shepard_inside);
+  CHECK(mls_rim < 1e-12);
+  CHECK(mls_inside < 1e-12);
+  CHECK(shepard_rim > 1e-3);  // the bias the moving least squares removes
 }

@@ -33,7 +33,7 @@ struct MeasurementFilterParams {
 
 // Per facet (row-major, iy * nx + ix), velocities in image axes [m/s].
 struct SimulatedOnGrid {
-  std::vector<double> raw_vx, raw_vy;  // Shepard sum at the facet centre
+  std::vector<double> raw_vx, raw_vy;  // resampled at the facet centre; NaN where not covered
   std::vector<std::uint8_t> raw_covered;
   std::vector<double> vx, vy;  // window-averaged, then the integration matrix
   std::vector<std::uint8_t> covered;
