@@ -427,9 +427,9 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       StageMetrics stage;
       stage.time = dic.times[p];
       stage.sim_time = sim_t;
-      stage.vx = compare_fields(mvx, simulated.vx, both);
-      stage.vy = compare_fields(mvy, simulated.vy, both);
-      stage.speed = compare_fields(m_speed, s_speed, both);
+      stage.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered);
+      stage.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered);
+      stage.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered);
       summary.stages.push_back(stage);
 
       const std::vector<const std::vector<double>*> values{

@@ -107,14 +107,14 @@ TEST_CASE("closed loop: DIC on a rendered shear flow recovers the filtered flow"
     }
     const auto simulated = simulate_measurement(particles, align, layout, rp, fp);
     std::vector<double> measured_vy(grid.size()), measured_vx(grid.size());
-    std::vector<std::uint8_t> both(grid.size());
+    std::vector<std::uint8_t> usable(grid.size());
     for (std::size_t i = 0; i < grid.size(); ++i) {
       measured_vx[i] = field.u[i] * align.scale * fps;  // image axes, m/s
       measured_vy[i] = field.v[i] * align.scale * fps;
-      both[i] = field.usable(i) && simulated.covered[i];
+      usable[i] = field.usable(i);
     }
-    const Metrics vy = compare_fields(measured_vy, simulated.vy, both);
-    const Metrics vx = compare_fields(measured_vx, simulated.vx, both);
+    const Metrics vy = compare_fields(measured_vy, simulated.vy, usable, simulated.covered);
+    const Metrics vx = compare_fields(measured_vx, simulated.vx, usable, simulated.covered);
     INFO("facets: " << field.count(dic::FacetStatus::valid) << " valid, "
                     << field.count(dic::FacetStatus::low_correlation) << " low correlation, "
                     << field.count(dic::FacetStatus::outlier) << " outliers of " << field.size());
