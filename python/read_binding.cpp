@@ -532,7 +532,7 @@ as --sph.section).)");
       py::arg("path"),
       R"(A result of `grainflow compare`: x, y (the DIC grid [px]), time, sim_time, dic_pair;
 fields (dic_vx, sph_vx, diff_vx, both, ... stages x ny x nx [m/s]); metrics (vx, vy,
-speed: stages x 7, columns in metric_columns); profiles; units.)");
+speed: stages x 8, columns in metric_columns); profiles; units.)");
 }
 
 }  // namespace grainflow::python

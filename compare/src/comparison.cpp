@@ -32,7 +32,8 @@ constexpr int compare_format_version = 3;
 // The viewer's vectors in /xdmf/NNNNNN, in the DIC run's physical axes (whole datasets per
 // stage: ParaView's XDMF readers do not read hyperslabs alike).
 const char* const kViewerVectors[] = {"dic_velocity", "sph_velocity", "difference"};
-constexpr const char* metric_columns = "count coverage bias rmse mae nrmse pearson";
+constexpr const char* metric_columns =
+    "count coverage bias rmse mae nrmse pearson within_2_sigma";
 
 // The fields written per stage, in image axes [m/s].
 const std::vector<std::pair<std::string, std::string>>& field_specs() {
@@ -103,12 +104,14 @@ std::string json_metrics(const Metrics& m) {
   out << "{\"count\": " << m.count << ", \"coverage\": " << json_number(m.coverage)
       << ", \"bias\": " << json_number(m.bias) << ", \"rmse\": " << json_number(m.rmse)
       << ", \"mae\": " << json_number(m.mae) << ", \"nrmse\": " << json_number(m.nrmse)
-      << ", \"pearson\": " << json_number(m.pearson) << "}";
+      << ", \"pearson\": " << json_number(m.pearson)
+      << ", \"within_2_sigma\": " << json_number(m.within_2_sigma) << "}";
   return out.str();
 }
 
-std::array<double, 7> metric_row(const Metrics& m) {
-  return {static_cast<double>(m.count), m.coverage, m.bias, m.rmse, m.mae, m.nrmse, m.pearson};
+std::array<double, 8> metric_row(const Metrics& m) {
+  return {static_cast<double>(m.count), m.coverage, m.bias, m.rmse, m.mae, m.nrmse, m.pearson,
+          m.within_2_sigma};
 }
 
 // Mean of a metric over the stages that have it.
@@ -144,7 +147,8 @@ std::string summary_json(const ComparisonSummary& summary, const fs::path& outpu
         << ", \"nrmse\": " << json_number(mean_over(summary.stages, &Metrics::nrmse, member))
         << ", \"pearson\": " << json_number(mean_over(summary.stages, &Metrics::pearson, member))
         << ", \"coverage\": " << json_number(mean_over(summary.stages, &Metrics::coverage, member))
-        << "}" << (c < 2 ? "," : "") << "\n";
+        << ", \"within_2_sigma\": "
+        << json_number(mean_over(summary.stages, &Metrics::within_2_sigma, member)) << "}" << (c < 2 ? "," : "") << "\n";
   }
   out << "  },\n  \"per_stage\": [\n";
   for (std::size_t i = 0; i < summary.stages.size(); ++i) {
@@ -354,7 +358,7 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     std::vector<h5::Stack<double>> metric_stacks;
     for (const char* component : {"vx", "vy", "speed"}) {
       metric_stacks.emplace_back(root, std::string("/metrics/") + component,
-                                 std::vector<hsize_t>{7},
+                                 std::vector<hsize_t>{8},
                                  h5::Meta{"m/s", std::string("agreement of ") + component +
                                                      " per stage: " + metric_columns});
       h5::write_attribute(
@@ -427,9 +431,20 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       StageMetrics stage;
       stage.time = dic.times[p];
       stage.sim_time = sim_t;
-      stage.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered);
-      stage.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered);
-      stage.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered);
+      // The uncertainty of the measured speed, to first order: (vx σx, vy σy)/|v|.
+      const bool sigma = measured.sigma_vx.size() == n && measured.sigma_vy.size() == n;
+      std::vector<double> sigma_speed(sigma ? n : 0);
+      for (std::size_t i = 0; i < sigma_speed.size(); ++i)
+        sigma_speed[i] = m_speed[i] > 0 ? std::hypot(mvx[i] * measured.sigma_vx[i],
+                                                     mvy[i] * measured.sigma_vy[i]) /
+                                              m_speed[i]
+                                        : std::numeric_limits<double>::quiet_NaN();
+      stage.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered,
+                                sigma ? &measured.sigma_vx : nullptr);
+      stage.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered,
+                                sigma ? &measured.sigma_vy : nullptr);
+      stage.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered,
+                                   sigma ? &sigma_speed : nullptr);
       summary.stages.push_back(stage);
 
       const std::vector<const std::vector<double>*> values{

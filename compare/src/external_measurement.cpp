@@ -63,6 +63,7 @@ double metres_per(LengthUnit u, const ExternalMeasurementParams& params, const s
 // The columns of one file and how their values become image pixels and m/s.
 struct Columns {
   int x = -1, y = -1, vx = -1, vy = -1, valid = -1, status = -1;
+  int sigma_x = -1, sigma_y = -1;  // optional: the vectors' standard uncertainty
   LengthUnit coordinates = LengthUnit::unknown;
   double to_metres_per_second = 1;  // vector value -> m/s
 };
@@ -124,6 +125,20 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   if (unit_of(c.vx) != unit_of(c.vy)) {
     throw InputError(file + ": " + vx_name + " is in '" + unit_of(c.vx) + "', " + vy_name +
                      " in '" + unit_of(c.vy) + "'");
+  }
+  // sigma_<vector x>, sigma_<vector y>: in the vectors' unit (grainflow's pair CSV has
+  // sigma_u [px] beside u [px], sigma_vx [m/s] beside vx [m/s]).
+  c.sigma_x = t.find({"sigma_" + vx_name});
+  c.sigma_y = t.find({"sigma_" + vy_name});
+  if ((c.sigma_x >= 0) != (c.sigma_y >= 0)) {
+    throw InputError(file + ": sigma_" + (c.sigma_x >= 0 ? vx_name : vy_name) +
+                     " without sigma_" + (c.sigma_x >= 0 ? vy_name : vx_name));
+  }
+  for (const int k : {c.sigma_x, c.sigma_y}) {
+    if (k >= 0 && !unit_of(k).empty() && unit_of(k) != unit_of(c.vx)) {
+      throw InputError(file + ": " + t.names[static_cast<std::size_t>(k)] + " is in '" +
+                       unit_of(k) + "', the vectors in '" + unit_of(c.vx) + "'");
+    }
   }
   const std::string vu = unit_of(c.vx).empty() ? detail::lower(params.vector_units) : unit_of(c.vx);
   if (vu.empty()) {
@@ -287,6 +302,11 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
     stage.vx.assign(nx * ny, 0.0);
     stage.vy.assign(nx * ny, 0.0);
     stage.usable.assign(nx * ny, 0);
+    const bool sigma = c.sigma_x >= 0;
+    if (sigma) {
+      stage.sigma_vx.assign(nx * ny, std::numeric_limits<double>::quiet_NaN());
+      stage.sigma_vy.assign(nx * ny, std::numeric_limits<double>::quiet_NaN());
+    }
     std::vector<std::uint8_t> seen(nx * ny, 0);
     for (std::size_t r = 0; r < t.rows(); ++r) {
       const double X = t.columns[c.x][r], Y = t.columns[c.y][r];
@@ -318,6 +338,10 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
         stage.usable[i] = 1;
         stage.vx[i] = vx;
         stage.vy[i] = vy;
+        if (sigma) {
+          stage.sigma_vx[i] = std::abs(t.columns[c.sigma_x][r] * c.to_metres_per_second);
+          stage.sigma_vy[i] = std::abs(t.columns[c.sigma_y][r] * c.to_metres_per_second);
+        }
       }
     }
     return stage;

@@ -51,6 +51,10 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
     stage.vx = dic->field("vx", pair);
     stage.vy = dic->field("vy", pair);
     const auto status = dic->status(pair);
+    if (dic->has_field("sigma_vx") && dic->has_field("sigma_vy")) {
+      stage.sigma_vx = dic->field("sigma_vx", pair);
+      stage.sigma_vy = dic->field("sigma_vy", pair);
+    }
     stage.usable.resize(status.size());
     for (std::size_t i = 0; i < status.size(); ++i) {
       const bool usable = status[i] == dic::FacetStatus::valid ||

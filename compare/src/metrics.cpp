@@ -9,7 +9,8 @@ namespace grainflow::compare {
 
 Metrics compare_fields(const std::vector<double>& measured, const std::vector<double>& simulated,
                        const std::vector<std::uint8_t>& measured_usable,
-                       const std::vector<std::uint8_t>& simulated_covered) {
+                       const std::vector<std::uint8_t>& simulated_covered,
+                       const std::vector<double>* sigma) {
   assert(measured.size() == simulated.size() && measured.size() == measured_usable.size() &&
          measured.size() == simulated_covered.size());
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -39,9 +40,23 @@ Metrics compare_fields(const std::vector<double>& measured, const std::vector<do
     hi = std::max(hi, measured[i]);
   }
   m.coverage = either ? static_cast<double>(m.count) / static_cast<double>(either) : nan;
+  m.within_2_sigma = nan;
   if (m.count == 0) {
     m.bias = m.rmse = m.mae = m.nrmse = m.pearson = nan;
     return m;
+  }
+  if (sigma) {
+    assert(sigma->size() == size);
+    std::size_t known = 0, within = 0;
+    for (std::size_t i = 0; i < size; ++i) {
+      const double u = (*sigma)[i];
+      if (!both[i] || !(u >= 0) || !std::isfinite(u))
+        continue;
+      ++known;
+      within += std::abs(measured[i] - simulated[i]) <= 2.0 * u;
+    }
+    if (known)
+      m.within_2_sigma = static_cast<double>(within) / static_cast<double>(known);
   }
   const double n = static_cast<double>(m.count);
   m.bias = sum_d / n;

@@ -113,16 +113,24 @@ TEST_CASE("closed loop: DIC on a rendered shear flow recovers the filtered flow"
       measured_vy[i] = field.v[i] * align.scale * fps;
       usable[i] = field.usable(i);
     }
-    const Metrics vy = compare_fields(measured_vy, simulated.vy, usable, simulated.covered);
+    std::vector<double> sigma_vy(grid.size());
+    for (std::size_t i = 0; i < grid.size(); ++i)
+      sigma_vy[i] = field.sigma_v[i] * align.scale * fps;
+    const Metrics vy =
+        compare_fields(measured_vy, simulated.vy, usable, simulated.covered, &sigma_vy);
     const Metrics vx = compare_fields(measured_vx, simulated.vx, usable, simulated.covered);
     INFO("facets: " << field.count(dic::FacetStatus::valid) << " valid, "
                     << field.count(dic::FacetStatus::low_correlation) << " low correlation, "
                     << field.count(dic::FacetStatus::outlier) << " outliers of " << field.size());
     INFO("pair " << pair << ": vy rmse " << vy.rmse << " m/s, bias " << vy.bias << ", r "
-                 << vy.pearson << ", coverage " << vy.coverage << "; vx rmse " << vx.rmse);
+                 << vy.pearson << ", coverage " << vy.coverage << ", within 2 sigma "
+                 << vy.within_2_sigma << "; vx rmse " << vx.rmse);
     CHECK(vy.coverage > 0.9);  // facets the plug carries out of the image are rejected
     // 0.02 px/frame = 2e-3 m/s here: see docs/validation.md (closed loop).
     CHECK(vy.rmse < 2e-3);
+    // The DIC's own uncertainty covers most of the difference (0.88 measured; the bands'
+    // shape-function error is not in σ, so not the 0.95 of a calibrated σ alone).
+    CHECK(vy.within_2_sigma > 0.8);
     CHECK(std::abs(vy.bias) < 1e-3);
     CHECK(vy.pearson > 0.995);
     CHECK(vx.rmse < 2e-3);

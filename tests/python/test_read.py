@@ -115,16 +115,20 @@ def test_comparison(runs):
     c = grainflow.read_compare(runs / "cmp.h5")
     summary = json.loads((runs / "cmp.json").read_text())
     assert c["kind"] == "compare"
-    assert c["metrics"]["vy"].shape == (PAIRS, 7)
+    assert c["metrics"]["vy"].shape == (PAIRS, 8)
     assert c["units"]["diff_vx"] == "m/s"
     assert c["metric_columns"] == ["count", "coverage", "bias", "rmse", "mae", "nrmse",
-                                   "pearson"]
+                                   "pearson", "within_2_sigma"]
     np.testing.assert_allclose(c["time"], [s["time"] for s in summary["per_stage"]], rtol=1e-9)
     for k, stage in enumerate(summary["per_stage"]):
         for component in ("vx", "vy", "speed"):
             for column, name in enumerate(c["metric_columns"]):
+                expected = stage[component][name]
+                if expected is None:  # null in the JSON: undefined
+                    assert np.isnan(c["metrics"][component][k, column]), (k, component, name)
+                    continue
                 assert c["metrics"][component][k, column] == pytest.approx(
-                    stage[component][name], rel=1e-8), (k, component, name)
+                    expected, rel=1e-8), (k, component, name)
     assert c["units"]["sim_time"] == "s" and c["units"]["x"] == "px"
     f = c["fields"]
     both = f["both"] == 1

@@ -105,14 +105,15 @@ TEST_CASE("the README's external CSV field against an external VTK run", "[exter
   auto file = grainflow::h5::open_grainflow_file(dir / "cmp.h5", "compare");
   const auto vx = grainflow::h5::read_dataset<double>(file.id(), "/metrics/vx");
   const auto vy = grainflow::h5::read_dataset<double>(file.id(), "/metrics/vy");
-  REQUIRE(vy.dims == std::vector<hsize_t>{3, 7});
+  REQUIRE(vy.dims == std::vector<hsize_t>{3, 8});
   for (std::size_t s = 0; s < 3; ++s) {
     INFO("stage " << s);
-    CHECK(vy.data[s * 7] == 21 * 13);                     // every vector compared
-    CHECK(vx.data[s * 7 + 2] == Approx(0).margin(1e-6));  // bias
-    CHECK(vx.data[s * 7 + 3] < 1e-6);                     // RMSE
-    CHECK(vy.data[s * 7 + 2] == Approx(-kOffset).margin(1e-6));
-    CHECK(vy.data[s * 7 + 3] == Approx(kOffset).margin(1e-6));
+    CHECK(vy.data[s * 8] == 21 * 13);                     // every vector compared
+    CHECK(vx.data[s * 8 + 2] == Approx(0).margin(1e-6));  // bias
+    CHECK(vx.data[s * 8 + 3] < 1e-6);                     // RMSE
+    CHECK(vy.data[s * 8 + 2] == Approx(-kOffset).margin(1e-6));
+    CHECK(vy.data[s * 8 + 3] == Approx(kOffset).margin(1e-6));
+    CHECK(std::isnan(vy.data[s * 8 + 7]));  // a CSV without uncertainties
   }
   std::printf("README route: vy bias %.9f m/s (expected %.9f), vx RMSE %.3g m/s\n", vy.data[2],
               -kOffset, vx.data[3]);

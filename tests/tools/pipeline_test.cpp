@@ -57,10 +57,14 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
 
   auto file = grainflow::h5::open_grainflow_file(dir / "cmp.h5", "compare");
   const auto vy = grainflow::h5::read_dataset<double>(file.id(), "/metrics/vy");
-  REQUIRE(vy.dims == std::vector<hsize_t>{5, 7});
+  REQUIRE(vy.dims == std::vector<hsize_t>{5, 8});
   for (std::size_t s = 0; s < 5; ++s) {
-    const double coverage = vy.data[s * 7 + 1], rmse = vy.data[s * 7 + 3];
-    INFO("stage " << s << ": coverage " << coverage << ", vy rmse " << rmse << " m/s");
+    const double coverage = vy.data[s * 8 + 1], rmse = vy.data[s * 8 + 3];
+    const double within = vy.data[s * 8 + 7];
+    INFO("stage " << s << ": coverage " << coverage << ", vy rmse " << rmse << " m/s, "
+                  << within << " within 2 sigma");
+    CHECK(within >= 0);  // the DIC gives its uncertainty: defined
+    CHECK(within <= 1);
     CHECK(coverage > 0.5);  // most of the image is the column
     CHECK(rmse < 0.02);     // against falls of up to ~0.2 m/s
   }
@@ -112,15 +116,18 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
       REQUIRE(a.dims == b.dims);
       for (std::size_t s = 0; s < 5; ++s) {
         INFO(component << ", stage " << s);
-        CHECK(b.data[s * 7] == a.data[s * 7]);                               // count
-        CHECK(b.data[s * 7 + 2] == Approx(a.data[s * 7 + 2]).margin(1e-6));  // bias
-        CHECK(b.data[s * 7 + 3] == Approx(a.data[s * 7 + 3]).margin(1e-6));  // RMSE
+        CHECK(b.data[s * 8] == a.data[s * 8]);                               // count
+        CHECK(b.data[s * 8 + 2] == Approx(a.data[s * 8 + 2]).margin(1e-6));  // bias
+        CHECK(b.data[s * 8 + 3] == Approx(a.data[s * 8 + 3]).margin(1e-6));  // RMSE
+        // The CSV's sigma_u, sigma_v: the same share within 2 sigma but for a facet whose
+        // difference lies within the CSV's rounding of 2 sigma.
+        CHECK(b.data[s * 8 + 7] == Approx(a.data[s * 8 + 7]).margin(0.02));
       }
     }
     const auto a = grainflow::h5::read_dataset<double>(file.id(), "/metrics/vy");
     const auto b = grainflow::h5::read_dataset<double>(csv_file.id(), "/metrics/vy");
     std::printf("DIC file vs its CSV pair files, stage 2: vy RMSE %.9f vs %.9f m/s\n",
-                a.data[2 * 7 + 3], b.data[2 * 7 + 3]);
+                a.data[2 * 8 + 3], b.data[2 * 8 + 3]);
   }
 
   // Inputs that do not fit together: each a clear error with exit code 3.

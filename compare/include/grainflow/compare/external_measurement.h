@@ -6,6 +6,8 @@
 //   vx, vy   or   u, v        velocity, or displacement between the two frames of a pair
 //   valid / isvalid           optional: 0 marks an unusable vector
 //   status                    optional: grainflow's facet codes (0, 5, 7 usable)
+//   sigma_vx, sigma_vy  or  sigma_u, sigma_v
+//                             optional: the vectors' standard uncertainty, in their unit
 // Column names are matched in any case; a unit in brackets after the name ("x [mm]",
 // "vx (m/s)") is the column's unit, otherwise `units` (coordinates) or `vector_units`
 // (vectors) is: nothing is guessed, as DaVis writes x in mm beside Vx in m/s. A vector in

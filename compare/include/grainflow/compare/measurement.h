@@ -22,6 +22,9 @@ namespace grainflow::compare {
 struct MeasuredStage {
   std::vector<double> vx, vy;        // image axes [m/s], row-major ny x nx; 0 where unusable
   std::vector<std::uint8_t> usable;  // 1 where the tool measured the point
+  // The standard uncertainty of vx, vy [m/s] where the tool gives one (grainflow's DIC
+  // result: sigma_vx, sigma_vy), NaN where not; empty when the tool gives none.
+  std::vector<double> sigma_vx, sigma_vy;
 };
 
 struct MeasurementSeries {
