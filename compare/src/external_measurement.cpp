@@ -60,10 +60,20 @@ double metres_per(LengthUnit u, const ExternalMeasurementParams& params, const s
   throw ConfigError(where + " names no unit: give --dic.units px|mm|m");
 }
 
+// A DICe solution file (DICe_solution_N.txt: SUBSET_ID, COORDINATE_X, COORDINATE_Y,
+// DISPLACEMENT_X, DISPLACEMENT_Y, SIGMA, ...): pixels in image axes, the displacement
+// from the reference image, SIGMA its predicted standard deviation [px], −1 where the
+// point failed.
+bool is_dice(const detail::Table& t) {
+  return t.find({"subset_id"}) >= 0 && t.find({"coordinate_x"}) >= 0 &&
+         t.find({"displacement_x"}) >= 0 && t.find({"sigma"}) >= 0;
+}
+
 // The columns of one file and how their values become image pixels and m/s.
 struct Columns {
   int x = -1, y = -1, vx = -1, vy = -1, valid = -1, status = -1;
   int sigma_x = -1, sigma_y = -1;  // optional: the vectors' standard uncertainty
+  bool dice = false;                // a negative sigma marks a failed point
   LengthUnit coordinates = LengthUnit::unknown;
   double to_metres_per_second = 1;  // vector value -> m/s
 };
@@ -83,8 +93,9 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
       throw InputError(file + ": no column '" + name + "' (dic.columns)");
     return found;
   };
-  c.x = column(0, {"x"});
-  c.y = column(1, {"y"});
+  c.dice = is_dice(t);
+  c.x = column(0, {"x", "coordinate_x"});
+  c.y = column(1, {"y", "coordinate_y"});
   if (c.x < 0 || c.y < 0) {
     throw InputError(file + ": no '" + std::string(c.x < 0 ? "x" : "y") +
                      "' column (the header names: " +
@@ -99,8 +110,8 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   c.vx = column(2, {"vx"});
   c.vy = column(3, {"vy"});
   if (c.vx < 0 || c.vy < 0) {
-    c.vx = t.find({"u"});
-    c.vy = t.find({"v"});
+    c.vx = t.find({"u", "displacement_x"});
+    c.vy = t.find({"v", "displacement_y"});
   }
   if (c.vx < 0 || c.vy < 0) {
     throw InputError(file + ": no velocity columns (vx, vy) or displacement columns (u, v)");
@@ -109,8 +120,13 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   c.status = t.find({"status"});
 
   const auto unit_of = [&](int k) { return t.units[static_cast<std::size_t>(k)]; };
-  const std::string xu = unit_of(c.x).empty() ? unit_name(params.units) : unit_of(c.x);
-  const std::string yu = unit_of(c.y).empty() ? unit_name(params.units) : unit_of(c.y);
+  const auto coordinate_unit = [&](int k) {
+    if (!unit_of(k).empty())
+      return unit_of(k);
+    return c.dice && params.units == LengthUnit::unknown ? std::string("px")
+                                                         : unit_name(params.units);
+  };
+  const std::string xu = coordinate_unit(c.x), yu = coordinate_unit(c.y);
   if (xu != yu)
     throw InputError(file + ": x is in '" + xu + "', y in '" + yu + "'");
   c.coordinates = parse_length(xu);
@@ -130,6 +146,8 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   // sigma_u [px] beside u [px], sigma_vx [m/s] beside vx [m/s]).
   c.sigma_x = t.find({"sigma_" + vx_name});
   c.sigma_y = t.find({"sigma_" + vy_name});
+  if (c.dice && params.columns.empty())
+    c.sigma_x = c.sigma_y = t.find({"sigma"});  // one for both components
   if ((c.sigma_x >= 0) != (c.sigma_y >= 0)) {
     throw InputError(file + ": sigma_" + (c.sigma_x >= 0 ? vx_name : vy_name) +
                      " without sigma_" + (c.sigma_x >= 0 ? vy_name : vx_name));
@@ -140,7 +158,9 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
                        unit_of(k) + "', the vectors in '" + unit_of(c.vx) + "'");
     }
   }
-  const std::string vu = unit_of(c.vx).empty() ? detail::lower(params.vector_units) : unit_of(c.vx);
+  std::string vu = unit_of(c.vx).empty() ? detail::lower(params.vector_units) : unit_of(c.vx);
+  if (vu.empty() && c.dice)
+    vu = "px";
   if (vu.empty()) {
     throw ConfigError(file + ": the header gives no unit for " + vx_name + ", " + vy_name +
                       ": give --dic.vector_units (m/s, mm/s, px/s; or m, mm, px for "
@@ -210,10 +230,12 @@ std::size_t axis_index(const std::vector<double>& axis, double v) {
 MeasurementSeries open_external_measurement(const std::string& pattern,
                                             const ExternalMeasurementParams& params) {
   const std::vector<fs::path> files = detail::expand_file_series(pattern);
-  if (!params.y_up)
+  // The grid from the first file; every other file must hold points of the same grid.
+  const detail::Table first = detail::read_table(files[0]);
+  if (!params.y_up && !is_dice(first))
     throw ConfigError(pattern +
                       ": declare the direction of the file's y axis (--dic.y_axis up|down)");
-  const bool y_up = *params.y_up;
+  const bool y_up = params.y_up.value_or(false);  // DICe: image axes, y down
 
   MeasurementSeries m;
   m.name = files.size() == 1 ? files[0].string() : pattern;
@@ -239,8 +261,6 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
                         ")");
   }
 
-  // The grid from the first file; every other file must hold points of the same grid.
-  const detail::Table first = detail::read_table(files[0]);
   if (first.rows() == 0)
     throw InputError(files[0].string() + ": holds no data row");
   const Columns columns = find_columns(first, params);
@@ -334,6 +354,8 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
         const double code = t.columns[c.status][r];
         usable = usable && (code == 0 || code == 5 || code == 7);  // valid, replaced, recovered
       }
+      if (c.dice && c.sigma_x >= 0)
+        usable = usable && t.columns[c.sigma_x][r] >= 0;
       if (usable) {
         stage.usable[i] = 1;
         stage.vx[i] = vx;

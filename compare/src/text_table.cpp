@@ -94,7 +94,7 @@ std::vector<std::string> split_fields(const std::string& line, char separator) {
 
 bool skipped_line(const std::string& line) {
   const std::string t = trim(line);
-  return t.empty() || t[0] == '#' || t[0] == '%';
+  return t.empty() || t[0] == '#' || t[0] == '%' || t[0] == '*';  // '*': DICe's header
 }
 
 }  // namespace

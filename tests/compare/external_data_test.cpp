@@ -413,6 +413,44 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
   CHECK(openpiv.stages[0].vx.count == 66);
   CHECK(openpiv.stages[0].vx.bias == Approx(offset).margin(2e-6));
   CHECK(openpiv.stages[0].vy.rmse < 2e-6);
+
+  // The same flow as a DICe solution file: its "***" preamble, then SUBSET_ID,
+  // COORDINATE_X, ... in px and image axes, DISPLACEMENT_X/Y [px] over one frame (an
+  // incremental correlation), SIGMA [px] and −1 where a point failed (here the first
+  // subset). No unit and no y axis need be declared: the format fixes them.
+  {
+    std::ofstream txt(dir / "DICe_solution_0.txt");
+    txt << "***\n*** Digital Image Correlation Engine (DICe)\n*** Subset size: 8\n***\n"
+        << "SUBSET_ID,COORDINATE_X,COORDINATE_Y,DISPLACEMENT_X,DISPLACEMENT_Y,SIGMA,GAMMA,"
+           "BETA,STATUS_FLAG,UNCERTAINTY\n";
+    int id = 0;
+    for (int j = 0; j < 6; ++j) {
+      for (int i = 0; i < 11; ++i, ++id) {
+        const double x_mm = 10.0 + 4.0 * i, z_mm = 30.0 - 4.0 * j;
+        const double vx = flow_vx(x_mm * 1e-3, z_mm * 1e-3, 0.005) + offset;
+        const double vz = flow_vz(x_mm * 1e-3, z_mm * 1e-3, 0.005);
+        // σ 0.02 px = 0.01 m/s: the 0.01 m/s offset lies within 2σ everywhere.
+        txt << id << "," << x_mm / 0.5 << "," << (40.0 - z_mm) / 0.5 << ","
+            << number(vx / 0.5) << "," << number(-vz / 0.5) << "," << (id == 0 ? -1.0 : 0.02)
+            << ",0.01,0,4,0.01\n";
+      }
+    }
+  }
+  compare::ExternalMeasurementParams dp_params;
+  dp_params.scale = 0.5e-3;
+  dp_params.fps = 1000;
+  dp_params.times = {0.005};
+  dp_params.window = 8;
+  const compare::MeasurementSeries dice =
+      compare::open_external_measurement((dir / "DICe_solution_0.txt").string(), dp_params);
+  const auto dice_summary = compare::run_comparison(dice, sim, pp, dir / "dice.h5", "");
+  REQUIRE(dice_summary.stages.size() == 1);
+  const auto& d = dice_summary.stages[0];
+  CHECK(d.vx.count == 65);  // the failed subset left out
+  CHECK(d.vx.bias == Approx(offset).margin(2e-6));
+  CHECK(d.vy.rmse < 2e-6);
+  CHECK(d.vx.within_2_sigma == 1.0);
+  CHECK(d.vy.within_2_sigma == 1.0);
   fs::remove_all(dir);
 }
 

@@ -1,13 +1,16 @@
 #pragma once
 // Vector fields measured by other DIC/PIV tools, one file per stage, as the comparison's
 // MeasurementSeries: a delimited text table with a header row (CSV/TXT: PIVlab, OpenPIV,
-// grainflow's own `--csv` pair files) or a Tecplot ASCII file (DaVis, PIVlab). Read:
+// DICe's solution files, grainflow's own `--csv` pair files) or a Tecplot ASCII file
+// (DaVis, PIVlab). Read:
 //   x, y                      the grid point, on a regular grid (missing points unusable)
 //   vx, vy   or   u, v        velocity, or displacement between the two frames of a pair
 //   valid / isvalid           optional: 0 marks an unusable vector
 //   status                    optional: grainflow's facet codes (0, 5, 7 usable)
 //   sigma_vx, sigma_vy  or  sigma_u, sigma_v
 //                             optional: the vectors' standard uncertainty, in their unit
+// DICe's files (SUBSET_ID, COORDINATE_X/Y, DISPLACEMENT_X/Y, SIGMA) are px in image axes by
+// definition, SIGMA the uncertainty of both components, −1 where a point failed.
 // Column names are matched in any case; a unit in brackets after the name ("x [mm]",
 // "vx (m/s)") is the column's unit, otherwise `units` (coordinates) or `vector_units`
 // (vectors) is: nothing is guessed, as DaVis writes x in mm beside Vx in m/s. A vector in
