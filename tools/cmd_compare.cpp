@@ -1,10 +1,12 @@
 // `grainflow compare`: DSP vs SPH on the DIC grid, with error maps and metrics.
 
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
 #include "grainflow/compare/comparison.h"
 #include "grainflow/compare/external_measurement.h"
 #include "grainflow/compare/external_simulation.h"
@@ -96,6 +98,10 @@ config::Schema compare_schema() {
                             "camera.origin)",
                             "px");
   origin.list_size = 2;
+  s.optional("align.points", Kind::real_list,
+             "Control points x, y [px], X, Y [m] of the simulation, four numbers each, at least "
+             "three points: the scale, origin, rotation (and with align.y_axis auto the y "
+             "direction) fitted to them instead of align.scale, align.origin, align.rotation");
   s.choice("align.y_axis", "auto", {"auto", "up", "down"},
            "Direction of the simulation's y in the image (auto: the DIC run's camera.y_axis)");
   s.real("align.rotation", 0.0, "Simulation axes rotated on screen, counter-clockwise", "deg");
@@ -241,7 +247,8 @@ void run_compare(const config::Config& c) {
   const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
   const auto& physical = dic.physical;
-  if (!c.has("align.scale") && !(physical.metres_per_px > 0)) {
+  const bool registered = c.has("align.points");
+  if (!registered && !c.has("align.scale") && !(physical.metres_per_px > 0)) {
     throw ConfigError(dic.name +
                       ": px coordinates and no pixel size: give --dic.scale or "
                       "--align.scale (mm/px)");
@@ -256,6 +263,39 @@ void run_compare(const config::Config& c) {
   const std::string y_axis = c.string("align.y_axis");
   p.alignment.y_up = y_axis == "auto" ? physical.y_up : y_axis == "up";
   p.alignment.rotation_deg = c.real("align.rotation");
+  if (registered) {
+    const auto set = [&](const char* key) {
+      const config::Origin& o = c.origin(key);
+      return o.command_line || !o.file.empty();
+    };
+    for (const char* key : {"align.scale", "align.origin", "align.rotation"}) {
+      if (set(key))
+        c.fail(key, std::string(key) + " and align.points: give one of the two");
+    }
+    const auto& v = c.reals("align.points");
+    if (v.size() % 4 != 0)
+      c.fail("align.points", "needs four numbers per point (x, y [px], X, Y [m]), not " +
+                                 std::to_string(v.size()));
+    std::vector<compare::ControlPoint> points;
+    for (std::size_t k = 0; k + 3 < v.size(); k += 4)
+      points.push_back({v[k], v[k + 1], v[k + 2], v[k + 3]});
+    const std::optional<bool> up =
+        y_axis == "auto" ? std::nullopt : std::optional<bool>(y_axis == "up");
+    const compare::Registration reg = compare::register_control_points(points, up);
+    p.alignment = reg.alignment;
+    if (!(dic.physical.metres_per_px > 0))
+      dic.physical.metres_per_px = p.alignment.scale;
+    // To the digits a calibration carries (a rotation of −1e-14 deg prints as 0).
+    const auto shown = [](double v, double unit) { return std::abs(v) < 0.5 * unit ? 0.0 : v; };
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
+                  "y %s; residual RMS %.3f px, largest %.3f px",
+                  points.size(), p.alignment.scale * 1e3, shown(p.alignment.origin_x, 0.01),
+                  shown(p.alignment.origin_y, 0.01), shown(p.alignment.rotation_deg, 1e-3),
+                  p.alignment.y_up ? "up" : "down", reg.rms_residual, reg.max_residual);
+    log::info("alignment from ", line);
+  }
   p.alignment.time_offset = c.real("align.time_offset");
   p.resample.smoothing_length = c.has("resample.smoothing_length")
                                     ? c.real("resample.smoothing_length")

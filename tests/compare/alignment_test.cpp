@@ -49,3 +49,45 @@ TEST_CASE("pixel <-> simulation mappings round-trip with rotation", "[alignment]
   a.scale = 0;
   CHECK_THROWS_AS(validate(a), grainflow::ConfigError);
 }
+
+TEST_CASE("control points give back the similarity that made them", "[alignment]") {
+  Alignment truth;
+  truth.scale = 1.7e-4;
+  truth.origin_x = 212.5;
+  truth.origin_y = 830.25;
+  truth.rotation_deg = -3.2;
+  const double sims[6][2] = {{0.0, 0.0},    {0.05, 0.0},  {0.05, 0.08},
+                             {0.0, 0.08},   {0.021, 0.033}, {0.044, 0.061}};
+  // Clicked to ±0.3 px (a fixed pattern, so that the test is exact to repeat).
+  const double jitter[6][2] = {{0.3, -0.1}, {-0.2, 0.25}, {0.1, 0.3},
+                               {-0.3, -0.2}, {0.2, -0.3}, {0.0, 0.15}};
+  for (const bool up : {true, false}) {
+    truth.y_up = up;
+    std::vector<ControlPoint> points;
+    for (int k = 0; k < 6; ++k) {
+      const auto p = sim_to_pixel(truth, sims[k][0], sims[k][1]);
+      points.push_back({p[0] + jitter[k][0], p[1] + jitter[k][1], sims[k][0], sims[k][1]});
+    }
+    // The y direction found by the fit, and given.
+    for (const std::optional<bool> given : {std::optional<bool>{}, std::optional<bool>{up}}) {
+      const Registration r = register_control_points(points, given);
+      INFO("y up " << up << ": scale " << r.alignment.scale << ", rotation "
+                   << r.alignment.rotation_deg << ", rms " << r.rms_residual);
+      CHECK(r.alignment.y_up == up);
+      CHECK(r.alignment.scale == Approx(truth.scale).epsilon(2e-3));
+      CHECK(r.alignment.rotation_deg == Approx(truth.rotation_deg).margin(0.05));
+      CHECK(r.alignment.origin_x == Approx(truth.origin_x).margin(0.5));
+      CHECK(r.alignment.origin_y == Approx(truth.origin_y).margin(0.5));
+      CHECK(r.rms_residual > 0.1);  // the jitter is seen, not fitted away
+      CHECK(r.rms_residual < 0.4);
+      CHECK(r.max_residual >= r.rms_residual);
+    }
+    // The wrong y direction cannot fit a non-degenerate set: a residual of many pixels.
+    const Registration wrong = register_control_points(points, !up);
+    CHECK(wrong.rms_residual > 50);
+  }
+  std::vector<ControlPoint> two{{0, 0, 0, 0}, {10, 0, 0.001, 0}};
+  CHECK_THROWS_AS(register_control_points(two, true), grainflow::InputError);
+  std::vector<ControlPoint> same{{0, 0, 0.01, 0.01}, {10, 0, 0.01, 0.01}, {5, 5, 0.01, 0.01}};
+  CHECK_THROWS_AS(register_control_points(same, std::nullopt), grainflow::InputError);
+}

@@ -129,6 +129,37 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
     std::printf("DIC file vs its CSV pair files, stage 2: vy RMSE %.9f vs %.9f m/s\n",
                 a.data[2 * 8 + 3], b.data[2 * 8 + 3]);
   }
+  // The same alignment from four control points (pixel, simulation position) of the
+  // mapping above, y direction found by the fit: the same metrics; with align.origin as
+  // well, code 2 naming both.
+  const std::string csv_input = "compare --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
+                                "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 " +
+                                "--dic.window 24 --dic.interval 0.001 --dic.start_time 0.0105 " +
+                                "--sph " + d + "sim.h5' ";
+  const std::string points = "--align.points 8,124,0,0,48,124,0.01,0,8,84,0,0.01,88,64,0.02,0.015 ";
+  r = run_grainflow(csv_input + points + "-o " + d + "cmp_points.h5'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("alignment from 4 control points: 0.25 mm/px, origin "
+                                       "(8.00, 124.00) px, rotation 0.000 deg, y up; residual "
+                                       "RMS 0.000 px"));
+  {
+    auto csv_file = grainflow::h5::open_grainflow_file(dir / "cmp_csv.h5", "compare");
+    auto points_file = grainflow::h5::open_grainflow_file(dir / "cmp_points.h5", "compare");
+    const auto a = grainflow::h5::read_dataset<double>(csv_file.id(), "/metrics/vy");
+    const auto b = grainflow::h5::read_dataset<double>(points_file.id(), "/metrics/vy");
+    REQUIRE(a.dims == b.dims);
+    for (std::size_t k = 0; k < a.data.size(); ++k) {
+      if (std::isnan(a.data[k]))
+        CHECK(std::isnan(b.data[k]));
+      else
+        CHECK(b.data[k] == Approx(a.data[k]).epsilon(1e-9).margin(1e-12));
+    }
+  }
+  r = run_grainflow(csv_input + points + "--align.origin 8,124 -o " + d + "cmp_both.h5'");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("align.origin and align.points"));
+  CHECK(!fs::exists(dir / "cmp_both.h5"));
 
   // Inputs that do not fit together: each a clear error with exit code 3.
   r = run_grainflow("compare --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +

@@ -11,6 +11,8 @@
 // Threading: a plain value; the functions are pure.
 
 #include <array>
+#include <optional>
+#include <vector>
 
 namespace grainflow::compare {
 
@@ -33,5 +35,27 @@ std::array<double, 2> image_vector_to_sim(const Alignment& a, double vx, double 
 inline double stage_to_sim_time(const Alignment& a, double t) {
   return t + a.time_offset;
 }
+
+// A control point: where a feature is seen in the image [px] and where it lies in the
+// simulation [m] (a rig's corner, a marker on its wall).
+struct ControlPoint {
+  double x = 0, y = 0;  // [px]
+  double X = 0, Y = 0;  // [m]
+};
+
+struct Registration {
+  Alignment alignment;         // scale, origin, rotation and y direction; no time offset
+  double rms_residual = 0;     // of the points against the fitted mapping [px]
+  double max_residual = 0;     // [px]
+};
+
+// The similarity (scale, rotation, translation, and the y direction) that maps the
+// control points' simulation positions onto their pixels in the least-squares sense:
+// with p = o + M F (X, Y), M = [a b; −b a] (the on-screen rotation over the scale) and
+// F = diag(1, ∓1), linear in (a, b, o). `y_up` given: that direction; otherwise both are
+// fitted and the one with the smaller residual kept. InputError for fewer than three
+// points or points that do not fix a mapping (all at one place, or non-finite).
+Registration register_control_points(const std::vector<ControlPoint>& points,
+                                     std::optional<bool> y_up);
 
 }  // namespace grainflow::compare
