@@ -1,5 +1,6 @@
 #include "grainflow/dic/correlator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -149,8 +150,11 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     const IcgnRefiner refiner(*reference_spline, *target_spline, params_.icgn);
     const int fw = grid_.params().facet_width, fh = grid_.params().facet_height;
     const auto count = static_cast<std::ptrdiff_t>(field.size());
-    // What the uncertainty needs of each converged facet (uncertainty.h).
+    // What the uncertainty needs of each converged facet (uncertainty.h); the 12 x 12
+    // Hessians only where a second-order shape function may be used.
     std::vector<std::array<double, 36>> hessian(field.size());
+    std::vector<std::array<double, 144>> hessian_second(
+        params_.icgn.shape_function == ShapeFunction::first ? 0 : field.size());
     std::vector<double> residual(field.size(), 0), ratio(field.size(), 1);
     std::vector<double> attenuation(field.size(), 1);
     const bool residual_noise = params_.uncertainty.noise_level < 0 &&
@@ -184,7 +188,11 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       field.dvdy[i] = r.p[5];
       field.zncc[i] = static_cast<float>(r.zncc);
       field.iterations[i] = r.iterations;
-      hessian[i] = r.hessian;
+      field.shape_order[i] = static_cast<std::uint8_t>(r.shape_order);
+      if (r.shape_order == 2)
+        hessian_second[i] = r.hessian;
+      else
+        std::copy_n(r.hessian.begin(), 36, hessian[i].begin());
       residual[i] = r.residual_variance;
       ratio[i] = r.intensity_ratio;
       converged[i] = 1;
@@ -214,7 +222,11 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       if (!converged[i])
         continue;
       const DisplacementUncertainty sigma =
-          displacement_uncertainty(hessian[i], fw, fh, noise_reference, noise_target, ratio[i]);
+          field.shape_order[i] == 2
+              ? displacement_uncertainty_second_order(hessian_second[i], fw, fh, noise_reference,
+                                                      noise_target, ratio[i])
+              : displacement_uncertainty(hessian[i], fw, fh, noise_reference, noise_target,
+                                         ratio[i]);
       field.sigma_u[i] = sigma.u;
       field.sigma_v[i] = sigma.v;
     }

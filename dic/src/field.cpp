@@ -51,6 +51,7 @@ Field::Field(int nx_, int ny_) : nx(nx_), ny(ny_) {
   zncc.assign(n, 0.0f);
   peak_ratio.assign(n, 0.0f);
   iterations.assign(n, 0);
+  shape_order.assign(n, 0);
   status.assign(n, FacetStatus::masked);
   sigma_u.assign(n, std::numeric_limits<double>::quiet_NaN());
   sigma_v.assign(n, std::numeric_limits<double>::quiet_NaN());

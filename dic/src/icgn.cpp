@@ -6,6 +6,7 @@
 #include <cstring>
 #include <vector>
 
+#include "grainflow/common/error.h"
 #include "simd.h"
 
 namespace grainflow::dic {
@@ -15,6 +16,10 @@ namespace {
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 using Vector6 = Eigen::Matrix<double, 6, 1>;
 using Float4 = float __attribute__((vector_size(16)));
+// Second order: u, ux, uy, v, vx, vy (the first-order parameters, in their order), then
+// uxx, uxy, uyy, vxx, vxy, vyy.
+using Matrix12 = Eigen::Matrix<double, 12, 12>;
+using Vector12 = Eigen::Matrix<double, 12, 1>;
 
 Eigen::Matrix3d warp_matrix(const std::array<double, 6>& p) {
   Eigen::Matrix3d m;
@@ -181,7 +186,82 @@ ReferenceSums reference_sums(const Scratch& s) {
   return out;
 }
 
+
+// The second-order warp as the 6 x 6 matrix of Gao et al. 2015 (eq. 8): the coefficients
+// of the warped point's monomials (dx'^2, dx' dy', dy'^2, dx', dy', 1) in those of the
+// reference point, cubic and quartic terms dropped. Rows 3 and 4 are the warp itself.
+Matrix6 second_order_matrix(const Vector12& p) {
+  const double u = p(0), a = 1.0 + p(1), b = p(2), v = p(3), c = p(4), d = 1.0 + p(5);
+  const double uxx = p(6), uxy = p(7), uyy = p(8), vxx = p(9), vxy = p(10), vyy = p(11);
+  Matrix6 m;
+  m.row(0) << a * a + u * uxx, 2 * (a * b + u * uxy), b * b + u * uyy, 2 * u * a, 2 * u * b,
+      u * u;
+  m.row(1) << a * c + 0.5 * (u * vxx + v * uxx), a * d + b * c + u * vxy + v * uxy,
+      b * d + 0.5 * (u * vyy + v * uyy), u * c + v * a, u * d + v * b, u * v;
+  m.row(2) << c * c + v * vxx, 2 * (c * d + v * vxy), d * d + v * vyy, 2 * v * c, 2 * v * d,
+      v * v;
+  m.row(3) << 0.5 * uxx, uxy, 0.5 * uyy, a, b, u;
+  m.row(4) << 0.5 * vxx, vxy, 0.5 * vyy, c, d, v;
+  m.row(5) << 0, 0, 0, 0, 0, 1;
+  return m;
+}
+
+Vector12 second_order_parameters(const Matrix6& m) {
+  Vector12 p;
+  p << m(3, 5), m(3, 3) - 1.0, m(3, 4), m(4, 5), m(4, 3), m(4, 4) - 1.0, 2 * m(3, 0), m(3, 1),
+      2 * m(3, 2), 2 * m(4, 0), m(4, 1), 2 * m(4, 2);
+  return p;
+}
+
+// The warped position of the point (dx, dy) from the facet centre (cx, cy).
+inline void second_order_point(const Vector12& p, double cx, double cy, double dx, double dy,
+                               double& x, double& y) {
+  const double xx = 0.5 * dx * dx, xy = dx * dy, yy = 0.5 * dy * dy;
+  x = cx + dx + p(0) + p(1) * dx + p(2) * dy + p(6) * xx + p(7) * xy + p(8) * yy;
+  y = cy + dy + p(3) + p(4) * dx + p(5) * dy + p(9) * xx + p(10) * xy + p(11) * yy;
+}
+
+// Per-thread buffers of the second-order path: the reference facet's zero-mean values, its
+// twelve steepest-descent images per pixel, and the warped points and target values of an
+// iteration.
+struct SecondOrderScratch {
+  std::vector<float> f, g, sd;
+  std::vector<double> x, y;
+  void resize(int n) {
+    const auto size = static_cast<std::size_t>(n);
+    if (f.size() == size)
+      return;
+    f.assign(size, 0.0f);
+    g.assign(size, 0.0f);
+    sd.assign(12 * size, 0.0f);
+    x.assign(size, 0.0);
+    y.assign(size, 0.0);
+  }
+};
+
 }  // namespace
+
+ShapeFunction shape_function_from_name(const std::string& name) {
+  if (name == "first")
+    return ShapeFunction::first;
+  if (name == "second")
+    return ShapeFunction::second;
+  if (name == "auto")
+    return ShapeFunction::automatic;
+  throw ConfigError("unknown shape function '" + name + "' (choose first, second or auto)");
+}
+
+std::string shape_function_name(ShapeFunction shape) {
+  switch (shape) {
+    case ShapeFunction::second:
+      return "second";
+    case ShapeFunction::automatic:
+      return "auto";
+    case ShapeFunction::first:
+      break;
+  }
+  return "first";
+}
 
 IcgnReference::IcgnReference(const BsplineImage& reference)
     : width(reference.width()), height(reference.height()) {
@@ -205,6 +285,30 @@ IcgnRefiner::IcgnRefiner(const IcgnReference& reference, const BsplineImage& tar
 
 IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
                                const std::array<double, 6>& initial) const {
+  switch (params_.shape_function) {
+    case ShapeFunction::first:
+      break;
+    case ShapeFunction::second: {
+      IcgnResult start;
+      start.p = initial;
+      return refine_second(x0, y0, width, height, start, 0.0);
+    }
+    case ShapeFunction::automatic: {
+      const IcgnResult first = refine_first(x0, y0, width, height, initial);
+      if (!first.ok || !first.converged)
+        return first;
+      IcgnResult second = refine_second(x0, y0, width, height, first, params_.curvature_f_limit);
+      if (!second.ok || !second.converged)
+        return first;
+      second.iterations += first.iterations;
+      return second;
+    }
+  }
+  return refine_first(x0, y0, width, height, initial);
+}
+
+IcgnResult IcgnRefiner::refine_first(int x0, int y0, int width, int height,
+                                     const std::array<double, 6>& initial) const {
   IcgnResult result;
   result.p = initial;
   const int n = width * height;
@@ -335,6 +439,162 @@ IcgnResult IcgnRefiner::refine(int x0, int y0, int width, int height,
       result.hessian[static_cast<std::size_t>(6 * i + j)] = reference_sum.hessian(i, j);
   }
   const int dof = std::max(n - 8, 1);
+  result.residual_variance = std::max(2.0 * f_norm_sq * (1.0 - result.zncc), 0.0) / dof;
+  result.ok = true;
+  return result;
+}
+
+IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
+                                      const IcgnResult& start, double f_limit) const {
+  IcgnResult result;
+  result.shape_order = 2;
+  result.p = start.p;
+  result.curvature = start.curvature;
+  const int n = width * height;
+  const double cx = x0 + 0.5 * (width - 1), cy = y0 + 0.5 * (height - 1);
+  thread_local SecondOrderScratch scratch;
+  scratch.resize(n);
+
+  double f_mean = 0;
+  for (int r = 0; r < height; ++r) {
+    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
+    for (int c = 0; c < width; ++c)
+      f_mean += v[c];
+  }
+  f_mean /= n;
+  // The steepest-descent images sd = grad f . dW/dp at every pixel, the Hessian sum sd sd^T
+  // and the sums of sd f and of sd, once per facet.
+  Matrix12 hessian = Matrix12::Zero();
+  Vector12 sd_f = Vector12::Zero(), sd_sum = Vector12::Zero();
+  double f_norm_sq = 0, f_sum = 0;
+  for (int r = 0; r < height; ++r) {
+    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
+    const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
+    const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
+    const double dy = r - 0.5 * (height - 1);
+    for (int c = 0; c < width; ++c) {
+      const double dx = c - 0.5 * (width - 1);
+      const std::size_t k = static_cast<std::size_t>(r) * width + c;
+      const auto f = static_cast<float>(v[c] - f_mean);
+      scratch.f[k] = f;
+      f_sum += f;
+      f_norm_sq += static_cast<double>(f) * f;
+      const double moments[6] = {1.0, dx, dy, 0.5 * dx * dx, dx * dy, 0.5 * dy * dy};
+      Vector12 sd;
+      sd << gx[c] * moments[0], gx[c] * moments[1], gx[c] * moments[2], gy[c] * moments[0],
+          gy[c] * moments[1], gy[c] * moments[2], gx[c] * moments[3], gx[c] * moments[4],
+          gx[c] * moments[5], gy[c] * moments[3], gy[c] * moments[4], gy[c] * moments[5];
+      for (int i = 0; i < 12; ++i)
+        scratch.sd[12 * k + i] = static_cast<float>(sd(i));
+      hessian.selfadjointView<Eigen::Lower>().rankUpdate(sd);
+      sd_f += sd * f;
+      sd_sum += sd;
+    }
+  }
+  hessian = hessian.selfadjointView<Eigen::Lower>();
+  const Eigen::LDLT<Matrix12> solver(hessian);
+  const double f_norm = std::sqrt(f_norm_sq);
+  if (solver.info() != Eigen::Success || !(f_norm > 0) || solver.vectorD().minCoeff() <= 0)
+    return result;
+
+  const cv::Mat& coeff = target_.coefficients();
+  const float* origin = coeff.ptr<float>(BsplineImage::pad()) + BsplineImage::pad();
+  const auto row_step = static_cast<std::ptrdiff_t>(coeff.step1());
+  const auto g_offset = static_cast<float>(f_mean);
+  // The same bounds as at first order (refine_first); a quadratic warp need not take the
+  // facet's extremes to its corners, so every warped point is checked.
+  constexpr double final_tolerance = 0.1, iterate_tolerance = 0.5;
+  auto inside = [&](double margin) {
+    for (int k = 0; k < n; ++k) {
+      if (!(scratch.x[k] >= -margin && scratch.y[k] >= -margin &&
+            scratch.x[k] <= target_.width() - 1.0 + margin &&
+            scratch.y[k] <= target_.height() - 1.0 + margin)) {
+        return false;
+      }
+    }
+    return true;
+  };
+  auto warp_points = [&](const Vector12& p) {
+    for (int r = 0; r < height; ++r) {
+      const double dy = r - 0.5 * (height - 1);
+      for (int c = 0; c < width; ++c) {
+        const std::size_t k = static_cast<std::size_t>(r) * width + c;
+        second_order_point(p, cx, cy, c - 0.5 * (width - 1), dy, scratch.x[k], scratch.y[k]);
+      }
+    }
+  };
+  const double half_w = 0.5 * width, half_h = 0.5 * height;
+  Vector12 p;
+  p << start.p[0], start.p[1], start.p[2], start.p[3], start.p[4], start.p[5], start.curvature[0],
+      start.curvature[1], start.curvature[2], start.curvature[3], start.curvature[4],
+      start.curvature[5];
+  Matrix6 warp = second_order_matrix(p);
+  for (int iter = 1; iter <= params_.max_iterations; ++iter) {
+    warp_points(p);
+    if (!inside(iterate_tolerance)) {
+      result.left_image = true;
+      return result;
+    }
+    double g_sum = 0, gg = 0, fg = 0;
+    Vector12 sd_g = Vector12::Zero();
+    for (int k = 0; k < n; ++k) {
+      const float g = spline_value(origin, row_step, scratch.x[k], scratch.y[k]) - g_offset;
+      g_sum += g;
+      gg += static_cast<double>(g) * g;
+      fg += static_cast<double>(scratch.f[k]) * g;
+      sd_g += Eigen::Map<const Eigen::Matrix<float, 12, 1>>(scratch.sd.data() + 12 * k)
+                  .cast<double>() *
+              g;
+    }
+    const double g_mean = g_sum / n;
+    const double g_norm = std::sqrt(std::max(gg - g_sum * g_mean, 0.0));
+    if (!(g_norm > 0))
+      return result;
+    const double ratio = f_norm / g_norm;
+    const Vector12 gradient = sd_f - ratio * (sd_g - g_mean * sd_sum);
+    result.zncc = (fg - g_mean * f_sum) / (f_norm * g_norm);
+    result.iterations = iter;
+    result.intensity_ratio = ratio;
+    const Vector12 dp = -solver.solve(gradient);
+    if (iter == 1 && f_limit > 0) {
+      // The residual sum of squares and the Gauss-Newton prediction of what the step
+      // would take off it (icgn.h, automatic).
+      const double residual = 2.0 * f_norm_sq * (1.0 - result.zncc);
+      const double reduction = -gradient.dot(dp);
+      const double f_statistic =
+          (reduction / 6.0) / (std::max(residual - reduction, 1e-300) / std::max(n - 14, 1));
+      if (!(f_statistic > f_limit))
+        return result;
+    }
+    warp = warp * second_order_matrix(dp).inverse();
+    p = second_order_parameters(warp);
+    const double step = std::sqrt(
+        dp(0) * dp(0) + dp(3) * dp(3) + std::pow(dp(1) * half_w, 2) + std::pow(dp(2) * half_h, 2) +
+        std::pow(dp(4) * half_w, 2) + std::pow(dp(5) * half_h, 2) +
+        std::pow(0.5 * dp(6) * half_w * half_w, 2) + std::pow(dp(7) * half_w * half_h, 2) +
+        std::pow(0.5 * dp(8) * half_h * half_h, 2) + std::pow(0.5 * dp(9) * half_w * half_w, 2) +
+        std::pow(dp(10) * half_w * half_h, 2) + std::pow(0.5 * dp(11) * half_h * half_h, 2));
+    for (int i = 0; i < 6; ++i) {
+      result.p[static_cast<std::size_t>(i)] = p(i);
+      result.curvature[static_cast<std::size_t>(i)] = p(6 + i);
+    }
+    if (!std::isfinite(step))
+      return result;
+    if (step < params_.tolerance) {
+      result.converged = true;
+      break;
+    }
+  }
+  warp_points(p);
+  if (!inside(final_tolerance)) {
+    result.left_image = true;
+    return result;
+  }
+  for (int i = 0; i < 12; ++i) {
+    for (int j = 0; j < 12; ++j)
+      result.hessian[static_cast<std::size_t>(12 * i + j)] = hessian(i, j);
+  }
+  const int dof = std::max(n - 14, 1);
   result.residual_variance = std::max(2.0 * f_norm_sq * (1.0 - result.zncc), 0.0) / dof;
   result.ok = true;
   return result;

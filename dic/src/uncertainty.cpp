@@ -151,24 +151,24 @@ double residual_noise_level(const std::vector<double>& residual_variance,
   return std::sqrt(*middle);
 }
 
-DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& hessian, int width,
-                                                 int height, double noise_reference,
-                                                 double noise_target, double intensity_ratio) {
-  using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  const Matrix6 h = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(hessian.data());
-  // D: the moments 1, dx^2, dy^2 of the facet's pixels about its centre, for gx and gy.
-  const double n = static_cast<double>(width) * height;
-  const double moment_x = n * (static_cast<double>(width) * width - 1) / 12.0;
-  const double moment_y = n * (static_cast<double>(height) * height - 1) / 12.0;
-  Eigen::Matrix<double, 6, 1> d;
-  d << n, moment_x, moment_y, n, moment_x, moment_y;
+namespace {
+
+// cov(p) = A^-1 M A^-1 (uncertainty.h) for an m x m Hessian `h` and the gradient-noise
+// moments `d`; the u and v entries are 0 and 3 in both shape functions' orders.
+template <int M>
+DisplacementUncertainty uncertainty_from(const Eigen::Matrix<double, M, M>& h,
+                                         const Eigen::Matrix<double, M, M>& d,
+                                         double noise_reference, double noise_target,
+                                         double intensity_ratio) {
+  using Matrix = Eigen::Matrix<double, M, M>;
+  using Vector = Eigen::Matrix<double, M, 1>;
   const double gradient_noise =
       spline_gradient_noise_variance() * noise_reference * noise_reference;
-  const Matrix6 pattern_part = h - gradient_noise * Matrix6(d.asDiagonal());
+  const Matrix pattern_part = h - gradient_noise * d;
   // Cholesky: A is symmetric and, unless the noise swamps the pattern, positive definite
   // (a failed factorisation says it is not). Cheaper than a pivoting LDLT: this runs for
   // every facet.
-  Eigen::LLT<Matrix6> a(pattern_part);
+  Eigen::LLT<Matrix> a(pattern_part);
   if (a.info() != Eigen::Success)
     a.compute(h);
   if (a.info() != Eigen::Success)
@@ -180,10 +180,59 @@ DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& h
   const double target_sq = intensity_ratio * intensity_ratio * noise_target * noise_target;
   const double noise = noise_reference * noise_reference + target_sq;
   auto variance = [&](int i) {
-    const Eigen::Matrix<double, 6, 1> column = a.solve(Eigen::Matrix<double, 6, 1>::Unit(i));
-    return noise * column(i) + target_sq * gradient_noise * column.dot(d.asDiagonal() * column);
+    const Vector column = a.solve(Vector::Unit(i));
+    return noise * column(i) + target_sq * gradient_noise * column.dot(d * column);
   };
   return {std::sqrt(variance(0)), std::sqrt(variance(3))};
+}
+
+}  // namespace
+
+DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& hessian, int width,
+                                                 int height, double noise_reference,
+                                                 double noise_target, double intensity_ratio) {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  const Matrix6 h = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(hessian.data());
+  // D: the moments 1, dx^2, dy^2 of the facet's pixels about its centre, for gx and gy
+  // (the odd moments of a centred facet vanish).
+  const double n = static_cast<double>(width) * height;
+  const double moment_x = n * (static_cast<double>(width) * width - 1) / 12.0;
+  const double moment_y = n * (static_cast<double>(height) * height - 1) / 12.0;
+  Eigen::Matrix<double, 6, 1> d;
+  d << n, moment_x, moment_y, n, moment_x, moment_y;
+  return uncertainty_from<6>(h, Matrix6(d.asDiagonal()), noise_reference, noise_target,
+                             intensity_ratio);
+}
+
+DisplacementUncertainty displacement_uncertainty_second_order(
+    const std::array<double, 144>& hessian, int width, int height, double noise_reference,
+    double noise_target, double intensity_ratio) {
+  using Matrix12 = Eigen::Matrix<double, 12, 12>;
+  const Matrix12 h =
+      Eigen::Map<const Eigen::Matrix<double, 12, 12, Eigen::RowMajor>>(hessian.data());
+  // D: sum over the pixels of m_i m_j for two parameters of the same gradient component,
+  // m the monomials 1, dx, dy, dx^2/2, dx dy, dy^2/2 (icgn.h order); the even moments of
+  // the quadratic terms do not vanish, so D is not diagonal here.
+  Eigen::Matrix<double, 6, 6> block = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int r = 0; r < height; ++r) {
+    const double dy = r - 0.5 * (height - 1);
+    for (int c = 0; c < width; ++c) {
+      const double dx = c - 0.5 * (width - 1);
+      Eigen::Matrix<double, 6, 1> m;
+      m << 1.0, dx, dy, 0.5 * dx * dx, dx * dy, 0.5 * dy * dy;
+      block += m * m.transpose();
+    }
+  }
+  // Parameter i of the 12 belongs to component i / 3 % 2 (gx: 0-2, 6-8) with monomial
+  // i % 3 + 3 (i / 6).
+  Matrix12 d = Matrix12::Zero();
+  for (int i = 0; i < 12; ++i) {
+    for (int j = 0; j < 12; ++j) {
+      if ((i / 3) % 2 == (j / 3) % 2)
+        d(i, j) = block(i % 3 + 3 * (i / 6), j % 3 + 3 * (j / 6));
+    }
+  }
+  return uncertainty_from<12>(h, d, noise_reference, noise_target, intensity_ratio);
 }
 
 void apply_integration_matrix_uncertainty(std::vector<double>& sigma, const Field& field, int k,

@@ -22,17 +22,18 @@
 // for independent noise in both images. The reference's noise also enters its gradients:
 // sd = J0 + J_n with E sum J_n J_n^T = c s_f^2 D, c the variance of the spline gradient
 // of unit white noise (spline_gradient_noise_variance: 1.39 px^-2 for the cubic B-spline
-// at pixel centres) and D = diag(n, sum dx^2, sum dy^2) for each gradient component. So
+// at pixel centres) and D = diag(n, sum dx^2, sum dy^2) for each gradient component
+// (second order: the sums of the products of the monomials, not diagonal). So
 //     A ~ H - c s_f^2 D,   cov(p) = A^-1 [(s_f^2 + ratio^2 s_g^2) A + ratio^2 s_g^2 c s_f^2 D] A^-1:
 // the noise gradients meet the target's noise, but not the reference's own (the spline
 // gradient at a pixel is an antisymmetric combination of its neighbours, so
 // sum_k grad n_f,k n_f,k cancels in pairs). The plain 2 s^2 H^-1 underestimates sigma by
 // 10-15 % at 3 % noise on the test patterns (c s^2 is a fifth of <|grad f|^2> there),
 // hence the full form. The standard uncertainty of u is the sqrt of the (u, u) entry of
-// cov(p) with the full 6 x 6 matrices, not the inverse of the 2 x 2 translational block:
+// cov(p) with the full 6 x 6 (or 12 x 12) matrices, not the inverse of the 2 x 2 translational block:
 // the gradient parameters are estimated together with u and share its error. Systematic errors are not in sigma: interpolation bias (below
 // 0.002 px here, docs/validation.md), and the first-order shape function's mismatch in
-// curved fields.
+// curved fields (which the second-order one removes, icgn.h).
 //
 // The noise s (one standard deviation per image, in grey levels) is, in this order:
 //  - the user's value (`correlation.noise_level`), the same for both images;
@@ -118,6 +119,12 @@ struct DisplacementUncertainty {
 DisplacementUncertainty displacement_uncertainty(const std::array<double, 36>& hessian, int width,
                                                  int height, double noise_reference,
                                                  double noise_target, double intensity_ratio);
+// The same for the second-order shape function's 12 x 12 Hessian (IcgnResult::hessian of
+// shape_order 2): D then holds the moments of the monomials 1, dx, dy, dx^2/2, dx dy,
+// dy^2/2 of each gradient component, off-diagonal terms included.
+DisplacementUncertainty displacement_uncertainty_second_order(
+    const std::array<double, 144>& hessian, int width, int height, double noise_reference,
+    double noise_target, double intensity_ratio);
 
 // The uncertainty of the k x k integration matrix's mean (integration_matrix.h) under the
 // overlap-correlation model above, in place: `sigma` one value per facet, the facets of
