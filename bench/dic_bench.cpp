@@ -7,7 +7,8 @@
 // Pin the threads for stable figures:
 //   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_bench
 // Options (for profiling one part): --case 32|64|33 (one case), --threads 1|2 (one
-// thread count), --repeats N (pairs per figure).
+// thread count), --repeats N (pairs per figure), --shape first|second|auto (IC-GN's shape
+// function, icgn.h; first by default).
 
 #include <omp.h>
 #include <sys/resource.h>
@@ -158,16 +159,25 @@ struct Case {
 
 int main(int argc, char** argv) {
   int only_case = 0, only_threads = 0, repeats_option = 0;
+  ShapeFunction shape = ShapeFunction::first;
   for (int i = 1; i + 1 < argc; i += 2) {
     const int value = std::atoi(argv[i + 1]);
-    if (std::strcmp(argv[i], "--case") == 0) {
+    if (std::strcmp(argv[i], "--shape") == 0) {
+      try {
+        shape = shape_function_from_name(argv[i + 1]);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "dic_bench: --shape: %s\n", e.what());
+        return 2;
+      }
+    } else if (std::strcmp(argv[i], "--case") == 0) {
       only_case = value;
     } else if (std::strcmp(argv[i], "--threads") == 0) {
       only_threads = value;
     } else if (std::strcmp(argv[i], "--repeats") == 0) {
       repeats_option = value;
     } else {
-      std::fprintf(stderr, "dic_bench: unknown option %s (--case, --threads, --repeats)\n",
+      std::fprintf(stderr,
+                   "dic_bench: unknown option %s (--case, --threads, --repeats, --shape)\n",
                    argv[i]);
       return 2;
     }
@@ -209,6 +219,7 @@ int main(int argc, char** argv) {
       fft.refinement = Refinement::none;
       CorrelationParams icgn = fft;
       icgn.refinement = Refinement::icgn;
+      icgn.icgn.shape_function = shape;
       double e_fft = 0, e_icgn = 0, e_cv = 0;
       const Rate r_fft = pipeline_rate(pair, grid, fft, repeats, &e_fft);
       const Rate r_icgn = pipeline_rate(pair, grid, icgn, repeats, &e_icgn);
@@ -219,7 +230,10 @@ int main(int argc, char** argv) {
       };
       row(c.name.c_str(), "FFT-CC + Gaussian", r_fft, e_fft);
       std::printf("\n");
-      row("", "FFT-CC + IC-GN", r_icgn, e_icgn);
+      const std::string icgn_name = shape == ShapeFunction::first
+                                        ? "FFT-CC + IC-GN"
+                                        : "FFT-CC + IC-GN " + shape_function_name(shape);
+      row("", icgn_name.c_str(), r_icgn, e_icgn);
       std::printf("\n");
       row("", "matchTemplate + Gauss", r_cv, e_cv);
       std::printf("   FFT-CC/peer %.2fx (CPU %.2fx)\n", r_fft.wall / r_cv.wall,

@@ -110,6 +110,7 @@ py::dict field_dict(const dic::Field& field, const dic::FacetGrid& grid, bool re
     put("dvdx", grid_array(field.dvdx, field), "-");
     put("dvdy", grid_array(field.dvdy, field), "-");
     put("iterations", grid_array(field.iterations, field), "-");
+    put("shape_order", grid_array(field.shape_order, field), "-");
     put("sigma_u", grid_array(field.sigma_u, field), "px");
     put("sigma_v", grid_array(field.sigma_v, field), "px");
     r["noise_level"] = field.noise_level;
@@ -151,7 +152,7 @@ void bind_correlate(py::module_& m) {
          std::optional<std::array<int, 4>> roi, std::optional<py::array> mask, double min_fraction,
          int search_margin, std::vector<int> coarse_facets, int pass_margin,
          const std::string& subpixel, const std::string& refine, int max_iterations,
-         double tolerance, double min_zncc, double min_peak_ratio, bool median_test,
+         double tolerance, const std::string& shape_function, double min_zncc, double min_peak_ratio, bool median_test,
          double median_threshold, double median_epsilon, bool replace_outliers, int integration_k,
          std::optional<double> noise_level, const std::string& noise_estimator, int threads) {
         CorrelateArguments a;
@@ -177,6 +178,7 @@ void bind_correlate(py::module_& m) {
         c.refinement = dic::refinement_from_name(refine);
         c.icgn.max_iterations = max_iterations;
         c.icgn.tolerance = tolerance;
+        c.icgn.shape_function = dic::shape_function_from_name(shape_function);
         c.validation.min_zncc = min_zncc;
         c.validation.min_peak_ratio = min_peak_ratio;
         c.validation.median_test = median_test;
@@ -198,6 +200,7 @@ size) with the engine of `grainflow correlate`, one pair of its Eulerian mode.
 
 facet: W or (W, H) [px]; step: S or (SX, SY) [px]; roi: (x, y, w, h) [px]; mask: 2-D array,
 non-zero = material; subpixel: gaussian, parabolic or gaussian_2d; refine: icgn or none;
+shape_function: IC-GN's first, second or auto (second order where the field curves);
 validation: min_zncc, min_peak_ratio, median_test, median_threshold, median_epsilon [px],
 replace_outliers; integration_k: the k x k integration matrix (odd, 1: off); noise_level:
 the images' noise [grey levels] for sigma_u, sigma_v (None: estimated per pair by
@@ -205,14 +208,15 @@ noise_estimator, residual or image); threads: facet threads (0: all cores).
 
 Returns a dict of ny x nx arrays: x, y (facet centres), u, v (displacement from reference
 to target, v down) [px], status (0 valid, see status_legend), active, zncc, peak_ratio;
-with refine='icgn' also dudx, dudy, dvdx, dvdy, iterations, sigma_u, sigma_v [px] (NaN
+with refine='icgn' also dudx, dudy, dvdx, dvdy, iterations, shape_order (1 or 2), sigma_u,
+sigma_v [px] (NaN
 where none is known) and noise_level; units (name -> unit).)",
       py::arg("reference"), py::arg("target"), py::kw_only(), py::arg("facet") = 32,
       py::arg("step") = 16, py::arg("roi") = py::none(), py::arg("mask") = py::none(),
       py::arg("min_fraction") = 0.5, py::arg("search_margin") = 16,
       py::arg("coarse_facets") = std::vector<int>{}, py::arg("pass_margin") = 4,
       py::arg("subpixel") = "gaussian", py::arg("refine") = "icgn", py::arg("max_iterations") = 20,
-      py::arg("tolerance") = 1e-3, py::arg("min_zncc") = 0.6, py::arg("min_peak_ratio") = 1.0,
+      py::arg("tolerance") = 1e-3, py::arg("shape_function") = "first", py::arg("min_zncc") = 0.6, py::arg("min_peak_ratio") = 1.0,
       py::arg("median_test") = true, py::arg("median_threshold") = 2.0,
       py::arg("median_epsilon") = 0.1, py::arg("replace_outliers") = false,
       py::arg("integration_k") = 1, py::arg("noise_level") = py::none(),

@@ -5,6 +5,11 @@ tables and writes an SVG plot of sample 14's measured vs true u(x).
 
     scripts/dic_challenge.py BUILD/tools/grainflow ../shared/data/dic-challenge OUT_DIR
 
+With --shape-functions as a fourth argument it runs sample 14 only, once per IC-GN shape
+function (first, second, auto), and prints the error of the column-averaged u per band of
+x (the sinusoid's frequency grows along x) beside the first-order bias u''(w^2 - 1)/24
+predicted from the truth.
+
 Python standard library only (the results are read from the per-pair CSV files)."""
 
 import csv
@@ -121,6 +126,50 @@ def sample14(grainflow, data, out, svg_path):
     write_svg(svg_path, curves[0])
 
 
+def sample14_shapes(grainflow, data, out):
+    d = os.path.join(data, "sample14")
+    names = ("L1_amp0.1", "L3_amp0.1", "L5_amp0.1")
+    frames = [os.path.join(d, "reference.tif")] + [os.path.join(d, n + ".tif") for n in names]
+    truth = truth_table(os.path.join(d, "command.csv"))
+    facet = 25
+    shapes = ("first", "second", "auto")
+    runs = {}
+    for shape in shapes:
+        runs[shape] = correlate(grainflow, frames, out, "sample14_" + shape,
+                                ["--facet", str(facet), "--step", "4",
+                                 "--shape-function", shape])
+    print("### Sample 14 by shape function\n")
+    for shape in shapes:
+        print("`grainflow %s` (%.1f s)\n" % (runs[shape][2], runs[shape][1]))
+    bands = ((0, 512), (512, 1024), (1024, 1536), (1536, 2048))
+    print("Column-averaged u of the valid facets against the true u(x), per band of x. "
+          "Predicted bias: the largest |u''| (w^2 - 1)/24 in the band, u'' from the truth's "
+          "strain column (w = %d px).\n" % facet)
+    print("| image | x [px] | predicted first-order bias, max [px] | RMSE first [px] | "
+          "max abs first [px] | RMSE second [px] | max abs second [px] | RMSE auto [px] | "
+          "max abs auto [px] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for k, name in enumerate(names):
+        strain = [row[2 + 2 * k] * 1e-6 for row in truth]
+        curvature = [0.0] + [(strain[i + 1] - strain[i - 1]) / 2
+                             for i in range(1, len(strain) - 1)] + [0.0]
+        errors = {}
+        for shape in shapes:
+            columns = {}
+            for r in valid(runs[shape][0][k]):
+                columns.setdefault(r[0], []).append(r[2])
+            errors[shape] = {x: sum(v) / len(v) - interpolate(truth, 1 + 2 * k, x)
+                             for x, v in columns.items()}
+        for a, b in bands:
+            predicted = max(abs(c) for c in curvature[a:b]) * (facet * facet - 1) / 24
+            cells = []
+            for shape in shapes:
+                e = [v for x, v in errors[shape].items() if a <= x < b]
+                cells.append("%.4f | %.4f" % (stats(e)[2], max(abs(v) for v in e)))
+            print("| %s | %d-%d | %.4f | %s |" % (name, a, b, predicted, " | ".join(cells)))
+    print()
+
+
 def write_svg(path, curve):
     name, xs, measured, true = curve
     width, height, pad = 900, 300, 40
@@ -188,6 +237,10 @@ def sample15(grainflow, data, out):
 
 
 def main():
+    if len(sys.argv) == 5 and sys.argv[4] == "--shape-functions":
+        os.makedirs(sys.argv[3], exist_ok=True)
+        sample14_shapes(*sys.argv[1:4])
+        return
     if len(sys.argv) != 4:
         sys.exit(__doc__)
     grainflow, data, out = sys.argv[1:]

@@ -96,6 +96,15 @@ config::Schema correlate_schema() {
   auto& tolerance = s.real("refine.tolerance", 1e-3, "IC-GN convergence limit on |dp|", "px");
   tolerance.min = 0;
   tolerance.min_exclusive = true;
+  s.choice("refine.shape_function", "first", {"first", "second", "auto"},
+           "IC-GN shape function: first order (affine), second order (removes the bias "
+           "u''w^2/24 of curved fields), or auto (second order where an F test of the "
+           "first-order residual says the field curves)")
+      .cli_alias = "--shape-function";
+  auto& f_limit = s.real("refine.curvature_f_limit", 4.0,
+                         "auto: F statistic of the second-order terms above which a facet is "
+                         "refined at second order");
+  f_limit.min = 1;
 
   auto& zncc = s.real("validation.min_zncc", 0.6, "Correlation below which a facet is rejected");
   zncc.min = -1;
@@ -296,6 +305,8 @@ Setup read_setup(const config::Config& c) {
   cp.refinement = dic::refinement_from_name(c.string("refine.method"));
   cp.icgn.max_iterations = static_cast<int>(c.integer("refine.max_iterations"));
   cp.icgn.tolerance = c.real("refine.tolerance");
+  cp.icgn.shape_function = dic::shape_function_from_name(c.string("refine.shape_function"));
+  cp.icgn.curvature_f_limit = c.real("refine.curvature_f_limit");
   if (c.has("correlation.noise_level"))
     cp.uncertainty.noise_level = c.real("correlation.noise_level");
   cp.uncertainty.estimator = dic::noise_estimator_from_name(c.string("correlation.noise_estimator"));

@@ -58,6 +58,9 @@ const std::pair<const char*, h5::Meta> kFieldSpecs[] = {
     {"sigma_vy", {"m/s", "standard uncertainty of vy (NaN: none)"}},
 };
 
+const h5::Meta kShapeOrderMeta{
+    "-", "IC-GN shape function of the facet: 1 first order, 2 second order (0: not refined)"};
+
 }  // namespace
 
 struct DicResultWriter::Impl {
@@ -70,6 +73,7 @@ struct DicResultWriter::Impl {
   std::vector<FieldStack> fields;
   std::optional<h5::Stack<std::uint8_t>> status;
   std::optional<h5::Stack<std::int32_t>> iterations;
+  std::optional<h5::Stack<std::uint8_t>> shape_order;
   std::optional<h5::Stack<std::int64_t>> frame_a, frame_b;
   std::optional<h5::Stack<double>> noise_level;
   std::optional<h5::Stack<double>> dt, time;  // time last: its length counts finished pairs
@@ -102,6 +106,7 @@ struct DicResultWriter::Impl {
                    info.compress);
     iterations.emplace(root, "/fields/iterations", dims, h5::Meta{"-", "IC-GN iterations"},
                        info.compress);
+    shape_order.emplace(root, "/fields/shape_order", dims, kShapeOrderMeta, info.compress);
     frame_a.emplace(root, "/stages/frame_a", std::vector<hsize_t>{},
                     h5::Meta{"-", "first frame of the pair (series position)"});
     frame_b.emplace(root, "/stages/frame_b", std::vector<hsize_t>{},
@@ -134,6 +139,21 @@ struct DicResultWriter::Impl {
       fields.push_back({name, layout::open_resume_stack<float>(root, path, std::string("/fields/") + name, dims)});
     status.emplace(layout::open_resume_stack<std::uint8_t>(root, path, "/fields/status", dims));
     iterations.emplace(layout::open_resume_stack<std::int32_t>(root, path, "/fields/iterations", dims));
+    if (h5::exists(root, "/fields/shape_order")) {
+      shape_order.emplace(
+          layout::open_resume_stack<std::uint8_t>(root, path, "/fields/shape_order", dims));
+    } else {
+      // A file from before the order was recorded: every refined facet in it was first order.
+      shape_order.emplace(root, "/fields/shape_order", dims, kShapeOrderMeta, info.compress);
+      const auto done = h5::read_dataset<std::int32_t>(root, "/fields/iterations").data;
+      const std::size_t frame = static_cast<std::size_t>(g.nx()) * g.ny();
+      std::vector<std::uint8_t> order(frame);
+      for (hsize_t k = 0; k < iterations->size(); ++k) {
+        for (std::size_t i = 0; i < frame; ++i)
+          order[i] = done[k * frame + i] > 0 ? 1 : 0;
+        shape_order->append(order.data());
+      }
+    }
     frame_a.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_a", {}));
     frame_b.emplace(layout::open_resume_stack<std::int64_t>(root, path, "/stages/frame_b", {}));
     noise_level.emplace(layout::open_resume_stack<double>(root, path, "/stages/noise_level", {}));
@@ -154,6 +174,7 @@ struct DicResultWriter::Impl {
       check_length(f.stack.size(), "/fields/" + f.name);
     check_length(status->size(), "/fields/status");
     check_length(iterations->size(), "/fields/iterations");
+    check_length(shape_order->size(), "/fields/shape_order");
     check_length(frame_a->size(), "/stages/frame_a");
     check_length(frame_b->size(), "/stages/frame_b");
     check_length(noise_level->size(), "/stages/noise_level");
@@ -188,6 +209,7 @@ struct DicResultWriter::Impl {
       f.stack.truncate(finished);
     status->truncate(finished);
     iterations->truncate(finished);
+    shape_order->truncate(finished);
     frame_a->truncate(finished);
     frame_b->truncate(finished);
     noise_level->truncate(finished);
@@ -362,6 +384,7 @@ void DicResultWriter::append(const PairResult& result) {
     status[i] = static_cast<std::uint8_t>(result.field.status[i]);
   m.status->append(status.data());
   m.iterations->append(result.field.iterations.data());
+  m.shape_order->append(result.field.shape_order.data());
   const std::int64_t a = result.pair.first, b = result.pair.second;
   m.frame_a->append(&a);
   m.frame_b->append(&b);

@@ -133,7 +133,7 @@ SinePair sine_pair(double amplitude, double period, double noise_grey_levels = 0
 }
 
 // Errors of u at the centres of w x w facets along the middle row, every 4 px over two
-// periods, and the first-order bias u''(x) (w^2 - 1) / 24 predicted there.
+// periods (or as much of them as the image holds), and the first-order bias u''(x) (w^2 - 1) / 24 predicted there.
 struct SineErrors {
   std::vector<double> error, predicted_bias;
   std::vector<int> order;
@@ -153,8 +153,8 @@ SineErrors sine_errors(const SinePair& pair, ShapeFunction shape, int w) {
   const Motion motion(pair.motion);
   const double k = 2 * M_PI / pair.motion.period;
   SineErrors out;
-  for (int cx = 192 - static_cast<int>(pair.motion.period);
-       cx < 192 + static_cast<int>(pair.motion.period); cx += 4) {
+  const int reach = std::min(static_cast<int>(pair.motion.period), 192 - w);
+  for (int cx = 192 - reach; cx < 192 + reach; cx += 4) {
     const double centre_x = cx + 0.5 * (w - 1) - w / 2, centre_y = 48 + 0.5 * (w - 1) - w / 2;
     const auto truth = motion.displacement(centre_x, centre_y, 1);
     const IcgnResult r = refiner.refine(cx - w / 2, 48 - w / 2, w, w, {0, 0, 0, 0, 0, 0});
@@ -260,4 +260,27 @@ TEST_CASE("Automatic shape function: second order where the field curves", "[icg
   std::printf("  auto at rest (2 grey levels noise): %d of %zu facets second order\n", still_second,
               still.order.size());
   CHECK(still_second <= 1);
+}
+
+TEST_CASE("Sine table of docs/validation.md", "[.table]") {
+  std::printf("\n| A [px] | period [px] | facet [px] | predicted bias, max [px] | first rms [px] | "
+              "first max [px] | second rms [px] | second max [px] | ratio |\n");
+  for (const double amplitude : {0.5, 1.0}) {
+    for (const double period : {64.0, 96.0, 128.0, 192.0}) {
+      const SinePair pair = sine_pair(amplitude, period);
+      for (const int w : {21, 32, 41}) {
+        const SineErrors first = sine_errors(pair, ShapeFunction::first, w);
+        const SineErrors second = sine_errors(pair, ShapeFunction::second, w);
+        double first_max = 0, second_max = 0;
+        for (std::size_t i = 0; i < first.error.size(); ++i) {
+          first_max = std::max(first_max, std::abs(first.error[i]));
+          second_max = std::max(second_max, std::abs(second.error[i]));
+        }
+        const double k = 2 * M_PI / period;
+        std::printf("| %.1f | %.0f | %d | %.4f | %.4f | %.4f | %.4f | %.4f | %.0f |\n", amplitude,
+                    period, w, amplitude * k * k * (w * w - 1) / 24.0, first.rms(), first_max,
+                    second.rms(), second_max, first.rms() / second.rms());
+      }
+    }
+  }
 }

@@ -64,6 +64,7 @@ struct SeriesParams {
   int integration_k = 3;   // for the second tally
   NoiseEstimator estimator = NoiseEstimator::residual;
   double given_noise = -1;  // [grey levels]; negative: estimated
+  ShapeFunction shape = ShapeFunction::first;
 };
 
 struct Coverage {
@@ -82,6 +83,7 @@ Coverage coverage(double noise_share, const SeriesParams& sp, std::uint64_t seed
   cp.search_margin = 8;
   cp.uncertainty.estimator = sp.estimator;
   cp.uncertainty.noise_level = sp.given_noise;
+  cp.icgn.shape_function = sp.shape;
   const PairCorrelator correlator(grid, cp);
   Coverage out;
   int pair_count = 0;
@@ -348,6 +350,52 @@ TEST_CASE("Uncertainty is calibrated on noisy translations and rotations", "[unc
     CHECK(c.averaged.share_v() >= 0.93);
     CHECK(c.averaged.share_v() <= 0.97);
   }
+}
+
+TEST_CASE("Uncertainty is calibrated at second order (12 x 12 Hessian)", "[uncertainty]") {
+  SeriesParams sp;
+  sp.pairs = 4;
+  sp.shape = ShapeFunction::second;
+  SeriesParams first = sp;
+  first.shape = ShapeFunction::first;
+  std::uint64_t seed = 4052;
+  for (const double noise : {0.01, 0.03}) {
+    const Coverage c = coverage(noise, sp, seed);
+    const Coverage f = coverage(noise, first, seed++);
+    print("second order", noise, c);
+    print("first order ", noise, f);
+    CHECK(c.noise_estimated == Approx(c.noise_true).epsilon(0.1));
+    CHECK(c.facets.facets > 1400);
+    CHECK(c.facets.share_u() >= 0.93);
+    CHECK(c.facets.share_u() <= 0.97);
+    CHECK(c.facets.share_v() >= 0.93);
+    CHECK(c.facets.share_v() <= 0.97);
+    CHECK(c.facets.mean_sigma_u() == Approx(c.facets.std_u()).epsilon(0.1));
+    CHECK(c.facets.mean_sigma_v() == Approx(c.facets.std_v()).epsilon(0.1));
+    // Six more parameters on the same pixels: a larger random error, and a sigma that says so.
+    CHECK(c.facets.mean_sigma_u() > 1.1 * f.facets.mean_sigma_u());
+    CHECK(c.facets.std_u() > 1.1 * f.facets.std_u());
+  }
+}
+
+TEST_CASE("A facet's second-order uncertainty reduces to the first-order one", "[uncertainty]") {
+  // A 12 x 12 Hessian whose first-order block is that of the first-order case and whose
+  // second-order terms are uncoupled and very stiff: the (u, u) entry is the first-order
+  // one, up to the D coupling of u to the quadratic monomials (small against a stiff block).
+  std::array<double, 36> h6{};
+  std::array<double, 144> h12{};
+  for (int i = 0; i < 6; ++i) {
+    h6[7 * i] = 1e5 * (i + 1);
+    h12[13 * i] = 1e5 * (i + 1);
+  }
+  for (int i = 6; i < 12; ++i)
+    h12[13 * i] = 1e12;
+  const int w = 16;
+  const DisplacementUncertainty a = displacement_uncertainty(h6, w, w, 2.0, 4.0, 0.5);
+  const DisplacementUncertainty b = displacement_uncertainty_second_order(h12, w, w, 2.0, 4.0, 0.5);
+  CHECK(b.u == Approx(a.u).epsilon(1e-6));
+  CHECK(b.v == Approx(a.v).epsilon(1e-6));
+  CHECK(std::isnan(displacement_uncertainty_second_order(std::array<double, 144>{}, w, w, 1, 1, 1).u));
 }
 
 TEST_CASE("Calibration table of docs/validation.md", "[.table]") {
