@@ -221,23 +221,119 @@ inline void second_order_point(const Vector12& p, double cx, double cy, double d
   y = cy + dy + p(3) + p(4) * dx + p(5) * dy + p(9) * xx + p(10) * xy + p(11) * yy;
 }
 
-// Per-thread buffers of the second-order path: the reference facet's zero-mean values, its
-// twelve steepest-descent images per pixel, and the warped points and target values of an
-// iteration.
-struct SecondOrderScratch {
-  std::vector<float> f, g, sd;
-  std::vector<double> x, y;
-  void resize(int n) {
-    const auto size = static_cast<std::size_t>(n);
-    if (f.size() == size)
-      return;
-    f.assign(size, 0.0f);
-    g.assign(size, 0.0f);
-    sd.assign(12 * size, 0.0f);
-    x.assign(size, 0.0);
-    y.assign(size, 0.0);
-  }
+// The scratch buffers of the facet being refined, shared by both orders (one facet at a
+// time per thread).
+Scratch& thread_scratch() {
+  thread_local Scratch scratch;
+  return scratch;
+}
+
+// Second order: parameter i (icgn.h order) is the gradient component (i / 3) % 2 (gx, gy)
+// times the monomial i % 3 + 3 (i / 6) of (1, dx, dy, dx^2 / 2, dx dy, dy^2 / 2).
+constexpr int component_of(int i) { return (i / 3) % 2; }
+constexpr int monomial_of(int i) { return i % 3 + 3 * (i / 6); }
+// The 21 products m_a m_b (a <= b) of two monomials, numbered row by row.
+constexpr int product_index(int a, int b) {
+  return a <= b ? a * 6 - a * (a - 1) / 2 + (b - a) : product_index(b, a);
+}
+
+// The reference side at second order, as reference_sums: the 12 x 12 Hessian from the 63
+// sums of the three gradient products times the 21 monomial products, and the sums of
+// the steepest-descent images times f and alone.
+struct SecondOrderReferenceSums {
+  Matrix12 hessian = Matrix12::Zero();
+  Vector12 sd_f = Vector12::Zero(), sd = Vector12::Zero();
 };
+
+inline void monomials(const Float8& dx, const Float8& dy, Float8 (&m)[6]) {
+  const Float8 half = {0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
+  const Float8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+  m[0] = one;
+  m[1] = dx;
+  m[2] = dy;
+  m[3] = half * dx * dx;
+  m[4] = dx * dy;
+  m[5] = half * dy * dy;
+}
+
+GRAINFLOW_SIMD_CLONES
+SecondOrderReferenceSums second_order_reference_sums(const Scratch& s) {
+  Float8 h[3][21] = {}, sd_f[2][6] = {}, sd[2][6] = {};
+  for (std::size_t k = 0; k < s.size(); k += 8) {
+    Float8 vf, vgx, vgy, vdx, vdy;
+    std::memcpy(&vf, s.f.data() + k, sizeof vf);
+    std::memcpy(&vgx, s.gx.data() + k, sizeof vgx);
+    std::memcpy(&vgy, s.gy.data() + k, sizeof vgy);
+    std::memcpy(&vdx, s.dx.data() + k, sizeof vdx);
+    std::memcpy(&vdy, s.dy.data() + k, sizeof vdy);
+    Float8 m[6];
+    monomials(vdx, vdy, m);
+    const Float8 products[3] = {vgx * vgx, vgx * vgy, vgy * vgy};
+    for (int p = 0; p < 3; ++p) {
+      int q = 0;
+      for (int a = 0; a < 6; ++a) {
+        const Float8 pa = products[p] * m[a];
+        for (int b = a; b < 6; ++b)
+          h[p][q++] += pa * m[b];
+      }
+    }
+    const Float8 gradients[2] = {vgx, vgy};
+    for (int c = 0; c < 2; ++c) {
+      for (int a = 0; a < 6; ++a) {
+        const Float8 image = gradients[c] * m[a];
+        sd_f[c][a] += image * vf;
+        sd[c][a] += image;
+      }
+    }
+  }
+  SecondOrderReferenceSums out;
+  for (int i = 0; i < 12; ++i) {
+    for (int j = 0; j < 12; ++j) {
+      out.hessian(i, j) = lane_sum(
+          h[component_of(i) + component_of(j)][product_index(monomial_of(i), monomial_of(j))]);
+    }
+    out.sd_f(i) = lane_sum(sd_f[component_of(i)][monomial_of(i)]);
+    out.sd(i) = lane_sum(sd[component_of(i)][monomial_of(i)]);
+  }
+  return out;
+}
+
+// target_sums at second order: g, g^2, f g and the twelve steepest-descent images times g.
+struct SecondOrderTargetSums {
+  double g = 0, gg = 0, fg = 0;
+  Vector12 sd_g = Vector12::Zero();
+};
+
+GRAINFLOW_SIMD_CLONES
+SecondOrderTargetSums second_order_target_sums(const Scratch& s) {
+  Float8 g = {}, gg = {}, fg = {}, sd_g[2][6] = {};
+  for (std::size_t k = 0; k < s.size(); k += 8) {
+    Float8 vg, vf, vgx, vgy, vdx, vdy;
+    std::memcpy(&vg, s.g.data() + k, sizeof vg);
+    std::memcpy(&vf, s.f.data() + k, sizeof vf);
+    std::memcpy(&vgx, s.gx.data() + k, sizeof vgx);
+    std::memcpy(&vgy, s.gy.data() + k, sizeof vgy);
+    std::memcpy(&vdx, s.dx.data() + k, sizeof vdx);
+    std::memcpy(&vdy, s.dy.data() + k, sizeof vdy);
+    g += vg;
+    gg += vg * vg;
+    fg += vf * vg;
+    Float8 m[6];
+    monomials(vdx, vdy, m);
+    const Float8 t[2] = {vgx * vg, vgy * vg};
+    for (int c = 0; c < 2; ++c) {
+      for (int a = 0; a < 6; ++a)
+        sd_g[c][a] += t[c] * m[a];
+    }
+  }
+  SecondOrderTargetSums out;
+  out.g = lane_sum(g);
+  out.gg = lane_sum(gg);
+  out.fg = lane_sum(fg);
+  for (int i = 0; i < 12; ++i)
+    out.sd_g(i) = lane_sum(sd_g[component_of(i)][monomial_of(i)]);
+  return out;
+}
 
 }  // namespace
 
@@ -316,7 +412,7 @@ IcgnResult IcgnRefiner::refine_first(int x0, int y0, int width, int height,
 
   // Reference facet: zero-mean values and gradients, then the Hessian and the sums of
   // the steepest-descent images, once per facet.
-  thread_local Scratch scratch;
+  Scratch& scratch = thread_scratch();
   scratch.resize(width, height);
   const int pw = scratch.padded_width;
   double f_mean = 0;
@@ -452,8 +548,9 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
   result.curvature = start.curvature;
   const int n = width * height;
   const double cx = x0 + 0.5 * (width - 1), cy = y0 + 0.5 * (height - 1);
-  thread_local SecondOrderScratch scratch;
-  scratch.resize(n);
+  Scratch& scratch = thread_scratch();
+  scratch.resize(width, height);
+  const int pw = scratch.padded_width;
 
   double f_mean = 0;
   for (int r = 0; r < height; ++r) {
@@ -462,37 +559,23 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
       f_mean += v[c];
   }
   f_mean /= n;
-  // The steepest-descent images sd = grad f . dW/dp at every pixel, the Hessian sum sd sd^T
-  // and the sums of sd f and of sd, once per facet.
-  Matrix12 hessian = Matrix12::Zero();
-  Vector12 sd_f = Vector12::Zero(), sd_sum = Vector12::Zero();
   double f_norm_sq = 0, f_sum = 0;
   for (int r = 0; r < height; ++r) {
     const float* v = reference_.values.ptr<float>(y0 + r) + x0;
     const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
     const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
-    const double dy = r - 0.5 * (height - 1);
+    const std::size_t row = static_cast<std::size_t>(r) * pw;
     for (int c = 0; c < width; ++c) {
-      const double dx = c - 0.5 * (width - 1);
-      const std::size_t k = static_cast<std::size_t>(r) * width + c;
       const auto f = static_cast<float>(v[c] - f_mean);
-      scratch.f[k] = f;
+      scratch.f[row + c] = f;
+      scratch.gx[row + c] = gx[c];
+      scratch.gy[row + c] = gy[c];
       f_sum += f;
       f_norm_sq += static_cast<double>(f) * f;
-      const double moments[6] = {1.0, dx, dy, 0.5 * dx * dx, dx * dy, 0.5 * dy * dy};
-      Vector12 sd;
-      sd << gx[c] * moments[0], gx[c] * moments[1], gx[c] * moments[2], gy[c] * moments[0],
-          gy[c] * moments[1], gy[c] * moments[2], gx[c] * moments[3], gx[c] * moments[4],
-          gx[c] * moments[5], gy[c] * moments[3], gy[c] * moments[4], gy[c] * moments[5];
-      for (int i = 0; i < 12; ++i)
-        scratch.sd[12 * k + i] = static_cast<float>(sd(i));
-      hessian.selfadjointView<Eigen::Lower>().rankUpdate(sd);
-      sd_f += sd * f;
-      sd_sum += sd;
     }
   }
-  hessian = hessian.selfadjointView<Eigen::Lower>();
-  const Eigen::LDLT<Matrix12> solver(hessian);
+  const SecondOrderReferenceSums reference_sum = second_order_reference_sums(scratch);
+  const Eigen::LDLT<Matrix12> solver(reference_sum.hessian);
   const double f_norm = std::sqrt(f_norm_sq);
   if (solver.info() != Eigen::Success || !(f_norm > 0) || solver.vectorD().minCoeff() <= 0)
     return result;
@@ -501,27 +584,34 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
   const float* origin = coeff.ptr<float>(BsplineImage::pad()) + BsplineImage::pad();
   const auto row_step = static_cast<std::ptrdiff_t>(coeff.step1());
   const auto g_offset = static_cast<float>(f_mean);
-  // The same bounds as at first order (refine_first); a quadratic warp need not take the
-  // facet's extremes to its corners, so every warped point is checked.
+  // The same bounds as at first order (refine_first). A quadratic warp need not take the
+  // facet's extremes to its corners, but along each pixel row x' and y' are quadratics in
+  // dx, whose extremes lie at the row's ends or at their vertex: those are checked.
   constexpr double final_tolerance = 0.1, iterate_tolerance = 0.5;
-  auto inside = [&](double margin) {
-    for (int k = 0; k < n; ++k) {
-      if (!(scratch.x[k] >= -margin && scratch.y[k] >= -margin &&
-            scratch.x[k] <= target_.width() - 1.0 + margin &&
-            scratch.y[k] <= target_.height() - 1.0 + margin)) {
+  const double dx_min = x0 - cx, dx_max = x0 + width - 1 - cx;
+  const double dy_min = y0 - cy;
+  auto inside = [&](const Vector12& p, double margin) {
+    const double x_max = target_.width() - 1.0 + margin, y_max = target_.height() - 1.0 + margin;
+    auto check = [&](double dx, double dy) {
+      double x, y;
+      second_order_point(p, cx, cy, dx, dy, x, y);
+      return x >= -margin && y >= -margin && x <= x_max && y <= y_max;
+    };
+    for (int r = 0; r < height; ++r) {
+      const double dy = dy_min + r;
+      if (!check(dx_min, dy) || !check(dx_max, dy))
         return false;
+      // d/ddx of x' and y' along the row vanish at these dx.
+      for (const auto& [linear, quadratic] : {std::pair{1.0 + p(1) + p(7) * dy, p(6)},
+                                             std::pair{p(4) + p(10) * dy, p(9)}}) {
+        if (quadratic != 0) {
+          const double vertex = -linear / quadratic;
+          if (vertex > dx_min && vertex < dx_max && !check(vertex, dy))
+            return false;
+        }
       }
     }
     return true;
-  };
-  auto warp_points = [&](const Vector12& p) {
-    for (int r = 0; r < height; ++r) {
-      const double dy = r - 0.5 * (height - 1);
-      for (int c = 0; c < width; ++c) {
-        const std::size_t k = static_cast<std::size_t>(r) * width + c;
-        second_order_point(p, cx, cy, c - 0.5 * (width - 1), dy, scratch.x[k], scratch.y[k]);
-      }
-    }
   };
   const double half_w = 0.5 * width, half_h = 0.5 * height;
   Vector12 p;
@@ -530,29 +620,28 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
       start.curvature[5];
   Matrix6 warp = second_order_matrix(p);
   for (int iter = 1; iter <= params_.max_iterations; ++iter) {
-    warp_points(p);
-    if (!inside(iterate_tolerance)) {
+    if (!inside(p, iterate_tolerance)) {
       result.left_image = true;
       return result;
     }
-    double g_sum = 0, gg = 0, fg = 0;
-    Vector12 sd_g = Vector12::Zero();
-    for (int k = 0; k < n; ++k) {
-      const float g = spline_value(origin, row_step, scratch.x[k], scratch.y[k]) - g_offset;
-      g_sum += g;
-      gg += static_cast<double>(g) * g;
-      fg += static_cast<double>(scratch.f[k]) * g;
-      sd_g += Eigen::Map<const Eigen::Matrix<float, 12, 1>>(scratch.sd.data() + 12 * k)
-                  .cast<double>() *
-              g;
+    for (int r = 0; r < height; ++r) {
+      const double dy = dy_min + r;
+      float* g = scratch.g.data() + static_cast<std::size_t>(r) * pw;
+      for (int c = 0; c < width; ++c) {
+        double x, y;
+        second_order_point(p, cx, cy, dx_min + c, dy, x, y);
+        g[c] = spline_value(origin, row_step, x, y) - g_offset;
+      }
     }
-    const double g_mean = g_sum / n;
-    const double g_norm = std::sqrt(std::max(gg - g_sum * g_mean, 0.0));
+    const SecondOrderTargetSums sums = second_order_target_sums(scratch);
+    const double g_mean = sums.g / n;
+    const double g_norm = std::sqrt(std::max(sums.gg - sums.g * g_mean, 0.0));
     if (!(g_norm > 0))
       return result;
     const double ratio = f_norm / g_norm;
-    const Vector12 gradient = sd_f - ratio * (sd_g - g_mean * sd_sum);
-    result.zncc = (fg - g_mean * f_sum) / (f_norm * g_norm);
+    const Vector12 gradient =
+        reference_sum.sd_f - ratio * (sums.sd_g - g_mean * reference_sum.sd);
+    result.zncc = (sums.fg - g_mean * f_sum) / (f_norm * g_norm);
     result.iterations = iter;
     result.intensity_ratio = ratio;
     const Vector12 dp = -solver.solve(gradient);
@@ -585,14 +674,13 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
       break;
     }
   }
-  warp_points(p);
-  if (!inside(final_tolerance)) {
+  if (!inside(p, final_tolerance)) {
     result.left_image = true;
     return result;
   }
   for (int i = 0; i < 12; ++i) {
     for (int j = 0; j < 12; ++j)
-      result.hessian[static_cast<std::size_t>(12 * i + j)] = hessian(i, j);
+      result.hessian[static_cast<std::size_t>(12 * i + j)] = reference_sum.hessian(i, j);
   }
   const int dof = std::max(n - 14, 1);
   result.residual_variance = std::max(2.0 * f_norm_sq * (1.0 - result.zncc), 0.0) / dof;

@@ -129,6 +129,32 @@ TEST_CASE("correlate writes velocity fields, CSV and XDMF from options alone", "
   CHECK(test::check_xdmf_file(dir / "out" / "run.xmf") == 3 * 13);
 }
 
+TEST_CASE("correlate records the shape function of every facet", "[cli][dic]") {
+  const fs::path dir = scratch("shape");
+  write_series(dir, 2);
+  for (const auto& [shape, order] : {std::pair{"first", 1}, {"second", 2}}) {
+    const fs::path out = dir / (std::string(shape) + ".h5");
+    const auto r = run_grainflow("correlate -q --images " + q(dir / "f_%03d.png") +
+                                 " --facet 32 --step 16 --shape-function " + shape + " -o " +
+                                 q(out));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    h5::File file = h5::open_grainflow_file(out, "dic");
+    const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", 0);
+    const auto shape_order = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/shape_order", 0);
+    const auto u = h5::read_stack_entry<float>(file.id(), "/fields/u", 0);
+    std::size_t valid = 0;
+    for (std::size_t i = 0; i < status.size(); ++i) {
+      if (status.data[i] != 0)
+        continue;
+      ++valid;
+      CHECK(shape_order.data[i] == order);
+      CHECK(u.data[i] == Approx(kUx).margin(0.01));
+    }
+    CHECK(valid >= 70);
+  }
+}
+
 // A high-speed camera's own files as the input: a 12-bit packed .mraw with its .cihx, no
 // --fps. The frame rate comes from the header (velocities in m/s without being told it), the
 // times count from the trigger, and the packed grey levels carry the speckle as well as a
@@ -283,6 +309,13 @@ TEST_CASE("bad input: one clear message naming the file or key, non-zero exit", 
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.output, Catch::Contains("correlation.noise_level"));
     CHECK_THAT(r.output, Catch::Contains("must be a finite number"));
+    CHECK_FALSE(fs::exists(out));
+  }
+  SECTION("unknown shape function") {
+    const auto r = run_grainflow("correlate" + images + " --shape-function third -o " + q(out));
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("refine.shape_function"));
+    CHECK_THAT(r.output, Catch::Contains("third"));
     CHECK_FALSE(fs::exists(out));
   }
   SECTION("zero step") {

@@ -1,10 +1,15 @@
-// DIC Challenge 1.0 sample 5 (Reu et al. 2018, doi 10.1007/s11340-017-0349-0) through the
-// pipeline, when the shared data set is present next to the repository; a fresh clone
+// DIC Challenge 1.0 samples 5 and 14 (Reu et al. 2018, doi 10.1007/s11340-017-0349-0)
+// through the pipeline, when the shared data set is present next to the repository; a fresh clone
 // without it passes with a warning. The full comparison (samples 5, 14, 15) is
 // scripts/dic_challenge.py, its figures in docs/validation.md.
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -51,4 +56,76 @@ TEST_CASE("DIC Challenge sample 5: 0.1 px translation in real camera noise", "[c
     CHECK(std::abs(bias_v) < 0.006);
     CHECK(std_u < 0.006);
   }
+}
+
+// Sample 14's highest frequencies (image L5, x >= 1536), where the first-order bias
+// u''(w^2 - 1)/24 of 25 px facets reaches 0.01 px: the column-averaged u of the valid
+// facets against the true u(x) of command.csv, first against second order.
+TEST_CASE("DIC Challenge sample 14: second order at the highest frequencies", "[challenge]") {
+  const fs::path dir =
+      fs::path(GRAINFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "dic-challenge" / "sample14";
+  if (!fs::exists(dir / "reference.tif")) {
+    WARN("DIC Challenge data not found at " << dir.string() << ": not checked");
+    return;
+  }
+  auto read = [&](const char* name) {
+    cv::Mat raw = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE), out;
+    raw.convertTo(out, CV_32F);
+    return out;
+  };
+  std::vector<double> truth;  // u of L5 at x = 0, 1, ... [px]
+  {
+    std::ifstream csv(dir / "command.csv");
+    for (std::string line; std::getline(csv, line);) {
+      std::stringstream fields(line);
+      std::string cell;
+      std::vector<double> row;
+      while (std::getline(fields, cell, ','))
+        row.push_back(std::stod(cell));
+      REQUIRE(row.size() == 7);
+      truth.push_back(row[5]);
+    }
+  }
+  REQUIRE(truth.size() == 2048);
+  const cv::Mat reference = read("reference.tif"), target = read("L5_amp0.1.tif");
+  FacetGridParams gp;
+  gp.facet_width = gp.facet_height = 25;
+  gp.step_x = 4;
+  gp.step_y = 8;
+  gp.roi = cv::Rect(1536 - 12, 0, 512 + 12, reference.rows);
+  const FacetGrid grid(reference.size(), gp);
+  auto column_rms = [&](ShapeFunction shape) {
+    CorrelationParams cp;
+    cp.icgn.shape_function = shape;
+    const Field field = PairCorrelator(grid, cp).correlate(reference, target);
+    double sum = 0;
+    int columns = 0;
+    for (int ix = 0; ix < field.nx; ++ix) {
+      double u = 0;
+      int n = 0;
+      for (int iy = 0; iy < field.ny; ++iy) {
+        const std::size_t i = field.index(ix, iy);
+        if (field.status[i] == FacetStatus::valid) {
+          u += field.u[i];
+          ++n;
+        }
+      }
+      const double x = grid.centre_x(field.index(ix, 0));
+      if (n == 0 || x < 1536 || x > 2046)
+        continue;
+      const auto left = static_cast<std::size_t>(x);
+      const double t = x - static_cast<double>(left);
+      const double error = u / n - ((1 - t) * truth[left] + t * truth[left + 1]);
+      sum += error * error;
+      ++columns;
+    }
+    REQUIRE(columns > 100);
+    return std::sqrt(sum / columns);
+  };
+  const double first = column_rms(ShapeFunction::first);
+  const double second = column_rms(ShapeFunction::second);
+  WARN("sample 14, L5, x >= 1536: column-mean rms error first order " << first
+                                                                      << " px, second " << second);
+  CHECK(first > 0.004);
+  CHECK(second < first / 2);
 }
