@@ -176,8 +176,7 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--repeats") == 0) {
       repeats_option = value;
     } else {
-      std::fprintf(stderr,
-                   "dic_bench: unknown option %s (--case, --threads, --repeats, --shape)\n",
+      std::fprintf(stderr, "dic_bench: unknown option %s (--case, --threads, --repeats, --shape)\n",
                    argv[i]);
       return 2;
     }

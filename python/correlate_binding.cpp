@@ -152,9 +152,10 @@ void bind_correlate(py::module_& m) {
          std::optional<std::array<int, 4>> roi, std::optional<py::array> mask, double min_fraction,
          int search_margin, std::vector<int> coarse_facets, int pass_margin,
          const std::string& subpixel, const std::string& refine, int max_iterations,
-         double tolerance, const std::string& shape_function, double min_zncc, double min_peak_ratio, bool median_test,
-         double median_threshold, double median_epsilon, bool replace_outliers, int integration_k,
-         std::optional<double> noise_level, const std::string& noise_estimator, int threads) {
+         double tolerance, const std::string& shape_function, double min_zncc,
+         double min_peak_ratio, bool median_test, double median_threshold, double median_epsilon,
+         bool replace_outliers, int integration_k, std::optional<double> noise_level,
+         const std::string& noise_estimator, int threads) {
         CorrelateArguments a;
         const auto [fw, fh] = width_height(facet);
         const auto [sx, sy] = width_height(step);
@@ -216,11 +217,12 @@ where none is known) and noise_level; units (name -> unit).)",
       py::arg("min_fraction") = 0.5, py::arg("search_margin") = 16,
       py::arg("coarse_facets") = std::vector<int>{}, py::arg("pass_margin") = 4,
       py::arg("subpixel") = "gaussian", py::arg("refine") = "icgn", py::arg("max_iterations") = 20,
-      py::arg("tolerance") = 1e-3, py::arg("shape_function") = "first", py::arg("min_zncc") = 0.6, py::arg("min_peak_ratio") = 1.0,
-      py::arg("median_test") = true, py::arg("median_threshold") = 2.0,
-      py::arg("median_epsilon") = 0.1, py::arg("replace_outliers") = false,
-      py::arg("integration_k") = 1, py::arg("noise_level") = py::none(),
-      py::arg("noise_estimator") = "residual", py::arg("threads") = 0);
+      py::arg("tolerance") = 1e-3, py::arg("shape_function") = "first", py::arg("min_zncc") = 0.6,
+      py::arg("min_peak_ratio") = 1.0, py::arg("median_test") = true,
+      py::arg("median_threshold") = 2.0, py::arg("median_epsilon") = 0.1,
+      py::arg("replace_outliers") = false, py::arg("integration_k") = 1,
+      py::arg("noise_level") = py::none(), py::arg("noise_estimator") = "residual",
+      py::arg("threads") = 0);
 }
 
 }  // namespace grainflow::python

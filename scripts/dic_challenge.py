@@ -141,14 +141,14 @@ def sample14_shapes(grainflow, data, out):
     print("### Sample 14 by shape function\n")
     for shape in shapes:
         print("`grainflow %s` (%.1f s)\n" % (runs[shape][2], runs[shape][1]))
-    bands = ((0, 512), (512, 1024), (1024, 1536), (1536, 2048))
+    bands = ((0, 512), (512, 1024), (1024, 1536), (1536, 2036))
     print("Column-averaged u of the valid facets against the true u(x), per band of x. "
-          "Predicted bias: the largest |u''| (w^2 - 1)/24 in the band, u'' from the truth's "
-          "strain column (w = %d px).\n" % facet)
-    print("| image | x [px] | predicted first-order bias, max [px] | RMSE first [px] | "
-          "max abs first [px] | RMSE second [px] | max abs second [px] | RMSE auto [px] | "
-          "max abs auto [px] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "Predicted: the first-order bias u''(w^2 - 1)/24 (w = %d px, u'' from the truth's "
+          "strain column), its rms over the band's columns. Bias share: the column-mean "
+          "error regressed on the predicted bias (1: all of it, 0: none).\n" % facet)
+    print("| image | x [px] | predicted bias rms [px] | " +
+          " | ".join("%s: bias share | %s: RMSE [px]" % (s, s) for s in shapes) + " |")
+    print("|---|---|---|" + "---|---|" * len(shapes))
     for k, name in enumerate(names):
         strain = [row[2 + 2 * k] * 1e-6 for row in truth]
         curvature = [0.0] + [(strain[i + 1] - strain[i - 1]) / 2
@@ -161,12 +161,16 @@ def sample14_shapes(grainflow, data, out):
             errors[shape] = {x: sum(v) / len(v) - interpolate(truth, 1 + 2 * k, x)
                              for x, v in columns.items()}
         for a, b in bands:
-            predicted = max(abs(c) for c in curvature[a:b]) * (facet * facet - 1) / 24
+            xs = [x for x in errors["first"] if a <= x < b]
+            predicted = {x: curvature[int(round(x))] * (facet * facet - 1) / 24 for x in xs}
+            _, _, predicted_rms = stats(list(predicted.values()))
             cells = []
             for shape in shapes:
-                e = [v for x, v in errors[shape].items() if a <= x < b]
-                cells.append("%.4f | %.4f" % (stats(e)[2], max(abs(v) for v in e)))
-            print("| %s | %d-%d | %.4f | %s |" % (name, a, b, predicted, " | ".join(cells)))
+                e = errors[shape]
+                share = (sum(e[x] * predicted[x] for x in xs if x in e) /
+                         sum(predicted[x] ** 2 for x in xs if x in e))
+                cells.append("%.2f | %.4f" % (share, stats([e[x] for x in xs if x in e])[2]))
+            print("| %s | %d-%d | %.4f | %s |" % (name, a, b, predicted_rms, " | ".join(cells)))
     print()
 
 

@@ -186,7 +186,6 @@ ReferenceSums reference_sums(const Scratch& s) {
   return out;
 }
 
-
 // The second-order warp as the 6 x 6 matrix of Gao et al. 2015 (eq. 8): the coefficients
 // of the warped point's monomials (dx'^2, dx' dy', dy'^2, dx', dy', 1) in those of the
 // reference point, cubic and quartic terms dropped. Rows 3 and 4 are the warp itself.
@@ -194,12 +193,10 @@ Matrix6 second_order_matrix(const Vector12& p) {
   const double u = p(0), a = 1.0 + p(1), b = p(2), v = p(3), c = p(4), d = 1.0 + p(5);
   const double uxx = p(6), uxy = p(7), uyy = p(8), vxx = p(9), vxy = p(10), vyy = p(11);
   Matrix6 m;
-  m.row(0) << a * a + u * uxx, 2 * (a * b + u * uxy), b * b + u * uyy, 2 * u * a, 2 * u * b,
-      u * u;
+  m.row(0) << a * a + u * uxx, 2 * (a * b + u * uxy), b * b + u * uyy, 2 * u * a, 2 * u * b, u * u;
   m.row(1) << a * c + 0.5 * (u * vxx + v * uxx), a * d + b * c + u * vxy + v * uxy,
       b * d + 0.5 * (u * vyy + v * uyy), u * c + v * a, u * d + v * b, u * v;
-  m.row(2) << c * c + v * vxx, 2 * (c * d + v * vxy), d * d + v * vyy, 2 * v * c, 2 * v * d,
-      v * v;
+  m.row(2) << c * c + v * vxx, 2 * (c * d + v * vxy), d * d + v * vyy, 2 * v * c, 2 * v * d, v * v;
   m.row(3) << 0.5 * uxx, uxy, 0.5 * uyy, a, b, u;
   m.row(4) << 0.5 * vxx, vxy, 0.5 * vyy, c, d, v;
   m.row(5) << 0, 0, 0, 0, 0, 1;
@@ -230,8 +227,12 @@ Scratch& thread_scratch() {
 
 // Second order: parameter i (icgn.h order) is the gradient component (i / 3) % 2 (gx, gy)
 // times the monomial i % 3 + 3 (i / 6) of (1, dx, dy, dx^2 / 2, dx dy, dy^2 / 2).
-constexpr int component_of(int i) { return (i / 3) % 2; }
-constexpr int monomial_of(int i) { return i % 3 + 3 * (i / 6); }
+constexpr int component_of(int i) {
+  return (i / 3) % 2;
+}
+constexpr int monomial_of(int i) {
+  return i % 3 + 3 * (i / 6);
+}
 // The 21 products m_a m_b (a <= b) of two monomials, numbered row by row.
 constexpr int product_index(int a, int b) {
   return a <= b ? a * 6 - a * (a - 1) / 2 + (b - a) : product_index(b, a);
@@ -602,8 +603,8 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
       if (!check(dx_min, dy) || !check(dx_max, dy))
         return false;
       // d/ddx of x' and y' along the row vanish at these dx.
-      for (const auto& [linear, quadratic] : {std::pair{1.0 + p(1) + p(7) * dy, p(6)},
-                                             std::pair{p(4) + p(10) * dy, p(9)}}) {
+      for (const auto& [linear, quadratic] :
+           {std::pair{1.0 + p(1) + p(7) * dy, p(6)}, std::pair{p(4) + p(10) * dy, p(9)}}) {
         if (quadratic != 0) {
           const double vertex = -linear / quadratic;
           if (vertex > dx_min && vertex < dx_max && !check(vertex, dy))
@@ -639,8 +640,7 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
     if (!(g_norm > 0))
       return result;
     const double ratio = f_norm / g_norm;
-    const Vector12 gradient =
-        reference_sum.sd_f - ratio * (sums.sd_g - g_mean * reference_sum.sd);
+    const Vector12 gradient = reference_sum.sd_f - ratio * (sums.sd_g - g_mean * reference_sum.sd);
     result.zncc = (sums.fg - g_mean * f_sum) / (f_norm * g_norm);
     result.iterations = iter;
     result.intensity_ratio = ratio;

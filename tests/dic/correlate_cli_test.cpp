@@ -134,14 +134,15 @@ TEST_CASE("correlate records the shape function of every facet", "[cli][dic]") {
   write_series(dir, 2);
   for (const auto& [shape, order] : {std::pair{"first", 1}, {"second", 2}}) {
     const fs::path out = dir / (std::string(shape) + ".h5");
-    const auto r = run_grainflow("correlate -q --images " + q(dir / "f_%03d.png") +
-                                 " --facet 32 --step 16 --shape-function " + shape + " -o " +
-                                 q(out));
+    const auto r =
+        run_grainflow("correlate -q --images " + q(dir / "f_%03d.png") +
+                      " --facet 32 --step 16 --shape-function " + shape + " -o " + q(out));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     h5::File file = h5::open_grainflow_file(out, "dic");
     const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", 0);
-    const auto shape_order = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/shape_order", 0);
+    const auto shape_order =
+        h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/shape_order", 0);
     const auto u = h5::read_stack_entry<float>(file.id(), "/fields/u", 0);
     std::size_t valid = 0;
     for (std::size_t i = 0; i < status.size(); ++i) {

@@ -58,10 +58,13 @@ TEST_CASE("DIC Challenge sample 5: 0.1 px translation in real camera noise", "[c
   }
 }
 
-// Sample 14's highest frequencies (image L5, x >= 1536), where the first-order bias
-// u''(w^2 - 1)/24 of 25 px facets reaches 0.01 px: the column-averaged u of the valid
-// facets against the true u(x) of command.csv, first against second order.
-TEST_CASE("DIC Challenge sample 14: second order at the highest frequencies", "[challenge]") {
+// Sample 14's highest frequencies (image L5, x >= 1536, periods down to about 90 px), where
+// the first-order bias u''(w^2 - 1)/24 of 25 px facets reaches 0.01 px. The column-averaged
+// u of the valid facets against the true u(x) of command.csv: its error regressed on that
+// predicted bias is the share of the bias a shape function leaves (about 1 at first order,
+// about 0 at second order); what remains of the error is random (the camera noise).
+TEST_CASE("DIC Challenge sample 14: second order removes the shape function's bias",
+          "[challenge]") {
   const fs::path dir =
       fs::path(GRAINFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "dic-challenge" / "sample14";
   if (!fs::exists(dir / "reference.tif")) {
@@ -73,7 +76,7 @@ TEST_CASE("DIC Challenge sample 14: second order at the highest frequencies", "[
     raw.convertTo(out, CV_32F);
     return out;
   };
-  std::vector<double> truth;  // u of L5 at x = 0, 1, ... [px]
+  std::vector<double> truth, strain;  // u [px] and exx [-] of L5 at x = 0, 1, ...
   {
     std::ifstream csv(dir / "command.csv");
     for (std::string line; std::getline(csv, line);) {
@@ -84,21 +87,35 @@ TEST_CASE("DIC Challenge sample 14: second order at the highest frequencies", "[
         row.push_back(std::stod(cell));
       REQUIRE(row.size() == 7);
       truth.push_back(row[5]);
+      strain.push_back(row[6] * 1e-6);
     }
   }
   REQUIRE(truth.size() == 2048);
+  const int w = 25;
+  auto at = [](const std::vector<double>& values, double x) {
+    const auto left = static_cast<std::size_t>(x);
+    const double t = x - static_cast<double>(left);
+    return (1 - t) * values[left] + t * values[left + 1];
+  };
+  auto predicted_bias = [&](double x) {
+    const auto i = static_cast<std::size_t>(std::lround(x));
+    return 0.5 * (strain[i + 1] - strain[i - 1]) * (w * w - 1) / 24.0;
+  };
   const cv::Mat reference = read("reference.tif"), target = read("L5_amp0.1.tif");
   FacetGridParams gp;
-  gp.facet_width = gp.facet_height = 25;
+  gp.facet_width = gp.facet_height = w;
   gp.step_x = 4;
   gp.step_y = 8;
   gp.roi = cv::Rect(1536 - 12, 0, 512 + 12, reference.rows);
   const FacetGrid grid(reference.size(), gp);
-  auto column_rms = [&](ShapeFunction shape) {
+  struct Errors {
+    double bias_share = 0, rms = 0;
+  };
+  auto errors = [&](ShapeFunction shape) {
     CorrelationParams cp;
     cp.icgn.shape_function = shape;
     const Field field = PairCorrelator(grid, cp).correlate(reference, target);
-    double sum = 0;
+    double ep = 0, pp = 0, ee = 0;
     int columns = 0;
     for (int ix = 0; ix < field.nx; ++ix) {
       double u = 0;
@@ -111,21 +128,27 @@ TEST_CASE("DIC Challenge sample 14: second order at the highest frequencies", "[
         }
       }
       const double x = grid.centre_x(field.index(ix, 0));
-      if (n == 0 || x < 1536 || x > 2046)
+      if (n == 0 || x < 1536 || x > 2036)
         continue;
-      const auto left = static_cast<std::size_t>(x);
-      const double t = x - static_cast<double>(left);
-      const double error = u / n - ((1 - t) * truth[left] + t * truth[left + 1]);
-      sum += error * error;
+      const double error = u / n - at(truth, x), bias = predicted_bias(x);
+      ep += error * bias;
+      pp += bias * bias;
+      ee += error * error;
       ++columns;
     }
     REQUIRE(columns > 100);
-    return std::sqrt(sum / columns);
+    return Errors{ep / pp, std::sqrt(ee / columns)};
   };
-  const double first = column_rms(ShapeFunction::first);
-  const double second = column_rms(ShapeFunction::second);
-  WARN("sample 14, L5, x >= 1536: column-mean rms error first order " << first
-                                                                      << " px, second " << second);
-  CHECK(first > 0.004);
-  CHECK(second < first / 2);
+  const Errors first = errors(ShapeFunction::first);
+  const Errors second = errors(ShapeFunction::second);
+  WARN(
+      "sample 14, L5, x >= 1536: share of the predicted bias in the column-mean error: first "
+      "order "
+      << first.bias_share << ", second " << second.bias_share << "; rms error " << first.rms
+      << " px, " << second.rms << " px");
+  // Measured: 0.84 and -0.06 (rms 0.0065 and 0.0068 px: the noise, doubled at second order,
+  // takes what the bias gave back).
+  CHECK(first.bias_share > 0.6);
+  CHECK(std::abs(second.bias_share) < 0.3);
+  CHECK(second.rms < 0.01);
 }

@@ -133,7 +133,8 @@ SinePair sine_pair(double amplitude, double period, double noise_grey_levels = 0
 }
 
 // Errors of u at the centres of w x w facets along the middle row, every 4 px over two
-// periods (or as much of them as the image holds), and the first-order bias u''(x) (w^2 - 1) / 24 predicted there.
+// periods (or as much of them as the image holds), and the first-order bias u''(x) (w^2 - 1) / 24
+// predicted there.
 struct SineErrors {
   std::vector<double> error, predicted_bias;
   std::vector<int> order;
@@ -162,8 +163,8 @@ SineErrors sine_errors(const SinePair& pair, ShapeFunction shape, int w) {
     REQUIRE(r.converged);
     out.error.push_back(r.p[0] - truth[0]);
     out.order.push_back(r.shape_order);
-    const double curvature = -pair.motion.amplitude * k * k *
-                             std::sin(k * (centre_x - pair.motion.centre_x));
+    const double curvature =
+        -pair.motion.amplitude * k * k * std::sin(k * (centre_x - pair.motion.centre_x));
     out.predicted_bias.push_back(curvature * (w * w - 1) / 24.0);
   }
   return out;
@@ -186,10 +187,11 @@ TEST_CASE("Second-order IC-GN removes the first-order bias u''w^2/24 on a sine",
   const double slope = num / den;
   for (std::size_t i = 0; i < first.error.size(); ++i)
     misfit = std::max(misfit, std::abs(first.error[i] - first.predicted_bias[i]));
-  std::printf("\n  sine A 0.5 px, period 96 px, 32 px facets: first-order rms %.4f px, error / "
-              "(u'' (w^2-1)/24) = %.3f, worst deviation from the formula %.4f px; second-order "
-              "rms %.5f px\n",
-              first.rms(), slope, misfit, second.rms());
+  std::printf(
+      "\n  sine A 0.5 px, period 96 px, 32 px facets: first-order rms %.4f px, error / "
+      "(u'' (w^2-1)/24) = %.3f, worst deviation from the formula %.4f px; second-order "
+      "rms %.5f px\n",
+      first.rms(), slope, misfit, second.rms());
   CHECK(first.rms() > 0.05);
   // Measured: slope 0.93, worst deviation 0.033 px (IC-GN weights the pixels by their
   // squared gradients, so the bias is the formula's only on average over the pattern).
@@ -209,7 +211,8 @@ TEST_CASE("Second-order IC-GN agrees with first order on a translation", "[icgn]
   const BsplineImage ref(ideal(pattern(), m, 0)), tgt(ideal(pattern(), m, 1));
   IcgnParams second;
   second.shape_function = ShapeFunction::second;
-  const IcgnResult a = IcgnRefiner(ref, tgt, IcgnParams{}).refine(40, 50, 33, 33, {0, 0, 0, -1, 0, 0});
+  const IcgnResult a =
+      IcgnRefiner(ref, tgt, IcgnParams{}).refine(40, 50, 33, 33, {0, 0, 0, -1, 0, 0});
   const IcgnResult b = IcgnRefiner(ref, tgt, second).refine(40, 50, 33, 33, {0, 0, 0, -1, 0, 0});
   REQUIRE(a.ok);
   REQUIRE(b.ok);
@@ -241,11 +244,12 @@ TEST_CASE("Automatic shape function: second order where the field curves", "[icg
       second_at_crests += automatic.order[i] == 2;
     }
   }
-  std::printf("  auto on the sine (2 grey levels noise): %d of %zu facets second order, %d of %d "
-              "at the crests; largest first-order bias left %.4f px; rms %.4f px (first order %.4f px, "
-              "second %.4f px)\n",
-              second_count, automatic.order.size(), second_at_crests, crests, largest_bias_kept,
-              automatic.rms(), first.rms(), sine_errors(sine, ShapeFunction::second, 32).rms());
+  std::printf(
+      "  auto on the sine (2 grey levels noise): %d of %zu facets second order, %d of %d "
+      "at the crests; largest first-order bias left %.4f px; rms %.4f px (first order %.4f px, "
+      "second %.4f px)\n",
+      second_count, automatic.order.size(), second_at_crests, crests, largest_bias_kept,
+      automatic.rms(), first.rms(), sine_errors(sine, ShapeFunction::second, 32).rms());
   // Measured: 41 of 48 second order, all 20 crests; largest bias left 0.027 px; rms
   // 0.0107 px against 0.0605 (first) and 0.0093 (second).
   CHECK(second_at_crests == crests);
@@ -263,8 +267,9 @@ TEST_CASE("Automatic shape function: second order where the field curves", "[icg
 }
 
 TEST_CASE("Sine table of docs/validation.md", "[.table]") {
-  std::printf("\n| A [px] | period [px] | facet [px] | predicted bias, max [px] | first rms [px] | "
-              "first max [px] | second rms [px] | second max [px] | ratio |\n");
+  std::printf(
+      "\n| A [px] | period [px] | facet [px] | predicted bias, max [px] | first rms [px] | "
+      "first max [px] | second rms [px] | second max [px] | ratio |\n");
   for (const double amplitude : {0.5, 1.0}) {
     for (const double period : {64.0, 96.0, 128.0, 192.0}) {
       const SinePair pair = sine_pair(amplitude, period);

@@ -395,7 +395,8 @@ TEST_CASE("A facet's second-order uncertainty reduces to the first-order one", "
   const DisplacementUncertainty b = displacement_uncertainty_second_order(h12, w, w, 2.0, 4.0, 0.5);
   CHECK(b.u == Approx(a.u).epsilon(1e-6));
   CHECK(b.v == Approx(a.v).epsilon(1e-6));
-  CHECK(std::isnan(displacement_uncertainty_second_order(std::array<double, 144>{}, w, w, 1, 1, 1).u));
+  CHECK(std::isnan(
+      displacement_uncertainty_second_order(std::array<double, 144>{}, w, w, 1, 1, 1).u));
 }
 
 TEST_CASE("Calibration table of docs/validation.md", "[.table]") {

@@ -48,7 +48,8 @@
 namespace grainflow::dic {
 
 enum class ShapeFunction { first, second, automatic };
-ShapeFunction shape_function_from_name(const std::string& name);  // first|second|auto; throws ConfigError
+// "first", "second" or "auto"; throws ConfigError for anything else.
+ShapeFunction shape_function_from_name(const std::string& name);
 std::string shape_function_name(ShapeFunction shape);
 
 struct IcgnParams {
@@ -66,7 +67,7 @@ struct IcgnResult {
   // The second-order terms d2u/dx2, d2u/dxdy, d2u/dy2, d2v/dx2, d2v/dxdy, d2v/dy2
   // [px^-1]; 0 at first order.
   std::array<double, 6> curvature{};
-  int shape_order = 1;  // the shape function of p and the Hessian: 1 or 2
+  int shape_order = 1;        // the shape function of p and the Hessian: 1 or 2
   double zncc = 0;            // 1 - ZNSSD / 2 at the final parameters
   int iterations = 0;
   bool converged = false;

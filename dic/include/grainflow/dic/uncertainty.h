@@ -24,16 +24,18 @@
 // of unit white noise (spline_gradient_noise_variance: 1.39 px^-2 for the cubic B-spline
 // at pixel centres) and D = diag(n, sum dx^2, sum dy^2) for each gradient component
 // (second order: the sums of the products of the monomials, not diagonal). So
-//     A ~ H - c s_f^2 D,   cov(p) = A^-1 [(s_f^2 + ratio^2 s_g^2) A + ratio^2 s_g^2 c s_f^2 D] A^-1:
+//     A ~ H - c s_f^2 D,
+//     cov(p) = A^-1 [(s_f^2 + ratio^2 s_g^2) A + ratio^2 s_g^2 c s_f^2 D] A^-1:
 // the noise gradients meet the target's noise, but not the reference's own (the spline
 // gradient at a pixel is an antisymmetric combination of its neighbours, so
 // sum_k grad n_f,k n_f,k cancels in pairs). The plain 2 s^2 H^-1 underestimates sigma by
 // 10-15 % at 3 % noise on the test patterns (c s^2 is a fifth of <|grad f|^2> there),
 // hence the full form. The standard uncertainty of u is the sqrt of the (u, u) entry of
-// cov(p) with the full 6 x 6 (or 12 x 12) matrices, not the inverse of the 2 x 2 translational block:
-// the gradient parameters are estimated together with u and share its error. Systematic errors are not in sigma: interpolation bias (below
-// 0.002 px here, docs/validation.md), and the first-order shape function's mismatch in
-// curved fields (which the second-order one removes, icgn.h).
+// cov(p) with the full 6 x 6 (or 12 x 12) matrices, not the inverse of the 2 x 2 translational
+// block: the gradient parameters are estimated together with u and share its error. Systematic
+// errors are not in sigma: interpolation bias (below 0.002 px here, docs/validation.md), and the
+// first-order shape function's mismatch in curved fields (which the second-order one removes,
+// icgn.h).
 //
 // The noise s (one standard deviation per image, in grey levels) is, in this order:
 //  - the user's value (`correlation.noise_level`), the same for both images;
@@ -44,8 +46,8 @@
 //    interpolant smooths the noise between samples, though not the pattern, whose
 //    gradients lie well below the spline's roll-off, so the error sees the full s_g^2).
 //    The pair's s^2 is the median of residual_variance_i / (1 + ratio_i^2 a_i) over the
-//    converged facets (every n-th of them in grids of more than 4096 facets) (robust against a facet whose residual is raised by a misfit, such
-//    as one that straddles a shear band);
+//    converged facets (every n-th of them in grids of more than 4096 facets) (robust against a
+//    facet whose residual is raised by a misfit, such as one that straddles a shear band);
 //  - or, on request, from each image alone by Immerkaer's Laplacian-difference estimator
 //    (Immerkaer 1996, "Fast noise variance estimation", CVIU 64:300,
 //    doi 10.1006/cviu.1996.0060), which counts any fine texture of the pattern as noise and
