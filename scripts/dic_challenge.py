@@ -8,7 +8,8 @@ tables and writes an SVG plot of sample 14's measured vs true u(x).
 With --shape-functions as a fourth argument it runs sample 14 only, once per IC-GN shape
 function (first, second, auto), and prints the error of the column-averaged u per band of
 x (the sinusoid's frequency grows along x) beside the first-order bias u''(w^2 - 1)/24
-predicted from the truth.
+predicted from the truth, and draws the last image's errors (docs/images/
+dic_challenge_14_shape.svg).
 
 Python standard library only (the results are read from the per-pair CSV files)."""
 
@@ -126,7 +127,40 @@ def sample14(grainflow, data, out, svg_path):
     write_svg(svg_path, curves[0])
 
 
-def sample14_shapes(grainflow, data, out):
+def write_error_svg(path, name, xs, predicted, first, second):
+    """Sample 14's column-mean error of u against x: first order, second order and the
+    first-order bias predicted from the truth."""
+    width, height, pad = 900, 300, 40
+    x_max, scale = 2048.0, 0.03
+    def px(x):
+        return pad + (width - 2 * pad) * x / x_max
+    def py(u):
+        return height / 2 - (height / 2 - pad) * u / scale
+    def polyline(values, colour, dash=""):
+        points = " ".join("%.1f,%.1f" % (px(x), py(u)) for x, u in zip(xs, values))
+        return ('<polyline fill="none" stroke="%s" stroke-width="1.1" %s points="%s"/>' %
+                (colour, dash, points))
+    lines = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d">' % (width, height),
+             '<rect width="100%" height="100%" fill="white"/>',
+             '<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#999"/>' %
+             (pad, py(0), width - pad, py(0)),
+             polyline(first, "#d62728"), polyline(second, "#1f77b4"),
+             polyline(predicted, "#222", 'stroke-dasharray="4 2"'),
+             '<text x="%d" y="20" font-family="sans-serif" font-size="13">DIC Challenge sample 14 '
+             '(%s): error of the column-mean u [px], first order (red), second order (blue), '
+             'predicted first-order bias (dashed)</text>' % (pad, name)]
+    for u in (-0.02, 0.02):
+        lines.append('<text x="2" y="%.1f" font-family="sans-serif" font-size="11">%+.2f</text>' %
+                     (py(u) + 4, u))
+    for x in range(0, 2049, 512):
+        lines.append('<text x="%.1f" y="%d" font-family="sans-serif" font-size="11">%d</text>' %
+                     (px(x) - 10, height - 10, x))
+    lines.append("</svg>")
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")
+
+
+def sample14_shapes(grainflow, data, out, svg_path):
     d = os.path.join(data, "sample14")
     names = ("L1_amp0.1", "L3_amp0.1", "L5_amp0.1")
     frames = [os.path.join(d, "reference.tif")] + [os.path.join(d, n + ".tif") for n in names]
@@ -145,10 +179,11 @@ def sample14_shapes(grainflow, data, out):
     print("Column-averaged u of the valid facets against the true u(x), per band of x. "
           "Predicted: the first-order bias u''(w^2 - 1)/24 (w = %d px, u'' from the truth's "
           "strain column), its rms over the band's columns. Bias share: the column-mean "
-          "error regressed on the predicted bias (1: all of it, 0: none).\n" % facet)
-    print("| image | x [px] | predicted bias rms [px] | " +
+          "error regressed on the predicted bias (1: all of it, 0: none), where the "
+          "predicted rms is at least 0.001 px.\n" % facet)
+    print("| image | x [px] | shortest period [px] | predicted bias rms [px] | " +
           " | ".join("%s: bias share | %s: RMSE [px]" % (s, s) for s in shapes) + " |")
-    print("|---|---|---|" + "---|---|" * len(shapes))
+    print("|---|---|---|---|" + "---|---|" * len(shapes))
     for k, name in enumerate(names):
         strain = [row[2 + 2 * k] * 1e-6 for row in truth]
         curvature = [0.0] + [(strain[i + 1] - strain[i - 1]) / 2
@@ -164,13 +199,26 @@ def sample14_shapes(grainflow, data, out):
             xs = [x for x in errors["first"] if a <= x < b]
             predicted = {x: curvature[int(round(x))] * (facet * facet - 1) / 24 for x in xs}
             _, _, predicted_rms = stats(list(predicted.values()))
+            # The shortest local period in the band, from the largest |u''| = A (2 pi / period)^2.
+            largest = max(abs(curvature[int(round(x))]) for x in xs)
+            period = 2 * math.pi / math.sqrt(largest / 0.1) if largest > 0 else float("inf")
             cells = []
             for shape in shapes:
                 e = errors[shape]
+                rms = stats([e[x] for x in xs if x in e])[2]
+                if predicted_rms < 0.001:  # far below the noise: the share says nothing
+                    cells.append("- | %.4f" % rms)
+                    continue
                 share = (sum(e[x] * predicted[x] for x in xs if x in e) /
                          sum(predicted[x] ** 2 for x in xs if x in e))
-                cells.append("%.2f | %.4f" % (share, stats([e[x] for x in xs if x in e])[2]))
-            print("| %s | %d-%d | %.4f | %s |" % (name, a, b, predicted_rms, " | ".join(cells)))
+                cells.append("%.2f | %.4f" % (share, rms))
+            print("| %s | %d-%d | %.0f | %.4f | %s |" % (name, a, b, period, predicted_rms,
+                                                      " | ".join(cells)))
+        if k == len(names) - 1:
+            xs = sorted(x for x in errors["first"] if x in errors["second"])
+            write_error_svg(svg_path, name, xs,
+                            [curvature[int(round(x))] * (facet * facet - 1) / 24 for x in xs],
+                            [errors["first"][x] for x in xs], [errors["second"][x] for x in xs])
     print()
 
 
@@ -243,7 +291,9 @@ def sample15(grainflow, data, out):
 def main():
     if len(sys.argv) == 5 and sys.argv[4] == "--shape-functions":
         os.makedirs(sys.argv[3], exist_ok=True)
-        sample14_shapes(*sys.argv[1:4])
+        svg = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs", "images",
+                           "dic_challenge_14_shape.svg")
+        sample14_shapes(*sys.argv[1:4], svg)
         return
     if len(sys.argv) != 4:
         sys.exit(__doc__)
