@@ -171,6 +171,8 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       const int x0 = static_cast<int>(std::lround(centres_[i].x - 0.5 * (fw - 1)));
       const int y0 = static_cast<int>(std::lround(centres_[i].y - 0.5 * (fh - 1)));
       const IcgnResult r = refiner.refine(x0, y0, fw, fh, {field.u[i], 0, 0, field.v[i], 0, 0});
+      // The order of the refinement that ran, converged or not (0 where none iterated).
+      field.shape_order[i] = static_cast<std::uint8_t>(r.iterations > 0 ? r.shape_order : 0);
       if (!r.ok || !r.converged) {
         // A facet carried out of the image cannot be matched over its whole area, and one
         // that does not converge has no reliable match.
@@ -188,7 +190,6 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       field.dvdy[i] = r.p[5];
       field.zncc[i] = static_cast<float>(r.zncc);
       field.iterations[i] = r.iterations;
-      field.shape_order[i] = static_cast<std::uint8_t>(r.shape_order);
       if (r.shape_order == 2)
         hessian_second[i] = r.hessian;
       else
@@ -222,7 +223,7 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       if (!converged[i])
         continue;
       const DisplacementUncertainty sigma =
-          field.shape_order[i] == 2
+          hessian_second.size() > 0 && field.shape_order[i] == 2
               ? displacement_uncertainty_second_order(hessian_second[i], fw, fh, noise_reference,
                                                       noise_target, ratio[i])
               : displacement_uncertainty(hessian[i], fw, fh, noise_reference, noise_target,

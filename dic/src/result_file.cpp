@@ -59,7 +59,7 @@ const std::pair<const char*, h5::Meta> kFieldSpecs[] = {
 };
 
 const h5::Meta kShapeOrderMeta{
-    "-", "IC-GN shape function of the facet: 1 first order, 2 second order (0: not refined)"};
+    "-", "IC-GN shape function of the facet: 1 first order, 2 second order (0: no iteration)"};
 
 }  // namespace
 

@@ -81,7 +81,7 @@ const fs::path& full_run() {
 
 const char* const kFields[] = {"u",    "v",          "vx",     "vy",        "dudx", "dudy",
                                "dvdx", "dvdy",       "exx",    "eyy",       "exy",  "vorticity",
-                               "zncc", "peak_ratio", "status", "iterations"};
+                               "zncc", "peak_ratio", "status", "iterations", "shape_order"};
 
 }  // namespace
 
@@ -167,6 +167,32 @@ TEST_CASE("resume drops an entry beyond the last finished pair", "[cli][dic][res
   CHECK_THAT(r.output, Catch::Contains("(29 pairs, 9 of them now"));
   CHECK(test::differing_datasets(full, cut, "/fields").empty());
   CHECK(test::differing_datasets(full, cut, "/stages").empty());
+}
+
+TEST_CASE("resume continues a file written before the shape order was recorded",
+          "[cli][dic][resume]") {
+  const fs::path full = full_run();
+  const fs::path old = scratch() / "old" / "run.h5";
+  fs::create_directories(old.parent_path());
+  fs::copy_file(full, old, fs::copy_options::overwrite_existing);
+  for (std::size_t k = 0; k < 20; ++k)
+    fs::copy_file(dic::pair_csv_path(full, k), dic::pair_csv_path(old, k),
+                  fs::copy_options::overwrite_existing);
+  {
+    // 20 finished pairs and no /fields/shape_order, as the version before wrote them.
+    h5::File file(old, h5::File::Mode::read_write);
+    h5::write_attribute(file.id(), "complete", std::int64_t{0});
+    h5::Stack<double>::open(file.id(), "/stages/time").truncate(20);
+    REQUIRE(H5Ldelete(file.id(), "/fields/shape_order", H5P_DEFAULT) >= 0);
+  }
+  auto resume = correlate_args(old);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // The finished pairs were first order wherever IC-GN iterated: the rebuilt stack is the
+  // uninterrupted run's.
+  CHECK(test::differing_datasets(full, old, "/fields").empty());
 }
 
 TEST_CASE("resume refuses a file of another run and leaves a complete one alone",

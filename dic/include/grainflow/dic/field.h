@@ -43,7 +43,7 @@ struct Field {
   std::vector<float> zncc;                     // final zero-normalised correlation [-]
   std::vector<float> peak_ratio;               // highest / second correlation peak [-]
   std::vector<std::int32_t> iterations;        // IC-GN iterations (0: not refined)
-  std::vector<std::uint8_t> shape_order;       // IC-GN shape function, 1 or 2 (0: not refined)
+  std::vector<std::uint8_t> shape_order;       // IC-GN shape function, 1 or 2 (0: no iteration)
   std::vector<FacetStatus> status;
   // Standard uncertainty of u and v from the IC-GN Hessian and the image noise
   // (uncertainty.h) [px]; NaN where there is none (no IC-GN, a facet that is not valid,
