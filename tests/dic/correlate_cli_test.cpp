@@ -313,10 +313,15 @@ TEST_CASE("bad input: one clear message naming the file or key, non-zero exit", 
     CHECK_FALSE(fs::exists(out));
   }
   SECTION("unknown shape function") {
-    const auto r = run_grainflow("correlate" + images + " --shape-function third -o " + q(out));
+    auto r = run_grainflow("correlate" + images + " --shape-function third -o " + q(out));
     CHECK(r.exit_code == 2);
-    CHECK_THAT(r.output, Catch::Contains("refine.shape_function"));
-    CHECK_THAT(r.output, Catch::Contains("third"));
+    CHECK_THAT(r.output,
+               Catch::Contains("--shape-function third: must be one of: first, second, auto"));
+    std::ofstream(dir / "shape.toml") << "[refine]\nshape_function = \"cubic\"\n";
+    r = run_grainflow("correlate" + images + " -c " + q(dir / "shape.toml") + " -o " + q(out));
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("shape.toml:2: refine.shape_function"));
+    CHECK_THAT(r.output, Catch::Contains("cubic"));
     CHECK_FALSE(fs::exists(out));
   }
   SECTION("zero step") {
