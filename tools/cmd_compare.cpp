@@ -286,7 +286,9 @@ void run_compare(const config::Config& c) {
     if (!(dic.physical.metres_per_px > 0))
       dic.physical.metres_per_px = p.alignment.scale;
     // To the digits a calibration carries (a rotation of −1e-14 deg prints as 0).
-    const auto shown = [](double v, double unit) { return std::abs(v) < 0.5 * unit ? 0.0 : v; };
+    const auto shown = [](double value, double unit) {
+      return std::abs(value) < 0.5 * unit ? 0.0 : value;
+    };
     char line[256];
     std::snprintf(line, sizeof line,
                   "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
