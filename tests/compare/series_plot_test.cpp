@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../tools/run_program.h"
+#include "../dic/colour_check.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/series_plot.h"
 #include "grainflow/dic/vector_figure.h"
@@ -15,17 +16,7 @@
 namespace fs = std::filesystem;
 using namespace grainflow;
 using grainflow::test::run_grainflow;
-
-namespace {
-
-int max_channel_difference(const cv::Vec3b& a, const cv::Vec3b& b) {
-  int d = 0;
-  for (int c = 0; c < 3; ++c)
-    d = std::max(d, std::abs(int(a[c]) - int(b[c])));
-  return d;
-}
-
-}  // namespace
+using grainflow::test::max_channel_difference;
 
 TEST_CASE("plot draws a CSV time series as lines in its columns' units", "[plot][compare]") {
   const fs::path dir = "series_plot_test.d";

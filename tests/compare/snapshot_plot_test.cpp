@@ -10,6 +10,7 @@
 
 #include "../tools/run_program.h"
 #include "grainflow/common/config.h"
+#include "../dic/colour_check.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/snapshot_plot.h"
 #include "grainflow/dic/vector_figure.h"
@@ -20,14 +21,9 @@ namespace fs = std::filesystem;
 using namespace grainflow;
 using grainflow::test::run_grainflow;
 
-namespace {
+using grainflow::test::max_channel_difference;
 
-int max_channel_difference(const cv::Vec3b& a, const cv::Vec3b& b) {
-  int d = 0;
-  for (int c = 0; c < 3; ++c)
-    d = std::max(d, std::abs(int(a[c]) - int(b[c])));
-  return d;
-}
+namespace {
 
 bool dark(const cv::Vec3b& c) {
   return c[0] < 100 && c[1] < 100 && c[2] < 100;

@@ -6,22 +6,18 @@
 #include <string>
 #include <vector>
 
+#include "colour_check.h"
 #include "grainflow/common/error.h"
 
 using namespace grainflow;
 using namespace grainflow::dic;
 
+using grainflow::test::max_channel_difference;
+
 namespace {
 
 bool same(const cv::Vec3b& a, const cv::Vec3b& b) {
   return a == b;
-}
-
-int max_channel_difference(const cv::Vec3b& a, const cv::Vec3b& b) {
-  int d = 0;
-  for (int c = 0; c < 3; ++c)
-    d = std::max(d, std::abs(int(a[c]) - int(b[c])));
-  return d;
 }
 
 cv::Vec3b expected_blend(const cv::Vec3b& under, const cv::Vec3b& over, double alpha) {
