@@ -7,8 +7,8 @@
 #include <iterator>
 #include <opencv2/imgcodecs.hpp>
 
-#include "../tools/run_program.h"
 #include "../dic/colour_check.h"
+#include "../tools/run_program.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/series_plot.h"
 #include "grainflow/dic/vector_figure.h"
