@@ -8,9 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "../dic/colour_check.h"
 #include "../tools/run_program.h"
 #include "grainflow/common/config.h"
-#include "../dic/colour_check.h"
 #include "grainflow/common/error.h"
 #include "grainflow/compare/snapshot_plot.h"
 #include "grainflow/dic/vector_figure.h"
