@@ -129,6 +129,9 @@ config::Schema compare_schema() {
   fraction.min = 0;
   fraction.min_exclusive = true;
   fraction.max = 1;
+  s.optional("region.mask", Kind::string,
+             "Image whose non-zero pixels are the region compared (the DIC grid's pixels): "
+             "facets centred elsewhere count for neither side");
   s.optional("profiles.lines", Kind::real_list,
              "Profile lines x0, y0, x1, y1 (4 numbers per line) in pixels", "px");
   auto& samples = s.integer("profiles.samples", 101, "Samples along each profile line");
@@ -331,6 +334,10 @@ void run_compare(const config::Config& c) {
   RunFiles files(c);
   files.input("input.dic", c.string("input.dic"));
   files.input("input.sph", c.string("input.sph"));
+  if (c.has("region.mask")) {
+    files.input("region.mask", c.string("region.mask"));
+    p.region = compare::region_from_mask(c.string("region.mask"), dic.layout);
+  }
   files.output("output.file", output);
   files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
   files.output("the summary of output.file", sidecar_path(output, ".json"));

@@ -13,6 +13,7 @@
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
+#include "grainflow/dic/facet_grid.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
@@ -404,13 +405,19 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       // the one compared.
       const double sim_t =
           sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
-      const SimulatedOnGrid simulated = simulate_measurement(
+      SimulatedOnGrid simulated = simulate_measurement(
           particle_field(snapshot), params.alignment, layout, params.resample, params.filter);
       MeasuredStage measured = dic.load(p);
       if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
         throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
                          std::to_string(measured.vx.size()) + " points, the grid " +
                          std::to_string(n));
+      }
+      if (!params.region.empty()) {
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!params.region[i])
+            measured.usable[i] = simulated.covered[i] = 0;
+        }
       }
       std::vector<double>& mvx = measured.vx;
       std::vector<double>& mvy = measured.vy;
@@ -679,6 +686,26 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
   json.replace_extension(".json");
   write_text_file_atomic(json, summary_json(summary, output));
   return summary;
+}
+
+std::vector<std::uint8_t> region_from_mask(const fs::path& mask, const FacetLayout& layout) {
+  const cv::Mat pixels = dic::load_mask(mask, cv::Size());
+  std::vector<std::uint8_t> region;
+  region.reserve(layout.size());
+  for (int iy = 0; iy < layout.ny(); ++iy) {
+    for (int ix = 0; ix < layout.nx(); ++ix) {
+      const auto col = static_cast<int>(std::lround(layout.centre_x[static_cast<std::size_t>(ix)]));
+      const auto row = static_cast<int>(std::lround(layout.centre_y[static_cast<std::size_t>(iy)]));
+      if (col < 0 || row < 0 || col >= pixels.cols || row >= pixels.rows) {
+        throw InputError("region mask '" + mask.string() + "' is " +
+                         std::to_string(pixels.cols) + " x " + std::to_string(pixels.rows) +
+                         " px and does not reach the grid point (" + std::to_string(col) +
+                         ", " + std::to_string(row) + ") px");
+      }
+      region.push_back(pixels.at<std::uint8_t>(row, col) != 0);
+    }
+  }
+  return region;
 }
 
 }  // namespace grainflow::compare

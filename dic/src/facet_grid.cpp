@@ -116,8 +116,10 @@ cv::Mat load_mask(const std::filesystem::path& path, cv::Size expected) {
   if (!std::filesystem::is_regular_file(status))
     throw InputError("mask '" + path.string() + "': not a regular file");
   // A mask of another size is refused from its header, before a huge one is decoded.
+  const bool any_size = expected.empty();
   if (const auto extent = read_image_extent(path.string());
-      extent && (extent->width != expected.width || extent->height != expected.height)) {
+      !any_size && extent &&
+      (extent->width != expected.width || extent->height != expected.height)) {
     throw InputError("mask '" + path.string() + "' is " +
                      size_text(static_cast<int>(extent->width), static_cast<int>(extent->height)) +
                      " px, the images are " + size_text(expected.width, expected.height) + " px");
@@ -125,7 +127,7 @@ cv::Mat load_mask(const std::filesystem::path& path, cv::Size expected) {
   cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
   if (raw.empty())
     throw InputError("mask '" + path.string() + "': cannot read the image");
-  if (raw.size() != expected) {
+  if (!any_size && raw.size() != expected) {
     throw InputError("mask '" + path.string() + "' is " + size_text(raw.cols, raw.rows) +
                      " px, the images are " + size_text(expected.width, expected.height) + " px");
   }

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "grainflow/common/h5.h"
 #include "grainflow/compare/series_plot.h"
@@ -160,6 +162,37 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("align.origin and align.points"));
   CHECK(!fs::exists(dir / "cmp_both.h5"));
+
+  // A region mask: the grid's left part only (x < 60 px), then one too small for the grid.
+  {
+    cv::Mat mask(400, 400, CV_8U, cv::Scalar(0));
+    mask(cv::Rect(0, 0, 60, 400)).setTo(255);
+    REQUIRE(cv::imwrite((dir / "left.png").string(), mask));
+    REQUIRE(cv::imwrite((dir / "small.png").string(), mask(cv::Rect(0, 0, 20, 20))));
+  }
+  r = run_grainflow(csv_input + points + "--region.mask " + d + "left.png' -o " + d +
+                    "cmp_left.h5'");
+  REQUIRE(r.exit_code == 0);
+  {
+    auto all_file = grainflow::h5::open_grainflow_file(dir / "cmp_points.h5", "compare");
+    auto left_file = grainflow::h5::open_grainflow_file(dir / "cmp_left.h5", "compare");
+    const auto all = grainflow::h5::read_dataset<double>(all_file.id(), "/metrics/vy");
+    const auto left = grainflow::h5::read_dataset<double>(left_file.id(), "/metrics/vy");
+    const auto x = grainflow::h5::read_dataset<double>(left_file.id(), "/grid/x");
+    const auto compared = grainflow::h5::read_dataset<std::uint8_t>(left_file.id(), "/fields/both");
+    for (std::size_t s = 0; s < 5; ++s) {
+      INFO("stage " << s);
+      CHECK(left.data[s * 8] > 0);
+      CHECK(left.data[s * 8] < all.data[s * 8]);  // fewer points compared
+    }
+    for (std::size_t i = 0; i < compared.data.size(); ++i)
+      CHECK((!compared.data[i] || x.data[i % x.data.size()] < 60));
+  }
+  r = run_grainflow(csv_input + points + "--region.mask " + d + "small.png' -o " + d +
+                    "cmp_small.h5'");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("small.png' is 20 x 20 px and does not reach"));
+  CHECK(!fs::exists(dir / "cmp_small.h5"));
 
   // Inputs that do not fit together: each a clear error with exit code 3.
   r = run_grainflow("compare --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +

@@ -68,7 +68,16 @@ struct ComparisonParams {
   MeasurementFilterParams filter;  // integration_k is taken from the DIC file
   std::vector<ProfileLine> profiles;
   MapParams maps;
+  // Per grid point (row-major), 1 where it is compared; empty: every point. A point
+  // outside counts as covered by neither side (metrics, coverage, `both`).
+  std::vector<std::uint8_t> region;
 };
+
+// The grid points whose centre lies on a non-zero pixel of `mask` (the grid's pixels: the
+// camera image of a grainflow DIC result or of px vector files). InputError naming the
+// file when it cannot be read, holds no non-zero pixel, or does not reach every centre.
+std::vector<std::uint8_t> region_from_mask(const std::filesystem::path& mask,
+                                           const FacetLayout& layout);
 
 struct StageMetrics {
   double time = 0, sim_time = 0;

@@ -61,7 +61,8 @@ class FacetGrid {
 };
 
 // Reads a mask image (non-zero = material). InputError naming the file when it cannot be
-// read, has a size other than `expected`, or holds no material at all.
+// read, has a size other than `expected` (an empty `expected`: any size), or holds no
+// material at all.
 cv::Mat load_mask(const std::filesystem::path& path, cv::Size expected);
 
 }  // namespace grainflow::dic
