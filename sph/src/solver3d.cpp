@@ -3,15 +3,54 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
+
+#include "grainflow/common/simd_clones.h"
 
 namespace grainflow::sph {
 
 namespace {
 
 enum Component { XX, YY, ZZ, XY, XZ, YZ };
+
+// The material pair sums run over the rows in lanes of four, as in 2-D (solver.cpp): lane
+// l sums the row entries l, l + 4, l + 8, …, and the four lane sums are added in one
+// fixed order. Double4 arithmetic is lane-wise IEEE double precision, never fused or
+// reassociated, so the portable copy (SSE2) and the AVX2 clone give the same bits. Rows
+// are padded to whole lanes with null entries (the particle itself, F = W = 0), which
+// add exactly zero.
+using Double4 = double __attribute__((vector_size(32)));
+constexpr std::size_t kLanes = 4;
+
+std::size_t padded(std::size_t count) {
+  return (count + kLanes - 1) / kLanes * kLanes;
+}
+
+Double4 load4(const double* p) {
+  Double4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+double lane_sum(const Double4& v) {
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
+
+// A field of the neighbours j of four row entries, from an array of them or from an
+// array of records (a member of each).
+struct Gather4 {
+  std::uint32_t j[kLanes];
+  Double4 operator()(const double* field) const {
+    return Double4{field[j[0]], field[j[1]], field[j[2]], field[j[3]]};
+  }
+  template <class Record>
+  Double4 operator()(const Record* r, double Record::*m) const {
+    return Double4{r[j[0]].*m, r[j[1]].*m, r[j[2]].*m, r[j[3]].*m};
+  }
+};
 
 std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
   std::ostringstream out;
@@ -22,6 +61,15 @@ std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
 // Artificial stress (Gray, Monaghan & Swift 2001) in 3-D: R' = −ε σ'/ρ² on each tensile
 // principal stress, rotated back into the x, y, z frame.
 void artificial_stress(double eps, const Stress& s, double rho, double r[6]) {
+  // No principal stress is tensile where every Gershgorin disc lies at or below zero (the
+  // usual state under gravity): R = 0 without the eigen-decomposition.
+  const double bound = std::max({s.xx + std::abs(s.xy) + std::abs(s.xz),
+                                 s.yy + std::abs(s.xy) + std::abs(s.yz),
+                                 s.zz + std::abs(s.xz) + std::abs(s.yz)});
+  if (bound <= 0.0) {
+    std::fill(r, r + 6, 0.0);
+    return;
+  }
   Eigen::Matrix3d m;
   m << s.xx, s.xy, s.xz, s.xy, s.yy, s.yz, s.xz, s.yz, s.zz;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
@@ -42,6 +90,98 @@ void artificial_stress(double eps, const Stress& s, double rho, double r[6]) {
   r[XY] = rm(0, 1);
   r[XZ] = rm(0, 2);
   r[YZ] = rm(1, 2);
+}
+
+// Lᵢ = Σⱼ Vⱼ (vⱼ − vᵢ) ⊗ ∇ᵢWᵢⱼ over a material row (Vⱼ = mⱼ/ρⱼ, ∇ᵢWᵢⱼ = Fᵢⱼ (xᵢ − xⱼ)),
+// l row-major.
+GRAINFLOW_SIMD_CLONES
+void material_velocity_gradient(const double* x, const double* y, const double* z,
+                                const double* vx, const double* vy, const double* vz,
+                                const double* volume, std::size_t i, const std::uint32_t* index,
+                                const double* factor, std::size_t count, double l[9]) {
+  const double xi = x[i], yi = y[i], zi = z[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
+  Double4 l00 = {}, l01 = {}, l02 = {}, l10 = {}, l11 = {}, l12 = {}, l20 = {}, l21 = {},
+          l22 = {};
+  for (std::size_t q = 0; q < count; q += kLanes) {
+    Gather4 at;
+    std::memcpy(at.j, index + q, sizeof at.j);
+    const Double4 f = load4(factor + q);
+    const Double4 gx = (xi - at(x)) * f, gy = (yi - at(y)) * f, gz = (zi - at(z)) * f;
+    const Double4 vol = at(volume);
+    const Double4 dvx = vol * (at(vx) - vxi), dvy = vol * (at(vy) - vyi),
+                  dvz = vol * (at(vz) - vzi);
+    l00 += dvx * gx;
+    l01 += dvx * gy;
+    l02 += dvx * gz;
+    l10 += dvy * gx;
+    l11 += dvy * gy;
+    l12 += dvy * gz;
+    l20 += dvz * gx;
+    l21 += dvz * gy;
+    l22 += dvz * gz;
+  }
+  const Double4* sums[9] = {&l00, &l01, &l02, &l10, &l11, &l12, &l20, &l21, &l22};
+  for (int c = 0; c < 9; ++c)
+    l[c] = lane_sum(*sums[c]);
+}
+
+// The constants of the momentum pair term.
+struct MomentumConstants {
+  double h, eta2, alpha, beta, inv_wdx;
+  bool artificial_stress;
+};
+
+// Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over a material row, from the
+// records `field` (Solver3::PairField) of the particles.
+template <class Field>
+GRAINFLOW_SIMD_CLONES void material_momentum(const Field* field, const MomentumConstants& k,
+                                             std::size_t i, const std::uint32_t* index,
+                                             const double* factor, const double* w,
+                                             std::size_t count, double a[3]) {
+  const Field& fi = field[i];
+  const Double4 zero = {};
+  Double4 ax = {}, ay = {}, az = {};
+  for (std::size_t q = 0; q < count; q += kLanes) {
+    Gather4 at;
+    std::memcpy(at.j, index + q, sizeof at.j);
+    const Double4 dx = fi.x - at(field, &Field::x), dy = fi.y - at(field, &Field::y),
+                  dz = fi.z - at(field, &Field::z);
+    const Double4 f = load4(factor + q);
+    const Double4 gx = dx * f, gy = dy * f, gz = dz * f;
+    Double4 txx = fi.txx + at(field, &Field::txx), tyy = fi.tyy + at(field, &Field::tyy),
+            tzz = fi.tzz + at(field, &Field::tzz), txy = fi.txy + at(field, &Field::txy),
+            txz = fi.txz + at(field, &Field::txz), tyz = fi.tyz + at(field, &Field::tyz);
+    if (k.artificial_stress) {
+      const Double4 fw = load4(w + q) * k.inv_wdx, f4 = (fw * fw) * (fw * fw);
+      txx += (fi.rxx + at(field, &Field::rxx)) * f4;
+      tyy += (fi.ryy + at(field, &Field::ryy)) * f4;
+      tzz += (fi.rzz + at(field, &Field::rzz)) * f4;
+      txy += (fi.rxy + at(field, &Field::rxy)) * f4;
+      txz += (fi.rxz + at(field, &Field::rxz)) * f4;
+      tyz += (fi.ryz + at(field, &Field::ryz)) * f4;
+    }
+    // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
+    // is random across the neighbours). The particle itself and the null entries
+    // (dx = 0, F = 0) add exactly zero; d > 0 keeps them finite.
+    const Double4 approach = (fi.vx - at(field, &Field::vx)) * dx +
+                             (fi.vy - at(field, &Field::vy)) * dy +
+                             (fi.vz - at(field, &Field::vz)) * dz;
+    const Double4 hv = k.h * (approach < zero ? approach : zero);
+    const Double4 d = dx * dx + dy * dy + dz * dz + k.eta2;
+    const Double4 pi =
+        hv * (-k.alpha * 0.5 * (fi.c + at(field, &Field::c)) * d + k.beta * hv) /
+        (0.5 * d * d * (fi.rho + at(field, &Field::rho)));
+    txx -= pi;
+    tyy -= pi;
+    tzz -= pi;
+    const Double4 m = at(field, &Field::m);
+    ax += m * (txx * gx + txy * gy + txz * gz);
+    ay += m * (txy * gx + tyy * gy + tyz * gz);
+    az += m * (txz * gx + tyz * gy + tzz * gz);
+  }
+  a[0] = lane_sum(ax);
+  a[1] = lane_sum(ay);
+  a[2] = lane_sum(az);
 }
 
 Stress stress_of(const Particles& p, std::size_t i) {
@@ -96,45 +236,64 @@ void CandidateRows::build(const CellList3& cells, double radius, std::size_t n,
 
 namespace {
 
+// The `count` candidates of the point (xi, yi, zi) among (px, py, pz) that lie within the
+// kernel support, in the candidates' order, with F and W (kernel_factors) into index, f
+// and w, which have room for all of them; returns how many there are.
+GRAINFLOW_SIMD_CLONES
+std::size_t filter_row(const Kernel& kernel, double xi, double yi, double zi,
+                       const std::uint32_t* cand, std::size_t count, const double* px,
+                       const double* py, const double* pz, std::uint32_t* index, double* f,
+                       double* w) {
+  const double cut2 = kernel.support() * kernel.support();
+  std::size_t c = 0;
+  for (std::size_t q = 0; q < count; ++q) {
+    const std::uint32_t j = cand[q];
+    const double dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    // Every candidate is written and the row advanced only for those within the
+    // support: no branch on a test that fails for half of them.
+    index[c] = j;
+    w[c] = r2;
+    c += r2 < cut2 ? 1 : 0;
+  }
+  kernel_factors(kernel, c, w, f);
+  return c;
+}
+
 // The rows of `rows` from the candidates `cand` of the query points (qx, qy, qz) among
 // the points (px, py, pz): those within the kernel support that skip(i, j) keeps, with
-// W and ∇W (kernel_terms), in the candidates' (index) order.
-template <class Skip>
+// W and F (kernel_factors), in the candidates' (index) order, padded to whole lanes with
+// null entries that name `null_index(i)`.
+template <class Skip, class NullIndex>
 void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
                  const double* qx, const double* qy, const double* qz, const double* px,
-                 const double* py, const double* pz, Skip&& skip, PairRows& rows) {
-  const double cut2 = kernel.support() * kernel.support();
-  rows.offset = cand.offset;
+                 const double* py, const double* pz, Skip&& skip, NullIndex&& null_index,
+                 PairRows& rows) {
+  rows.offset.resize(n + 1);
+  rows.offset[0] = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    rows.offset[i + 1] = rows.offset[i] + padded(cand.offset[i + 1] - cand.offset[i]);
   rows.count.resize(n);
-  const std::size_t total = cand.index.size();
+  const std::size_t total = rows.offset[n];
   rows.index.resize(total);
-  rows.gx.resize(total);
-  rows.gy.resize(total);
-  rows.gz.resize(total);
+  rows.f.resize(total);
   rows.w.resize(total);
   const auto nn = static_cast<std::ptrdiff_t>(n);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const std::size_t b = cand.offset[i];
-    std::size_t c = b;
-    const bool skip_all = skip(i);
-    for (std::size_t q = b; q < cand.offset[i + 1] && !skip_all; ++q) {
-      const std::uint32_t j = cand.index[q];
-      const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      // Every candidate is written and the row advanced only for those within the
-      // support: no branch on a test that fails for half of them.
-      rows.index[c] = j;
-      rows.gx[c] = dx;
-      rows.gy[c] = dy;
-      rows.gz[c] = dz;
-      rows.w[c] = r2;
-      c += r2 < cut2 ? 1 : 0;
+    const std::size_t b = rows.offset[i];
+    const std::size_t c =
+        skip(i) ? 0
+                : filter_row(kernel, qx[i], qy[i], qz[i], cand.index.data() + cand.offset[i],
+                             cand.offset[i + 1] - cand.offset[i], px, py, pz,
+                             rows.index.data() + b, rows.f.data() + b, rows.w.data() + b);
+    rows.count[i] = static_cast<std::uint32_t>(c);
+    const std::uint32_t null = null_index(i);
+    for (std::size_t q = b + c; q < b + padded(c); ++q) {
+      rows.index[q] = null;
+      rows.f[q] = rows.w[q] = 0.0;
     }
-    rows.count[i] = static_cast<std::uint32_t>(c - b);
-    kernel_terms(kernel, c - b, rows.w.data() + b, rows.gx.data() + b, rows.gy.data() + b,
-                 rows.gz.data() + b);
   }
 }
 
@@ -261,9 +420,12 @@ double Solver3::mean_neighbours() const {
 
 std::size_t Solver3::bytes_per_particle() const {
   const std::size_t n = std::max<std::size_t>(p_.size(), 1);
-  const std::size_t pair = sizeof(std::uint32_t) + 4 * sizeof(double);
+  const std::size_t pair = sizeof(std::uint32_t) + 2 * sizeof(double);
+  const std::size_t candidate = sizeof(std::uint32_t);
   return p_.bytes_per_particle() + 17 * sizeof(double) + 2 * sizeof(std::uint32_t) +
-         (nb_.index.size() + wall_nb_.index.size()) * (pair + sizeof(std::uint32_t)) / n;
+         ((nb_.index.size() + wall_nb_.index.size()) * pair +
+          (candidates_.index.size() + wall_candidates_.index.size()) * candidate) /
+             n;
 }
 
 // Where the walls are and which are there; a gate that opened leaves the candidate rows,
@@ -452,15 +614,20 @@ void Solver3::build_candidates() {
 
 void Solver3::build_neighbours() {
   const std::size_t n = p_.size();
-  filter_rows(kernel_, candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
-              p_.y.data(), p_.z.data(), [](std::size_t) { return false; }, nb_);
+  filter_rows(
+      kernel_, candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(), p_.y.data(),
+      p_.z.data(), [](std::size_t) { return false; },
+      [](std::size_t i) { return static_cast<std::uint32_t>(i); }, nb_);
   count_.resize(n);
   for (std::size_t i = 0; i < n; ++i)
     count_[i] = nb_.count[i] - 1;  // not itself
   // Wall neighbours of the bulk particles (free grains touch walls as rigid grains).
-  filter_rows(kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(),
-              walls_.x.data(), walls_.y.data(), walls_.z.data(),
-              [this](std::size_t i) { return !in_bulk(i); }, wall_nb_);
+  // Their pair terms are summed entry by entry (wall_term), never in lanes: the null
+  // entries are never read.
+  filter_rows(
+      kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), walls_.x.data(),
+      walls_.y.data(), walls_.z.data(), [this](std::size_t i) { return !in_bulk(i); },
+      [](std::size_t) { return std::uint32_t{0}; }, wall_nb_);
   // Their transpose: per wall point some particle reads (of a floor under a column, a
   // few per cent of its points), the bulk particles around it in index order, with the
   // same W. Only these points' state is extrapolated.
@@ -621,17 +788,20 @@ void Solver3::update_rates_and_stress(double dt) {
         r[i] = 0.0;
       continue;
     }
-    const Eigen::Vector3d vi(p_.vx[i], p_.vy[i], p_.vz[i]);
-    VelocityGradient3 l = VelocityGradient3::Zero();
-    for (std::size_t q = nb_.begin(i); q < nb_.end(i); ++q) {
-      const std::uint32_t j = nb_.index[q];
-      const Eigen::Vector3d dv = Eigen::Vector3d(p_.vx[j], p_.vy[j], p_.vz[j]) - vi;
-      l += volume_[j] * dv * Eigen::RowVector3d(nb_.gx[q], nb_.gy[q], nb_.gz[q]);
-    }
+    const Eigen::Vector3d xi(p_.x[i], p_.y[i], p_.z[i]), vi(p_.vx[i], p_.vy[i], p_.vz[i]);
+    double lm[9];
+    material_velocity_gradient(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(),
+                               p_.vy.data(), p_.vz.data(), volume_.data(), i,
+                               nb_.index.data() + nb_.begin(i), nb_.f.data() + nb_.begin(i),
+                               padded(nb_.count[i]), lm);
+    VelocityGradient3 l;
+    l << lm[0], lm[1], lm[2], lm[3], lm[4], lm[5], lm[6], lm[7], lm[8];
     for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
       const std::uint32_t k = wall_nb_.index[q];
       const Eigen::Vector3d dv = Eigen::Vector3d(walls_.vx[k], walls_.vy[k], walls_.vz[k]) - vi;
-      l += wall_volume * dv * Eigen::RowVector3d(wall_nb_.gx[q], wall_nb_.gy[q], wall_nb_.gz[q]);
+      const Eigen::Vector3d grad =
+          wall_nb_.f[q] * (xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]));
+      l += (wall_volume * dv) * grad.transpose();
     }
     const Deformation d = deformation(l);
     Stress s = stress_of(p_, i);
@@ -669,11 +839,27 @@ void Solver3::prepare_pair_fields() {
     const auto i = static_cast<std::size_t>(ii);
     PairField& f = pair_[i];
     const double inv = 1.0 / (p_.density[i] * p_.density[i]);
-    f = {p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.vy[i], p_.vz[i], p_.density[i],
-         sound_speed_[static_cast<std::size_t>(p_.material[i])], p_.mass[i],
-         {p_.sxx[i] * inv, p_.syy[i] * inv, p_.szz[i] * inv, p_.sxy[i] * inv, p_.sxz[i] * inv,
-          p_.syz[i] * inv},
-         {r_[XX][i], r_[YY][i], r_[ZZ][i], r_[XY][i], r_[XZ][i], r_[YZ][i]}};
+    f = {p_.x[i],
+         p_.y[i],
+         p_.z[i],
+         p_.vx[i],
+         p_.vy[i],
+         p_.vz[i],
+         p_.density[i],
+         sound_speed_[static_cast<std::size_t>(p_.material[i])],
+         p_.mass[i],
+         p_.sxx[i] * inv,
+         p_.syy[i] * inv,
+         p_.szz[i] * inv,
+         p_.sxy[i] * inv,
+         p_.sxz[i] * inv,
+         p_.syz[i] * inv,
+         r_[XX][i],
+         r_[YY][i],
+         r_[ZZ][i],
+         r_[XY][i],
+         r_[XZ][i],
+         r_[YZ][i]};
   }
 }
 
@@ -691,18 +877,19 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
   double mu_w = 0.0, sw = 0.0;
   for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
     const std::uint32_t k = wall_nb_.index[q];
-    const Eigen::Vector3d grad(wall_nb_.gx[q], wall_nb_.gy[q], wall_nb_.gz[q]);
     const double w = wall_nb_.w[q];
     const Eigen::Vector3d dx = xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]);
+    const Eigen::Vector3d grad = wall_nb_.f[q] * dx;
     const double rho_w = walls_.rho[k], m_w = rho_w * wall_volume;
     const double inv_r2w = 1.0 / (rho_w * rho_w);
-    double tm[6] = {fi.t[XX] + walls_.sxx[k] * inv_r2w, fi.t[YY] + walls_.syy[k] * inv_r2w,
-                    fi.t[ZZ] + walls_.szz[k] * inv_r2w, fi.t[XY] + walls_.sxy[k] * inv_r2w,
-                    fi.t[XZ] + walls_.sxz[k] * inv_r2w, fi.t[YZ] + walls_.syz[k] * inv_r2w};
+    double tm[6] = {fi.txx + walls_.sxx[k] * inv_r2w, fi.tyy + walls_.syy[k] * inv_r2w,
+                    fi.tzz + walls_.szz[k] * inv_r2w, fi.txy + walls_.sxy[k] * inv_r2w,
+                    fi.txz + walls_.sxz[k] * inv_r2w, fi.tyz + walls_.syz[k] * inv_r2w};
     if (sp.artificial_stress > 0.0) {
       const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
+      const double ri[6] = {fi.rxx, fi.ryy, fi.rzz, fi.rxy, fi.rxz, fi.ryz};
       for (int c = 0; c < 6; ++c)
-        tm[c] += fi.r[c] * f4;
+        tm[c] += ri[c] * f4;
     }
     const Eigen::Vector3d vw(walls_.vx[k], walls_.vy[k], walls_.vz[k]);
     const double hv = h * std::min((vi - vw).dot(dx), 0.0);
@@ -744,48 +931,22 @@ void Solver3::compute_accelerations(double dt) {
   const SolverParams& sp = setup_.params;
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double h = kernel_.h, eta2 = 0.01 * h * h, inv_wdx = 1.0 / w_dx_;
-  const bool use_r = sp.artificial_stress > 0.0;
+  const MomentumConstants k{h, eta2, sp.viscosity_alpha, sp.viscosity_beta, inv_wdx,
+                            sp.artificial_stress > 0.0};
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    const PairField& fi = pair_[i];
-    const double vxi = fi.vx, vyi = fi.vy, vzi = fi.vz;
-    double ax = 0.0, ay = 0.0, az = 0.0;
-    for (std::size_t q = nb_.begin(i); q < nb_.end(i); ++q) {
-      const std::uint32_t j = nb_.index[q];
-      const PairField& fj = pair_[j];
-      const double gx = nb_.gx[q], gy = nb_.gy[q], gz = nb_.gz[q];
-      double t[6];
-      for (int c = 0; c < 6; ++c)
-        t[c] = fi.t[c] + fj.t[c];
-      if (use_r) {
-        const double fw = nb_.w[q] * inv_wdx, f4 = (fw * fw) * (fw * fw);
-        for (int c = 0; c < 6; ++c)
-          t[c] += (fi.r[c] + fj.r[c]) * f4;
-      }
-      const double dx = fi.x - fj.x, dy = fi.y - fj.y, dz = fi.z - fj.z;
-      const double vdx = (vxi - fj.vx) * dx + (vyi - fj.vy) * dy + (vzi - fj.vz) * dz;
-      const double hv = h * std::min(vdx, 0.0);
-      const double d = dx * dx + dy * dy + dz * dz + eta2;
-      // The particle itself (∇W = 0) adds exactly zero; d > 0 keeps it finite.
-      const double pi = hv * (-sp.viscosity_alpha * 0.5 * (fi.c + fj.c) * d +
-                              sp.viscosity_beta * hv) /
-                        (0.5 * d * d * (fi.rho + fj.rho));
-      t[XX] -= pi;
-      t[YY] -= pi;
-      t[ZZ] -= pi;
-      const double mj = fj.m;
-      ax += mj * (t[XX] * gx + t[XY] * gy + t[XZ] * gz);
-      ay += mj * (t[XY] * gx + t[YY] * gy + t[YZ] * gz);
-      az += mj * (t[XZ] * gx + t[YZ] * gy + t[ZZ] * gz);
-    }
-    Eigen::Vector3d a(ax, ay, az);
+    double am[3];
+    material_momentum(pair_.data(), k, i, nb_.index.data() + nb_.begin(i),
+                      nb_.f.data() + nb_.begin(i), nb_.w.data() + nb_.begin(i),
+                      padded(nb_.count[i]), am);
+    Eigen::Vector3d a(am[0], am[1], am[2]);
     if (in_bulk(i)) {
       const WallTerm wt = wall_term(i, dt, [](std::uint32_t, const Eigen::Vector3d&) {});
       a += wt.a + wt.friction;
     }
-    a += g - sp.damping * Eigen::Vector3d(vxi, vyi, vzi);
+    a += g - sp.damping * Eigen::Vector3d(pair_[i].vx, pair_[i].vy, pair_[i].vz);
     p_.ax[i] = a.x();
     p_.ay[i] = a.y();
     p_.az[i] = a.z();

@@ -79,11 +79,11 @@ inline double kernel_derivative(const Kernel& k, double r) {
 
 namespace detail {
 
-// kernel_terms for 2-D (gz unused) and 3-D lists: one loop body, so that the two cannot
-// drift apart; `Three` is a template parameter so that the 2-D loop has no third array.
-template <bool Three>
-inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy,
-                         double* gz) {
+// W and F for n values of r² in w (W back into w), F handed to apply(m, F): one loop
+// body for the 2-D and 3-D gradients and the 3-D factor rows, so that they cannot drift
+// apart (apply is inlined; the loop stays branch-free).
+template <class Apply>
+inline void kernel_factors_with(const Kernel& k, std::size_t n, double* w, Apply&& apply) {
   const double a = k.alpha, ih = k.inv_h, ih2 = ih * ih;
   if (k.type == KernelType::cubic_spline) {
     for (std::size_t m = 0; m < n; ++m) {
@@ -95,10 +95,7 @@ inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, 
       const double f_out = -0.5 * a * ih * t * t / (inner ? 1.0 : r);
       const double f = inner ? f_in : f_out;
       w[m] = inner ? w_in : w_out;
-      gx[m] *= f;
-      gy[m] *= f;
-      if constexpr (Three)
-        gz[m] *= f;
+      apply(m, f);
     }
     return;
   }
@@ -107,10 +104,7 @@ inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, 
     const double q = std::sqrt(w[m]) * ih, t = 1.0 - 0.5 * q;
     const double f = one_d ? -3.0 * a * ih2 * t * t : -5.0 * a * ih2 * t * t * t;
     w[m] = one_d ? a * t * t * t * (1.5 * q + 1.0) : a * t * t * t * t * (2.0 * q + 1.0);
-    gx[m] *= f;
-    gy[m] *= f;
-    if constexpr (Three)
-      gz[m] *= f;
+    apply(m, f);
   }
 }
 
@@ -122,13 +116,27 @@ inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, 
 // vector registers; F needs no division inside R < 1 (cubic spline) or anywhere
 // (Wendland C2), and is finite at r = 0.
 inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy) {
-  detail::kernel_terms<false>(k, n, w, gx, gy, nullptr);
+  detail::kernel_factors_with(k, n, w, [&](std::size_t m, double f) {
+    gx[m] *= f;
+    gy[m] *= f;
+  });
 }
 
 // The same in 3-D: gz[m] holds the third component of xᵢⱼ on entry, of ∇ᵢWᵢⱼ on return.
 inline void kernel_terms(const Kernel& k, std::size_t n, double* w, double* gx, double* gy,
                          double* gz) {
-  detail::kernel_terms<true>(k, n, w, gx, gy, gz);
+  detail::kernel_factors_with(k, n, w, [&](std::size_t m, double f) {
+    gx[m] *= f;
+    gy[m] *= f;
+    gz[m] *= f;
+  });
+}
+
+// W and F alone, for rows that keep F and recompute ∇ᵢWᵢⱼ = F xᵢⱼ from the positions
+// where they are summed (the same product, so the same bits as kernel_terms): on entry
+// w[m] holds r², on return W, and f[m] holds F.
+inline void kernel_factors(const Kernel& k, std::size_t n, double* w, double* f) {
+  detail::kernel_factors_with(k, n, w, [&](std::size_t m, double fm) { f[m] = fm; });
 }
 
 }  // namespace grainflow::sph

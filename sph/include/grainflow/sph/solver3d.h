@@ -10,7 +10,7 @@
 // mirrored, Coulomb friction capped at μ times the normal wall force.
 //
 // The work is split into stages that own their state: the neighbour stage (the cell list
-// and the per-step neighbour rows with W and ∇W), the wall stage (dummy particles, their
+// and the per-step neighbour rows with W and ∇W/r), the wall stage (dummy particles, their
 // extrapolated state, the rows of material particles around each), and the solver,
 // which holds the particles and runs the steps.
 //
@@ -62,13 +62,16 @@ struct CandidateRows {
              const double* pz);
 };
 
-// Rows of neighbours per point with the kernel terms of each pair: index, ∇ᵢWᵢⱼ, W. A row
-// starts at its candidate row's offset (it holds a subset of the candidates, so it never
-// overflows) and holds count[i] entries.
+// Rows of neighbours per point with the kernel terms of each pair: index, W and the
+// gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F (xᵢ − xⱼ), recomputed from the
+// positions where it is summed (20 bytes per pair, not 36 with ∇W stored). Row i starts at
+// offset[i] with room for its candidates rounded up to whole lanes of four (it holds a
+// subset of them, so it never overflows); it holds count[i] entries, then null entries
+// (F = W = 0) up to the next whole lane.
 struct PairRows {
   std::vector<std::size_t> offset;
   std::vector<std::uint32_t> count, index;
-  std::vector<double> gx, gy, gz, w;
+  std::vector<double> f, w;
   std::size_t begin(std::size_t i) const { return offset[i]; }
   std::size_t end(std::size_t i) const { return offset[i] + count[i]; }
 };
@@ -168,7 +171,8 @@ class Solver3 {
   std::vector<double> r_[6];
   struct PairField {
     double x, y, z, vx, vy, vz, rho, c, m;
-    double t[6], r[6];  // σ/ρ², R
+    double txx, tyy, tzz, txy, txz, tyz;  // σ/ρ²
+    double rxx, ryy, rzz, rxy, rxz, ryz;  // R
   };
   std::vector<PairField> pair_;
   std::vector<double> volume_;
