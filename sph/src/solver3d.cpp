@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -263,12 +264,13 @@ std::size_t filter_row(const Kernel& kernel, double xi, double yi, double zi,
 // The rows of `rows` from the candidates `cand` of the query points (qx, qy, qz) among
 // the points (px, py, pz): those within the kernel support that skip(i, j) keeps, with
 // W and F (kernel_factors), in the candidates' (index) order, padded to whole lanes with
-// null entries that name `null_index(i)`.
-template <class Skip, class NullIndex>
+// null entries that name `null_index(i)`; on_row(i) runs when row i is done, while it is
+// still in cache.
+template <class Skip, class NullIndex, class OnRow>
 void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
                  const double* qx, const double* qy, const double* qz, const double* px,
                  const double* py, const double* pz, Skip&& skip, NullIndex&& null_index,
-                 PairRows& rows) {
+                 OnRow&& on_row, PairRows& rows) {
   rows.offset.resize(n + 1);
   rows.offset[0] = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -294,6 +296,7 @@ void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
       rows.index[q] = null;
       rows.f[q] = rows.w[q] = 0.0;
     }
+    on_row(i);
   }
 }
 
@@ -614,20 +617,39 @@ void Solver3::build_candidates() {
 
 void Solver3::build_neighbours() {
   const std::size_t n = p_.size();
+  volume_.resize(n);
+  count_.resize(n);
+  l_material_.resize(n);
+  const auto nn = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    volume_[i] = p_.mass[i] / p_.density[i];
+  }
+  // The material part of Lᵢ is summed as soon as the row is built, on the row and the
+  // neighbours' positions still in cache; the wall part is added once the wall stage has
+  // its velocities (update_rates_and_stress).
   filter_rows(
       kernel_, candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(), p_.y.data(),
       p_.z.data(), [](std::size_t) { return false; },
-      [](std::size_t i) { return static_cast<std::uint32_t>(i); }, nb_);
-  count_.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
-    count_[i] = nb_.count[i] - 1;  // not itself
+      [](std::size_t i) { return static_cast<std::uint32_t>(i); },
+      [this](std::size_t i) {
+        count_[i] = nb_.count[i] - 1;  // not itself
+        if (in_bulk(i))
+          material_velocity_gradient(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(),
+                                     p_.vy.data(), p_.vz.data(), volume_.data(), i,
+                                     nb_.index.data() + nb_.begin(i),
+                                     nb_.f.data() + nb_.begin(i), padded(nb_.count[i]),
+                                     l_material_[i].data());
+      },
+      nb_);
   // Wall neighbours of the bulk particles (free grains touch walls as rigid grains).
   // Their pair terms are summed entry by entry (wall_term), never in lanes: the null
   // entries are never read.
   filter_rows(
       kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), walls_.x.data(),
       walls_.y.data(), walls_.z.data(), [this](std::size_t i) { return !in_bulk(i); },
-      [](std::size_t) { return std::uint32_t{0}; }, wall_nb_);
+      [](std::size_t) { return std::uint32_t{0}; }, [](std::size_t) {}, wall_nb_);
   // Their transpose: per wall point some particle reads (of a floor under a column, a
   // few per cent of its points), the bulk particles around it in index order, with the
   // same W. Only these points' state is extrapolated.
@@ -762,14 +784,8 @@ void Solver3::update_rates_and_stress(double dt) {
   const SolverParams& sp = setup_.params;
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double wall_volume = sp.spacing * sp.spacing * sp.spacing;
-  volume_.resize(p_.size());
   for (auto& r : r_)
     r.resize(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    volume_[i] = p_.mass[i] / p_.density[i];
-  }
   std::vector<double>& rate = rate_;
   rate.assign(p_.size(), 0.0);
 #pragma omp parallel for schedule(static)
@@ -789,11 +805,7 @@ void Solver3::update_rates_and_stress(double dt) {
       continue;
     }
     const Eigen::Vector3d xi(p_.x[i], p_.y[i], p_.z[i]), vi(p_.vx[i], p_.vy[i], p_.vz[i]);
-    double lm[9];
-    material_velocity_gradient(p_.x.data(), p_.y.data(), p_.z.data(), p_.vx.data(),
-                               p_.vy.data(), p_.vz.data(), volume_.data(), i,
-                               nb_.index.data() + nb_.begin(i), nb_.f.data() + nb_.begin(i),
-                               padded(nb_.count[i]), lm);
+    const std::array<double, 9>& lm = l_material_[i];  // build_neighbours
     VelocityGradient3 l;
     l << lm[0], lm[1], lm[2], lm[3], lm[4], lm[5], lm[6], lm[7], lm[8];
     for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {

@@ -36,6 +36,7 @@
 // Threading: a Solver3 is used from one thread; it runs OpenMP loops internally.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -175,7 +176,8 @@ class Solver3 {
     double rxx, ryy, rzz, rxy, rxz, ryz;  // R
   };
   std::vector<PairField> pair_;
-  std::vector<double> volume_;
+  std::vector<double> volume_;                    // m/ρ at the start of the step
+  std::vector<std::array<double, 9>> l_material_;  // Lᵢ from the material rows, row-major
   std::vector<double> rate_;  // dρ/dt of the step, applied after the stress update
 };
 
