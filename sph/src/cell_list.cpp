@@ -46,8 +46,8 @@ void CellList::build(const double* x, const double* y, std::size_t n, double cel
 }
 
 void CellList3::build(const double* x, const double* y, const double* z, std::size_t n,
-                      double cell_size) {
-  assert(cell_size > 0.0);
+                      double radius, int span) {
+  assert(radius > 0.0 && span >= 1);
   order_.resize(n);
   cell_of_.resize(n);
   if (n == 0) {
@@ -67,10 +67,24 @@ void CellList3::build(const double* x, const double* y, const double* z, std::si
   x0_ = lo[0];
   y0_ = lo[1];
   z0_ = lo[2];
-  inv_size_ = 1.0 / cell_size;
-  nx_ = static_cast<long>((hi[0] - lo[0]) * inv_size_) + 1;
-  ny_ = static_cast<long>((hi[1] - lo[1]) * inv_size_) + 1;
-  nz_ = static_cast<long>((hi[2] - lo[2]) * inv_size_) + 1;
+  auto cells_along = [&](int a, double inv) { return static_cast<long>((hi[a] - lo[a]) * inv) + 1; };
+  // Finer cells only while they stay few beside the points (a sparse spray of grains
+  // over a large box would otherwise make a grid far larger than the particles).
+  span_ = 1;
+  for (long s = span; s > 1; --s) {
+    const double inv = static_cast<double>(s) / radius;
+    const double fine = static_cast<double>(cells_along(0, inv)) *
+                        static_cast<double>(cells_along(1, inv)) *
+                        static_cast<double>(cells_along(2, inv));
+    if (fine <= 8.0 * static_cast<double>(n) + 4096.0) {
+      span_ = s;
+      break;
+    }
+  }
+  inv_size_ = static_cast<double>(span_) / radius;
+  nx_ = cells_along(0, inv_size_);
+  ny_ = cells_along(1, inv_size_);
+  nz_ = cells_along(2, inv_size_);
   const auto cells = static_cast<std::size_t>(nx_ * ny_ * nz_);
   start_.assign(cells + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {

@@ -593,7 +593,8 @@ void Solver3::build_candidates() {
   const SolverParams& sp = setup_.params;
   const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
   const std::size_t n = p_.size();
-  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, reach);
+  // Cells of half the reach: the distance tests of the two passes are most of the build.
+  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, reach, 2);
   candidates_.build(cells_, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
                     p_.y.data(), p_.z.data());
   std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
@@ -603,7 +604,7 @@ void Solver3::build_candidates() {
     az[a] = walls_.z[walls_.active[a]];
   }
   CellList3 wall_cells;
-  wall_cells.build(ax.data(), ay.data(), az.data(), ax.size(), reach);
+  wall_cells.build(ax.data(), ay.data(), az.data(), ax.size(), reach, 2);
   wall_candidates_.build(wall_cells, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
                          ay.data(), az.data());
   for (std::uint32_t& k : wall_candidates_.index)

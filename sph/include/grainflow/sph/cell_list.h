@@ -57,21 +57,25 @@ class CellList {
   std::vector<std::uint32_t> cell_of_;
 };
 
-// The 3-D cell list: cubic cells, listed x fastest, then y, then z, so a query's three
-// cells along x are one contiguous range and it visits nine such ranges in a fixed order.
+// The 3-D cell list: cubic cells, listed x fastest, then y, then z, so a query's cells
+// along x are one contiguous range and it visits the ranges in a fixed order. With
+// `span` s the cells are radius/s wide and a query visits (2s + 1)³ of them: s = 2 tests
+// 15.6 r³ of space around each point instead of 27 r³ (s = 1).
 class CellList3 {
  public:
-  void build(const double* x, const double* y, const double* z, std::size_t n, double cell_size);
+  // Bins n points for queries within `radius`.
+  void build(const double* x, const double* y, const double* z, std::size_t n, double radius,
+             int span = 1);
 
-  // Calls f(j) for every point j in the 3×3×3 cells around (px, py, pz).
+  // Calls f(j) for every point j in the (2 span + 1)³ cells around (px, py, pz).
   template <class F>
   void for_each_candidate(double px, double py, double pz, F&& f) const {
     if (order_.empty())
       return;
     const long cx = coord(px, x0_), cy = coord(py, y0_), cz = coord(pz, z0_);
-    const long c0 = std::max(cx - 1, 0L), c1 = std::min(cx + 1, nx_ - 1);
-    const long r0 = std::max(cy - 1, 0L), r1 = std::min(cy + 1, ny_ - 1);
-    const long s0 = std::max(cz - 1, 0L), s1 = std::min(cz + 1, nz_ - 1);
+    const long c0 = std::max(cx - span_, 0L), c1 = std::min(cx + span_, nx_ - 1);
+    const long r0 = std::max(cy - span_, 0L), r1 = std::min(cy + span_, ny_ - 1);
+    const long s0 = std::max(cz - span_, 0L), s1 = std::min(cz + span_, nz_ - 1);
     if (c0 > c1 || r0 > r1 || s0 > s1)
       return;
     for (long s = s0; s <= s1; ++s)
@@ -91,7 +95,7 @@ class CellList3 {
     return static_cast<long>(std::floor((p - origin) * inv_size_));
   }
   double x0_ = 0.0, y0_ = 0.0, z0_ = 0.0, inv_size_ = 1.0;
-  long nx_ = 0, ny_ = 0, nz_ = 0;
+  long nx_ = 0, ny_ = 0, nz_ = 0, span_ = 1;
   std::vector<std::uint32_t> start_;
   std::vector<std::uint32_t> order_;
   std::vector<std::uint32_t> cell_of_;
