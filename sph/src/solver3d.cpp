@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
@@ -30,7 +31,7 @@ std::size_t padded(std::size_t count) {
   return (count + kLanes - 1) / kLanes * kLanes;
 }
 
-Double4 load4(const double* p) {
+Double4 load4(const void* p) {
   Double4 v;
   std::memcpy(&v, p, sizeof v);
   return v;
@@ -40,16 +41,11 @@ double lane_sum(const Double4& v) {
   return (v[0] + v[1]) + (v[2] + v[3]);
 }
 
-// A field of the neighbours j of four row entries, from an array of them or from an
-// array of records (a member of each).
+// A field of the neighbours j of four row entries.
 struct Gather4 {
   std::uint32_t j[kLanes];
   Double4 operator()(const double* field) const {
     return Double4{field[j[0]], field[j[1]], field[j[2]], field[j[3]]};
-  }
-  template <class Record>
-  Double4 operator()(const Record* r, double Record::*m) const {
-    return Double4{r[j[0]].*m, r[j[1]].*m, r[j[2]].*m, r[j[3]].*m};
   }
 };
 
@@ -132,6 +128,42 @@ struct MomentumConstants {
   bool artificial_stress;
 };
 
+// The fields of four records side by side, lane l from record l: each record is read as
+// whole blocks of four fields (one load each), and each block of the four records
+// transposed in registers (Solver3::PairField's layout), not gathered field by field.
+using Long4 = long long __attribute__((vector_size(32)));
+
+template <class Field>
+struct Records4 {
+  static constexpr std::size_t kBlocks = sizeof(Field) / sizeof(Double4);
+  Double4 v[kBlocks * kLanes];  // v[4 b + f]: field f of block b, one lane per record
+
+  Records4(const Field* field, const std::uint32_t* j) {
+    const char* r0 = reinterpret_cast<const char*>(field + j[0]);
+    const char* r1 = reinterpret_cast<const char*>(field + j[1]);
+    const char* r2 = reinterpret_cast<const char*>(field + j[2]);
+    const char* r3 = reinterpret_cast<const char*>(field + j[3]);
+    // Unrolled, so that the blocks stay in registers (a block bounced through the stack
+    // stalls on store forwarding).
+#pragma GCC unroll 8
+    for (std::size_t b = 0; b < kBlocks; ++b) {
+      const std::size_t o = b * sizeof(Double4);
+      const Double4 a0 = load4(r0 + o), a1 = load4(r1 + o), a2 = load4(r2 + o),
+                    a3 = load4(r3 + o);
+      const Double4 t0 = __builtin_shuffle(a0, a1, Long4{0, 4, 2, 6});
+      const Double4 t1 = __builtin_shuffle(a0, a1, Long4{1, 5, 3, 7});
+      const Double4 t2 = __builtin_shuffle(a2, a3, Long4{0, 4, 2, 6});
+      const Double4 t3 = __builtin_shuffle(a2, a3, Long4{1, 5, 3, 7});
+      v[4 * b + 0] = __builtin_shuffle(t0, t2, Long4{0, 1, 4, 5});
+      v[4 * b + 1] = __builtin_shuffle(t1, t3, Long4{0, 1, 4, 5});
+      v[4 * b + 2] = __builtin_shuffle(t0, t2, Long4{2, 3, 6, 7});
+      v[4 * b + 3] = __builtin_shuffle(t1, t3, Long4{2, 3, 6, 7});
+    }
+  }
+  // The field at byte offset `offset` of a record.
+  const Double4& operator[](std::size_t offset) const { return v[offset / sizeof(double)]; }
+};
+
 // Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over a material row, from the
 // records `field` (Solver3::PairField) of the particles.
 template <class Field>
@@ -143,39 +175,38 @@ GRAINFLOW_SIMD_CLONES void material_momentum(const Field* field, const MomentumC
   const Double4 zero = {};
   Double4 ax = {}, ay = {}, az = {};
   for (std::size_t q = 0; q < count; q += kLanes) {
-    Gather4 at;
-    std::memcpy(at.j, index + q, sizeof at.j);
-    const Double4 dx = fi.x - at(field, &Field::x), dy = fi.y - at(field, &Field::y),
-                  dz = fi.z - at(field, &Field::z);
+    const Records4<Field> fj(field, index + q);
+    const Double4 dx = fi.x - fj[offsetof(Field, x)], dy = fi.y - fj[offsetof(Field, y)],
+                  dz = fi.z - fj[offsetof(Field, z)];
     const Double4 f = load4(factor + q);
     const Double4 gx = dx * f, gy = dy * f, gz = dz * f;
-    Double4 txx = fi.txx + at(field, &Field::txx), tyy = fi.tyy + at(field, &Field::tyy),
-            tzz = fi.tzz + at(field, &Field::tzz), txy = fi.txy + at(field, &Field::txy),
-            txz = fi.txz + at(field, &Field::txz), tyz = fi.tyz + at(field, &Field::tyz);
+    Double4 txx = fi.txx + fj[offsetof(Field, txx)], tyy = fi.tyy + fj[offsetof(Field, tyy)],
+            tzz = fi.tzz + fj[offsetof(Field, tzz)], txy = fi.txy + fj[offsetof(Field, txy)],
+            txz = fi.txz + fj[offsetof(Field, txz)], tyz = fi.tyz + fj[offsetof(Field, tyz)];
     if (k.artificial_stress) {
       const Double4 fw = load4(w + q) * k.inv_wdx, f4 = (fw * fw) * (fw * fw);
-      txx += (fi.rxx + at(field, &Field::rxx)) * f4;
-      tyy += (fi.ryy + at(field, &Field::ryy)) * f4;
-      tzz += (fi.rzz + at(field, &Field::rzz)) * f4;
-      txy += (fi.rxy + at(field, &Field::rxy)) * f4;
-      txz += (fi.rxz + at(field, &Field::rxz)) * f4;
-      tyz += (fi.ryz + at(field, &Field::ryz)) * f4;
+      txx += (fi.rxx + fj[offsetof(Field, rxx)]) * f4;
+      tyy += (fi.ryy + fj[offsetof(Field, ryy)]) * f4;
+      tzz += (fi.rzz + fj[offsetof(Field, rzz)]) * f4;
+      txy += (fi.rxy + fj[offsetof(Field, rxy)]) * f4;
+      txz += (fi.rxz + fj[offsetof(Field, rxz)]) * f4;
+      tyz += (fi.ryz + fj[offsetof(Field, ryz)]) * f4;
     }
     // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
     // is random across the neighbours). The particle itself and the null entries
     // (dx = 0, F = 0) add exactly zero; d > 0 keeps them finite.
-    const Double4 approach = (fi.vx - at(field, &Field::vx)) * dx +
-                             (fi.vy - at(field, &Field::vy)) * dy +
-                             (fi.vz - at(field, &Field::vz)) * dz;
+    const Double4 approach = (fi.vx - fj[offsetof(Field, vx)]) * dx +
+                             (fi.vy - fj[offsetof(Field, vy)]) * dy +
+                             (fi.vz - fj[offsetof(Field, vz)]) * dz;
     const Double4 hv = k.h * (approach < zero ? approach : zero);
     const Double4 d = dx * dx + dy * dy + dz * dz + k.eta2;
     const Double4 pi =
-        hv * (-k.alpha * 0.5 * (fi.c + at(field, &Field::c)) * d + k.beta * hv) /
-        (0.5 * d * d * (fi.rho + at(field, &Field::rho)));
+        hv * (-k.alpha * 0.5 * (fi.c + fj[offsetof(Field, c)]) * d + k.beta * hv) /
+        (0.5 * d * d * (fi.rho + fj[offsetof(Field, rho)]));
     txx -= pi;
     tyy -= pi;
     tzz -= pi;
-    const Double4 m = at(field, &Field::m);
+    const Double4 m = fj[offsetof(Field, m)];
     ax += m * (txx * gx + txy * gy + txz * gz);
     ay += m * (txy * gx + tyy * gy + tyz * gz);
     az += m * (txz * gx + tyz * gy + tzz * gz);
@@ -425,7 +456,11 @@ std::size_t Solver3::bytes_per_particle() const {
   const std::size_t n = std::max<std::size_t>(p_.size(), 1);
   const std::size_t pair = sizeof(std::uint32_t) + 2 * sizeof(double);
   const std::size_t candidate = sizeof(std::uint32_t);
-  return p_.bytes_per_particle() + 17 * sizeof(double) + 2 * sizeof(std::uint32_t) +
+  // Work arrays: R, m/ρ, dρ/dt, the material part of L and the positions the candidates
+  // were built at (20 doubles), the momentum sum's record, the counts and row offsets.
+  const std::size_t work = 20 * sizeof(double) + sizeof(PairField) +
+                           3 * sizeof(std::uint32_t) + 4 * sizeof(std::size_t);
+  return p_.bytes_per_particle() + work +
          ((nb_.index.size() + wall_nb_.index.size()) * pair +
           (candidates_.index.size() + wall_candidates_.index.size()) * candidate) /
              n;
@@ -841,7 +876,7 @@ void Solver3::update_rates_and_stress(double dt) {
 }
 
 // What the momentum sum reads of a particle, side by side (a neighbour's fields are then
-// three cache lines, not 21 arrays): position, velocity, ρ, c, m, σ/ρ² and R.
+// three whole cache lines, not 21 arrays): position, velocity, ρ, c, m, σ/ρ² and R.
 void Solver3::prepare_pair_fields() {
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   for (auto& r : r_)
@@ -872,7 +907,8 @@ void Solver3::prepare_pair_fields() {
          r_[ZZ][i],
          r_[XY][i],
          r_[XZ][i],
-         r_[YZ][i]};
+         r_[YZ][i],
+         {0.0, 0.0, 0.0}};
   }
 }
 

@@ -168,12 +168,14 @@ class Solver3 {
   std::vector<std::uint32_t> count_;  // material neighbours within the support
   WallStage walls_;
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
-  // sum reads of each particle (prepare_pair_fields).
+  // sum reads of each particle (prepare_pair_fields), 192 bytes.
   std::vector<double> r_[6];
-  struct PairField {
+  // Whole cache lines, read in blocks of four fields (solver3d.cpp, Records4).
+  struct alignas(64) PairField {
     double x, y, z, vx, vy, vz, rho, c, m;
     double txx, tyy, tzz, txy, txz, tyz;  // σ/ρ²
     double rxx, ryy, rzz, rxy, rxz, ryz;  // R
+    double unused[3];
   };
   std::vector<PairField> pair_;
   std::vector<double> volume_;                    // m/ρ at the start of the step
