@@ -26,13 +26,20 @@
 // face on the plate). The safeguard puts back a particle of the bulk found behind a
 // surface, as in 2-D.
 //
-// Not yet in 3-D: the gas phase, the vector lanes of the 2-D solver's pair loops
-// (docs/sph.md, "3-D").
+// The material pair sums (velocity gradient, momentum) run in lanes of four over rows
+// padded to whole lanes, as in 2-D; the rows keep W and F = (dW/dr)/r per pair and the
+// sums form ∇ᵢWᵢⱼ = F (xᵢ − xⱼ) from the positions they read anyway; the velocity
+// gradient's material part is summed as each row is built, and the momentum sum reads
+// each neighbour's fields as one record of three cache lines.
+//
+// Not yet in 3-D: the gas phase (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
 // list's, stable in particle index) and writes only its own particle, so results are
 // bitwise identical for any number of OpenMP threads, and a restart from a snapshot
-// (which keeps the particle order) reproduces the uninterrupted run.
+// (which keeps the particle order) reproduces the uninterrupted run. The lanes are added
+// in one fixed order with no fused multiply-add, so the portable copy and the AVX2 copy
+// chosen at load time give the same bits too.
 // Threading: a Solver3 is used from one thread; it runs OpenMP loops internally.
 
 #include <Eigen/Core>
