@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <unordered_set>
+#include <utility>
 
 #include "grainflow/common/simd_clones.h"
 
@@ -130,47 +131,49 @@ struct MomentumConstants {
 
 // The fields of four records side by side, lane l from record l: each record is read as
 // whole blocks of four fields (one load each), and each block of the four records
-// transposed in registers (Solver3::PairField's layout), not gathered field by field.
-using Long4 = long long __attribute__((vector_size(32)));
-
+// transposed in registers (detail::PairField3's layout), not gathered field by field.
 template <class Field>
 struct Records4 {
   static constexpr std::size_t kBlocks = sizeof(Field) / sizeof(Double4);
   Double4 v[kBlocks * kLanes];  // v[4 b + f]: field f of block b, one lane per record
 
-  Records4(const Field* field, const std::uint32_t* j) {
-    const char* r0 = reinterpret_cast<const char*>(field + j[0]);
-    const char* r1 = reinterpret_cast<const char*>(field + j[1]);
-    const char* r2 = reinterpret_cast<const char*>(field + j[2]);
-    const char* r3 = reinterpret_cast<const char*>(field + j[3]);
-    // Unrolled, so that the blocks stay in registers (a block bounced through the stack
-    // stalls on store forwarding).
-#pragma GCC unroll 8
-    for (std::size_t b = 0; b < kBlocks; ++b) {
-      const std::size_t o = b * sizeof(Double4);
-      const Double4 a0 = load4(r0 + o), a1 = load4(r1 + o), a2 = load4(r2 + o),
-                    a3 = load4(r3 + o);
-      const Double4 t0 = __builtin_shuffle(a0, a1, Long4{0, 4, 2, 6});
-      const Double4 t1 = __builtin_shuffle(a0, a1, Long4{1, 5, 3, 7});
-      const Double4 t2 = __builtin_shuffle(a2, a3, Long4{0, 4, 2, 6});
-      const Double4 t3 = __builtin_shuffle(a2, a3, Long4{1, 5, 3, 7});
-      v[4 * b + 0] = __builtin_shuffle(t0, t2, Long4{0, 1, 4, 5});
-      v[4 * b + 1] = __builtin_shuffle(t1, t3, Long4{0, 1, 4, 5});
-      v[4 * b + 2] = __builtin_shuffle(t0, t2, Long4{2, 3, 6, 7});
-      v[4 * b + 3] = __builtin_shuffle(t1, t3, Long4{2, 3, 6, 7});
-    }
-  }
+  Records4(const Field* field, const std::uint32_t* j)
+      : Records4(field, j, std::make_index_sequence<kBlocks>{}) {}
   // The field at byte offset `offset` of a record.
   const Double4& operator[](std::size_t offset) const { return v[offset / sizeof(double)]; }
+
+ private:
+  // The blocks unrolled at compile time, so that they stay in registers (a block
+  // bounced through the stack stalls on store forwarding).
+  template <std::size_t... B>
+  Records4(const Field* field, const std::uint32_t* j, std::index_sequence<B...>) {
+    const char* r[kLanes] = {
+        reinterpret_cast<const char*>(field + j[0]), reinterpret_cast<const char*>(field + j[1]),
+        reinterpret_cast<const char*>(field + j[2]), reinterpret_cast<const char*>(field + j[3])};
+    (transpose(r, B), ...);
+  }
+  void transpose(const char* const* r, std::size_t b) {
+    const std::size_t o = b * sizeof(Double4);
+    const Double4 a0 = load4(r[0] + o), a1 = load4(r[1] + o), a2 = load4(r[2] + o),
+                  a3 = load4(r[3] + o);
+    const Double4 t0 = __builtin_shufflevector(a0, a1, 0, 4, 2, 6);
+    const Double4 t1 = __builtin_shufflevector(a0, a1, 1, 5, 3, 7);
+    const Double4 t2 = __builtin_shufflevector(a2, a3, 0, 4, 2, 6);
+    const Double4 t3 = __builtin_shufflevector(a2, a3, 1, 5, 3, 7);
+    v[4 * b + 0] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+    v[4 * b + 1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+    v[4 * b + 2] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+    v[4 * b + 3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+  }
 };
 
 // Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over a material row, from the
-// records `field` (Solver3::PairField) of the particles.
-template <class Field>
-GRAINFLOW_SIMD_CLONES void material_momentum(const Field* field, const MomentumConstants& k,
-                                             std::size_t i, const std::uint32_t* index,
-                                             const double* factor, const double* w,
-                                             std::size_t count, double a[3]) {
+// records `field` of the particles.
+GRAINFLOW_SIMD_CLONES
+void material_momentum(const detail::PairField3* field, const MomentumConstants& k,
+                       std::size_t i, const std::uint32_t* index, const double* factor,
+                       const double* w, std::size_t count, double a[3]) {
+  using Field = detail::PairField3;
   const Field& fi = field[i];
   const Double4 zero = {};
   Double4 ax = {}, ay = {}, az = {};

@@ -84,6 +84,19 @@ struct PairRows {
   std::size_t end(std::size_t i) const { return offset[i] + count[i]; }
 };
 
+namespace detail {
+
+// What Solver3's momentum sum reads of a particle, side by side: 192 bytes, whole cache
+// lines, read in blocks of four fields (solver3d.cpp, Records4).
+struct alignas(64) PairField3 {
+  double x, y, z, vx, vy, vz, rho, c, m;
+  double txx, tyy, tzz, txy, txz, tyz;  // σ/ρ²
+  double rxx, ryy, rzz, rxy, rxz, ryz;  // R
+  double unused[3];
+};
+
+}  // namespace detail
+
 class Solver3 {
  public:
   Solver3(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
@@ -175,15 +188,9 @@ class Solver3 {
   std::vector<std::uint32_t> count_;  // material neighbours within the support
   WallStage walls_;
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
-  // sum reads of each particle (prepare_pair_fields), 192 bytes.
+  // sum reads of each particle (prepare_pair_fields).
   std::vector<double> r_[6];
-  // Whole cache lines, read in blocks of four fields (solver3d.cpp, Records4).
-  struct alignas(64) PairField {
-    double x, y, z, vx, vy, vz, rho, c, m;
-    double txx, tyy, tzz, txy, txz, tyz;  // σ/ρ²
-    double rxx, ryy, rzz, rxy, rxz, ryz;  // R
-    double unused[3];
-  };
+  using PairField = detail::PairField3;
   std::vector<PairField> pair_;
   std::vector<double> volume_;                    // m/ρ at the start of the step
   std::vector<std::array<double, 9>> l_material_;  // Lᵢ from the material rows, row-major
