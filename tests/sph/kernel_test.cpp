@@ -133,3 +133,36 @@ TEST_CASE("the vector kernel loop matches the scalar kernel", "[sph][kernel]") {
     }
   }
 }
+
+TEST_CASE("the 3-D rows' factor F gives the gradient of kernel_terms to the bit", "[sph][kernel]") {
+  for (KernelType type : {KernelType::cubic_spline, KernelType::wendland_c2}) {
+    const Kernel k = make_kernel(type, 3, 0.003);
+    std::vector<double> dx, dy, dz;
+    for (int m = 0; m <= 40; ++m) {
+      const double r = 0.999 * k.support() * m / 40.0, a = 0.37 * m, b = 0.23 * m;
+      dx.push_back(r * std::cos(a) * std::sin(b + 0.1));
+      dy.push_back(r * std::sin(a) * std::sin(b + 0.1));
+      dz.push_back(r * std::cos(b + 0.1));
+    }
+    dx.push_back(k.h);  // the cubic spline's seam
+    dy.push_back(0.0);
+    dz.push_back(0.0);
+    const std::size_t n = dx.size();
+    std::vector<double> w(n), gx = dx, gy = dy, gz = dz;
+    for (std::size_t m = 0; m < n; ++m)
+      w[m] = dx[m] * dx[m] + dy[m] * dy[m] + dz[m] * dz[m];
+    std::vector<double> wf = w, f(n);
+    kernel_terms(k, n, w.data(), gx.data(), gy.data(), gz.data());
+    kernel_factors(k, n, wf.data(), f.data());
+    for (std::size_t m = 0; m < n; ++m) {
+      REQUIRE(wf[m] == w[m]);
+      REQUIRE(f[m] * dx[m] == gx[m]);
+      REQUIRE(f[m] * dy[m] == gy[m]);
+      REQUIRE(f[m] * dz[m] == gz[m]);
+      const double r = std::sqrt(dx[m] * dx[m] + dy[m] * dy[m] + dz[m] * dz[m]);
+      if (r > 0.0)
+        CHECK(std::abs(f[m] * r - kernel_derivative(k, r)) <=
+              1e-12 * kernel_value(k, 0.0) / k.h);
+    }
+  }
+}
