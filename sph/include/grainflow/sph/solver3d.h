@@ -10,7 +10,7 @@
 // mirrored, Coulomb friction capped at μ times the normal wall force.
 //
 // The work is split into stages that own their state: the neighbour stage (the cell list
-// and the per-step neighbour rows with W and ∇W), the wall stage (dummy particles, their
+// and the per-step neighbour rows with W and ∇W/r), the wall stage (dummy particles, their
 // extrapolated state, the rows of material particles around each), and the solver,
 // which holds the particles and runs the steps.
 //
@@ -26,16 +26,24 @@
 // face on the plate). The safeguard puts back a particle of the bulk found behind a
 // surface, as in 2-D.
 //
-// Not yet in 3-D: the gas phase, the vector lanes of the 2-D solver's pair loops
-// (docs/sph.md, "3-D").
+// The material pair sums (velocity gradient, momentum) run in lanes of four over rows
+// padded to whole lanes, as in 2-D; the rows keep W and F = (dW/dr)/r per pair and the
+// sums form ∇ᵢWᵢⱼ = F (xᵢ − xⱼ) from the positions they read anyway; the velocity
+// gradient's material part is summed as each row is built, and the momentum sum reads
+// each neighbour's fields as one record of three cache lines.
+//
+// Not yet in 3-D: the gas phase (docs/sph.md, "3-D").
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
 // list's, stable in particle index) and writes only its own particle, so results are
 // bitwise identical for any number of OpenMP threads, and a restart from a snapshot
-// (which keeps the particle order) reproduces the uninterrupted run.
+// (which keeps the particle order) reproduces the uninterrupted run. The lanes are added
+// in one fixed order with no fused multiply-add, so the portable copy and the AVX2 copy
+// chosen at load time give the same bits too.
 // Threading: a Solver3 is used from one thread; it runs OpenMP loops internally.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -62,16 +70,32 @@ struct CandidateRows {
              const double* pz);
 };
 
-// Rows of neighbours per point with the kernel terms of each pair: index, ∇ᵢWᵢⱼ, W. A row
-// starts at its candidate row's offset (it holds a subset of the candidates, so it never
-// overflows) and holds count[i] entries.
+// Rows of neighbours per point with the kernel terms of each pair: index, W and the
+// gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F (xᵢ − xⱼ), recomputed from the
+// positions where it is summed (20 bytes per pair, not 36 with ∇W stored). Row i starts at
+// offset[i] with room for its candidates rounded up to whole lanes of four (it holds a
+// subset of them, so it never overflows); it holds count[i] entries, then null entries
+// (F = W = 0) up to the next whole lane.
 struct PairRows {
   std::vector<std::size_t> offset;
   std::vector<std::uint32_t> count, index;
-  std::vector<double> gx, gy, gz, w;
+  std::vector<double> f, w;
   std::size_t begin(std::size_t i) const { return offset[i]; }
   std::size_t end(std::size_t i) const { return offset[i] + count[i]; }
 };
+
+namespace detail {
+
+// What Solver3's momentum sum reads of a particle, side by side: 192 bytes, whole cache
+// lines, read in blocks of four fields (solver3d.cpp, Records4).
+struct alignas(64) PairField3 {
+  double x, y, z, vx, vy, vz, rho, c, m;
+  double txx, tyy, tzz, txy, txz, tyz;  // σ/ρ²
+  double rxx, ryy, rzz, rxy, rxz, ryz;  // R
+  double unused[3];
+};
+
+}  // namespace detail
 
 class Solver3 {
  public:
@@ -166,12 +190,10 @@ class Solver3 {
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
   // sum reads of each particle (prepare_pair_fields).
   std::vector<double> r_[6];
-  struct PairField {
-    double x, y, z, vx, vy, vz, rho, c, m;
-    double t[6], r[6];  // σ/ρ², R
-  };
+  using PairField = detail::PairField3;
   std::vector<PairField> pair_;
-  std::vector<double> volume_;
+  std::vector<double> volume_;                    // m/ρ at the start of the step
+  std::vector<std::array<double, 9>> l_material_;  // Lᵢ from the material rows, row-major
   std::vector<double> rate_;  // dρ/dt of the step, applied after the stress update
 };
 
