@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "grainflow/common/simd_clones.h"
+#include "pair_lanes.h"
 
 namespace grainflow::sph {
 
@@ -20,37 +21,13 @@ std::uint64_t wall_end_bit(int w) {
   return w < 64 ? std::uint64_t{1} << w : 0;
 }
 
-// The material pair sums run over the neighbour lists in lanes of four: lane l sums the
-// list entries l, l + 4, l + 8, …, and the four lane sums are added in one fixed order.
-// The arithmetic on Double4 is lane-wise IEEE double precision, never fused or
-// reassociated, so the sums have the same bits whichever instruction set runs them (two
-// SSE2 registers in the portable copy, one AVX2 register in its clone). The lists are
-// padded to a multiple of four with null entries (the particle itself with ∇W = 0 and
-// W = 0), which add exactly zero.
-using Double4 = double __attribute__((vector_size(32)));
-constexpr std::size_t kLanes = 4;
-
-std::size_t padded(std::size_t count) {
-  return (count + kLanes - 1) / kLanes * kLanes;
-}
-
-Double4 load4(const double* p) {
-  Double4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-double lane_sum(const Double4& v) {
-  return (v[0] + v[1]) + (v[2] + v[3]);
-}
-
-// The per-particle fields a pair term reads from its neighbour j, gathered lane by lane.
-struct Gather4 {
-  std::uint32_t j[kLanes];
-  Double4 operator()(const double* field) const {
-    return Double4{field[j[0]], field[j[1]], field[j[2]], field[j[3]]};
-  }
-};
+// The material pair sums run over the neighbour lists in lanes of four (pair_lanes.h).
+using lanes::Double4;
+using lanes::Gather4;
+using lanes::kLanes;
+using lanes::lane_sum;
+using lanes::load4;
+using lanes::padded;
 
 // Lᵢ (solver.h) from the material neighbours: l = {∂vx/∂x, ∂vx/∂y, ∂vy/∂x, ∂vy/∂y}.
 GRAINFLOW_SIMD_CLONES

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "grainflow/common/simd_clones.h"
+#include "pair_lanes.h"
 
 namespace grainflow::sph {
 
@@ -19,36 +20,13 @@ namespace {
 
 enum Component { XX, YY, ZZ, XY, XZ, YZ };
 
-// The material pair sums run over the rows in lanes of four, as in 2-D (solver.cpp): lane
-// l sums the row entries l, l + 4, l + 8, …, and the four lane sums are added in one
-// fixed order. Double4 arithmetic is lane-wise IEEE double precision, never fused or
-// reassociated, so the portable copy (SSE2) and the AVX2 clone give the same bits. Rows
-// are padded to whole lanes with null entries (the particle itself, F = W = 0), which
-// add exactly zero.
-using Double4 = double __attribute__((vector_size(32)));
-constexpr std::size_t kLanes = 4;
-
-std::size_t padded(std::size_t count) {
-  return (count + kLanes - 1) / kLanes * kLanes;
-}
-
-Double4 load4(const void* p) {
-  Double4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-double lane_sum(const Double4& v) {
-  return (v[0] + v[1]) + (v[2] + v[3]);
-}
-
-// A field of the neighbours j of four row entries.
-struct Gather4 {
-  std::uint32_t j[kLanes];
-  Double4 operator()(const double* field) const {
-    return Double4{field[j[0]], field[j[1]], field[j[2]], field[j[3]]};
-  }
-};
+// The material pair sums run over the rows in lanes of four, as in 2-D (pair_lanes.h).
+using lanes::Double4;
+using lanes::Gather4;
+using lanes::kLanes;
+using lanes::lane_sum;
+using lanes::load4;
+using lanes::padded;
 
 std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
   std::ostringstream out;
