@@ -225,6 +225,40 @@ Scratch& thread_scratch() {
   return scratch;
 }
 
+// The reference facet of w x h pixels at (x0, y0) into the scratch buffers: its values
+// less their mean and its gradients; the mean, and the sums of the zero-mean values and
+// of their squares.
+struct FacetValues {
+  double mean = 0, sum = 0, norm_sq = 0;
+};
+FacetValues load_reference_facet(const IcgnReference& reference, int x0, int y0, int width,
+                                 int height, Scratch& scratch) {
+  const int n = width * height;
+  const int pw = scratch.padded_width;
+  FacetValues out;
+  for (int r = 0; r < height; ++r) {
+    const float* v = reference.values.ptr<float>(y0 + r) + x0;
+    for (int c = 0; c < width; ++c)
+      out.mean += v[c];
+  }
+  out.mean /= n;
+  for (int r = 0; r < height; ++r) {
+    const float* v = reference.values.ptr<float>(y0 + r) + x0;
+    const float* gx = reference.grad_x.ptr<float>(y0 + r) + x0;
+    const float* gy = reference.grad_y.ptr<float>(y0 + r) + x0;
+    const std::size_t row = static_cast<std::size_t>(r) * pw;
+    for (int c = 0; c < width; ++c) {
+      const auto f = static_cast<float>(v[c] - out.mean);
+      scratch.f[row + c] = f;
+      scratch.gx[row + c] = gx[c];
+      scratch.gy[row + c] = gy[c];
+      out.sum += f;
+      out.norm_sq += static_cast<double>(f) * f;
+    }
+  }
+  return out;
+}
+
 // Second order: parameter i (icgn.h order) is the gradient component (i / 3) % 2 (gx, gy)
 // times the monomial i % 3 + 3 (i / 6) of (1, dx, dy, dx^2 / 2, dx dy, dy^2 / 2).
 constexpr int component_of(int i) {
@@ -416,28 +450,8 @@ IcgnResult IcgnRefiner::refine_first(int x0, int y0, int width, int height,
   Scratch& scratch = thread_scratch();
   scratch.resize(width, height);
   const int pw = scratch.padded_width;
-  double f_mean = 0;
-  for (int r = 0; r < height; ++r) {
-    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
-    for (int c = 0; c < width; ++c)
-      f_mean += v[c];
-  }
-  f_mean /= n;
-  double f_norm_sq = 0, f_sum = 0;
-  for (int r = 0; r < height; ++r) {
-    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
-    const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
-    const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
-    const std::size_t row = static_cast<std::size_t>(r) * pw;
-    for (int c = 0; c < width; ++c) {
-      const auto f = static_cast<float>(v[c] - f_mean);
-      scratch.f[row + c] = f;
-      scratch.gx[row + c] = gx[c];
-      scratch.gy[row + c] = gy[c];
-      f_sum += f;
-      f_norm_sq += static_cast<double>(f) * f;
-    }
-  }
+  const FacetValues facet = load_reference_facet(reference_, x0, y0, width, height, scratch);
+  const double f_mean = facet.mean, f_sum = facet.sum, f_norm_sq = facet.norm_sq;
   const ReferenceSums reference_sum = reference_sums(scratch);
   const Eigen::LDLT<Matrix6> solver(reference_sum.hessian);
   const double f_norm = std::sqrt(f_norm_sq);
@@ -552,29 +566,8 @@ IcgnResult IcgnRefiner::refine_second(int x0, int y0, int width, int height,
   Scratch& scratch = thread_scratch();
   scratch.resize(width, height);
   const int pw = scratch.padded_width;
-
-  double f_mean = 0;
-  for (int r = 0; r < height; ++r) {
-    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
-    for (int c = 0; c < width; ++c)
-      f_mean += v[c];
-  }
-  f_mean /= n;
-  double f_norm_sq = 0, f_sum = 0;
-  for (int r = 0; r < height; ++r) {
-    const float* v = reference_.values.ptr<float>(y0 + r) + x0;
-    const float* gx = reference_.grad_x.ptr<float>(y0 + r) + x0;
-    const float* gy = reference_.grad_y.ptr<float>(y0 + r) + x0;
-    const std::size_t row = static_cast<std::size_t>(r) * pw;
-    for (int c = 0; c < width; ++c) {
-      const auto f = static_cast<float>(v[c] - f_mean);
-      scratch.f[row + c] = f;
-      scratch.gx[row + c] = gx[c];
-      scratch.gy[row + c] = gy[c];
-      f_sum += f;
-      f_norm_sq += static_cast<double>(f) * f;
-    }
-  }
+  const FacetValues facet = load_reference_facet(reference_, x0, y0, width, height, scratch);
+  const double f_mean = facet.mean, f_sum = facet.sum, f_norm_sq = facet.norm_sq;
   const SecondOrderReferenceSums reference_sum = second_order_reference_sums(scratch);
   const Eigen::LDLT<Matrix12> solver(reference_sum.hessian);
   const double f_norm = std::sqrt(f_norm_sq);
