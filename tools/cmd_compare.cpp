@@ -277,8 +277,8 @@ void run_compare(const config::Config& c) {
     }
     const auto& v = c.reals("align.points");
     if (v.size() % 4 != 0)
-      c.fail("align.points", "needs four numbers per point (x, y [px], X, Y [m]), not " +
-                                 std::to_string(v.size()));
+      c.fail("align.points",
+             "needs four numbers per point (x, y [px], X, Y [m]), not " + std::to_string(v.size()));
     std::vector<compare::ControlPoint> points;
     for (std::size_t k = 0; k + 3 < v.size(); k += 4)
       points.push_back({v[k], v[k + 1], v[k + 2], v[k + 3]});

@@ -68,8 +68,9 @@ Registration register_control_points(const std::vector<ControlPoint>& points,
     }
     const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m);
     if (qr.rank() < 4) {
-      throw InputError("the control points do not fix a mapping: their simulation positions "
-                       "coincide");
+      throw InputError(
+          "the control points do not fix a mapping: their simulation positions "
+          "coincide");
     }
     const Eigen::Vector4d c = qr.solve(rhs);
     Registration reg;

@@ -13,12 +13,12 @@
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
-#include "grainflow/dic/facet_grid.h"
 #include "grainflow/common/h5.h"
 #include "grainflow/common/interrupt.h"
 #include "grainflow/common/log.h"
 #include "grainflow/common/progress.h"
 #include "grainflow/common/xdmf.h"
+#include "grainflow/dic/facet_grid.h"
 #include "grainflow/dic/image_series.h"
 #include "grainflow/dic/plot.h"
 
@@ -28,13 +28,13 @@ namespace grainflow::compare {
 namespace {
 
 // 2: the /xdmf group (geometry in metres, interleaved; 3-component vectors with NaN).
+// 3: NaN in sph_raw_* where not covered, coverage of the material, within_2_sigma.
 constexpr int compare_format_version = 3;
 
 // The viewer's vectors in /xdmf/NNNNNN, in the DIC run's physical axes (whole datasets per
 // stage: ParaView's XDMF readers do not read hyperslabs alike).
 const char* const kViewerVectors[] = {"dic_velocity", "sph_velocity", "difference"};
-constexpr const char* metric_columns =
-    "count coverage bias rmse mae nrmse pearson within_2_sigma";
+constexpr const char* metric_columns = "count coverage bias rmse mae nrmse pearson within_2_sigma";
 
 // The fields written per stage, in image axes [m/s].
 const std::vector<std::pair<std::string, std::string>>& field_specs() {
@@ -111,7 +111,13 @@ std::string json_metrics(const Metrics& m) {
 }
 
 std::array<double, 8> metric_row(const Metrics& m) {
-  return {static_cast<double>(m.count), m.coverage, m.bias, m.rmse, m.mae, m.nrmse, m.pearson,
+  return {static_cast<double>(m.count),
+          m.coverage,
+          m.bias,
+          m.rmse,
+          m.mae,
+          m.nrmse,
+          m.pearson,
           m.within_2_sigma};
 }
 
@@ -149,7 +155,8 @@ std::string summary_json(const ComparisonSummary& summary, const fs::path& outpu
         << ", \"pearson\": " << json_number(mean_over(summary.stages, &Metrics::pearson, member))
         << ", \"coverage\": " << json_number(mean_over(summary.stages, &Metrics::coverage, member))
         << ", \"within_2_sigma\": "
-        << json_number(mean_over(summary.stages, &Metrics::within_2_sigma, member)) << "}" << (c < 2 ? "," : "") << "\n";
+        << json_number(mean_over(summary.stages, &Metrics::within_2_sigma, member)) << "}"
+        << (c < 2 ? "," : "") << "\n";
   }
   out << "  },\n  \"per_stage\": [\n";
   for (std::size_t i = 0; i < summary.stages.size(); ++i) {
@@ -405,8 +412,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       // the one compared.
       const double sim_t =
           sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
-      SimulatedOnGrid simulated = simulate_measurement(
-          particle_field(snapshot), params.alignment, layout, params.resample, params.filter);
+      SimulatedOnGrid simulated = simulate_measurement(particle_field(snapshot), params.alignment,
+                                                       layout, params.resample, params.filter);
       MeasuredStage measured = dic.load(p);
       if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
         throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
@@ -697,10 +704,10 @@ std::vector<std::uint8_t> region_from_mask(const fs::path& mask, const FacetLayo
       const auto col = static_cast<int>(std::lround(layout.centre_x[static_cast<std::size_t>(ix)]));
       const auto row = static_cast<int>(std::lround(layout.centre_y[static_cast<std::size_t>(iy)]));
       if (col < 0 || row < 0 || col >= pixels.cols || row >= pixels.rows) {
-        throw InputError("region mask '" + mask.string() + "' is " +
-                         std::to_string(pixels.cols) + " x " + std::to_string(pixels.rows) +
-                         " px and does not reach the grid point (" + std::to_string(col) +
-                         ", " + std::to_string(row) + ") px");
+        throw InputError("region mask '" + mask.string() + "' is " + std::to_string(pixels.cols) +
+                         " x " + std::to_string(pixels.rows) +
+                         " px and does not reach the grid point (" + std::to_string(col) + ", " +
+                         std::to_string(row) + ") px");
       }
       region.push_back(pixels.at<std::uint8_t>(row, col) != 0);
     }

@@ -73,7 +73,7 @@ bool is_dice(const detail::Table& t) {
 struct Columns {
   int x = -1, y = -1, vx = -1, vy = -1, valid = -1, status = -1;
   int sigma_x = -1, sigma_y = -1;  // optional: the vectors' standard uncertainty
-  bool dice = false;                // a negative sigma marks a failed point
+  bool dice = false;               // a negative sigma marks a failed point
   LengthUnit coordinates = LengthUnit::unknown;
   double to_metres_per_second = 1;  // vector value -> m/s
 };
@@ -149,8 +149,8 @@ Columns find_columns(const detail::Table& t, const ExternalMeasurementParams& pa
   if (c.dice && params.columns.empty())
     c.sigma_x = c.sigma_y = t.find({"sigma"});  // one for both components
   if ((c.sigma_x >= 0) != (c.sigma_y >= 0)) {
-    throw InputError(file + ": sigma_" + (c.sigma_x >= 0 ? vx_name : vy_name) +
-                     " without sigma_" + (c.sigma_x >= 0 ? vy_name : vx_name));
+    throw InputError(file + ": sigma_" + (c.sigma_x >= 0 ? vx_name : vy_name) + " without sigma_" +
+                     (c.sigma_x >= 0 ? vy_name : vx_name));
   }
   for (const int k : {c.sigma_x, c.sigma_y}) {
     if (k >= 0 && !unit_of(k).empty() && unit_of(k) != unit_of(c.vx)) {

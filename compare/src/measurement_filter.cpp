@@ -88,10 +88,10 @@ SimulatedOnGrid simulate_measurement(const ParticleField& particles, const Align
       sat_c[s] =
           c + sat_c[sat_index(i, j + 1)] + sat_c[sat_index(i + 1, j)] - sat_c[sat_index(i, j)];
       const double vx = c > 0 ? lattice.vx[k] : 0.0, vy = c > 0 ? lattice.vy[k] : 0.0;
-      sat_x[s] = c * vx + sat_x[sat_index(i, j + 1)] + sat_x[sat_index(i + 1, j)] -
-                 sat_x[sat_index(i, j)];
-      sat_y[s] = c * vy + sat_y[sat_index(i, j + 1)] + sat_y[sat_index(i + 1, j)] -
-                 sat_y[sat_index(i, j)];
+      sat_x[s] =
+          c * vx + sat_x[sat_index(i, j + 1)] + sat_x[sat_index(i + 1, j)] - sat_x[sat_index(i, j)];
+      sat_y[s] =
+          c * vy + sat_y[sat_index(i, j + 1)] + sat_y[sat_index(i + 1, j)] - sat_y[sat_index(i, j)];
     }
   }
   const auto window_sum = [&](const std::vector<double>& sat, int i0, int j0, int i1, int j1) {

@@ -64,8 +64,7 @@ PointSamples resample(const ParticleField& particles, const std::vector<double>&
     out.vx[i] = fx(0) / s;
     out.vy[i] = fy(0) / s;
     if (mls) {
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(moments,
-                                                               Eigen::EigenvaluesOnly);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(moments, Eigen::EigenvaluesOnly);
       const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
       if (lambda(0) > 1e-6 * lambda(2)) {
         const Eigen::LDLT<Eigen::Matrix3d> fit(moments);

@@ -56,11 +56,11 @@ TEST_CASE("control points give back the similarity that made them", "[alignment]
   truth.origin_x = 212.5;
   truth.origin_y = 830.25;
   truth.rotation_deg = -3.2;
-  const double sims[6][2] = {{0.0, 0.0},    {0.05, 0.0},  {0.05, 0.08},
-                             {0.0, 0.08},   {0.021, 0.033}, {0.044, 0.061}};
+  const double sims[6][2] = {{0.0, 0.0},  {0.05, 0.0},    {0.05, 0.08},
+                             {0.0, 0.08}, {0.021, 0.033}, {0.044, 0.061}};
   // Clicked to ±0.3 px (a fixed pattern, so that the test is exact to repeat).
-  const double jitter[6][2] = {{0.3, -0.1}, {-0.2, 0.25}, {0.1, 0.3},
-                               {-0.3, -0.2}, {0.2, -0.3}, {0.0, 0.15}};
+  const double jitter[6][2] = {{0.3, -0.1},  {-0.2, 0.25}, {0.1, 0.3},
+                               {-0.3, -0.2}, {0.2, -0.3},  {0.0, 0.15}};
   for (const bool up : {true, false}) {
     truth.y_up = up;
     std::vector<ControlPoint> points;

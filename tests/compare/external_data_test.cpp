@@ -430,9 +430,8 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
         const double vx = flow_vx(x_mm * 1e-3, z_mm * 1e-3, 0.005) + offset;
         const double vz = flow_vz(x_mm * 1e-3, z_mm * 1e-3, 0.005);
         // σ 0.02 px = 0.01 m/s: the 0.01 m/s offset lies within 2σ everywhere.
-        txt << id << "," << x_mm / 0.5 << "," << (40.0 - z_mm) / 0.5 << ","
-            << number(vx / 0.5) << "," << number(-vz / 0.5) << "," << (id == 0 ? -1.0 : 0.02)
-            << ",0.01,0,4,0.01\n";
+        txt << id << "," << x_mm / 0.5 << "," << (40.0 - z_mm) / 0.5 << "," << number(vx / 0.5)
+            << "," << number(-vz / 0.5) << "," << (id == 0 ? -1.0 : 0.02) << ",0.01,0,4,0.01\n";
       }
     }
   }

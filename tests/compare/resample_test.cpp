@@ -167,9 +167,8 @@ TEST_CASE("a rotating disc's velocity at its rim: moving least squares exact, Sh
   const double mls_inside = worst(ResampleMethod::mls, false);
   const double shepard_rim = worst(ResampleMethod::shepard, true);
   const double shepard_inside = worst(ResampleMethod::shepard, false);
-  INFO("largest error [m/s]: MLS rim " << mls_rim << ", inside " << mls_inside
-                                       << "; Shepard rim " << shepard_rim << ", inside "
-                                       << shepard_inside);
+  INFO("largest error [m/s]: MLS rim " << mls_rim << ", inside " << mls_inside << "; Shepard rim "
+                                       << shepard_rim << ", inside " << shepard_inside);
   CHECK(mls_rim < 1e-12);
   CHECK(mls_inside < 1e-12);
   CHECK(shepard_rim > 1e-3);  // the bias the moving least squares removes

@@ -15,8 +15,8 @@
 
 namespace fs = std::filesystem;
 using namespace grainflow;
-using grainflow::test::run_grainflow;
 using grainflow::test::max_channel_difference;
+using grainflow::test::run_grainflow;
 
 TEST_CASE("plot draws a CSV time series as lines in its columns' units", "[plot][compare]") {
   const fs::path dir = "series_plot_test.d";

@@ -3,8 +3,8 @@
 
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,8 +63,8 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   for (std::size_t s = 0; s < 5; ++s) {
     const double coverage = vy.data[s * 8 + 1], rmse = vy.data[s * 8 + 3];
     const double within = vy.data[s * 8 + 7];
-    INFO("stage " << s << ": coverage " << coverage << ", vy rmse " << rmse << " m/s, "
-                  << within << " within 2 sigma");
+    INFO("stage " << s << ": coverage " << coverage << ", vy rmse " << rmse << " m/s, " << within
+                  << " within 2 sigma");
     CHECK(within >= 0);  // the DIC gives its uncertainty: defined
     CHECK(within <= 1);
     CHECK(coverage > 0.5);  // most of the image is the column

@@ -44,9 +44,9 @@ struct ControlPoint {
 };
 
 struct Registration {
-  Alignment alignment;         // scale, origin, rotation and y direction; no time offset
-  double rms_residual = 0;     // of the points against the fitted mapping [px]
-  double max_residual = 0;     // [px]
+  Alignment alignment;      // scale, origin, rotation and y direction; no time offset
+  double rms_residual = 0;  // of the points against the fitted mapping [px]
+  double max_residual = 0;  // [px]
 };
 
 // The similarity (scale, rotation, translation, and the y direction) that maps the
