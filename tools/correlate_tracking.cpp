@@ -45,6 +45,12 @@ void add_tracking_keys(config::Schema& s) {
   s.boolean("tracking.recover", true,
             "Rebuild lost facets from their overlapping tracked neighbours (flagged recovered)");
   s.integer("tracking.recover_min_neighbours", 3, "Tracked neighbours a recovery needs").min = 3;
+  auto& residual = s.real("tracking.recover_max_residual", 0.1,
+                          "Largest RMS of the neighbours' positions about their affine fit for "
+                          "a recovery (neighbours across a shear band do not fit one)",
+                          "px");
+  residual.min = 0;
+  residual.min_exclusive = true;
   s.choice("tracking.strain", "fit", {"fit", "icgn"},
            "Strain from a plane fit of the tracked positions (strain.half_window) or from each "
            "facet's IC-GN deformation");
@@ -82,6 +88,7 @@ dic::TrackingParams tracking_params(const config::Config& c) {
   t.max_references = static_cast<int>(c.integer("tracking.max_references"));
   t.recover = c.boolean("tracking.recover");
   t.recover_min_neighbours = static_cast<int>(c.integer("tracking.recover_min_neighbours"));
+  t.recover_max_residual = c.real("tracking.recover_max_residual");
   t.strain_source = dic::strain_source_from_name(c.string("tracking.strain"));
   t.seed = c.boolean("tracking.seed");
   t.seed_every = static_cast<int>(c.integer("tracking.seed_every"));

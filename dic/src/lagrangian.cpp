@@ -310,8 +310,11 @@ struct LagrangianTracker::Impl {
   }
 
   // Paper A fig. 12: a lost facet's motion from the affine least-squares fit of the
-  // motion of the tracked facets that overlapped it. False when too few, collinear, or
-  // when the recovered facet would not lie wholly inside the image.
+  // motion of the tracked facets that overlapped it. False when too few, collinear, when
+  // they do not move as one affine field (the RMS of their positions about the fit above
+  // recover_max_residual: neighbours on both sides of a shear band, whose plane would put
+  // the facet anywhere between them), or when the recovered facet would not lie wholly
+  // inside the image.
   bool recover(std::size_t i, const std::vector<std::uint8_t>& tracked, Vec2& position,
                Mat2& f) const {
     Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
@@ -333,6 +336,16 @@ struct LagrangianTracker::Impl {
     if (solver.info() != Eigen::Success || solver.vectorD().minCoeff() <= 1e-9 * count)
       return false;
     const Eigen::Matrix<double, 3, 2> coeff = solver.solve(atb);
+    double residual_sq = 0;
+    for_overlapping(i, [&](std::size_t j) {
+      if (!tracked[j])
+        return;
+      const Vec2 d = (origin[j] - origin[i]) / extent;
+      const Eigen::Vector3d row(1.0, d.x(), d.y());
+      residual_sq += (facets[j].position - coeff.transpose() * row).squaredNorm();
+    });
+    if (!(std::sqrt(residual_sq / count) <= tracking.recover_max_residual))
+      return false;
     position = coeff.row(0).transpose();
     f = coeff.bottomRows<2>().transpose() / extent;
     const cv::Size size = grid.image_size();

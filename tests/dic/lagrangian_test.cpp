@@ -203,6 +203,77 @@ TEST_CASE("200 frames of a shear band: valid facets keep the accumulated displac
   CHECK(stages_with_updates(run) > 0);
 }
 
+TEST_CASE("a sharp shear band: a recovered facet is right, or the facet stays lost",
+          "[lagrangian]") {
+  // A plug at 4 px per frame between static zones with bands 6 px wide (10-90 %): the
+  // facets on a band lose their match, and their neighbours lie on both sides of it. A
+  // plane through those put the facet anywhere between the plug and the rest (errors of
+  // many px, flagged recovered); the fit's residual now says so and it stays lost.
+  MotionParams mp;
+  mp.type = MotionParams::Type::shear_band;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.plug_velocity = 4.0;  // px per frame
+  mp.plug_width = 64;
+  mp.band_width = 6;
+  const Motion motion(mp);
+  double worst = 0, sum_sq = 0;
+  std::size_t recovered = 0;
+  const Run run = track(mp, 12, {}, [&](const TrackedStage& s) {
+    for (std::size_t i = 0; i < s.status.size(); ++i) {
+      if (s.status[i] != FacetStatus::recovered)
+        continue;
+      const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), s.stage);
+      const double error = std::hypot(s.ux[i] - truth[0], s.uy[i] - truth[1]);
+      worst = std::max(worst, error);
+      sum_sq += error * error;
+      ++recovered;
+    }
+  });
+  const double rms = recovered ? std::sqrt(sum_sq / static_cast<double>(recovered)) : 0.0;
+  std::printf("sharp shear band: %zu recovered facet-stages, rms %.4f px, worst %.4f px; "
+              "%zu lost at the end\n",
+              recovered, rms, worst, run.stages.back().count(FacetStatus::lost));
+  CHECK(run.stages.back().count(FacetStatus::lost) > 0);  // the band's facets are lost
+  CHECK(rms <= 0.1);
+}
+
+TEST_CASE("a facet occluded in a smooth flow is recovered from its neighbours",
+          "[lagrangian]") {
+  // Simple shear; from frame 4 on a 16 x 16 px patch of the image is a flat grey (dust on
+  // the glass): the facets on it lose their match, while their neighbours move as one
+  // affine field, which the recovery reproduces within the tracking error.
+  MotionParams mp;
+  mp.type = MotionParams::Type::affine;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.centre_y = 0.5 * (kHeight - 1);
+  mp.dudy = 0.003;
+  const Motion motion(mp);
+  LagrangianTracker tracker(grid(), correlation(), TrackingParams{}, physical(), StrainParams{});
+  const auto occluded = [&](int n) {
+    cv::Mat f = frame(motion, n);
+    if (n >= 4)
+      f(cv::Rect(120, 100, 16, 16)).setTo(cv::mean(f)[0]);
+    return f;
+  };
+  tracker.start(occluded(0), 0);
+  double sum_sq = 0;
+  std::size_t recovered = 0;
+  for (int n = 1; n < 10; ++n) {
+    const TrackedStage s = tracker.track(occluded(n), n);
+    for (std::size_t i = 0; i < s.status.size(); ++i) {
+      if (s.status[i] != FacetStatus::recovered)
+        continue;
+      const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), s.stage);
+      sum_sq += std::pow(s.ux[i] - truth[0], 2) + std::pow(s.uy[i] - truth[1], 2);
+      ++recovered;
+    }
+  }
+  const double rms = recovered ? std::sqrt(sum_sq / static_cast<double>(recovered)) : 0.0;
+  std::printf("occluded patch: %zu recovered facet-stages, rms %.4f px\n", recovered, rms);
+  CHECK(recovered > 0);
+  CHECK(rms < 0.05);
+}
+
 TEST_CASE("homogeneous stretch of 1, 5 and 20 % over 50 frames: Green-Lagrange strain to 2 %",
           "[lagrangian]") {
   for (const double strain : {0.01, 0.05, 0.20}) {

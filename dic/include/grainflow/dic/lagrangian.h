@@ -80,6 +80,8 @@ struct TrackingParams {
   int max_references = 16;        // reference images kept at once (facet scope)
   bool recover = true;            // rebuild lost facets from overlapping neighbours
   int recover_min_neighbours = 3;
+  // Largest RMS of the neighbours' positions about their affine fit for a recovery [px].
+  double recover_max_residual = 0.1;
   StrainSource strain_source = StrainSource::fit;
   bool seed = false;         // seed new facets into material no facet covers
   int seed_every = 10;       // look for such material every N stages
