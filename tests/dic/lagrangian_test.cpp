@@ -230,15 +230,15 @@ TEST_CASE("a sharp shear band: a recovered facet is right, or the facet stays lo
     }
   });
   const double rms = recovered ? std::sqrt(sum_sq / static_cast<double>(recovered)) : 0.0;
-  std::printf("sharp shear band: %zu recovered facet-stages, rms %.4f px, worst %.4f px; "
-              "%zu lost at the end\n",
-              recovered, rms, worst, run.stages.back().count(FacetStatus::lost));
+  std::printf(
+      "sharp shear band: %zu recovered facet-stages, rms %.4f px, worst %.4f px; "
+      "%zu lost at the end\n",
+      recovered, rms, worst, run.stages.back().count(FacetStatus::lost));
   CHECK(run.stages.back().count(FacetStatus::lost) > 0);  // the band's facets are lost
   CHECK(rms <= 0.1);
 }
 
-TEST_CASE("a facet occluded in a smooth flow is recovered from its neighbours",
-          "[lagrangian]") {
+TEST_CASE("a facet occluded in a smooth flow is recovered from its neighbours", "[lagrangian]") {
   // Simple shear; from frame 4 on a 16 x 16 px patch of the image is a flat grey (dust on
   // the glass): the facets on it lose their match, while their neighbours move as one
   // affine field, which the recovery reproduces within the tracking error.
@@ -509,8 +509,7 @@ double nearest_material(const TrackedStage& s, const FacetGrid& facets, std::siz
 
 }  // namespace
 
-TEST_CASE("seeding: material entering the image gets new facets that track it",
-          "[lagrangian]") {
+TEST_CASE("seeding: material entering the image gets new facets that track it", "[lagrangian]") {
   const MotionParams mp = drift();
   const Motion motion(mp);
   TrackingParams seeding;
@@ -544,9 +543,8 @@ TEST_CASE("seeding: material entering the image gets new facets that track it",
       if (g.seeded == s.stage)
         slots += g.size();
     }
-    generations_seen = std::max(generations_seen, s.generations.empty()
-                                                      ? 0
-                                                      : s.generations.back().generation);
+    generations_seen =
+        std::max(generations_seen, s.generations.empty() ? 0 : s.generations.back().generation);
   }
   for (const TrackedField& g : last.generations) {
     CHECK(g.seeded > 0);
@@ -568,8 +566,8 @@ TEST_CASE("seeding: material entering the image gets new facets that track it",
       "tracked at the end, %zu valid seeded facets, rms %.4f px); sites with material "
       "within 1.5 steps: %.1f %% (%.1f %% without seeding)\n",
       seeded_total, generations_seen, slots, last.generations.size(), seeded_valid,
-      seeded_valid > 0 ? std::sqrt(sum_sq / static_cast<double>(seeded_valid)) : 0.0,
-      100 * share, 100 * share_plain);
+      seeded_valid > 0 ? std::sqrt(sum_sq / static_cast<double>(seeded_valid)) : 0.0, 100 * share,
+      100 * share_plain);
   CHECK(generations_seen >= 5);
   // Material entering along two edges is stored as bands, not as whole-grid rectangles.
   CHECK(slots <= 2 * seeded_total);
