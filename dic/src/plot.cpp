@@ -596,13 +596,7 @@ ColourBar render_colour_bar(const ColourScale& scale, int height, const FigurePa
   put_text(bar.image, heading, cv::Point(2, params.print_limits ? 14 : header - 8), heading_scale,
            params.text_colour);
   if (params.print_limits) {
-    char limits[64];
-    if (is_diverging(scale.map) &&
-        std::abs(scale.lower + scale.upper) <= 1e-9 * std::abs(scale.upper - scale.lower)) {
-      std::snprintf(limits, sizeof limits, "limits +-%.3g", scale.upper);
-    } else {
-      std::snprintf(limits, sizeof limits, "limits %.3g, %.3g", scale.lower, scale.upper);
-    }
+    const std::string limits = colour_bar_limits(scale);
     put_text(bar.image, limits, cv::Point(2, header - 8), 0.8 * params.font_scale,
              params.text_colour);
   }
@@ -727,6 +721,17 @@ void draw_axes(cv::Mat& figure, cv::Size panel, int panel_count, const FigurePar
 }
 
 }  // namespace
+
+std::string colour_bar_limits(const ColourScale& scale) {
+  char limits[64];
+  if (is_diverging(scale.map) &&
+      std::abs(scale.lower + scale.upper) <= 1e-9 * std::abs(scale.upper - scale.lower)) {
+    std::snprintf(limits, sizeof limits, "limits +-%.3g", scale.upper);
+  } else {
+    std::snprintf(limits, sizeof limits, "limits %.3g, %.3g", scale.lower, scale.upper);
+  }
+  return limits;
+}
 
 AxisMarks axis_marks(const PanelAxes& axes, cv::Size panel) {
   const double s = axes.units_per_px;

@@ -207,13 +207,7 @@ void draw_colour_bar(cairo_t* cr, const ColourScale& scale, int height, const Fi
   show_text(cr, heading, at.x + 2, at.y + (params.print_limits ? 14 : header - 8));
   cairo_set_font_size(cr, 0.8 * font);
   if (params.print_limits) {
-    char limits[64];
-    if (is_diverging(scale.map) &&
-        std::abs(scale.lower + scale.upper) <= 1e-9 * std::abs(scale.upper - scale.lower)) {
-      std::snprintf(limits, sizeof limits, "limits +-%.3g", scale.upper);
-    } else {
-      std::snprintf(limits, sizeof limits, "limits %.3g, %.3g", scale.lower, scale.upper);
-    }
+    const std::string limits = colour_bar_limits(scale);
     show_text(cr, limits, at.x + 2, at.y + header - 8);
   }
 

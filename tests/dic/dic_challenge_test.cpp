@@ -18,18 +18,29 @@
 namespace fs = std::filesystem;
 using namespace grainflow::dic;
 
+namespace {
+
+// The shared DIC Challenge data beside the checkout (absent in a user's clone).
+fs::path challenge_dir(const char* sample) {
+  return fs::path(GRAINFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "dic-challenge" / sample;
+}
+
+// An 8-bit sample image as float grey levels.
+cv::Mat read_grey(const fs::path& path) {
+  cv::Mat raw = cv::imread(path.string(), cv::IMREAD_GRAYSCALE), out;
+  raw.convertTo(out, CV_32F);
+  return out;
+}
+
+}  // namespace
+
 TEST_CASE("DIC Challenge sample 5: 0.1 px translation in real camera noise", "[challenge]") {
-  const fs::path dir =
-      fs::path(GRAINFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "dic-challenge" / "sample05";
+  const fs::path dir = challenge_dir("sample05");
   if (!fs::exists(dir / "reference.tif")) {
     WARN("DIC Challenge data not found at " << dir.string() << ": not checked");
     return;
   }
-  auto read = [&](const char* name) {
-    cv::Mat raw = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE), out;
-    raw.convertTo(out, CV_32F);
-    return out;
-  };
+  auto read = [&](const char* name) { return read_grey(dir / name); };
   const cv::Mat reference = read("reference.tif");
   FacetGridParams gp;
   gp.step_x = gp.step_y = 16;
@@ -65,17 +76,12 @@ TEST_CASE("DIC Challenge sample 5: 0.1 px translation in real camera noise", "[c
 // about 0 at second order); what remains of the error is random (the camera noise).
 TEST_CASE("DIC Challenge sample 14: second order removes the shape function's bias",
           "[challenge]") {
-  const fs::path dir =
-      fs::path(GRAINFLOW_SOURCE_DIR) / ".." / "shared" / "data" / "dic-challenge" / "sample14";
+  const fs::path dir = challenge_dir("sample14");
   if (!fs::exists(dir / "reference.tif")) {
     WARN("DIC Challenge data not found at " << dir.string() << ": not checked");
     return;
   }
-  auto read = [&](const char* name) {
-    cv::Mat raw = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE), out;
-    raw.convertTo(out, CV_32F);
-    return out;
-  };
+  auto read = [&](const char* name) { return read_grey(dir / name); };
   std::vector<double> truth, strain;  // u [px] and exx [-] of L5 at x = 0, 1, ...
   {
     std::ifstream csv(dir / "command.csv");

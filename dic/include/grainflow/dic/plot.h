@@ -202,6 +202,10 @@ struct AxisMarks {
 };
 AxisMarks axis_marks(const PanelAxes& axes, cv::Size panel);
 
+// The colour bar's limits line, for the raster and the vector figure alike: "limits +-u"
+// for a diverging map centred on zero, else "limits lo, hi".
+std::string colour_bar_limits(const ColourScale& scale);
+
 // Panels side by side (all the same size) under the title line, one colour bar on the
 // right. Size: width  = margin [+ axis_left] + n * panel_width + (n - 1) * margin + margin
 //                       + colour_bar_area,
