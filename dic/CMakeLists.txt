@@ -11,6 +11,7 @@ add_library(grainflow_dic
   src/icgn.cpp
   src/image_output.cpp
   src/image_header.cpp
+  src/file_series.cpp
   src/image_series.cpp
   src/integration_matrix.cpp
   src/lagrangian.cpp

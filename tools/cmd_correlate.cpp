@@ -35,7 +35,8 @@ config::Schema correlate_schema() {
              "video, or a camera file (Photron .cihx/.cih/.mraw, Phantom .cine)")
       .cli_alias = "--images";
   s.integer("input.start", 0,
-            "First frame (pattern number, or position in glob/pages/video/camera file)")
+            "First frame (pattern number, 0: the lowest on disk; or position in "
+            "glob/pages/video/camera file)")
       .min = 0;
   s.integer("input.end", -1, "Last frame, inclusive (-1: to the last one)").min = -1;
   s.integer("input.stride", 1, "Use every n-th frame").min = 1;
@@ -140,9 +141,9 @@ config::Schema correlate_schema() {
   fps.min = 0;
   fps.min_exclusive = true;
   fps.cli_alias = "--fps";
-  auto& scale = s.optional("camera.scale", Kind::real,
-                           "Object size of one pixel (unset: positions and velocities in px)",
-                           "mm/px");
+  auto& scale =
+      s.optional("camera.scale", Kind::real,
+                 "Object size of one pixel (unset: positions and velocities in px)", "mm/px");
   scale.min = 0;
   scale.min_exclusive = true;
   scale.cli_alias = "--scale";
@@ -237,8 +238,8 @@ void add_shorthands(CLI::App& app, std::vector<config::Override>& overrides) {
 }
 
 // Keys that do not change what a run computes: a resumed run may set them otherwise.
-const std::vector<std::string> kRunOnlyKeys = {"run.threads", "run.resume", "run.fft_wisdom",
-                                               "run.max_image_mb",
+const std::vector<std::string> kRunOnlyKeys = {"run.threads",          "run.resume",
+                                               "run.fft_wisdom",       "run.max_image_mb",
                                                "run.checkpoint_every", "output.file"};
 
 struct Setup {
@@ -309,7 +310,8 @@ Setup read_setup(const config::Config& c) {
   cp.icgn.curvature_f_limit = c.real("refine.curvature_f_limit");
   if (c.has("correlation.noise_level"))
     cp.uncertainty.noise_level = c.real("correlation.noise_level");
-  cp.uncertainty.estimator = dic::noise_estimator_from_name(c.string("correlation.noise_estimator"));
+  cp.uncertainty.estimator =
+      dic::noise_estimator_from_name(c.string("correlation.noise_estimator"));
   cp.validation.min_zncc = c.real("validation.min_zncc");
   cp.validation.min_peak_ratio = c.real("validation.min_peak_ratio");
   cp.validation.median_test = c.boolean("validation.median_test");

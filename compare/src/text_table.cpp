@@ -1,7 +1,5 @@
 #include "text_table.h"
 
-#include <fnmatch.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -15,8 +13,7 @@
 #include <sstream>
 
 #include "grainflow/common/error.h"
-#include "grainflow/dic/image_output.h"
-#include "grainflow/dic/image_series.h"
+#include "grainflow/dic/file_series.h"
 
 namespace fs = std::filesystem;
 
@@ -365,7 +362,6 @@ Table read_table(const fs::path& path) {
 }
 
 std::vector<fs::path> expand_file_series(const std::string& pattern) {
-  std::vector<fs::path> files;
   if (pattern.find('%') != std::string::npos) {
     // The pattern is the user's: one integer conversion, the rest literal ("%%" is '%'),
     // checked before it reaches printf (format_frame_name checks the field width).
@@ -374,29 +370,20 @@ std::vector<fs::path> expand_file_series(const std::string& pattern) {
       throw ConfigError("file pattern '" + pattern +
                         "': needs exactly one integer conversion like %04d (a literal % as %%)");
     }
-    auto name = [&](int i) { return fs::path(dic::format_frame_name(pattern, i)); };
-    int first = fs::exists(name(0)) ? 0 : 1;
-    for (int i = first; fs::exists(name(i)); ++i)
-      files.push_back(name(i));
-  } else if (fs::path(pattern).filename().string().find_first_of("*?") != std::string::npos) {
-    const fs::path p(pattern);
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    const std::string glob = p.filename().string();
-    std::error_code error;
-    for (const auto& entry : fs::directory_iterator(dir, error)) {
-      const std::string f = entry.path().filename().string();
-      if (entry.is_regular_file() && fnmatch(glob.c_str(), f.c_str(), 0) == 0)
-        files.push_back(p.has_parent_path() ? dir / f : fs::path(f));
-    }
-    std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
-      return dic::natural_less(a.filename().string(), b.filename().string());
-    });
-  } else if (fs::exists(pattern)) {
-    files.push_back(pattern);
   }
-  if (files.empty())
+  if (dic::is_file_pattern(pattern) || dic::is_file_glob(pattern)) {
+    dic::FileSeriesParams listing;
+    listing.source = pattern;
+    listing.noun = "file";
+    listing.entry = "file";
+    listing.kind = "a regular file";
+    listing.gaps_key.clear();
+    const std::vector<std::string> listed = dic::list_file_series(listing);
+    return {listed.begin(), listed.end()};
+  }
+  if (!dic::regular_file_present(pattern, "file", "a regular file"))
     throw InputError("no file matches '" + pattern + "'");
-  return files;
+  return {fs::path(pattern)};
 }
 
 }  // namespace grainflow::compare::detail

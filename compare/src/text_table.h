@@ -37,9 +37,9 @@ Table read_tecplot(const std::filesystem::path& path);
 // A Tecplot file (its first line starts with TITLE, VARIABLES or ZONE) or a delimited one.
 Table read_table(const std::filesystem::path& path);
 
-// The files `pattern` names: a printf pattern (`piv_%04d.csv`: from index 0 or 1 to the
-// last before the first missing), a glob (`*`, `?` in the file name; sorted with numbers
-// compared by value, so part_9 comes before part_10), or one file. InputError naming the
+// The files `pattern` names: a printf pattern (`piv_%04d.csv`) or a glob (`*`, `?` in the
+// file name), listed as an image series is (dic/file_series.h: from the lowest number, a
+// hole or an unreadable match an InputError naming it), or one file. InputError naming the
 // pattern when no file matches.
 std::vector<std::filesystem::path> expand_file_series(const std::string& pattern);
 

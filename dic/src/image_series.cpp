@@ -1,7 +1,5 @@
 #include "grainflow/dic/image_series.h"
 
-#include <fnmatch.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -14,6 +12,7 @@
 #include "camera_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
+#include "grainflow/dic/file_series.h"
 #include "grainflow/dic/image_output.h"
 #include "image_header.h"
 
@@ -33,10 +32,6 @@ std::string lower_extension(const std::string& path) {
 bool is_video(const std::string& path) {
   const std::string ext = lower_extension(path);
   return ext == ".avi" || ext == ".mp4" || ext == ".mov" || ext == ".mkv";
-}
-
-bool has_glob_characters(const std::string& s) {
-  return s.find_first_of("*?[") != std::string::npos;
 }
 
 std::string size_text(cv::Size s) {
@@ -85,119 +80,7 @@ void check_decoded_size(const std::string& name, std::int64_t width, std::int64_
   }
 }
 
-// Missing frames and unreadable matches reported one by one, up to this many.
-constexpr std::int64_t kReportedGaps = 100;
-
-std::string type_text(fs::file_type type) {
-  switch (type) {
-    case fs::file_type::directory:
-      return "a folder";
-    case fs::file_type::fifo:
-      return "a FIFO";
-    case fs::file_type::character:
-      return "a character device";
-    case fs::file_type::block:
-      return "a block device";
-    case fs::file_type::socket:
-      return "a socket";
-    default:
-      return "not a regular file";
-  }
-}
-
-// Whether a frame's file is there, found without opening it: a FIFO or a device given as
-// a frame would block the decoder or feed it forever, so anything but a regular file is an
-// InputError naming it, as is a path that cannot be resolved (a symlink loop, a name too
-// long). A dangling symbolic link is missing.
-bool regular_file_present(const std::string& file, const std::string& what) {
-  std::error_code ec;
-  const fs::file_status status = fs::status(file, ec);
-  if (status.type() == fs::file_type::not_found)
-    return false;
-  if (ec)
-    throw InputError(what + " '" + file + "': " + ec.message());
-  if (!fs::is_regular_file(status))
-    throw InputError(what + " '" + file + "': " + type_text(status.type()) + ", not an image file");
-  return true;
-}
-
-// The numbers k in [start, end] (end < 0: no bound), k = start + n * stride, for which the
-// folder of `pattern` holds an entry named format_frame_name(pattern, k), in order; nullopt
-// when the conversion is in the folder part of the pattern (no one folder to list).
-std::optional<std::vector<int>> listed_numbers(const std::string& pattern, int start, int end,
-                                               int stride) {
-  const fs::path path(pattern);
-  if (path.parent_path().string().find('%') != std::string::npos)
-    return std::nullopt;
-  const std::string name_pattern = path.filename().string();
-  std::vector<int> found;
-  std::error_code ec;
-  fs::directory_iterator it(path.parent_path().empty() ? fs::path(".") : path.parent_path(), ec);
-  for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
-    const std::string name = it->path().filename().string();
-    // Each run of digits may be the frame number; the name must be the pattern's for it.
-    for (std::size_t i = 0; i < name.size();) {
-      if (!std::isdigit(static_cast<unsigned char>(name[i]))) {
-        ++i;
-        continue;
-      }
-      std::size_t j = i;
-      while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j])))
-        ++j;
-      const std::size_t first = std::min(name.find_first_not_of('0', i), j - 1);
-      if (j - first <= 9) {
-        const int k = std::stoi(name.substr(first, j - first));
-        if (k >= start && (end < 0 || k <= end) && (k - start) % stride == 0 &&
-            format_frame_name(name_pattern, k) == name) {
-          found.push_back(k);
-          break;
-        }
-      }
-      i = j;
-    }
-  }
-  std::sort(found.begin(), found.end());
-  found.erase(std::unique(found.begin(), found.end()), found.end());
-  return found;
-}
-
 }  // namespace
-
-bool natural_less(const std::string& a, const std::string& b) {
-  std::size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    const bool da = std::isdigit(static_cast<unsigned char>(a[i])) != 0;
-    const bool db = std::isdigit(static_cast<unsigned char>(b[j])) != 0;
-    if (da && db) {
-      std::size_t ie = i, je = j;
-      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie])))
-        ++ie;
-      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je])))
-        ++je;
-      // Compare the runs as numbers without overflow: strip leading zeros, then length.
-      std::size_t is = i, js = j;
-      while (is + 1 < ie && a[is] == '0')
-        ++is;
-      while (js + 1 < je && b[js] == '0')
-        ++js;
-      if (ie - is != je - js)
-        return ie - is < je - js;
-      const int cmp = a.compare(is, ie - is, b, js, je - js);
-      if (cmp != 0)
-        return cmp < 0;
-      if (ie - i != je - j)
-        return ie - i < je - j;  // fewer leading zeros first
-      i = ie;
-      j = je;
-    } else {
-      if (a[i] != b[j])
-        return a[i] < b[j];
-      ++i;
-      ++j;
-    }
-  }
-  return a.size() - i < b.size() - j;
-}
 
 struct ImageSeries::Video {
   cv::VideoCapture capture;
@@ -224,110 +107,15 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) : max_image_mb_(params
     return out;
   };
 
-  if (source.find('%') != std::string::npos) {
-    kind_ = Kind::pattern;
-    // The frames start, start + stride, ... to end, or to the highest number the folder
-    // holds: a hole in the range is seen, not taken for the end of the series.
-    std::int64_t missing = 0;
-    std::string first_missing;
-    auto gap = [&](const std::string& file) {
-      if (++missing == 1)
-        first_missing = file;
-      if (params.allow_gaps && missing <= kReportedGaps)
-        log::warn("image series '", source, "': frame '", file, "' is missing, skipped");
-    };
-    if (const auto listed = listed_numbers(source, params.start, params.end, params.stride)) {
-      const std::int64_t last =
-          params.end >= 0 ? params.end : (listed->empty() ? params.start - 1 : listed->back());
-      auto next = listed->begin();
-      for (std::int64_t k = params.start; k <= last; k += params.stride) {
-        const std::string file = format_frame_name(source, static_cast<int>(k));
-        const bool is_listed = next != listed->end() && *next == k;
-        if (is_listed)
-          ++next;
-        if (is_listed && regular_file_present(file, "image"))
-          files_.push_back(file);
-        else
-          gap(file);
-      }
-    } else {
-      for (std::int64_t k = params.start; params.end < 0 || k <= params.end; k += params.stride) {
-        const std::string file = format_frame_name(source, static_cast<int>(k));
-        if (regular_file_present(file, "image"))
-          files_.push_back(file);
-        else if (params.end < 0)
-          break;  // no one folder to list: the series ends at the first missing file
-        else
-          gap(file);
-      }
-    }
-    if (missing > 0 && params.allow_gaps && missing > kReportedGaps) {
-      log::warn("image series '", source, "': ", missing - kReportedGaps,
-                " more missing frames skipped");
-    }
-    if (missing > 0 && !params.allow_gaps && !files_.empty()) {
-      const std::string later =
-          params.end < 0 ? ", though the series goes on to '" + files_.back() + "'" : std::string();
-      throw InputError("image '" + first_missing + "' of the series '" + source +
-                       "': no such file" + later + " (" + std::to_string(missing) +
-                       " missing in all; input.allow_gaps skips missing frames)");
-    }
-    if (files_.empty()) {
-      throw InputError("image series '" + source + "': no file '" +
-                       format_frame_name(source, params.start) + "'");
-    }
-    names_ = files_;
-  } else if (has_glob_characters(fs::path(source).filename().string())) {
-    kind_ = Kind::glob;
-    fs::path folder = fs::path(source).parent_path();
-    const std::string name_pattern = fs::path(source).filename().string();
-    if (folder.empty())
-      folder = ".";
-    std::vector<std::string> found;
-    std::error_code ec;
-    std::int64_t unreadable = 0;
-    std::string first_unreadable;
-    for (const auto& entry : fs::directory_iterator(folder, ec)) {
-      const std::string name = entry.path().filename().string();
-      if (fnmatch(name_pattern.c_str(), name.c_str(), 0) != 0)
-        continue;
-      std::error_code type_ec;
-      if (entry.is_directory(type_ec))
-        continue;  // a folder is no frame
-      if (entry.is_regular_file(type_ec)) {
-        found.push_back(name);
-        continue;
-      }
-      // A dangling link, a FIFO, a device: a hole in the recording, not a frame to skip
-      // in silence (neighbours in the list would be frames far apart).
-      const std::string why = entry.is_symlink(type_ec) && !fs::exists(entry.path(), type_ec)
-                                  ? "a dangling symbolic link"
-                                  : type_text(entry.status(type_ec).type());
-      if (++unreadable == 1)
-        first_unreadable.append("'").append(entry.path().string()).append("' is ").append(why);
-      if (params.allow_gaps && unreadable <= kReportedGaps) {
-        log::warn("image series '", source, "': '", entry.path().string(), "' is ", why,
-                  ", skipped");
-      }
-    }
-    if (ec)
-      throw InputError("image series '" + source + "': cannot list '" + folder.string() + "'");
-    if (unreadable > 0 && !params.allow_gaps) {
-      throw InputError("image series '" + source + "': " + first_unreadable + " (" +
-                       std::to_string(unreadable) +
-                       " unreadable matches in all; input.allow_gaps skips them)");
-    }
-    if (unreadable > kReportedGaps && params.allow_gaps) {
-      log::warn("image series '", source, "': ", unreadable - kReportedGaps,
-                " more unreadable matches skipped");
-    }
-    std::sort(found.begin(), found.end(), natural_less);
-    for (int k : indices(static_cast<int>(found.size()))) {
-      files_.push_back(
-          (fs::path(source).parent_path() / found[static_cast<std::size_t>(k)]).string());
-    }
-    if (files_.empty())
-      throw InputError("image series '" + source + "': no file matches");
+  if (is_file_pattern(source) || is_file_glob(source)) {
+    kind_ = is_file_pattern(source) ? Kind::pattern : Kind::glob;
+    FileSeriesParams listing;
+    listing.source = source;
+    listing.start = params.start;
+    listing.end = params.end;
+    listing.stride = params.stride;
+    listing.allow_gaps = params.allow_gaps;
+    files_ = list_file_series(listing);
     names_ = files_;
   } else {
     if (!regular_file_present(source, "image series"))

@@ -13,6 +13,8 @@ grainflow_add_test(NAME dic_correlate_cli_test SOURCES correlate_cli_test.cpp LI
 add_dependencies(dic_correlate_cli_test grainflow)
 grainflow_add_test(NAME dic_plot_test SOURCES plot_test.cpp LIBS grainflow::dic LABELS unit
                    TIMEOUT 60)
+grainflow_add_test(NAME dic_file_series_test SOURCES file_series_test.cpp LIBS grainflow::dic
+                   LABELS unit TIMEOUT 60)
 grainflow_add_test(NAME dic_image_series_test SOURCES image_series_test.cpp LIBS grainflow::dic
                    LABELS unit TIMEOUT 60)
 grainflow_add_test(NAME dic_camera_series_test SOURCES camera_series_test.cpp LIBS grainflow::dic

@@ -37,13 +37,6 @@ cv::Mat frame16(int n) {
 
 }  // namespace
 
-TEST_CASE("natural order puts 2 before 10", "[image_series]") {
-  CHECK(natural_less("img_2.png", "img_10.png"));
-  CHECK_FALSE(natural_less("img_10.png", "img_2.png"));
-  CHECK(natural_less("a9b", "a10a"));
-  CHECK(natural_less("frame", "frame1"));
-}
-
 TEST_CASE("printf pattern with start, end and stride keeps 16-bit precision", "[image_series]") {
   const fs::path dir = scratch("pattern");
   for (int n = 0; n < 7; ++n) {

@@ -603,6 +603,16 @@ std::vector<Case> bad_input_cases() {
       },
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p.vtp' --sph.times 0 --sph.spacing 0.001", kInput,
       "{d}/p.vtp: DataArray 'Points': a block header of 18446744073709551615 bytes");
+  add(
+      x, "particle file series with a snapshot missing",
+      [](const fs::path& d) {
+        for (int n : {0, 1, 3})
+          write_bytes(d / ("p_" + std::to_string(n) + ".csv"), "x,y,vx,vy\n0,0,1,0\n");
+      },
+      compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%d.csv' --sph.times 0,1,2 --sph.spacing 0.001",
+      kInput,
+      "file '{d}/p_2.csv' of the series '{d}/p_%d.csv': no such file, though the series goes on "
+      "to '{d}/p_3.csv'");
   add(x, "particle file pattern with a string conversion", none,
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%s.csv' --sph.times 0 --sph.spacing 0.001",
       kUsage, "file pattern '{d}/p_%s.csv': needs exactly one integer conversion like %04d");

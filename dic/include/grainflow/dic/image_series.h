@@ -1,14 +1,10 @@
 #pragma once
 // An input image series, read one frame at a time as it is needed (never the whole series
 // in memory). Sources:
-//   - a printf pattern with one integer conversion ("img_%04d.tif") and start/end/stride;
-//     with end < 0 the series runs to the highest number in the folder. A number inside
-//     the range without its file is an InputError (a series with a hole is not silently
-//     cut short), unless allow_gaps: then every missing frame is skipped with a warning;
-//   - a glob ("frames/*.png"; *, ? and [...] in the file name), natural-sorted so that
-//     img_2 comes before img_10, then start/end/stride over that list; a match that is not
-//     a readable file (a dangling link, a FIFO) is an InputError, or with allow_gaps
-//     skipped with a warning;
+//   - a printf pattern with one integer conversion ("img_%04d.tif") or a glob
+//     ("frames/*.png"), with start/end/stride, listed by file_series.h (start 0: from the
+//     lowest number on disk; a hole in the range or an unreadable match is an InputError
+//     unless allow_gaps);
 //   - a multi-page TIFF (one file, pages as frames);
 //   - a video file (.avi, .mp4, .mov, .mkv), frames decoded in order;
 //   - a high-speed camera recording: Photron FASTCAM (.cih or .cihx header, given or found
@@ -32,6 +28,8 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+
+#include "grainflow/dic/file_series.h"
 
 namespace grainflow::dic {
 
@@ -105,8 +103,5 @@ class ImageSeries {
   std::optional<CameraInfo> camera_info_;
   double max_image_mb_ = 1024;
 };
-
-// Natural order: digit runs compare as numbers ("a2" < "a10").
-bool natural_less(const std::string& a, const std::string& b);
 
 }  // namespace grainflow::dic
