@@ -347,7 +347,8 @@ void run_compare(const config::Config& c) {
   }
   files.output("output.video", p.maps.video);
   files.check();
-  const OutputLock lock(output);
+  const OutputLock lock({output, sidecar_path(output, ".xmf"), sidecar_path(output, ".json"),
+                         std::filesystem::path(p.maps.video)});
   const auto summary = compare::run_comparison(dic, sim, p, output, c.to_toml());
   double rmse = 0, bias = 0, coverage = 0;
   int n = 0;

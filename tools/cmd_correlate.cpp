@@ -478,7 +478,7 @@ void run_correlate(const config::Config& c) {
                  dic::TrackingResultWriter::state_path(output));
   files.output("run.fft_wisdom", c.string("run.fft_wisdom"));
   files.check();
-  const OutputLock lock(output);
+  const OutputLock lock({output, sidecar_path(output, ".xmf")});
 
   // Plans from a wisdom file first, then (Eulerian), when resuming, those stored in the
   // result file, so that the correlators made below repeat the first run's plans.

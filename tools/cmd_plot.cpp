@@ -679,8 +679,8 @@ void run_profile_plot(const config::Config& c, const fs::path& input) {
   const auto stage = static_cast<std::size_t>(c.integer("plot.stage"));
   const compare::ProfileColumns data = compare::read_profile_series(input, line, stage);
   std::ostringstream title;
-  title << input.filename().string() << "  " << line << ", stage " << stage << " of "
-        << data.stages << ", t = " << data.time * 1e3 << " ms";
+  title << input.filename().string() << "  " << line << ", stage " << stage << " of " << data.stages
+        << ", t = " << data.time * 1e3 << " ms";
   write_line_plot(c, input, data.columns, title.str(), "speed");
 }
 
@@ -700,7 +700,8 @@ void run_plot(const config::Config& c) {
     return;
   }
   if (c.has("plot.profile"))
-    c.fail("plot.profile", "is for comparisons (grainflow compare); " + input.string() + " is not one");
+    c.fail("plot.profile",
+           "is for comparisons (grainflow compare); " + input.string() + " is not one");
   const std::string quantity = c.string("plot.quantity");
   if (std::find(kQuantities.begin(), kQuantities.end(), quantity) == kQuantities.end()) {
     c.fail("plot.quantity",
@@ -806,7 +807,8 @@ void run_plot(const config::Config& c) {
   if (video)
     files.output("output.video", *video);
   files.check();
-  const OutputLock lock(output ? fs::path(*output) : fs::path(*video));
+  const OutputLock lock(
+      {output ? fs::path(*output) : fs::path(), video ? fs::path(*video) : fs::path()});
   std::unique_ptr<Video> writer;
   if (video) {
     writer = std::make_unique<Video>(*video, fourcc, c.real("output.video_fps"));

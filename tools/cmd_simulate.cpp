@@ -35,7 +35,8 @@ void run_simulate(const config::Config& config) {
   files.output("the XDMF sidecar of output.file", sidecar_path(options.output, ".xmf"));
   files.output("output.series", options.series);
   files.check();
-  const OutputLock lock(options.output);
+  const OutputLock lock({options.output, sidecar_path(options.output, ".xmf"),
+                         std::filesystem::path(options.series)});
   for (const std::string& warning : scenario.warnings)
     log::warn(warning);
   std::cerr << "grainflow: " << scenario.type << ", " << scenario.particles.size()
@@ -62,8 +63,9 @@ void run_simulate(const config::Config& config) {
     std::cout << (scenario.gauge.active ? "spilled past the plate's ends " : "discharged ")
               << s.discharged_mass << (ring ? " kg\n" : " kg/m\n");
   if (options.flow_window)
-    std::cout << "discharge rate " << s.flow_rate << (ring ? " kg/s" : " kg/(m s)") << " from t = "
-              << options.flow_window->first << " to " << options.flow_window->second << " s\n";
+    std::cout << "discharge rate " << s.flow_rate << (ring ? " kg/s" : " kg/(m s)")
+              << " from t = " << options.flow_window->first << " to " << options.flow_window->second
+              << " s\n";
   if (scenario.gauge.active)
     std::cout << "die fill ratio " << s.gauge_fill_ratio << ", largest fall speed in the die "
               << s.max_gauge_fall_speed << " m/s\n";

@@ -2,6 +2,7 @@
 
 #include <iostream>
 
+#include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
 #include "grainflow/dic/synth_series.h"
@@ -143,7 +144,9 @@ void run_synth(const config::Config& config) {
   RunFiles files(config);
   add_image_outputs(files, params.images, params.frames, params.truth_path, params.truth_per_pixel);
   files.check();
-  const OutputLock lock(params.truth_path);
+  const OutputLock lock({params.truth_path, params.truth_per_pixel
+                                                ? sidecar_path(params.truth_path, ".xmf")
+                                                : std::filesystem::path()});
   const dic::SynthSummary summary = dic::write_synth_series(params, config.to_toml());
   std::cout << "wrote " << summary.images << " (" << params.camera.width << "x"
             << params.camera.height << ", " << params.camera.bit_depth << "-bit, "

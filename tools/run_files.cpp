@@ -171,20 +171,23 @@ fs::path OutputLock::lock_path(const fs::path& result) {
   return result.parent_path() / name;
 }
 
-OutputLock::OutputLock(const fs::path& result) {
+namespace {
+
+// The lock file and its descriptor, held, for `result`; nullopt where nothing is locked.
+std::optional<std::pair<fs::path, int>> lock_one(const fs::path& result) {
   if (result.empty() || is_device_or_pipe(result))
-    return;
+    return std::nullopt;
   std::error_code ec;
   if (fs::is_directory(result, ec))
-    return;  // the writer names it ("it is a folder")
-  const fs::path lock = lock_path(result);
+    return std::nullopt;  // the writer names it ("it is a folder")
+  const fs::path lock = OutputLock::lock_path(result);
   // The writers make a missing folder anyway; made here, the lock covers a first run too.
   if (!lock.parent_path().empty())
     fs::create_directories(lock.parent_path(), ec);
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
     if (fd < 0)
-      return;  // no folder or not writable: nothing else can write there either
+      return std::nullopt;  // no folder or not writable: nothing else can write there either
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
       const int error = errno;
       if (error == EWOULDBLOCK) {
@@ -197,7 +200,7 @@ OutputLock::OutputLock(const fs::path& result) {
                           "); wait for that run to end, or give this one another output");
       }
       ::close(fd);
-      return;  // a file system without flock: run unlocked, as before
+      return std::nullopt;  // a file system without flock: run unlocked, as before
     }
     // A run that just finished may have removed the file we opened: lock the one that is
     // there now.
@@ -212,19 +215,37 @@ OutputLock::OutputLock(const fs::path& result) {
     if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) < 0) {
       // The process id is only for the message of a second run; the lock holds without it.
     }
-    lock_ = lock;
-    fd_ = fd;
-    return;
+    return std::make_pair(lock, fd);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+OutputLock::OutputLock(const std::vector<fs::path>& outputs) {
+  try {
+    for (const fs::path& result : outputs) {
+      if (const auto held = lock_one(result))
+        held_.push_back({held->first, held->second});
+    }
+  } catch (...) {
+    release();  // a destructor does not run for a constructor that throws
+    throw;
   }
 }
 
 OutputLock::~OutputLock() {
-  if (fd_ < 0)
-    return;
+  release();
+}
+
+void OutputLock::release() {
   // Removed while still held, so that a run waiting on this file finds it gone and locks
-  // a new one (see the check after flock above).
-  ::unlink(lock_.c_str());
-  ::close(fd_);
+  // a new one (see the check after flock in lock_one).
+  for (const Held& h : held_) {
+    ::unlink(h.lock.c_str());
+    ::close(h.fd);
+  }
+  held_.clear();
 }
 
 }  // namespace grainflow::tools

@@ -52,15 +52,20 @@ class RunFiles {
   std::vector<Series> series_;
 };
 
-// Held while a run writes `result`: an advisory lock (flock) on ".<name>.lock" beside it,
-// which holds the process id and is removed when the lock goes. A second run into the same
-// result gets OutputError (exit 4) "in use by process N" before it has touched anything. A
-// killed run's lock file is left behind but no longer locked, so it stops nobody. Nothing
-// is locked for a device or pipe, or where the lock file cannot be made (a folder that
-// cannot be made or is read-only: the writer then reports the folder itself).
+// Held while a run writes its outputs: per output an advisory lock (flock) on
+// ".<name>.lock" beside it, which holds the process id and is removed when the lock goes.
+// A second run into any of them (the result, or a sidecar or time series another run also
+// names) gets OutputError (exit 4) "in use by process N" before it has touched anything;
+// the outputs are locked in the order given, the result first, so that a run into the same
+// result names the result. A killed run's lock files are left behind but no longer locked,
+// so they stop nobody. Nothing is locked for a device or pipe, or where the lock file
+// cannot be made (a folder that cannot be made or is read-only: the writer then reports
+// the folder itself). Files that runs share by design (the FFT wisdom) are not given.
 class OutputLock {
  public:
-  explicit OutputLock(const std::filesystem::path& result);
+  explicit OutputLock(const std::vector<std::filesystem::path>& outputs);
+  explicit OutputLock(const std::filesystem::path& result)
+      : OutputLock(std::vector<std::filesystem::path>{result}) {}
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;
@@ -69,8 +74,12 @@ class OutputLock {
   static std::filesystem::path lock_path(const std::filesystem::path& result);
 
  private:
-  std::filesystem::path lock_;
-  int fd_ = -1;
+  void release();
+  struct Held {
+    std::filesystem::path lock;
+    int fd = -1;
+  };
+  std::vector<Held> held_;
 };
 
 }  // namespace grainflow::tools

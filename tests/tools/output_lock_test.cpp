@@ -1,6 +1,7 @@
 // Two runs into one output: while `simulate` or `correlate` writes a result, a second run
-// with the same output is refused with exit code 4 ("in use by process N") before it has
-// touched anything, and the first run's result ends complete and readable. The first run
+// with the same output (or another result but the same time series) is refused with exit
+// code 4 ("in use by process N") before it has touched anything, and the first run's
+// result ends complete and readable. The first run
 // is held with SIGSTOP while the second one tries, so that the test does not depend on how
 // fast either runs. A run killed with SIGKILL leaves its lock file unlocked: the next run
 // (here `--resume`) goes on and removes it.
@@ -89,6 +90,33 @@ TEST_CASE("a second simulate into the same output is refused and the first run's
   CHECK(status.code == 0);
   CHECK(complete_flag(out) == 1);
   CHECK(stack_length(out, "/snapshots/time") > 50);
+  CHECK_FALSE(fs::exists(lock_file(out)));
+}
+
+TEST_CASE("a run into another result but the same time series is refused too", "[output_lock]") {
+  const fs::path out = scratch() / "series" / "a.h5";
+  const fs::path csv = scratch() / "series" / "shared.csv";
+  auto first_args = simulate_args(out);
+  first_args.insert(first_args.end(), {"--output.series", csv.string()});
+  const pid_t first = start_and_hold(first_args, out, csv, scratch() / "series.log");
+
+  const fs::path other = scratch() / "series" / "b.h5";
+  auto second_args = simulate_args(other);
+  second_args.insert(second_args.end(), {"--output.series", csv.string()});
+  const auto second = test::run_grainflow(test::quoted_arguments(second_args));
+  INFO(second.output);
+  CHECK(second.exit_code == 4);
+  CHECK_THAT(second.output,
+             Catch::Contains(csv.string() + "': in use by process " + std::to_string(first)));
+  CHECK_FALSE(fs::exists(other));  // refused before it wrote anything
+  CHECK_FALSE(fs::exists(lock_file(other)));
+
+  REQUIRE(kill(first, SIGCONT) == 0);
+  const auto status = test::wait_for_exit(first);
+  CHECK(status.code == 0);
+  CHECK(complete_flag(out) == 1);
+  CHECK(test::count_lines(csv) > 3);
+  CHECK_FALSE(fs::exists(lock_file(csv)));
   CHECK_FALSE(fs::exists(lock_file(out)));
 }
 
