@@ -8,7 +8,8 @@
 //   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_bench
 // Options (for profiling one part): --case 32|64|33 (one case), --threads 1|2 (one
 // thread count), --repeats N (pairs per figure), --shape first|second|auto (IC-GN's shape
-// function, icgn.h; first by default).
+// function, icgn.h; first by default), --split-limit PX (the split-facet test of
+// validation.h; 0, off, by default).
 
 #include <omp.h>
 #include <sys/resource.h>
@@ -160,6 +161,7 @@ struct Case {
 int main(int argc, char** argv) {
   int only_case = 0, only_threads = 0, repeats_option = 0;
   ShapeFunction shape = ShapeFunction::first;
+  double split_limit = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const int value = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--shape") == 0) {
@@ -169,6 +171,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "dic_bench: --shape: %s\n", e.what());
         return 2;
       }
+    } else if (std::strcmp(argv[i], "--split-limit") == 0) {
+      split_limit = std::atof(argv[i + 1]);
     } else if (std::strcmp(argv[i], "--case") == 0) {
       only_case = value;
     } else if (std::strcmp(argv[i], "--threads") == 0) {
@@ -176,7 +180,9 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--repeats") == 0) {
       repeats_option = value;
     } else {
-      std::fprintf(stderr, "dic_bench: unknown option %s (--case, --threads, --repeats, --shape)\n",
+      std::fprintf(stderr,
+                   "dic_bench: unknown option %s (--case, --threads, --repeats, --shape, "
+                   "--split-limit)\n",
                    argv[i]);
       return 2;
     }
@@ -219,6 +225,7 @@ int main(int argc, char** argv) {
       CorrelationParams icgn = fft;
       icgn.refinement = Refinement::icgn;
       icgn.icgn.shape_function = shape;
+      icgn.validation.split_limit = split_limit;
       double e_fft = 0, e_icgn = 0, e_cv = 0;
       const Rate r_fft = pipeline_rate(pair, grid, fft, repeats, &e_fft);
       const Rate r_icgn = pipeline_rate(pair, grid, icgn, repeats, &e_icgn);
@@ -229,9 +236,10 @@ int main(int argc, char** argv) {
       };
       row(c.name.c_str(), "FFT-CC + Gaussian", r_fft, e_fft);
       std::printf("\n");
-      const std::string icgn_name = shape == ShapeFunction::first
-                                        ? "FFT-CC + IC-GN"
-                                        : "FFT-CC + IC-GN " + shape_function_name(shape);
+      const std::string icgn_name =
+          (shape == ShapeFunction::first ? "FFT-CC + IC-GN"
+                                         : "FFT-CC + IC-GN " + shape_function_name(shape)) +
+          (split_limit > 0 ? " split" : "");
       row("", icgn_name.c_str(), r_icgn, e_icgn);
       std::printf("\n");
       row("", "matchTemplate + Gauss", r_cv, e_cv);

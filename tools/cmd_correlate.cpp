@@ -118,6 +118,11 @@ config::Schema correlate_schema() {
   epsilon.min_exclusive = true;
   s.boolean("validation.replace", false,
             "Replace outliers by the mean of their valid neighbours (flagged replaced)");
+  s.real("validation.split_limit", 0.0,
+         "Split-facet test of IC-GN facets: halves that move more than this (and 6 sigma) from "
+         "the facet's warp flag it discontinuity (0: off; Eulerian mode)",
+         "px")
+      .min = 0;
   auto& k = s.integer("smoothing.integration_k", 1,
                       "Integration matrix: k x k average of valid neighbours (odd; 1: off)");
   k.min = 1;
@@ -318,6 +323,7 @@ Setup read_setup(const config::Config& c) {
   cp.validation.median_threshold = c.real("validation.median_threshold");
   cp.validation.median_epsilon = c.real("validation.median_epsilon");
   cp.validation.replace_outliers = c.boolean("validation.replace");
+  cp.validation.split_limit = c.real("validation.split_limit");
   cp.integration_k = static_cast<int>(c.integer("smoothing.integration_k"));
   if (cp.integration_k % 2 == 0)
     c.fail("smoothing.integration_k", "must be odd");
@@ -486,6 +492,8 @@ void run_correlate(const config::Config& c) {
   if (!wisdom_file.empty())
     dic::import_fft_wisdom_file(wisdom_file);
   if (lagrangian) {
+    if (setup.correlation.validation.split_limit > 0)
+      log::warn("correlate: validation.split_limit is not used in Lagrangian mode");
     run_tracking(c, series, *grid, setup.correlation, setup.physical, setup.strain, kRunOnlyKeys);
     return;
   }

@@ -23,13 +23,15 @@ std::string status_name(FacetStatus status) {
       return "lost";
     case FacetStatus::recovered:
       return "recovered";
+    case FacetStatus::discontinuity:
+      return "discontinuity";
   }
   return "unknown";
 }
 
 std::string status_legend() {
   std::string out;
-  for (int s = 0; s <= static_cast<int>(FacetStatus::recovered); ++s) {
+  for (int s = 0; s <= static_cast<int>(FacetStatus::discontinuity); ++s) {
     // Appended piece by piece: GCC 12 misreports a -Wrestrict overlap for a + b + c here.
     if (!out.empty())
       out += ", ";

@@ -272,3 +272,69 @@ TEST_CASE("shear band: velocity outside the band edges within 0.05 px per frame"
     CHECK(outside.rmse <= 0.05);
   }
 }
+
+// A sharp band (plug 8 px/frame, bands 5 px wide, 32 px facets at step 16): first-order
+// facets that straddle an edge come out with errors up to 1.2 px and most of them pass
+// every other test; the split-facet test (validation.split_limit) flags them, and leaves
+// the facets away from the edges and those of a rigid rotation alone.
+TEST_CASE("split-facet test: no facet across a sharp band is reported valid", "[accuracy]") {
+  MotionParams m;
+  m.type = MotionParams::Type::shear_band;
+  m.plug_velocity = 8;
+  m.plug_width = 160;
+  m.band_width = 5;
+  const Motion motion(m);
+  CorrelationParams with_split;
+  with_split.validation.split_limit = 0.02;
+  const PairCorrelator plain(grid(), CorrelationParams{}), split(grid(), with_split);
+  // Farther than a facet (plus the band) from either edge: one rigid zone under the facet.
+  auto away = [&](double x, double) {
+    return std::abs(std::abs(x - m.centre_x) - 0.5 * m.plug_width) > 32 + m.band_width;
+  };
+  for (const double noise : {0.0, 0.01}) {
+    const cv::Mat f0 = frame(m, 0, noise), f1 = frame(m, 1, noise);
+    const Field before = plain.correlate(f0, f1);
+    const Field after = split.correlate(f0, f1);
+    auto worst_valid_error = [&](const Field& field) {
+      double worst = 0;
+      for (std::size_t i = 0; i < field.size(); ++i) {
+        if (!field.usable(i))
+          continue;
+        const auto X = motion.inverse(grid().centre_x(i), grid().centre_y(i), 0);
+        const auto u = motion.displacement(X[0], X[1], 1);
+        worst = std::max(worst, std::hypot(field.u[i] - u[0], field.v[i] - u[1]));
+      }
+      return worst;
+    };
+    std::size_t flagged = 0, flagged_away = 0;
+    for (std::size_t i = 0; i < after.size(); ++i) {
+      if (after.status[i] == FacetStatus::discontinuity) {
+        ++flagged;
+        flagged_away += away(grid().centre_x(i), grid().centre_y(i)) ? 1 : 0;
+      }
+    }
+    const Errors away_errors = errors(after, motion, 0, 1, away);
+    std::printf(
+        "  sharp band, noise %.2f: worst valid error %.3f px without the split test, %.3f px "
+        "with it; %zu facets flagged (%zu away from the edges); RMSE away %.4f px\n",
+        noise, worst_valid_error(before), worst_valid_error(after), flagged, flagged_away,
+        away_errors.rmse);
+    CHECK(worst_valid_error(before) > 0.5);  // the defect the test removes
+    CHECK(worst_valid_error(after) <= 0.1);
+    CHECK(flagged_away == 0);
+    CHECK(away_errors.rmse <= 0.02);
+  }
+  // A rigid rotation of 2 degrees: smooth, so (almost) nothing to flag.
+  MotionParams r;
+  r.type = MotionParams::Type::rotation;
+  r.angle_deg = 2;
+  const Field rotated = split.correlate(frame(r, 0, 0.01), frame(r, 1, 0.01));
+  std::size_t flagged = 0, valid = 0;
+  for (std::size_t i = 0; i < rotated.size(); ++i) {
+    flagged += rotated.status[i] == FacetStatus::discontinuity ? 1 : 0;
+    valid += rotated.status[i] == FacetStatus::valid ? 1 : 0;
+  }
+  std::printf("  rotation 2 deg, 1 %% noise: %zu of %zu facets flagged, %zu valid\n", flagged,
+              rotated.size(), valid);
+  CHECK(flagged <= 5);
+}

@@ -26,6 +26,8 @@ enum class FacetStatus : std::uint8_t {
   replaced = 5,         // an outlier replaced by interpolation from valid neighbours
   lost = 6,             // Lagrangian tracking: facet deleted after excessive distortion
   recovered = 7,        // Lagrangian tracking: rebuilt from overlapping neighbours
+  discontinuity = 8,    // straddles a velocity discontinuity: its halves disagree with
+                        // its warp (ValidationParams::split_limit)
 };
 
 std::string status_name(FacetStatus status);
