@@ -20,6 +20,15 @@ if(CAIRO_FOUND)
 else()
   message(STATUS "grainflow: cairo not found (Debian: libcairo2-dev): plot writes PNG only")
 endif()
+# libmatio: PIVlab's MAT-file exports as measurements for `compare`
+# (compare/src/pivlab_mat.cpp). Optional: without it `compare` refuses a .mat file, saying
+# why.
+pkg_check_modules(MATIO IMPORTED_TARGET matio)
+if(MATIO_FOUND)
+  message(STATUS "grainflow: libmatio ${MATIO_VERSION}: compare reads PIVlab MAT files")
+else()
+  message(STATUS "grainflow: libmatio not found (Debian: libmatio-dev): compare reads no MAT files")
+endif()
 
 # FFTW's threading libraries have no pkg-config file of their own.
 find_library(FFTW3F_THREADS_LIBRARY NAMES fftw3f_threads REQUIRED)

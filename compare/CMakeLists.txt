@@ -9,6 +9,7 @@ add_library(grainflow_compare
   src/measurement.cpp
   src/measurement_filter.cpp
   src/metrics.cpp
+  src/pivlab_mat.cpp
   src/render.cpp
   src/render_series.cpp
   src/resample.cpp
@@ -23,3 +24,7 @@ target_include_directories(grainflow_compare PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(grainflow_compare
   PUBLIC grainflow::dic grainflow::sph grainflow::common
   PRIVATE grainflow::openmp grainflow::warnings ZLIB::ZLIB)
+if(TARGET PkgConfig::MATIO)
+  target_link_libraries(grainflow_compare PRIVATE PkgConfig::MATIO)
+  target_compile_definitions(grainflow_compare PRIVATE GRAINFLOW_HAVE_MATIO)
+endif()

@@ -16,7 +16,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libeigen3-dev \
   libfftw3-dev \
   libhdf5-dev hdf5-tools \
-  matio-tools \
+  matio-tools libmatio-dev \
   zlib1g-dev \
   catch2 \
   libcli11-dev \

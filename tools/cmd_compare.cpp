@@ -65,6 +65,9 @@ config::Schema compare_schema() {
   dic_interval.min = 0;
   dic_interval.min_exclusive = true;
   s.real("dic.start_time", 0.0, "Time of the first vector file, with dic.interval", "s");
+  s.choice("dic.mat_fields", "filtered", {"original", "filtered", "smoothed"},
+           "PIVlab MAT files: the correlation's own vectors, those after PIVlab's validation, "
+           "or after its smoothing");
   auto& window = s.optional("dic.window", Kind::real,
                             "What one vector averages (interrogation window), in the files' "
                             "coordinate unit (default: the grid step)");
@@ -208,6 +211,7 @@ compare::MeasurementSeries open_measurement(const config::Config& c) {
   p.start_time = c.real("dic.start_time");
   if (c.has("dic.window"))
     p.window = c.real("dic.window");
+  p.mat_fields = c.string("dic.mat_fields");
   return compare::open_external_measurement(input, p);
 }
 

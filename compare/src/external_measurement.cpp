@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "grainflow/common/error.h"
+#include "pivlab_mat.h"
 #include "text_table.h"
 
 namespace fs = std::filesystem;
@@ -230,8 +231,29 @@ std::size_t axis_index(const std::vector<double>& axis, double v) {
 MeasurementSeries open_external_measurement(const std::string& pattern,
                                             const ExternalMeasurementParams& params) {
   const std::vector<fs::path> files = detail::expand_file_series(pattern);
-  // The grid from the first file; every other file must hold points of the same grid.
-  const detail::Table first = detail::read_table(files[0]);
+  // The stages' tables: a text file each, read when its stage is loaded, or every frame of
+  // MAT files, read here (a MAT file is read whole, as MATLAB reads it).
+  std::size_t stages = files.size();
+  std::shared_ptr<const std::vector<detail::Table>> mat_frames;
+  if (detail::is_mat_file(files[0])) {
+    auto frames = std::make_shared<std::vector<detail::Table>>();
+    for (const fs::path& f : files) {
+      if (!detail::is_mat_file(f))
+        throw InputError(pattern + ": '" + f.string() + "' is not a MAT file like '" +
+                         files[0].string() + "'");
+      for (detail::Table& t : detail::read_pivlab_mat(f, params.mat_fields))
+        frames->push_back(std::move(t));
+    }
+    stages = frames->size();
+    mat_frames = std::move(frames);
+  } else if (!params.mat_fields.empty() && params.mat_fields != "filtered") {
+    throw ConfigError("dic.mat_fields is for MAT files; " + files[0].string() + " is not one");
+  }
+  const auto read_stage = [files, mat_frames](std::size_t k) {
+    return mat_frames ? mat_frames->at(k) : detail::read_table(files.at(k));
+  };
+  // The grid from the first stage; every other must hold points of the same grid.
+  const detail::Table first = read_stage(0);
   if (!params.y_up && !is_dice(first))
     throw ConfigError(pattern +
                       ": declare the direction of the file's y axis (--dic.y_axis up|down)");
@@ -240,14 +262,14 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
   MeasurementSeries m;
   m.name = files.size() == 1 ? files[0].string() : pattern;
   if (!params.times.empty()) {
-    if (params.times.size() != files.size()) {
+    if (params.times.size() != stages) {
       throw ConfigError("dic.times holds " + std::to_string(params.times.size()) +
-                        " times for the " + std::to_string(files.size()) + " files of '" + pattern +
-                        "'");
+                        " times for the " + std::to_string(stages) +
+                        (mat_frames ? " frames" : " files") + " of '" + pattern + "'");
     }
     m.times = params.times;
   } else if (params.interval) {
-    for (std::size_t k = 0; k < files.size(); ++k)
+    for (std::size_t k = 0; k < stages; ++k)
       m.times.push_back(params.start_time + static_cast<double>(k) * *params.interval);
   } else {
     throw ConfigError(pattern +
@@ -261,19 +283,20 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
                         ")");
   }
 
+  const std::string first_name = first.path.string();
   if (first.rows() == 0)
-    throw InputError(files[0].string() + ": holds no data row");
+    throw InputError(first_name + ": holds no data row");
   const Columns columns = find_columns(first, params);
   Grid grid;
-  grid.file_x = grid_axis(first.columns[columns.x], files[0].string() + ": x");
-  grid.file_y = grid_axis(first.columns[columns.y], files[0].string() + ": y");
+  grid.file_x = grid_axis(first.columns[columns.x], first_name + ": x");
+  grid.file_y = grid_axis(first.columns[columns.y], first_name + ": y");
   const auto step_of = [](const std::vector<double>& a) {
     return a.size() > 1 ? (a.back() - a.front()) / static_cast<double>(a.size() - 1) : 0.0;
   };
   const double sx = step_of(grid.file_x), sy = step_of(grid.file_y);
   grid.step = sx > 0 && sy > 0 ? std::min(sx, sy) : std::max(sx, sy);
   if (!(grid.step > 0))
-    throw InputError(files[0].string() + ": the points do not span a grid (one point)");
+    throw InputError(first_name + ": the points do not span a grid (one point)");
 
   // File coordinates -> image pixels: p = (X - x0) / s + margin, rows down.
   const bool px = columns.coordinates == LengthUnit::px;
@@ -314,8 +337,8 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
 
   const std::size_t nx = grid.file_x.size(), ny = grid.file_y.size();
   auto shared_grid = std::make_shared<const Grid>(grid);
-  m.load = [files, params, shared_grid, nx, ny, y_up](std::size_t k) {
-    const detail::Table t = detail::read_table(files.at(k));
+  m.load = [read_stage, first_name, params, shared_grid, nx, ny, y_up](std::size_t k) {
+    const detail::Table t = read_stage(k);
     const Columns c = find_columns(t, params);
     const Grid& g = *shared_grid;
     MeasuredStage stage;
@@ -333,15 +356,15 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
       const std::size_t ix = axis_index(g.file_x, X), iy_file = axis_index(g.file_y, Y);
       if (ix >= nx || iy_file >= ny) {
         std::ostringstream message;
-        message << files[k].string() << ": point (" << X << ", " << Y << ") of row " << r + 1
-                << " is not on the grid of " << files[0].string();
+        message << t.path.string() << ": point (" << X << ", " << Y << ") of row " << r + 1
+                << " is not on the grid of " << first_name;
         throw InputError(message.str());
       }
       const std::size_t iy = y_up ? ny - 1 - iy_file : iy_file;
       const std::size_t i = iy * nx + ix;
       if (seen[i]) {
         std::ostringstream message;
-        message << files[k].string() << ": point (" << X << ", " << Y << ") appears twice";
+        message << t.path.string() << ": point (" << X << ", " << Y << ") appears twice";
         throw InputError(message.str());
       }
       seen[i] = 1;

@@ -486,3 +486,72 @@ TEST_CASE("a 3-D run is compared on a section", "[compare]") {
                     Catch::Contains("axis=position,half_thickness"));
   fs::remove_all(dir);
 }
+
+// PIVlab's MAT export (tests/compare/data/make_pivlab_mat.py writes the files with SciPy):
+// a three-frame series in px and px/frame, and one calibrated frame in m and m/s.
+TEST_CASE("PIVlab MAT files: every frame, the chosen vectors, masked ones unusable", "[compare]") {
+  const fs::path data = fs::path(GRAINFLOW_SOURCE_DIR) / "tests" / "compare" / "data";
+  compare::ExternalMeasurementParams p;
+  p.y_up = false;  // PIVlab's image axes
+  p.scale = 1e-4;  // m/px
+  p.fps = 500;
+  p.interval = 0.002;
+  const compare::MeasurementSeries m =
+      compare::open_external_measurement((data / "pivlab_series.mat").string(), p);
+  REQUIRE(m.times.size() == 3);
+  CHECK(m.times[2] == Approx(0.004));
+  REQUIRE(m.layout.centre_x.size() == 10);
+  REQUIRE(m.layout.centre_y.size() == 8);
+  CHECK(m.layout.centre_x.front() == Approx(16));
+  CHECK(m.layout.centre_y.back() == Approx(96));
+  const double to_ms = 1e-4 * 500;  // px/frame -> m/s
+  for (std::size_t k = 0; k < 3; ++k) {
+    const compare::MeasuredStage s = m.load(k);
+    std::size_t usable = 0;
+    double worst = 0;
+    for (std::size_t iy = 0; iy < 8; ++iy) {
+      for (std::size_t ix = 0; ix < 10; ++ix) {
+        const std::size_t i = iy * 10 + ix;
+        const double x = 16.0 * static_cast<double>(ix + 1), y = 12.0 * static_cast<double>(iy + 1);
+        if (!s.usable[i])
+          continue;
+        ++usable;
+        worst = std::max({worst,
+                          std::abs(s.vx[i] - static_cast<double>(k + 1) * (0.5 + 0.01 * x) * to_ms),
+                          std::abs(s.vy[i] - (-0.2 + 0.002 * y) * to_ms)});
+      }
+    }
+    CHECK(usable == 78);  // 80 less the masked one and the filtered outlier
+    CHECK_FALSE(s.usable[0]);
+    CHECK_FALSE(s.usable[2 * 10 + 3]);
+    CHECK(worst < 1e-12);
+  }
+  // The correlation's own vectors keep the outlier.
+  p.mat_fields = "original";
+  const compare::MeasuredStage original =
+      compare::open_external_measurement((data / "pivlab_series.mat").string(), p).load(1);
+  CHECK(original.usable[2 * 10 + 3]);
+  CHECK(original.vx[2 * 10 + 3] == Approx((2 * (0.5 + 0.01 * 64) + 5) * to_ms));
+  // Smoothed vectors were not computed: their cells are empty.
+  p.mat_fields = "smoothed";
+  CHECK_THROWS_WITH(
+      compare::open_external_measurement((data / "pivlab_series.mat").string(), p),
+      Catch::Contains("u_smoothed is empty") && Catch::Contains("--dic.mat_fields original"));
+  p.mat_fields = "filtered";
+  p.times = {0.1, 0.2};  // three frames
+  CHECK_THROWS_WITH(compare::open_external_measurement((data / "pivlab_series.mat").string(), p),
+                    Catch::Contains("2 times for the 3 frames"));
+
+  // One calibrated frame: metres and m/s from the file's `units`, no scale or rate needed.
+  compare::ExternalMeasurementParams q;
+  q.y_up = false;
+  q.times = {0.002};
+  const compare::MeasurementSeries c =
+      compare::open_external_measurement((data / "pivlab_calibrated.mat").string(), q);
+  const compare::MeasuredStage s = c.load(0);
+  CHECK(c.physical.metres_per_px == Approx(1.2e-3 / 8));  // the grid step over 8 pixels
+  const std::size_t i = 4 * 10 + 6;                       // x = 112 px, y = 60 px
+  REQUIRE(s.usable[i]);
+  CHECK(s.vx[i] == Approx(2 * (0.5 + 0.01 * 112) * to_ms).epsilon(1e-12));
+  CHECK(s.vy[i] == Approx((-0.2 + 0.002 * 60) * to_ms).epsilon(1e-12));
+}

@@ -613,6 +613,9 @@ std::vector<Case> bad_input_cases() {
       kInput,
       "file '{d}/p_2.csv' of the series '{d}/p_%d.csv': no such file, though the series goes on "
       "to '{d}/p_3.csv'");
+  add(x, "MAT file that is not one", file("piv.mat", "MATLAB 5.0 MAT-file, but cut\n"),
+      compare + "--dic '{d}/piv.mat' --dic.y_axis down --dic.times 0 --sph '{ok}/sim.h5'", kInput,
+      "{d}/piv.mat: not a MAT file libmatio can read");
   add(x, "particle file pattern with a string conversion", none,
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%s.csv' --sph.times 0 --sph.spacing 0.001",
       kUsage, "file pattern '{d}/p_%s.csv': needs exactly one integer conversion like %04d");

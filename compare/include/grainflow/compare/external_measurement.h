@@ -2,7 +2,9 @@
 // Vector fields measured by other DIC/PIV tools, one file per stage, as the comparison's
 // MeasurementSeries: a delimited text table with a header row (CSV/TXT: PIVlab, OpenPIV,
 // DICe's solution files, grainflow's own `--csv` pair files) or a Tecplot ASCII file
-// (DaVis, PIVlab). Read:
+// (DaVis, PIVlab), or PIVlab's MAT-file export (one file holding every frame, or one file
+// per frame; read with libmatio; `mat_fields` picks its original, filtered or smoothed
+// vectors, and its typevector marks the masked ones). Read:
 //   x, y                      the grid point, on a regular grid (missing points unusable)
 //   vx, vy   or   u, v        velocity, or displacement between the two frames of a pair
 //   valid / isvalid           optional: 0 marks an unusable vector
@@ -52,6 +54,8 @@ struct ExternalMeasurementParams {
   double start_time = 0;           // the first stage's [s]
   std::optional<double> window;    // what one vector averages, in the file's
                                    // coordinate unit (default: the grid step)
+  // MAT files: PIVlab's "original", "filtered" (the default) or "smoothed" vectors.
+  std::string mat_fields = "filtered";
 };
 
 // `pattern`: one file, a printf pattern or a glob (text_table.h). InputError naming the
