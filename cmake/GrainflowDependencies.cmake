@@ -21,9 +21,12 @@ else()
   message(STATUS "grainflow: cairo not found (Debian: libcairo2-dev): plot writes PNG only")
 endif()
 # libmatio: PIVlab's MAT-file exports as measurements for `compare`
-# (compare/src/pivlab_mat.cpp). Optional: without it `compare` refuses a .mat file, saying
-# why.
-pkg_check_modules(MATIO IMPORTED_TARGET matio)
+# (compare/src/pivlab_mat.cpp). Optional: without it (or with -DGRAINFLOW_MATIO=OFF)
+# `compare` refuses a .mat file, saying why.
+option(GRAINFLOW_MATIO "PIVlab MAT files for compare through libmatio, where it is installed" ON)
+if(GRAINFLOW_MATIO)
+  pkg_check_modules(MATIO IMPORTED_TARGET matio)
+endif()
 if(MATIO_FOUND)
   message(STATUS "grainflow: libmatio ${MATIO_VERSION}: compare reads PIVlab MAT files")
 else()

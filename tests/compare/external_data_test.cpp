@@ -489,6 +489,16 @@ TEST_CASE("a 3-D run is compared on a section", "[compare]") {
 
 // PIVlab's MAT export (tests/compare/data/make_pivlab_mat.py writes the files with SciPy):
 // a three-frame series in px and px/frame, and one calibrated frame in m and m/s.
+#ifndef GRAINFLOW_HAVE_MATIO
+TEST_CASE("PIVlab MAT files: refused with the reason where libmatio is missing", "[compare]") {
+  const fs::path data = fs::path(GRAINFLOW_SOURCE_DIR) / "tests" / "compare" / "data";
+  compare::ExternalMeasurementParams p;
+  p.y_up = false;
+  p.interval = 0.002;
+  CHECK_THROWS_WITH(compare::open_external_measurement((data / "pivlab_series.mat").string(), p),
+                    Catch::Contains("built without libmatio"));
+}
+#else
 TEST_CASE("PIVlab MAT files: every frame, the chosen vectors, masked ones unusable", "[compare]") {
   const fs::path data = fs::path(GRAINFLOW_SOURCE_DIR) / "tests" / "compare" / "data";
   compare::ExternalMeasurementParams p;
@@ -555,3 +565,4 @@ TEST_CASE("PIVlab MAT files: every frame, the chosen vectors, masked ones unusab
   CHECK(s.vx[i] == Approx(2 * (0.5 + 0.01 * 112) * to_ms).epsilon(1e-12));
   CHECK(s.vy[i] == Approx((-0.2 + 0.002 * 60) * to_ms).epsilon(1e-12));
 }
+#endif

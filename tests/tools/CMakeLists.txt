@@ -6,6 +6,9 @@ add_dependencies(pipeline_test grainflow)
 grainflow_add_test(NAME bad_input_test SOURCES bad_input_test.cpp LIBS grainflow::dic
                    LABELS integration TIMEOUT 300)
 add_dependencies(bad_input_test grainflow)
+if(TARGET PkgConfig::MATIO)
+  target_compile_definitions(bad_input_test PRIVATE GRAINFLOW_HAVE_MATIO)
+endif()
 # Killing, interrupting and resuming runs, and repeating them bit for bit: one thread per
 # run (two where the determinism test compares thread counts).
 foreach(name correlate_resume_test simulate_resume_test determinism_test output_lock_test)

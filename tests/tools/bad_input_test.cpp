@@ -175,17 +175,19 @@ snapshot_interval = 0.002
 )";
 
 // The valid inputs the cases spoil or point at, made once: ok/f_%02d.png (64x64, 8 bit),
-// ok/dic.h5 (their correlation at 1000 fps and 0.1 mm/px), ok/scenario.toml and ok/sim.h5 (its run).
+// ok/dic.h5 (their correlation at 1000 fps and 0.1 mm/px), ok/scenario.toml and ok/sim.h5 (its
+// run).
 void make_valid_inputs() {
   const fs::path ok = valid_folder();
   fs::create_directories(ok);
   write_series(ok);
   write_bytes(ok / "scenario.toml", kScenario);
   const std::string q = "'" + ok.string() + "/";
-  auto r = grainflow::test::run_grainflow("correlate -q --images " + q +
-                                          "f_%02d.png' --facet 16 --step 16 "
-                                          "--correlation.search_margin 4 --fps 1000 --scale 0.1 -o " +
-                                          q + "dic.h5'");
+  auto r =
+      grainflow::test::run_grainflow("correlate -q --images " + q +
+                                     "f_%02d.png' --facet 16 --step 16 "
+                                     "--correlation.search_margin 4 --fps 1000 --scale 0.1 -o " +
+                                     q + "dic.h5'");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   r = grainflow::test::run_grainflow("simulate -q -c " + q + "scenario.toml' -o " + q + "sim.h5'");
@@ -613,9 +615,15 @@ std::vector<Case> bad_input_cases() {
       kInput,
       "file '{d}/p_2.csv' of the series '{d}/p_%d.csv': no such file, though the series goes on "
       "to '{d}/p_3.csv'");
+#ifdef GRAINFLOW_HAVE_MATIO
   add(x, "MAT file that is not one", file("piv.mat", "MATLAB 5.0 MAT-file, but cut\n"),
       compare + "--dic '{d}/piv.mat' --dic.y_axis down --dic.times 0 --sph '{ok}/sim.h5'", kInput,
       "{d}/piv.mat: not a MAT file libmatio can read");
+#else
+  add(x, "MAT file without libmatio", file("piv.mat", "MATLAB 5.0 MAT-file, but cut\n"),
+      compare + "--dic '{d}/piv.mat' --dic.y_axis down --dic.times 0 --sph '{ok}/sim.h5'", kUsage,
+      "{d}/piv.mat: this grainflow was built without libmatio");
+#endif
   add(x, "particle file pattern with a string conversion", none,
       compare + "--dic '{ok}/dic.h5' --sph '{d}/p_%s.csv' --sph.times 0 --sph.spacing 0.001",
       kUsage, "file pattern '{d}/p_%s.csv': needs exactly one integer conversion like %04d");
