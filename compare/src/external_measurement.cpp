@@ -231,29 +231,38 @@ std::size_t axis_index(const std::vector<double>& axis, double v) {
 MeasurementSeries open_external_measurement(const std::string& pattern,
                                             const ExternalMeasurementParams& params) {
   const std::vector<fs::path> files = detail::expand_file_series(pattern);
-  // The stages' tables: a text file each, read when its stage is loaded, or every frame of
-  // MAT files, read here (a MAT file is read whole, as MATLAB reads it).
-  std::size_t stages = files.size();
-  std::shared_ptr<const std::vector<detail::Table>> mat_frames;
-  if (detail::is_mat_file(files[0])) {
-    auto frames = std::make_shared<std::vector<detail::Table>>();
-    for (const fs::path& f : files) {
-      if (!detail::is_mat_file(f))
-        throw InputError(pattern + ": '" + f.string() + "' is not a MAT file like '" +
-                         files[0].string() + "'");
-      for (detail::Table& t : detail::read_pivlab_mat(f, params.mat_fields))
-        frames->push_back(std::move(t));
-    }
-    stages = frames->size();
-    mat_frames = std::move(frames);
-  } else if (!params.mat_fields.empty() && params.mat_fields != "filtered") {
+  // The stages' tables: a text file of one table each, read when its stage is loaded; or
+  // files that hold several stages (MAT files, every frame; Tecplot files of several zones,
+  // every zone), all read here (a MAT file is read whole, as MATLAB reads it).
+  const bool mat = detail::is_mat_file(files[0]);
+  if (!mat && !params.mat_fields.empty() && params.mat_fields != "filtered")
     throw ConfigError("dic.mat_fields is for MAT files; " + files[0].string() + " is not one");
+  const auto tables_of = [&](const fs::path& f) {
+    if (detail::is_mat_file(f) != mat) {
+      throw InputError(pattern + ": '" + f.string() + "' and '" + files[0].string() +
+                       "' are not files of one kind");
+    }
+    return mat ? detail::read_pivlab_mat(f, params.mat_fields) : detail::read_tables(f);
+  };
+  std::shared_ptr<const std::vector<detail::Table>> held;
+  std::vector<detail::Table> first_tables = tables_of(files[0]);
+  if (mat || first_tables.size() > 1) {
+    auto all = std::make_shared<std::vector<detail::Table>>(std::move(first_tables));
+    for (std::size_t k = 1; k < files.size(); ++k) {
+      for (detail::Table& t : tables_of(files[k]))
+        all->push_back(std::move(t));
+    }
+    held = std::move(all);
   }
-  const auto read_stage = [files, mat_frames](std::size_t k) {
-    return mat_frames ? mat_frames->at(k) : detail::read_table(files.at(k));
+  const std::size_t stages = held ? held->size() : files.size();
+  const auto read_stage = [files, held](std::size_t k) {
+    if (held)
+      return held->at(k);
+    detail::Table t = detail::read_table(files.at(k));
+    return t;
   };
   // The grid from the first stage; every other must hold points of the same grid.
-  const detail::Table first = read_stage(0);
+  const detail::Table first = held ? held->front() : std::move(first_tables.front());
   if (!params.y_up && !is_dice(first))
     throw ConfigError(pattern +
                       ": declare the direction of the file's y axis (--dic.y_axis up|down)");
@@ -265,12 +274,31 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
     if (params.times.size() != stages) {
       throw ConfigError("dic.times holds " + std::to_string(params.times.size()) +
                         " times for the " + std::to_string(stages) +
-                        (mat_frames ? " frames" : " files") + " of '" + pattern + "'");
+                        (mat    ? " frames"
+                         : held ? " zones"
+                                : " files") +
+                        " of '" + pattern + "'");
     }
     m.times = params.times;
   } else if (params.interval) {
     for (std::size_t k = 0; k < stages; ++k)
       m.times.push_back(params.start_time + static_cast<double>(k) * *params.interval);
+  } else if (held && std::all_of(held->begin(), held->end(),
+                                 [](const detail::Table& t) { return t.time.has_value(); })) {
+    // Tecplot zones with their SOLUTIONTIME (grainflow's export writes the stage time), in
+    // seconds unless the file counts in frames (vectors per frame: a run without a frame
+    // rate, whose times are frame numbers).
+    const auto& units = held->front().units;
+    if (std::any_of(units.begin(), units.end(), [](const std::string& u) {
+          return u.size() >= 6 && u.compare(u.size() - 6, 6, "/frame") == 0;
+        })) {
+      throw ConfigError(pattern +
+                        ": the zones' SOLUTIONTIME counts frames (the vectors are per frame): "
+                        "give the stage times (--dic.times, or --dic.interval and "
+                        "--dic.start_time)");
+    }
+    for (const detail::Table& t : *held)
+      m.times.push_back(*t.time);
   } else {
     throw ConfigError(pattern +
                       ": give the stage times (--dic.times t0,t1,.. one per file, or "

@@ -190,35 +190,14 @@ Table read_delimited_table(const fs::path& path) {
   return table;
 }
 
-Table read_tecplot(const fs::path& path) {
-  const std::string text = read_text(path);
+namespace {
+
+// One zone of a Tecplot file: its header text (the file's header before the first zone,
+// then the zone's own records) and its data lines; `label` names it in messages.
+Table parse_tecplot_zone(const std::string& label, const std::string& header,
+                         const std::string& data) {
   Table table;
-  table.path = path;
-  // The header runs up to the first line that starts with a number.
-  std::istringstream in(text);
-  std::string line, header, data;
-  bool in_data = false;
-  int zones = 0;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r')
-      line.pop_back();
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#')
-      continue;
-    const bool numeric = std::isdigit(static_cast<unsigned char>(t[0])) || t[0] == '-' ||
-                         t[0] == '+' || t[0] == '.' || lower(t.substr(0, 3)) == "nan";
-    if (!numeric && lower(t.substr(0, 4)) == "zone")
-      ++zones;
-    if (numeric)
-      in_data = true;
-    else if (in_data)
-      throw InputError(path.string() + ": a second zone or text after the data ('" +
-                       t.substr(0, 40) + "'); one zone per file is read");
-    (in_data ? data : header) += t + "\n";
-  }
-  if (zones > 1)
-    throw InputError(path.string() + ": " + std::to_string(zones) +
-                     " zones; one zone per file is read");
+  table.path = label;
   // The header as records, each from its keyword (outside quotes) to the next: a
   // VARIABLES list may run over several lines, and DaVis puts DATASETAUXDATA lines
   // between it and the ZONE.
@@ -246,7 +225,7 @@ Table read_tecplot(const fs::path& path) {
           ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
         if (keywords.count(word)) {
           current = word;
-          records[current];  // a second ZONE record was refused above
+          records[current];
           i = e - 1;
           continue;
         }
@@ -256,7 +235,7 @@ Table read_tecplot(const fs::path& path) {
     }
   }
   if (!records.count("VARIABLES"))
-    throw InputError(path.string() + ": a Tecplot file without a VARIABLES line");
+    throw InputError(label + ": a Tecplot file without a VARIABLES line");
   std::string list = records["VARIABLES"];
   if (const std::size_t eq = list.find('='); eq != std::string::npos)
     list = list.substr(eq + 1);
@@ -270,7 +249,7 @@ Table read_tecplot(const fs::path& path) {
     for (std::size_t q = list.find('"'); q != std::string::npos; q = list.find('"', q)) {
       const std::size_t end = list.find('"', q + 1);
       if (end == std::string::npos)
-        throw InputError(path.string() + ": unmatched quote in VARIABLES");
+        throw InputError(label + ": unmatched quote in VARIABLES");
       std::string name, unit;
       split_name(list.substr(q + 1, end - q - 1), name, unit);
       table.names.push_back(name);
@@ -288,7 +267,7 @@ Table read_tecplot(const fs::path& path) {
     }
   }
   if (table.names.empty())
-    throw InputError(path.string() + ": VARIABLES names no variable");
+    throw InputError(label + ": VARIABLES names no variable");
   // Zone size and packing.
   std::size_t points = 0;
   if (!upper_zone.empty()) {
@@ -305,17 +284,25 @@ Table read_tecplot(const fs::path& path) {
       if (key == "I" || key == "J" || key == "K") {
         double v = 0;
         if (!parse_number(value, v) || v < 1)
-          throw InputError(path.string() + ": ZONE " + key + " = '" + value + "' is not a size");
+          throw InputError(label + ": ZONE " + key + " = '" + value + "' is not a size");
         count *= static_cast<std::size_t>(v);
         sized = true;
       } else if (value == "BLOCK") {
-        throw InputError(path.string() +
+        throw InputError(label +
                          ": BLOCK data packing; only POINT (one row per point) "
                          "is read");
       }
     }
     if (sized)
       points = count;
+  }
+  // SOLUTIONTIME: the zone's time, which a series of zones (one per stage) carries.
+  {
+    static const std::regex solution_time(R"re((?:^|[\s,])SOLUTIONTIME\s*=\s*([-+0-9.EeDd]+))re");
+    std::smatch match;
+    double t = 0;
+    if (std::regex_search(upper_zone, match, solution_time) && parse_number(match[1].str(), t))
+      table.time = t;
   }
   table.columns.assign(table.names.size(), {});
   std::istringstream din(data);
@@ -326,24 +313,82 @@ Table read_tecplot(const fs::path& path) {
     for (std::string w; win >> w;) {
       double v = 0;
       if (!parse_number(w, v))
-        throw InputError(path.string() + ": '" + w + "' in the data is not a number");
+        throw InputError(label + ": '" + w + "' in the data is not a number");
       table.columns[values % table.names.size()].push_back(v);
       ++values;
     }
   }
   if (values % table.names.size() != 0) {
-    throw InputError(path.string() + ": " + std::to_string(values) +
+    throw InputError(label + ": " + std::to_string(values) +
                      " values are not a whole number of rows of " +
                      std::to_string(table.names.size()) + " variables");
   }
   if (points != 0 && table.rows() != points) {
-    throw InputError(path.string() + ": the zone declares " + std::to_string(points) +
+    throw InputError(label + ": the zone declares " + std::to_string(points) +
                      " points, the data hold " + std::to_string(table.rows()));
   }
   return table;
 }
 
-Table read_table(const fs::path& path) {
+}  // namespace
+
+std::vector<Table> read_tecplot_zones(const fs::path& path) {
+  const std::string text = read_text(path);
+  // The file's header runs up to the first ZONE; each zone's header from its ZONE line to
+  // its first line of numbers, its data from there to the next ZONE. A VARIABLES list or a
+  // ZONE record may run over several lines.
+  struct Zone {
+    std::string header, data;
+  };
+  std::string file_header;
+  std::vector<Zone> zones;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#')
+      continue;
+    const bool numeric = std::isdigit(static_cast<unsigned char>(t[0])) || t[0] == '-' ||
+                         t[0] == '+' || t[0] == '.' || lower(t.substr(0, 3)) == "nan";
+    if (numeric) {
+      if (zones.empty())
+        zones.emplace_back();  // data without a ZONE line: one zone of the file's header
+      zones.back().data += t + "\n";
+    } else if (lower(t.substr(0, 4)) == "zone") {
+      zones.push_back({t + "\n", ""});
+    } else if (!zones.empty() && !zones.back().data.empty()) {
+      throw InputError(path.string() + ": text after a zone's data ('" + t.substr(0, 40) +
+                       "'); a new zone starts with ZONE");
+    } else {
+      (zones.empty() ? file_header : zones.back().header) += t + "\n";
+    }
+  }
+  if (zones.empty())
+    zones.emplace_back();
+  std::vector<Table> tables;
+  for (std::size_t k = 0; k < zones.size(); ++k) {
+    const std::string label =
+        zones.size() > 1 ? path.string() + " zone " + std::to_string(k + 1) : path.string();
+    tables.push_back(parse_tecplot_zone(label, file_header + zones[k].header, zones[k].data));
+  }
+  return tables;
+}
+
+Table read_tecplot(const fs::path& path) {
+  std::vector<Table> zones = read_tecplot_zones(path);
+  if (zones.size() > 1)
+    throw InputError(path.string() + ": " + std::to_string(zones.size()) +
+                     " zones where one is read");
+  return std::move(zones.front());
+}
+
+namespace {
+
+// Whether the first line that is not blank or a comment starts with TITLE, VARIABLES or
+// ZONE.
+bool is_tecplot(const fs::path& path) {
   std::ifstream in(path);
   if (!in)
     throw InputError("cannot open '" + path.string() + "'");
@@ -354,11 +399,23 @@ Table read_table(const fs::path& path) {
       continue;
     for (const char* keyword : {"title", "variables", "zone"}) {
       if (t.rfind(keyword, 0) == 0)
-        return read_tecplot(path);
+        return true;
     }
     break;
   }
-  return read_delimited_table(path);
+  return false;
+}
+
+}  // namespace
+
+Table read_table(const fs::path& path) {
+  return is_tecplot(path) ? read_tecplot(path) : read_delimited_table(path);
+}
+
+std::vector<Table> read_tables(const fs::path& path) {
+  if (is_tecplot(path))
+    return read_tecplot_zones(path);
+  return {read_delimited_table(path)};
 }
 
 std::vector<fs::path> expand_file_series(const std::string& pattern) {

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <initializer_list>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -18,6 +19,7 @@ struct Table {
   std::vector<std::string>
       units;  // lower case, from "[unit]" or "(unit)" after the name; "" if none
   std::vector<std::vector<double>> columns;
+  std::optional<double> time;  // a Tecplot zone's SOLUTIONTIME [s]
   std::size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
   // Index of the first column called any of `candidates` (lower case), or -1.
   int find(std::initializer_list<std::string_view> candidates) const;
@@ -29,10 +31,16 @@ struct Table {
 // field that is not a number.
 Table read_delimited_table(const std::filesystem::path& path);
 
-// TITLE/VARIABLES/ZONE header (keywords in any case), the variables quoted or not, one
-// zone with POINT data (F=POINT or DATAPACKING=POINT, the default). InputError for BLOCK
-// data, a second zone or a value count that does not fill the I x J x K zone.
+// TITLE/VARIABLES/ZONE header (keywords in any case), the variables quoted or not, zones
+// with POINT data (F=POINT or DATAPACKING=POINT, the default), each zone a table (its
+// SOLUTIONTIME its time; grainflow's export writes one zone per stage). InputError for
+// BLOCK data or a value count that does not fill a zone's I x J x K; read_tecplot also
+// for a second zone.
+std::vector<Table> read_tecplot_zones(const std::filesystem::path& path);
 Table read_tecplot(const std::filesystem::path& path);
+
+// Every table of a file: a Tecplot file's zones, or the one delimited table.
+std::vector<Table> read_tables(const std::filesystem::path& path);
 
 // A Tecplot file (its first line starts with TITLE, VARIABLES or ZONE) or a delimited one.
 Table read_table(const std::filesystem::path& path);

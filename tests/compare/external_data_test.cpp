@@ -487,6 +487,51 @@ TEST_CASE("a 3-D run is compared on a section", "[compare]") {
   fs::remove_all(dir);
 }
 
+// One Tecplot file of several zones, a stage each (what `grainflow export -o run.dat`
+// writes): every zone read, the times from SOLUTIONTIME; in frames (vectors per frame)
+// the times must be given.
+TEST_CASE("a Tecplot file of one zone per stage", "[compare]") {
+  const fs::path dir = scratch("zones");
+  auto write = [&](const fs::path& path, const std::string& vector_unit) {
+    std::ofstream f(path);
+    f << "TITLE = \"zones\"\nVARIABLES = \"x [mm]\", \"y [mm]\", \"vx [" << vector_unit
+      << "]\", \"vy [" << vector_unit << "]\", \"status [-]\"\n";
+    for (int k = 0; k < 3; ++k) {
+      f << "ZONE T=\"stage " << k
+        << "\", I=4, J=3, DATAPACKING=POINT, SOLUTIONTIME=" << 0.01 * (k + 1) << ", STRANDID=1\n";
+      for (int iy = 0; iy < 3; ++iy) {
+        for (int ix = 0; ix < 4; ++ix)
+          f << 2 * ix << " " << 2 * iy << " " << 0.1 * k << " " << -0.05 << " "
+            << (ix == 1 && iy == 1 ? 4 : 0) << "\n";
+      }
+    }
+  };
+  write(dir / "run.dat", "m/s");
+  compare::ExternalMeasurementParams p;
+  p.y_up = true;
+  const compare::MeasurementSeries m =
+      compare::open_external_measurement((dir / "run.dat").string(), p);
+  REQUIRE(m.times.size() == 3);
+  CHECK(m.times[0] == Approx(0.01));
+  CHECK(m.times[2] == Approx(0.03));
+  const compare::MeasuredStage s = m.load(2);
+  REQUIRE(s.usable.size() == 12);
+  CHECK(s.vx[0] == Approx(0.2));
+  CHECK(s.vy[0] == Approx(0.05));  // y up in the file, image axes here
+  std::size_t usable = 0;
+  for (const auto u : s.usable)
+    usable += u;
+  CHECK(usable == 11);  // status 4 (an outlier) is not usable
+  write(dir / "frames.dat", "px/frame");
+  p.scale = 1e-4;
+  p.fps = 100;
+  CHECK_THROWS_WITH(compare::open_external_measurement((dir / "frames.dat").string(), p),
+                    Catch::Contains("SOLUTIONTIME counts frames"));
+  p.interval = 0.01;
+  CHECK(compare::open_external_measurement((dir / "frames.dat").string(), p).times.size() == 3);
+  fs::remove_all(dir);
+}
+
 // PIVlab's MAT export (tests/compare/data/make_pivlab_mat.py writes the files with SciPy):
 // a three-frame series in px and px/frame, and one calibrated frame in m and m/s.
 #ifndef GRAINFLOW_HAVE_MATIO
