@@ -10,6 +10,7 @@
 
 #include "grainflow/common/simd_clones.h"
 #include "pair_lanes.h"
+#include "particle_steps.h"
 
 namespace grainflow::sph {
 
@@ -168,12 +169,6 @@ std::size_t list_capacity(double radius, double spacing) {
   return padded(static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4);
 }
 
-std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
-  std::ostringstream out;
-  out << what << " (particle " << id << ", t = " << t << " s)";
-  return std::runtime_error(out.str());
-}
-
 }  // namespace
 
 Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t step,
@@ -190,12 +185,10 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
         "the gas phase and the side faces' friction are plane strain only");
   kernel_ = make_kernel(sp.kernel, 2, sp.h_factor * sp.spacing);
   w_dx_ = kernel_value(kernel_, sp.spacing);
-  for (const Material& m : setup_.materials) {
-    const auto* dp = std::get_if<DruckerPrager>(&m.model);
-    dp_.push_back(dp ? cone_coefficients(*dp) : DruckerPragerCoefficients{});
-    sound_speed_.push_back(sound_speed(m));
-    min_density_.push_back(sp.min_density_ratio * m.density);
-  }
+  steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
+  dp_ = std::move(table.cone);
+  sound_speed_ = std::move(table.sound_speed);
+  min_density_ = std::move(table.min_density);
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   wall_reach_ = kernel_.support() + layers * sp.spacing;
   for (std::size_t w = 0; w < setup_.walls.size(); ++w)
@@ -251,33 +244,15 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
 }
 
 double Solver::stable_dt() const {
-  double rate = 0.0;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static) reduction(max : rate)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]);
-    rate = std::max(rate, sound_speed_[static_cast<std::size_t>(p_.material[i])] + v);
-  }
-  if (rate <= 0.0) {
-    for (double c : sound_speed_)
-      rate = std::max(rate, c);
-  }
-  return setup_.params.cfl * kernel_.h / rate;
+  return steps::cfl_step<2>(p_, sound_speed_, setup_.params.cfl, kernel_.h);
 }
 
 double Solver::total_mass() const {
-  double m = 0.0;
-  for (double mi : p_.mass)
-    m += mi;
-  return m;
+  return steps::total_mass(p_);
 }
 
 double Solver::kinetic_energy() const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]);
-  return e;
+  return steps::kinetic_energy<2>(p_);
 }
 
 void Solver::place_walls() {
@@ -385,53 +360,16 @@ void Solver::remove_outlet_particles() {
         return true;
     return false;
   };
-  // Most steps remove nothing: look in parallel first, remove in order only then.
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  bool any = false;
-#pragma omp parallel for schedule(static) reduction(|| : any)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii)
-    any = any || in_outlet(static_cast<std::size_t>(ii));
-  if (!any)
-    return;
-  std::vector<std::uint8_t> keep(p_.size(), 1);
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (in_outlet(i)) {
-      keep[i] = 0;
-      discharged_mass_ += p_.mass[i];
-    }
-  }
-  p_.compact(keep);
-  candidates_valid_ = false;
+  if (steps::remove_particles(p_, in_outlet, discharged_mass_))
+    candidates_valid_ = false;
 }
 
 void Solver::check_domain() const {
-  const Domain& d = setup_.domain;
-  auto finite = [this](std::size_t i) {
-    return std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) && std::isfinite(p_.vx[i]) &&
-           std::isfinite(p_.vy[i]) && std::isfinite(p_.sxx[i]) && std::isfinite(p_.syy[i]);
-  };
-  // The first offending particle in index order, whatever the thread count.
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  std::ptrdiff_t first = n;
-#pragma omp parallel for schedule(static) reduction(min : first)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const bool inside =
-        p_.x[i] >= d.x_min && p_.x[i] <= d.x_max && p_.y[i] >= d.y_min && p_.y[i] <= d.y_max;
-    if (!inside || !finite(i))
-      first = std::min(first, ii);
-  }
-  if (first == n)
-    return;
-  const std::int64_t id = p_.id[static_cast<std::size_t>(first)];
-  if (!finite(static_cast<std::size_t>(first)))
-    throw failure("the state became non-finite", time_, id);
-  throw failure("a particle left the domain: the walls do not contain the material", time_, id);
+  steps::check_domain<2>(p_, setup_.domain, time_);
 }
 
 void Solver::sort_particles() {
-  cells_.build(p_.x.data(), p_.y.data(), p_.size(), kernel_.support());
-  p_.permute(cells_.order());
+  steps::sort_by_cell<2>(cells_, p_, kernel_.support());
   candidates_valid_ = false;
 }
 
@@ -442,19 +380,8 @@ bool Solver::candidates_stale() const {
   const SolverParams& sp = setup_.params;
   if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
     return true;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  double moved2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : moved2)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double dx = p_.x[i] - x_built_[i], dy = p_.y[i] - y_built_[i];
-    moved2 = std::max(moved2, dx * dx + dy * dy);
-  }
-  double wall_moved2 = 0.0;
-  for (std::size_t w = 0; w < wall_d_.size(); ++w)
-    wall_moved2 = std::max(wall_moved2, (wall_d_[w] - wall_d_built_[w]).squaredNorm());
-  const double moved = std::sqrt(moved2);
-  return moved + std::max(moved, std::sqrt(wall_moved2)) >= sp.neighbour_skin * sp.spacing;
+  return steps::candidates_stale<2>(p_, {&x_built_, &y_built_}, wall_d_, wall_d_built_,
+                                    sp.neighbour_skin * sp.spacing);
 }
 
 void Solver::build_candidate_lists() {
@@ -538,17 +465,9 @@ void Solver::build_candidate_lists() {
 void Solver::step() {
   const SolverParams& sp = setup_.params;
   const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double half = 0.5 * dt;
   ring_.gradient_fresh = false;  // the particles move
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-    p_.x[i] += dt * p_.vx[i];
-    p_.y[i] += dt * p_.vy[i];
-  }
+  steps::kick_drift<2>(p_, half, dt);
   time_ += dt;
   ++step_;
   place_walls();
@@ -564,13 +483,7 @@ void Solver::step() {
   update_rates_and_stress(dt);
   extrapolate_wall_stress();
   compute_accelerations(dt);
-  const auto m = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < m; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-  }
+  steps::kick<2>(p_, half);
   last_dt_ = dt;
 }
 
@@ -587,12 +500,7 @@ void Solver::NeighbourList::lay_out(const std::vector<std::uint32_t>& candidates
 }
 
 double Solver::mean_neighbours() const {
-  if (nb_.count.empty())
-    return 0.0;
-  double sum = 0.0;
-  for (std::uint32_t c : nb_.count)
-    sum += c;
-  return sum / static_cast<double>(nb_.count.size());
+  return steps::mean_count(nb_.count);
 }
 
 std::size_t Solver::bytes_per_particle() const {
@@ -682,21 +590,13 @@ std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::
   return kept - base;
 }
 
-// A free grain (solver.h) carries no stress and holds its density. A Krieg grain's
-// volumetric strain goes to where its unloading line reaches zero pressure, so that it
-// does not regain its former pressure on landing.
+// A free grain (solver.h; steps::release_free_grain) with no artificial stress and no
+// density rate.
 void Solver::release_free_grain(std::size_t i) {
   rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   p_.ax[i] = 0.0;  // the density rate (update_rates_and_stress)
-  const Material& material = setup_.materials[static_cast<std::size_t>(p_.material[i])];
-  MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i], p_.plastic_strain[i]};
-  Stress s;
-  release_stress(material, state, s);
-  p_.sxx[i] = s.xx;
-  p_.syy[i] = s.yy;
-  p_.sxy[i] = s.xy;
-  p_.szz[i] = s.zz;
-  p_.volumetric_strain[i] = state.volumetric_strain;
+  steps::release_free_grain<2>(setup_.materials[static_cast<std::size_t>(p_.material[i])], p_,
+                               i);
 }
 
 void Solver::update_rates_and_stress(double dt) {
@@ -765,17 +665,10 @@ void Solver::update_rates_and_stress(double dt) {
     }
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
-    Stress s{p_.sxx[i], p_.syy[i], p_.sxy[i], p_.szz[i]};
-    MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
-                        p_.plastic_strain[i]};
+    Stress s = steps::stress_of<2>(p_, i);
+    MaterialState state = steps::material_state(p_, i);
     update_stress(material, dp_[mat], d, dt, state, s);
-    p_.volumetric_strain[i] = state.volumetric_strain;
-    p_.volumetric_strain_min[i] = state.volumetric_strain_min;
-    p_.plastic_strain[i] = state.plastic_strain;
-    p_.sxx[i] = s.xx;
-    p_.syy[i] = s.yy;
-    p_.sxy[i] = s.xy;
-    p_.szz[i] = s.zz;
+    steps::store_state<2>(p_, i, state, s);
     // Continuity as dρᵢ/dt = −ρᵢ tr Lᵢ, from the same velocity gradient (material and wall
     // particles) that drives the stress, so density and stress see one volumetric strain
     // rate. The mass-weighted sum −Σⱼ mⱼ vᵢⱼ·∇Wᵢⱼ next to a wall term weighted by ρᵢ let
@@ -789,15 +682,7 @@ void Solver::update_rates_and_stress(double dt) {
     else
       rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   }
-  // The density floor (solver.h): a particle whose neighbourhood opens up is a grain
-  // leaving the others, not material growing looser than its loosest packing.
-  const std::int32_t* mat = p_.material.data();
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.density[i] =
-        std::max(p_.density[i] + dt * p_.ax[i], min_density_[static_cast<std::size_t>(mat[i])]);
-  }
+  steps::advance_density(p_, p_.ax.data(), dt, min_density_);
   ring_.gradient_fresh = hoop;
 }
 
@@ -977,24 +862,10 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     sw += w;
   }
   t.weight = sw;
-  if (sw > 0.0) {
-    // Coulomb friction: opposes the slip relative to the wall, at most μ times the
-    // normal wall force, and never more than stops the slip within the step.
-    const double nn = std::sqrt(nwx * nwx + nwy * nwy);
-    if (nn > 0.0) {
-      const double nx = nwx / nn, ny = nwy / nn;
-      const double a_n = t.ax * nx + t.ay * ny;
-      const double relx = vxi - vwx / sw, rely = vyi - vwy / sw;
-      const double rn = relx * nx + rely * ny;
-      const double tx = relx - rn * nx, ty = rely - rn * ny;
-      const double slip = std::sqrt(tx * tx + ty * ty);
-      if (a_n > 0.0 && slip > 0.0) {
-        const double a_f = std::min(mu_w / sw * a_n, slip / dt);
-        t.friction_x = -a_f * tx / slip;
-        t.friction_y = -a_f * ty / slip;
-      }
-    }
-  }
+  const Eigen::Vector2d friction = steps::coulomb_friction<2>(
+      {t.ax, t.ay}, {nwx, nwy}, mu_w, {vxi, vyi}, {vwx, vwy}, sw, dt);
+  t.friction_x = friction.x();
+  t.friction_y = friction.y();
   return t;
 }
 

@@ -13,6 +13,7 @@
 
 #include "grainflow/common/simd_clones.h"
 #include "pair_lanes.h"
+#include "particle_steps.h"
 
 namespace grainflow::sph {
 
@@ -27,12 +28,6 @@ using lanes::kLanes;
 using lanes::lane_sum;
 using lanes::load4;
 using lanes::padded;
-
-std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
-  std::ostringstream out;
-  out << what << " (particle " << id << ", t = " << t << " s)";
-  return std::runtime_error(out.str());
-}
 
 // Artificial stress (Gray, Monaghan & Swift 2001) in 3-D: R' = −ε σ'/ρ² on each tensile
 // principal stress, rotated back into the x, y, z frame.
@@ -197,19 +192,6 @@ void material_momentum(const detail::PairField3* field, const MomentumConstants&
   a[2] = lane_sum(az);
 }
 
-Stress stress_of(const Particles& p, std::size_t i) {
-  return {p.sxx[i], p.syy[i], p.sxy[i], p.szz[i], p.sxz[i], p.syz[i]};
-}
-
-void store(Particles& p, std::size_t i, const Stress& s) {
-  p.sxx[i] = s.xx;
-  p.syy[i] = s.yy;
-  p.sxy[i] = s.xy;
-  p.szz[i] = s.zz;
-  p.sxz[i] = s.xz;
-  p.syz[i] = s.yz;
-}
-
 }  // namespace
 
 void CandidateRows::build(const CellList3& cells, double radius, std::size_t n,
@@ -326,12 +308,10 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
     throw std::invalid_argument("Solver3 runs 3-D particles (scenario.geometry = \"3d\")");
   kernel_ = make_kernel(sp.kernel, 3, sp.h_factor * sp.spacing);
   w_dx_ = kernel_value(kernel_, sp.spacing);
-  for (const Material& m : setup_.materials) {
-    const auto* dp = std::get_if<DruckerPrager>(&m.model);
-    dp_.push_back(dp ? cone_coefficients(*dp) : DruckerPragerCoefficients{});
-    sound_speed_.push_back(sound_speed(m));
-    min_density_.push_back(sp.min_density_ratio * m.density);
-  }
+  steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
+  dp_ = std::move(table.cone);
+  sound_speed_ = std::move(table.sound_speed);
+  min_density_ = std::move(table.min_density);
   // The dummies of every wall; a lattice point two walls claim is the first one's.
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   const Domain& d = setup_.domain;
@@ -395,42 +375,19 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
 }
 
 double Solver3::stable_dt() const {
-  double rate = 0.0;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static) reduction(max : rate)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double v =
-        std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
-    rate = std::max(rate, sound_speed_[static_cast<std::size_t>(p_.material[i])] + v);
-  }
-  if (rate <= 0.0)
-    for (double c : sound_speed_)
-      rate = std::max(rate, c);
-  return setup_.params.cfl * kernel_.h / rate;
+  return steps::cfl_step<3>(p_, sound_speed_, setup_.params.cfl, kernel_.h);
 }
 
 double Solver3::total_mass() const {
-  double m = 0.0;
-  for (double mi : p_.mass)
-    m += mi;
-  return m;
+  return steps::total_mass(p_);
 }
 
 double Solver3::kinetic_energy() const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
-  return e;
+  return steps::kinetic_energy<3>(p_);
 }
 
 double Solver3::mean_neighbours() const {
-  if (p_.size() == 0)
-    return 0.0;
-  double s = 0.0;
-  for (std::uint32_t c : count_)
-    s += c;
-  return s / static_cast<double>(p_.size());
+  return steps::mean_count(count_);
 }
 
 std::size_t Solver3::bytes_per_particle() const {
@@ -545,64 +502,34 @@ void Solver3::enforce_walls() {
 void Solver3::remove_outlet_particles() {
   if (setup_.outlets_3d.empty())
     return;
-  std::vector<std::uint8_t> keep(p_.size(), 1);
-  bool any = false;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
+  auto in_outlet = [this](std::size_t i) {
     const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
     for (const Outlet3& o : setup_.outlets_3d)
-      if ((x.array() > o.min.array()).all() && (x.array() < o.max.array()).all()) {
-        keep[i] = 0;
-        discharged_mass_ += p_.mass[i];
-        any = true;
-        break;
-      }
-  }
-  if (any) {
-    p_.compact(keep);
+      if ((x.array() > o.min.array()).all() && (x.array() < o.max.array()).all())
+        return true;
+    return false;
+  };
+  if (steps::remove_particles(p_, in_outlet, discharged_mass_)) {
     count_.assign(p_.size(), 0);
     candidates_valid_ = false;
   }
 }
 
 void Solver3::check_domain() const {
-  const Domain& d = setup_.domain;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double v[] = {p_.x[i], p_.y[i], p_.z[i], p_.vx[i], p_.vy[i], p_.vz[i], p_.sxx[i],
-                        p_.syy[i], p_.szz[i], p_.density[i]};
-    for (double c : v)
-      if (!std::isfinite(c))
-        throw failure("a particle's state became non-finite", time_, p_.id[i]);
-    if (p_.x[i] < d.x_min || p_.x[i] > d.x_max || p_.y[i] < d.y_min || p_.y[i] > d.y_max ||
-        p_.z[i] < d.z_min || p_.z[i] > d.z_max)
-      throw failure("a particle left the domain", time_, p_.id[i]);
-  }
+  steps::check_domain<3>(p_, setup_.domain, time_);
 }
 
 void Solver3::sort_particles() {
-  cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), p_.size(), kernel_.support());
-  p_.permute(cells_.order());
+  steps::sort_by_cell<3>(cells_, p_, kernel_.support());
   candidates_valid_ = false;
 }
 
 bool Solver3::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  if (!candidates_valid_ || sp.neighbour_skin <= 0.0 || x_built_.size() != p_.size())
+  if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
     return true;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  double moved2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : moved2)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double dx = p_.x[i] - x_built_[i], dy = p_.y[i] - y_built_[i];
-    const double dz = p_.z[i] - z_built_[i];
-    moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
-  }
-  double wall_moved2 = 0.0;
-  for (std::size_t w = 0; w < walls_.d.size(); ++w)
-    wall_moved2 = std::max(wall_moved2, (walls_.d[w] - walls_.d_built[w]).squaredNorm());
-  // A pair comes closer by at most the sum of the two displacements.
-  const double moved = std::sqrt(moved2);
-  return moved + std::max(moved, std::sqrt(wall_moved2)) >= sp.neighbour_skin * sp.spacing;
+  return steps::candidates_stale<3>(p_, {&x_built_, &y_built_, &z_built_}, walls_.d,
+                                    walls_.d_built, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver3::build_candidates() {
@@ -811,12 +738,7 @@ void Solver3::update_rates_and_stress(double dt) {
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
     if (!in_bulk(i)) {
-      Stress s = stress_of(p_, i);
-      MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
-                          p_.plastic_strain[i]};
-      release_stress(material, state, s);
-      store(p_, i, s);
-      p_.volumetric_strain[i] = state.volumetric_strain;
+      steps::release_free_grain<3>(material, p_, i);
       for (auto& r : r_)
         r[i] = 0.0;
       continue;
@@ -833,14 +755,10 @@ void Solver3::update_rates_and_stress(double dt) {
       l += (wall_volume * dv) * grad.transpose();
     }
     const Deformation d = deformation(l);
-    Stress s = stress_of(p_, i);
-    MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
-                        p_.plastic_strain[i]};
+    Stress s = steps::stress_of<3>(p_, i);
+    MaterialState state = steps::material_state(p_, i);
     update_stress(material, dp_[mat], d, dt, state, s);
-    store(p_, i, s);
-    p_.volumetric_strain[i] = state.volumetric_strain;
-    p_.volumetric_strain_min[i] = state.volumetric_strain_min;
-    p_.plastic_strain[i] = state.plastic_strain;
+    steps::store_state<3>(p_, i, state, s);
     rate[i] = -p_.density[i] * l.trace();  // continuity (solver.h), applied after the loop
     double r[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     if (sp.artificial_stress > 0.0)
@@ -848,12 +766,7 @@ void Solver3::update_rates_and_stress(double dt) {
     for (int c = 0; c < 6; ++c)
       r_[c][i] = r[c];
   }
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const auto mat = static_cast<std::size_t>(p_.material[i]);
-    p_.density[i] = std::max(p_.density[i] + dt * rate[i], min_density_[mat]);
-  }
+  steps::advance_density(p_, rate.data(), dt, min_density_);
 }
 
 // What the momentum sum reads of a particle, side by side (a neighbour's fields are then
@@ -941,18 +854,7 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
     vw_sum += w * walls_.v[static_cast<std::size_t>(wp.wall)];
     sw += w;
   }
-  const double nn = nw.norm();
-  if (sw > 0.0 && nn > 0.0) {
-    // Coulomb friction: against the slip relative to the walls, at most μ times the
-    // normal wall force, never more than stops the slip within the step.
-    const Eigen::Vector3d nrm = nw / nn;
-    const double a_n = t.a.dot(nrm);
-    const Eigen::Vector3d rel = vi - vw_sum / sw;
-    const Eigen::Vector3d slip = rel - rel.dot(nrm) * nrm;
-    const double s = slip.norm();
-    if (a_n > 0.0 && s > 0.0)
-      t.friction = -std::min(mu_w / sw * a_n, s / dt) * slip / s;
-  }
+  t.friction = steps::coulomb_friction<3>(t.a, nw, mu_w, vi, vw_sum, sw, dt);
   return t;
 }
 
@@ -1011,17 +913,7 @@ void Solver3::step() {
   const SolverParams& sp = setup_.params;
   const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
   const double half = 0.5 * dt;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-    p_.vz[i] += half * p_.az[i];
-    p_.x[i] += dt * p_.vx[i];
-    p_.y[i] += dt * p_.vy[i];
-    p_.z[i] += dt * p_.vz[i];
-  }
+  steps::kick_drift<3>(p_, half, dt);
   time_ += dt;
   ++step_;
   place_walls();
@@ -1037,14 +929,7 @@ void Solver3::step() {
   update_rates_and_stress(dt);
   extrapolate_wall_stress();
   compute_accelerations(dt);
-  const auto m = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < m; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-    p_.vz[i] += half * p_.az[i];
-  }
+  steps::kick<3>(p_, half);
   last_dt_ = dt;
 }
 

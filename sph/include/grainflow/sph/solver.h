@@ -12,6 +12,11 @@
 // When on, the air's Darcy drag (gas.h) and the friction of the rig's front and back
 // faces (SideFaces) add to the momentum equation.
 // Time integration: kick-drift-kick leapfrog with Δt = C h/(c + |v|ₘₐₓ).
+// The parts of the step that depend on the geometry only through the number of
+// dimensions (the leapfrog's kick and drift, the CFL step, the density floor, the free
+// grains' release, the walls' Coulomb friction, outlet removal, the domain check,
+// re-sorting, the candidates' staleness, total mass and kinetic energy) are one source
+// with the 3-D solver (solver3d.h), templates on the dimension.
 //
 // Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours
 // move apart (a grain leaving the free surface of a falling stream) −ρ tr L lowers its

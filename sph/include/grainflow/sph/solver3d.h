@@ -13,6 +13,11 @@
 // and the per-step neighbour rows with W and ∇W/r), the wall stage (dummy particles, their
 // extrapolated state, the rows of material particles around each), and the solver,
 // which holds the particles and runs the steps.
+// The parts of the step that depend on the geometry only through the number of
+// dimensions (the leapfrog, the CFL step, the density floor, the free grains' release, the
+// walls' Coulomb friction, outlets, the domain check, re-sorting, the candidates'
+// staleness, total mass and kinetic energy) are one source with the 2-D solver,
+// templates on the dimension.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
