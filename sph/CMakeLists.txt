@@ -11,6 +11,7 @@ add_library(grainflow_sph
   src/scenario.cpp
   src/solver.cpp
   src/solver3d.cpp
+  src/verlet.cpp
   src/walls.cpp
   src/walls3d.cpp
 )

@@ -334,39 +334,4 @@ typename Axes<D>::Vector coulomb_friction(const typename Axes<D>::Vector& a_wall
   return -a_f * slip / speed;
 }
 
-// Whether Verlet candidate rows (Verlet 1967), built when the particles were at `built`
-// and the walls displaced by `wall_built`, may since have missed a pair within the
-// support: two particles can each have moved by the largest particle displacement, a
-// particle and a wall point by it and the largest wall displacement, and the rows hold
-// every pair within support + `skin` of where it was.
-template <int D>
-bool candidates_stale(const Particles& p, const std::array<const std::vector<double>*, D>& built,
-                      const std::vector<typename Axes<D>::Vector>& wall_displacement,
-                      const std::vector<typename Axes<D>::Vector>& wall_built, double skin) {
-  if (built[0]->size() != p.size())
-    return true;
-  const auto x = Axes<D>::position(p);
-  std::array<const double*, D> x0;
-  for (int d = 0; d < D; ++d)
-    x0[d] = built[d]->data();
-  const auto n = static_cast<std::ptrdiff_t>(p.size());
-  double moved2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : moved2)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    double dx = x[0][i] - x0[0][i];
-    double r2 = dx * dx;
-    for (int d = 1; d < D; ++d) {
-      dx = x[d][i] - x0[d][i];
-      r2 += dx * dx;
-    }
-    moved2 = std::max(moved2, r2);
-  }
-  double wall_moved2 = 0.0;
-  for (std::size_t w = 0; w < wall_displacement.size() && w < wall_built.size(); ++w)
-    wall_moved2 = std::max(wall_moved2, (wall_displacement[w] - wall_built[w]).squaredNorm());
-  const double moved = std::sqrt(moved2);
-  return moved + std::max(moved, std::sqrt(wall_moved2)) >= skin;
-}
-
 }  // namespace grainflow::sph::steps

@@ -161,14 +161,6 @@ void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidat
   }
 }
 
-// Slots per particle of a list of the points within `radius`: 1.6 times the mean count
-// on the initial lattice, plus 4, rounded up to whole lanes (a list that overflows is
-// rebuilt with room for its longest row).
-std::size_t list_capacity(double radius, double spacing) {
-  const double ratio = radius / spacing;
-  return padded(static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4);
-}
-
 }  // namespace
 
 Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t step,
@@ -276,7 +268,7 @@ void Solver::place_walls() {
   for (std::size_t w = 0; w < nwalls; ++w) {
     const std::uint8_t present = wall_present(w) ? 1 : 0;
     if (present != walls_present_[w])
-      candidates_valid_ = false;
+      candidates_origin_.invalidate();
     walls_present_[w] = present;
   }
 }
@@ -361,7 +353,7 @@ void Solver::remove_outlet_particles() {
     return false;
   };
   if (steps::remove_particles(p_, in_outlet, discharged_mass_))
-    candidates_valid_ = false;
+    candidates_origin_.invalidate();
 }
 
 void Solver::check_domain() const {
@@ -370,96 +362,33 @@ void Solver::check_domain() const {
 
 void Solver::sort_particles() {
   steps::sort_by_cell<2>(cells_, p_, kernel_.support());
-  candidates_valid_ = false;
+  candidates_origin_.invalidate();
 }
 
-// Stale once a pair may have come within the support without being a candidate: two
-// particles can each have moved by the largest particle displacement, a particle and a
-// wall point by it and the largest wall displacement.
 bool Solver::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
-    return true;
-  return steps::candidates_stale<2>(p_, {&x_built_, &y_built_}, wall_d_, wall_d_built_,
-                                    sp.neighbour_skin * sp.spacing);
+  return candidates_origin_.stale(p_, wall_d_, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver::build_candidate_lists() {
   const SolverParams& sp = setup_.params;
   const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
-  const double reach2 = reach * reach;
   const std::size_t n = p_.size(), nw = wx_.size();
-  cells_.build(p_.x.data(), p_.y.data(), n, reach);
+  const double* x = p_.x.data();
+  const double* y = p_.y.data();
+  cells_.build(x, y, n, reach);
   wall_cells_.build(wx_.data(), wy_.data(), nw, reach);
-  if (candidates_.capacity == 0) {
-    candidates_.capacity = list_capacity(reach, sp.spacing);
-    wall_candidates_.capacity = wall_point_candidates_.capacity = candidates_.capacity;
-  }
-  // The points of `cells` within reach of (qx, qy), sorted by index, into row `row`;
-  // returns how many there are, which is more than the row holds when it overflowed.
-  // With `wall_points`, the points of walls that are gone (opened gates) are left out.
-  auto gather = [reach2, this](const CellList& cells, const double* px, const double* py,
-                               double qx, double qy, CandidateList& list, std::size_t row,
-                               std::int64_t self, bool wall_points) {
-    std::uint32_t* out = list.index.data() + row * list.capacity;
-    std::size_t c = 0;
-    cells.for_each_candidate(qx, qy, [&](std::uint32_t j) {
-      const double dx = qx - px[j], dy = qy - py[j];
-      if (dx * dx + dy * dy >= reach2 || static_cast<std::int64_t>(j) == self)
-        return;
-      if (wall_points && !walls_present_[static_cast<std::size_t>(wall_points_[j].wall)])
-        return;
-      if (c < list.capacity)
-        out[c] = j;
-      ++c;
-    });
-    const std::size_t kept = std::min(c, list.capacity);
-    std::sort(out, out + kept);
-    list.count[row] = static_cast<std::uint32_t>(kept);
-    return c;
-  };
-  // A list that overflowed is rebuilt with room for its longest row and a quarter more,
-  // so that one dense spot does not double every row.
-  auto grow = [](CandidateList& list, std::size_t longest) {
-    if (longest <= list.capacity)
-      return false;
-    list.capacity = padded(longest + longest / 4);
-    return true;
-  };
-  for (;;) {
-    for (CandidateList* l : {&candidates_, &wall_candidates_})
-      l->count.assign(n, 0), l->index.resize(n * l->capacity);
-    wall_point_candidates_.count.assign(nw, 0);
-    wall_point_candidates_.index.resize(nw * wall_point_candidates_.capacity);
-    std::size_t longest = 0, wall_longest = 0, point_longest = 0;
-    const double* x = p_.x.data();
-    const double* y = p_.y.data();
-#pragma omp parallel for schedule(static) reduction(max : longest, wall_longest)
-    for (std::ptrdiff_t ii = 0; ii < static_cast<std::ptrdiff_t>(n); ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      longest = std::max(longest, gather(cells_, x, y, x[i], y[i], candidates_, i, ii, false));
-      wall_longest = std::max(wall_longest, gather(wall_cells_, wx_.data(), wy_.data(), x[i], y[i],
-                                                   wall_candidates_, i, -1, true));
-    }
-#pragma omp parallel for schedule(static) reduction(max : point_longest)
-    for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(nw); ++kk) {
-      const auto k = static_cast<std::size_t>(kk);
-      point_longest = std::max(point_longest,
-                               gather(cells_, x, y, wx_[k], wy_[k], wall_point_candidates_, k, -1,
-                                      false));
-    }
-    const bool grown = grow(candidates_, longest);
-    const bool wall_grown = grow(wall_candidates_, wall_longest);
-    const bool point_grown = grow(wall_point_candidates_, point_longest);
-    if (!grown && !wall_grown && !point_grown)
-      break;
-  }
-  nb_.lay_out(candidates_.count, n);
-  wall_nb_.lay_out(wall_candidates_.count, n);
-  x_built_ = p_.x;
-  y_built_ = p_.y;
-  wall_d_built_ = wall_d_;
-  candidates_valid_ = true;
+  // The points of walls that are gone (opened gates) are nobody's candidates.
+  std::vector<std::uint8_t> present(nw);
+  for (std::size_t k = 0; k < nw; ++k)
+    present[k] = walls_present_[static_cast<std::size_t>(wall_points_[k].wall)];
+  candidates_.build(cells_, reach, n, x, y, x, y, true);
+  wall_candidates_.build(wall_cells_, reach, n, x, y, wx_.data(), wy_.data(), false,
+                         present.data());
+  wall_point_candidates_.build(cells_, reach, nw, wx_.data(), wy_.data(), x, y);
+  nb_.lay_out(candidates_, n);
+  wall_nb_.lay_out(wall_candidates_, n);
+  candidates_origin_.record(p_, wall_d_);
 }
 
 void Solver::step() {
@@ -487,11 +416,11 @@ void Solver::step() {
   last_dt_ = dt;
 }
 
-void Solver::NeighbourList::lay_out(const std::vector<std::uint32_t>& candidates, std::size_t n) {
+void Solver::NeighbourList::lay_out(const CandidateRows& candidates, std::size_t n) {
   offset.resize(n + 1);
   offset[0] = 0;
   for (std::size_t i = 0; i < n; ++i)
-    offset[i + 1] = offset[i] + padded(candidates[i]);
+    offset[i + 1] = offset[i] + padded(candidates.size(i));
   count.resize(n);
   index.resize(offset[n]);
   gx.resize(offset[n]);
@@ -508,8 +437,8 @@ std::size_t Solver::bytes_per_particle() const {
   const std::size_t list = sizeof(std::uint32_t) + 3 * sizeof(double);
   const std::size_t entries = nb_.index.size() + wall_nb_.index.size();
   const std::size_t verlet =
-      (candidates_.capacity + wall_candidates_.capacity + 2) * sizeof(std::uint32_t) +
-      2 * sizeof(double);
+      (candidates_.index.size() + wall_candidates_.index.size()) * sizeof(std::uint32_t) / n +
+      2 * sizeof(std::size_t) + 2 * sizeof(double);
   // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle, and the wall-end bits.
   return p_.bytes_per_particle() + 8 * sizeof(double) + sizeof(std::uint64_t) +
          2 * sizeof(std::uint32_t) + entries * list / n +
@@ -528,8 +457,7 @@ void Solver::build_neighbour_lists() {
     const auto i = static_cast<std::size_t>(ii);
     const std::size_t base = nb_.offset[i], wbase = wall_nb_.offset[i];
     const std::size_t c =
-        gather_neighbours(kernel_, x[i], y[i], candidates_.index.data() + i * candidates_.capacity,
-                          candidates_.count[i], x, y, nb_.index.data() + base, nb_.gx.data() + base,
+        gather_neighbours(kernel_, x[i], y[i], candidates_.row(i), candidates_.size(i), x, y, nb_.index.data() + base, nb_.gx.data() + base,
                           nb_.gy.data() + base, nb_.w.data() + base);
     nb_.count[i] = static_cast<std::uint32_t>(c);
     // Null entries up to whole lanes (each row is a multiple of the lanes).
@@ -538,8 +466,8 @@ void Solver::build_neighbour_lists() {
       nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
     }
     std::size_t cw = gather_neighbours(
-        kernel_, x[i], y[i], wall_candidates_.index.data() + i * wall_candidates_.capacity,
-        wall_candidates_.count[i], wx_.data(), wy_.data(), wall_nb_.index.data() + wbase,
+        kernel_, x[i], y[i], wall_candidates_.row(i), wall_candidates_.size(i), wx_.data(),
+        wy_.data(), wall_nb_.index.data() + wbase,
         wall_nb_.gx.data() + wbase, wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
     const std::uint64_t ends = cw > 0 ? walls_ended_at(x[i], y[i]) : 0;
     if (ends != 0)
@@ -700,8 +628,8 @@ void Solver::extrapolate_wall_velocity() {
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, svx = 0.0, svy = 0.0;
     for_each_within_support(
-        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
-        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
+        kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k), xk, yk,
+        p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double, double, double w) {
           if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
             return;
@@ -747,8 +675,8 @@ void Solver::extrapolate_wall_stress() {
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
     for_each_within_support(
-        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
-        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
+        kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k), xk, yk,
+        p_.x.data(), p_.y.data(),
         [&](std::uint32_t j, double dx, double dy, double w) {
           if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
             return;

@@ -192,45 +192,6 @@ void material_momentum(const detail::PairField3* field, const MomentumConstants&
   a[2] = lane_sum(az);
 }
 
-}  // namespace
-
-void CandidateRows::build(const CellList3& cells, double radius, std::size_t n,
-                          const double* qx, const double* qy, const double* qz,
-                          const double* px, const double* py, const double* pz) {
-  const double cut2 = radius * radius;
-  offset.assign(n + 1, 0);
-  const auto nn = static_cast<std::ptrdiff_t>(n);
-  // Two passes, the counts and then the rows at their offsets: no row can overflow, and
-  // a dense spot costs room only where it is.
-  auto within = [&](std::size_t i, std::uint32_t j) {
-    const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
-    return dx * dx + dy * dy + dz * dz < cut2;
-  };
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    std::size_t c = 0;
-    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) { c += within(i, j); });
-    offset[i + 1] = c;
-  }
-  for (std::size_t i = 0; i < n; ++i)
-    offset[i + 1] += offset[i];
-  index.resize(offset[n]);
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < nn; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    std::size_t c = offset[i];
-    cells.for_each_candidate(qx[i], qy[i], qz[i], [&](std::uint32_t j) {
-      if (within(i, j))
-        index[c++] = j;
-    });
-    std::sort(index.begin() + static_cast<std::ptrdiff_t>(offset[i]),
-              index.begin() + static_cast<std::ptrdiff_t>(c));
-  }
-}
-
-namespace {
-
 // The `count` candidates of the point (xi, yi, zi) among (px, py, pz) that lie within the
 // kernel support, in the candidates' order, with F and W (kernel_factors) into index, f
 // and w, which have room for all of them; returns how many there are.
@@ -411,7 +372,6 @@ void Solver3::place_walls() {
   walls_.d.resize(nwalls, Eigen::Vector3d::Zero());
   walls_.v.resize(nwalls, Eigen::Vector3d::Zero());
   walls_.a.resize(nwalls, Eigen::Vector3d::Zero());
-  walls_.d_built.resize(nwalls, Eigen::Vector3d::Zero());
   bool moving = false;
   for (std::size_t w = 0; w < nwalls; ++w) {
     const WallMotion3& m = setup_.walls_3d[w].motion;
@@ -437,7 +397,7 @@ void Solver3::place_walls() {
     return;
   walls_.placed = true;
   walls_.present = present;
-  candidates_valid_ = false;
+  candidates_origin_.invalidate();
   walls_.active.clear();
   for (std::size_t k = 0; k < walls_.points.size(); ++k)
     if (present[static_cast<std::size_t>(walls_.points[k].wall)])
@@ -511,7 +471,7 @@ void Solver3::remove_outlet_particles() {
   };
   if (steps::remove_particles(p_, in_outlet, discharged_mass_)) {
     count_.assign(p_.size(), 0);
-    candidates_valid_ = false;
+    candidates_origin_.invalidate();
   }
 }
 
@@ -521,15 +481,12 @@ void Solver3::check_domain() const {
 
 void Solver3::sort_particles() {
   steps::sort_by_cell<3>(cells_, p_, kernel_.support());
-  candidates_valid_ = false;
+  candidates_origin_.invalidate();
 }
 
 bool Solver3::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
-    return true;
-  return steps::candidates_stale<3>(p_, {&x_built_, &y_built_, &z_built_}, walls_.d,
-                                    walls_.d_built, sp.neighbour_skin * sp.spacing);
+  return candidates_origin_.stale(p_, walls_.d, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver3::build_candidates() {
@@ -552,11 +509,7 @@ void Solver3::build_candidates() {
                          ay.data(), az.data());
   for (std::uint32_t& k : wall_candidates_.index)
     k = walls_.active[k];  // rows sorted by active index are sorted by wall point too
-  x_built_ = p_.x;
-  y_built_ = p_.y;
-  z_built_ = p_.z;
-  walls_.d_built = walls_.d;
-  candidates_valid_ = true;
+  candidates_origin_.record(p_, walls_.d);
 }
 
 void Solver3::build_neighbours() {

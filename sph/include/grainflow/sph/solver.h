@@ -15,8 +15,9 @@
 // The parts of the step that depend on the geometry only through the number of
 // dimensions (the leapfrog's kick and drift, the CFL step, the density floor, the free
 // grains' release, the walls' Coulomb friction, outlet removal, the domain check,
-// re-sorting, the candidates' staleness, total mass and kinetic energy) are one source
-// with the 3-D solver (solver3d.h), templates on the dimension.
+// re-sorting, total mass and kinetic energy, and the Verlet candidate rows with their
+// staleness test, verlet.h) are one source with the 3-D solver (solver3d.h), templates
+// on the dimension.
 //
 // Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours
 // move apart (a grain leaving the free surface of a falling stream) −ρ tr L lowers its
@@ -81,6 +82,7 @@
 #include "grainflow/sph/kernel.h"
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
+#include "grainflow/sph/verlet.h"
 #include "grainflow/sph/walls.h"
 #include "grainflow/sph/walls3d.h"
 
@@ -272,33 +274,22 @@ class Solver {
   std::vector<double> particle_sound_speed_;
   CellList cells_, wall_cells_;
 
-  // Verlet candidate lists (Verlet 1967): per particle the particles and wall points,
-  // per wall point the particles, within support + skin of where they were when the
-  // lists were built, each sorted by index. They hold every pair within the support
-  // until the displacements since then add up to the skin, and because each is sorted
-  // the sums over them do not depend on when they were built: a restarted run sums in
-  // the same order as the uninterrupted one. Rebuilt when stale, after a re-sort and
-  // after an outlet removed particles.
-  struct CandidateList {
-    std::size_t capacity = 0;
-    std::vector<std::uint32_t> count, index;
-  };
-  CandidateList candidates_, wall_candidates_, wall_point_candidates_;
-  std::vector<double> x_built_, y_built_;  // particle positions when the lists were built
-  std::vector<Eigen::Vector2d> wall_d_built_;
-  bool candidates_valid_ = false;
+  // Verlet candidate rows (verlet.h): per particle the other particles and the wall
+  // points of the walls there, per wall point the particles; and where everything was
+  // when they were built.
+  CandidateRows candidates_, wall_candidates_, wall_point_candidates_;
+  CandidateOrigin<2> candidates_origin_;
 
   // Neighbour lists of the current step: index, kernel gradient ∇ᵢWᵢⱼ and W. Built once
   // per step from the candidates, read by both pair loops. Particle i's row starts at
   // offset[i] and holds its candidate count rounded up to whole lanes: the neighbours
-  // are a subset of the candidates, so a row can never overflow, and a dense spot costs
-  // room only where it is.
+  // are a subset of the candidates, so a row can never overflow.
   struct NeighbourList {
     std::vector<std::size_t> offset;  // n + 1 entries
     std::vector<std::uint32_t> count, index;
     std::vector<double> gx, gy, w;
-    // Rows sized for the candidate counts `candidates` of n particles.
-    void lay_out(const std::vector<std::uint32_t>& candidates, std::size_t n);
+    // Rows sized for the candidate rows of n particles.
+    void lay_out(const CandidateRows& candidates, std::size_t n);
   };
   NeighbourList nb_, wall_nb_;
   std::unique_ptr<GasPhase> gas_;

@@ -15,9 +15,9 @@
 // which holds the particles and runs the steps.
 // The parts of the step that depend on the geometry only through the number of
 // dimensions (the leapfrog, the CFL step, the density floor, the free grains' release, the
-// walls' Coulomb friction, outlets, the domain check, re-sorting, the candidates'
-// staleness, total mass and kinetic energy) are one source with the 2-D solver,
-// templates on the dimension.
+// walls' Coulomb friction, outlets, the domain check, re-sorting, total mass and kinetic
+// energy, and the Verlet candidate rows with their staleness test, verlet.h) are one
+// source with the 2-D solver, templates on the dimension.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
@@ -57,23 +57,10 @@
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/solver.h"
+#include "grainflow/sph/verlet.h"
 #include "grainflow/sph/walls3d.h"
 
 namespace grainflow::sph {
-
-// Verlet candidate rows (Verlet 1967): per query point the points within the support
-// plus a skin of where they were when the rows were built, sorted by index, so that the
-// sums over them do not depend on when they were built (a restart sums in the order of
-// the uninterrupted run). Rebuilt when the displacements since then may add up to the
-// skin, after a re-sort, an outlet's removal and a gate's opening.
-struct CandidateRows {
-  std::vector<std::size_t> offset;  // points + 1
-  std::vector<std::uint32_t> index;
-  // For each of n query points, the points of `cells` (at px, py, pz) within `radius`.
-  void build(const CellList3& cells, double radius, std::size_t n, const double* qx,
-             const double* qy, const double* qz, const double* px, const double* py,
-             const double* pz);
-};
 
 // Rows of neighbours per point with the kernel terms of each pair: index, W and the
 // gradient factor F = (dW/dr)/r, so that ∇ᵢWᵢⱼ = F (xᵢ − xⱼ), recomputed from the
@@ -144,8 +131,8 @@ class Solver3 {
     std::vector<double> vx, vy, vz, rho;                  // extrapolated
     std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
     // Per wall at the current time: displacement from the rest position, velocity and
-    // acceleration; and the displacement when the candidate rows were built.
-    std::vector<Eigen::Vector3d> d, v, a, d_built;
+    // acceleration.
+    std::vector<Eigen::Vector3d> d, v, a;
     std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
     bool placed = false;                                  // `present` and `active` are set
     std::vector<std::uint32_t> active;                    // the points of present walls
@@ -187,8 +174,7 @@ class Solver3 {
 
   CellList3 cells_;
   CandidateRows candidates_, wall_candidates_;  // per particle: material and wall points
-  std::vector<double> x_built_, y_built_, z_built_;
-  bool candidates_valid_ = false;
+  CandidateOrigin<3> candidates_origin_;
   PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
   WallStage walls_;
