@@ -121,8 +121,7 @@ void kick(Particles& p, double half) {
 // The CFL step Δt = C h / max(c + |v|) over the particles (c of each one's material);
 // with no particles, or all at rest in materials without stiffness, the largest c.
 template <int D>
-double cfl_step(const Particles& p, const std::vector<double>& sound_speed, double cfl,
-                double h) {
+double cfl_step(const Particles& p, const std::vector<double>& sound_speed, double cfl, double h) {
   const auto v = Axes<D>::velocity(p);
   double rate = 0.0;
   const auto n = static_cast<std::ptrdiff_t>(p.size());
@@ -303,8 +302,7 @@ void check_domain(const Particles& p, const Domain& domain, double time) {
   const auto i = static_cast<std::size_t>(first);
   if (!finite(i))
     throw failure("the state became non-finite", time, p.id[i]);
-  throw failure("a particle left the domain: the walls do not contain the material", time,
-                p.id[i]);
+  throw failure("a particle left the domain: the walls do not contain the material", time, p.id[i]);
 }
 
 // The Coulomb friction of the walls on a particle (solver.h): against its slip relative to

@@ -10,6 +10,7 @@
 
 #include "grainflow/common/simd_clones.h"
 #include "pair_lanes.h"
+#include "pair_terms.h"
 #include "particle_steps.h"
 
 namespace grainflow::sph {
@@ -59,7 +60,8 @@ struct MomentumFields {
   const double *x, *y, *vx, *vy, *mass, *rho, *sound_speed;
   const double *txx, *tyy, *txy;  // σ/ρ²
   const double *rxx, *ryy, *rxy;  // artificial stress (zero where switched off)
-  double h, eta2, alpha, beta, inv_wdx;
+  pair_terms::Viscosity viscosity;
+  double inv_wdx;
 };
 
 // Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over the material neighbours.
@@ -71,25 +73,21 @@ void material_momentum(const MomentumFields& f, std::size_t i, const std::uint32
   const double txx_i = f.txx[i], tyy_i = f.tyy[i], txy_i = f.txy[i];
   const double rxx_i = f.rxx[i], ryy_i = f.ryy[i], rxy_i = f.rxy[i];
   const double ci = f.sound_speed[i], rho_i = f.rho[i];
-  const Double4 zero = {};
+  const double minus_half_alpha = -f.viscosity.alpha * 0.5;
   Double4 ax = {}, ay = {};
   for (std::size_t q = 0; q < count; q += kLanes) {
     Gather4 at;
     std::memcpy(at.j, index + q, sizeof at.j);
     const Double4 gxq = load4(gx + q), gyq = load4(gy + q);
     const Double4 dx = xi - at(f.x), dy = yi - at(f.y);
-    const Double4 fw = load4(w + q) * f.inv_wdx;
-    const Double4 f4 = (fw * fw) * (fw * fw);
+    const Double4 f4 = pair_terms::tensile_factor(load4(w + q), f.inv_wdx);
     Double4 txx = txx_i + at(f.txx) + (rxx_i + at(f.rxx)) * f4;
     Double4 tyy = tyy_i + at(f.tyy) + (ryy_i + at(f.ryy)) * f4;
     const Double4 txy = txy_i + at(f.txy) + (rxy_i + at(f.rxy)) * f4;
-    // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
-    // is random across the neighbours) and with one division.
     const Double4 approach = (vxi - at(f.vx)) * dx + (vyi - at(f.vy)) * dy;
-    const Double4 hv = f.h * (approach < zero ? approach : zero);
-    const Double4 d = dx * dx + dy * dy + f.eta2;
-    const Double4 pi = hv * (-f.alpha * 0.5 * (ci + at(f.sound_speed)) * d + f.beta * hv) /
-                       (0.5 * d * d * (rho_i + at(f.rho)));
+    const Double4 pi = pair_terms::artificial_viscosity(
+        f.viscosity, approach, dx * dx + dy * dy,
+        Double4(minus_half_alpha * (ci + at(f.sound_speed))), Double4(rho_i + at(f.rho)));
     txx -= pi;
     tyy -= pi;
     const Double4 m = at(f.mass);
@@ -456,19 +454,19 @@ void Solver::build_neighbour_lists() {
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const std::size_t base = nb_.offset[i], wbase = wall_nb_.offset[i];
-    const std::size_t c =
-        gather_neighbours(kernel_, x[i], y[i], candidates_.row(i), candidates_.size(i), x, y, nb_.index.data() + base, nb_.gx.data() + base,
-                          nb_.gy.data() + base, nb_.w.data() + base);
+    const std::size_t c = gather_neighbours(
+        kernel_, x[i], y[i], candidates_.row(i), candidates_.size(i), x, y, nb_.index.data() + base,
+        nb_.gx.data() + base, nb_.gy.data() + base, nb_.w.data() + base);
     nb_.count[i] = static_cast<std::uint32_t>(c);
     // Null entries up to whole lanes (each row is a multiple of the lanes).
     for (std::size_t q = base + c; q < base + padded(c); ++q) {
       nb_.index[q] = static_cast<std::uint32_t>(i);
       nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
     }
-    std::size_t cw = gather_neighbours(
-        kernel_, x[i], y[i], wall_candidates_.row(i), wall_candidates_.size(i), wx_.data(),
-        wy_.data(), wall_nb_.index.data() + wbase,
-        wall_nb_.gx.data() + wbase, wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
+    std::size_t cw = gather_neighbours(kernel_, x[i], y[i], wall_candidates_.row(i),
+                                       wall_candidates_.size(i), wx_.data(), wy_.data(),
+                                       wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
+                                       wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
     const std::uint64_t ends = cw > 0 ? walls_ended_at(x[i], y[i]) : 0;
     if (ends != 0)
       cw = drop_ended_walls(ends, wbase, cw);
@@ -523,8 +521,7 @@ std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::
 void Solver::release_free_grain(std::size_t i) {
   rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   p_.ax[i] = 0.0;  // the density rate (update_rates_and_stress)
-  steps::release_free_grain<2>(setup_.materials[static_cast<std::size_t>(p_.material[i])], p_,
-                               i);
+  steps::release_free_grain<2>(setup_.materials[static_cast<std::size_t>(p_.material[i])], p_, i);
 }
 
 void Solver::update_rates_and_stress(double dt) {
@@ -627,16 +624,15 @@ void Solver::extrapolate_wall_velocity() {
     const WallPoint& wp = wall_points_[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, svx = 0.0, svy = 0.0;
-    for_each_within_support(
-        kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k), xk, yk,
-        p_.x.data(), p_.y.data(),
-        [&](std::uint32_t j, double, double, double w) {
-          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
-            return;
-          sw += w;
-          svx += p_.vx[j] * w;
-          svy += p_.vy[j] * w;
-        });
+    for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
+                            xk, yk, p_.x.data(), p_.y.data(),
+                            [&](std::uint32_t j, double, double, double w) {
+                              if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
+                                return;
+                              sw += w;
+                              svx += p_.vx[j] * w;
+                              svy += p_.vy[j] * w;
+                            });
     const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
     if (wp.corner) {
@@ -674,20 +670,19 @@ void Solver::extrapolate_wall_stress() {
     const WallPoint& wp = wall_points_[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
-    for_each_within_support(
-        kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k), xk, yk,
-        p_.x.data(), p_.y.data(),
-        [&](std::uint32_t j, double dx, double dy, double w) {
-          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
-            return;
-          sw += w;
-          sxx += p_.sxx[j] * w;
-          syy += p_.syy[j] * w;
-          sxy += p_.sxy[j] * w;
-          srho += p_.density[j] * w;
-          hx += p_.density[j] * dx * w;
-          hy += p_.density[j] * dy * w;
-        });
+    for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
+                            xk, yk, p_.x.data(), p_.y.data(),
+                            [&](std::uint32_t j, double dx, double dy, double w) {
+                              if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
+                                return;
+                              sw += w;
+                              sxx += p_.sxx[j] * w;
+                              syy += p_.syy[j] * w;
+                              sxy += p_.sxy[j] * w;
+                              srho += p_.density[j] * w;
+                              hx += p_.density[j] * dx * w;
+                              hy += p_.density[j] * dy * w;
+                            });
     if (sw <= 0.0) {
       wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
       wrho_[k] = rho0;
@@ -738,6 +733,7 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
   const SolverParams& sp = setup_.params;
   const double h = kernel_.h, eta2 = 0.01 * h * h;
   const double alpha = sp.viscosity_alpha, beta = sp.viscosity_beta;
+  const pair_terms::Viscosity viscosity{h, eta2, alpha, beta};
   const bool use_r = sp.artificial_stress > 0.0;
   const double inv_wdx = 1.0 / w_dx_;
   const double wall_volume = sp.spacing * sp.spacing;
@@ -766,16 +762,15 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     double tyy = ayy_i * r_w + wsyy_[k] * inv_r2w;
     double txy = axy_i * r_w + wsxy_[k] * inv_r2w;
     if (use_r) {
-      const double fw = w * inv_wdx;
-      const double f4 = (fw * fw) * (fw * fw);
+      const double f4 = pair_terms::tensile_factor(w, inv_wdx);
       txx += rxx_i * f4;
       tyy += ryy_i * f4;
       txy += rxy_i * f4;
     }
     const Eigen::Vector2d& vw = wall_v_[wall];
-    const double hv = h * std::min((vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy, 0.0);
-    const double d = dx * dx + dy * dy + eta2;
-    const double pi_iw = hv * (-alpha * ci * d + beta * hv) / (0.5 * d * d * (rho_i + rho_w));
+    const double pi_iw =
+        pair_terms::artificial_viscosity(viscosity, (vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy,
+                                         dx * dx + dy * dy, -alpha * ci, rho_i + rho_w);
     txx -= pi_iw;
     tyy -= pi_iw;
     const double ax = m_w * (txx * gx + txy * gy), ay = m_w * (txy * gx + tyy * gy);
@@ -790,8 +785,8 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     sw += w;
   }
   t.weight = sw;
-  const Eigen::Vector2d friction = steps::coulomb_friction<2>(
-      {t.ax, t.ay}, {nwx, nwy}, mu_w, {vxi, vyi}, {vwx, vwy}, sw, dt);
+  const Eigen::Vector2d friction =
+      steps::coulomb_friction<2>({t.ax, t.ay}, {nwx, nwy}, mu_w, {vxi, vyi}, {vwx, vwy}, sw, dt);
   t.friction_x = friction.x();
   t.friction_y = friction.y();
   return t;
@@ -934,9 +929,10 @@ void Solver::compute_accelerations(double dt) {
   const double* sr_xx = txx_.data();
   const double* sr_yy = tyy_.data();
   const double* sr_xy = txy_.data();
-  const MomentumFields fields{x,     y,     vx,       vy,       mass,     pair_rho, cs,
-                              sr_xx, sr_yy, sr_xy,    pair_rxx, pair_ryy, pair_rxy, h,
-                              eta2,  alpha, beta,     inv_wdx};
+  const MomentumFields fields{
+      x,      y,     vx,    vy,       mass,     pair_rho, cs,
+      sr_xx,  sr_yy, sr_xy, pair_rxx, pair_ryy, pair_rxy, {h, eta2, alpha, beta},
+      inv_wdx};
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);

@@ -13,6 +13,7 @@
 
 #include "grainflow/common/simd_clones.h"
 #include "pair_lanes.h"
+#include "pair_terms.h"
 #include "particle_steps.h"
 
 namespace grainflow::sph {
@@ -98,7 +99,8 @@ void material_velocity_gradient(const double* x, const double* y, const double* 
 
 // The constants of the momentum pair term.
 struct MomentumConstants {
-  double h, eta2, alpha, beta, inv_wdx;
+  pair_terms::Viscosity viscosity;
+  double inv_wdx;
   bool artificial_stress;
 };
 
@@ -148,7 +150,6 @@ void material_momentum(const detail::PairField3* field, const MomentumConstants&
                        const double* w, std::size_t count, double a[3]) {
   using Field = detail::PairField3;
   const Field& fi = field[i];
-  const Double4 zero = {};
   Double4 ax = {}, ay = {}, az = {};
   for (std::size_t q = 0; q < count; q += kLanes) {
     const Records4<Field> fj(field, index + q);
@@ -160,7 +161,7 @@ void material_momentum(const detail::PairField3* field, const MomentumConstants&
             tzz = fi.tzz + fj[offsetof(Field, tzz)], txy = fi.txy + fj[offsetof(Field, txy)],
             txz = fi.txz + fj[offsetof(Field, txz)], tyz = fi.tyz + fj[offsetof(Field, tyz)];
     if (k.artificial_stress) {
-      const Double4 fw = load4(w + q) * k.inv_wdx, f4 = (fw * fw) * (fw * fw);
+      const Double4 f4 = pair_terms::tensile_factor(load4(w + q), k.inv_wdx);
       txx += (fi.rxx + fj[offsetof(Field, rxx)]) * f4;
       tyy += (fi.ryy + fj[offsetof(Field, ryy)]) * f4;
       tzz += (fi.rzz + fj[offsetof(Field, rzz)]) * f4;
@@ -168,17 +169,14 @@ void material_momentum(const detail::PairField3* field, const MomentumConstants&
       txz += (fi.rxz + fj[offsetof(Field, rxz)]) * f4;
       tyz += (fi.ryz + fj[offsetof(Field, ryz)]) * f4;
     }
-    // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
-    // is random across the neighbours). The particle itself and the null entries
-    // (dx = 0, F = 0) add exactly zero; d > 0 keeps them finite.
+    // The particle itself and the null entries (dx = 0, F = 0) add exactly zero.
     const Double4 approach = (fi.vx - fj[offsetof(Field, vx)]) * dx +
                              (fi.vy - fj[offsetof(Field, vy)]) * dy +
                              (fi.vz - fj[offsetof(Field, vz)]) * dz;
-    const Double4 hv = k.h * (approach < zero ? approach : zero);
-    const Double4 d = dx * dx + dy * dy + dz * dz + k.eta2;
-    const Double4 pi =
-        hv * (-k.alpha * 0.5 * (fi.c + fj[offsetof(Field, c)]) * d + k.beta * hv) /
-        (0.5 * d * d * (fi.rho + fj[offsetof(Field, rho)]));
+    const Double4 pi = pair_terms::artificial_viscosity(
+        k.viscosity, approach, dx * dx + dy * dy + dz * dz,
+        Double4(-k.viscosity.alpha * 0.5 * (fi.c + fj[offsetof(Field, c)])),
+        Double4(fi.rho + fj[offsetof(Field, rho)]));
     txx -= pi;
     tyy -= pi;
     tzz -= pi;
@@ -765,6 +763,7 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
   const double h = kernel_.h, eta2 = 0.01 * h * h;
   const double wall_volume = sp.spacing * sp.spacing * sp.spacing;
   const double inv_wdx = 1.0 / w_dx_;
+  const pair_terms::Viscosity viscosity{h, eta2, sp.viscosity_alpha, sp.viscosity_beta};
   const Eigen::Vector3d xi(p_.x[i], p_.y[i], p_.z[i]), vi(p_.vx[i], p_.vy[i], p_.vz[i]);
   const PairField& fi = pair_[i];
   const double rho_i = fi.rho, ci = fi.c;
@@ -782,16 +781,14 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
                     fi.tzz + walls_.szz[k] * inv_r2w, fi.txy + walls_.sxy[k] * inv_r2w,
                     fi.txz + walls_.sxz[k] * inv_r2w, fi.tyz + walls_.syz[k] * inv_r2w};
     if (sp.artificial_stress > 0.0) {
-      const double fw = w * inv_wdx, f4 = (fw * fw) * (fw * fw);
+      const double f4 = pair_terms::tensile_factor(w, inv_wdx);
       const double ri[6] = {fi.rxx, fi.ryy, fi.rzz, fi.rxy, fi.rxz, fi.ryz};
       for (int c = 0; c < 6; ++c)
         tm[c] += ri[c] * f4;
     }
     const Eigen::Vector3d vw(walls_.vx[k], walls_.vy[k], walls_.vz[k]);
-    const double hv = h * std::min((vi - vw).dot(dx), 0.0);
-    const double d = dx.squaredNorm() + eta2;
-    const double pi = hv * (-sp.viscosity_alpha * ci * d + sp.viscosity_beta * hv) /
-                      (0.5 * d * d * (rho_i + rho_w));
+    const double pi = pair_terms::artificial_viscosity(
+        viscosity, (vi - vw).dot(dx), dx.squaredNorm(), -sp.viscosity_alpha * ci, rho_i + rho_w);
     tm[XX] -= pi;
     tm[YY] -= pi;
     tm[ZZ] -= pi;
@@ -816,8 +813,8 @@ void Solver3::compute_accelerations(double dt) {
   const SolverParams& sp = setup_.params;
   const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double h = kernel_.h, eta2 = 0.01 * h * h, inv_wdx = 1.0 / w_dx_;
-  const MomentumConstants k{h, eta2, sp.viscosity_alpha, sp.viscosity_beta, inv_wdx,
-                            sp.artificial_stress > 0.0};
+  const MomentumConstants k{
+      {h, eta2, sp.viscosity_alpha, sp.viscosity_beta}, inv_wdx, sp.artificial_stress > 0.0};
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {

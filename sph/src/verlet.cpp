@@ -44,21 +44,19 @@ void CandidateRows::build(const CellList& cells, double radius, std::size_t n, c
                           const std::uint8_t* keep) {
   const double cut2 = radius * radius;
   build_rows(
-      *this, n,
-      [&](std::size_t i, auto&& f) { cells.for_each_candidate(qx[i], qy[i], f); },
+      *this, n, [&](std::size_t i, auto&& f) { cells.for_each_candidate(qx[i], qy[i], f); },
       [&](std::size_t i, std::uint32_t j) {
         const double dx = qx[i] - px[j], dy = qy[i] - py[j];
         return dx * dx + dy * dy < cut2 && !(skip_self && j == i) && (!keep || keep[j]);
       });
 }
 
-void CandidateRows::build(const CellList3& cells, double radius, std::size_t n,
-                          const double* qx, const double* qy, const double* qz,
-                          const double* px, const double* py, const double* pz) {
+void CandidateRows::build(const CellList3& cells, double radius, std::size_t n, const double* qx,
+                          const double* qy, const double* qz, const double* px, const double* py,
+                          const double* pz) {
   const double cut2 = radius * radius;
   build_rows(
-      *this, n,
-      [&](std::size_t i, auto&& f) { cells.for_each_candidate(qx[i], qy[i], qz[i], f); },
+      *this, n, [&](std::size_t i, auto&& f) { cells.for_each_candidate(qx[i], qy[i], qz[i], f); },
       [&](std::size_t i, std::uint32_t j) {
         const double dx = qx[i] - px[j], dy = qy[i] - py[j], dz = qz[i] - pz[j];
         return dx * dx + dy * dy + dz * dz < cut2;
