@@ -16,8 +16,9 @@
 // The parts of the step that depend on the geometry only through the number of
 // dimensions (the leapfrog, the CFL step, the density floor, the free grains' release, the
 // walls' Coulomb friction, outlets, the domain check, re-sorting, total mass and kinetic
-// energy, and the Verlet candidate rows with their staleness test, verlet.h) are one
-// source with the 2-D solver, templates on the dimension.
+// energy, the Verlet candidate rows with their staleness test (verlet.h), and of the
+// momentum pair sums Monaghan's viscosity and the artificial-stress factor) are one
+// source with the 2-D solver, templates on the dimension or on the number type.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of

@@ -70,8 +70,7 @@ class CandidateOrigin {
   void invalidate() { valid_ = false; }
 
   // Whether the rows must be rebuilt; `skin` is the skin's length (0: every step).
-  bool stale(const Particles& p, const std::vector<Vector>& wall_displacement,
-             double skin) const;
+  bool stale(const Particles& p, const std::vector<Vector>& wall_displacement, double skin) const;
 
  private:
   static std::array<const double*, D> positions(const Particles& p) {
