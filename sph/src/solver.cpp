@@ -10,6 +10,8 @@
 
 #include "grainflow/common/simd_clones.h"
 #include "pair_lanes.h"
+#include "pair_terms.h"
+#include "particle_steps.h"
 
 namespace grainflow::sph {
 
@@ -58,7 +60,8 @@ struct MomentumFields {
   const double *x, *y, *vx, *vy, *mass, *rho, *sound_speed;
   const double *txx, *tyy, *txy;  // σ/ρ²
   const double *rxx, *ryy, *rxy;  // artificial stress (zero where switched off)
-  double h, eta2, alpha, beta, inv_wdx;
+  pair_terms::Viscosity viscosity;
+  double inv_wdx;
 };
 
 // Σⱼ mⱼ (σᵢ/ρᵢ² + σⱼ/ρⱼ² + (Rᵢ + Rⱼ) fᵢⱼ⁴ − Πᵢⱼ I)·∇ᵢWᵢⱼ over the material neighbours.
@@ -70,25 +73,21 @@ void material_momentum(const MomentumFields& f, std::size_t i, const std::uint32
   const double txx_i = f.txx[i], tyy_i = f.tyy[i], txy_i = f.txy[i];
   const double rxx_i = f.rxx[i], ryy_i = f.ryy[i], rxy_i = f.rxy[i];
   const double ci = f.sound_speed[i], rho_i = f.rho[i];
-  const Double4 zero = {};
+  const double minus_half_alpha = -f.viscosity.alpha * 0.5;
   Double4 ax = {}, ay = {};
   for (std::size_t q = 0; q < count; q += kLanes) {
     Gather4 at;
     std::memcpy(at.j, index + q, sizeof at.j);
     const Double4 gxq = load4(gx + q), gyq = load4(gy + q);
     const Double4 dx = xi - at(f.x), dy = yi - at(f.y);
-    const Double4 fw = load4(w + q) * f.inv_wdx;
-    const Double4 f4 = (fw * fw) * (fw * fw);
+    const Double4 f4 = pair_terms::tensile_factor(load4(w + q), f.inv_wdx);
     Double4 txx = txx_i + at(f.txx) + (rxx_i + at(f.rxx)) * f4;
     Double4 tyy = tyy_i + at(f.tyy) + (ryy_i + at(f.ryy)) * f4;
     const Double4 txy = txy_i + at(f.txy) + (rxy_i + at(f.rxy)) * f4;
-    // Πᵢⱼ for approaching pairs, zero otherwise, without a branch (the sign of vᵢⱼ·xᵢⱼ
-    // is random across the neighbours) and with one division.
     const Double4 approach = (vxi - at(f.vx)) * dx + (vyi - at(f.vy)) * dy;
-    const Double4 hv = f.h * (approach < zero ? approach : zero);
-    const Double4 d = dx * dx + dy * dy + f.eta2;
-    const Double4 pi = hv * (-f.alpha * 0.5 * (ci + at(f.sound_speed)) * d + f.beta * hv) /
-                       (0.5 * d * d * (rho_i + at(f.rho)));
+    const Double4 pi = pair_terms::artificial_viscosity(
+        f.viscosity, approach, dx * dx + dy * dy,
+        Double4(minus_half_alpha * (ci + at(f.sound_speed))), Double4(rho_i + at(f.rho)));
     txx -= pi;
     tyy -= pi;
     const Double4 m = at(f.mass);
@@ -160,20 +159,6 @@ void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidat
   }
 }
 
-// Slots per particle of a list of the points within `radius`: 1.6 times the mean count
-// on the initial lattice, plus 4, rounded up to whole lanes (a list that overflows is
-// rebuilt with room for its longest row).
-std::size_t list_capacity(double radius, double spacing) {
-  const double ratio = radius / spacing;
-  return padded(static_cast<std::size_t>(1.6 * 3.1416 * ratio * ratio) + 4);
-}
-
-std::runtime_error failure(const std::string& what, double t, std::int64_t id) {
-  std::ostringstream out;
-  out << what << " (particle " << id << ", t = " << t << " s)";
-  return std::runtime_error(out.str());
-}
-
 }  // namespace
 
 Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t step,
@@ -190,12 +175,10 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
         "the gas phase and the side faces' friction are plane strain only");
   kernel_ = make_kernel(sp.kernel, 2, sp.h_factor * sp.spacing);
   w_dx_ = kernel_value(kernel_, sp.spacing);
-  for (const Material& m : setup_.materials) {
-    const auto* dp = std::get_if<DruckerPrager>(&m.model);
-    dp_.push_back(dp ? cone_coefficients(*dp) : DruckerPragerCoefficients{});
-    sound_speed_.push_back(sound_speed(m));
-    min_density_.push_back(sp.min_density_ratio * m.density);
-  }
+  steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
+  dp_ = std::move(table.cone);
+  sound_speed_ = std::move(table.sound_speed);
+  min_density_ = std::move(table.min_density);
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   wall_reach_ = kernel_.support() + layers * sp.spacing;
   for (std::size_t w = 0; w < setup_.walls.size(); ++w)
@@ -251,33 +234,15 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
 }
 
 double Solver::stable_dt() const {
-  double rate = 0.0;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static) reduction(max : rate)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double v = std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]);
-    rate = std::max(rate, sound_speed_[static_cast<std::size_t>(p_.material[i])] + v);
-  }
-  if (rate <= 0.0) {
-    for (double c : sound_speed_)
-      rate = std::max(rate, c);
-  }
-  return setup_.params.cfl * kernel_.h / rate;
+  return steps::cfl_step<2>(p_, sound_speed_, setup_.params.cfl, kernel_.h);
 }
 
 double Solver::total_mass() const {
-  double m = 0.0;
-  for (double mi : p_.mass)
-    m += mi;
-  return m;
+  return steps::total_mass(p_);
 }
 
 double Solver::kinetic_energy() const {
-  double e = 0.0;
-  for (std::size_t i = 0; i < p_.size(); ++i)
-    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i]);
-  return e;
+  return steps::kinetic_energy<2>(p_);
 }
 
 void Solver::place_walls() {
@@ -301,7 +266,7 @@ void Solver::place_walls() {
   for (std::size_t w = 0; w < nwalls; ++w) {
     const std::uint8_t present = wall_present(w) ? 1 : 0;
     if (present != walls_present_[w])
-      candidates_valid_ = false;
+      candidates_origin_.invalidate();
     walls_present_[w] = present;
   }
 }
@@ -385,170 +350,51 @@ void Solver::remove_outlet_particles() {
         return true;
     return false;
   };
-  // Most steps remove nothing: look in parallel first, remove in order only then.
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  bool any = false;
-#pragma omp parallel for schedule(static) reduction(|| : any)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii)
-    any = any || in_outlet(static_cast<std::size_t>(ii));
-  if (!any)
-    return;
-  std::vector<std::uint8_t> keep(p_.size(), 1);
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (in_outlet(i)) {
-      keep[i] = 0;
-      discharged_mass_ += p_.mass[i];
-    }
-  }
-  p_.compact(keep);
-  candidates_valid_ = false;
+  if (steps::remove_particles(p_, in_outlet, discharged_mass_))
+    candidates_origin_.invalidate();
 }
 
 void Solver::check_domain() const {
-  const Domain& d = setup_.domain;
-  auto finite = [this](std::size_t i) {
-    return std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) && std::isfinite(p_.vx[i]) &&
-           std::isfinite(p_.vy[i]) && std::isfinite(p_.sxx[i]) && std::isfinite(p_.syy[i]);
-  };
-  // The first offending particle in index order, whatever the thread count.
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  std::ptrdiff_t first = n;
-#pragma omp parallel for schedule(static) reduction(min : first)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const bool inside =
-        p_.x[i] >= d.x_min && p_.x[i] <= d.x_max && p_.y[i] >= d.y_min && p_.y[i] <= d.y_max;
-    if (!inside || !finite(i))
-      first = std::min(first, ii);
-  }
-  if (first == n)
-    return;
-  const std::int64_t id = p_.id[static_cast<std::size_t>(first)];
-  if (!finite(static_cast<std::size_t>(first)))
-    throw failure("the state became non-finite", time_, id);
-  throw failure("a particle left the domain: the walls do not contain the material", time_, id);
+  steps::check_domain<2>(p_, setup_.domain, time_);
 }
 
 void Solver::sort_particles() {
-  cells_.build(p_.x.data(), p_.y.data(), p_.size(), kernel_.support());
-  p_.permute(cells_.order());
-  candidates_valid_ = false;
+  steps::sort_by_cell<2>(cells_, p_, kernel_.support());
+  candidates_origin_.invalidate();
 }
 
-// Stale once a pair may have come within the support without being a candidate: two
-// particles can each have moved by the largest particle displacement, a particle and a
-// wall point by it and the largest wall displacement.
 bool Solver::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  if (!candidates_valid_ || sp.neighbour_skin <= 0.0)
-    return true;
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
-  double moved2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : moved2)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    const double dx = p_.x[i] - x_built_[i], dy = p_.y[i] - y_built_[i];
-    moved2 = std::max(moved2, dx * dx + dy * dy);
-  }
-  double wall_moved2 = 0.0;
-  for (std::size_t w = 0; w < wall_d_.size(); ++w)
-    wall_moved2 = std::max(wall_moved2, (wall_d_[w] - wall_d_built_[w]).squaredNorm());
-  const double moved = std::sqrt(moved2);
-  return moved + std::max(moved, std::sqrt(wall_moved2)) >= sp.neighbour_skin * sp.spacing;
+  return candidates_origin_.stale(p_, wall_d_, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver::build_candidate_lists() {
   const SolverParams& sp = setup_.params;
   const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
-  const double reach2 = reach * reach;
   const std::size_t n = p_.size(), nw = wx_.size();
-  cells_.build(p_.x.data(), p_.y.data(), n, reach);
+  const double* x = p_.x.data();
+  const double* y = p_.y.data();
+  cells_.build(x, y, n, reach);
   wall_cells_.build(wx_.data(), wy_.data(), nw, reach);
-  if (candidates_.capacity == 0) {
-    candidates_.capacity = list_capacity(reach, sp.spacing);
-    wall_candidates_.capacity = wall_point_candidates_.capacity = candidates_.capacity;
-  }
-  // The points of `cells` within reach of (qx, qy), sorted by index, into row `row`;
-  // returns how many there are, which is more than the row holds when it overflowed.
-  // With `wall_points`, the points of walls that are gone (opened gates) are left out.
-  auto gather = [reach2, this](const CellList& cells, const double* px, const double* py,
-                               double qx, double qy, CandidateList& list, std::size_t row,
-                               std::int64_t self, bool wall_points) {
-    std::uint32_t* out = list.index.data() + row * list.capacity;
-    std::size_t c = 0;
-    cells.for_each_candidate(qx, qy, [&](std::uint32_t j) {
-      const double dx = qx - px[j], dy = qy - py[j];
-      if (dx * dx + dy * dy >= reach2 || static_cast<std::int64_t>(j) == self)
-        return;
-      if (wall_points && !walls_present_[static_cast<std::size_t>(wall_points_[j].wall)])
-        return;
-      if (c < list.capacity)
-        out[c] = j;
-      ++c;
-    });
-    const std::size_t kept = std::min(c, list.capacity);
-    std::sort(out, out + kept);
-    list.count[row] = static_cast<std::uint32_t>(kept);
-    return c;
-  };
-  // A list that overflowed is rebuilt with room for its longest row and a quarter more,
-  // so that one dense spot does not double every row.
-  auto grow = [](CandidateList& list, std::size_t longest) {
-    if (longest <= list.capacity)
-      return false;
-    list.capacity = padded(longest + longest / 4);
-    return true;
-  };
-  for (;;) {
-    for (CandidateList* l : {&candidates_, &wall_candidates_})
-      l->count.assign(n, 0), l->index.resize(n * l->capacity);
-    wall_point_candidates_.count.assign(nw, 0);
-    wall_point_candidates_.index.resize(nw * wall_point_candidates_.capacity);
-    std::size_t longest = 0, wall_longest = 0, point_longest = 0;
-    const double* x = p_.x.data();
-    const double* y = p_.y.data();
-#pragma omp parallel for schedule(static) reduction(max : longest, wall_longest)
-    for (std::ptrdiff_t ii = 0; ii < static_cast<std::ptrdiff_t>(n); ++ii) {
-      const auto i = static_cast<std::size_t>(ii);
-      longest = std::max(longest, gather(cells_, x, y, x[i], y[i], candidates_, i, ii, false));
-      wall_longest = std::max(wall_longest, gather(wall_cells_, wx_.data(), wy_.data(), x[i], y[i],
-                                                   wall_candidates_, i, -1, true));
-    }
-#pragma omp parallel for schedule(static) reduction(max : point_longest)
-    for (std::ptrdiff_t kk = 0; kk < static_cast<std::ptrdiff_t>(nw); ++kk) {
-      const auto k = static_cast<std::size_t>(kk);
-      point_longest = std::max(point_longest,
-                               gather(cells_, x, y, wx_[k], wy_[k], wall_point_candidates_, k, -1,
-                                      false));
-    }
-    const bool grown = grow(candidates_, longest);
-    const bool wall_grown = grow(wall_candidates_, wall_longest);
-    const bool point_grown = grow(wall_point_candidates_, point_longest);
-    if (!grown && !wall_grown && !point_grown)
-      break;
-  }
-  nb_.lay_out(candidates_.count, n);
-  wall_nb_.lay_out(wall_candidates_.count, n);
-  x_built_ = p_.x;
-  y_built_ = p_.y;
-  wall_d_built_ = wall_d_;
-  candidates_valid_ = true;
+  // The points of walls that are gone (opened gates) are nobody's candidates.
+  std::vector<std::uint8_t> present(nw);
+  for (std::size_t k = 0; k < nw; ++k)
+    present[k] = walls_present_[static_cast<std::size_t>(wall_points_[k].wall)];
+  candidates_.build(cells_, reach, n, x, y, x, y, true);
+  wall_candidates_.build(wall_cells_, reach, n, x, y, wx_.data(), wy_.data(), false,
+                         present.data());
+  wall_point_candidates_.build(cells_, reach, nw, wx_.data(), wy_.data(), x, y);
+  nb_.lay_out(candidates_, n);
+  wall_nb_.lay_out(wall_candidates_, n);
+  candidates_origin_.record(p_, wall_d_);
 }
 
 void Solver::step() {
   const SolverParams& sp = setup_.params;
   const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
-  const auto n = static_cast<std::ptrdiff_t>(p_.size());
   const double half = 0.5 * dt;
   ring_.gradient_fresh = false;  // the particles move
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-    p_.x[i] += dt * p_.vx[i];
-    p_.y[i] += dt * p_.vy[i];
-  }
+  steps::kick_drift<2>(p_, half, dt);
   time_ += dt;
   ++step_;
   place_walls();
@@ -564,21 +410,15 @@ void Solver::step() {
   update_rates_and_stress(dt);
   extrapolate_wall_stress();
   compute_accelerations(dt);
-  const auto m = static_cast<std::ptrdiff_t>(p_.size());
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < m; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.vx[i] += half * p_.ax[i];
-    p_.vy[i] += half * p_.ay[i];
-  }
+  steps::kick<2>(p_, half);
   last_dt_ = dt;
 }
 
-void Solver::NeighbourList::lay_out(const std::vector<std::uint32_t>& candidates, std::size_t n) {
+void Solver::NeighbourList::lay_out(const CandidateRows& candidates, std::size_t n) {
   offset.resize(n + 1);
   offset[0] = 0;
   for (std::size_t i = 0; i < n; ++i)
-    offset[i + 1] = offset[i] + padded(candidates[i]);
+    offset[i + 1] = offset[i] + padded(candidates.size(i));
   count.resize(n);
   index.resize(offset[n]);
   gx.resize(offset[n]);
@@ -587,12 +427,7 @@ void Solver::NeighbourList::lay_out(const std::vector<std::uint32_t>& candidates
 }
 
 double Solver::mean_neighbours() const {
-  if (nb_.count.empty())
-    return 0.0;
-  double sum = 0.0;
-  for (std::uint32_t c : nb_.count)
-    sum += c;
-  return sum / static_cast<double>(nb_.count.size());
+  return steps::mean_count(nb_.count);
 }
 
 std::size_t Solver::bytes_per_particle() const {
@@ -600,8 +435,8 @@ std::size_t Solver::bytes_per_particle() const {
   const std::size_t list = sizeof(std::uint32_t) + 3 * sizeof(double);
   const std::size_t entries = nb_.index.size() + wall_nb_.index.size();
   const std::size_t verlet =
-      (candidates_.capacity + wall_candidates_.capacity + 2) * sizeof(std::uint32_t) +
-      2 * sizeof(double);
+      (candidates_.index.size() + wall_candidates_.index.size()) * sizeof(std::uint32_t) / n +
+      2 * sizeof(std::size_t) + 2 * sizeof(double);
   // Work arrays: R, σ/ρ², m/ρ and the sound speed per particle, and the wall-end bits.
   return p_.bytes_per_particle() + 8 * sizeof(double) + sizeof(std::uint64_t) +
          2 * sizeof(std::uint32_t) + entries * list / n +
@@ -619,20 +454,19 @@ void Solver::build_neighbour_lists() {
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     const std::size_t base = nb_.offset[i], wbase = wall_nb_.offset[i];
-    const std::size_t c =
-        gather_neighbours(kernel_, x[i], y[i], candidates_.index.data() + i * candidates_.capacity,
-                          candidates_.count[i], x, y, nb_.index.data() + base, nb_.gx.data() + base,
-                          nb_.gy.data() + base, nb_.w.data() + base);
+    const std::size_t c = gather_neighbours(
+        kernel_, x[i], y[i], candidates_.row(i), candidates_.size(i), x, y, nb_.index.data() + base,
+        nb_.gx.data() + base, nb_.gy.data() + base, nb_.w.data() + base);
     nb_.count[i] = static_cast<std::uint32_t>(c);
     // Null entries up to whole lanes (each row is a multiple of the lanes).
     for (std::size_t q = base + c; q < base + padded(c); ++q) {
       nb_.index[q] = static_cast<std::uint32_t>(i);
       nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
     }
-    std::size_t cw = gather_neighbours(
-        kernel_, x[i], y[i], wall_candidates_.index.data() + i * wall_candidates_.capacity,
-        wall_candidates_.count[i], wx_.data(), wy_.data(), wall_nb_.index.data() + wbase,
-        wall_nb_.gx.data() + wbase, wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
+    std::size_t cw = gather_neighbours(kernel_, x[i], y[i], wall_candidates_.row(i),
+                                       wall_candidates_.size(i), wx_.data(), wy_.data(),
+                                       wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
+                                       wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
     const std::uint64_t ends = cw > 0 ? walls_ended_at(x[i], y[i]) : 0;
     if (ends != 0)
       cw = drop_ended_walls(ends, wbase, cw);
@@ -682,21 +516,12 @@ std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::
   return kept - base;
 }
 
-// A free grain (solver.h) carries no stress and holds its density. A Krieg grain's
-// volumetric strain goes to where its unloading line reaches zero pressure, so that it
-// does not regain its former pressure on landing.
+// A free grain (solver.h; steps::release_free_grain) with no artificial stress and no
+// density rate.
 void Solver::release_free_grain(std::size_t i) {
   rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   p_.ax[i] = 0.0;  // the density rate (update_rates_and_stress)
-  const Material& material = setup_.materials[static_cast<std::size_t>(p_.material[i])];
-  MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i], p_.plastic_strain[i]};
-  Stress s;
-  release_stress(material, state, s);
-  p_.sxx[i] = s.xx;
-  p_.syy[i] = s.yy;
-  p_.sxy[i] = s.xy;
-  p_.szz[i] = s.zz;
-  p_.volumetric_strain[i] = state.volumetric_strain;
+  steps::release_free_grain<2>(setup_.materials[static_cast<std::size_t>(p_.material[i])], p_, i);
 }
 
 void Solver::update_rates_and_stress(double dt) {
@@ -765,17 +590,10 @@ void Solver::update_rates_and_stress(double dt) {
     }
     const auto mat = static_cast<std::size_t>(p_.material[i]);
     const Material& material = setup_.materials[mat];
-    Stress s{p_.sxx[i], p_.syy[i], p_.sxy[i], p_.szz[i]};
-    MaterialState state{p_.volumetric_strain[i], p_.volumetric_strain_min[i],
-                        p_.plastic_strain[i]};
+    Stress s = steps::stress_of<2>(p_, i);
+    MaterialState state = steps::material_state(p_, i);
     update_stress(material, dp_[mat], d, dt, state, s);
-    p_.volumetric_strain[i] = state.volumetric_strain;
-    p_.volumetric_strain_min[i] = state.volumetric_strain_min;
-    p_.plastic_strain[i] = state.plastic_strain;
-    p_.sxx[i] = s.xx;
-    p_.syy[i] = s.yy;
-    p_.sxy[i] = s.xy;
-    p_.szz[i] = s.zz;
+    steps::store_state<2>(p_, i, state, s);
     // Continuity as dρᵢ/dt = −ρᵢ tr Lᵢ, from the same velocity gradient (material and wall
     // particles) that drives the stress, so density and stress see one volumetric strain
     // rate. The mass-weighted sum −Σⱼ mⱼ vᵢⱼ·∇Wᵢⱼ next to a wall term weighted by ρᵢ let
@@ -789,15 +607,7 @@ void Solver::update_rates_and_stress(double dt) {
     else
       rxx_[i] = ryy_[i] = rxy_[i] = 0.0;
   }
-  // The density floor (solver.h): a particle whose neighbourhood opens up is a grain
-  // leaving the others, not material growing looser than its loosest packing.
-  const std::int32_t* mat = p_.material.data();
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    p_.density[i] =
-        std::max(p_.density[i] + dt * p_.ax[i], min_density_[static_cast<std::size_t>(mat[i])]);
-  }
+  steps::advance_density(p_, p_.ax.data(), dt, min_density_);
   ring_.gradient_fresh = hoop;
 }
 
@@ -814,16 +624,15 @@ void Solver::extrapolate_wall_velocity() {
     const WallPoint& wp = wall_points_[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, svx = 0.0, svy = 0.0;
-    for_each_within_support(
-        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
-        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
-        [&](std::uint32_t j, double, double, double w) {
-          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
-            return;
-          sw += w;
-          svx += p_.vx[j] * w;
-          svy += p_.vy[j] * w;
-        });
+    for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
+                            xk, yk, p_.x.data(), p_.y.data(),
+                            [&](std::uint32_t j, double, double, double w) {
+                              if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
+                                return;
+                              sw += w;
+                              svx += p_.vx[j] * w;
+                              svy += p_.vy[j] * w;
+                            });
     const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
     if (wp.corner) {
@@ -861,20 +670,19 @@ void Solver::extrapolate_wall_stress() {
     const WallPoint& wp = wall_points_[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
-    for_each_within_support(
-        kernel_, wall_point_candidates_.index.data() + k * wall_point_candidates_.capacity,
-        wall_point_candidates_.count[k], xk, yk, p_.x.data(), p_.y.data(),
-        [&](std::uint32_t j, double dx, double dy, double w) {
-          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
-            return;
-          sw += w;
-          sxx += p_.sxx[j] * w;
-          syy += p_.syy[j] * w;
-          sxy += p_.sxy[j] * w;
-          srho += p_.density[j] * w;
-          hx += p_.density[j] * dx * w;
-          hy += p_.density[j] * dy * w;
-        });
+    for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
+                            xk, yk, p_.x.data(), p_.y.data(),
+                            [&](std::uint32_t j, double dx, double dy, double w) {
+                              if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
+                                return;
+                              sw += w;
+                              sxx += p_.sxx[j] * w;
+                              syy += p_.syy[j] * w;
+                              sxy += p_.sxy[j] * w;
+                              srho += p_.density[j] * w;
+                              hx += p_.density[j] * dx * w;
+                              hy += p_.density[j] * dy * w;
+                            });
     if (sw <= 0.0) {
       wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
       wrho_[k] = rho0;
@@ -925,6 +733,7 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
   const SolverParams& sp = setup_.params;
   const double h = kernel_.h, eta2 = 0.01 * h * h;
   const double alpha = sp.viscosity_alpha, beta = sp.viscosity_beta;
+  const pair_terms::Viscosity viscosity{h, eta2, alpha, beta};
   const bool use_r = sp.artificial_stress > 0.0;
   const double inv_wdx = 1.0 / w_dx_;
   const double wall_volume = sp.spacing * sp.spacing;
@@ -953,16 +762,15 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     double tyy = ayy_i * r_w + wsyy_[k] * inv_r2w;
     double txy = axy_i * r_w + wsxy_[k] * inv_r2w;
     if (use_r) {
-      const double fw = w * inv_wdx;
-      const double f4 = (fw * fw) * (fw * fw);
+      const double f4 = pair_terms::tensile_factor(w, inv_wdx);
       txx += rxx_i * f4;
       tyy += ryy_i * f4;
       txy += rxy_i * f4;
     }
     const Eigen::Vector2d& vw = wall_v_[wall];
-    const double hv = h * std::min((vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy, 0.0);
-    const double d = dx * dx + dy * dy + eta2;
-    const double pi_iw = hv * (-alpha * ci * d + beta * hv) / (0.5 * d * d * (rho_i + rho_w));
+    const double pi_iw =
+        pair_terms::artificial_viscosity(viscosity, (vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy,
+                                         dx * dx + dy * dy, -alpha * ci, rho_i + rho_w);
     txx -= pi_iw;
     tyy -= pi_iw;
     const double ax = m_w * (txx * gx + txy * gy), ay = m_w * (txy * gx + tyy * gy);
@@ -977,24 +785,10 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
     sw += w;
   }
   t.weight = sw;
-  if (sw > 0.0) {
-    // Coulomb friction: opposes the slip relative to the wall, at most μ times the
-    // normal wall force, and never more than stops the slip within the step.
-    const double nn = std::sqrt(nwx * nwx + nwy * nwy);
-    if (nn > 0.0) {
-      const double nx = nwx / nn, ny = nwy / nn;
-      const double a_n = t.ax * nx + t.ay * ny;
-      const double relx = vxi - vwx / sw, rely = vyi - vwy / sw;
-      const double rn = relx * nx + rely * ny;
-      const double tx = relx - rn * nx, ty = rely - rn * ny;
-      const double slip = std::sqrt(tx * tx + ty * ty);
-      if (a_n > 0.0 && slip > 0.0) {
-        const double a_f = std::min(mu_w / sw * a_n, slip / dt);
-        t.friction_x = -a_f * tx / slip;
-        t.friction_y = -a_f * ty / slip;
-      }
-    }
-  }
+  const Eigen::Vector2d friction =
+      steps::coulomb_friction<2>({t.ax, t.ay}, {nwx, nwy}, mu_w, {vxi, vyi}, {vwx, vwy}, sw, dt);
+  t.friction_x = friction.x();
+  t.friction_y = friction.y();
   return t;
 }
 
@@ -1135,9 +929,10 @@ void Solver::compute_accelerations(double dt) {
   const double* sr_xx = txx_.data();
   const double* sr_yy = tyy_.data();
   const double* sr_xy = txy_.data();
-  const MomentumFields fields{x,     y,     vx,       vy,       mass,     pair_rho, cs,
-                              sr_xx, sr_yy, sr_xy,    pair_rxx, pair_ryy, pair_rxy, h,
-                              eta2,  alpha, beta,     inv_wdx};
+  const MomentumFields fields{
+      x,      y,     vx,    vy,       mass,     pair_rho, cs,
+      sr_xx,  sr_yy, sr_xy, pair_rxx, pair_ryy, pair_rxy, {h, eta2, alpha, beta},
+      inv_wdx};
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
