@@ -48,3 +48,15 @@ add_library(grainflow::openmp ALIAS grainflow_openmp)
 if(GRAINFLOW_OPENMP)
   target_link_libraries(grainflow_openmp INTERFACE OpenMP::OpenMP_CXX)
 endif()
+
+# NLopt: the bounded optimiser of `grainflow calibrate` (compare/calibrate.h). Optional:
+# without it (or with -DGRAINFLOW_NLOPT=OFF) the program is built without that subcommand.
+option(GRAINFLOW_NLOPT "grainflow calibrate through NLopt, where it is installed" ON)
+if(GRAINFLOW_NLOPT)
+  find_package(NLopt CONFIG QUIET)
+endif()
+if(NLopt_FOUND)
+  message(STATUS "grainflow: NLopt ${NLopt_VERSION}: grainflow calibrate is built")
+else()
+  message(STATUS "grainflow: NLopt not found (Debian: libnlopt-dev): grainflow calibrate is not built")
+endif()

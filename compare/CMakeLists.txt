@@ -23,3 +23,8 @@ target_include_directories(grainflow_compare PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(grainflow_compare
   PUBLIC grainflow::dic grainflow::sph grainflow::common
   PRIVATE grainflow::openmp grainflow::warnings ZLIB::ZLIB)
+# Calibration needs NLopt's optimiser; without it the library is built without it.
+if(NLopt_FOUND)
+  target_sources(grainflow_compare PRIVATE src/calibrate.cpp)
+  target_link_libraries(grainflow_compare PRIVATE NLopt::nlopt)
+endif()

@@ -23,6 +23,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libtomlplusplus-dev \
   pybind11-dev python3-dev python3-numpy python3-pytest \
   libcairo2-dev \
+  libnlopt-dev \
   >/dev/null
 echo "grainflow: build dependencies installed"
 # --with-viewers: ParaView's Python readers, for the test that opens every XDMF sidecar

@@ -2,6 +2,7 @@
 # are a library of their own so that tests/fuzz can resolve configurations against the
 # program's real schemas.
 add_library(grainflow_commands STATIC
+  alignment_keys.cpp
   cmd_compare.cpp
   cmd_correlate.cpp
   cmd_export.cpp
@@ -21,6 +22,11 @@ target_link_libraries(grainflow_commands
   PUBLIC grainflow::common grainflow::dic grainflow::sph grainflow::compare CLI11::CLI11
          grainflow::options
   PRIVATE grainflow::warnings)
+
+if(NLopt_FOUND)
+  target_sources(grainflow_commands PRIVATE cmd_calibrate.cpp)
+  target_compile_definitions(grainflow_commands PUBLIC GRAINFLOW_CALIBRATE=1)
+endif()
 
 add_executable(grainflow main.cpp)
 target_link_libraries(grainflow PRIVATE

@@ -12,6 +12,7 @@
 #include "grainflow/compare/external_simulation.h"
 #include "grainflow/compare/measurement.h"
 #include "grainflow/compare/simulation_file.h"
+#include "alignment_keys.h"
 #include "run_files.h"
 #include "subcommand.h"
 
@@ -88,25 +89,7 @@ config::Schema compare_schema() {
   spacing.min = 0;
   spacing.min_exclusive = true;
 
-  auto& scale =
-      s.optional("align.scale", Kind::real,
-                 "Object size of one pixel (default: the DIC run's camera.scale)", "mm/px");
-  scale.min = 0;
-  scale.min_exclusive = true;
-  auto& origin = s.optional("align.origin", Kind::real_list,
-                            "Pixel (x, y) of the simulation origin (default: the DIC run's "
-                            "camera.origin)",
-                            "px");
-  origin.list_size = 2;
-  s.optional("align.points", Kind::real_list,
-             "Control points x, y [px], X, Y [m] of the simulation, four numbers each, at least "
-             "three points: the scale, origin, rotation (and with align.y_axis auto the y "
-             "direction) fitted to them instead of align.scale, align.origin, align.rotation");
-  s.choice("align.y_axis", "auto", {"auto", "up", "down"},
-           "Direction of the simulation's y in the image (auto: the DIC run's camera.y_axis)");
-  s.real("align.rotation", 0.0, "Simulation axes rotated on screen, counter-clockwise", "deg");
-  s.real("align.time_offset", 0.0, "Simulation time at DIC stage time 0", "s").cli_alias =
-      "--time-offset";
+  add_alignment_keys(s);
 
   auto& h = s.optional("resample.smoothing_length", Kind::real,
                        "Kernel h of the resampling (default: the run's h)", "m");
@@ -249,59 +232,7 @@ void run_compare(const config::Config& c) {
   compare::MeasurementSeries dic = open_measurement(c);
   const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
-  const auto& physical = dic.physical;
-  const bool registered = c.has("align.points");
-  if (!registered && !c.has("align.scale") && !(physical.metres_per_px > 0)) {
-    throw ConfigError(dic.name +
-                      ": px coordinates and no pixel size: give --dic.scale or "
-                      "--align.scale (mm/px)");
-  }
-  p.alignment.scale = c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px;
-  // px vector files without dic.scale: the alignment's scale is also their calibration
-  // (the comparison's XDMF geometry).
-  if (!(dic.physical.metres_per_px > 0))
-    dic.physical.metres_per_px = p.alignment.scale;
-  p.alignment.origin_x = c.has("align.origin") ? c.reals("align.origin")[0] : physical.origin_x;
-  p.alignment.origin_y = c.has("align.origin") ? c.reals("align.origin")[1] : physical.origin_y;
-  const std::string y_axis = c.string("align.y_axis");
-  p.alignment.y_up = y_axis == "auto" ? physical.y_up : y_axis == "up";
-  p.alignment.rotation_deg = c.real("align.rotation");
-  if (registered) {
-    const auto set = [&](const char* key) {
-      const config::Origin& o = c.origin(key);
-      return o.command_line || !o.file.empty();
-    };
-    for (const char* key : {"align.scale", "align.origin", "align.rotation"}) {
-      if (set(key))
-        c.fail(key, std::string(key) + " and align.points: give one of the two");
-    }
-    const auto& v = c.reals("align.points");
-    if (v.size() % 4 != 0)
-      c.fail("align.points",
-             "needs four numbers per point (x, y [px], X, Y [m]), not " + std::to_string(v.size()));
-    std::vector<compare::ControlPoint> points;
-    for (std::size_t k = 0; k + 3 < v.size(); k += 4)
-      points.push_back({v[k], v[k + 1], v[k + 2], v[k + 3]});
-    const std::optional<bool> up =
-        y_axis == "auto" ? std::nullopt : std::optional<bool>(y_axis == "up");
-    const compare::Registration reg = compare::register_control_points(points, up);
-    p.alignment = reg.alignment;
-    if (!(dic.physical.metres_per_px > 0))
-      dic.physical.metres_per_px = p.alignment.scale;
-    // To the digits a calibration carries (a rotation of −1e-14 deg prints as 0).
-    const auto shown = [](double value, double unit) {
-      return std::abs(value) < 0.5 * unit ? 0.0 : value;
-    };
-    char line[256];
-    std::snprintf(line, sizeof line,
-                  "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
-                  "y %s; residual RMS %.3f px, largest %.3f px",
-                  points.size(), p.alignment.scale * 1e3, shown(p.alignment.origin_x, 0.01),
-                  shown(p.alignment.origin_y, 0.01), shown(p.alignment.rotation_deg, 1e-3),
-                  p.alignment.y_up ? "up" : "down", reg.rms_residual, reg.max_residual);
-    log::info("alignment from ", line);
-  }
-  p.alignment.time_offset = c.real("align.time_offset");
+  p.alignment = alignment_from_keys(c, dic);
   p.resample.smoothing_length = c.has("resample.smoothing_length")
                                     ? c.real("resample.smoothing_length")
                                     : sim.smoothing_length;

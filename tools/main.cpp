@@ -33,6 +33,9 @@ std::vector<Subcommand> all_subcommands() {
   list.push_back(make_simulate_command());
   list.push_back(make_render_command());
   list.push_back(make_compare_command());
+#ifdef GRAINFLOW_CALIBRATE
+  list.push_back(make_calibrate_command());
+#endif
   list.push_back(make_export_command());
   list.push_back(make_info_command());
   return list;

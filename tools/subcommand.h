@@ -36,5 +36,8 @@ Subcommand make_plot_command();
 Subcommand make_render_command();
 Subcommand make_compare_command();
 Subcommand make_export_command();
+#ifdef GRAINFLOW_CALIBRATE
+Subcommand make_calibrate_command();  // built where NLopt is found
+#endif
 
 }  // namespace grainflow::tools

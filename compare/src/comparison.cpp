@@ -276,6 +276,109 @@ double difference_limit(const std::vector<double>& differences, double percent) 
   return std::isfinite(limit) && limit > 0 ? limit : 1.0;
 }
 
+namespace {
+
+// One stage: the simulation at the stage's time on the DIC grid, the measurement with the
+// region applied, and their metrics (params.filter.integration_k already the DIC's).
+StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeries& sim,
+                              SnapshotCache& cache, const ComparisonParams& params,
+                              std::size_t p) {
+  const std::size_t n = dic.layout.size();
+  const ParticleSnapshot snapshot = cache.at(stage_to_sim_time(params.alignment, dic.times[p]));
+  StageComparison out;
+  // Without stable ids the nearest snapshot stands for the instant: its own time is
+  // the one compared.
+  out.metrics.time = dic.times[p];
+  out.metrics.sim_time =
+      sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
+  out.simulated = simulate_measurement(particle_field(snapshot), params.alignment, dic.layout,
+                                       params.resample, params.filter);
+  out.measured = dic.load(p);
+  MeasuredStage& measured = out.measured;
+  SimulatedOnGrid& simulated = out.simulated;
+  if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
+    throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
+                     std::to_string(measured.vx.size()) + " points, the grid " +
+                     std::to_string(n));
+  }
+  if (!params.region.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!params.region[i])
+        measured.usable[i] = simulated.covered[i] = 0;
+    }
+  }
+  std::vector<double>& mvx = measured.vx;
+  std::vector<double>& mvy = measured.vy;
+  out.both.resize(n);
+  std::vector<double> m_speed(n), s_speed(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool usable = measured.usable[i] != 0;
+    out.both[i] = usable && simulated.covered[i];
+    if (!usable)
+      mvx[i] = mvy[i] = 0;
+    m_speed[i] = std::hypot(mvx[i], mvy[i]);
+    s_speed[i] = std::hypot(simulated.vx[i], simulated.vy[i]);
+  }
+  // The uncertainty of the measured speed, to first order: (vx σx, vy σy)/|v|.
+  const bool sigma = measured.sigma_vx.size() == n && measured.sigma_vy.size() == n;
+  std::vector<double> sigma_speed(sigma ? n : 0);
+  for (std::size_t i = 0; i < sigma_speed.size(); ++i)
+    sigma_speed[i] = m_speed[i] > 0 ? std::hypot(mvx[i] * measured.sigma_vx[i],
+                                                 mvy[i] * measured.sigma_vy[i]) /
+                                          m_speed[i]
+                                    : std::numeric_limits<double>::quiet_NaN();
+  out.metrics.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered,
+                                  sigma ? &measured.sigma_vx : nullptr);
+  out.metrics.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered,
+                                  sigma ? &measured.sigma_vy : nullptr);
+  out.metrics.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered,
+                                     sigma ? &sigma_speed : nullptr);
+  return out;
+}
+
+// The stages of the measurement whose time the simulation covers.
+std::vector<std::size_t> stages_in_time(const MeasurementSeries& dic, const SimulationSeries& sim,
+                                        const Alignment& alignment) {
+  std::vector<std::size_t> stages;
+  for (std::size_t p = 0; p < dic.times.size(); ++p) {
+    const double t = stage_to_sim_time(alignment, dic.times[p]);
+    if (t >= sim.times.front() - 1e-12 && t <= sim.times.back() + 1e-12)
+      stages.push_back(p);
+  }
+  return stages;
+}
+
+}  // namespace
+
+std::vector<StageComparison> compare_stages(const MeasurementSeries& dic,
+                                            const SimulationSeries& sim,
+                                            const ComparisonParams& params_in,
+                                            const std::vector<std::size_t>& stages) {
+  ComparisonParams params = params_in;
+  validate(params.alignment);
+  params.filter.integration_k = dic.integration_k;
+  if (sim.times.empty())
+    throw InputError(sim.name + ": the simulation holds no snapshots");
+  const std::vector<std::size_t> covered = stages_in_time(dic, sim, params.alignment);
+  SnapshotCache cache(sim);
+  std::vector<StageComparison> out;
+  for (const std::size_t p : stages) {
+    if (p >= dic.times.size() || !std::binary_search(covered.begin(), covered.end(), p)) {
+      std::ostringstream message;
+      message << dic.name << ": stage " << p;
+      if (p >= dic.times.size())
+        message << " is not among its " << dic.times.size() << " stages";
+      else
+        message << " at t = " << dic.times[p] << " s lies outside the simulation " << sim.name
+                << " ([" << sim.times.front() << ", " << sim.times.back() << "] s, time offset "
+                << params.alignment.time_offset << " s)";
+      throw InputError(message.str());
+    }
+    out.push_back(compare_stage(dic, sim, cache, params, p));
+  }
+  return out;
+}
+
 ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationSeries& sim,
                                  const ComparisonParams& params_in, const fs::path& output,
                                  const std::string& config_toml) {
@@ -308,12 +411,7 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     check_output_folder(params.maps.video);
 
   // Which stages the simulation covers in time.
-  std::vector<std::size_t> stages;
-  for (std::size_t p = 0; p < pairs; ++p) {
-    const double t = stage_to_sim_time(params.alignment, dic.times[p]);
-    if (t >= sim.times.front() - 1e-12 && t <= sim.times.back() + 1e-12)
-      stages.push_back(p);
-  }
+  const std::vector<std::size_t> stages = stages_in_time(dic, sim, params.alignment);
   if (stages.empty()) {
     std::ostringstream message;
     message << "no time overlap: the DIC stages of " << dic.name << " span [" << dic.times.front()
@@ -407,34 +505,16 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     for (const std::size_t p : stages) {
       if (interrupt_requested())
         throw Interrupted("interrupted: no comparison file was written");
-      const ParticleSnapshot snapshot = cache.at(stage_to_sim_time(params.alignment, dic.times[p]));
-      // Without stable ids the nearest snapshot stands for the instant: its own time is
-      // the one compared.
-      const double sim_t =
-          sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
-      SimulatedOnGrid simulated = simulate_measurement(particle_field(snapshot), params.alignment,
-                                                       layout, params.resample, params.filter);
-      MeasuredStage measured = dic.load(p);
-      if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
-        throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
-                         std::to_string(measured.vx.size()) + " points, the grid " +
-                         std::to_string(n));
-      }
-      if (!params.region.empty()) {
-        for (std::size_t i = 0; i < n; ++i) {
-          if (!params.region[i])
-            measured.usable[i] = simulated.covered[i] = 0;
-        }
-      }
-      std::vector<double>& mvx = measured.vx;
-      std::vector<double>& mvy = measured.vy;
-      std::vector<std::uint8_t> both(n);
+      StageComparison compared = compare_stage(dic, sim, cache, params, p);
+      const StageMetrics& stage = compared.metrics;
+      const double sim_t = stage.sim_time;
+      const SimulatedOnGrid& simulated = compared.simulated;
+      const MeasuredStage& measured = compared.measured;
+      const std::vector<std::uint8_t>& both = compared.both;
+      const std::vector<double>& mvx = measured.vx;
+      const std::vector<double>& mvy = measured.vy;
       std::vector<double> diff_x(n), diff_y(n), m_speed(n), s_speed(n), diff_speed(n);
       for (std::size_t i = 0; i < n; ++i) {
-        const bool usable = measured.usable[i] != 0;
-        both[i] = usable && simulated.covered[i];
-        if (!usable)
-          mvx[i] = mvy[i] = 0;
         diff_x[i] = both[i] ? mvx[i] - simulated.vx[i] : 0;
         diff_y[i] = both[i] ? mvy[i] - simulated.vy[i] : 0;
         m_speed[i] = std::hypot(mvx[i], mvy[i]);
@@ -442,23 +522,6 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
         diff_speed[i] = both[i] ? m_speed[i] - s_speed[i] : 0;
         any_overlap = any_overlap || both[i];
       }
-      StageMetrics stage;
-      stage.time = dic.times[p];
-      stage.sim_time = sim_t;
-      // The uncertainty of the measured speed, to first order: (vx σx, vy σy)/|v|.
-      const bool sigma = measured.sigma_vx.size() == n && measured.sigma_vy.size() == n;
-      std::vector<double> sigma_speed(sigma ? n : 0);
-      for (std::size_t i = 0; i < sigma_speed.size(); ++i)
-        sigma_speed[i] = m_speed[i] > 0 ? std::hypot(mvx[i] * measured.sigma_vx[i],
-                                                     mvy[i] * measured.sigma_vy[i]) /
-                                              m_speed[i]
-                                        : std::numeric_limits<double>::quiet_NaN();
-      stage.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered,
-                                sigma ? &measured.sigma_vx : nullptr);
-      stage.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered,
-                                sigma ? &measured.sigma_vy : nullptr);
-      stage.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered,
-                                   sigma ? &sigma_speed : nullptr);
       summary.stages.push_back(stage);
 
       const std::vector<const std::vector<double>*> values{

@@ -110,3 +110,13 @@ if(GRAINFLOW_SYSTEM_PYTHON)
   set_tests_properties(svg_figure_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
                                                   TIMEOUT 120)
 endif()
+# The twin experiment of `grainflow calibrate` (built where NLopt is found): parameters
+# recovered from a simulated, rendered and correlated run; resume bit for bit.
+if(NLopt_FOUND)
+  grainflow_add_test(NAME calibrate_test SOURCES calibrate_test.cpp LIBS grainflow::common
+                     LABELS integration TIMEOUT 300)
+  add_dependencies(calibrate_test grainflow)
+  set_tests_properties(calibrate_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+else()
+  message(STATUS "NLopt not found: calibrate_test is not registered")
+endif()

@@ -91,6 +91,25 @@ struct ComparisonSummary {
   double seconds = 0;
 };
 
+// One stage compared on the DIC grid, as run_comparison computes it before writing it:
+// the measurement (0 where unusable, the region applied), the simulation filtered as
+// measured, the points both cover, and the metrics.
+struct StageComparison {
+  StageMetrics metrics;
+  MeasuredStage measured;
+  SimulatedOnGrid simulated;
+  std::vector<std::uint8_t> both;
+};
+
+// The comparison of the chosen stages (indices into dic.times) without any file: for
+// work that compares many simulations with one measurement (calibration). InputError
+// naming the stage when the measurement does not have it or the simulation does not
+// cover its time.
+std::vector<StageComparison> compare_stages(const MeasurementSeries& dic,
+                                            const SimulationSeries& sim,
+                                            const ComparisonParams& params,
+                                            const std::vector<std::size_t>& stages);
+
 // Writes `output` (HDF5), its .xmf and .json beside it, and the maps. InputError when the
 // two do not overlap in time or in space (naming both spans); ConfigError for a bad line.
 ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationSeries& sim,

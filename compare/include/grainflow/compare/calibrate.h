@@ -1,0 +1,100 @@
+#pragma once
+// Material parameters identified from a measured flow (`grainflow calibrate`): the
+// scenario is simulated (in-process, through sph/run.h) with trial values of chosen
+// scenario keys, each run compared with the measurement on its grid (comparison.h), and
+// the trial values moved by a bounded derivative-free optimiser (NLopt's BOBYQA, Powell
+// 2009, on the parameters scaled to [0, 1] by their bounds) until the objective settles.
+//
+// Objective: Σ_s (RMSE_s / V_s)² over the chosen stages s, RMSE_s the velocity RMSE
+// sqrt(RMSE_vx² + RMSE_vy²) over the points both cover, V_s the measured RMS speed of the
+// stage (so every stage weighs alike, whatever its speed). A stage the simulation does
+// not cover at all counts 1, as if it had simulated rest.
+//
+// Uncertainty: Gauss–Newton at the optimum. The residual vector holds every compared
+// point's normalised velocity difference (its squares sum to the objective); its Jacobian
+// by central differences gives the covariance s² (JᵀJ)⁻¹, s² = rᵀr / (m − p) the residual
+// variance. Points are taken where all runs of the stencil cover them, so that the
+// residual vectors have one length. Neighbouring facets share pixels, so their errors are
+// not independent; the number of independent points m is counted as the grid points over
+// the facet overlap (facet area / step area, times the integration matrix's k²), which
+// widens the uncertainty by the square root of that factor.
+//
+// Every evaluation is appended to the calibration file (docs/formats.md, kind
+// "calibration") and flushed, so an interrupted calibration resumes: recorded points are
+// replayed without simulating (BOBYQA is deterministic, so it follows the same path) and
+// the result is bit for bit that of an uninterrupted calibration.
+//
+// Threading: one calibration per process at a time (HDF5, the solver's OpenMP threads);
+// evaluations run one after another.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "grainflow/common/config.h"
+#include "grainflow/compare/comparison.h"
+#include "grainflow/compare/measurement.h"
+
+namespace grainflow::compare {
+
+// 1: /evaluations, /curvature, /result (docs/formats.md).
+inline constexpr int kCalibrationFormatVersion = 1;
+
+struct CalibrationParameter {
+  std::string key;  // a real-valued scenario key ("material.friction_angle")
+  double lower = 0, upper = 1, start = 0;
+};
+
+struct CalibrationParams {
+  std::filesystem::path scenario_file;
+  std::vector<config::Override> scenario_overrides;  // on top of the file
+  std::vector<CalibrationParameter> parameters;
+  std::vector<std::size_t> stages;  // indices into the measurement's stages (all: every one)
+  ComparisonParams comparison;      // alignment, resampling, filter, region
+  double tolerance = 1e-3;          // BOBYQA's step tolerance on the scaled parameters
+  double initial_step = 0.1;        // BOBYQA's first trust region, scaled
+  std::int64_t max_evaluations = 100;
+  double curvature_step = 0.02;    // central-difference step, scaled
+  std::int64_t profile_points = 9;  // objective along each parameter's bounds (0: none)
+  std::filesystem::path output;           // the calibration file (HDF5)
+  std::filesystem::path best_simulation;  // the best run's simulation file
+  std::filesystem::path plot;             // PNG of the objective along each parameter
+  bool resume = false;
+  std::string config_toml;  // the calibration's resolved configuration, stored in the file
+  // On resume: throws ConfigError where the file's stored configuration differs from this
+  // calibration's in a key that changes the result.
+  std::function<void(const std::string& stored_toml)> check_stored_config;
+};
+
+struct CalibrationResult {
+  std::vector<double> best;        // the parameters at the optimum, the scenario's units
+  double objective = 0;            // there [-]
+  std::vector<double> stage_rmse;  // velocity RMSE per chosen stage there [m/s]
+  bool converged = false;          // the tolerance was met (not the evaluation budget)
+  std::string stop_reason;
+  std::size_t evaluations = 0;  // of the optimiser
+  std::size_t replayed = 0;     // evaluations of every kind read back from the file
+  std::size_t simulated = 0;    // evaluations of every kind that ran a simulation
+  // Standard uncertainty of each parameter (infinite where the velocity field does not
+  // determine it) and their correlation (p × p, row-major); empty without convergence.
+  std::vector<double> sigma, correlation;
+  double residual_rms = 0;  // s, the normalised residual's standard deviation
+  double independence = 1;  // grid points per independent point (facet overlap)
+  // The objective along each parameter's bounds, the others at the optimum.
+  std::vector<std::vector<double>> profile_values, profile_objective;
+  double seconds = 0;
+  bool already_complete = false;  // resume found a finished calibration and did nothing
+};
+
+// ConfigError naming the key for a parameter that is not a real-valued key of the
+// scenario, bounds that exclude the start or leave the key's range, and a stage the
+// measurement does not have; InputError for a stage outside the simulated time or a
+// measurement that does not overlap the simulation after alignment (naming align.*).
+CalibrationResult calibrate(const MeasurementSeries& measurement, const CalibrationParams& params);
+
+// Reads the result of a finished calibration file (InputError naming the file).
+CalibrationResult read_calibration_result(const std::filesystem::path& path);
+
+}  // namespace grainflow::compare

@@ -1,0 +1,868 @@
+#include "grainflow/compare/calibrate.h"
+
+#include <nlopt.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "grainflow/common/atomic_file.h"
+#include "grainflow/common/error.h"
+#include "grainflow/common/h5.h"
+#include "grainflow/common/interrupt.h"
+#include "grainflow/common/log.h"
+#include "grainflow/common/progress.h"
+#include "grainflow/compare/simulation_file.h"
+#include "grainflow/dic/plot.h"
+#include "grainflow/sph/run.h"
+#include "grainflow/sph/scenario.h"
+
+namespace fs = std::filesystem;
+
+namespace grainflow::compare {
+namespace {
+
+enum class Kind : std::int64_t { optimiser = 0, curvature = 1, profile = 2 };
+
+struct Evaluation {
+  std::vector<double> parameters;
+  double objective = 0;
+  std::vector<double> stage_rmse;  // NaN where nothing was compared
+  double seconds = 0;
+  // Curvature runs: per stage and grid point the velocity difference (vx, vy) [m/s], and
+  // where both fields cover the point.
+  std::vector<double> differences;
+  std::vector<std::uint8_t> both;
+};
+
+using Table = std::map<std::vector<double>, Evaluation>;
+
+std::string exact(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+std::string short_name(const std::string& key) {
+  const auto dot = key.rfind('.');
+  return dot == std::string::npos ? key : key.substr(dot + 1);
+}
+
+std::string describe(const std::vector<CalibrationParameter>& p, const std::vector<double>& x) {
+  std::ostringstream out;
+  out.precision(5);
+  for (std::size_t k = 0; k < p.size(); ++k)
+    out << (k ? ", " : "") << short_name(p[k].key) << " " << x[k];
+  return out.str();
+}
+
+// The parameters' checks against the scenario's own schema.
+void validate_parameters(const std::vector<CalibrationParameter>& parameters) {
+  if (parameters.empty())
+    throw ConfigError("parameters: no parameter to identify ([[parameters]] blocks)");
+  const config::Schema schema = sph::scenario_schema();
+  for (std::size_t k = 0; k < parameters.size(); ++k) {
+    const CalibrationParameter& p = parameters[k];
+    const std::string where = "parameters[" + std::to_string(k) + "].key = '" + p.key + "'";
+    const config::Key* key = schema.find(p.key);
+    if (!key) {
+      std::string nearest;
+      std::size_t best = 4;
+      for (const config::Key& other : schema.keys()) {
+        const std::size_t d = config::edit_distance(p.key, other.name);
+        if (d < best) {
+          best = d;
+          nearest = other.name;
+        }
+      }
+      throw ConfigError(where + ": not a key of the scenario" +
+                        (nearest.empty() ? "" : " (did you mean '" + nearest + "'?)"));
+    }
+    if (key->kind != config::Kind::real)
+      throw ConfigError(where + ": a " + config::kind_name(key->kind) +
+                        " key; only real-valued scenario keys can be identified");
+    for (std::size_t j = 0; j < k; ++j) {
+      if (parameters[j].key == p.key)
+        throw ConfigError(where + ": named twice (also parameters[" + std::to_string(j) + "])");
+    }
+    const std::string name = "parameters[" + std::to_string(k) + "] (" + p.key + ")";
+    if (!(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower < p.upper))
+      throw ConfigError(name + ": bounds [" + exact(p.lower) + ", " + exact(p.upper) +
+                        "] are not an interval lower < upper");
+    if (!(p.start >= p.lower && p.start <= p.upper))
+      throw ConfigError(name + ": start " + exact(p.start) + " lies outside its bounds [" +
+                        exact(p.lower) + ", " + exact(p.upper) + "]");
+    if (key->min && (p.lower < *key->min || (key->min_exclusive && p.lower == *key->min)))
+      throw ConfigError(name + ": lower bound " + exact(p.lower) + " is below the key's range (" +
+                        (key->min_exclusive ? "> " : ">= ") + exact(*key->min) + ")");
+    if (key->max && p.upper > *key->max)
+      throw ConfigError(name + ": upper bound " + exact(p.upper) +
+                        " is above the key's range (<= " + exact(*key->max) + ")");
+  }
+}
+
+// A simulation file removed when its evaluation is done with it.
+struct ScratchRun {
+  fs::path file, sidecar, series;
+  ~ScratchRun() {
+    std::error_code ec;
+    for (const fs::path& p : {file, sidecar, series}) {
+      if (!p.empty())
+        fs::remove(p, ec);
+    }
+  }
+};
+
+class Evaluator {
+ public:
+  Evaluator(const MeasurementSeries& measurement, const CalibrationParams& params,
+            std::vector<std::size_t> stages, std::vector<double> stage_speed)
+      : measurement_(measurement),
+        params_(params),
+        stages_(std::move(stages)),
+        stage_speed_(std::move(stage_speed)) {
+    const fs::path folder = params.output.parent_path();
+    scratch_ = (folder.empty() ? fs::path(".") : folder) /
+               ("." + params.output.filename().string() + ".run.h5");
+  }
+
+  // The scenario's configuration with `values` for the parameters, writing to `output`.
+  config::Config scenario_config(const std::vector<double>& values,
+                                 const fs::path& output) const {
+    std::vector<config::Override> overrides = params_.scenario_overrides;
+    for (std::size_t k = 0; k < values.size(); ++k)
+      overrides.push_back({params_.parameters[k].key, exact(values[k]),
+                           "parameters[" + std::to_string(k) + "] (" +
+                               params_.parameters[k].key + ")"});
+    if (!output.empty()) {
+      overrides.push_back({"output.file", output.string(), "the calibration's run"});
+      overrides.push_back(
+          {"output.series", sidecar_path(output, ".csv").string(), "the calibration's run"});
+      overrides.push_back({"restart.resume", "false", "the calibration's run"});
+    }
+    return config::Config::resolve(sph::scenario_schema(), params_.scenario_file, overrides);
+  }
+
+  // Simulates `values` into `output` (kept) and returns nothing else.
+  void simulate(const std::vector<double>& values, const fs::path& output) const {
+    const config::Config config = scenario_config(values, output);
+    const sph::Scenario scenario = sph::build_scenario(config);
+    sph::RunOptions options = sph::run_options(config);
+    options.progress = false;
+    options.resume = false;
+    sph::run_simulation(scenario, config, options);
+  }
+
+  Evaluation evaluate(const std::vector<double>& values, bool fields, bool check_overlap) const {
+    const auto start = std::chrono::steady_clock::now();
+    ScratchRun run{scratch_, sidecar_path(scratch_, ".xmf"), sidecar_path(scratch_, ".csv")};
+    simulate(values, scratch_);
+    const SimulationSeries sim = open_simulation(scratch_);
+    ComparisonParams comparison = params_.comparison;
+    if (!(comparison.resample.smoothing_length > 0))
+      comparison.resample.smoothing_length = sim.smoothing_length;
+    const std::vector<StageComparison> stages =
+        compare_stages(measurement_, sim, comparison, stages_);
+    Evaluation e;
+    e.parameters = values;
+    const std::size_t n = measurement_.layout.size();
+    if (fields) {
+      e.differences.assign(stages.size() * n * 2, 0.0);
+      e.both.assign(stages.size() * n, 0);
+    }
+    for (std::size_t s = 0; s < stages.size(); ++s) {
+      const StageComparison& c = stages[s];
+      double normalised = 1;  // nothing compared: as if the simulation stood still
+      double rmse = std::numeric_limits<double>::quiet_NaN();
+      if (c.metrics.vx.count > 0) {
+        rmse = std::hypot(c.metrics.vx.rmse, c.metrics.vy.rmse);
+        normalised = rmse / stage_speed_[s];
+      } else if (check_overlap) {
+        std::ostringstream message;
+        message << "no spatial overlap: no facet of " << measurement_.name
+                << " lies in the simulated material at stage " << stages_[s] << " (t = "
+                << measurement_.times[stages_[s]]
+                << " s) with the start parameters (check align.scale, align.origin, "
+                   "align.y_axis, align.time_offset and objective.stages)";
+        throw InputError(message.str());
+      }
+      e.stage_rmse.push_back(rmse);
+      e.objective += normalised * normalised;
+      if (fields) {
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!c.both[i])
+            continue;
+          e.both[s * n + i] = 1;
+          e.differences[2 * (s * n + i)] = c.measured.vx[i] - c.simulated.vx[i];
+          e.differences[2 * (s * n + i) + 1] = c.measured.vy[i] - c.simulated.vy[i];
+        }
+      }
+    }
+    e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return e;
+  }
+
+ private:
+  const MeasurementSeries& measurement_;
+  const CalibrationParams& params_;
+  std::vector<std::size_t> stages_;
+  std::vector<double> stage_speed_;
+  fs::path scratch_;
+};
+
+// The calibration file: every evaluation appended and flushed (docs/formats.md).
+class CalibrationFile {
+ public:
+  // A new file, or (resume) the existing one with its records read into the tables.
+  CalibrationFile(const CalibrationParams& params, std::size_t stage_count, std::size_t grid,
+                  const std::string& scenario_toml, Table tables[3], bool& already_complete)
+      : path_(params.output) {
+    const std::size_t p = params.parameters.size();
+    const std::vector<hsize_t> pdims{p};
+    if (params.resume && fs::exists(path_)) {
+      {
+        h5::File probe = h5::open_grainflow_file(path_, "calibration", nullptr,
+                                                 kCalibrationFormatVersion);
+        const std::string stored = h5::read_string_attribute(probe.id(), "config");
+        if (params.check_stored_config)
+          params.check_stored_config(stored);
+        const std::string stored_scenario =
+            h5::read_string_attribute(probe.id(), "scenario_config");
+        if (stored_scenario != scenario_toml) {
+          const config::Config a = config::Config::resolve_text(
+              sph::scenario_schema(), stored_scenario, path_.string());
+          const config::Config b = config::Config::resolve_text(sph::scenario_schema(),
+                                                                scenario_toml, "scenario");
+          const auto d = config::first_difference(a, b, sph::is_physics_key);
+          if (d) {
+            throw ConfigError(path_.string() + ": cannot resume: the scenario's " + d->key +
+                              " is " + d->value + " in the calibration begun, " +
+                              d->other_value + " now");
+          }
+        }
+        if (h5::has_attribute(probe.id(), "complete") &&
+            h5::read_integer_attribute(probe.id(), "complete") == 1) {
+          already_complete = true;
+          return;
+        }
+      }
+      file_.emplace(path_, h5::File::Mode::read_write);
+      const hid_t root = file_->id();
+      try {
+        open_stacks(root);
+      } catch (const Error&) {
+        throw InputError(path_.string() + ": the calibration file is corrupt and cannot be resumed");
+      }
+      // A kill between two appends leaves the stacks of unequal length: the records all
+      // stacks hold are the finished ones.
+      const hsize_t n = std::min({parameters_->size(), objective_->size(), stage_rmse_->size(),
+                                  seconds_->size(), kind_->size()});
+      const hsize_t m = std::min({curv_parameters_->size(), curv_differences_->size(),
+                                  curv_both_->size()});
+      for (auto* s : {&*parameters_, &*objective_, &*stage_rmse_, &*seconds_})
+        s->truncate(n);
+      kind_->truncate(n);
+      curv_parameters_->truncate(m);
+      curv_differences_->truncate(m);
+      curv_both_->truncate(m);
+      const auto x = h5::read_dataset<double>(root, "/evaluations/parameters");
+      const auto f = h5::read_dataset<double>(root, "/evaluations/objective");
+      const auto r = h5::read_dataset<double>(root, "/evaluations/stage_rmse");
+      const auto t = h5::read_dataset<double>(root, "/evaluations/seconds");
+      const auto k = h5::read_dataset<std::int64_t>(root, "/evaluations/kind");
+      if (x.dims.size() != 2 || x.dims[1] != p || r.dims.size() != 2 || r.dims[1] != stage_count)
+        throw InputError(path_.string() + ": its evaluations hold other parameters or stages");
+      for (hsize_t i = 0; i < n; ++i) {
+        Evaluation e;
+        e.parameters.assign(x.data.begin() + i * p, x.data.begin() + (i + 1) * p);
+        e.objective = f.data[i];
+        e.stage_rmse.assign(r.data.begin() + i * stage_count,
+                            r.data.begin() + (i + 1) * stage_count);
+        e.seconds = t.data[i];
+        const auto kind = static_cast<std::size_t>(k.data[i]);
+        if (kind != static_cast<std::size_t>(Kind::curvature) && kind < 3)
+          tables[kind][e.parameters] = e;
+        else if (kind == static_cast<std::size_t>(Kind::curvature))
+          curvature_records_.push_back(e);
+      }
+      const auto cx = h5::read_dataset<double>(root, "/curvature/parameters");
+      const std::size_t field = stage_count * grid;
+      for (hsize_t i = 0; i < m; ++i) {
+        const std::vector<double> key(cx.data.begin() + i * p, cx.data.begin() + (i + 1) * p);
+        const auto d = h5::read_stack_entry<double>(root, "/curvature/differences", i);
+        const auto b = h5::read_stack_entry<std::uint8_t>(root, "/curvature/both", i);
+        if (d.data.size() != 2 * field || b.data.size() != field)
+          throw InputError(path_.string() + ": its curvature runs hold another grid");
+        for (const Evaluation& e : curvature_records_) {
+          if (e.parameters == key) {
+            Evaluation full = e;
+            full.differences = d.data;
+            full.both = b.data;
+            tables[static_cast<std::size_t>(Kind::curvature)][key] = std::move(full);
+            break;
+          }
+        }
+      }
+      if (h5::exists(root, "/result") && H5Ldelete(root, "/result", H5P_DEFAULT) < 0)
+        throw OutputError(path_.string() + ": cannot replace its result");
+      h5::write_attribute(root, "complete", std::int64_t{0});
+      h5::write_attribute(root, "resumed", std::int64_t{1});
+      file_->flush();
+      return;
+    }
+    check_output_folder(path_);
+    file_.emplace(path_, h5::File::Mode::create);
+    created_ = true;
+    const hid_t root = file_->id();
+    file_->write_header("calibration", kCalibrationFormatVersion, params.config_toml);
+    h5::write_attribute(root, "scenario_config", scenario_toml);
+    h5::write_attribute(root, "complete", std::int64_t{0});
+    h5::write_attribute(root, "resumed", std::int64_t{0});
+    std::string keys;
+    std::vector<double> lower, upper, start;
+    for (const auto& q : params.parameters) {
+      keys += (keys.empty() ? "" : ",") + q.key;
+      lower.push_back(q.lower);
+      upper.push_back(q.upper);
+      start.push_back(q.start);
+    }
+    h5::write_attribute(root, "parameters", keys);
+    h5::write_dataset(root, "/parameters/lower", lower.data(), pdims,
+                      {"scenario units", "lower bound of each parameter"});
+    h5::write_dataset(root, "/parameters/upper", upper.data(), pdims,
+                      {"scenario units", "upper bound of each parameter"});
+    h5::write_dataset(root, "/parameters/start", start.data(), pdims,
+                      {"scenario units", "start of each parameter"});
+    std::vector<std::int64_t> stage_index(params.stages.begin(), params.stages.end());
+    h5::write_dataset(root, "/objective/stages", stage_index.data(), {stage_index.size()},
+                      {"-", "the measurement's stages the objective compares"});
+    const std::vector<hsize_t> sdims{stage_count};
+    parameters_.emplace(root, "/evaluations/parameters", pdims,
+                        h5::Meta{"scenario units", "parameters of each evaluation"});
+    objective_.emplace(root, "/evaluations/objective", std::vector<hsize_t>{},
+                       h5::Meta{"-", "sum over stages of (velocity RMSE / measured RMS speed)^2"});
+    stage_rmse_.emplace(root, "/evaluations/stage_rmse", sdims,
+                        h5::Meta{"m/s", "velocity RMSE per stage (NaN: nothing compared)"});
+    seconds_.emplace(root, "/evaluations/seconds", std::vector<hsize_t>{},
+                     h5::Meta{"s", "wall time of the evaluation"});
+    kind_.emplace(root, "/evaluations/kind", std::vector<hsize_t>{},
+                  h5::Meta{"-", "0 optimiser, 1 curvature (Jacobian), 2 profile (plot)"});
+    curv_parameters_.emplace(root, "/curvature/parameters", pdims,
+                             h5::Meta{"scenario units", "parameters of each curvature run"});
+    curv_differences_.emplace(
+        root, "/curvature/differences", std::vector<hsize_t>{stage_count, grid, 2},
+        h5::Meta{"m/s", "measured minus simulated velocity (vx, vy, image axes) per stage and "
+                        "grid point, 0 where not both"});
+    curv_both_.emplace(root, "/curvature/both", std::vector<hsize_t>{stage_count, grid},
+                       h5::Meta{"-", "1 where both fields cover the grid point"});
+    file_->flush();
+  }
+
+  void append(Kind kind, const Evaluation& e) {
+    if (kind == Kind::curvature) {
+      curv_parameters_->append(e.parameters.data());
+      curv_differences_->append(e.differences.data());
+      curv_both_->append(e.both.data());
+    }
+    parameters_->append(e.parameters.data());
+    stage_rmse_->append(e.stage_rmse.data());
+    seconds_->append(&e.seconds);
+    const auto k = static_cast<std::int64_t>(kind);
+    kind_->append(&k);
+    objective_->append(&e.objective);  // last: a record is finished when it has its objective
+    file_->flush();
+    ++appended_;
+  }
+
+  // A calibration that failed before its first evaluation leaves no file behind (a bad
+  // alignment is found there).
+  void discard_if_empty() {
+    if (!created_ || appended_ > 0 || !file_)
+      return;
+    file_.reset();
+    std::error_code ec;
+    fs::remove(path_, ec);
+  }
+
+  void write_result(const CalibrationResult& r, const CalibrationParams& params) {
+    const hid_t root = file_->id();
+    const std::size_t p = r.best.size();
+    h5::Handle group = h5::create_group(root, "/result");
+    const std::vector<hsize_t> pdims{p};
+    h5::write_dataset(root, "/result/best", r.best.data(), pdims,
+                      {"scenario units", "parameters at the optimum"});
+    h5::write_dataset(root, "/result/stage_rmse", r.stage_rmse.data(), {r.stage_rmse.size()},
+                      {"m/s", "velocity RMSE per stage at the optimum"});
+    h5::write_attribute(group.get(), "objective", r.objective);
+    h5::write_attribute(group.get(), "converged", std::int64_t{r.converged ? 1 : 0});
+    h5::write_attribute(group.get(), "stop_reason", r.stop_reason);
+    h5::write_attribute(group.get(), "evaluations", static_cast<std::int64_t>(r.evaluations));
+    if (r.converged) {
+      h5::write_dataset(root, "/result/sigma", r.sigma.data(), pdims,
+                        {"scenario units", "standard uncertainty of each parameter"});
+      h5::write_dataset(root, "/result/correlation", r.correlation.data(), {p, p},
+                        {"-", "correlation of the parameters' errors"});
+      h5::write_attribute(group.get(), "residual_rms", r.residual_rms);
+      h5::write_attribute(group.get(), "independence", r.independence);
+      h5::write_attribute(group.get(), "best_simulation", params.best_simulation.string());
+      if (!r.profile_values.empty()) {
+        const hsize_t points = r.profile_values[0].size();
+        std::vector<double> v, f;
+        for (std::size_t k = 0; k < p; ++k) {
+          v.insert(v.end(), r.profile_values[k].begin(), r.profile_values[k].end());
+          f.insert(f.end(), r.profile_objective[k].begin(), r.profile_objective[k].end());
+        }
+        h5::write_dataset(root, "/result/profile_values", v.data(), {p, points},
+                          {"scenario units", "parameter k's values, the others at the optimum"});
+        h5::write_dataset(root, "/result/profile_objective", f.data(), {p, points},
+                          {"-", "the objective there"});
+      }
+      h5::write_attribute(root, "complete", std::int64_t{1});
+    }
+    file_->flush();
+  }
+
+  void close() {
+    if (file_)
+      file_->close();
+  }
+
+ private:
+  void open_stacks(hid_t root) {
+    parameters_ = h5::Stack<double>::open(root, "/evaluations/parameters");
+    objective_ = h5::Stack<double>::open(root, "/evaluations/objective");
+    stage_rmse_ = h5::Stack<double>::open(root, "/evaluations/stage_rmse");
+    seconds_ = h5::Stack<double>::open(root, "/evaluations/seconds");
+    kind_ = h5::Stack<std::int64_t>::open(root, "/evaluations/kind");
+    curv_parameters_ = h5::Stack<double>::open(root, "/curvature/parameters");
+    curv_differences_ = h5::Stack<double>::open(root, "/curvature/differences");
+    curv_both_ = h5::Stack<std::uint8_t>::open(root, "/curvature/both");
+  }
+
+  fs::path path_;
+  std::optional<h5::File> file_;
+  std::optional<h5::Stack<double>> parameters_, objective_, stage_rmse_, seconds_;
+  std::optional<h5::Stack<std::int64_t>> kind_;
+  std::optional<h5::Stack<double>> curv_parameters_, curv_differences_;
+  std::optional<h5::Stack<std::uint8_t>> curv_both_;
+  std::vector<Evaluation> curvature_records_;
+  bool created_ = false;
+  std::size_t appended_ = 0;
+};
+
+const char* stop_reason(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS:
+      return "success";
+    case NLOPT_STOPVAL_REACHED:
+      return "objective reached its stop value";
+    case NLOPT_FTOL_REACHED:
+      return "objective tolerance reached";
+    case NLOPT_XTOL_REACHED:
+      return "parameter tolerance reached (optimiser.tolerance)";
+    case NLOPT_MAXEVAL_REACHED:
+      return "evaluation budget spent (optimiser.max_evaluations)";
+    case NLOPT_MAXTIME_REACHED:
+      return "time limit reached";
+    case NLOPT_ROUNDOFF_LIMITED:
+      return "limited by round-off";
+    default:
+      return "failed";
+  }
+}
+
+struct OptimiserState {
+  std::function<double(const std::vector<double>&)> objective;
+  std::exception_ptr error;
+  nlopt_opt opt = nullptr;
+};
+
+double nlopt_objective(unsigned n, const double* x, double* /*gradient*/, void* data) {
+  auto* state = static_cast<OptimiserState*>(data);
+  try {
+    return state->objective(std::vector<double>(x, x + n));
+  } catch (...) {
+    // An exception must not unwind through NLopt's C code: kept, and thrown again after it.
+    state->error = std::current_exception();
+    nlopt_force_stop(state->opt);
+    return HUGE_VAL;
+  }
+}
+
+// The plot: one line panel per parameter, the objective along its bounds through the
+// optimum, a vertical line at the optimum.
+void write_plot(const fs::path& path, const CalibrationParams& params,
+                const CalibrationResult& r) {
+  std::vector<cv::Mat> figures;
+  for (std::size_t k = 0; k < r.best.size(); ++k) {
+    dic::LineSeries line{"objective", r.profile_values[k], r.profile_objective[k]};
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const double f : line.y) {
+      if (std::isfinite(f)) {
+        lo = std::min(lo, f);
+        hi = std::max(hi, f);
+      }
+    }
+    dic::LineSeries best{"optimum", {r.best[k], r.best[k]}, {lo, hi}};
+    const std::vector<dic::LineSeries> series{line, best};
+    const dic::LineView view = dic::fit_line_view(series, {480, 320});
+    dic::FigureParams figure;
+    figure.colour_bar = false;
+    figure.axis_left = 80;
+    figure.title = "objective along " + params.parameters[k].key;
+    figure.axes = dic::line_axes(view, short_name(params.parameters[k].key), "", "objective", "-");
+    const dic::ColourScale unused;
+    figures.push_back(dic::compose_figure({dic::render_line_panel(series, view)}, unused, figure));
+  }
+  cv::Mat all;
+  cv::hconcat(figures, all);
+  AtomicOutput out(path);
+  if (!cv::imwrite(out.temp_path().string(), all, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+    throw OutputError("cannot write the plot '" + path.string() + "'");
+  out.commit();
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const MeasurementSeries& measurement,
+                            const CalibrationParams& params_in) {
+  const auto started = std::chrono::steady_clock::now();
+  CalibrationParams params = params_in;
+  validate_parameters(params.parameters);
+  validate(params.comparison.alignment);
+  const std::size_t p = params.parameters.size();
+  if (measurement.times.empty())
+    throw InputError(measurement.name + ": the measurement holds no stages");
+  if (params.stages.empty()) {
+    for (std::size_t s = 0; s < measurement.times.size(); ++s)
+      params.stages.push_back(s);
+  }
+  for (const std::size_t s : params.stages) {
+    if (s >= measurement.times.size())
+      throw ConfigError("objective.stages: stage " + std::to_string(s) + ": " +
+                        measurement.name + " has " + std::to_string(measurement.times.size()) +
+                        " stages (0 to " + std::to_string(measurement.times.size() - 1) + ")");
+  }
+  if (!(params.max_evaluations >= 1))
+    throw ConfigError("optimiser.max_evaluations: at least 1");
+
+  // The scenario at the start: its own errors now, and the time it covers.
+  std::vector<double> start(p);
+  for (std::size_t k = 0; k < p; ++k)
+    start[k] = params.parameters[k].start;
+  Evaluator evaluator(measurement, params, params.stages, {});
+  const config::Config start_config = evaluator.scenario_config(start, {});
+  const sph::Scenario start_scenario = sph::build_scenario(start_config);
+  for (const std::size_t s : params.stages) {
+    const double t = stage_to_sim_time(params.comparison.alignment, measurement.times[s]);
+    if (t < 0 || t > start_scenario.end_time) {
+      std::ostringstream message;
+      message << measurement.name << ": stage " << s << " at t = " << measurement.times[s]
+              << " s is simulated time " << t << " s (align.time_offset "
+              << params.comparison.alignment.time_offset << " s), outside the scenario's [0, "
+              << start_scenario.end_time << "] s (time.end); choose objective.stages";
+      throw InputError(message.str());
+    }
+  }
+  // Each stage's measured RMS speed, which normalises its RMSE.
+  std::vector<double> speed;
+  for (const std::size_t s : params.stages) {
+    MeasuredStage m = measurement.load(s);
+    double sum = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < m.usable.size(); ++i) {
+      if (!m.usable[i] || (!params.comparison.region.empty() && !params.comparison.region[i]))
+        continue;
+      sum += m.vx[i] * m.vx[i] + m.vy[i] * m.vy[i];
+      ++count;
+    }
+    if (count == 0 || !(sum > 0)) {
+      throw InputError(measurement.name + ": stage " + std::to_string(s) +
+                       (count == 0 ? " holds no usable facet" : " shows no motion") +
+                       " in the compared region: it cannot weigh a simulation (objective.stages)");
+    }
+    speed.push_back(std::sqrt(sum / static_cast<double>(count)));
+  }
+  Evaluator eval(measurement, params, params.stages, speed);
+
+  // Scenario TOML without the calibration's own output: what a resume must agree with.
+  const std::string scenario_toml = start_config.to_toml();
+  Table tables[3];
+  bool already_complete = false;
+  CalibrationFile file(params, params.stages.size(), measurement.layout.size(), scenario_toml,
+                       tables, already_complete);
+  if (already_complete) {
+    CalibrationResult r = read_calibration_result(params.output);
+    r.already_complete = true;
+    return r;
+  }
+
+  CalibrationResult result;
+  std::vector<double> simulated_seconds;
+  const auto physical = [&](const std::vector<double>& x) {
+    std::vector<double> v(p);
+    for (std::size_t k = 0; k < p; ++k) {
+      const auto& q = params.parameters[k];
+      v[k] = x[k] >= 1.0 ? q.upper : q.lower + x[k] * (q.upper - q.lower);
+    }
+    return v;
+  };
+  // The recorded evaluation at `values` of `kind`, or a new one (simulated and appended).
+  const auto lookup = [&](Kind kind, const std::vector<double>& values, bool first) {
+    Table& table = tables[static_cast<std::size_t>(kind)];
+    if (const auto it = table.find(values); it != table.end()) {
+      ++result.replayed;
+      return it->second;
+    }
+    if (interrupt_requested())
+      throw Interrupted("interrupted: " + params.output.string() + " holds every evaluation "
+                        "so far; rerun with --resume to continue");
+    Evaluation e = eval.evaluate(values, kind == Kind::curvature, first);
+    file.append(kind, e);
+    table[values] = e;
+    ++result.simulated;
+    simulated_seconds.push_back(e.seconds);
+    return e;
+  };
+
+  double best_objective = std::numeric_limits<double>::infinity();
+  std::vector<double> best_values = start;
+  std::vector<double> best_rmse;
+  std::int64_t count = 0;
+  const auto eta = [&](std::int64_t remaining) {
+    if (simulated_seconds.empty())
+      return std::string("?");
+    double sum = 0;
+    for (const double s : simulated_seconds)
+      sum += s;
+    return format_duration(sum / static_cast<double>(simulated_seconds.size()) *
+                           static_cast<double>(remaining));
+  };
+  OptimiserState state;
+  state.objective = [&](const std::vector<double>& x) {
+    const std::vector<double> values = physical(x);
+    const std::size_t replayed = result.replayed;
+    const Evaluation e = lookup(Kind::optimiser, values, count == 0);
+    ++count;
+    if (e.objective < best_objective) {
+      best_objective = e.objective;
+      best_values = values;
+      best_rmse = e.stage_rmse;
+    }
+    char line[160];
+    std::snprintf(line, sizeof line, "-> %.6g (%s %.2fs); best %.6g at ", e.objective,
+                  result.replayed > replayed ? "replayed," : "simulated in", e.seconds,
+                  best_objective);
+    log::info("calibrate: evaluation ", count, "/", params.max_evaluations, ": ",
+              describe(params.parameters, values), " ", line,
+              describe(params.parameters, best_values), ", ETA at most ",
+              eta(params.max_evaluations - count));
+    return e.objective;
+  };
+
+  std::unique_ptr<std::remove_pointer_t<nlopt_opt>, void (*)(nlopt_opt)> opt(
+      nlopt_create(NLOPT_LN_BOBYQA, static_cast<unsigned>(p)), nlopt_destroy);
+  if (!opt)
+    throw std::runtime_error("NLopt could not create its BOBYQA optimiser");
+  state.opt = opt.get();
+  nlopt_set_lower_bounds1(opt.get(), 0.0);
+  nlopt_set_upper_bounds1(opt.get(), 1.0);
+  nlopt_set_min_objective(opt.get(), nlopt_objective, &state);
+  nlopt_set_xtol_abs1(opt.get(), params.tolerance);
+  nlopt_set_maxeval(opt.get(), static_cast<int>(params.max_evaluations));
+  nlopt_set_initial_step1(opt.get(), params.initial_step);
+  std::vector<double> x(p);
+  for (std::size_t k = 0; k < p; ++k) {
+    const auto& q = params.parameters[k];
+    x[k] = (q.start - q.lower) / (q.upper - q.lower);
+  }
+  double minimum = 0;
+  const nlopt_result status = nlopt_optimize(opt.get(), x.data(), &minimum);
+  if (state.error) {
+    file.discard_if_empty();
+    std::rethrow_exception(state.error);
+  }
+  if (status < 0)
+    throw InputError(std::string("the optimiser failed (NLopt: ") +
+                     nlopt_get_errmsg(opt.get()) + ")");
+  result.evaluations = static_cast<std::size_t>(count);
+  result.stop_reason = stop_reason(status);
+  result.converged = status != NLOPT_MAXEVAL_REACHED && status != NLOPT_MAXTIME_REACHED;
+  result.best = best_values;
+  result.objective = best_objective;
+  result.stage_rmse = best_rmse;
+
+  if (result.converged) {
+    // Gauss–Newton at the optimum: the residual vector on the points every run of the
+    // stencil covers.
+    const std::size_t n = measurement.layout.size(), stages = params.stages.size();
+    std::vector<double> centre(p);
+    for (std::size_t k = 0; k < p; ++k) {
+      const auto& q = params.parameters[k];
+      centre[k] = (best_values[k] - q.lower) / (q.upper - q.lower);
+    }
+    std::vector<Evaluation> stencil{lookup(Kind::curvature, best_values, false)};
+    std::vector<double> spans(p);
+    for (std::size_t k = 0; k < p; ++k) {
+      std::vector<double> up = centre, down = centre;
+      up[k] = std::min(1.0, centre[k] + params.curvature_step);
+      down[k] = std::max(0.0, centre[k] - params.curvature_step);
+      const std::vector<double> vu = physical(up), vd = physical(down);
+      spans[k] = vu[k] - vd[k];
+      stencil.push_back(lookup(Kind::curvature, vu, false));
+      stencil.push_back(lookup(Kind::curvature, vd, false));
+    }
+    std::vector<std::uint8_t> common(stages * n, 1);
+    for (const Evaluation& e : stencil) {
+      for (std::size_t i = 0; i < common.size(); ++i)
+        common[i] = common[i] && e.both[i];
+    }
+    std::vector<double> weight(stages, 0.0);
+    std::size_t rows = 0;
+    for (std::size_t s = 0; s < stages; ++s) {
+      std::size_t c = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        c += common[s * n + i];
+      if (c > 0)
+        weight[s] = 1.0 / (speed[s] * std::sqrt(static_cast<double>(c)));
+      rows += 2 * c;
+    }
+    const auto residual = [&](const Evaluation& e) {
+      Eigen::VectorXd r(static_cast<Eigen::Index>(rows));
+      Eigen::Index j = 0;
+      for (std::size_t s = 0; s < stages; ++s) {
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!common[s * n + i])
+            continue;
+          r[j++] = weight[s] * e.differences[2 * (s * n + i)];
+          r[j++] = weight[s] * e.differences[2 * (s * n + i) + 1];
+        }
+      }
+      return r;
+    };
+    const Eigen::VectorXd r0 = residual(stencil[0]);
+    Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(p));
+    for (std::size_t k = 0; k < p; ++k) {
+      // Measured minus simulated: the residual's derivative is minus the simulation's.
+      jacobian.col(static_cast<Eigen::Index>(k)) =
+          (residual(stencil[1 + 2 * k]) - residual(stencil[2 + 2 * k])) / spans[k];
+    }
+    // Facets overlap and the integration matrix averages k × k of them: one independent
+    // error per area of the window the integrated vector stands for.
+    const double step_x = measurement.layout.nx() > 1
+                              ? measurement.layout.centre_x[1] - measurement.layout.centre_x[0]
+                              : measurement.layout.facet_width;
+    const double step_y = measurement.layout.ny() > 1
+                              ? measurement.layout.centre_y[1] - measurement.layout.centre_y[0]
+                              : measurement.layout.facet_height;
+    const double k1 = measurement.integration_k - 1;
+    result.independence =
+        std::max(1.0, (measurement.layout.facet_width + k1 * step_x) / step_x) *
+        std::max(1.0, (measurement.layout.facet_height + k1 * step_y) / step_y);
+    const double dof = static_cast<double>(rows) - static_cast<double>(p);
+    if (!(dof > 0))
+      throw InputError("too few compared points at the optimum (" + std::to_string(rows / 2) +
+                       ") to estimate the uncertainty of " + std::to_string(p) + " parameters");
+    const double s2 = r0.squaredNorm() / dof;
+    result.residual_rms = std::sqrt(s2);
+    // A parameter that moves no residual is not determined by the field: infinite σ; the
+    // others from the matrix of those that move.
+    std::vector<Eigen::Index> moving;
+    for (std::size_t k = 0; k < p; ++k) {
+      if (jacobian.col(static_cast<Eigen::Index>(k)).squaredNorm() > 0)
+        moving.push_back(static_cast<Eigen::Index>(k));
+    }
+    result.sigma.assign(p, std::numeric_limits<double>::infinity());
+    result.correlation.assign(p * p, std::numeric_limits<double>::quiet_NaN());
+    if (!moving.empty()) {
+      Eigen::MatrixXd j(jacobian.rows(), static_cast<Eigen::Index>(moving.size()));
+      for (std::size_t a = 0; a < moving.size(); ++a)
+        j.col(static_cast<Eigen::Index>(a)) = jacobian.col(moving[a]);
+      const Eigen::MatrixXd normal = j.transpose() * j;
+      const Eigen::MatrixXd covariance =
+          result.independence * s2 * normal.completeOrthogonalDecomposition().pseudoInverse();
+      for (std::size_t a = 0; a < moving.size(); ++a) {
+        const auto ka = static_cast<std::size_t>(moving[a]);
+        const double var = covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a));
+        result.sigma[ka] = var > 0 ? std::sqrt(var) : std::numeric_limits<double>::infinity();
+        for (std::size_t b = 0; b < moving.size(); ++b) {
+          const auto kb = static_cast<std::size_t>(moving[b]);
+          const double vb =
+              covariance(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
+          result.correlation[ka * p + kb] =
+              covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) /
+              std::sqrt(var * vb);
+        }
+      }
+    }
+    for (std::size_t k = 0; k < p; ++k) {
+      if (!std::isfinite(result.sigma[k]))
+        log::warn("calibrate: ", params.parameters[k].key,
+                  " moves no compared velocity at the optimum: the measurement does not "
+                  "determine it");
+    }
+
+    // The objective along each parameter's bounds through the optimum.
+    if (params.profile_points >= 2) {
+      const auto points = static_cast<std::size_t>(params.profile_points);
+      result.profile_values.assign(p, {});
+      result.profile_objective.assign(p, {});
+      for (std::size_t k = 0; k < p; ++k) {
+        for (std::size_t i = 0; i < points; ++i) {
+          std::vector<double> y = centre;
+          y[k] = static_cast<double>(i) / static_cast<double>(points - 1);
+          const std::vector<double> values = physical(y);
+          const Evaluation e = lookup(Kind::profile, values, false);
+          result.profile_values[k].push_back(values[k]);
+          result.profile_objective[k].push_back(e.objective);
+          log::info("calibrate: profile of ", params.parameters[k].key, ": ", values[k], " -> ",
+                    e.objective);
+        }
+      }
+    }
+    if (!params.best_simulation.empty()) {
+      log::info("calibrate: the best run into ", params.best_simulation.string());
+      eval.simulate(best_values, params.best_simulation);
+    }
+    if (!params.plot.empty() && !result.profile_values.empty())
+      write_plot(params.plot, params, result);
+  }
+  file.write_result(result, params);
+  file.close();
+  result.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return result;
+}
+
+CalibrationResult read_calibration_result(const fs::path& path) {
+  h5::File file = h5::open_grainflow_file(path, "calibration", nullptr, kCalibrationFormatVersion);
+  const hid_t root = file.id();
+  if (!h5::exists(root, "/result"))
+    throw InputError(path.string() + ": the calibration holds no result yet");
+  CalibrationResult r;
+  r.best = h5::read_dataset<double>(root, "/result/best").data;
+  r.stage_rmse = h5::read_dataset<double>(root, "/result/stage_rmse").data;
+  const h5::Handle group = h5::open_group(root, "/result");
+  r.objective = h5::read_real_attribute(group.get(), "objective");
+  r.converged = h5::read_integer_attribute(group.get(), "converged") == 1;
+  r.stop_reason = h5::read_string_attribute(group.get(), "stop_reason");
+  r.evaluations = static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "evaluations"));
+  if (r.converged) {
+    r.sigma = h5::read_dataset<double>(root, "/result/sigma").data;
+    r.correlation = h5::read_dataset<double>(root, "/result/correlation").data;
+    r.residual_rms = h5::read_real_attribute(group.get(), "residual_rms");
+    r.independence = h5::read_real_attribute(group.get(), "independence");
+  }
+  return r;
+}
+
+}  // namespace grainflow::compare
