@@ -54,8 +54,9 @@ config::Schema calibrate_schema() {
   tolerance.min = 0;
   tolerance.min_exclusive = true;
   tolerance.max = 0.5;
-  auto& step = s.real("optimiser.initial_step", 0.1,
-                      "BOBYQA's first step, as a share of each parameter's bounds");
+  auto& step = s.real("optimiser.initial_step", 0.25,
+                      "BOBYQA's first step, as a share of each parameter's bounds (wide: its "
+                      "first models then span the small bumps of a particle run's objective)");
   step.min = 0;
   step.min_exclusive = true;
   step.max = 0.5;
@@ -63,6 +64,11 @@ config::Schema calibrate_schema() {
                            "Evaluations (simulations) the optimiser may spend");
   budget.min = 1;
   budget.max = 100000;
+  auto& polish = s.integer("optimiser.polish_steps", 3,
+                           "Gauss-Newton steps from BOBYQA's optimum, each kept where it lowers "
+                           "the objective (0: none)");
+  polish.min = 0;
+  polish.max = 100;
   auto& curvature = s.real("uncertainty.step", 0.02,
                            "Central-difference step of the Jacobian at the optimum, as a share "
                            "of each parameter's bounds");
@@ -163,6 +169,7 @@ void run_calibrate(const config::Config& c) {
   p.initial_step = c.real("optimiser.initial_step");
   p.max_evaluations = c.integer("optimiser.max_evaluations");
   p.curvature_step = c.real("uncertainty.step");
+  p.polish_steps = c.integer("optimiser.polish_steps");
   p.profile_points = c.integer("uncertainty.profile_points");
   if (p.profile_points == 1)
     c.fail("uncertainty.profile_points", "0 (no plot) or at least 2");
@@ -218,9 +225,9 @@ void run_calibrate(const config::Config& c) {
     std::cout << p.output.string() << " is complete (" << r.evaluations
               << " evaluations): nothing to resume\n";
   }
-  std::printf("%s after %zu evaluations (%s): objective %.6g\n",
+  std::printf("%s after %zu evaluations (%s), %zu Gauss-Newton steps kept: objective %.6g\n",
               r.converged ? "calibrated" : "not converged", r.evaluations, r.stop_reason.c_str(),
-              r.objective);
+              r.polish_steps, r.objective);
   const std::size_t n = p.parameters.size();
   for (std::size_t k = 0; k < n; ++k) {
     if (r.converged)
@@ -234,8 +241,10 @@ void run_calibrate(const config::Config& c) {
         std::printf("  correlation %s, %s: %.3f\n", p.parameters[a].key.c_str(),
                     p.parameters[b].key.c_str(), r.correlation[a * n + b]);
     }
-    std::printf("  residual RMS %.4g (normalised), %.3g grid points per independent error\n",
-                r.residual_rms, r.independence);
+    std::printf("  residual RMS %.4g (normalised); its autocorrelation %.2f along x, %.2f along y, "
+                "%.2f between stages: %.3g grid points per independent error\n",
+                r.residual_rms, r.autocorrelation[0], r.autocorrelation[1], r.autocorrelation[2],
+                r.independence);
   } else {
     std::printf("  no uncertainty: the optimiser did not converge; rerun with --resume and a "
                 "larger optimiser.max_evaluations\n");

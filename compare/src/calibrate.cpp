@@ -31,7 +31,8 @@ namespace fs = std::filesystem;
 namespace grainflow::compare {
 namespace {
 
-enum class Kind : std::int64_t { optimiser = 0, curvature = 1, profile = 2 };
+enum class Kind : std::int64_t { optimiser = 0, curvature = 1, profile = 2, polish = 3 };
+constexpr std::size_t kKinds = 4;
 
 struct Evaluation {
   std::vector<double> parameters;
@@ -131,8 +132,10 @@ class Evaluator {
         stages_(std::move(stages)),
         stage_speed_(std::move(stage_speed)) {
     const fs::path folder = params.output.parent_path();
-    scratch_ = (folder.empty() ? fs::path(".") : folder) /
-               ("." + params.output.filename().string() + ".run.h5");
+    std::string name = ".";  // appended: "." + std::string&& trips GCC 12's -Wrestrict
+    name += params.output.filename().string();
+    name += ".run.h5";
+    scratch_ = (folder.empty() ? fs::path(".") : folder) / name;
   }
 
   // The scenario's configuration with `values` for the parameters, writing to `output`.
@@ -224,7 +227,7 @@ class CalibrationFile {
  public:
   // A new file, or (resume) the existing one with its records read into the tables.
   CalibrationFile(const CalibrationParams& params, std::size_t stage_count, std::size_t grid,
-                  const std::string& scenario_toml, Table tables[3], bool& already_complete)
+                  const std::string& scenario_toml, Table tables[kKinds], bool& already_complete)
       : path_(params.output) {
     const std::size_t p = params.parameters.size();
     const std::vector<hsize_t> pdims{p};
@@ -289,7 +292,7 @@ class CalibrationFile {
                             r.data.begin() + (i + 1) * stage_count);
         e.seconds = t.data[i];
         const auto kind = static_cast<std::size_t>(k.data[i]);
-        if (kind != static_cast<std::size_t>(Kind::curvature) && kind < 3)
+        if (kind != static_cast<std::size_t>(Kind::curvature) && kind < kKinds)
           tables[kind][e.parameters] = e;
         else if (kind == static_cast<std::size_t>(Kind::curvature))
           curvature_records_.push_back(e);
@@ -355,7 +358,7 @@ class CalibrationFile {
     seconds_.emplace(root, "/evaluations/seconds", std::vector<hsize_t>{},
                      h5::Meta{"s", "wall time of the evaluation"});
     kind_.emplace(root, "/evaluations/kind", std::vector<hsize_t>{},
-                  h5::Meta{"-", "0 optimiser, 1 curvature (Jacobian), 2 profile (plot)"});
+                  h5::Meta{"-", "0 optimiser, 1 curvature (Jacobian), 2 profile (plot), 3 Gauss-Newton step"});
     curv_parameters_.emplace(root, "/curvature/parameters", pdims,
                              h5::Meta{"scenario units", "parameters of each curvature run"});
     curv_differences_.emplace(
@@ -406,6 +409,7 @@ class CalibrationFile {
     h5::write_attribute(group.get(), "converged", std::int64_t{r.converged ? 1 : 0});
     h5::write_attribute(group.get(), "stop_reason", r.stop_reason);
     h5::write_attribute(group.get(), "evaluations", static_cast<std::int64_t>(r.evaluations));
+    h5::write_attribute(group.get(), "polish_steps", static_cast<std::int64_t>(r.polish_steps));
     if (r.converged) {
       h5::write_dataset(root, "/result/sigma", r.sigma.data(), pdims,
                         {"scenario units", "standard uncertainty of each parameter"});
@@ -413,6 +417,8 @@ class CalibrationFile {
                         {"-", "correlation of the parameters' errors"});
       h5::write_attribute(group.get(), "residual_rms", r.residual_rms);
       h5::write_attribute(group.get(), "independence", r.independence);
+      h5::write_attribute(group.get(), "autocorrelation",
+                          std::vector<double>(r.autocorrelation.begin(), r.autocorrelation.end()));
       h5::write_attribute(group.get(), "best_simulation", params.best_simulation.string());
       if (!r.profile_values.empty()) {
         const hsize_t points = r.profile_values[0].size();
@@ -596,7 +602,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
 
   // Scenario TOML without the calibration's own output: what a resume must agree with.
   const std::string scenario_toml = start_config.to_toml();
-  Table tables[3];
+  Table tables[kKinds];
   bool already_complete = false;
   CalibrationFile file(params, params.stages.size(), measurement.layout.size(), scenario_toml,
                        tables, already_complete);
@@ -702,72 +708,159 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   result.stage_rmse = best_rmse;
 
   if (result.converged) {
-    // Gauss–Newton at the optimum: the residual vector on the points every run of the
-    // stencil covers.
     const std::size_t n = measurement.layout.size(), stages = params.stages.size();
+    // The residual vector and its Jacobian at `values`, by central differences on the
+    // points every run of the stencil covers.
+    struct Linearisation {
+      std::vector<Evaluation> stencil;
+      std::vector<std::uint8_t> common;
+      std::vector<double> weight;
+      std::size_t rows = 0;
+      Eigen::VectorXd r0;
+      Eigen::MatrixXd jacobian;
+    };
+    const auto linearise = [&](const std::vector<double>& values) {
+      Linearisation lin;
+      std::vector<double> centre(p);
+      for (std::size_t k = 0; k < p; ++k) {
+        const auto& q = params.parameters[k];
+        centre[k] = (values[k] - q.lower) / (q.upper - q.lower);
+      }
+      lin.stencil.push_back(lookup(Kind::curvature, values, false));
+      std::vector<double> spans(p);
+      for (std::size_t k = 0; k < p; ++k) {
+        std::vector<double> up = centre, down = centre;
+        up[k] = std::min(1.0, centre[k] + params.curvature_step);
+        down[k] = std::max(0.0, centre[k] - params.curvature_step);
+        std::vector<double> vu = values, vd = values;
+        vu[k] = physical(up)[k];
+        vd[k] = physical(down)[k];
+        spans[k] = vu[k] - vd[k];
+        lin.stencil.push_back(lookup(Kind::curvature, vu, false));
+        lin.stencil.push_back(lookup(Kind::curvature, vd, false));
+      }
+      lin.common.assign(stages * n, 1);
+      for (const Evaluation& e : lin.stencil) {
+        for (std::size_t i = 0; i < lin.common.size(); ++i)
+          lin.common[i] = lin.common[i] && e.both[i];
+      }
+      lin.weight.assign(stages, 0.0);
+      for (std::size_t s = 0; s < stages; ++s) {
+        std::size_t c = 0;
+        for (std::size_t i = 0; i < n; ++i)
+          c += lin.common[s * n + i];
+        if (c > 0)
+          lin.weight[s] = 1.0 / (speed[s] * std::sqrt(static_cast<double>(c)));
+        lin.rows += 2 * c;
+      }
+      const auto residual = [&](const Evaluation& e) {
+        Eigen::VectorXd r(static_cast<Eigen::Index>(lin.rows));
+        Eigen::Index j = 0;
+        for (std::size_t s = 0; s < stages; ++s) {
+          for (std::size_t i = 0; i < n; ++i) {
+            if (!lin.common[s * n + i])
+              continue;
+            r[j++] = lin.weight[s] * e.differences[2 * (s * n + i)];
+            r[j++] = lin.weight[s] * e.differences[2 * (s * n + i) + 1];
+          }
+        }
+        return r;
+      };
+      lin.r0 = residual(lin.stencil[0]);
+      lin.jacobian.resize(static_cast<Eigen::Index>(lin.rows), static_cast<Eigen::Index>(p));
+      for (std::size_t k = 0; k < p; ++k) {
+        // Measured minus simulated: the residual's derivative is minus the simulation's.
+        lin.jacobian.col(static_cast<Eigen::Index>(k)) =
+            (residual(lin.stencil[1 + 2 * k]) - residual(lin.stencil[2 + 2 * k])) / spans[k];
+      }
+      return lin;
+    };
+    Linearisation lin = linearise(best_values);
+    // Gauss–Newton steps from BOBYQA's optimum (a Levenberg–Marquardt polish without
+    // damping): the stencil's secant slopes span the bumps of a particle run's objective
+    // that can hold BOBYQA's last, small trust region. A step is kept where it lowers the
+    // objective.
+    for (std::int64_t step = 0; step < params.polish_steps; ++step) {
+      const Eigen::MatrixXd normal = lin.jacobian.transpose() * lin.jacobian;
+      if (!(normal.determinant() > 0))
+        break;
+      const Eigen::VectorXd delta = -normal.ldlt().solve(lin.jacobian.transpose() * lin.r0);
+      std::vector<double> values = best_values;
+      for (std::size_t k = 0; k < p; ++k) {
+        const auto& q = params.parameters[k];
+        values[k] = std::clamp(best_values[k] + delta[static_cast<Eigen::Index>(k)], q.lower,
+                               q.upper);
+      }
+      if (values == best_values)
+        break;
+      const Evaluation e = lookup(Kind::polish, values, false);
+      log::info("calibrate: Gauss-Newton step to ", describe(params.parameters, values), " -> ",
+                e.objective, e.objective < best_objective ? " (kept)" : " (not kept)");
+      if (!(e.objective < best_objective))
+        break;
+      best_objective = e.objective;
+      best_values = values;
+      best_rmse = e.stage_rmse;
+      ++result.polish_steps;
+      lin = linearise(best_values);
+    }
+    result.best = best_values;
+    result.objective = best_objective;
+    result.stage_rmse = best_rmse;
+    const std::vector<double>& weight = lin.weight;
+    const std::vector<std::uint8_t>& common = lin.common;
+    const std::vector<Evaluation>& stencil = lin.stencil;
+    const std::size_t rows = lin.rows;
+    const Eigen::VectorXd& r0 = lin.r0;
+    const Eigen::MatrixXd& jacobian = lin.jacobian;
     std::vector<double> centre(p);
     for (std::size_t k = 0; k < p; ++k) {
       const auto& q = params.parameters[k];
       centre[k] = (best_values[k] - q.lower) / (q.upper - q.lower);
     }
-    std::vector<Evaluation> stencil{lookup(Kind::curvature, best_values, false)};
-    std::vector<double> spans(p);
-    for (std::size_t k = 0; k < p; ++k) {
-      std::vector<double> up = centre, down = centre;
-      up[k] = std::min(1.0, centre[k] + params.curvature_step);
-      down[k] = std::max(0.0, centre[k] - params.curvature_step);
-      const std::vector<double> vu = physical(up), vd = physical(down);
-      spans[k] = vu[k] - vd[k];
-      stencil.push_back(lookup(Kind::curvature, vu, false));
-      stencil.push_back(lookup(Kind::curvature, vd, false));
-    }
-    std::vector<std::uint8_t> common(stages * n, 1);
-    for (const Evaluation& e : stencil) {
-      for (std::size_t i = 0; i < common.size(); ++i)
-        common[i] = common[i] && e.both[i];
-    }
-    std::vector<double> weight(stages, 0.0);
-    std::size_t rows = 0;
-    for (std::size_t s = 0; s < stages; ++s) {
-      std::size_t c = 0;
-      for (std::size_t i = 0; i < n; ++i)
-        c += common[s * n + i];
-      if (c > 0)
-        weight[s] = 1.0 / (speed[s] * std::sqrt(static_cast<double>(c)));
-      rows += 2 * c;
-    }
-    const auto residual = [&](const Evaluation& e) {
-      Eigen::VectorXd r(static_cast<Eigen::Index>(rows));
-      Eigen::Index j = 0;
+    // Neighbouring residuals are not independent (facets overlap, the integration matrix
+    // averages them, and what the simulation misses at one stage it misses at the next):
+    // the residual's lag-one autocorrelation along x, y and the stages, each turned into
+    // the variance inflation (1 + ρ) / (1 − ρ) of a first-order autoregressive series
+    // (Bayley & Hammersley 1946), gives the grid points per independent error.
+    {
+      const int nx = measurement.layout.nx(), ny = measurement.layout.ny();
+      const Evaluation& e = stencil[0];
+      const auto value = [&](std::size_t s, int ix, int iy, int c) {
+        const std::size_t i = s * n + static_cast<std::size_t>(iy * nx + ix);
+        return weight[s] * e.differences[2 * i + static_cast<std::size_t>(c)];
+      };
+      const auto in = [&](std::size_t s, int ix, int iy) {
+        return common[s * n + static_cast<std::size_t>(iy * nx + ix)] != 0;
+      };
+      double sum[3] = {0, 0, 0}, norm[3] = {0, 0, 0};
       for (std::size_t s = 0; s < stages; ++s) {
-        for (std::size_t i = 0; i < n; ++i) {
-          if (!common[s * n + i])
-            continue;
-          r[j++] = weight[s] * e.differences[2 * (s * n + i)];
-          r[j++] = weight[s] * e.differences[2 * (s * n + i) + 1];
+        for (int iy = 0; iy < ny; ++iy) {
+          for (int ix = 0; ix < nx; ++ix) {
+            if (!in(s, ix, iy))
+              continue;
+            const int next[3][3] = {{ix + 1, iy, 0}, {ix, iy + 1, 0}, {ix, iy, 1}};
+            for (int d = 0; d < 3; ++d) {
+              const int jx = next[d][0], jy = next[d][1];
+              const std::size_t t = s + static_cast<std::size_t>(next[d][2]);
+              if (jx >= nx || jy >= ny || t >= stages || !in(t, jx, jy))
+                continue;
+              for (int c = 0; c < 2; ++c) {
+                const double a = value(s, ix, iy, c), b = value(t, jx, jy, c);
+                sum[d] += a * b;
+                norm[d] += 0.5 * (a * a + b * b);
+              }
+            }
+          }
         }
       }
-      return r;
-    };
-    const Eigen::VectorXd r0 = residual(stencil[0]);
-    Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(p));
-    for (std::size_t k = 0; k < p; ++k) {
-      // Measured minus simulated: the residual's derivative is minus the simulation's.
-      jacobian.col(static_cast<Eigen::Index>(k)) =
-          (residual(stencil[1 + 2 * k]) - residual(stencil[2 + 2 * k])) / spans[k];
+      result.independence = 1;
+      for (int d = 0; d < 3; ++d) {
+        const double rho = norm[d] > 0 ? std::clamp(sum[d] / norm[d], 0.0, 0.95) : 0.0;
+        result.autocorrelation[static_cast<std::size_t>(d)] = rho;
+        result.independence *= (1 + rho) / (1 - rho);
+      }
     }
-    // Facets overlap and the integration matrix averages k × k of them: one independent
-    // error per area of the window the integrated vector stands for.
-    const double step_x = measurement.layout.nx() > 1
-                              ? measurement.layout.centre_x[1] - measurement.layout.centre_x[0]
-                              : measurement.layout.facet_width;
-    const double step_y = measurement.layout.ny() > 1
-                              ? measurement.layout.centre_y[1] - measurement.layout.centre_y[0]
-                              : measurement.layout.facet_height;
-    const double k1 = measurement.integration_k - 1;
-    result.independence =
-        std::max(1.0, (measurement.layout.facet_width + k1 * step_x) / step_x) *
-        std::max(1.0, (measurement.layout.facet_height + k1 * step_y) / step_y);
     const double dof = static_cast<double>(rows) - static_cast<double>(p);
     if (!(dof > 0))
       throw InputError("too few compared points at the optimum (" + std::to_string(rows / 2) +
@@ -856,11 +949,16 @@ CalibrationResult read_calibration_result(const fs::path& path) {
   r.converged = h5::read_integer_attribute(group.get(), "converged") == 1;
   r.stop_reason = h5::read_string_attribute(group.get(), "stop_reason");
   r.evaluations = static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "evaluations"));
+  r.polish_steps =
+      static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "polish_steps"));
   if (r.converged) {
     r.sigma = h5::read_dataset<double>(root, "/result/sigma").data;
     r.correlation = h5::read_dataset<double>(root, "/result/correlation").data;
     r.residual_rms = h5::read_real_attribute(group.get(), "residual_rms");
     r.independence = h5::read_real_attribute(group.get(), "independence");
+    const std::vector<double> rho = h5::read_reals_attribute(group.get(), "autocorrelation");
+    for (std::size_t d = 0; d < 3 && d < rho.size(); ++d)
+      r.autocorrelation[d] = rho[d];
   }
   return r;
 }

@@ -545,6 +545,40 @@ std::vector<Case> bad_input_cases() {
       compare + "--dic '{ok}/dic.h5' --sph '{ok}/sim.h5' --align.origin 5000,5000", kInput,
       "no spatial overlap");
 
+#ifdef GRAINFLOW_CALIBRATE
+  // Calibrations whose parameters, stages or alignment do not fit the scenario and the
+  // measurement: code 2 naming the key, or 3 naming the measurement and align.*.
+  const std::string k = "calibration";
+  const auto calibration = [](const std::string& parameter, const std::string& extra) {
+    return [parameter, extra](const fs::path& d) {
+      write_bytes(d / "cal.toml", "[scenario]\nfile = \"" + (valid_folder() / "scenario.toml").string() +
+                                      "\"\n[measurement]\nfile = \"" +
+                                      (valid_folder() / "dic.h5").string() + "\"\n" + extra +
+                                      "[[parameters]]\n" + parameter + "\n");
+    };
+  };
+  const std::string calibrate = "calibrate -q -c '{d}/cal.toml' -o '{d}/cal.h5' ";
+  const std::string good = "key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0";
+  add(k, "calibration parameter that is not a scenario key",
+      calibration("key = \"material.fricton_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0", ""),
+      calibrate, kUsage,
+      "parameters[0].key = 'material.fricton_angle': not a key of the scenario (did you mean "
+      "'material.friction_angle'?)");
+  add(k, "calibration start outside its bounds",
+      calibration("key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 50.0", ""),
+      calibrate, kUsage, "parameters[0].start = 50: outside the bounds");
+  add(k, "calibration bounds beyond the key's range",
+      calibration("key = \"walls.friction\"\nlower = -0.5\nupper = 0.8\nstart = 0.3", ""),
+      calibrate, kUsage, "(walls.friction): lower bound -0.5 is below the key's range (>= 0)");
+  add(k, "calibration stage the measurement does not have",
+      calibration(good, "[objective]\nstages = [0, 99]\n"), calibrate, kUsage,
+      "objective.stages: stage 99: {ok}/dic.h5 has");
+  add(k, "calibration stage outside the simulated time", calibration(good, ""),
+      calibrate + "--align.time_offset 1", kInput, "outside the scenario's [0, 0.004] s (time.end)");
+  add(k, "calibration measurement that does not overlap the simulation", calibration(good, ""),
+      calibrate + "--align.origin 5000,5000", kInput, "no spatial overlap");
+#endif
+
   // Other tools' files (vector CSV/Tecplot, particle CSV, VTK series): what they lack or
   // what the command line must say about them, named.
   const std::string x = "other tools' files";

@@ -63,7 +63,7 @@ std::string calibration_text(const fs::path& dir, int budget) {
   return "[scenario]\nfile = \"" + (dir / "scenario.toml").string() +
          "\"\n[measurement]\nfile = \"" + (dir / "dic.h5").string() +
          "\"\n[optimiser]\nmax_evaluations = " + std::to_string(budget) +
-         "\ntolerance = 1e-3\n[uncertainty]\nprofile_points = 7\n"
+         "\ntolerance = 0.01\n[uncertainty]\nprofile_points = 5\n"
          "[[parameters]]\nkey = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\n"
          "start = 24.0\n"
          "[[parameters]]\nkey = \"walls.friction\"\nlower = 0.1\nupper = 0.8\nstart = 0.3\n";

@@ -10,14 +10,18 @@
 // stage (so every stage weighs alike, whatever its speed). A stage the simulation does
 // not cover at all counts 1, as if it had simulated rest.
 //
+// Polish: Gauss–Newton steps from BOBYQA's optimum, each kept where it lowers the
+// objective; a particle run's objective has small bumps that can hold BOBYQA's last,
+// small trust region, which the stencil's secant slopes step over.
+//
 // Uncertainty: Gauss–Newton at the optimum. The residual vector holds every compared
 // point's normalised velocity difference (its squares sum to the objective); its Jacobian
 // by central differences gives the covariance s² (JᵀJ)⁻¹, s² = rᵀr / (m − p) the residual
 // variance. Points are taken where all runs of the stencil cover them, so that the
-// residual vectors have one length. Neighbouring facets share pixels, so their errors are
-// not independent; the number of independent points m is counted as the grid points over
-// the facet overlap (facet area / step area, times the integration matrix's k²), which
-// widens the uncertainty by the square root of that factor.
+// residual vectors have one length. Neighbouring residuals are not independent (facets
+// share pixels, the integration matrix averages them, a stage's misfit persists into the
+// next): the covariance is scaled by the variance inflation of the residual's measured
+// lag-one autocorrelations along x, y and the stages, Π (1 + ρ) / (1 − ρ).
 //
 // Every evaluation is appended to the calibration file (docs/formats.md, kind
 // "calibration") and flushed, so an interrupted calibration resumes: recorded points are
@@ -27,6 +31,7 @@
 // Threading: one calibration per process at a time (HDF5, the solver's OpenMP threads);
 // evaluations run one after another.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -54,9 +59,12 @@ struct CalibrationParams {
   std::vector<std::size_t> stages;  // indices into the measurement's stages (all: every one)
   ComparisonParams comparison;      // alignment, resampling, filter, region
   double tolerance = 1e-3;          // BOBYQA's step tolerance on the scaled parameters
-  double initial_step = 0.1;        // BOBYQA's first trust region, scaled
+  // BOBYQA's first trust region, scaled: wide, so that its first quadratic models span the
+  // small bumps a particle simulation's objective has.
+  double initial_step = 0.25;
   std::int64_t max_evaluations = 100;
   double curvature_step = 0.02;    // central-difference step, scaled
+  std::int64_t polish_steps = 3;    // Gauss–Newton steps after BOBYQA (0: none)
   std::int64_t profile_points = 9;  // objective along each parameter's bounds (0: none)
   std::filesystem::path output;           // the calibration file (HDF5)
   std::filesystem::path best_simulation;  // the best run's simulation file
@@ -75,13 +83,15 @@ struct CalibrationResult {
   bool converged = false;          // the tolerance was met (not the evaluation budget)
   std::string stop_reason;
   std::size_t evaluations = 0;  // of the optimiser
+  std::size_t polish_steps = 0;  // Gauss–Newton steps kept
   std::size_t replayed = 0;     // evaluations of every kind read back from the file
   std::size_t simulated = 0;    // evaluations of every kind that ran a simulation
   // Standard uncertainty of each parameter (infinite where the velocity field does not
   // determine it) and their correlation (p × p, row-major); empty without convergence.
   std::vector<double> sigma, correlation;
   double residual_rms = 0;  // s, the normalised residual's standard deviation
-  double independence = 1;  // grid points per independent point (facet overlap)
+  double independence = 1;  // grid points per independent error, Π (1 + ρ) / (1 − ρ)
+  std::array<double, 3> autocorrelation{};  // ρ of the residual along x, y, the stages
   // The objective along each parameter's bounds, the others at the optimum.
   std::vector<std::vector<double>> profile_values, profile_objective;
   double seconds = 0;
