@@ -112,6 +112,12 @@ bool is_result_key(const std::string& key) {
          key.rfind("output.", 0) != 0;
 }
 
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", v);
+  return text;
+}
+
 std::filesystem::path beside(const std::filesystem::path& output, const std::string& suffix) {
   std::filesystem::path p = output;
   p.replace_filename(output.stem().string() + suffix);
@@ -144,11 +150,11 @@ void run_calibrate(const config::Config& c) {
     compare::CalibrationParameter q{t->string("key"), t->real("lower"), t->real("upper"),
                                     t->real("start")};
     if (!(q.lower < q.upper))
-      t->fail("upper", "the bounds [" + std::to_string(q.lower) + ", " + std::to_string(q.upper) +
+      t->fail("upper", "the bounds [" + number(q.lower) + ", " + number(q.upper) +
                            "] are not an interval lower < upper");
     if (!(q.start >= q.lower && q.start <= q.upper))
-      t->fail("start", "outside the bounds [" + std::to_string(q.lower) + ", " +
-                           std::to_string(q.upper) + "] of " + q.key);
+      t->fail("start",
+              "outside the bounds [" + number(q.lower) + ", " + number(q.upper) + "] of " + q.key);
     for (const auto& o : p.scenario_overrides) {
       if (o.key == q.key)
         t->fail("key", q.key + " is also set by scenario.set: give one of the two");
@@ -161,7 +167,7 @@ void run_calibrate(const config::Config& c) {
   if (c.has("objective.stages")) {
     for (const double s : c.reals("objective.stages")) {
       if (!(s >= 0 && s == std::floor(s) && s < 1e9))
-        c.fail("objective.stages", std::to_string(s) + " is not a stage index (0, 1, 2, ...)");
+        c.fail("objective.stages", number(s) + " is not a stage index (0, 1, 2, ...)");
       p.stages.push_back(static_cast<std::size_t>(s));
     }
   }

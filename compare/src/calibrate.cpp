@@ -508,6 +508,7 @@ double nlopt_objective(unsigned n, const double* x, double* /*gradient*/, void* 
 // optimum, a vertical line at the optimum.
 void write_plot(const fs::path& path, const CalibrationParams& params,
                 const CalibrationResult& r) {
+  const config::Schema schema = sph::scenario_schema();
   std::vector<cv::Mat> figures;
   for (std::size_t k = 0; k < r.best.size(); ++k) {
     dic::LineSeries line{"objective", r.profile_values[k], r.profile_objective[k]};
@@ -525,7 +526,9 @@ void write_plot(const fs::path& path, const CalibrationParams& params,
     figure.colour_bar = false;
     figure.axis_left = 80;
     figure.title = "objective along " + params.parameters[k].key;
-    figure.axes = dic::line_axes(view, short_name(params.parameters[k].key), "", "objective", "-");
+    const config::Key* key = schema.find(params.parameters[k].key);
+    figure.axes = dic::line_axes(view, short_name(params.parameters[k].key),
+                                 key ? key->units : std::string(), "objective", "-");
     const dic::ColourScale unused;
     figures.push_back(dic::compose_figure({dic::render_line_panel(series, view)}, unused, figure));
   }

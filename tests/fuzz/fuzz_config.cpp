@@ -34,6 +34,9 @@ const std::vector<Schema>& schemas() {
           make_info_command(), make_export_command()}) {
       out.push_back(command.schema());
     }
+#ifdef GRAINFLOW_CALIBRATE
+    out.push_back(make_calibrate_command().schema());
+#endif
     return out;
   }();
   return list;

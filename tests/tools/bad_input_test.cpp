@@ -566,7 +566,8 @@ std::vector<Case> bad_input_cases() {
       "'material.friction_angle'?)");
   add(k, "calibration start outside its bounds",
       calibration("key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 50.0", ""),
-      calibrate, kUsage, "parameters[0].start = 50: outside the bounds");
+      calibrate, kUsage,
+      "parameters[0].start = 50.0: outside the bounds [20, 40] of material.friction_angle");
   add(k, "calibration bounds beyond the key's range",
       calibration("key = \"walls.friction\"\nlower = -0.5\nupper = 0.8\nstart = 0.3", ""),
       calibrate, kUsage, "(walls.friction): lower bound -0.5 is below the key's range (>= 0)");
