@@ -73,7 +73,8 @@ void validate_parameters(const std::vector<CalibrationParameter>& parameters) {
   const config::Schema schema = sph::scenario_schema();
   for (std::size_t k = 0; k < parameters.size(); ++k) {
     const CalibrationParameter& p = parameters[k];
-    const std::string where = "parameters[" + std::to_string(k) + "].key = '" + p.key + "'";
+    // Numbered from 1, as the configuration's messages number [[parameters]] blocks.
+    const std::string where = "parameters[" + std::to_string(k + 1) + "].key = '" + p.key + "'";
     const config::Key* key = schema.find(p.key);
     if (!key) {
       std::string nearest;
@@ -93,9 +94,9 @@ void validate_parameters(const std::vector<CalibrationParameter>& parameters) {
                         " key; only real-valued scenario keys can be identified");
     for (std::size_t j = 0; j < k; ++j) {
       if (parameters[j].key == p.key)
-        throw ConfigError(where + ": named twice (also parameters[" + std::to_string(j) + "])");
+        throw ConfigError(where + ": named twice (also parameters[" + std::to_string(j + 1) + "])");
     }
-    const std::string name = "parameters[" + std::to_string(k) + "] (" + p.key + ")";
+    const std::string name = "parameters[" + std::to_string(k + 1) + "] (" + p.key + ")";
     if (!(std::isfinite(p.lower) && std::isfinite(p.upper) && p.lower < p.upper))
       throw ConfigError(name + ": bounds [" + exact(p.lower) + ", " + exact(p.upper) +
                         "] are not an interval lower < upper");
@@ -144,7 +145,7 @@ class Evaluator {
     std::vector<config::Override> overrides = params_.scenario_overrides;
     for (std::size_t k = 0; k < values.size(); ++k)
       overrides.push_back({params_.parameters[k].key, exact(values[k]),
-                           "parameters[" + std::to_string(k) + "] (" +
+                           "parameters[" + std::to_string(k + 1) + "] (" +
                                params_.parameters[k].key + ")"});
     if (!output.empty()) {
       overrides.push_back({"output.file", output.string(), "the calibration's run"});

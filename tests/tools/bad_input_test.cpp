@@ -562,12 +562,12 @@ std::vector<Case> bad_input_cases() {
   add(k, "calibration parameter that is not a scenario key",
       calibration("key = \"material.fricton_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0", ""),
       calibrate, kUsage,
-      "parameters[0].key = 'material.fricton_angle': not a key of the scenario (did you mean "
+      "parameters[1].key = 'material.fricton_angle': not a key of the scenario (did you mean "
       "'material.friction_angle'?)");
   add(k, "calibration start outside its bounds",
       calibration("key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 50.0", ""),
       calibrate, kUsage,
-      "parameters[0].start = 50.0: outside the bounds [20, 40] of material.friction_angle");
+      "parameters[1].start = 50.0: outside the bounds [20, 40] of material.friction_angle");
   add(k, "calibration bounds beyond the key's range",
       calibration("key = \"walls.friction\"\nlower = -0.5\nupper = 0.8\nstart = 0.3", ""),
       calibrate, kUsage, "(walls.friction): lower bound -0.5 is below the key's range (>= 0)");
