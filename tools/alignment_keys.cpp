@@ -82,9 +82,9 @@ compare::Alignment alignment_from_keys(const config::Config& c, compare::Measure
     std::snprintf(line, sizeof line,
                   "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
                   "y %s; residual RMS %.3f px, largest %.3f px",
-                  points.size(), a.scale * 1e3, shown(a.origin_x, 0.01),
-                  shown(a.origin_y, 0.01), shown(a.rotation_deg, 1e-3),
-                  a.y_up ? "up" : "down", reg.rms_residual, reg.max_residual);
+                  points.size(), a.scale * 1e3, shown(a.origin_x, 0.01), shown(a.origin_y, 0.01),
+                  shown(a.rotation_deg, 1e-3), a.y_up ? "up" : "down", reg.rms_residual,
+                  reg.max_residual);
     log::info("alignment from ", line);
   }
   a.time_offset = c.real("align.time_offset");

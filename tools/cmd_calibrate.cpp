@@ -27,7 +27,8 @@ config::Schema calibrate_schema() {
              "Scenario keys set on top of the file, \"key=value\" each (e.g. \"time.end=0.1\")");
   s.required("measurement.file", Kind::string, "The measured flow: a grainflow DIC result (.h5)")
       .cli_alias = "--dic";
-  s.required("output.file", Kind::string, "Calibration file: every evaluation and the result (HDF5)")
+  s.required("output.file", Kind::string,
+             "Calibration file: every evaluation and the result (HDF5)")
       .cli_alias = "-o,--output";
   s.optional("output.simulation", Kind::string,
              "Simulation file of the best parameters (default: output.file's name + _best.h5)");
@@ -162,8 +163,9 @@ void run_calibrate(const config::Config& c) {
     p.parameters.push_back(q);
   }
   if (p.parameters.empty())
-    c.fail("parameters", "no parameter to identify: give [[parameters]] blocks (key, lower, "
-                         "upper, start)");
+    c.fail("parameters",
+           "no parameter to identify: give [[parameters]] blocks (key, lower, "
+           "upper, start)");
   if (c.has("objective.stages")) {
     for (const double s : c.reals("objective.stages")) {
       if (!(s >= 0 && s == std::floor(s) && s < 1e9))
@@ -180,8 +182,9 @@ void run_calibrate(const config::Config& c) {
   if (p.profile_points == 1)
     c.fail("uncertainty.profile_points", "0 (no plot) or at least 2");
   p.output = c.string("output.file");
-  p.best_simulation = c.has("output.simulation") ? std::filesystem::path(c.string("output.simulation"))
-                                                 : beside(p.output, "_best.h5");
+  p.best_simulation = c.has("output.simulation")
+                          ? std::filesystem::path(c.string("output.simulation"))
+                          : beside(p.output, "_best.h5");
   p.plot = c.has("output.plot") ? std::filesystem::path(c.string("output.plot"))
                                 : beside(p.output, "_objective.png");
   if (p.profile_points == 0)
@@ -247,13 +250,15 @@ void run_calibrate(const config::Config& c) {
         std::printf("  correlation %s, %s: %.3f\n", p.parameters[a].key.c_str(),
                     p.parameters[b].key.c_str(), r.correlation[a * n + b]);
     }
-    std::printf("  residual RMS %.4g (normalised); its autocorrelation %.2f along x, %.2f along y, "
-                "%.2f between stages: %.3g grid points per independent error\n",
-                r.residual_rms, r.autocorrelation[0], r.autocorrelation[1], r.autocorrelation[2],
-                r.independence);
+    std::printf(
+        "  residual RMS %.4g (normalised); its autocorrelation %.2f along x, %.2f along y, "
+        "%.2f between stages: %.3g grid points per independent error\n",
+        r.residual_rms, r.autocorrelation[0], r.autocorrelation[1], r.autocorrelation[2],
+        r.independence);
   } else {
-    std::printf("  no uncertainty: the optimiser did not converge; rerun with --resume and a "
-                "larger optimiser.max_evaluations\n");
+    std::printf(
+        "  no uncertainty: the optimiser did not converge; rerun with --resume and a "
+        "larger optimiser.max_evaluations\n");
   }
   if (!r.already_complete) {
     std::printf("%zu simulated, %zu replayed from %s, %.1f s\n", r.simulated, r.replayed,

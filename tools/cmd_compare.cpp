@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "alignment_keys.h"
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
@@ -12,7 +13,6 @@
 #include "grainflow/compare/external_simulation.h"
 #include "grainflow/compare/measurement.h"
 #include "grainflow/compare/simulation_file.h"
-#include "alignment_keys.h"
 #include "run_files.h"
 #include "subcommand.h"
 

@@ -140,13 +140,12 @@ class Evaluator {
   }
 
   // The scenario's configuration with `values` for the parameters, writing to `output`.
-  config::Config scenario_config(const std::vector<double>& values,
-                                 const fs::path& output) const {
+  config::Config scenario_config(const std::vector<double>& values, const fs::path& output) const {
     std::vector<config::Override> overrides = params_.scenario_overrides;
     for (std::size_t k = 0; k < values.size(); ++k)
-      overrides.push_back({params_.parameters[k].key, exact(values[k]),
-                           "parameters[" + std::to_string(k + 1) + "] (" +
-                               params_.parameters[k].key + ")"});
+      overrides.push_back(
+          {params_.parameters[k].key, exact(values[k]),
+           "parameters[" + std::to_string(k + 1) + "] (" + params_.parameters[k].key + ")"});
     if (!output.empty()) {
       overrides.push_back({"output.file", output.string(), "the calibration's run"});
       overrides.push_back(
@@ -193,8 +192,8 @@ class Evaluator {
       } else if (check_overlap) {
         std::ostringstream message;
         message << "no spatial overlap: no facet of " << measurement_.name
-                << " lies in the simulated material at stage " << stages_[s] << " (t = "
-                << measurement_.times[stages_[s]]
+                << " lies in the simulated material at stage " << stages_[s]
+                << " (t = " << measurement_.times[stages_[s]]
                 << " s) with the start parameters (check align.scale, align.origin, "
                    "align.y_axis, align.time_offset and objective.stages)";
         throw InputError(message.str());
@@ -234,23 +233,23 @@ class CalibrationFile {
     const std::vector<hsize_t> pdims{p};
     if (params.resume && fs::exists(path_)) {
       {
-        h5::File probe = h5::open_grainflow_file(path_, "calibration", nullptr,
-                                                 kCalibrationFormatVersion);
+        h5::File probe =
+            h5::open_grainflow_file(path_, "calibration", nullptr, kCalibrationFormatVersion);
         const std::string stored = h5::read_string_attribute(probe.id(), "config");
         if (params.check_stored_config)
           params.check_stored_config(stored);
         const std::string stored_scenario =
             h5::read_string_attribute(probe.id(), "scenario_config");
         if (stored_scenario != scenario_toml) {
-          const config::Config a = config::Config::resolve_text(
-              sph::scenario_schema(), stored_scenario, path_.string());
-          const config::Config b = config::Config::resolve_text(sph::scenario_schema(),
-                                                                scenario_toml, "scenario");
+          const config::Config a =
+              config::Config::resolve_text(sph::scenario_schema(), stored_scenario, path_.string());
+          const config::Config b =
+              config::Config::resolve_text(sph::scenario_schema(), scenario_toml, "scenario");
           const auto d = config::first_difference(a, b, sph::is_physics_key);
           if (d) {
             throw ConfigError(path_.string() + ": cannot resume: the scenario's " + d->key +
-                              " is " + d->value + " in the calibration begun, " +
-                              d->other_value + " now");
+                              " is " + d->value + " in the calibration begun, " + d->other_value +
+                              " now");
           }
         }
         if (h5::has_attribute(probe.id(), "complete") &&
@@ -264,14 +263,15 @@ class CalibrationFile {
       try {
         open_stacks(root);
       } catch (const Error&) {
-        throw InputError(path_.string() + ": the calibration file is corrupt and cannot be resumed");
+        throw InputError(path_.string() +
+                         ": the calibration file is corrupt and cannot be resumed");
       }
       // A kill between two appends leaves the stacks of unequal length: the records all
       // stacks hold are the finished ones.
       const hsize_t n = std::min({parameters_->size(), objective_->size(), stage_rmse_->size(),
                                   seconds_->size(), kind_->size()});
-      const hsize_t m = std::min({curv_parameters_->size(), curv_differences_->size(),
-                                  curv_both_->size()});
+      const hsize_t m =
+          std::min({curv_parameters_->size(), curv_differences_->size(), curv_both_->size()});
       for (auto* s : {&*parameters_, &*objective_, &*stage_rmse_, &*seconds_})
         s->truncate(n);
       kind_->truncate(n);
@@ -358,14 +358,17 @@ class CalibrationFile {
                         h5::Meta{"m/s", "velocity RMSE per stage (NaN: nothing compared)"});
     seconds_.emplace(root, "/evaluations/seconds", std::vector<hsize_t>{},
                      h5::Meta{"s", "wall time of the evaluation"});
-    kind_.emplace(root, "/evaluations/kind", std::vector<hsize_t>{},
-                  h5::Meta{"-", "0 optimiser, 1 curvature (Jacobian), 2 profile (plot), 3 Gauss-Newton step"});
+    kind_.emplace(
+        root, "/evaluations/kind", std::vector<hsize_t>{},
+        h5::Meta{"-",
+                 "0 optimiser, 1 curvature (Jacobian), 2 profile (plot), 3 Gauss-Newton step"});
     curv_parameters_.emplace(root, "/curvature/parameters", pdims,
                              h5::Meta{"scenario units", "parameters of each curvature run"});
     curv_differences_.emplace(
         root, "/curvature/differences", std::vector<hsize_t>{stage_count, grid, 2},
-        h5::Meta{"m/s", "measured minus simulated velocity (vx, vy, image axes) per stage and "
-                        "grid point, 0 where not both"});
+        h5::Meta{"m/s",
+                 "measured minus simulated velocity (vx, vy, image axes) per stage and "
+                 "grid point, 0 where not both"});
     curv_both_.emplace(root, "/curvature/both", std::vector<hsize_t>{stage_count, grid},
                        h5::Meta{"-", "1 where both fields cover the grid point"});
     file_->flush();
@@ -507,8 +510,7 @@ double nlopt_objective(unsigned n, const double* x, double* /*gradient*/, void* 
 
 // The plot: one line panel per parameter, the objective along its bounds through the
 // optimum, a vertical line at the optimum.
-void write_plot(const fs::path& path, const CalibrationParams& params,
-                const CalibrationResult& r) {
+void write_plot(const fs::path& path, const CalibrationParams& params, const CalibrationResult& r) {
   const config::Schema schema = sph::scenario_schema();
   std::vector<cv::Mat> figures;
   for (std::size_t k = 0; k < r.best.size(); ++k) {
@@ -558,9 +560,9 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   }
   for (const std::size_t s : params.stages) {
     if (s >= measurement.times.size())
-      throw ConfigError("objective.stages: stage " + std::to_string(s) + ": " +
-                        measurement.name + " has " + std::to_string(measurement.times.size()) +
-                        " stages (0 to " + std::to_string(measurement.times.size() - 1) + ")");
+      throw ConfigError("objective.stages: stage " + std::to_string(s) + ": " + measurement.name +
+                        " has " + std::to_string(measurement.times.size()) + " stages (0 to " +
+                        std::to_string(measurement.times.size() - 1) + ")");
   }
   if (!(params.max_evaluations >= 1))
     throw ConfigError("optimiser.max_evaluations: at least 1");
@@ -634,7 +636,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       return it->second;
     }
     if (interrupt_requested())
-      throw Interrupted("interrupted: " + params.output.string() + " holds every evaluation "
+      throw Interrupted("interrupted: " + params.output.string() +
+                        " holds every evaluation "
                         "so far; rerun with --resume to continue");
     Evaluation e = eval.evaluate(values, kind == Kind::curvature, first);
     file.append(kind, e);
@@ -702,8 +705,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     std::rethrow_exception(state.error);
   }
   if (status < 0)
-    throw InputError(std::string("the optimiser failed (NLopt: ") +
-                     nlopt_get_errmsg(opt.get()) + ")");
+    throw InputError(std::string("the optimiser failed (NLopt: ") + nlopt_get_errmsg(opt.get()) +
+                     ")");
   result.evaluations = static_cast<std::size_t>(count);
   result.stop_reason = stop_reason(status);
   result.converged = status != NLOPT_MAXEVAL_REACHED && status != NLOPT_MAXTIME_REACHED;
@@ -792,8 +795,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       std::vector<double> values = best_values;
       for (std::size_t k = 0; k < p; ++k) {
         const auto& q = params.parameters[k];
-        values[k] = std::clamp(best_values[k] + delta[static_cast<Eigen::Index>(k)], q.lower,
-                               q.upper);
+        values[k] =
+            std::clamp(best_values[k] + delta[static_cast<Eigen::Index>(k)], q.lower, q.upper);
       }
       if (values == best_values)
         break;
@@ -893,8 +896,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         result.sigma[ka] = var > 0 ? std::sqrt(var) : std::numeric_limits<double>::infinity();
         for (std::size_t b = 0; b < moving.size(); ++b) {
           const auto kb = static_cast<std::size_t>(moving[b]);
-          const double vb =
-              covariance(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
+          const double vb = covariance(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
           result.correlation[ka * p + kb] =
               covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) /
               std::sqrt(var * vb);

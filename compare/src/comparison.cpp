@@ -281,8 +281,7 @@ namespace {
 // One stage: the simulation at the stage's time on the DIC grid, the measurement with the
 // region applied, and their metrics (params.filter.integration_k already the DIC's).
 StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeries& sim,
-                              SnapshotCache& cache, const ComparisonParams& params,
-                              std::size_t p) {
+                              SnapshotCache& cache, const ComparisonParams& params, std::size_t p) {
   const std::size_t n = dic.layout.size();
   const ParticleSnapshot snapshot = cache.at(stage_to_sim_time(params.alignment, dic.times[p]));
   StageComparison out;
@@ -298,8 +297,7 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
   SimulatedOnGrid& simulated = out.simulated;
   if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
     throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
-                     std::to_string(measured.vx.size()) + " points, the grid " +
-                     std::to_string(n));
+                     std::to_string(measured.vx.size()) + " points, the grid " + std::to_string(n));
   }
   if (!params.region.empty()) {
     for (std::size_t i = 0; i < n; ++i) {
@@ -323,10 +321,10 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
   const bool sigma = measured.sigma_vx.size() == n && measured.sigma_vy.size() == n;
   std::vector<double> sigma_speed(sigma ? n : 0);
   for (std::size_t i = 0; i < sigma_speed.size(); ++i)
-    sigma_speed[i] = m_speed[i] > 0 ? std::hypot(mvx[i] * measured.sigma_vx[i],
-                                                 mvy[i] * measured.sigma_vy[i]) /
-                                          m_speed[i]
-                                    : std::numeric_limits<double>::quiet_NaN();
+    sigma_speed[i] =
+        m_speed[i] > 0
+            ? std::hypot(mvx[i] * measured.sigma_vx[i], mvy[i] * measured.sigma_vy[i]) / m_speed[i]
+            : std::numeric_limits<double>::quiet_NaN();
   out.metrics.vx = compare_fields(mvx, simulated.vx, measured.usable, simulated.covered,
                                   sigma ? &measured.sigma_vx : nullptr);
   out.metrics.vy = compare_fields(mvy, simulated.vy, measured.usable, simulated.covered,

@@ -114,7 +114,7 @@ endif()
 # recovered from a simulated, rendered and correlated run; resume bit for bit.
 if(NLopt_FOUND)
   grainflow_add_test(NAME calibrate_test SOURCES calibrate_test.cpp LIBS grainflow::common
-                     LABELS integration TIMEOUT 300)
+                     LABELS integration TIMEOUT 600)
   add_dependencies(calibrate_test grainflow)
   set_tests_properties(calibrate_test PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 else()

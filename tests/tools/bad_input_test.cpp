@@ -551,21 +551,23 @@ std::vector<Case> bad_input_cases() {
   const std::string k = "calibration";
   const auto calibration = [](const std::string& parameter, const std::string& extra) {
     return [parameter, extra](const fs::path& d) {
-      write_bytes(d / "cal.toml", "[scenario]\nfile = \"" + (valid_folder() / "scenario.toml").string() +
-                                      "\"\n[measurement]\nfile = \"" +
-                                      (valid_folder() / "dic.h5").string() + "\"\n" + extra +
-                                      "[[parameters]]\n" + parameter + "\n");
+      write_bytes(d / "cal.toml",
+                  "[scenario]\nfile = \"" + (valid_folder() / "scenario.toml").string() +
+                      "\"\n[measurement]\nfile = \"" + (valid_folder() / "dic.h5").string() +
+                      "\"\n" + extra + "[[parameters]]\n" + parameter + "\n");
     };
   };
   const std::string calibrate = "calibrate -q -c '{d}/cal.toml' -o '{d}/cal.h5' ";
-  const std::string good = "key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0";
+  const std::string good =
+      "key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0";
   add(k, "calibration parameter that is not a scenario key",
       calibration("key = \"material.fricton_angle\"\nlower = 20.0\nupper = 40.0\nstart = 30.0", ""),
       calibrate, kUsage,
       "parameters[1].key = 'material.fricton_angle': not a key of the scenario (did you mean "
       "'material.friction_angle'?)");
   add(k, "calibration start outside its bounds",
-      calibration("key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 50.0", ""),
+      calibration("key = \"material.friction_angle\"\nlower = 20.0\nupper = 40.0\nstart = 50.0",
+                  ""),
       calibrate, kUsage,
       "parameters[1].start = 50.0: outside the bounds [20, 40] of material.friction_angle");
   add(k, "calibration bounds beyond the key's range",
@@ -575,7 +577,8 @@ std::vector<Case> bad_input_cases() {
       calibration(good, "[objective]\nstages = [0, 99]\n"), calibrate, kUsage,
       "objective.stages: stage 99: {ok}/dic.h5 has");
   add(k, "calibration stage outside the simulated time", calibration(good, ""),
-      calibrate + "--align.time_offset 1", kInput, "outside the scenario's [0, 0.004] s (time.end)");
+      calibrate + "--align.time_offset 1", kInput,
+      "outside the scenario's [0, 0.004] s (time.end)");
   add(k, "calibration measurement that does not overlap the simulation", calibration(good, ""),
       calibrate + "--align.origin 5000,5000", kInput, "no spatial overlap");
 #endif

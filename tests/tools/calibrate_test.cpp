@@ -44,12 +44,14 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   auto r = run("simulate -q --config data/calibrate/column.toml -o twin/truth.h5");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  r = run("render -q twin/truth.h5 --camera.width 420 --camera.height 100 --scale 0.5 "
+  r =
+      run("render -q twin/truth.h5 --camera.width 420 --camera.height 100 --scale 0.5 "
           "--camera.origin 10,90 --fps 100 --time.start 0.04 -n 11 -o 'twin/f_%02d.png' "
           "--truth twin/truth_field.h5");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  r = run("correlate -q --images 'twin/f_%02d.png' --facet 24 --step 12 --scale 0.5 "
+  r =
+      run("correlate -q --images 'twin/f_%02d.png' --facet 24 --step 12 --scale 0.5 "
           "--camera.origin 10,90 --fps 100 --camera.y_axis up --camera.start_time 0.04 "
           "-o twin/dic.h5");
   INFO(r.output);
@@ -63,9 +65,10 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   const auto sigma = dataset(twin / "cal.h5", "/result/sigma");
   REQUIRE(best.size() == 2);
   REQUIRE(sigma.size() == 2);
-  std::printf("recovered friction angle %.3f +- %.3f deg (truth %.1f), wall friction %.4f +- "
-              "%.4f (truth %.2f)\n",
-              best[0], sigma[0], kTrueFriction, best[1], sigma[1], kTrueWall);
+  std::printf(
+      "recovered friction angle %.3f +- %.3f deg (truth %.1f), wall friction %.4f +- "
+      "%.4f (truth %.2f)\n",
+      best[0], sigma[0], kTrueFriction, best[1], sigma[1], kTrueWall);
   CHECK(std::abs(best[0] - kTrueFriction) < 1.0);
   CHECK(std::abs(best[1] - kTrueWall) < 0.03);
   CHECK(std::abs(best[0] - kTrueFriction) < 2 * sigma[0]);
@@ -81,7 +84,8 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   // Stopped by its budget, then resumed with the full one: bit for bit the uninterrupted
   // calibration.
   {
-    r = run("calibrate --config data/calibrate/calibrate.toml -o twin/part.h5 "
+    r =
+        run("calibrate --config data/calibrate/calibrate.toml -o twin/part.h5 "
             "--optimiser.max_evaluations 8");
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
@@ -90,9 +94,9 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     CHECK_THAT(r.output, Catch::Contains("8 replayed"));
-    for (const char* name : {"/result/best", "/result/sigma", "/result/correlation",
-                             "/result/stage_rmse", "/result/profile_objective",
-                             "/evaluations/parameters", "/evaluations/objective"}) {
+    for (const char* name :
+         {"/result/best", "/result/sigma", "/result/correlation", "/result/stage_rmse",
+          "/result/profile_objective", "/evaluations/parameters", "/evaluations/objective"}) {
       INFO(name);
       const auto a = dataset(twin / "cal.h5", name);
       const auto b = dataset(twin / "part.h5", name);

@@ -63,9 +63,9 @@ struct CalibrationParams {
   // small bumps a particle simulation's objective has.
   double initial_step = 0.25;
   std::int64_t max_evaluations = 100;
-  double curvature_step = 0.02;    // central-difference step, scaled
-  std::int64_t polish_steps = 3;    // Gauss–Newton steps after BOBYQA (0: none)
-  std::int64_t profile_points = 9;  // objective along each parameter's bounds (0: none)
+  double curvature_step = 0.02;           // central-difference step, scaled
+  std::int64_t polish_steps = 3;          // Gauss–Newton steps after BOBYQA (0: none)
+  std::int64_t profile_points = 9;        // objective along each parameter's bounds (0: none)
   std::filesystem::path output;           // the calibration file (HDF5)
   std::filesystem::path best_simulation;  // the best run's simulation file
   std::filesystem::path plot;             // PNG of the objective along each parameter
@@ -82,10 +82,10 @@ struct CalibrationResult {
   std::vector<double> stage_rmse;  // velocity RMSE per chosen stage there [m/s]
   bool converged = false;          // the tolerance was met (not the evaluation budget)
   std::string stop_reason;
-  std::size_t evaluations = 0;  // of the optimiser
+  std::size_t evaluations = 0;   // of the optimiser
   std::size_t polish_steps = 0;  // Gauss–Newton steps kept
-  std::size_t replayed = 0;     // evaluations of every kind read back from the file
-  std::size_t simulated = 0;    // evaluations of every kind that ran a simulation
+  std::size_t replayed = 0;      // evaluations of every kind read back from the file
+  std::size_t simulated = 0;     // evaluations of every kind that ran a simulation
   // Standard uncertainty of each parameter (infinite where the velocity field does not
   // determine it) and their correlation (p × p, row-major); empty without convergence.
   std::vector<double> sigma, correlation;
