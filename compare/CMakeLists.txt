@@ -28,3 +28,8 @@ if(TARGET PkgConfig::MATIO)
   target_link_libraries(grainflow_compare PRIVATE PkgConfig::MATIO)
   target_compile_definitions(grainflow_compare PRIVATE GRAINFLOW_HAVE_MATIO)
 endif()
+# Calibration needs NLopt's optimiser; without it the library is built without it.
+if(NLopt_FOUND)
+  target_sources(grainflow_compare PRIVATE src/calibrate.cpp)
+  target_link_libraries(grainflow_compare PRIVATE NLopt::nlopt)
+endif()
