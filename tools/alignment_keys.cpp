@@ -91,4 +91,44 @@ compare::Alignment alignment_from_keys(const config::Config& c, compare::Measure
   return a;
 }
 
+void add_grid_keys(config::Schema& s) {
+  auto& h = s.optional("resample.smoothing_length", Kind::real,
+                       "Kernel h of the resampling (default: the run's h)", "m");
+  h.min = 0;
+  h.min_exclusive = true;
+  s.choice("resample.method", "mls", {"mls", "shepard"},
+           "Particles onto the DIC grid: moving least squares (exact for linear fields, at "
+           "free surfaces too) or the Shepard sum");
+  auto& support =
+      s.real("resample.min_support", 0.5, "Kernel sum below which a point has too little material");
+  support.min = 0;
+  support.min_exclusive = true;
+  support.max = 1;
+  auto& step =
+      s.integer("filter.sample_step", 1, "Facet-window average: sample every n-th pixel", "px");
+  step.min = 1;
+  step.max = 64;
+  auto& fraction =
+      s.real("filter.min_fraction", 0.5, "Share of a facet window that must be material");
+  fraction.min = 0;
+  fraction.min_exclusive = true;
+  fraction.max = 1;
+  s.optional("region.mask", Kind::string,
+             "Image whose non-zero pixels are the region compared (the DIC grid's pixels): "
+             "facets centred elsewhere count for neither side");
+}
+
+void grid_params_from_keys(const config::Config& c, const compare::MeasurementSeries& dic,
+                           double default_h, compare::ComparisonParams& p) {
+  p.resample.smoothing_length =
+      c.has("resample.smoothing_length") ? c.real("resample.smoothing_length") : default_h;
+  p.resample.min_support = c.real("resample.min_support");
+  p.resample.method = c.string("resample.method") == "shepard" ? compare::ResampleMethod::shepard
+                                                               : compare::ResampleMethod::mls;
+  p.filter.sample_step = static_cast<int>(c.integer("filter.sample_step"));
+  p.filter.min_covered_fraction = c.real("filter.min_fraction");
+  if (c.has("region.mask"))
+    p.region = compare::region_from_mask(c.string("region.mask"), dic.layout);
+}
+
 }  // namespace grainflow::tools

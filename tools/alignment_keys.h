@@ -1,11 +1,12 @@
 #pragma once
-// The align.* keys of the commands that put a measurement and a simulation on one grid
-// (compare, calibrate): the pixel size, origin, y direction and rotation, or control points
-// fitted to them, and the time offset; each defaults to the measurement's own camera
-// calibration.
+// The keys of the commands that put a measurement and a simulation on one grid (compare,
+// calibrate): align.*, the pixel size, origin, y direction and rotation, or control points
+// fitted to them, and the time offset, each defaulting to the measurement's own camera
+// calibration; and how the simulated field is resampled and filtered onto that grid.
 
 #include "grainflow/common/config.h"
 #include "grainflow/compare/alignment.h"
+#include "grainflow/compare/comparison.h"
 #include "grainflow/compare/measurement.h"
 
 namespace grainflow::tools {
@@ -17,5 +18,15 @@ void add_alignment_keys(config::Schema& s);
 // key for align.points with align.scale, align.origin or align.rotation, or a count of
 // numbers that is not four per point; InputError for points that fix no mapping.
 compare::Alignment alignment_from_keys(const config::Config& c, compare::MeasurementSeries& dic);
+
+// The keys of how the simulated field is put on the measurement's grid: the resampling
+// (resample.smoothing_length, .method, .min_support), the facet-window filter
+// (filter.sample_step, .min_fraction) and the compared region (region.mask).
+void add_grid_keys(config::Schema& s);
+
+// Sets `p`'s resampling, filter and region from those keys (the region on `dic`'s grid);
+// without resample.smoothing_length, h is `default_h` (0: each simulation's own).
+void grid_params_from_keys(const config::Config& c, const compare::MeasurementSeries& dic,
+                           double default_h, compare::ComparisonParams& p);
 
 }  // namespace grainflow::tools

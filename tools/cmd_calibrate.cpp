@@ -82,28 +82,7 @@ config::Schema calibrate_schema() {
   profile.max = 1000;
 
   add_alignment_keys(s);
-  auto& h = s.optional("resample.smoothing_length", Kind::real,
-                       "Kernel h of the resampling (default: the run's h)", "m");
-  h.min = 0;
-  h.min_exclusive = true;
-  s.choice("resample.method", "mls", {"mls", "shepard"},
-           "Particles onto the DIC grid: moving least squares or the Shepard sum");
-  auto& support =
-      s.real("resample.min_support", 0.5, "Kernel sum below which a point has too little material");
-  support.min = 0;
-  support.min_exclusive = true;
-  support.max = 1;
-  auto& sample =
-      s.integer("filter.sample_step", 1, "Facet-window average: sample every n-th pixel", "px");
-  sample.min = 1;
-  sample.max = 64;
-  auto& fraction =
-      s.real("filter.min_fraction", 0.5, "Share of a facet window that must be material");
-  fraction.min = 0;
-  fraction.min_exclusive = true;
-  fraction.max = 1;
-  s.optional("region.mask", Kind::string,
-             "Image whose non-zero pixels are the region compared (the DIC grid's pixels)");
+  add_grid_keys(s);
   return s;
 }
 
@@ -215,18 +194,7 @@ void run_calibrate(const config::Config& c) {
 
   compare::MeasurementSeries dic = compare::open_dic_result(c.string("measurement.file"));
   p.comparison.alignment = alignment_from_keys(c, dic);
-  if (c.has("resample.smoothing_length"))
-    p.comparison.resample.smoothing_length = c.real("resample.smoothing_length");
-  else
-    p.comparison.resample.smoothing_length = 0;  // the run's own h, per evaluation
-  p.comparison.resample.min_support = c.real("resample.min_support");
-  p.comparison.resample.method = c.string("resample.method") == "shepard"
-                                     ? compare::ResampleMethod::shepard
-                                     : compare::ResampleMethod::mls;
-  p.comparison.filter.sample_step = static_cast<int>(c.integer("filter.sample_step"));
-  p.comparison.filter.min_covered_fraction = c.real("filter.min_fraction");
-  if (c.has("region.mask"))
-    p.comparison.region = compare::region_from_mask(c.string("region.mask"), dic.layout);
+  grid_params_from_keys(c, dic, 0.0, p.comparison);  // 0: each run's own h
 
   const OutputLock lock(p.output);
   const compare::CalibrationResult r = compare::calibrate(dic, p);

@@ -94,30 +94,7 @@ config::Schema compare_schema() {
 
   add_alignment_keys(s);
 
-  auto& h = s.optional("resample.smoothing_length", Kind::real,
-                       "Kernel h of the resampling (default: the run's h)", "m");
-  h.min = 0;
-  h.min_exclusive = true;
-  s.choice("resample.method", "mls", {"mls", "shepard"},
-           "Particles onto the DIC grid: moving least squares (exact for linear fields, at "
-           "free surfaces too) or the Shepard sum");
-  auto& support =
-      s.real("resample.min_support", 0.5, "Kernel sum below which a point has too little material");
-  support.min = 0;
-  support.min_exclusive = true;
-  support.max = 1;
-  auto& step =
-      s.integer("filter.sample_step", 1, "Facet-window average: sample every n-th pixel", "px");
-  step.min = 1;
-  step.max = 64;
-  auto& fraction =
-      s.real("filter.min_fraction", 0.5, "Share of a facet window that must be material");
-  fraction.min = 0;
-  fraction.min_exclusive = true;
-  fraction.max = 1;
-  s.optional("region.mask", Kind::string,
-             "Image whose non-zero pixels are the region compared (the DIC grid's pixels): "
-             "facets centred elsewhere count for neither side");
+  add_grid_keys(s);
   s.optional("profiles.lines", Kind::real_list,
              "Profile lines x0, y0, x1, y1 (4 numbers per line) in pixels", "px");
   auto& samples = s.integer("profiles.samples", 101, "Samples along each profile line");
@@ -237,14 +214,7 @@ void run_compare(const config::Config& c) {
   const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
   p.alignment = alignment_from_keys(c, dic);
-  p.resample.smoothing_length = c.has("resample.smoothing_length")
-                                    ? c.real("resample.smoothing_length")
-                                    : sim.smoothing_length;
-  p.resample.min_support = c.real("resample.min_support");
-  p.resample.method = c.string("resample.method") == "shepard" ? compare::ResampleMethod::shepard
-                                                               : compare::ResampleMethod::mls;
-  p.filter.sample_step = static_cast<int>(c.integer("filter.sample_step"));
-  p.filter.min_covered_fraction = c.real("filter.min_fraction");
+  grid_params_from_keys(c, dic, sim.smoothing_length, p);
   if (c.has("profiles.lines")) {
     const auto& v = c.reals("profiles.lines");
     if (v.size() % 4 != 0)
@@ -269,10 +239,8 @@ void run_compare(const config::Config& c) {
   RunFiles files(c);
   files.input("input.dic", c.string("input.dic"));
   files.input("input.sph", c.string("input.sph"));
-  if (c.has("region.mask")) {
+  if (c.has("region.mask"))
     files.input("region.mask", c.string("region.mask"));
-    p.region = compare::region_from_mask(c.string("region.mask"), dic.layout);
-  }
   files.output("output.file", output);
   files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
   files.output("the summary of output.file", sidecar_path(output, ".json"));
