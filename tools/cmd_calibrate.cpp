@@ -202,9 +202,9 @@ void run_calibrate(const config::Config& c) {
     std::cout << p.output.string() << " is complete (" << r.evaluations
               << " evaluations): nothing to resume\n";
   }
-  std::printf("%s after %zu evaluations (%s), %zu Gauss-Newton steps kept: objective %.6g\n",
+  std::printf("%s after %zu evaluations (%s), %zu Gauss-Newton step%s kept: objective %.6g\n",
               r.converged ? "calibrated" : "not converged", r.evaluations, r.stop_reason.c_str(),
-              r.polish_steps, r.objective);
+              r.polish_steps, r.polish_steps == 1 ? "" : "s", r.objective);
   const std::size_t n = p.parameters.size();
   for (std::size_t k = 0; k < n; ++k) {
     if (r.converged)
