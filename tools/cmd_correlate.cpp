@@ -119,10 +119,14 @@ config::Schema correlate_schema() {
   s.boolean("validation.replace", false,
             "Replace outliers by the mean of their valid neighbours (flagged replaced)");
   s.real("validation.split_limit", 0.0,
-         "Split-facet test of IC-GN facets: halves that move more than this (and 6 sigma) from "
-         "the facet's warp flag it discontinuity (0: off; Eulerian mode)",
+         "Split-facet test of IC-GN facets: halves that part from the facet's warp by more than "
+         "this (and validation.split_sigmas) flag it discontinuity (0: off; Eulerian mode)",
          "px")
       .min = 0;
+  auto& split_sigmas =
+      s.real("validation.split_sigmas", 6.0,
+             "Split-facet test: standard uncertainties of the facet the halves may part by");
+  split_sigmas.min = 0;
   auto& k = s.integer("smoothing.integration_k", 1,
                       "Integration matrix: k x k average of valid neighbours (odd; 1: off)");
   k.min = 1;
@@ -324,6 +328,7 @@ Setup read_setup(const config::Config& c) {
   cp.validation.median_epsilon = c.real("validation.median_epsilon");
   cp.validation.replace_outliers = c.boolean("validation.replace");
   cp.validation.split_limit = c.real("validation.split_limit");
+  cp.validation.split_sigmas = c.real("validation.split_sigmas");
   cp.integration_k = static_cast<int>(c.integer("smoothing.integration_k"));
   if (cp.integration_k % 2 == 0)
     c.fail("smoothing.integration_k", "must be odd");

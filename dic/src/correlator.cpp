@@ -301,7 +301,8 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
       field.sigma_v[i] = sigma.v;
       // The halves' disagreement is noise up to a few of the facet's uncertainties (each
       // half has half the pixels).
-      if (split_limit > 0 && split[i] > std::max(split_limit, 6 * std::hypot(sigma.u, sigma.v)))
+      if (split_limit > 0 && split[i] > std::max(split_limit, params_.validation.split_sigmas *
+                                                                  std::hypot(sigma.u, sigma.v)))
         field.status[i] = FacetStatus::discontinuity;
     }
   } else {

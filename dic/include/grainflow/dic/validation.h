@@ -24,10 +24,13 @@ struct ValidationParams {
   double median_epsilon = 0.1;    // noise level of the displacement [px]
   int median_min_neighbours = 3;  // fewer usable neighbours: the vector is not tested
   bool replace_outliers = false;  // outlier -> replaced (mean of usable 3x3 neighbours)
-  // The split-facet test of IC-GN facets (correlator.h; 0: off): a facet whose halves,
-  // refined on their own, move more than this [px] (and more than six of its standard
-  // uncertainties) from where its warp puts their centres is flagged discontinuity.
+  // The split-facet test of IC-GN facets (correlator.cpp; 0: off): a facet whose halves,
+  // refined on their own, part from its warp by more than split_limit [px] and more than
+  // split_sigmas of its standard uncertainties is flagged discontinuity. Fewer sigmas
+  // catch more facets across a band edge in noisy images and flag more smooth ones
+  // (docs/validation.md).
   double split_limit = 0;
+  double split_sigmas = 6;
 };
 
 // The normalised median residual of facet (ix, iy) over its usable 8 neighbours, the u
