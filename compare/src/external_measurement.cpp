@@ -256,10 +256,7 @@ MeasurementSeries open_external_measurement(const std::string& pattern,
   }
   const std::size_t stages = held ? held->size() : files.size();
   const auto read_stage = [files, held](std::size_t k) {
-    if (held)
-      return held->at(k);
-    detail::Table t = detail::read_table(files.at(k));
-    return t;
+    return held ? held->at(k) : detail::read_table(files.at(k));
   };
   // The grid from the first stage; every other must hold points of the same grid.
   const detail::Table first = held ? held->front() : std::move(first_tables.front());

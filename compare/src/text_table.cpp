@@ -295,13 +295,12 @@ Table parse_tecplot_zone(const std::string& label, const std::string& header,
     }
     if (sized)
       points = count;
-  }
-  // SOLUTIONTIME: the zone's time, which a series of zones (one per stage) carries.
-  {
+    // SOLUTIONTIME: the zone's time, which a series of zones (one per stage) carries; read
+    // like the keys above, outside the quoted title.
     static const std::regex solution_time(R"re((?:^|[\s,])SOLUTIONTIME\s*=\s*([-+0-9.EeDd]+))re");
     std::smatch match;
     double t = 0;
-    if (std::regex_search(upper_zone, match, solution_time) && parse_number(match[1].str(), t))
+    if (std::regex_search(z, match, solution_time) && parse_number(match[1].str(), t))
       table.time = t;
   }
   table.columns.assign(table.names.size(), {});
