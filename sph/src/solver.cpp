@@ -171,8 +171,7 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
       step_(step) {
   const SolverParams& sp = setup_.params;
   if (axisymmetric() && (setup_.gas.enabled || setup_.side_faces.depth > 0.0))
-    throw std::invalid_argument(
-        "the gas phase and the side faces' friction are plane strain only");
+    throw std::invalid_argument("the gas phase and the side faces' friction are plane strain only");
   kernel_ = make_kernel(sp.kernel, 2, sp.h_factor * sp.spacing);
   w_dx_ = kernel_value(kernel_, sp.spacing);
   steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
@@ -193,6 +192,7 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     wall_points_.insert(wall_points_.end(), pts.begin(), pts.end());
   }
   const std::size_t nw = wall_points_.size();
+  compute_wall_coverage(layers);
   wx_.resize(nw);
   wy_.resize(nw);
   wvx_.assign(nw, 0.0);
@@ -647,6 +647,51 @@ void Solver::extrapolate_wall_velocity() {
   }
 }
 
+// The references of a dummy's coverage (extrapolate_wall_stress): `full`, the kernel sum
+// of a lattice filling the material's half-space above the wall at the dummy's depth;
+// `fixed`, the kernel sum of the permanent walls' dummies that lie on the material side
+// of the dummy's wall line (the floor's dummies next to a side wall's), which continue
+// the stress field there as material would. Moving walls and gates change their
+// neighbourhood and are left out of `fixed`.
+void Solver::compute_wall_coverage(int layers) {
+  const std::size_t nw = wall_points_.size();
+  const double dx = setup_.params.spacing, support = kernel_.support();
+  wall_cover_.full.assign(nw, 0.0);
+  wall_cover_.fixed.assign(nw, 0.0);
+  std::vector<double> px(nw), py(nw);
+  for (std::size_t k = 0; k < nw; ++k) {
+    px[k] = wall_points_[k].x;
+    py[k] = wall_points_[k].y;
+  }
+  CellList cells;
+  cells.build(px.data(), py.data(), nw, support);
+  const int reach = layers + 1;
+  for (std::size_t k = 0; k < nw; ++k) {
+    const WallPoint& wp = wall_points_[k];
+    const Wall& wall = setup_.walls[static_cast<std::size_t>(wp.wall)];
+    const double depth = polyline_proximity(wall.points, {wp.x, wp.y}).distance;
+    double full = 0.0;
+    for (int j = 0; j <= reach; ++j)
+      for (int i = -reach; i <= reach; ++i)
+        full += kernel_value(kernel_, std::hypot(i * dx, depth + (j + 0.5) * dx));
+    wall_cover_.full[k] = full;
+    double fixed = 0.0;
+    cells.for_each_candidate(wp.x, wp.y, [&](std::uint32_t q) {
+      const WallPoint& o = wall_points_[q];
+      const Wall& other = setup_.walls[static_cast<std::size_t>(o.wall)];
+      if (q == k || other.motion.moves() || std::isfinite(other.removed_at))
+        return;
+      const double ex = o.x - wp.x, ey = o.y - wp.y;
+      if (ex * wp.nx + ey * wp.ny <= depth)
+        return;
+      const double r = std::hypot(ex, ey);
+      if (r < support)
+        fixed += kernel_value(kernel_, r);
+    });
+    wall_cover_.fixed[k] = fixed;
+  }
+}
+
 // Wall stress (after Adami, Hu & Adams 2012, eq. 27): the Shepard average σ̄ of the
 // neighbouring material's stress plus the hydrostatic increment to the wall particle.
 // Equilibrium across the wall, ∂σ_nn/∂n = −ρ b_n with b = g − a_w, gives the normal
@@ -663,6 +708,9 @@ void Solver::extrapolate_wall_stress() {
   const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
   const double gx = setup_.params.gravity_x, gy = setup_.params.gravity_y;
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
+  std::vector<double> inv_rest_density(setup_.materials.size());
+  for (std::size_t m = 0; m < setup_.materials.size(); ++m)
+    inv_rest_density[m] = 1.0 / setup_.materials[m].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
@@ -670,19 +718,21 @@ void Solver::extrapolate_wall_stress() {
     const WallPoint& wp = wall_points_[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
-    for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
-                            xk, yk, p_.x.data(), p_.y.data(),
-                            [&](std::uint32_t j, double dx, double dy, double w) {
-                              if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
-                                return;
-                              sw += w;
-                              sxx += p_.sxx[j] * w;
-                              syy += p_.syy[j] * w;
-                              sxy += p_.sxy[j] * w;
-                              srho += p_.density[j] * w;
-                              hx += p_.density[j] * dx * w;
-                              hy += p_.density[j] * dy * w;
-                            });
+    double s_rel = 0.0;  // Σ (ρ/ρ₀) W: the number density the covering material has
+    for_each_within_support(
+        kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k), xk, yk, p_.x.data(),
+        p_.y.data(), [&](std::uint32_t j, double dx, double dy, double w) {
+          if ((beyond_wall_end_[j] & bit) || !in_bulk(j))
+            return;
+          sw += w;
+          sxx += p_.sxx[j] * w;
+          syy += p_.syy[j] * w;
+          sxy += p_.sxy[j] * w;
+          srho += p_.density[j] * w;
+          s_rel += p_.density[j] * inv_rest_density[static_cast<std::size_t>(p_.material[j])] * w;
+          hx += p_.density[j] * dx * w;
+          hy += p_.density[j] * dy * w;
+        });
     if (sw <= 0.0) {
       wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
       wrho_[k] = rho0;
@@ -720,6 +770,18 @@ void Solver::extrapolate_wall_stress() {
       sxx -= s_nn * wp.nx * wp.nx;
       syy -= s_nn * wp.ny * wp.ny;
       sxy -= s_nn * wp.nx * wp.ny;
+    }
+    if (!wp.corner) {
+      // The normal stress along the wall fades where the material does not cover the
+      // dummy's support (compute_wall_coverage): the free surface beyond an edge.
+      const double c =
+          std::min(1.0, (sw * sw / s_rel + wall_cover_.fixed[k]) / wall_cover_.full[k]);
+      const double tx = -wp.ny, ty = wp.nx;
+      const double s_tt = tx * tx * sxx + 2.0 * tx * ty * sxy + ty * ty * syy;
+      const double d = (c - 1.0) * s_tt;
+      sxx += d * tx * tx;
+      syy += d * ty * ty;
+      sxy += d * tx * ty;
     }
     wsxx_[k] = sxx;
     wsyy_[k] = syy;
@@ -831,8 +893,7 @@ void Solver::ring_gradient(std::size_t i, const double* fx, const double* fy, co
   // The material sum with the ring masses M = 2π m*, scaled once.
   const std::size_t base = nb_.offset[i];
   material_velocity_gradient(fx, fy, p_.mass.data(), i, nb_.index.data() + base,
-                             nb_.gx.data() + base, nb_.gy.data() + base, padded(nb_.count[i]),
-                             g);
+                             nb_.gx.data() + base, nb_.gy.data() + base, padded(nb_.count[i]), g);
   const double inv_2pi = 0.5 / std::numbers::pi;
   for (int c = 0; c < 4; ++c)
     g[c] *= inv_2pi;

@@ -3,8 +3,8 @@
 // put. The block (20 × 20 mm, 64 particles) is strong (cohesion 50 kPa, unscaled moduli)
 // so that it moves as a rigid body and the test measures the floor's Coulomb friction
 // alone; it starts with the stress of its weight's normal part (σ_yy = −ρ g cos θ depth,
-// K₀ 0.5). Measured: 2.296 m/s² on 30° with μ = 0.3 against 2.356 (−2.5 %; the target of
-// 2 % is missed, hence the 3 % bound). Known to fail and not asserted: with μ = 0.5 on
+// K₀ 0.5). Measured: 2.338 m/s² on 30° with μ = 0.3 against 2.356 (−0.8 %), 1.502 on 20°
+// with μ = 0.2 against 1.512 (−0.6 %). Known to fail and not asserted: with μ = 0.5 on
 // 35° the block sticks, because the wall's pair forces pull on the tensile rear edge of
 // the cohesive block and the front's larger normal forces make up for it, so that the
 // particle-wise Coulomb friction exceeds μ times the load (docs/validation.md).
@@ -79,13 +79,13 @@ Slide slide(double theta_deg, double mu, double t_end) {
 
 TEST_CASE("a block slides down an incline by Coulomb's law", "[sph][sliding_block]") {
   const double g = 9.81;
-  for (auto [theta, mu] : {std::pair{30.0, 0.3}}) {
+  for (auto [theta, mu] : {std::pair{30.0, 0.3}, std::pair{20.0, 0.2}}) {
     const double th = theta * std::numbers::pi / 180.0;
     const double expected = g * (std::sin(th) - mu * std::cos(th));
     const Slide s = slide(theta, mu, 0.15);
     INFO("theta " << theta << " deg, mu " << mu << ": a = " << s.acceleration << " m/s^2, "
                   << "g (sin - mu cos) = " << expected);
-    CHECK(s.acceleration == Approx(expected).epsilon(0.03));
+    CHECK(s.acceleration == Approx(expected).epsilon(0.02));
   }
 }
 

@@ -213,6 +213,7 @@ class Solver {
   void update_rates_and_stress(double dt);
   void extrapolate_wall_velocity();
   void extrapolate_wall_stress();
+  void compute_wall_coverage(int layers);
   void compute_accelerations(double dt);
   void prepare_pair_fields();
   bool axisymmetric() const { return setup_.params.geometry == Geometry::axisymmetric; }
@@ -233,8 +234,7 @@ class Solver {
   };
   template <class OnPair>
   WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
-  void free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr,
-                          double radius);
+  void free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr, double radius);
   void release_free_grain(std::size_t i);
 
   SolverSetup setup_;
@@ -250,7 +250,12 @@ class Solver {
   std::vector<double> min_density_;            // per material, the density floor
 
   std::vector<WallPoint> wall_points_;
-  std::vector<double> wx_, wy_;                                // current positions
+  std::vector<double> wx_, wy_;  // current positions
+  // Per wall point, the references of its coverage by material (compute_wall_coverage).
+  struct WallCoverage {
+    std::vector<double> full, fixed;
+  };
+  WallCoverage wall_cover_;
   std::vector<double> wvx_, wvy_, wsxx_, wsyy_, wsxy_, wrho_;  // extrapolated state
   std::vector<Eigen::Vector2d> wall_v_, wall_a_, wall_d_;      // per wall, at time_
   double wall_reach_ = 0.0;                                    // support + dummy layer thickness
