@@ -12,6 +12,7 @@ add_library(grainflow_sph
   src/solver.cpp
   src/solver3d.cpp
   src/verlet.cpp
+  src/wall_stage.cpp
   src/walls.cpp
   src/walls3d.cpp
 )

@@ -188,19 +188,12 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
                                     "': only the first 64 walls may end on another surface");
       walls_cut_at_ends_.push_back(w);
     }
+  std::vector<WallPoint> points;
   for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
     auto pts = make_wall_points(setup_.walls[w], static_cast<int>(w), sp.spacing, layers);
-    wall_points_.insert(wall_points_.end(), pts.begin(), pts.end());
+    points.insert(points.end(), pts.begin(), pts.end());
   }
-  const std::size_t nw = wall_points_.size();
-  wx_.resize(nw);
-  wy_.resize(nw);
-  wvx_.assign(nw, 0.0);
-  wvy_.assign(nw, 0.0);
-  wsxx_.assign(nw, 0.0);
-  wsyy_.assign(nw, 0.0);
-  wsxy_.assign(nw, 0.0);
-  wrho_.assign(nw, setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
+  walls_.assign(std::move(points), setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
   if (setup_.gas.enabled) {
     gas_ = std::make_unique<GasPhase>(setup_.gas, setup_.materials);
     if (accelerations_valid && gas_state) {
@@ -245,30 +238,10 @@ double Solver::kinetic_energy() const {
   return steps::kinetic_energy<2>(p_);
 }
 
+// A gate that has opened leaves the candidate lists, which are rebuilt without it.
 void Solver::place_walls() {
-  const std::size_t nwalls = setup_.walls.size();
-  wall_v_.resize(nwalls);
-  wall_a_.resize(nwalls);
-  wall_d_.resize(nwalls);
-  for (std::size_t w = 0; w < nwalls; ++w) {
-    const WallMotion& m = setup_.walls[w].motion;
-    wall_d_[w] = wall_displacement(m, time_);
-    wall_v_[w] = wall_velocity(m, time_);
-    wall_a_[w] = wall_acceleration(m, time_);
-  }
-  for (std::size_t k = 0; k < wall_points_.size(); ++k) {
-    const auto w = static_cast<std::size_t>(wall_points_[k].wall);
-    wx_[k] = wall_points_[k].x + wall_d_[w].x();
-    wy_[k] = wall_points_[k].y + wall_d_[w].y();
-  }
-  // A gate that has opened leaves the candidate lists, which are rebuilt without it.
-  walls_present_.resize(nwalls, 1);
-  for (std::size_t w = 0; w < nwalls; ++w) {
-    const std::uint8_t present = wall_present(w) ? 1 : 0;
-    if (present != walls_present_[w])
-      candidates_origin_.invalidate();
-    walls_present_[w] = present;
-  }
+  if (walls_.place(setup_.walls, time_))
+    candidates_origin_.invalidate();
 }
 
 // A safeguard, not the wall model: a particle of the bulk found behind a wall (a fast
@@ -289,10 +262,10 @@ void Solver::enforce_walls() {
       continue;
     const bool free_grain = !in_bulk(i);
     for (std::size_t w = 0; w < setup_.walls.size(); ++w) {
-      if (!walls_present_[w])
+      if (!walls_.present[w])
         continue;
       const Wall& wall = setup_.walls[w];
-      const Eigen::Vector2d local = Eigen::Vector2d(p_.x[i], p_.y[i]) - wall_d_[w];
+      const Eigen::Vector2d local = Eigen::Vector2d(p_.x[i], p_.y[i]) - walls_.wall_d[w];
       const PolylineProximity pr = polyline_proximity(wall.points, local);
       if (free_grain && pr.covered && pr.material_side && pr.distance < radius) {
         free_grain_contact(i, w, pr, radius);
@@ -304,10 +277,10 @@ void Solver::enforce_walls() {
         free_grain_contact(i, w, pr, radius);
         continue;
       }
-      const Eigen::Vector2d fixed = pr.closest + gap * pr.normal + wall_d_[w];
+      const Eigen::Vector2d fixed = pr.closest + gap * pr.normal + walls_.wall_d[w];
       p_.x[i] = fixed.x();
       p_.y[i] = fixed.y();
-      const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - wall_v_[w];
+      const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - walls_.wall_v[w];
       const double vn = rel.dot(pr.normal);
       if (vn < 0.0) {
         p_.vx[i] -= vn * pr.normal.x();
@@ -324,10 +297,10 @@ void Solver::enforce_walls() {
 // removed part.
 void Solver::free_grain_contact(std::size_t i, std::size_t w, const PolylineProximity& pr,
                                 double radius) {
-  const Eigen::Vector2d fixed = pr.closest + radius * pr.normal + wall_d_[w];
+  const Eigen::Vector2d fixed = pr.closest + radius * pr.normal + walls_.wall_d[w];
   p_.x[i] = fixed.x();
   p_.y[i] = fixed.y();
-  const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - wall_v_[w];
+  const Eigen::Vector2d rel = Eigen::Vector2d(p_.vx[i], p_.vy[i]) - walls_.wall_v[w];
   const double vn = rel.dot(pr.normal);
   if (vn >= 0.0)
     return;  // leaving the wall
@@ -365,28 +338,28 @@ void Solver::sort_particles() {
 
 bool Solver::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  return candidates_origin_.stale(p_, wall_d_, sp.neighbour_skin * sp.spacing);
+  return candidates_origin_.stale(p_, walls_.wall_d, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver::build_candidate_lists() {
   const SolverParams& sp = setup_.params;
   const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
-  const std::size_t n = p_.size(), nw = wx_.size();
+  const std::size_t n = p_.size(), nw = walls_.x[0].size();
   const double* x = p_.x.data();
   const double* y = p_.y.data();
   cells_.build(x, y, n, reach);
-  wall_cells_.build(wx_.data(), wy_.data(), nw, reach);
+  wall_cells_.build(walls_.x[0].data(), walls_.x[1].data(), nw, reach);
   // The points of walls that are gone (opened gates) are nobody's candidates.
   std::vector<std::uint8_t> present(nw);
   for (std::size_t k = 0; k < nw; ++k)
-    present[k] = walls_present_[static_cast<std::size_t>(wall_points_[k].wall)];
+    present[k] = walls_.present[static_cast<std::size_t>(walls_.points[k].wall)];
   candidates_.build(cells_, reach, n, x, y, x, y, true);
-  wall_candidates_.build(wall_cells_, reach, n, x, y, wx_.data(), wy_.data(), false,
+  wall_candidates_.build(wall_cells_, reach, n, x, y, walls_.x[0].data(), walls_.x[1].data(), false,
                          present.data());
-  wall_point_candidates_.build(cells_, reach, nw, wx_.data(), wy_.data(), x, y);
+  wall_point_candidates_.build(cells_, reach, nw, walls_.x[0].data(), walls_.x[1].data(), x, y);
   nb_.lay_out(candidates_, n);
   wall_nb_.lay_out(wall_candidates_, n);
-  candidates_origin_.record(p_, wall_d_);
+  candidates_origin_.record(p_, walls_.wall_d);
 }
 
 void Solver::step() {
@@ -463,10 +436,10 @@ void Solver::build_neighbour_lists() {
       nb_.index[q] = static_cast<std::uint32_t>(i);
       nb_.gx[q] = nb_.gy[q] = nb_.w[q] = 0.0;
     }
-    std::size_t cw = gather_neighbours(kernel_, x[i], y[i], wall_candidates_.row(i),
-                                       wall_candidates_.size(i), wx_.data(), wy_.data(),
-                                       wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
-                                       wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
+    std::size_t cw = gather_neighbours(
+        kernel_, x[i], y[i], wall_candidates_.row(i), wall_candidates_.size(i), walls_.x[0].data(),
+        walls_.x[1].data(), wall_nb_.index.data() + wbase, wall_nb_.gx.data() + wbase,
+        wall_nb_.gy.data() + wbase, wall_nb_.w.data() + wbase);
     const std::uint64_t ends = cw > 0 ? walls_ended_at(x[i], y[i]) : 0;
     if (ends != 0)
       cw = drop_ended_walls(ends, wbase, cw);
@@ -487,7 +460,7 @@ std::uint64_t Solver::walls_ended_at(double x, double y) const {
   std::uint64_t ends = 0;
   for (const std::size_t w : walls_cut_at_ends_) {
     const std::vector<Eigen::Vector2d>& pts = setup_.walls[w].points;
-    const Eigen::Vector2d local = Eigen::Vector2d(x, y) - wall_d_[w];
+    const Eigen::Vector2d local = Eigen::Vector2d(x, y) - walls_.wall_d[w];
     // Every dummy particle lies within wall_reach_ − support of the polyline, so a point
     // farther than wall_reach_ from both ends sees none of this wall's dummies through an
     // end.
@@ -505,7 +478,7 @@ std::uint64_t Solver::walls_ended_at(double x, double y) const {
 std::size_t Solver::drop_ended_walls(std::uint64_t ends, std::size_t base, std::size_t count) {
   std::size_t kept = base;
   for (std::size_t q = base; q < base + count; ++q) {
-    if (ends & wall_end_bit(wall_points_[wall_nb_.index[q]].wall))
+    if (ends & wall_end_bit(walls_.points[wall_nb_.index[q]].wall))
       continue;
     wall_nb_.index[kept] = wall_nb_.index[q];
     wall_nb_.gx[kept] = wall_nb_.gx[q];
@@ -561,7 +534,7 @@ void Solver::update_rates_and_stress(double dt) {
     double sums[4];
     const double rho_i = rho[i];
     if (hoop) {
-      ring_gradient(i, vx, vy, wvx_.data(), wvy_.data(), sums);
+      ring_gradient(i, vx, vy, walls_.v[0].data(), walls_.v[1].data(), sums);
     } else {
       material_velocity_gradient(vx, vy, vol, i, nb_.index.data() + base, nb_.gx.data() + base,
                                  nb_.gy.data() + base, padded(nb_.count[i]), sums);
@@ -569,7 +542,7 @@ void Solver::update_rates_and_stress(double dt) {
       for (std::size_t c = wbase; c < wend; ++c) {
         const std::uint32_t k = wall_nb_.index[c];
         const double gx = wall_nb_.gx[c], gy = wall_nb_.gy[c];
-        const double dvx = wvx_[k] - vxi, dvy = wvy_[k] - vyi;
+        const double dvx = walls_.v[0][k] - vxi, dvy = walls_.v[1][k] - vyi;
         sums[0] += wall_volume * dvx * gx;
         sums[1] += wall_volume * dvx * gy;
         sums[2] += wall_volume * dvy * gx;
@@ -583,7 +556,7 @@ void Solver::update_rates_and_stress(double dt) {
     if (hoop) {
       // ε̇_θθ = v·∇r / r with the ∇r of the momentum's hoop term: their works match.
       double dr[4];
-      ring_gradient(i, p_.x.data(), p_.x.data(), wx_.data(), wx_.data(), dr);
+      ring_gradient(i, p_.x.data(), p_.x.data(), walls_.x[0].data(), walls_.x[0].data(), dr);
       d.dzz = (vxi * dr[0] + vyi * dr[1]) / hoop_radius(i);
       ring_.grad_rx[i] = dr[0];
       ring_.grad_rz[i] = dr[1];
@@ -616,12 +589,12 @@ void Solver::update_rates_and_stress(double dt) {
 // normal part mirrored about the wall's own, 2 v_wall·n − ṽ·n (no penetration). In a
 // corner region, reflected about both walls, the whole vector is mirrored.
 void Solver::extrapolate_wall_velocity() {
-  const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
+  const auto nw = static_cast<std::ptrdiff_t>(walls_.points.size());
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
-    const double xk = wx_[k], yk = wy_[k];
-    const WallPoint& wp = wall_points_[k];
+    const double xk = walls_.x[0][k], yk = walls_.x[1][k];
+    const WallPoint& wp = walls_.points[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, svx = 0.0, svy = 0.0;
     for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
@@ -633,17 +606,17 @@ void Solver::extrapolate_wall_velocity() {
                               svx += p_.vx[j] * w;
                               svy += p_.vy[j] * w;
                             });
-    const Eigen::Vector2d& vw = wall_v_[static_cast<std::size_t>(wp.wall)];
+    const Eigen::Vector2d& vw = walls_.wall_v[static_cast<std::size_t>(wp.wall)];
     const double ex = sw > 0.0 ? svx / sw : vw.x(), ey = sw > 0.0 ? svy / sw : vw.y();
     if (wp.corner) {
-      wvx_[k] = 2.0 * vw.x() - ex;
-      wvy_[k] = 2.0 * vw.y() - ey;
+      walls_.v[0][k] = 2.0 * vw.x() - ex;
+      walls_.v[1][k] = 2.0 * vw.y() - ey;
       continue;
     }
     const double vn = 2.0 * (vw.x() * wp.nx + vw.y() * wp.ny) - (ex * wp.nx + ey * wp.ny);
     const double en = ex * wp.nx + ey * wp.ny;
-    wvx_[k] = ex + (vn - en) * wp.nx;
-    wvy_[k] = ey + (vn - en) * wp.ny;
+    walls_.v[0][k] = ex + (vn - en) * wp.nx;
+    walls_.v[1][k] = ey + (vn - en) * wp.ny;
   }
 }
 
@@ -660,14 +633,14 @@ void Solver::extrapolate_wall_velocity() {
 // slip); in a corner region the point reflection leaves the tensor as it is. The wall
 // pulls no material: a tensile normal stress is cut to zero.
 void Solver::extrapolate_wall_stress() {
-  const auto nw = static_cast<std::ptrdiff_t>(wall_points_.size());
+  const auto nw = static_cast<std::ptrdiff_t>(walls_.points.size());
   const double gx = setup_.params.gravity_x, gy = setup_.params.gravity_y;
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
-    const double xk = wx_[k], yk = wy_[k];
-    const WallPoint& wp = wall_points_[k];
+    const double xk = walls_.x[0][k], yk = walls_.x[1][k];
+    const WallPoint& wp = walls_.points[k];
     const std::uint64_t bit = wall_end_bit(wp.wall);
     double sw = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, srho = 0.0, hx = 0.0, hy = 0.0;
     for_each_within_support(kernel_, wall_point_candidates_.row(k), wall_point_candidates_.size(k),
@@ -684,11 +657,11 @@ void Solver::extrapolate_wall_stress() {
                               hy += p_.density[j] * dy * w;
                             });
     if (sw <= 0.0) {
-      wsxx_[k] = wsyy_[k] = wsxy_[k] = 0.0;
-      wrho_[k] = rho0;
+      walls_.s[0][k] = walls_.s[1][k] = walls_.s[2][k] = 0.0;
+      walls_.rho[k] = rho0;
       continue;
     }
-    const Eigen::Vector2d& aw = wall_a_[static_cast<std::size_t>(wp.wall)];
+    const Eigen::Vector2d& aw = walls_.wall_a[static_cast<std::size_t>(wp.wall)];
     sxx /= sw;
     syy /= sw;
     sxy /= sw;
@@ -721,10 +694,10 @@ void Solver::extrapolate_wall_stress() {
       syy -= s_nn * wp.ny * wp.ny;
       sxy -= s_nn * wp.nx * wp.ny;
     }
-    wsxx_[k] = sxx;
-    wsyy_[k] = syy;
-    wsxy_[k] = sxy;
-    wrho_[k] = srho / sw;
+    walls_.s[0][k] = sxx;
+    walls_.s[1][k] = syy;
+    walls_.s[2][k] = sxy;
+    walls_.rho[k] = srho / sw;
   }
 }
 
@@ -748,29 +721,29 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
   for (std::size_t q = wbase; q < wend; ++q) {
     const std::uint32_t k = wall_nb_.index[q];
     const double gx = wall_nb_.gx[q], gy = wall_nb_.gy[q], w = wall_nb_.w[q];
-    const double dx = xi - wx_[k], dy = yi - wy_[k];
-    const WallPoint& wp = wall_points_[k];
+    const double dx = xi - walls_.x[0][k], dy = yi - walls_.x[1][k];
+    const WallPoint& wp = walls_.points[k];
     const auto wall = static_cast<std::size_t>(wp.wall);
-    const double rho_w = wrho_[k];
+    const double rho_w = walls_.rho[k];
     const double m_w = rho_w * wall_volume;
     const double inv_r2w = 1.0 / (rho_w * rho_w);
     // In axisymmetry the dummy's starred mass is m_w r_w, r_w its signed x (the starred
     // fields are odd about the axis), and its own m* σ*/ρ*² is m_w σ_w/ρ_w², the planar
     // term; viscosity and artificial stress stay planar.
-    const double r_w = ring ? wx_[k] : 1.0;
-    double txx = axx_i * r_w + wsxx_[k] * inv_r2w;
-    double tyy = ayy_i * r_w + wsyy_[k] * inv_r2w;
-    double txy = axy_i * r_w + wsxy_[k] * inv_r2w;
+    const double r_w = ring ? walls_.x[0][k] : 1.0;
+    double txx = axx_i * r_w + walls_.s[0][k] * inv_r2w;
+    double tyy = ayy_i * r_w + walls_.s[1][k] * inv_r2w;
+    double txy = axy_i * r_w + walls_.s[2][k] * inv_r2w;
     if (use_r) {
       const double f4 = pair_terms::tensile_factor(w, inv_wdx);
       txx += rxx_i * f4;
       tyy += ryy_i * f4;
       txy += rxy_i * f4;
     }
-    const Eigen::Vector2d& vw = wall_v_[wall];
-    const double pi_iw =
-        pair_terms::artificial_viscosity(viscosity, (vxi - wvx_[k]) * dx + (vyi - wvy_[k]) * dy,
-                                         dx * dx + dy * dy, -alpha * ci, rho_i + rho_w);
+    const Eigen::Vector2d& vw = walls_.wall_v[wall];
+    const double pi_iw = pair_terms::artificial_viscosity(
+        viscosity, (vxi - walls_.v[0][k]) * dx + (vyi - walls_.v[1][k]) * dy, dx * dx + dy * dy,
+        -alpha * ci, rho_i + rho_w);
     txx -= pi_iw;
     tyy -= pi_iw;
     const double ax = m_w * (txx * gx + txy * gy), ay = m_w * (txy * gx + tyy * gy);
@@ -805,7 +778,7 @@ Solver::WallLoads Solver::wall_loads() const {
       continue;
     const double m = p_.mass[i];
     const WallTerm t = wall_term(i, dt, [&](std::uint32_t k, double ax, double ay) {
-      const WallPoint& wp = wall_points_[k];
+      const WallPoint& wp = walls_.points[k];
       loads.force[static_cast<std::size_t>(wp.wall)] -= m * Eigen::Vector2d(ax, ay);
       if (facing_up(wp))
         loads.base += m * ay;
@@ -815,7 +788,7 @@ Solver::WallLoads Solver::wall_loads() const {
     // The friction's reaction, shared among the wall points by their kernel weights.
     const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
     for (std::size_t q = wbase; q < wend; ++q) {
-      const WallPoint& wp = wall_points_[wall_nb_.index[q]];
+      const WallPoint& wp = walls_.points[wall_nb_.index[q]];
       const double share = m * wall_nb_.w[q] / t.weight;
       loads.force[static_cast<std::size_t>(wp.wall)] -=
           share * Eigen::Vector2d(t.friction_x, t.friction_y);
@@ -840,7 +813,7 @@ void Solver::ring_gradient(std::size_t i, const double* fx, const double* fy, co
   const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
   for (std::size_t q = wbase; q < wend; ++q) {
     const std::uint32_t k = wall_nb_.index[q];
-    const double m_w = wrho_[k] * wx_[k] * wall_area;  // signed: odd about the axis
+    const double m_w = walls_.rho[k] * walls_.x[0][k] * wall_area;  // signed: odd about the axis
     const double dfx = wfx[k] - fx[i], dfy = wfy[k] - fy[i];
     g[0] += m_w * dfx * wall_nb_.gx[q];
     g[1] += m_w * dfx * wall_nb_.gy[q];
@@ -906,7 +879,7 @@ void Solver::compute_accelerations(double dt) {
   const double* pair_ryy = ring ? ring_.ryy.data() : ryy_.data();
   const double* pair_rxy = ring ? ring_.rxy.data() : rxy_.data();
   if (gas_ && (!gas_solved_ || step_ % std::max(setup_.gas.every, 1) == 0)) {
-    gas_->solve(p_, setup_.walls, wall_d_, wall_v_);
+    gas_->solve(p_, setup_.walls, walls_.wall_d, walls_.wall_v);
     gas_solved_ = true;
   }
   const SideFaces& faces = setup_.side_faces;
@@ -918,10 +891,10 @@ void Solver::compute_accelerations(double dt) {
     face_box[0] = face_box[2] = std::numeric_limits<double>::infinity();
     face_box[1] = face_box[3] = -std::numeric_limits<double>::infinity();
     for (const Eigen::Vector2d& q : setup_.walls[w].points) {
-      face_box[0] = std::min(face_box[0], q.x() + wall_d_[w].x());
-      face_box[1] = std::max(face_box[1], q.x() + wall_d_[w].x());
-      face_box[2] = std::min(face_box[2], q.y() + wall_d_[w].y());
-      face_box[3] = std::max(face_box[3], q.y() + wall_d_[w].y());
+      face_box[0] = std::min(face_box[0], q.x() + walls_.wall_d[w].x());
+      face_box[1] = std::max(face_box[1], q.x() + walls_.wall_d[w].x());
+      face_box[2] = std::min(face_box[2], q.y() + walls_.wall_d[w].y());
+      face_box[3] = std::max(face_box[3], q.y() + walls_.wall_d[w].y());
     }
   }
   const GasPhase* gas = gas_.get();
@@ -964,7 +937,7 @@ void Solver::compute_accelerations(double dt) {
           g[0] = ring_.grad_rx[i];
           g[1] = ring_.grad_rz[i];
         } else {
-          ring_gradient(i, x, x, wx_.data(), wx_.data(), g);
+          ring_gradient(i, x, x, walls_.x[0].data(), walls_.x[0].data(), g);
         }
         const double grx = g[0], grz = g[1];
         const double hoop = p_.szz[i] / (rho_i * hoop_radius(i));
@@ -987,8 +960,8 @@ void Solver::compute_accelerations(double dt) {
       double fvx = 0.0, fvy = 0.0;
       if (moving >= 0 && xi >= face_box[0] && xi <= face_box[1] && yi >= face_box[2] &&
           yi <= face_box[3]) {
-        fvx = wall_v_[static_cast<std::size_t>(moving)].x();
-        fvy = wall_v_[static_cast<std::size_t>(moving)].y();
+        fvx = walls_.wall_v[static_cast<std::size_t>(moving)].x();
+        fvy = walls_.wall_v[static_cast<std::size_t>(moving)].y();
       }
       const double sx = vxi - fvx + dt * ax, sy = vyi - fvy + dt * ay;
       const double slip = std::sqrt(sx * sx + sy * sy);

@@ -276,6 +276,7 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
   const Domain& d = setup_.domain;
   const Box3 box{{d.x_min, d.y_min, d.z_min}, {d.x_max, d.y_max, d.z_max}};
   std::unordered_set<std::uint64_t> taken;
+  std::vector<WallPoint3> points;
   auto key = [&](const WallPoint3& q) {
     auto c = [&](double v) {
       return static_cast<std::uint64_t>(std::llround(v / sp.spacing - 0.5) + (1 << 20)) &
@@ -309,18 +310,9 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
                    surface_distance(walls3[v], foot).distance < 0.25 * sp.spacing;
       }
       if (!buried && taken.insert(key(q)).second)
-        walls_.points.push_back(q);
+        points.push_back(q);
     }
-  const std::size_t nw = walls_.points.size();
-  for (auto* v : {&walls_.x, &walls_.y, &walls_.z, &walls_.vx, &walls_.vy, &walls_.vz,
-                  &walls_.sxx, &walls_.syy, &walls_.szz, &walls_.sxy, &walls_.sxz, &walls_.syz})
-    v->assign(nw, 0.0);
-  walls_.rho.assign(nw, setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
-  for (std::size_t k = 0; k < nw; ++k) {
-    walls_.x[k] = walls_.points[k].x;
-    walls_.y[k] = walls_.points[k].y;
-    walls_.z[k] = walls_.points[k].z;
-  }
+  walls_.assign(std::move(points), setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
   place_walls();
   if (!accelerations_valid)
     sort_particles();
@@ -366,40 +358,13 @@ std::size_t Solver3::bytes_per_particle() const {
 // Where the walls are and which are there; a gate that opened leaves the candidate rows,
 // rebuilt without it.
 void Solver3::place_walls() {
-  const std::size_t nwalls = setup_.walls_3d.size();
-  walls_.d.resize(nwalls, Eigen::Vector3d::Zero());
-  walls_.v.resize(nwalls, Eigen::Vector3d::Zero());
-  walls_.a.resize(nwalls, Eigen::Vector3d::Zero());
-  bool moving = false;
-  for (std::size_t w = 0; w < nwalls; ++w) {
-    const WallMotion3& m = setup_.walls_3d[w].motion;
-    if (!m.moves())
-      continue;
-    moving = true;
-    walls_.d[w] = wall_displacement(m, time_);
-    walls_.v[w] = wall_velocity(m, time_);
-    walls_.a[w] = wall_acceleration(m, time_);
-  }
-  if (moving)
-    for (std::size_t k = 0; k < walls_.points.size(); ++k) {
-      const WallPoint3& q = walls_.points[k];
-      const Eigen::Vector3d& d = walls_.d[static_cast<std::size_t>(q.wall)];
-      walls_.x[k] = q.x + d.x();
-      walls_.y[k] = q.y + d.y();
-      walls_.z[k] = q.z + d.z();
-    }
-  std::vector<std::uint8_t> present(nwalls);
-  for (std::size_t w = 0; w < nwalls; ++w)
-    present[w] = wall_present(w) ? 1 : 0;
-  if (present == walls_.present && walls_.placed)
+  if (!walls_.place(setup_.walls_3d, time_))
     return;
-  walls_.placed = true;
-  walls_.present = present;
   candidates_origin_.invalidate();
-  walls_.active.clear();
-  for (std::size_t k = 0; k < walls_.points.size(); ++k)
-    if (present[static_cast<std::size_t>(walls_.points[k].wall)])
-      walls_.active.push_back(static_cast<std::uint32_t>(k));
+  wall_rows_.active.clear();
+  for (std::size_t k = 0; k < walls_.size(); ++k)
+    if (walls_.present[static_cast<std::size_t>(walls_.points[k].wall)])
+      wall_rows_.active.push_back(static_cast<std::uint32_t>(k));
 }
 
 // The safeguard of the bulk, as in 2-D (solver.cpp): a particle found behind a surface is
@@ -422,10 +387,10 @@ void Solver3::enforce_walls() {
       const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
       // A moving wall's shape is its rest position: the particle is seen from there, and
       // its velocity relative to the wall's.
-      const SurfaceDistance s = surface_distance(wall, x - walls_.d[w], kernel_.support());
+      const SurfaceDistance s = surface_distance(wall, x - walls_.wall_d[w], kernel_.support());
       if (!(s.distance < limit) || s.distance < -kernel_.support())
         continue;
-      const Eigen::Vector3d& vw = walls_.v[w];
+      const Eigen::Vector3d& vw = walls_.wall_v[w];
       Eigen::Vector3d v = Eigen::Vector3d(p_.vx[i], p_.vy[i], p_.vz[i]) - vw;
       const double vn = v.dot(s.normal);
       if (vn < 0.0) {
@@ -484,7 +449,7 @@ void Solver3::sort_particles() {
 
 bool Solver3::candidates_stale() const {
   const SolverParams& sp = setup_.params;
-  return candidates_origin_.stale(p_, walls_.d, sp.neighbour_skin * sp.spacing);
+  return candidates_origin_.stale(p_, walls_.wall_d, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver3::build_candidates() {
@@ -495,19 +460,19 @@ void Solver3::build_candidates() {
   cells_.build(p_.x.data(), p_.y.data(), p_.z.data(), n, reach, 2);
   candidates_.build(cells_, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), p_.x.data(),
                     p_.y.data(), p_.z.data());
-  std::vector<double> ax(walls_.active.size()), ay(ax.size()), az(ax.size());
-  for (std::size_t a = 0; a < walls_.active.size(); ++a) {
-    ax[a] = walls_.x[walls_.active[a]];
-    ay[a] = walls_.y[walls_.active[a]];
-    az[a] = walls_.z[walls_.active[a]];
+  std::vector<double> ax(wall_rows_.active.size()), ay(ax.size()), az(ax.size());
+  for (std::size_t a = 0; a < wall_rows_.active.size(); ++a) {
+    ax[a] = walls_.x[0][wall_rows_.active[a]];
+    ay[a] = walls_.x[1][wall_rows_.active[a]];
+    az[a] = walls_.x[2][wall_rows_.active[a]];
   }
   CellList3 wall_cells;
   wall_cells.build(ax.data(), ay.data(), az.data(), ax.size(), reach, 2);
   wall_candidates_.build(wall_cells, reach, n, p_.x.data(), p_.y.data(), p_.z.data(), ax.data(),
                          ay.data(), az.data());
   for (std::uint32_t& k : wall_candidates_.index)
-    k = walls_.active[k];  // rows sorted by active index are sorted by wall point too
-  candidates_origin_.record(p_, walls_.d);
+    k = wall_rows_.active[k];  // rows sorted by active index are sorted by wall point too
+  candidates_origin_.record(p_, walls_.wall_d);
 }
 
 void Solver3::build_neighbours() {
@@ -542,30 +507,30 @@ void Solver3::build_neighbours() {
   // Their pair terms are summed entry by entry (wall_term), never in lanes: the null
   // entries are never read.
   filter_rows(
-      kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), walls_.x.data(),
-      walls_.y.data(), walls_.z.data(), [this](std::size_t i) { return !in_bulk(i); },
+      kernel_, wall_candidates_, n, p_.x.data(), p_.y.data(), p_.z.data(), walls_.x[0].data(),
+      walls_.x[1].data(), walls_.x[2].data(), [this](std::size_t i) { return !in_bulk(i); },
       [](std::size_t) { return std::uint32_t{0}; }, [](std::size_t) {}, wall_nb_);
   // Their transpose: per wall point some particle reads (of a floor under a column, a
   // few per cent of its points), the bulk particles around it in index order, with the
   // same W. Only these points' state is extrapolated.
-  std::vector<std::uint32_t>& slot = walls_.slot;
+  std::vector<std::uint32_t>& slot = wall_rows_.slot;
   slot.assign(walls_.points.size(), 0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q)
       ++slot[wall_nb_.index[q]];
-  walls_.used.clear();
-  PairRows& m = walls_.material;
+  wall_rows_.used.clear();
+  PairRows& m = wall_rows_.material;
   m.offset.clear();
   m.count.clear();
   std::size_t total = 0;
   for (std::size_t k = 0; k < slot.size(); ++k) {
     if (slot[k] == 0)
       continue;
-    walls_.used.push_back(static_cast<std::uint32_t>(k));
+    wall_rows_.used.push_back(static_cast<std::uint32_t>(k));
     m.offset.push_back(total);
     m.count.push_back(0);
     total += slot[k];
-    slot[k] = static_cast<std::uint32_t>(walls_.used.size());  // row + 1
+    slot[k] = static_cast<std::uint32_t>(wall_rows_.used.size());  // row + 1
   }
   m.index.resize(total);
   m.w.resize(total);
@@ -583,12 +548,12 @@ void Solver3::build_neighbours() {
 // about the wall's, the tangential part kept: free slip); in an edge region the whole
 // vector, 2 v_w − v̄.
 void Solver3::extrapolate_wall_velocity() {
-  const auto na = static_cast<std::ptrdiff_t>(walls_.used.size());
-  const PairRows& rows = walls_.material;
+  const auto na = static_cast<std::ptrdiff_t>(wall_rows_.used.size());
+  const PairRows& rows = wall_rows_.material;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
-    const std::uint32_t k = walls_.used[a];
+    const std::uint32_t k = wall_rows_.used[a];
     const WallPoint3& wp = walls_.points[k];
     double sw = 0.0;
     Eigen::Vector3d e(0.0, 0.0, 0.0);
@@ -598,15 +563,15 @@ void Solver3::extrapolate_wall_velocity() {
       sw += w;
       e += w * Eigen::Vector3d(p_.vx[j], p_.vy[j], p_.vz[j]);
     }
-    const Eigen::Vector3d& vw = walls_.v[static_cast<std::size_t>(wp.wall)];
+    const Eigen::Vector3d& vw = walls_.wall_v[static_cast<std::size_t>(wp.wall)];
     if (sw > 0.0)
       e /= sw;
     const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
     const Eigen::Vector3d v = wp.corner ? Eigen::Vector3d(2.0 * vw - e)
                                         : Eigen::Vector3d(e - 2.0 * (e - vw).dot(nrm) * nrm);
-    walls_.vx[k] = v.x();
-    walls_.vy[k] = v.y();
-    walls_.vz[k] = v.z();
+    walls_.v[0][k] = v.x();
+    walls_.v[1][k] = v.y();
+    walls_.v[2][k] = v.z();
   }
 }
 
@@ -614,15 +579,15 @@ void Solver3::extrapolate_wall_velocity() {
 // increment (b·n) Σ ρ (r·n) W / Σ W on the normal component (along b in an edge region),
 // the shear between the normal and the wall's plane mirrored (free slip), no tension.
 void Solver3::extrapolate_wall_stress() {
-  const auto na = static_cast<std::ptrdiff_t>(walls_.used.size());
-  const PairRows& rows = walls_.material;
+  const auto na = static_cast<std::ptrdiff_t>(wall_rows_.used.size());
+  const PairRows& rows = wall_rows_.material;
   const SolverParams& sp = setup_.params;
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
-    const std::uint32_t k = walls_.used[a];
+    const std::uint32_t k = wall_rows_.used[a];
     const WallPoint3& wp = walls_.points[k];
     double sw = 0.0, srho = 0.0;
     Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
@@ -638,18 +603,19 @@ void Solver3::extrapolate_wall_stress() {
       srho += p_.density[j] * w;
       // r from the particle to the wall point, x_w − x_j (the (dx, dy) of 2-D).
       h += p_.density[j] * w *
-           Eigen::Vector3d(walls_.x[k] - p_.x[j], walls_.y[k] - p_.y[j], walls_.z[k] - p_.z[j]);
+           Eigen::Vector3d(walls_.x[0][k] - p_.x[j], walls_.x[1][k] - p_.y[j],
+                           walls_.x[2][k] - p_.z[j]);
     }
     if (sw <= 0.0) {
-      walls_.sxx[k] = walls_.syy[k] = walls_.szz[k] = 0.0;
-      walls_.sxy[k] = walls_.sxz[k] = walls_.syz[k] = 0.0;
+      walls_.s[XX][k] = walls_.s[YY][k] = walls_.s[ZZ][k] = 0.0;
+      walls_.s[XY][k] = walls_.s[XZ][k] = walls_.s[YZ][k] = 0.0;
       walls_.rho[k] = rho0;
       continue;
     }
     s /= sw;
     const Eigen::Vector3d nrm(wp.nx, wp.ny, wp.nz);
     // The body force in the wall's frame.
-    const Eigen::Vector3d f = g - walls_.a[static_cast<std::size_t>(wp.wall)];
+    const Eigen::Vector3d f = g - walls_.wall_a[static_cast<std::size_t>(wp.wall)];
     const double b = f.norm();
     if (wp.corner && b > 0.0) {
       const Eigen::Vector3d u = f / b;
@@ -665,12 +631,12 @@ void Solver3::extrapolate_wall_stress() {
     const double s_nn = nrm.dot(s * nrm);
     if (s_nn > 0.0)
       s -= s_nn * (nrm * nrm.transpose());
-    walls_.sxx[k] = s(0, 0);
-    walls_.syy[k] = s(1, 1);
-    walls_.szz[k] = s(2, 2);
-    walls_.sxy[k] = s(0, 1);
-    walls_.sxz[k] = s(0, 2);
-    walls_.syz[k] = s(1, 2);
+    walls_.s[XX][k] = s(0, 0);
+    walls_.s[YY][k] = s(1, 1);
+    walls_.s[ZZ][k] = s(2, 2);
+    walls_.s[XY][k] = s(0, 1);
+    walls_.s[XZ][k] = s(0, 2);
+    walls_.s[YZ][k] = s(1, 2);
     walls_.rho[k] = srho / sw;
   }
 }
@@ -700,9 +666,10 @@ void Solver3::update_rates_and_stress(double dt) {
     l << lm[0], lm[1], lm[2], lm[3], lm[4], lm[5], lm[6], lm[7], lm[8];
     for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
       const std::uint32_t k = wall_nb_.index[q];
-      const Eigen::Vector3d dv = Eigen::Vector3d(walls_.vx[k], walls_.vy[k], walls_.vz[k]) - vi;
+      const Eigen::Vector3d dv =
+          Eigen::Vector3d(walls_.v[0][k], walls_.v[1][k], walls_.v[2][k]) - vi;
       const Eigen::Vector3d grad =
-          wall_nb_.f[q] * (xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]));
+          wall_nb_.f[q] * (xi - Eigen::Vector3d(walls_.x[0][k], walls_.x[1][k], walls_.x[2][k]));
       l += (wall_volume * dv) * grad.transpose();
     }
     const Deformation d = deformation(l);
@@ -773,20 +740,20 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
   for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
     const std::uint32_t k = wall_nb_.index[q];
     const double w = wall_nb_.w[q];
-    const Eigen::Vector3d dx = xi - Eigen::Vector3d(walls_.x[k], walls_.y[k], walls_.z[k]);
+    const Eigen::Vector3d dx = xi - Eigen::Vector3d(walls_.x[0][k], walls_.x[1][k], walls_.x[2][k]);
     const Eigen::Vector3d grad = wall_nb_.f[q] * dx;
     const double rho_w = walls_.rho[k], m_w = rho_w * wall_volume;
     const double inv_r2w = 1.0 / (rho_w * rho_w);
-    double tm[6] = {fi.txx + walls_.sxx[k] * inv_r2w, fi.tyy + walls_.syy[k] * inv_r2w,
-                    fi.tzz + walls_.szz[k] * inv_r2w, fi.txy + walls_.sxy[k] * inv_r2w,
-                    fi.txz + walls_.sxz[k] * inv_r2w, fi.tyz + walls_.syz[k] * inv_r2w};
+    double tm[6] = {fi.txx + walls_.s[XX][k] * inv_r2w, fi.tyy + walls_.s[YY][k] * inv_r2w,
+                    fi.tzz + walls_.s[ZZ][k] * inv_r2w, fi.txy + walls_.s[XY][k] * inv_r2w,
+                    fi.txz + walls_.s[XZ][k] * inv_r2w, fi.tyz + walls_.s[YZ][k] * inv_r2w};
     if (sp.artificial_stress > 0.0) {
       const double f4 = pair_terms::tensile_factor(w, inv_wdx);
       const double ri[6] = {fi.rxx, fi.ryy, fi.rzz, fi.rxy, fi.rxz, fi.ryz};
       for (int c = 0; c < 6; ++c)
         tm[c] += ri[c] * f4;
     }
-    const Eigen::Vector3d vw(walls_.vx[k], walls_.vy[k], walls_.vz[k]);
+    const Eigen::Vector3d vw(walls_.v[0][k], walls_.v[1][k], walls_.v[2][k]);
     const double pi = pair_terms::artificial_viscosity(
         viscosity, (vi - vw).dot(dx), dx.squaredNorm(), -sp.viscosity_alpha * ci, rho_i + rho_w);
     tm[XX] -= pi;
@@ -801,7 +768,7 @@ Solver3::WallTerm Solver3::wall_term(std::size_t i, double dt, OnPair&& on_pair)
     const WallPoint3& wp = walls_.points[k];
     nw += w * Eigen::Vector3d(wp.nx, wp.ny, wp.nz);
     mu_w += setup_.walls_3d[static_cast<std::size_t>(wp.wall)].friction * w;
-    vw_sum += w * walls_.v[static_cast<std::size_t>(wp.wall)];
+    vw_sum += w * walls_.wall_v[static_cast<std::size_t>(wp.wall)];
     sw += w;
   }
   t.friction = steps::coulomb_friction<3>(t.a, nw, mu_w, vi, vw_sum, sw, dt);

@@ -84,6 +84,7 @@
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/verlet.h"
+#include "grainflow/sph/wall_stage.h"
 #include "grainflow/sph/walls.h"
 #include "grainflow/sph/walls3d.h"
 
@@ -170,7 +171,7 @@ class Solver {
   double kinetic_energy() const;
   // Particles the no-penetration safeguard had to put back (should stay near zero).
   std::int64_t wall_corrections() const { return wall_corrections_; }
-  std::size_t wall_particle_count() const { return wall_points_.size(); }
+  std::size_t wall_particle_count() const { return walls_.size(); }
   // Mean number of material neighbours per particle in the last step.
   double mean_neighbours() const;
   // Bytes per particle of the solver's state and work arrays (not counting walls).
@@ -196,8 +197,8 @@ class Solver {
   // Whether wall w is there at the current time (a gate is removed at Wall::removed_at).
   bool wall_present(std::size_t w) const { return time_ < setup_.walls[w].removed_at; }
   // Current wall particle positions.
-  const std::vector<double>& wall_x() const { return wx_; }
-  const std::vector<double>& wall_y() const { return wy_; }
+  const std::vector<double>& wall_x() const { return walls_.x[0]; }
+  const std::vector<double>& wall_y() const { return walls_.x[1]; }
 
  private:
   void place_walls();
@@ -249,12 +250,8 @@ class Solver {
   std::vector<double> sound_speed_;            // per material
   std::vector<double> min_density_;            // per material, the density floor
 
-  std::vector<WallPoint> wall_points_;
-  std::vector<double> wx_, wy_;                                // current positions
-  std::vector<double> wvx_, wvy_, wsxx_, wsyy_, wsxy_, wrho_;  // extrapolated state
-  std::vector<Eigen::Vector2d> wall_v_, wall_a_, wall_d_;      // per wall, at time_
-  double wall_reach_ = 0.0;                                    // support + dummy layer thickness
-  std::vector<std::uint8_t> walls_present_;     // wall_present() when the lists were built
+  WallStage<2> walls_;       // dummy particles, their extrapolated state, the walls' motion
+  double wall_reach_ = 0.0;  // support + dummy layer thickness
   std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
   // Per particle, bit w: beyond an end of wall w, which it then does not interact with
   // (set only where wall points are within the support).

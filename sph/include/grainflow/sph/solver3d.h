@@ -59,6 +59,7 @@
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/solver.h"
 #include "grainflow/sph/verlet.h"
+#include "grainflow/sph/wall_stage.h"
 #include "grainflow/sph/walls3d.h"
 
 namespace grainflow::sph {
@@ -108,7 +109,7 @@ class Solver3 {
   double total_mass() const;
   double kinetic_energy() const;
   std::int64_t wall_corrections() const { return wall_corrections_; }
-  std::size_t wall_particle_count() const { return walls_.points.size(); }
+  std::size_t wall_particle_count() const { return walls_.size(); }
   double mean_neighbours() const;
   std::size_t bytes_per_particle() const;
   bool in_bulk(std::size_t i) const {
@@ -125,21 +126,14 @@ class Solver3 {
   WallLoads wall_loads() const;
 
  private:
-  // The wall stage: the dummy particles of every wall and their extrapolated state.
-  struct WallStage {
-    std::vector<WallPoint3> points;
-    std::vector<double> x, y, z;                          // positions
-    std::vector<double> vx, vy, vz, rho;                  // extrapolated
-    std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
-    // Per wall at the current time: displacement from the rest position, velocity and
-    // acceleration.
-    std::vector<Eigen::Vector3d> d, v, a;
-    std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
-    bool placed = false;                                  // `present` and `active` are set
-    std::vector<std::uint32_t> active;                    // the points of present walls
-    std::vector<std::uint32_t> used;  // the points within a bulk particle's support
-    PairRows material;                // per used point, the bulk particles around it
-    std::vector<std::uint32_t> slot;  // scratch of the rows' layout, one per point
+  // What 3-D adds to the wall stage: the points of the walls that are there, and the
+  // transpose of the particles' wall rows, so that only the dummies some particle reads
+  // are extrapolated.
+  struct WallRows {
+    std::vector<std::uint32_t> active;  // the points of present walls
+    std::vector<std::uint32_t> used;    // the points within a bulk particle's support
+    PairRows material;                  // per used point, the bulk particles around it
+    std::vector<std::uint32_t> slot;    // scratch of the rows' layout, one per point
   };
 
   void place_walls();
@@ -178,7 +172,8 @@ class Solver3 {
   CandidateOrigin<3> candidates_origin_;
   PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
-  WallStage walls_;
+  WallStage<3> walls_;  // dummy particles, their extrapolated state, the walls' motion
+  WallRows wall_rows_;
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
   // sum reads of each particle (prepare_pair_fields).
   std::vector<double> r_[6];
