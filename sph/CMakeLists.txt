@@ -11,6 +11,7 @@ add_library(grainflow_sph
   src/scenario.cpp
   src/solver.cpp
   src/solver3d.cpp
+  src/solver_core.cpp
   src/verlet.cpp
   src/wall_stage.cpp
   src/walls.cpp

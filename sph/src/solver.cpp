@@ -164,21 +164,10 @@ void for_each_within_support(const Kernel& kernel, const std::uint32_t* candidat
 Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t step,
                double discharged_mass, bool accelerations_valid,
                const std::vector<double>* gas_state)
-    : setup_(std::move(setup)),
-      p_(std::move(particles)),
-      time_(time),
-      discharged_mass_(discharged_mass),
-      step_(step) {
+    : SolverCore<2>(std::move(setup), std::move(particles), time, step, discharged_mass) {
   const SolverParams& sp = setup_.params;
   if (axisymmetric() && (setup_.gas.enabled || setup_.side_faces.depth > 0.0))
-    throw std::invalid_argument(
-        "the gas phase and the side faces' friction are plane strain only");
-  kernel_ = make_kernel(sp.kernel, 2, sp.h_factor * sp.spacing);
-  w_dx_ = kernel_value(kernel_, sp.spacing);
-  steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
-  dp_ = std::move(table.cone);
-  sound_speed_ = std::move(table.sound_speed);
-  min_density_ = std::move(table.min_density);
+    throw std::invalid_argument("the gas phase and the side faces' friction are plane strain only");
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   wall_reach_ = kernel_.support() + layers * sp.spacing;
   for (std::size_t w = 0; w < setup_.walls.size(); ++w)
@@ -224,18 +213,6 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     compute_accelerations(sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt());
   else
     prepare_pair_fields();
-}
-
-double Solver::stable_dt() const {
-  return steps::cfl_step<2>(p_, sound_speed_, setup_.params.cfl, kernel_.h);
-}
-
-double Solver::total_mass() const {
-  return steps::total_mass(p_);
-}
-
-double Solver::kinetic_energy() const {
-  return steps::kinetic_energy<2>(p_);
 }
 
 // A gate that has opened leaves the candidate lists, which are rebuilt without it.
@@ -314,33 +291,6 @@ void Solver::free_grain_contact(std::size_t i, std::size_t w, const PolylineProx
   p_.vy[i] += change.y();
 }
 
-void Solver::remove_outlet_particles() {
-  if (setup_.outlets.empty())
-    return;
-  auto in_outlet = [this](std::size_t i) {
-    for (const Outlet& o : setup_.outlets)
-      if (p_.x[i] > o.x_min && p_.x[i] < o.x_max && p_.y[i] < o.y_max)
-        return true;
-    return false;
-  };
-  if (steps::remove_particles(p_, in_outlet, discharged_mass_))
-    candidates_origin_.invalidate();
-}
-
-void Solver::check_domain() const {
-  steps::check_domain<2>(p_, setup_.domain, time_);
-}
-
-void Solver::sort_particles() {
-  steps::sort_by_cell<2>(cells_, p_, kernel_.support());
-  candidates_origin_.invalidate();
-}
-
-bool Solver::candidates_stale() const {
-  const SolverParams& sp = setup_.params;
-  return candidates_origin_.stale(p_, walls_.wall_d, sp.neighbour_skin * sp.spacing);
-}
-
 void Solver::build_candidate_lists() {
   const SolverParams& sp = setup_.params;
   const double reach = kernel_.support() + std::max(sp.neighbour_skin, 0.0) * sp.spacing;
@@ -363,18 +313,13 @@ void Solver::build_candidate_lists() {
 }
 
 void Solver::step() {
-  const SolverParams& sp = setup_.params;
-  const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
-  const double half = 0.5 * dt;
   ring_.gradient_fresh = false;  // the particles move
-  steps::kick_drift<2>(p_, half, dt);
-  time_ += dt;
-  ++step_;
+  const double dt = begin_step();
   place_walls();
   enforce_walls();
-  remove_outlet_particles();
+  discharge_outlets();
   check_domain();
-  if (sp.resort_every > 0 && step_ % sp.resort_every == 0)
+  if (resort_due())
     sort_particles();
   if (candidates_stale())
     build_candidate_lists();
@@ -383,8 +328,7 @@ void Solver::step() {
   update_rates_and_stress(dt);
   extrapolate_wall_stress();
   compute_accelerations(dt);
-  steps::kick<2>(p_, half);
-  last_dt_ = dt;
+  end_step(dt);
 }
 
 void Solver::NeighbourList::lay_out(const CandidateRows& candidates, std::size_t n) {

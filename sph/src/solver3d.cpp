@@ -257,20 +257,10 @@ void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
 
 Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64_t step,
                  double discharged_mass, bool accelerations_valid)
-    : setup_(std::move(setup)),
-      p_(std::move(particles)),
-      time_(time),
-      discharged_mass_(discharged_mass),
-      step_(step) {
+    : SolverCore<3>(std::move(setup), std::move(particles), time, step, discharged_mass) {
   const SolverParams& sp = setup_.params;
   if (sp.geometry != Geometry::three_d || p_.dim != 3)
     throw std::invalid_argument("Solver3 runs 3-D particles (scenario.geometry = \"3d\")");
-  kernel_ = make_kernel(sp.kernel, 3, sp.h_factor * sp.spacing);
-  w_dx_ = kernel_value(kernel_, sp.spacing);
-  steps::MaterialTable table(setup_.materials, sp.min_density_ratio);
-  dp_ = std::move(table.cone);
-  sound_speed_ = std::move(table.sound_speed);
-  min_density_ = std::move(table.min_density);
   // The dummies of every wall; a lattice point two walls claim is the first one's.
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   const Domain& d = setup_.domain;
@@ -323,18 +313,6 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
   extrapolate_wall_stress();
   if (!accelerations_valid)
     compute_accelerations(sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt());
-}
-
-double Solver3::stable_dt() const {
-  return steps::cfl_step<3>(p_, sound_speed_, setup_.params.cfl, kernel_.h);
-}
-
-double Solver3::total_mass() const {
-  return steps::total_mass(p_);
-}
-
-double Solver3::kinetic_energy() const {
-  return steps::kinetic_energy<3>(p_);
 }
 
 double Solver3::mean_neighbours() const {
@@ -420,36 +398,6 @@ void Solver3::enforce_walls() {
     }
   }
   wall_corrections_ += corrections;
-}
-
-void Solver3::remove_outlet_particles() {
-  if (setup_.outlets_3d.empty())
-    return;
-  auto in_outlet = [this](std::size_t i) {
-    const Eigen::Vector3d x(p_.x[i], p_.y[i], p_.z[i]);
-    for (const Outlet3& o : setup_.outlets_3d)
-      if ((x.array() > o.min.array()).all() && (x.array() < o.max.array()).all())
-        return true;
-    return false;
-  };
-  if (steps::remove_particles(p_, in_outlet, discharged_mass_)) {
-    count_.assign(p_.size(), 0);
-    candidates_origin_.invalidate();
-  }
-}
-
-void Solver3::check_domain() const {
-  steps::check_domain<3>(p_, setup_.domain, time_);
-}
-
-void Solver3::sort_particles() {
-  steps::sort_by_cell<3>(cells_, p_, kernel_.support());
-  candidates_origin_.invalidate();
-}
-
-bool Solver3::candidates_stale() const {
-  const SolverParams& sp = setup_.params;
-  return candidates_origin_.stale(p_, walls_.wall_d, sp.neighbour_skin * sp.spacing);
 }
 
 void Solver3::build_candidates() {
@@ -827,17 +775,13 @@ Solver3::WallLoads Solver3::wall_loads() const {
 }
 
 void Solver3::step() {
-  const SolverParams& sp = setup_.params;
-  const double dt = sp.fixed_dt > 0.0 ? sp.fixed_dt : stable_dt();
-  const double half = 0.5 * dt;
-  steps::kick_drift<3>(p_, half, dt);
-  time_ += dt;
-  ++step_;
+  const double dt = begin_step();
   place_walls();
   enforce_walls();
-  remove_outlet_particles();
+  if (discharge_outlets())
+    count_.assign(p_.size(), 0);
   check_domain();
-  if (sp.resort_every > 0 && step_ % sp.resort_every == 0)
+  if (resort_due())
     sort_particles();
   if (candidates_stale())
     build_candidates();
@@ -846,8 +790,7 @@ void Solver3::step() {
   update_rates_and_stress(dt);
   extrapolate_wall_stress();
   compute_accelerations(dt);
-  steps::kick<3>(p_, half);
-  last_dt_ = dt;
+  end_step(dt);
 }
 
 }  // namespace grainflow::sph

@@ -83,6 +83,7 @@
 #include "grainflow/sph/kernel.h"
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
+#include "grainflow/sph/solver_core.h"
 #include "grainflow/sph/verlet.h"
 #include "grainflow/sph/wall_stage.h"
 #include "grainflow/sph/walls.h"
@@ -90,63 +91,7 @@
 
 namespace grainflow::sph {
 
-// three_d runs on Solver3 (solver3d.h); the Solver below is the 2-D one.
-enum class Geometry { plane_strain, axisymmetric, three_d };
-
-struct SolverParams {
-  Geometry geometry = Geometry::plane_strain;
-  KernelType kernel = KernelType::cubic_spline;
-  double spacing = 0.0025;  // initial particle spacing Δx [m]
-  double h_factor = 1.2;    // smoothing length h = h_factor Δx
-  double cfl = 0.2;         // C in Δt = C h / (c + |v|max)
-  double fixed_dt = 0.0;    // > 0: constant time step instead of the CFL one [s]
-  double viscosity_alpha = 0.1;
-  double viscosity_beta = 0.0;
-  double artificial_stress = 0.3;             // ε of Gray et al. (2001); 0 switches it off
-  double gravity_x = 0.0, gravity_y = -9.81;  // [m/s²]
-  double gravity_z = 0.0;                     // [m/s²], 3-D only
-  double damping = 0.0;                       // velocity damping for preparing states at rest [1/s]
-  int resort_every = 20;                      // steps between re-sorting the particles by cell
-  double neighbour_skin = 0.5;                // Verlet skin over Δx (0: search every step)
-  double min_density_ratio = 0.8;             // density floor over the material's ρ₀
-  // Fewest material neighbours within the kernel support for a particle to carry stress
-  // (see "Free grains" above; 0: every particle does).
-  int min_neighbours = 5;
-};
-
-// Particles leaving this box end the run with an error (they escaped every wall).
-struct Domain {
-  double x_min = -1.0, x_max = 1.0, y_min = -1.0, y_max = 1.0;
-  double z_min = -1.0, z_max = 1.0;  // 3-D only
-};
-
-// The front and back faces of a rig of finite depth (paper A's is 20 mm deep between
-// Plexiglas plates): in plane strain they hold ε_zz = 0, so σ_zz is the normal stress
-// on them, and each resists the slip past it with Coulomb friction μ |σ_zz| per unit
-// area. Over the depth D that is a deceleration of at most 2 μ |σ_zz| / (ρ D) (the
-// side-wall friction of quasi-2-D granular flows: Jop, Forterre & Pouliquen 2005;
-// Taberlet et al. 2003). Inside the box of `moving_wall` (the fill shoe) the faces are
-// that wall's and move with it; elsewhere they are fixed.
-struct SideFaces {
-  double depth = 0.0;     // D [m]; 0: no faces (pure plane strain)
-  double friction = 0.0;  // μ of the material on the faces
-  int moving_wall = -1;   // the wall whose bounding box carries its own faces (-1: none)
-};
-
-struct SolverSetup {
-  SolverParams params;
-  std::vector<Material> materials;  // already stiffness-scaled
-  std::vector<Wall> walls;
-  std::vector<Outlet> outlets;
-  Domain domain;
-  GasParams gas;  // the air in the pores (gas.h); off unless enabled
-  SideFaces side_faces;
-  // 3-D runs (Geometry::three_d) have these instead of walls and outlets.
-  std::vector<Wall3> walls_3d;
-  std::vector<Outlet3> outlets_3d;
-};
-
-class Solver {
+class Solver : public SolverCore<2> {
  public:
   // Computes the initial accelerations unless `accelerations_valid` (a restart, which
   // passes the snapshot's gas state when the gas phase is on).
@@ -158,20 +103,6 @@ class Solver {
   // domain or a state becomes non-finite.
   void step();
 
-  double time() const { return time_; }
-  std::int64_t step_count() const { return step_; }
-  double last_dt() const { return last_dt_; }
-  // The CFL time step for the current state.
-  double stable_dt() const;
-  const Particles& particles() const { return p_; }
-  const SolverSetup& setup() const { return setup_; }
-  const Kernel& kernel() const { return kernel_; }
-  double discharged_mass() const { return discharged_mass_; }
-  double total_mass() const;
-  double kinetic_energy() const;
-  // Particles the no-penetration safeguard had to put back (should stay near zero).
-  std::int64_t wall_corrections() const { return wall_corrections_; }
-  std::size_t wall_particle_count() const { return walls_.size(); }
   // Mean number of material neighbours per particle in the last step.
   double mean_neighbours() const;
   // Bytes per particle of the solver's state and work arrays (not counting walls).
@@ -194,8 +125,6 @@ class Solver {
     double base = 0.0;
   };
   WallLoads wall_loads() const;
-  // Whether wall w is there at the current time (a gate is removed at Wall::removed_at).
-  bool wall_present(std::size_t w) const { return time_ < setup_.walls[w].removed_at; }
   // Current wall particle positions.
   const std::vector<double>& wall_x() const { return walls_.x[0]; }
   const std::vector<double>& wall_y() const { return walls_.x[1]; }
@@ -203,10 +132,6 @@ class Solver {
  private:
   void place_walls();
   void enforce_walls();
-  void remove_outlet_particles();
-  void check_domain() const;
-  void sort_particles();
-  bool candidates_stale() const;
   void build_candidate_lists();
   void build_neighbour_lists();
   std::uint64_t walls_ended_at(double x, double y) const;
@@ -238,19 +163,6 @@ class Solver {
                           double radius);
   void release_free_grain(std::size_t i);
 
-  SolverSetup setup_;
-  Kernel kernel_;
-  Particles p_;
-  double time_ = 0.0, last_dt_ = 0.0, discharged_mass_ = 0.0;
-  double force_dt_ = 0.0;  // the Δt the last accelerations were computed with
-  std::int64_t step_ = 0, wall_corrections_ = 0;
-  double w_dx_ = 1.0;  // W(Δx), for the artificial-stress factor f = W(r)/W(Δx)
-
-  std::vector<DruckerPragerCoefficients> dp_;  // per material (unused for Krieg)
-  std::vector<double> sound_speed_;            // per material
-  std::vector<double> min_density_;            // per material, the density floor
-
-  WallStage<2> walls_;       // dummy particles, their extrapolated state, the walls' motion
   double wall_reach_ = 0.0;  // support + dummy layer thickness
   std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
   // Per particle, bit w: beyond an end of wall w, which it then does not interact with
@@ -270,13 +182,12 @@ class Solver {
   };
   RingFields ring_;
   std::vector<double> particle_sound_speed_;
-  CellList cells_, wall_cells_;
+  CellList wall_cells_;
 
   // Verlet candidate rows (verlet.h): per particle the other particles and the wall
-  // points of the walls there, per wall point the particles; and where everything was
-  // when they were built.
+  // points of the walls there, per wall point the particles (where everything was when
+  // they were built is the core's candidates_origin_).
   CandidateRows candidates_, wall_candidates_, wall_point_candidates_;
-  CandidateOrigin<2> candidates_origin_;
 
   // Neighbour lists of the current step: index, kernel gradient ∇ᵢWᵢⱼ and W. Built once
   // per step from the candidates, read by both pair loops. Particle i's row starts at

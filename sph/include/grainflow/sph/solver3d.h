@@ -58,6 +58,7 @@
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/solver.h"
+#include "grainflow/sph/solver_core.h"
 #include "grainflow/sph/verlet.h"
 #include "grainflow/sph/wall_stage.h"
 #include "grainflow/sph/walls3d.h"
@@ -91,32 +92,19 @@ struct alignas(64) PairField3 {
 
 }  // namespace detail
 
-class Solver3 {
+class Solver3 : public SolverCore<3> {
  public:
   Solver3(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
           double discharged_mass = 0.0, bool accelerations_valid = false);
 
   void step();
 
-  double time() const { return time_; }
-  std::int64_t step_count() const { return step_; }
-  double last_dt() const { return last_dt_; }
-  double stable_dt() const;
-  const Particles& particles() const { return p_; }
-  const SolverSetup& setup() const { return setup_; }
-  const Kernel& kernel() const { return kernel_; }
-  double discharged_mass() const { return discharged_mass_; }
-  double total_mass() const;
-  double kinetic_energy() const;
-  std::int64_t wall_corrections() const { return wall_corrections_; }
-  std::size_t wall_particle_count() const { return walls_.size(); }
   double mean_neighbours() const;
   std::size_t bytes_per_particle() const;
   bool in_bulk(std::size_t i) const {
     return count_[i] >= static_cast<std::uint32_t>(setup_.params.min_neighbours);
   }
   std::uint32_t material_neighbours(std::size_t i) const { return count_[i]; }
-  bool wall_present(std::size_t w) const { return time_ < setup_.walls_3d[w].removed_at; }
   // Per wall the force the material exerts on it [N], and the downward force on the
   // wall points facing up (the load on the floors).
   struct WallLoads {
@@ -138,10 +126,6 @@ class Solver3 {
 
   void place_walls();
   void enforce_walls();
-  void remove_outlet_particles();
-  void check_domain() const;
-  void sort_particles();
-  bool candidates_stale() const;
   void build_candidates();
   void build_neighbours();
   void extrapolate_wall_velocity();
@@ -157,22 +141,9 @@ class Solver3 {
   template <class OnPair>
   WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
 
-  SolverSetup setup_;
-  Kernel kernel_;
-  Particles p_;
-  double time_ = 0.0, last_dt_ = 0.0, discharged_mass_ = 0.0, force_dt_ = 0.0;
-  std::int64_t step_ = 0, wall_corrections_ = 0;
-  double w_dx_ = 1.0;
-
-  std::vector<DruckerPragerCoefficients> dp_;
-  std::vector<double> sound_speed_, min_density_;
-
-  CellList3 cells_;
   CandidateRows candidates_, wall_candidates_;  // per particle: material and wall points
-  CandidateOrigin<3> candidates_origin_;
   PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
-  WallStage<3> walls_;  // dummy particles, their extrapolated state, the walls' motion
   WallRows wall_rows_;
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
   // sum reads of each particle (prepare_pair_fields).
