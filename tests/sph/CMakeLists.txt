@@ -1,8 +1,8 @@
 # Tests of grainflow_sph. Solver tests run coarse resolutions (dx 1–5 mm, a few hundred
 # to a few thousand particles) with the stiffness scaled by 0.01 (0.002 for the silo),
 # so the whole suite stays within a few minutes on two cores.
-foreach(name kernel_test cell_list_test verlet_test drucker_prager_test krieg_test scenario_test
-             gas_test)
+foreach(name kernel_test cell_list_test verlet_test wall_stage_test drucker_prager_test krieg_test
+             scenario_test gas_test)
   grainflow_add_test(NAME sph_${name} SOURCES ${name}.cpp LIBS grainflow::sph
                      LABELS unit TIMEOUT 60)
 endforeach()
@@ -20,7 +20,8 @@ endforeach()
 grainflow_add_test(NAME sph_die_filling_trend_test SOURCES die_filling_trend_test.cpp
                    LIBS grainflow::sph LABELS integration TIMEOUT 600)
 
-foreach(name kernel_test cell_list_test verlet_test drucker_prager_test krieg_test scenario_test gas_test
+foreach(name kernel_test cell_list_test verlet_test wall_stage_test drucker_prager_test krieg_test
+             scenario_test gas_test
              die_filling_trend_test elastic_wave_test hydrostatic_test column_collapse_test silo_test
              die_filling_test run_test continuity_test geostatic_test free_grain_test
              sliding_block_test axisymmetric_test)

@@ -13,12 +13,13 @@
 // faces (SideFaces) add to the momentum equation.
 // Time integration: kick-drift-kick leapfrog with Δt = C h/(c + |v|ₘₐₓ).
 // The parts of the step that depend on the geometry only through the number of
-// dimensions (the leapfrog's kick and drift, the CFL step, the density floor, the free
-// grains' release, the walls' Coulomb friction, outlet removal, the domain check,
-// re-sorting, total mass and kinetic energy, the Verlet candidate rows with their
-// staleness test (verlet.h), and of the momentum pair sums Monaghan's viscosity and the
-// artificial-stress factor) are one source with the 3-D solver (solver3d.h), templates
-// on the dimension or on the number type (one pair or a lane of four).
+// dimensions are one source with the 3-D solver (solver3d.h): the state and step parts
+// of SolverCore<D> (solver_core.h: the leapfrog, the CFL step, outlets, the domain check,
+// re-sorting, total mass and kinetic energy), the wall stage (wall_stage.h), the Verlet
+// candidate rows with their staleness test (verlet.h), and as templates on the dimension
+// or on the number type the density floor, the free grains' release, the walls' Coulomb
+// friction, and of the momentum pair sums Monaghan's viscosity and the artificial-stress
+// factor.
 //
 // Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours
 // move apart (a grain leaving the free surface of a falling stream) −ρ tr L lowers its

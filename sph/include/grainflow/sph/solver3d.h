@@ -10,15 +10,15 @@
 // mirrored, Coulomb friction capped at μ times the normal wall force.
 //
 // The work is split into stages that own their state: the neighbour stage (the cell list
-// and the per-step neighbour rows with W and ∇W/r), the wall stage (dummy particles, their
-// extrapolated state, the rows of material particles around each), and the solver,
-// which holds the particles and runs the steps.
-// The parts of the step that depend on the geometry only through the number of
-// dimensions (the leapfrog, the CFL step, the density floor, the free grains' release, the
-// walls' Coulomb friction, outlets, the domain check, re-sorting, total mass and kinetic
-// energy, the Verlet candidate rows with their staleness test (verlet.h), and of the
-// momentum pair sums Monaghan's viscosity and the artificial-stress factor) are one
-// source with the 2-D solver, templates on the dimension or on the number type.
+// and the per-step neighbour rows with W and ∇W/r), the wall stage (wall_stage.h: dummy
+// particles, their extrapolated state, each wall's motion; here also the rows of material
+// particles around each dummy), and the core the 2-D solver shares (solver_core.h:
+// the particles, the clock, the leapfrog, outlets, the domain check, re-sorting).
+// The other parts of the step that depend on the geometry only through the number of
+// dimensions (the density floor, the free grains' release, the walls' Coulomb friction,
+// the Verlet candidate rows with their staleness test (verlet.h), and of the momentum
+// pair sums Monaghan's viscosity and the artificial-stress factor) are one source with
+// the 2-D solver too, templates on the dimension or on the number type.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
