@@ -10,15 +10,15 @@
 // mirrored, Coulomb friction capped at μ times the normal wall force.
 //
 // The work is split into stages that own their state: the neighbour stage (the cell list
-// and the per-step neighbour rows with W and ∇W/r), the wall stage (dummy particles, their
-// extrapolated state, the rows of material particles around each), and the solver,
-// which holds the particles and runs the steps.
-// The parts of the step that depend on the geometry only through the number of
-// dimensions (the leapfrog, the CFL step, the density floor, the free grains' release, the
-// walls' Coulomb friction, outlets, the domain check, re-sorting, total mass and kinetic
-// energy, the Verlet candidate rows with their staleness test (verlet.h), and of the
-// momentum pair sums Monaghan's viscosity and the artificial-stress factor) are one
-// source with the 2-D solver, templates on the dimension or on the number type.
+// and the per-step neighbour rows with W and ∇W/r), the wall stage (wall_stage.h: dummy
+// particles, their extrapolated state, each wall's motion; here also the rows of material
+// particles around each dummy), and the core the 2-D solver shares (solver_core.h:
+// the particles, the clock, the leapfrog, outlets, the domain check, re-sorting).
+// The other parts of the step that depend on the geometry only through the number of
+// dimensions (the density floor, the free grains' release, the walls' Coulomb friction,
+// the Verlet candidate rows with their staleness test (verlet.h), and of the momentum
+// pair sums Monaghan's viscosity and the artificial-stress factor) are one source with
+// the 2-D solver too, templates on the dimension or on the number type.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
@@ -58,7 +58,9 @@
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
 #include "grainflow/sph/solver.h"
+#include "grainflow/sph/solver_core.h"
 #include "grainflow/sph/verlet.h"
+#include "grainflow/sph/wall_stage.h"
 #include "grainflow/sph/walls3d.h"
 
 namespace grainflow::sph {
@@ -90,32 +92,19 @@ struct alignas(64) PairField3 {
 
 }  // namespace detail
 
-class Solver3 {
+class Solver3 : public SolverCore<3> {
  public:
   Solver3(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
           double discharged_mass = 0.0, bool accelerations_valid = false);
 
   void step();
 
-  double time() const { return time_; }
-  std::int64_t step_count() const { return step_; }
-  double last_dt() const { return last_dt_; }
-  double stable_dt() const;
-  const Particles& particles() const { return p_; }
-  const SolverSetup& setup() const { return setup_; }
-  const Kernel& kernel() const { return kernel_; }
-  double discharged_mass() const { return discharged_mass_; }
-  double total_mass() const;
-  double kinetic_energy() const;
-  std::int64_t wall_corrections() const { return wall_corrections_; }
-  std::size_t wall_particle_count() const { return walls_.points.size(); }
   double mean_neighbours() const;
   std::size_t bytes_per_particle() const;
   bool in_bulk(std::size_t i) const {
     return count_[i] >= static_cast<std::uint32_t>(setup_.params.min_neighbours);
   }
   std::uint32_t material_neighbours(std::size_t i) const { return count_[i]; }
-  bool wall_present(std::size_t w) const { return time_ < setup_.walls_3d[w].removed_at; }
   // Per wall the force the material exerts on it [N], and the downward force on the
   // wall points facing up (the load on the floors).
   struct WallLoads {
@@ -125,29 +114,18 @@ class Solver3 {
   WallLoads wall_loads() const;
 
  private:
-  // The wall stage: the dummy particles of every wall and their extrapolated state.
-  struct WallStage {
-    std::vector<WallPoint3> points;
-    std::vector<double> x, y, z;                          // positions
-    std::vector<double> vx, vy, vz, rho;                  // extrapolated
-    std::vector<double> sxx, syy, szz, sxy, sxz, syz;     // extrapolated stress
-    // Per wall at the current time: displacement from the rest position, velocity and
-    // acceleration.
-    std::vector<Eigen::Vector3d> d, v, a;
-    std::vector<std::uint8_t> present;                    // per wall, when `cells` was built
-    bool placed = false;                                  // `present` and `active` are set
-    std::vector<std::uint32_t> active;                    // the points of present walls
-    std::vector<std::uint32_t> used;  // the points within a bulk particle's support
-    PairRows material;                // per used point, the bulk particles around it
-    std::vector<std::uint32_t> slot;  // scratch of the rows' layout, one per point
+  // What 3-D adds to the wall stage: the points of the walls that are there, and the
+  // transpose of the particles' wall rows, so that only the dummies some particle reads
+  // are extrapolated.
+  struct WallRows {
+    std::vector<std::uint32_t> active;  // the points of present walls
+    std::vector<std::uint32_t> used;    // the points within a bulk particle's support
+    PairRows material;                  // per used point, the bulk particles around it
+    std::vector<std::uint32_t> slot;    // scratch of the rows' layout, one per point
   };
 
   void place_walls();
   void enforce_walls();
-  void remove_outlet_particles();
-  void check_domain() const;
-  void sort_particles();
-  bool candidates_stale() const;
   void build_candidates();
   void build_neighbours();
   void extrapolate_wall_velocity();
@@ -163,22 +141,10 @@ class Solver3 {
   template <class OnPair>
   WallTerm wall_term(std::size_t i, double dt, OnPair&& on_pair) const;
 
-  SolverSetup setup_;
-  Kernel kernel_;
-  Particles p_;
-  double time_ = 0.0, last_dt_ = 0.0, discharged_mass_ = 0.0, force_dt_ = 0.0;
-  std::int64_t step_ = 0, wall_corrections_ = 0;
-  double w_dx_ = 1.0;
-
-  std::vector<DruckerPragerCoefficients> dp_;
-  std::vector<double> sound_speed_, min_density_;
-
-  CellList3 cells_;
   CandidateRows candidates_, wall_candidates_;  // per particle: material and wall points
-  CandidateOrigin<3> candidates_origin_;
   PairRows nb_, wall_nb_;             // per particle: material and wall neighbours
   std::vector<std::uint32_t> count_;  // material neighbours within the support
-  WallStage walls_;
+  WallRows wall_rows_;
   // The artificial stress R per particle (xx, yy, zz, xy, xz, yz), and what the momentum
   // sum reads of each particle (prepare_pair_fields).
   std::vector<double> r_[6];
