@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <string>
 
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
@@ -12,11 +13,19 @@ namespace grainflow::tools {
 using config::Kind;
 
 void add_alignment_keys(config::Schema& s) {
-  auto& scale =
-      s.optional("align.scale", Kind::real,
-                 "Object size of one pixel (default: the DIC run's camera.scale)", "mm/px");
+  auto& scale = s.optional(
+      "align.scale", Kind::real,
+      "Object size of one pixel, along both axes (default: the DIC run's camera.scale)", "mm/px");
   scale.min = 0;
   scale.min_exclusive = true;
+  for (const char* axis : {"x", "y"}) {
+    auto& one = s.optional(std::string("align.scale_") + axis, Kind::real,
+                           std::string("Object size of one pixel along the simulation's ") + axis +
+                               " axis (default: align.scale)",
+                           "mm/px");
+    one.min = 0;
+    one.min_exclusive = true;
+  }
   auto& origin = s.optional("align.origin", Kind::real_list,
                             "Pixel (x, y) of the simulation origin (default: the DIC run's "
                             "camera.origin)",
@@ -24,70 +33,111 @@ void add_alignment_keys(config::Schema& s) {
   origin.list_size = 2;
   s.optional("align.points", Kind::real_list,
              "Control points x, y [px], X, Y [m] of the simulation, four numbers each, at least "
-             "three points: the scale, origin, rotation (and with align.y_axis auto the y "
-             "direction) fitted to them instead of align.scale, align.origin, align.rotation");
+             "three points: the mapping (align.model) fitted to them instead of align.scale, "
+             "align.scale_x, align.scale_y, align.origin, align.rotation");
+  s.choice("align.model", "similarity", {"similarity", "affine"},
+           "Mapping fitted to align.points: similarity (one scale, rotation, y direction) or "
+           "affine (two scales, rotation, shear; three points not on a line)");
   s.choice("align.y_axis", "auto", {"auto", "up", "down"},
            "Direction of the simulation's y in the image (auto: the DIC run's camera.y_axis)");
   s.real("align.rotation", 0.0, "Simulation axes rotated on screen, counter-clockwise", "deg");
   s.real("align.time_offset", 0.0, "Simulation time at DIC stage time 0", "s").cli_alias =
       "--time-offset";
+  auto& rate = s.real("align.time_rate", 1.0,
+                      "Simulation seconds per DIC stage second: t_sim = align.time_offset + "
+                      "align.time_rate * t_stage");
+  rate.min = 0;
+  rate.min_exclusive = true;
 }
+
+namespace {
+
+// To the digits a calibration carries (a rotation of −1e-14 deg prints as 0).
+double shown(double value, double unit) {
+  return std::abs(value) < 0.5 * unit ? 0.0 : value;
+}
+
+compare::Registration registration_from_keys(const config::Config& c, const std::string& y_axis) {
+  const auto set = [&](const char* key) {
+    const config::Origin& o = c.origin(key);
+    return o.command_line || !o.file.empty();
+  };
+  for (const char* key :
+       {"align.scale", "align.scale_x", "align.scale_y", "align.origin", "align.rotation"}) {
+    if (set(key))
+      c.fail(key, std::string(key) + " and align.points: give one of the two");
+  }
+  const auto& v = c.reals("align.points");
+  if (v.size() % 4 != 0)
+    c.fail("align.points",
+           "needs four numbers per point (x, y [px], X, Y [m]), not " + std::to_string(v.size()));
+  std::vector<compare::ControlPoint> points;
+  for (std::size_t k = 0; k + 3 < v.size(); k += 4)
+    points.push_back({v[k], v[k + 1], v[k + 2], v[k + 3]});
+  const std::optional<bool> up =
+      y_axis == "auto" ? std::nullopt : std::optional<bool>(y_axis == "up");
+  const std::string model_name = c.string("align.model");
+  const auto model = model_name == "affine" ? compare::RegistrationModel::affine
+                                            : compare::RegistrationModel::similarity;
+  compare::Registration reg;
+  try {
+    reg = compare::register_control_points(points, up, model);
+  } catch (const InputError& error) {
+    throw InputError("align.points (align.model " + model_name + "): " + error.what());
+  }
+  const compare::Alignment& a = reg.alignment;
+  char line[320];
+  if (model == compare::RegistrationModel::affine) {
+    std::snprintf(line, sizeof line,
+                  "%zu control points (affine): x %.5g mm/px, y %.5g mm/px, shear %.4f, origin "
+                  "(%.2f, %.2f) px, rotation %.3f deg, y %s; residual RMS %.3f px, largest %.3f px",
+                  points.size(), a.scale_x * 1e3, a.scale_y * 1e3, shown(a.shear, 1e-4),
+                  shown(a.origin_x, 0.01), shown(a.origin_y, 0.01), shown(a.rotation_deg, 1e-3),
+                  a.y_up ? "up" : "down", reg.rms_residual, reg.max_residual);
+  } else {
+    std::snprintf(line, sizeof line,
+                  "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
+                  "y %s; residual RMS %.3f px, largest %.3f px",
+                  points.size(), a.scale_x * 1e3, shown(a.origin_x, 0.01), shown(a.origin_y, 0.01),
+                  shown(a.rotation_deg, 1e-3), a.y_up ? "up" : "down", reg.rms_residual,
+                  reg.max_residual);
+  }
+  log::info("alignment from ", line);
+  return reg;
+}
+
+}  // namespace
 
 compare::Alignment alignment_from_keys(const config::Config& c, compare::MeasurementSeries& dic) {
   compare::Alignment a;
   const auto& physical = dic.physical;
-  const bool registered = c.has("align.points");
-  if (!registered && !c.has("align.scale") && !(physical.metres_per_px > 0)) {
-    throw ConfigError(dic.name +
-                      ": px coordinates and no pixel size: give --dic.scale or "
-                      "--align.scale (mm/px)");
-  }
-  a.scale = c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px;
-  // px vector files without dic.scale: the alignment's scale is also their calibration
-  // (the comparison's XDMF geometry).
-  if (!(dic.physical.metres_per_px > 0))
-    dic.physical.metres_per_px = a.scale;
-  a.origin_x = c.has("align.origin") ? c.reals("align.origin")[0] : physical.origin_x;
-  a.origin_y = c.has("align.origin") ? c.reals("align.origin")[1] : physical.origin_y;
   const std::string y_axis = c.string("align.y_axis");
-  a.y_up = y_axis == "auto" ? physical.y_up : y_axis == "up";
-  a.rotation_deg = c.real("align.rotation");
-  if (registered) {
-    const auto set = [&](const char* key) {
-      const config::Origin& o = c.origin(key);
-      return o.command_line || !o.file.empty();
-    };
-    for (const char* key : {"align.scale", "align.origin", "align.rotation"}) {
-      if (set(key))
-        c.fail(key, std::string(key) + " and align.points: give one of the two");
+  if (c.has("align.points")) {
+    a = registration_from_keys(c, y_axis).alignment;
+  } else {
+    const bool both_axes = c.has("align.scale_x") && c.has("align.scale_y");
+    if (!both_axes && !c.has("align.scale") && !(physical.metres_per_px > 0)) {
+      throw ConfigError(dic.name +
+                        ": px coordinates and no pixel size: give --dic.scale or "
+                        "--align.scale (mm/px)");
     }
-    const auto& v = c.reals("align.points");
-    if (v.size() % 4 != 0)
-      c.fail("align.points",
-             "needs four numbers per point (x, y [px], X, Y [m]), not " + std::to_string(v.size()));
-    std::vector<compare::ControlPoint> points;
-    for (std::size_t k = 0; k + 3 < v.size(); k += 4)
-      points.push_back({v[k], v[k + 1], v[k + 2], v[k + 3]});
-    const std::optional<bool> up =
-        y_axis == "auto" ? std::nullopt : std::optional<bool>(y_axis == "up");
-    const compare::Registration reg = compare::register_control_points(points, up);
-    a = reg.alignment;
-    if (!(dic.physical.metres_per_px > 0))
-      dic.physical.metres_per_px = a.scale;
-    // To the digits a calibration carries (a rotation of −1e-14 deg prints as 0).
-    const auto shown = [](double value, double unit) {
-      return std::abs(value) < 0.5 * unit ? 0.0 : value;
-    };
-    char line[256];
-    std::snprintf(line, sizeof line,
-                  "%zu control points: %.5g mm/px, origin (%.2f, %.2f) px, rotation %.3f deg, "
-                  "y %s; residual RMS %.3f px, largest %.3f px",
-                  points.size(), a.scale * 1e3, shown(a.origin_x, 0.01), shown(a.origin_y, 0.01),
-                  shown(a.rotation_deg, 1e-3), a.y_up ? "up" : "down", reg.rms_residual,
-                  reg.max_residual);
-    log::info("alignment from ", line);
+    compare::set_scale(
+        a, c.has("align.scale") ? c.real("align.scale") * 1e-3 : physical.metres_per_px);
+    if (c.has("align.scale_x"))
+      a.scale_x = c.real("align.scale_x") * 1e-3;
+    if (c.has("align.scale_y"))
+      a.scale_y = c.real("align.scale_y") * 1e-3;
+    a.origin_x = c.has("align.origin") ? c.reals("align.origin")[0] : physical.origin_x;
+    a.origin_y = c.has("align.origin") ? c.reals("align.origin")[1] : physical.origin_y;
+    a.y_up = y_axis == "auto" ? physical.y_up : y_axis == "up";
+    a.rotation_deg = c.real("align.rotation");
   }
+  // px vector files without dic.scale: the alignment's (mean) scale is also their
+  // calibration (the comparison's XDMF geometry).
+  if (!(dic.physical.metres_per_px > 0))
+    dic.physical.metres_per_px = compare::mean_scale(a);
   a.time_offset = c.real("align.time_offset");
+  a.time_rate = c.real("align.time_rate");
   return a;
 }
 

@@ -1,6 +1,7 @@
 // `grainflow render`: an SPH run seen by a camera, as a speckle image series with truth.
 
 #include <iostream>
+#include <string>
 
 #include "grainflow/common/error.h"
 #include "grainflow/compare/render_series.h"
@@ -35,6 +36,14 @@ config::Schema render_schema() {
   scale.min = 0;
   scale.min_exclusive = true;
   scale.cli_alias = "--scale";
+  for (const char* axis : {"x", "y"}) {
+    auto& one = s.optional(std::string("camera.scale_") + axis, Kind::real,
+                           std::string("Object size of one pixel along the simulation's ") + axis +
+                               " axis (default: camera.scale)",
+                           "mm/px");
+    one.min = 0;
+    one.min_exclusive = true;
+  }
   auto& origin = s.optional("camera.origin", Kind::real_list,
                             "Pixel (x, y) where the simulation origin appears (default: the "
                             "bottom-left corner of the image)",
@@ -78,7 +87,11 @@ void run_render(const config::Config& c) {
     c.fail("camera.bit_depth", "must be 8 or 16");
   read_camera_noise(c, p.camera);
   p.fps = c.real("camera.fps");
-  p.alignment.scale = c.real("camera.scale") * 1e-3;
+  set_scale(p.alignment, c.real("camera.scale") * 1e-3);
+  if (c.has("camera.scale_x"))
+    p.alignment.scale_x = c.real("camera.scale_x") * 1e-3;
+  if (c.has("camera.scale_y"))
+    p.alignment.scale_y = c.real("camera.scale_y") * 1e-3;
   if (c.has("camera.origin")) {
     p.alignment.origin_x = c.reals("camera.origin")[0];
     p.alignment.origin_y = c.reals("camera.origin")[1];

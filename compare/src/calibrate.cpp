@@ -195,7 +195,7 @@ class Evaluator {
                 << " lies in the simulated material at stage " << stages_[s]
                 << " (t = " << measurement_.times[stages_[s]]
                 << " s) with the start parameters (check align.scale, align.origin, "
-                   "align.y_axis, align.time_offset and objective.stages)";
+                   "align.y_axis, align.time_offset, align.time_rate and objective.stages)";
         throw InputError(message.str());
       }
       e.stage_rmse.push_back(rmse);
@@ -580,7 +580,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       std::ostringstream message;
       message << measurement.name << ": stage " << s << " at t = " << measurement.times[s]
               << " s is simulated time " << t << " s (align.time_offset "
-              << params.comparison.alignment.time_offset << " s), outside the scenario's [0, "
+              << params.comparison.alignment.time_offset << " s, align.time_rate "
+              << params.comparison.alignment.time_rate << "), outside the scenario's [0, "
               << start_scenario.end_time << "] s (time.end); choose objective.stages";
       throw InputError(message.str());
     }
@@ -602,7 +603,9 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
                        (count == 0 ? " holds no usable facet" : " shows no motion") +
                        " in the compared region: it cannot weigh a simulation (objective.stages)");
     }
-    speed.push_back(std::sqrt(sum / static_cast<double>(count)));
+    // Per simulated second, as compare_stages gives the measurement.
+    speed.push_back(std::sqrt(sum / static_cast<double>(count)) /
+                    params.comparison.alignment.time_rate);
   }
   Evaluator eval(measurement, params, params.stages, speed);
 

@@ -294,6 +294,14 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
                                        params.resample, params.filter);
   out.measured = dic.load(p);
   MeasuredStage& measured = out.measured;
+  // The measurement is timed by the stage clock: per simulated second its velocities are
+  // 1/rate as large.
+  if (params.alignment.time_rate != 1) {
+    for (auto* v : {&measured.vx, &measured.vy, &measured.sigma_vx, &measured.sigma_vy}) {
+      for (double& x : *v)
+        x /= params.alignment.time_rate;
+    }
+  }
   SimulatedOnGrid& simulated = out.simulated;
   if (measured.vx.size() != n || measured.vy.size() != n || measured.usable.size() != n) {
     throw InputError(dic.name + ": stage " + std::to_string(p) + " holds " +
@@ -334,6 +342,15 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
   return out;
 }
 
+// How stage time becomes simulated time, for messages.
+std::string clock_text(const Alignment& a) {
+  std::ostringstream text;
+  text << "time offset " << a.time_offset << " s";
+  if (a.time_rate != 1)
+    text << ", time rate " << a.time_rate;
+  return text.str();
+}
+
 // The stages of the measurement whose time the simulation covers.
 std::vector<std::size_t> stages_in_time(const MeasurementSeries& dic, const SimulationSeries& sim,
                                         const Alignment& alignment) {
@@ -368,8 +385,8 @@ std::vector<StageComparison> compare_stages(const MeasurementSeries& dic,
         message << " is not among its " << dic.times.size() << " stages";
       else
         message << " at t = " << dic.times[p] << " s lies outside the simulation " << sim.name
-                << " ([" << sim.times.front() << ", " << sim.times.back() << "] s, time offset "
-                << params.alignment.time_offset << " s)";
+                << " ([" << sim.times.front() << ", " << sim.times.back() << "] s, "
+                << clock_text(params.alignment) << ")";
       throw InputError(message.str());
     }
     out.push_back(compare_stage(dic, sim, cache, params, p));
@@ -414,8 +431,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     std::ostringstream message;
     message << "no time overlap: the DIC stages of " << dic.name << " span [" << dic.times.front()
             << ", " << dic.times.back() << "] s, the simulation " << sim.name << " spans ["
-            << sim.times.front() << ", " << sim.times.back() << "] s (time offset "
-            << params.alignment.time_offset << " s)";
+            << sim.times.front() << ", " << sim.times.back() << "] s ("
+            << clock_text(params.alignment) << ")";
     throw InputError(message.str());
   }
 

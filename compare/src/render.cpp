@@ -250,8 +250,7 @@ PixelDisplacement true_displacement(const ParticleSnapshot& from, const Particle
   for (int row = 0; row < height; ++row) {
     for (int col = 0; col < width; ++col) {
       const std::size_t k = static_cast<std::size_t>(row) * width + col;
-      const auto d =
-          sim_vector_to_image(alignment, s.vx[k] / alignment.scale, s.vy[k] / alignment.scale);
+      const auto d = sim_vector_to_pixels(alignment, s.vx[k], s.vy[k]);
       out.u.at<float>(row, col) = s.covered[k] ? static_cast<float>(d[0]) : 0.f;
       out.v.at<float>(row, col) = s.covered[k] ? static_cast<float>(d[1]) : 0.f;
       out.covered.at<std::uint8_t>(row, col) = s.covered[k];

@@ -55,7 +55,11 @@ RenderSummary render_series(const SimulationSeries& sim, const RenderParams& p,
     truth.write_header("render_truth", render_format_version, config_toml);
     const hid_t root = truth.id();
     h5::write_attribute(root, "fps", p.fps);
-    h5::write_attribute(root, "scale", p.alignment.scale);
+    h5::write_attribute(root, "scale", mean_scale(p.alignment));
+    if (!is_similarity(p.alignment)) {
+      h5::write_attribute(root, "scale_x", p.alignment.scale_x);
+      h5::write_attribute(root, "scale_y", p.alignment.scale_y);
+    }
     h5::write_attribute(root, "origin",
                         std::vector<double>{p.alignment.origin_x, p.alignment.origin_y});
     h5::write_attribute(root, "y_axis", std::string(p.alignment.y_up ? "up" : "down"));

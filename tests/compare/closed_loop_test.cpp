@@ -54,7 +54,7 @@ TEST_CASE("closed loop: DIC on a rendered shear flow recovers the filtered flow"
   const double dx = 2e-4, h = 1.3 * dx, fps = 1000;
   const int width = 256, height = 192;
   Alignment align;
-  align.scale = 1e-4;  // 1 px per frame in the plug
+  set_scale(align, 1e-4);  // 1 px per frame in the plug
   align.origin_y = height;
 
   const auto reference = shear_flow(0, dx);
@@ -109,13 +109,13 @@ TEST_CASE("closed loop: DIC on a rendered shear flow recovers the filtered flow"
     std::vector<double> measured_vy(grid.size()), measured_vx(grid.size());
     std::vector<std::uint8_t> usable(grid.size());
     for (std::size_t i = 0; i < grid.size(); ++i) {
-      measured_vx[i] = field.u[i] * align.scale * fps;  // image axes, m/s
-      measured_vy[i] = field.v[i] * align.scale * fps;
+      measured_vx[i] = field.u[i] * align.scale_x * fps;  // image axes, m/s
+      measured_vy[i] = field.v[i] * align.scale_x * fps;
       usable[i] = field.usable(i);
     }
     std::vector<double> sigma_vy(grid.size());
     for (std::size_t i = 0; i < grid.size(); ++i)
-      sigma_vy[i] = field.sigma_v[i] * align.scale * fps;
+      sigma_vy[i] = field.sigma_v[i] * align.scale_x * fps;
     const Metrics vy =
         compare_fields(measured_vy, simulated.vy, usable, simulated.covered, &sigma_vy);
     const Metrics vx = compare_fields(measured_vx, simulated.vx, usable, simulated.covered);

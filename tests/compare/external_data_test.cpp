@@ -199,7 +199,7 @@ TEST_CASE("a grainflow run read back as CSV and VTK files gives its own metrics"
     return s;
   };
   compare::ComparisonParams p;
-  p.alignment.scale = 1e-3;
+  set_scale(p.alignment, 1e-3);
   p.alignment.origin_x = 0;
   p.alignment.origin_y = 110;
   p.resample.smoothing_length = own.smoothing_length;
@@ -359,7 +359,7 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
   CHECK(sim.stable_ids);
   CHECK(sim.load(1).volume[0] == Approx(dp * dp).epsilon(1e-6));
   compare::ComparisonParams p;
-  p.alignment.scale = m.physical.metres_per_px;
+  set_scale(p.alignment, m.physical.metres_per_px);
   p.alignment.origin_x = m.physical.origin_x;
   p.alignment.origin_y = m.physical.origin_y;
   p.alignment.y_up = m.physical.y_up;
@@ -404,7 +404,7 @@ TEST_CASE("a DaVis Tecplot field against a DualSPHysics .vtu series", "[compare]
   const compare::MeasurementSeries piv =
       compare::open_external_measurement((dir / "openpiv_%03d.txt").string(), op);
   compare::ComparisonParams pp = p;
-  pp.alignment.scale = 0.5e-3;
+  set_scale(pp.alignment, 0.5e-3);
   pp.alignment.origin_x = 0;
   pp.alignment.origin_y = 80;
   pp.alignment.y_up = true;

@@ -29,7 +29,7 @@ ParticleSnapshot block(double time, double dx, const std::array<double, 2>& d,
 
 Alignment camera_alignment() {
   Alignment a;
-  a.scale = 1e-4;  // 120 x 120 px block
+  set_scale(a, 1e-4);  // 120 x 120 px block
   a.origin_x = 4;
   a.origin_y = 124;
   return a;
@@ -59,7 +59,7 @@ TEST_CASE("speckles carried by a translated block move exactly with it", "[rende
   const MaterialSpeckles speckles(reference, speckle, align, h);
   REQUIRE(speckles.size() > 150);
   // 3 px right and 2 px up the image: +x, +y in the simulation.
-  const auto moved = block(1, dx, {3 * align.scale, 2 * align.scale});
+  const auto moved = block(1, dx, {3 * align.scale_x, 2 * align.scale_y});
   const cv::Mat f0 = dic::render_spots(speckles.spots_at(reference), 0.1, 128, 128);
   const cv::Mat f1 = dic::render_spots(speckles.spots_at(moved), 0.1, 128, 128);
   const cv::Rect inner(20, 30, 80, 70);
@@ -104,4 +104,36 @@ TEST_CASE("walls are drawn where the alignment puts them", "[render]") {
   draw_walls(ideal, {{{0.0, 0.0}, {0.0, 0.012}}}, align, 2, 0.0);  // the block's left edge
   CHECK(ideal.at<double>(60, 4) < 0.5);
   CHECK(ideal.at<double>(60, 40) == 1.0);
+}
+
+TEST_CASE("speckles follow the material through an anisotropic camera mapping", "[render]") {
+  const double dx = 5e-4, h = 1.3 * dx;
+  Alignment align = camera_alignment();
+  align.scale_y = 2e-4;  // a pixel twice as tall in the object: the block is 120 x 60 px
+  align.origin_y = 100;
+  const auto reference = block(0, dx, {0, 0});
+  dic::SpeckleParams speckle;
+  speckle.seed = 5;
+  const MaterialSpeckles speckles(reference, speckle, align, h);
+  REQUIRE(speckles.size() > 60);
+  // 3 px right and 2 px up the image: 0.3 mm along x, 0.4 mm along y.
+  const auto moved = block(1, dx, {3 * align.scale_x, 2 * align.scale_y});
+  const cv::Mat f0 = dic::render_spots(speckles.spots_at(reference), 0.1, 128, 128);
+  const cv::Mat f1 = dic::render_spots(speckles.spots_at(moved), 0.1, 128, 128);
+  const cv::Rect inner(20, 50, 80, 40);
+  CHECK(cv::norm(f1(inner + cv::Point(3, -2)), f0(inner), cv::NORM_INF) < 1e-9);
+  const auto truth = true_displacement(reference, moved, align, h, 128, 128);
+  REQUIRE(truth.covered.at<std::uint8_t>(70, 60) == 1);
+  CHECK(truth.u.at<float>(70, 60) == Approx(3.0).margin(1e-4));
+  CHECK(truth.v.at<float>(70, 60) == Approx(-2.0).margin(1e-4));
+  // A simulated shear dX/dY = 0.2 is seen as -0.2 scale_y / scale_x = -0.4 in image axes.
+  const auto sheared = block(1, dx, {0, 0}, {0, 0.2, 0, 0});
+  const auto spots = speckles.spots_at(sheared);
+  REQUIRE(spots.size() == speckles.size());
+  const double s = -0.4;
+  for (const auto& spot : spots) {
+    const double r2 = 1.0 / spot.m_xx;
+    CHECK(spot.m_xy * r2 == Approx(-s).margin(1e-9));
+    CHECK(spot.m_yy * r2 == Approx(1 + s * s).margin(1e-9));
+  }
 }

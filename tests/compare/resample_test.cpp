@@ -81,7 +81,7 @@ TEST_CASE("the facet-window filter of a uniform field is the identity", "[resamp
     }
   }
   Alignment a;
-  a.scale = 1e-4;  // the block is 200 x 200 px
+  set_scale(a, 1e-4);  // the block is 200 x 200 px
   a.origin_x = 0;
   a.origin_y = 200;
   FacetLayout layout;
@@ -107,7 +107,7 @@ TEST_CASE("facets beyond the material are masked by the filter", "[resample]") {
   const double dx = 4e-4;
   const auto p = linear_block(0.01, 0.01, dx);  // 100 x 100 px
   Alignment a;
-  a.scale = 1e-4;
+  set_scale(a, 1e-4);
   a.origin_y = 100;
   FacetLayout layout;
   layout.centre_x = {50, 150};

@@ -131,13 +131,53 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
     std::printf("DIC file vs its CSV pair files, stage 2: vy RMSE %.9f vs %.9f m/s\n",
                 a.data[2 * 8 + 3], b.data[2 * 8 + 3]);
   }
-  // The same alignment from four control points (pixel, simulation position) of the
-  // mapping above, y direction found by the fit: the same metrics; with align.origin as
-  // well, code 2 naming both.
-  const std::string csv_input = "compare --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
-                                "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 " +
-                                "--dic.window 24 --dic.interval 0.001 --dic.start_time 0.0105 " +
-                                "--sph " + d + "sim.h5' ";
+  // The same measurement on a stage clock that runs twice as fast as the simulation's
+  // (every time and the frame rate scaled by 2), put back by align.time_rate 0.5: the
+  // same stages, the same metrics.
+  r = run_grainflow("compare -q --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
+                    "--dic.y_axis down --dic.scale 0.25 --dic.fps 2000 --dic.window 24 " +
+                    "--dic.interval 0.002 --dic.start_time 0.021 --align.origin 8,124 " +
+                    "--align.y_axis up --align.time_rate 0.5 --sph " + d + "sim.h5' -o " + d +
+                    "cmp_rate.h5'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  {
+    auto csv_file = grainflow::h5::open_grainflow_file(dir / "cmp_csv.h5", "compare");
+    auto rate_file = grainflow::h5::open_grainflow_file(dir / "cmp_rate.h5", "compare");
+    const auto t = grainflow::h5::read_dataset<double>(csv_file.id(), "/stages/sim_time");
+    const auto t_rate = grainflow::h5::read_dataset<double>(rate_file.id(), "/stages/sim_time");
+    REQUIRE(t.data.size() == t_rate.data.size());
+    for (std::size_t s = 0; s < t.data.size(); ++s)
+      CHECK(t_rate.data[s] == Approx(t.data[s]).epsilon(1e-12));
+    for (const char* component : {"/metrics/vx", "/metrics/vy", "/metrics/speed"}) {
+      const auto a = grainflow::h5::read_dataset<double>(csv_file.id(), component);
+      const auto b = grainflow::h5::read_dataset<double>(rate_file.id(), component);
+      REQUIRE(a.dims == b.dims);
+      for (std::size_t k = 0; k < a.data.size(); ++k) {
+        INFO(component << ", entry " << k);
+        if (std::isnan(a.data[k]))
+          CHECK(std::isnan(b.data[k]));
+        else
+          CHECK(b.data[k] == Approx(a.data[k]).epsilon(1e-9).margin(1e-12));
+      }
+    }
+  }
+  for (const char* rate : {"0", "-2", "nan"}) {
+    r = run_grainflow("compare --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +
+                      "bad_rate.h5' --align.time_rate " + rate);
+    INFO(r.output);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("align.time_rate"));
+    CHECK(!fs::exists(dir / "bad_rate.h5"));
+  }
+  (pixel, simulation position) of the
+      // mapping above, y direction found by the fit: the same metrics; with align.origin as
+      // well, code 2 naming both.
+      const std::string csv_input =
+          "compare --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
+          "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 " +
+          "--dic.window 24 --dic.interval 0.001 --dic.start_time 0.0105 " + "--sph " + d +
+          "sim.h5' ";
   const std::string points = "--align.points 8,124,0,0,48,124,0.01,0,8,84,0,0.01,88,64,0.02,0.015 ";
   r = run_grainflow(csv_input + points + "-o " + d + "cmp_points.h5'");
   INFO(r.output);
@@ -158,6 +198,36 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
         CHECK(b.data[k] == Approx(a.data[k]).epsilon(1e-9).margin(1e-12));
     }
   }
+  // The affine model on the same points: scales, shear and rotation of the similarity,
+  // the same metrics to the fit's rounding; on points along one line, code 3 naming the key.
+  r = run_grainflow(csv_input + points + "--align.model affine -o " + d + "cmp_affine.h5'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("alignment from 4 control points (affine): x 0.25 mm/px, "
+                                       "y 0.25 mm/px, shear 0.0000, origin (8.00, 124.00) px, "
+                                       "rotation 0.000 deg, y up; residual RMS 0.000 px"));
+  {
+    auto points_file = grainflow::h5::open_grainflow_file(dir / "cmp_points.h5", "compare");
+    auto affine_file = grainflow::h5::open_grainflow_file(dir / "cmp_affine.h5", "compare");
+    for (const char* component : {"/metrics/vx", "/metrics/vy", "/metrics/speed"}) {
+      const auto a = grainflow::h5::read_dataset<double>(points_file.id(), component);
+      const auto b = grainflow::h5::read_dataset<double>(affine_file.id(), component);
+      REQUIRE(a.dims == b.dims);
+      for (std::size_t k = 0; k < a.data.size(); ++k) {
+        INFO(component << ", entry " << k);
+        if (std::isnan(a.data[k]))
+          CHECK(std::isnan(b.data[k]));
+        else
+          CHECK(b.data[k] == Approx(a.data[k]).epsilon(1e-6).margin(1e-9));
+      }
+    }
+  }
+  r = run_grainflow(csv_input + "--align.model affine --align.points " +
+                    "8,124,0,0,48,124,0.01,0,88,124,0.02,0 -o " + d + "cmp_line.h5'");
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("align.points (align.model affine)") &&
+                           Catch::Contains("lie on one line"));
+  CHECK(!fs::exists(dir / "cmp_line.h5"));
   r = run_grainflow(csv_input + points + "--align.origin 8,124 -o " + d + "cmp_both.h5'");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("align.origin and align.points"));
