@@ -170,14 +170,13 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
     CHECK_THAT(r.output, Catch::Contains("align.time_rate"));
     CHECK(!fs::exists(dir / "bad_rate.h5"));
   }
-  (pixel, simulation position) of the
-      // mapping above, y direction found by the fit: the same metrics; with align.origin as
-      // well, code 2 naming both.
-      const std::string csv_input =
-          "compare --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
-          "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 " +
-          "--dic.window 24 --dic.interval 0.001 --dic.start_time 0.0105 " + "--sph " + d +
-          "sim.h5' ";
+  // The same alignment from four control points (pixel, simulation position) of the
+  // mapping above, y direction found by the fit: the same metrics; with align.origin as
+  // well, code 2 naming both.
+  const std::string csv_input = "compare --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
+                                "--dic.y_axis down --dic.scale 0.25 --dic.fps 1000 " +
+                                "--dic.window 24 --dic.interval 0.001 --dic.start_time 0.0105 " +
+                                "--sph " + d + "sim.h5' ";
   const std::string points = "--align.points 8,124,0,0,48,124,0.01,0,8,84,0,0.01,88,64,0.02,0.015 ";
   r = run_grainflow(csv_input + points + "-o " + d + "cmp_points.h5'");
   INFO(r.output);
