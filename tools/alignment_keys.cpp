@@ -1,7 +1,10 @@
 #include "alignment_keys.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -179,6 +182,91 @@ void grid_params_from_keys(const config::Config& c, const compare::MeasurementSe
   p.filter.min_covered_fraction = c.real("filter.min_fraction");
   if (c.has("region.mask"))
     p.region = compare::region_from_mask(c.string("region.mask"), dic.layout);
+}
+
+void add_named_region_keys(config::Schema& s) {
+  s.optional("region.masks", Kind::string_list,
+             "Named regions with metrics of their own, name=mask.png each: the mask's non-zero "
+             "pixels (the DIC grid's pixels)");
+  s.optional("region.boxes", Kind::string_list,
+             "Named rectangles with metrics of their own, name=x0,y0,x1,y1 each, in the "
+             "simulation's axes",
+             "m");
+}
+
+namespace {
+
+// "name=rest": the name checked (ConfigError naming the key and the entry).
+std::pair<std::string, std::string> named_entry(const config::Config& c, const char* key,
+                                                const std::string& entry,
+                                                std::vector<std::string>& names) {
+  const auto eq = entry.find('=');
+  if (eq == std::string::npos || eq == 0)
+    c.fail(key, "'" + entry + "': expected name=" +
+                    (std::string(key) == "region.boxes" ? "x0,y0,x1,y1" : "mask.png"));
+  const std::string name = entry.substr(0, eq);
+  for (const char ch : name) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-')
+      c.fail(key, "'" + entry + "': a region name is letters, digits, '_' and '-'");
+  }
+  if (std::find(names.begin(), names.end(), name) != names.end())
+    c.fail(key, "'" + entry + "': region '" + name + "' is given twice");
+  names.push_back(name);
+  return {name, entry.substr(eq + 1)};
+}
+
+}  // namespace
+
+void named_regions_from_keys(const config::Config& c, const compare::MeasurementSeries& dic,
+                             compare::ComparisonParams& p) {
+  std::vector<std::string> names;
+  if (c.has("region.masks")) {
+    for (const std::string& entry : c.strings("region.masks")) {
+      const auto [name, file] = named_entry(c, "region.masks", entry, names);
+      p.regions.push_back({name, compare::region_from_mask(file, dic.layout)});
+    }
+  }
+  if (!c.has("region.boxes"))
+    return;
+  // On the command line the box's commas split it into list entries: an entry with '='
+  // starts a box, the three after it complete it.
+  std::vector<std::string> tokens;
+  for (const std::string& entry : c.strings("region.boxes")) {
+    std::size_t start = 0;
+    while (start <= entry.size()) {
+      const std::size_t comma = std::min(entry.find(',', start), entry.size());
+      tokens.push_back(entry.substr(start, comma - start));
+      start = comma + 1;
+    }
+  }
+  for (std::size_t k = 0; k < tokens.size();) {
+    std::string text = tokens[k];
+    std::size_t end = k + 1;
+    while (end < tokens.size() && tokens[end].find('=') == std::string::npos)
+      text += "," + tokens[end++];
+    const auto [name, numbers] = named_entry(c, "region.boxes", text, names);
+    std::vector<double> v;
+    std::size_t start = 0;
+    bool ok = true;
+    while (ok && start <= numbers.size()) {
+      const std::size_t comma = std::min(numbers.find(',', start), numbers.size());
+      const std::string number = numbers.substr(start, comma - start);
+      char* stop = nullptr;
+      const double value = std::strtod(number.c_str(), &stop);
+      ok = !number.empty() && stop == number.c_str() + number.size() && std::isfinite(value);
+      v.push_back(value);
+      start = comma + 1;
+    }
+    if (!ok || v.size() != 4)
+      c.fail("region.boxes", "'" + text + "': expected name=x0,y0,x1,y1 (four numbers, m)");
+    if (!(v[2] > v[0]) || !(v[3] > v[1]))
+      c.fail("region.boxes", "'" + text + "': needs x0 < x1 and y0 < y1");
+    auto points = compare::region_from_box(p.alignment, dic.layout, v[0], v[1], v[2], v[3]);
+    if (std::find(points.begin(), points.end(), 1) == points.end())
+      c.fail("region.boxes", "'" + text + "': no grid point lies in it");
+    p.regions.push_back({name, std::move(points)});
+    k = end;
+  }
 }
 
 }  // namespace grainflow::tools

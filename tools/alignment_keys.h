@@ -29,4 +29,16 @@ void add_grid_keys(config::Schema& s);
 void grid_params_from_keys(const config::Config& c, const compare::MeasurementSeries& dic,
                            double default_h, compare::ComparisonParams& p);
 
+// The named regions with metrics of their own: region.masks ("name=mask.png", the grid's
+// pixels) and region.boxes ("name=x0,y0,x1,y1", the simulation's axes [m]).
+void add_named_region_keys(config::Schema& s);
+
+// The regions those keys give on `dic`'s grid, boxes through `p.alignment` (set first).
+// ConfigError naming the key and the entry for a missing name or '=', a name given twice
+// or not made of letters, digits, '_' and '-', a box without four numbers or with
+// x1 <= x0 or y1 <= y0, or one that holds no grid point; InputError naming the file for
+// a mask that cannot be used (region_from_mask).
+void named_regions_from_keys(const config::Config& c, const compare::MeasurementSeries& dic,
+                             compare::ComparisonParams& p);
+
 }  // namespace grainflow::tools

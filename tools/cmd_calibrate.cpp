@@ -195,6 +195,9 @@ void run_calibrate(const config::Config& c) {
   compare::MeasurementSeries dic = compare::open_dic_result(c.string("measurement.file"));
   p.comparison.alignment = alignment_from_keys(c, dic);
   grid_params_from_keys(c, dic, 0.0, p.comparison);  // 0: each run's own h
+  // Its objective is the same in either axes; its differences stay in image axes, as its
+  // file documents them.
+  p.comparison.axes = compare::OutputAxes::image;
 
   const OutputLock lock(p.output);
   const compare::CalibrationResult r = compare::calibrate(dic, p);

@@ -39,6 +39,9 @@ config::Schema compare_schema() {
   auto& vfps = s.real("output.video_fps", 10.0, "Frame rate of the video", "1/s");
   vfps.min = 0;
   vfps.min_exclusive = true;
+  s.choice("output.axes", "physical", {"physical", "image"},
+           "Axes of the output's vectors: the simulation's (x right, y up, through the "
+           "alignment) or the image's (x right, y down)");
 
   // Another tool's vector files: what their columns do not say.
   s.choice("dic.units", "header", {"header", "px", "mm", "m"},
@@ -95,6 +98,7 @@ config::Schema compare_schema() {
   add_alignment_keys(s);
 
   add_grid_keys(s);
+  add_named_region_keys(s);
   s.optional("profiles.lines", Kind::real_list,
              "Profile lines x0, y0, x1, y1 (4 numbers per line) in pixels", "px");
   auto& samples = s.integer("profiles.samples", 101, "Samples along each profile line");
@@ -215,6 +219,9 @@ void run_compare(const config::Config& c) {
   compare::ComparisonParams p;
   p.alignment = alignment_from_keys(c, dic);
   grid_params_from_keys(c, dic, sim.smoothing_length, p);
+  named_regions_from_keys(c, dic, p);
+  p.axes = c.string("output.axes") == "image" ? compare::OutputAxes::image
+                                              : compare::OutputAxes::physical;
   if (c.has("profiles.lines")) {
     const auto& v = c.reals("profiles.lines");
     if (v.size() % 4 != 0)
@@ -241,6 +248,13 @@ void run_compare(const config::Config& c) {
   files.input("input.sph", c.string("input.sph"));
   if (c.has("region.mask"))
     files.input("region.mask", c.string("region.mask"));
+  if (c.has("region.masks")) {
+    for (const std::string& entry : c.strings("region.masks")) {
+      const auto eq = entry.find('=');
+      if (eq != std::string::npos)
+        files.input("region.masks", entry.substr(eq + 1));
+    }
+  }
   files.output("output.file", output);
   files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
   files.output("the summary of output.file", sidecar_path(output, ".json"));

@@ -1,6 +1,7 @@
 #include "grainflow/compare/comparison.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -29,27 +30,60 @@ namespace {
 
 // 2: the /xdmf group (geometry in metres, interleaved; 3-component vectors with NaN).
 // 3: NaN in sph_raw_* where not covered, coverage of the material, within_2_sigma.
-constexpr int compare_format_version = 3;
+// 4: vectors in the simulation's physical axes by default (attribute `axes`),
+//    /grid/x_m and /grid/y_m, the named regions' metrics (/regions).
+constexpr int compare_format_version = 4;
 
-// The viewer's vectors in /xdmf/NNNNNN, in the DIC run's physical axes (whole datasets per
-// stage: ParaView's XDMF readers do not read hyperslabs alike).
+// The viewer's vectors in /xdmf/NNNNNN, in the output's axes (whole datasets per stage:
+// ParaView's XDMF readers do not read hyperslabs alike).
 const char* const kViewerVectors[] = {"dic_velocity", "sph_velocity", "difference"};
 constexpr const char* metric_columns = "count coverage bias rmse mae nrmse pearson within_2_sigma";
 
-// The fields written per stage, in image axes [m/s].
-const std::vector<std::pair<std::string, std::string>>& field_specs() {
-  static const std::vector<std::pair<std::string, std::string>> specs{
-      {"dic_vx", "measured velocity, image x"},
-      {"dic_vy", "measured velocity, image y (down)"},
-      {"sph_raw_vx", "simulated velocity at the facet centre, image x"},
-      {"sph_raw_vy", "simulated velocity at the facet centre, image y (down)"},
-      {"sph_vx", "simulated velocity filtered as measured, image x"},
-      {"sph_vy", "simulated velocity filtered as measured, image y (down)"},
-      {"diff_vx", "measured minus simulated (filtered), image x"},
-      {"diff_vy", "measured minus simulated (filtered), image y (down)"},
+// The name of the y component in the given axes, for labels.
+std::string y_label(OutputAxes axes) {
+  return axes == OutputAxes::physical ? "vy (up)" : "vy (down)";
+}
+
+// The fields written per stage [m/s], their long names in the given axes.
+std::vector<std::pair<std::string, std::string>> field_specs(OutputAxes axes) {
+  const std::string x = axes == OutputAxes::physical ? ", physical x" : ", image x";
+  const std::string y = axes == OutputAxes::physical ? ", physical y (up)" : ", image y (down)";
+  return {
+      {"dic_vx", "measured velocity" + x},
+      {"dic_vy", "measured velocity" + y},
+      {"sph_raw_vx", "simulated velocity at the facet centre" + x},
+      {"sph_raw_vy", "simulated velocity at the facet centre" + y},
+      {"sph_vx", "simulated velocity filtered as measured" + x},
+      {"sph_vy", "simulated velocity filtered as measured" + y},
+      {"diff_vx", "measured minus simulated (filtered)" + x},
+      {"diff_vy", "measured minus simulated (filtered)" + y},
       {"diff_speed", "measured minus simulated speed |v|"},
   };
-  return specs;
+}
+
+void write_axes(hid_t root, const std::string& dataset, OutputAxes axes) {
+  h5::write_attribute(h5::Handle(H5Dopen2(root, dataset.c_str(), H5P_DEFAULT)).get(), "axes",
+                      std::string(axes_name(axes)));
+}
+
+// Image-axis vectors and their standard uncertainties turned into the simulation's axes:
+// v' = M v, and for independent errors sigma'_i^2 = sum_j M_ij^2 sigma_j^2.
+void to_physical_axes(const Alignment& a, std::vector<double>& vx, std::vector<double>& vy) {
+  for (std::size_t i = 0; i < vx.size(); ++i) {
+    const auto v = image_vector_to_sim(a, vx[i], vy[i]);
+    vx[i] = v[0];
+    vy[i] = v[1];
+  }
+}
+
+void sigmas_to_physical_axes(const Alignment& a, std::vector<double>& sx, std::vector<double>& sy) {
+  const auto ex = image_vector_to_sim(a, 1, 0), ey = image_vector_to_sim(a, 0, 1);
+  for (std::size_t i = 0; i < sx.size(); ++i) {
+    const double x = std::hypot(ex[0] * sx[i], ey[0] * sy[i]);
+    const double y = std::hypot(ex[1] * sx[i], ey[1] * sy[i]);
+    sx[i] = x;
+    sy[i] = y;
+  }
 }
 
 ParticleField particle_field(const ParticleSnapshot& s) {
@@ -136,12 +170,14 @@ double mean_over(const std::vector<StageMetrics>& stages, double Metrics::*field
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
-std::string summary_json(const ComparisonSummary& summary, const fs::path& output) {
+std::string summary_json(const ComparisonSummary& summary, const fs::path& output,
+                         OutputAxes axes) {
   std::ostringstream out;
   out << "{\n  \"file\": \"" << output.filename().string() << "\",\n";
   out << "  \"stages\": " << summary.stages.size() << ",\n";
   out << "  \"skipped_stages\": " << summary.skipped_stages << ",\n";
-  out << "  \"units\": \"m/s\",\n  \"difference\": \"measured minus simulated\",\n";
+  out << "  \"units\": \"m/s\",\n  \"axes\": \"" << axes_name(axes)
+      << "\",\n  \"difference\": \"measured minus simulated\",\n";
   out << "  \"mean_over_stages\": {\n";
   const std::pair<const char*, Metrics StageMetrics::*> components[] = {
       {"vx", &StageMetrics::vx}, {"vy", &StageMetrics::vy}, {"speed", &StageMetrics::speed}};
@@ -163,8 +199,18 @@ std::string summary_json(const ComparisonSummary& summary, const fs::path& outpu
     const auto& s = summary.stages[i];
     out << "    {\"time\": " << json_number(s.time) << ", \"sim_time\": " << json_number(s.sim_time)
         << ", \"vx\": " << json_metrics(s.vx) << ", \"vy\": " << json_metrics(s.vy)
-        << ", \"speed\": " << json_metrics(s.speed) << "}"
-        << (i + 1 < summary.stages.size() ? "," : "") << "\n";
+        << ", \"speed\": " << json_metrics(s.speed);
+    if (!s.regions.empty()) {
+      out << ", \"regions\": {";
+      for (std::size_t r = 0; r < s.regions.size(); ++r) {
+        const RegionMetrics& m = s.regions[r];
+        out << (r ? ", " : "") << "\"" << m.name << "\": {\"vx\": " << json_metrics(m.vx)
+            << ", \"vy\": " << json_metrics(m.vy) << ", \"speed\": " << json_metrics(m.speed)
+            << "}";
+      }
+      out << "}";
+    }
+    out << "}" << (i + 1 < summary.stages.size() ? "," : "") << "\n";
   }
   out << "  ]\n}\n";
   return out.str();
@@ -270,6 +316,10 @@ struct MapRenderer {
 
 }  // namespace
 
+const char* axes_name(OutputAxes axes) {
+  return axes == OutputAxes::physical ? "physical" : "image";
+}
+
 double difference_limit(const std::vector<double>& differences, double percent) {
   const double limit = dic::magnitude_percentile(
       differences, std::vector<std::uint8_t>(differences.size(), 1), percent);
@@ -313,6 +363,13 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
         measured.usable[i] = simulated.covered[i] = 0;
     }
   }
+  if (params.axes == OutputAxes::physical) {
+    to_physical_axes(params.alignment, measured.vx, measured.vy);
+    if (measured.sigma_vx.size() == n && measured.sigma_vy.size() == n)
+      sigmas_to_physical_axes(params.alignment, measured.sigma_vx, measured.sigma_vy);
+    to_physical_axes(params.alignment, simulated.raw_vx, simulated.raw_vy);
+    to_physical_axes(params.alignment, simulated.vx, simulated.vy);
+  }
   std::vector<double>& mvx = measured.vx;
   std::vector<double>& mvy = measured.vy;
   out.both.resize(n);
@@ -339,6 +396,18 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
                                   sigma ? &measured.sigma_vy : nullptr);
   out.metrics.speed = compare_fields(m_speed, s_speed, measured.usable, simulated.covered,
                                      sigma ? &sigma_speed : nullptr);
+  for (const NamedRegion& region : params.regions) {
+    std::vector<std::uint8_t> usable(n), covered(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      usable[i] = measured.usable[i] && region.points[i];
+      covered[i] = simulated.covered[i] && region.points[i];
+    }
+    RegionMetrics m{region.name, {}, {}, {}};
+    m.vx = compare_fields(mvx, simulated.vx, usable, covered, sigma ? &measured.sigma_vx : nullptr);
+    m.vy = compare_fields(mvy, simulated.vy, usable, covered, sigma ? &measured.sigma_vy : nullptr);
+    m.speed = compare_fields(m_speed, s_speed, usable, covered, sigma ? &sigma_speed : nullptr);
+    out.metrics.regions.push_back(std::move(m));
+  }
   return out;
 }
 
@@ -400,6 +469,10 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
   ComparisonParams params = params_in;
   validate(params.alignment);
   params.filter.integration_k = dic.integration_k;
+  for (const NamedRegion& region : params.regions) {
+    if (region.points.size() != dic.layout.size())
+      throw ConfigError("region '" + region.name + "' does not match the grid");
+  }
   if (sim.times.empty())
     throw InputError(sim.name + ": the simulation holds no snapshots");
   if (dic.times.empty())
@@ -452,6 +525,7 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     h5::write_attribute(root, "sph_file", sim.name);
     h5::write_attribute(root, "integration_k",
                         static_cast<std::int64_t>(params.filter.integration_k));
+    h5::write_attribute(root, "axes", std::string(axes_name(params.axes)));
     // The grid's pixels in metres, where the DIC run knows its scale (profiles in mm).
     if (dic.physical.scale_known && dic.physical.metres_per_px > 0)
       h5::write_attribute(root, "metres_per_px", dic.physical.metres_per_px);
@@ -459,19 +533,44 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
                                     static_cast<hsize_t>(layout.nx())};
     h5::write_dataset(root, "/grid/x", grid_x.data(), dims, {"px", "facet centre, column"});
     h5::write_dataset(root, "/grid/y", grid_y.data(), dims, {"px", "facet centre, row (down)"});
+    write_axes(root, "/grid/x", OutputAxes::image);
+    write_axes(root, "/grid/y", OutputAxes::image);
+    const bool physical = params.axes == OutputAxes::physical;
     {
-      // The XDMF geometry: the facet centres in the DIC run's physical axes, as its own
-      // file has them, so that both overlay in ParaView.
+      std::vector<double> xm(n), ym(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto s = pixel_to_sim(params.alignment, grid_x[i], grid_y[i]);
+        xm[i] = s[0];
+        ym[i] = s[1];
+      }
+      h5::write_dataset(root, "/grid/x_m", xm.data(), dims,
+                        {"m", "facet centre, the simulation's x (the alignment)"});
+      h5::write_dataset(root, "/grid/y_m", ym.data(), dims,
+                        {"m", "facet centre, the simulation's y (up; the alignment)"});
+      write_axes(root, "/grid/x_m", OutputAxes::physical);
+      write_axes(root, "/grid/y_m", OutputAxes::physical);
+      // The XDMF geometry: in physical axes the simulation's, so that cmp.xmf overlays
+      // the simulation's .xmf; in image axes the DIC run's physical axes, as its own file
+      // has them, so that it overlays the DIC file's.
       std::vector<double> xy(2 * n);
-      for (std::size_t i = 0; i < n; ++i)
-        dic::physical_position(dic.physical, grid_x[i], grid_y[i], &xy[2 * i]);
-      h5::write_dataset(
-          root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
-          {"m", "facet centre (x, y), the DIC run's physical axes: the XDMF geometry"});
+      for (std::size_t i = 0; i < n; ++i) {
+        if (physical) {
+          xy[2 * i] = xm[i];
+          xy[2 * i + 1] = ym[i];
+        } else {
+          dic::physical_position(dic.physical, grid_x[i], grid_y[i], &xy[2 * i]);
+        }
+      }
+      h5::write_dataset(root, "/xdmf/xy", xy.data(), {dims[0], dims[1], 2},
+                        {"m", physical ? "facet centre (x, y), the simulation's axes: the XDMF "
+                                         "geometry"
+                                       : "facet centre (x, y), the DIC run's physical axes: "
+                                         "the XDMF geometry"});
     }
     std::vector<h5::Stack<float>> field_stacks;
-    for (const auto& [name, long_name] : field_specs()) {
+    for (const auto& [name, long_name] : field_specs(params.axes)) {
       field_stacks.emplace_back(root, "/fields/" + name, dims, h5::Meta{"m/s", long_name});
+      write_axes(root, "/fields/" + name, params.axes);
     }
     h5::Stack<std::uint8_t> both_stack(
         root, "/fields/both", dims,
@@ -482,10 +581,26 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
                                  std::vector<hsize_t>{8},
                                  h5::Meta{"m/s", std::string("agreement of ") + component +
                                                      " per stage: " + metric_columns});
-      h5::write_attribute(
-          h5::Handle(H5Dopen2(root, (std::string("/metrics/") + component).c_str(), H5P_DEFAULT))
-              .get(),
-          "columns", std::string(metric_columns));
+      const std::string path = std::string("/metrics/") + component;
+      h5::write_attribute(h5::Handle(H5Dopen2(root, path.c_str(), H5P_DEFAULT)).get(), "columns",
+                          std::string(metric_columns));
+      write_axes(root, path, params.axes);
+    }
+    // Per named region: /regions/<name>/vx, vy, speed, rows as /metrics/.
+    std::vector<std::array<h5::Stack<double>, 3>> region_stacks;
+    for (const NamedRegion& region : params.regions) {
+      auto make = [&](const char* component) {
+        const std::string path = "/regions/" + region.name + "/" + component;
+        h5::Stack<double> stack(
+            root, path, std::vector<hsize_t>{8},
+            h5::Meta{"m/s", std::string("agreement of ") + component + " in region " + region.name +
+                                " per stage: " + metric_columns});
+        h5::write_attribute(h5::Handle(H5Dopen2(root, path.c_str(), H5P_DEFAULT)).get(), "columns",
+                            std::string(metric_columns));
+        write_axes(root, path, params.axes);
+        return stack;
+      };
+      region_stacks.push_back({make("vx"), make("vy"), make("speed")});
     }
     struct ProfileStacks {
       h5::Stack<double> dic, sph;
@@ -551,7 +666,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       both_stack.append(both.data());
       {
         const float nan = std::numeric_limits<float>::quiet_NaN();
-        const double flip = dic.physical.y_up ? -1.0 : 1.0;  // image y down to physical
+        // Image y down to the DIC run's physical axes; physical components stay as they are.
+        const double flip = !physical && dic.physical.y_up ? -1.0 : 1.0;
         std::vector<float> xyz(3 * n);
         const std::string group = xdmf::viewer_group("", summary.stages.size() - 1) + "/";
         auto append_viewer = [&](std::size_t k, const std::vector<double>& vx,
@@ -565,8 +681,9 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
           h5::write_dataset(root, group + std::string(kViewerVectors[k]), xyz.data(),
                             {dims[0], dims[1], 3},
                             {"m/s", std::string(kViewerVectors[k]) +
-                                        " (x, y, 0), the DIC run's physical axes, NaN where "
-                                        "not covered"});
+                                        (physical ? " (x, y, 0), the simulation's axes"
+                                                  : " (x, y, 0), the DIC run's physical axes") +
+                                        ", NaN where not covered"});
         };
         append_viewer(0, mvx, mvy, [&](std::size_t i) { return measured.usable[i] != 0; });
         append_viewer(1, simulated.vx, simulated.vy,
@@ -579,6 +696,13 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
         const Metrics& m = c == 0 ? stage.vx : c == 1 ? stage.vy : stage.speed;
         const auto row = metric_row(m);
         metric_stacks[c].append(row.data());
+      }
+      for (std::size_t r = 0; r < region_stacks.size(); ++r) {
+        const RegionMetrics& m = stage.regions[r];
+        for (std::size_t c = 0; c < 3; ++c) {
+          const auto row = metric_row(c == 0 ? m.vx : c == 1 ? m.vy : m.speed);
+          region_stacks[r][c].append(row.data());
+        }
       }
       for (std::size_t l = 0; l < params.profiles.size(); ++l) {
         const auto& line = params.profiles[l];
@@ -684,9 +808,10 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       }
       cv::Mat figure;
       cv::vconcat(
-          std::vector<cv::Mat>{maps.row(image, mvx, svx, read("diff_vx"), both, "vx", true),
-                               maps.row(image, mvy, svy, read("diff_vy"), both, "vy", true),
-                               maps.row(image, ms, ss, read("diff_speed"), both, "|v|", false)},
+          std::vector<cv::Mat>{
+              maps.row(image, mvx, svx, read("diff_vx"), both, "vx", true),
+              maps.row(image, mvy, svy, read("diff_vy"), both, y_label(params.axes), true),
+              maps.row(image, ms, ss, read("diff_speed"), both, "|v|", false)},
           figure);
       std::ostringstream title;
       title.precision(4);
@@ -769,8 +894,22 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
   }
   fs::path json = output;
   json.replace_extension(".json");
-  write_text_file_atomic(json, summary_json(summary, output));
+  write_text_file_atomic(json, summary_json(summary, output, params.axes));
   return summary;
+}
+
+std::vector<std::uint8_t> region_from_box(const Alignment& alignment, const FacetLayout& layout,
+                                          double x0, double y0, double x1, double y1) {
+  std::vector<std::uint8_t> region;
+  region.reserve(layout.size());
+  for (int iy = 0; iy < layout.ny(); ++iy) {
+    for (int ix = 0; ix < layout.nx(); ++ix) {
+      const auto p = pixel_to_sim(alignment, layout.centre_x[static_cast<std::size_t>(ix)],
+                                  layout.centre_y[static_cast<std::size_t>(iy)]);
+      region.push_back(p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1);
+    }
+  }
+  return region;
 }
 
 std::vector<std::uint8_t> region_from_mask(const fs::path& mask, const FacetLayout& layout) {

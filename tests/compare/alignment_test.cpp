@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "grainflow/common/error.h"
@@ -220,6 +221,11 @@ TEST_CASE("control points give back the affine map that made them", "[alignment]
     CHECK(r.alignment.scale_x == Approx(truth.scale_x).epsilon(5e-3));
     CHECK(r.alignment.scale_y == Approx(truth.scale_y).epsilon(5e-3));
     CHECK(r.alignment.shear == Approx(truth.shear).margin(5e-3));
+    std::printf(
+        "affine fit of 6 points clicked to +-0.3 px, y %s: residual RMS %.3f px, "
+        "largest %.3f px; scales %.4f, %.4f mm/px, shear %.4f (true 0.17, 0.21, -0.08)\n",
+        up ? "up" : "down", r.rms_residual, r.max_residual, r.alignment.scale_x * 1e3,
+        r.alignment.scale_y * 1e3, r.alignment.shear);
     // The similarity cannot take up the aspect and the shear: a residual of pixels.
     CHECK(register_control_points(clicked, up).rms_residual > 3);
     // A y direction that the points contradict.

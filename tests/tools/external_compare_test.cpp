@@ -1,7 +1,7 @@
 // The README's route for other tools' data, run as it is written there: PIVlab-style CSV
 // vector files against a DualSPHysics-style .pvd series, in a folder holding piv/ and
 // run/. The PIV field is the simulated rotation plus 5 mm/s in y, so the comparison must
-// report exactly that offset (in image axes, y down: -5 mm/s) and nothing in x.
+// report exactly that offset (in the simulation's axes, y up: +5 mm/s) and nothing in x.
 
 #include <unistd.h>
 
@@ -111,11 +111,11 @@ TEST_CASE("the README's external CSV field against an external VTK run", "[exter
     CHECK(vy.data[s * 8] == 21 * 13);                     // every vector compared
     CHECK(vx.data[s * 8 + 2] == Approx(0).margin(1e-6));  // bias
     CHECK(vx.data[s * 8 + 3] < 1e-6);                     // RMSE
-    CHECK(vy.data[s * 8 + 2] == Approx(-kOffset).margin(1e-6));
+    CHECK(vy.data[s * 8 + 2] == Approx(kOffset).margin(1e-6));
     CHECK(vy.data[s * 8 + 3] == Approx(kOffset).margin(1e-6));
     CHECK(std::isnan(vy.data[s * 8 + 7]));  // a CSV without uncertainties
   }
   std::printf("README route: vy bias %.9f m/s (expected %.9f), vx RMSE %.3g m/s\n", vy.data[2],
-              -kOffset, vx.data[3]);
+              kOffset, vx.data[3]);
   fs::remove_all(dir);
 }

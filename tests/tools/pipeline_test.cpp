@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -132,10 +133,10 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
                 a.data[2 * 8 + 3], b.data[2 * 8 + 3]);
   }
   // The same measurement on a stage clock that runs twice as fast as the simulation's
-  // (every time and the frame rate scaled by 2), put back by align.time_rate 0.5: the
+  // (every time scaled by 2, the frame rate by 1/2), put back by align.time_rate 0.5: the
   // same stages, the same metrics.
   r = run_grainflow("compare -q --dic " + d + "dic_pair_%04d.csv' --dic.columns x,y,u,v " +
-                    "--dic.y_axis down --dic.scale 0.25 --dic.fps 2000 --dic.window 24 " +
+                    "--dic.y_axis down --dic.scale 0.25 --dic.fps 500 --dic.window 24 " +
                     "--dic.interval 0.002 --dic.start_time 0.021 --align.origin 8,124 " +
                     "--align.y_axis up --align.time_rate 0.5 --sph " + d + "sim.h5' -o " + d +
                     "cmp_rate.h5'");
@@ -262,6 +263,128 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
   CHECK(r.exit_code == 3);
   CHECK_THAT(r.output, Catch::Contains("small.png' is 20 x 20 px and does not reach"));
   CHECK(!fs::exists(dir / "cmp_small.h5"));
+
+  // Named regions with metrics of their own: a mask and rectangles in metres. "left" is
+  // the --region.mask run's comparison, "all" (a box around everything) the whole one's,
+  // to the bit; bad boxes and names are code 2 naming the key and the entry.
+  r = run_grainflow(csv_input + points + "--region.masks left=" + d + "left.png' " +
+                    "--region.boxes all=-1,-1,1,1,foot=0,0,0.02,0.01 -o " + d + "cmp_regions.h5'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  {
+    auto regions = grainflow::h5::open_grainflow_file(dir / "cmp_regions.h5", "compare");
+    const auto same = [&](const fs::path& other, const std::string& region) {
+      auto other_file = grainflow::h5::open_grainflow_file(other, "compare");
+      for (const char* component : {"vx", "vy", "speed"}) {
+        const auto a = grainflow::h5::read_dataset<double>(other_file.id(),
+                                                           std::string("/metrics/") + component);
+        const auto b = grainflow::h5::read_dataset<double>(regions.id(),
+                                                           "/regions/" + region + "/" + component);
+        REQUIRE(a.dims == b.dims);
+        for (std::size_t k = 0; k < a.data.size(); ++k) {
+          INFO(region << " " << component << ", entry " << k);
+          CHECK(((std::isnan(a.data[k]) && std::isnan(b.data[k])) || a.data[k] == b.data[k]));
+        }
+      }
+    };
+    same(dir / "cmp_left.h5", "left");
+    same(dir / "cmp_points.h5", "all");
+    const auto all = grainflow::h5::read_dataset<double>(regions.id(), "/metrics/vy");
+    const auto foot = grainflow::h5::read_dataset<double>(regions.id(), "/regions/foot/vy");
+    for (std::size_t s = 0; s < 5; ++s) {
+      INFO("stage " << s);
+      CHECK(foot.data[s * 8] > 0);
+      CHECK(foot.data[s * 8] < all.data[s * 8]);
+    }
+    std::printf("region foot, stage 4: %g points, vy RMSE %.6f m/s (all: %g, %.6f m/s)\n",
+                foot.data[4 * 8], foot.data[4 * 8 + 3], all.data[4 * 8], all.data[4 * 8 + 3]);
+    std::ifstream json(dir / "cmp_regions.json");
+    const std::string text((std::istreambuf_iterator<char>(json)), {});
+    CHECK_THAT(text, Catch::Contains("\"regions\": {\"left\": {\"vx\": {\"count\": "));
+  }
+  for (const auto& [boxes, message] : std::vector<std::pair<std::string, std::string>>{
+           {"foot=0,0,-0.01,0.01", "'foot=0,0,-0.01,0.01': needs x0 < x1 and y0 < y1"},
+           {"a=0,0,1,1,a=0,0,2,2", "region 'a' is given twice"},
+           {"far=1,1,2,2", "'far=1,1,2,2': no grid point lies in it"},
+           {"0,0,1,1", "'0,0,1,1': expected name=x0,y0,x1,y1"},
+           {"short=0,0,1", "'short=0,0,1': expected name=x0,y0,x1,y1"}}) {
+    r = run_grainflow(csv_input + points + "--region.boxes " + boxes + " -o " + d + "bad_box.h5'");
+    INFO(boxes << ": " << r.output);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("region.boxes") && Catch::Contains(message));
+    CHECK(!fs::exists(dir / "bad_box.h5"));
+  }
+
+  // The output's axes: the simulation's (y up) by default, the camera's (y down) with
+  // --output.axes image, each dataset saying which. The camera is square on to the rig,
+  // so x is the same, y changes sign, and the speed and every RMSE stay; with a rotation
+  // the components mix, and the speed still stays.
+  r = run_grainflow("compare -q --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +
+                    "cmp_image.h5' --output.axes image");
+  REQUIRE(r.exit_code == 0);
+  {
+    auto physical = grainflow::h5::open_grainflow_file(dir / "cmp.h5", "compare");
+    auto image = grainflow::h5::open_grainflow_file(dir / "cmp_image.h5", "compare");
+    CHECK(grainflow::h5::read_string_attribute(physical.id(), "axes") == "physical");
+    CHECK(grainflow::h5::read_string_attribute(image.id(), "axes") == "image");
+    for (const char* path : {"/fields/dic_vy", "/fields/sph_vx", "/metrics/vy"}) {
+      const grainflow::h5::Handle a(H5Dopen2(physical.id(), path, H5P_DEFAULT));
+      const grainflow::h5::Handle b(H5Dopen2(image.id(), path, H5P_DEFAULT));
+      CHECK(grainflow::h5::read_string_attribute(a.get(), "axes") == "physical");
+      CHECK(grainflow::h5::read_string_attribute(b.get(), "axes") == "image");
+    }
+    for (const char* name : {"dic_vx", "dic_vy", "sph_vx", "sph_vy", "diff_vy"}) {
+      const std::string path = std::string("/fields/") + name;
+      const auto a = grainflow::h5::read_dataset<float>(physical.id(), path);
+      const auto b = grainflow::h5::read_dataset<float>(image.id(), path);
+      const float sign = path.back() == 'y' ? -1.0f : 1.0f;
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < a.data.size(); ++i)
+        differ += a.data[i] != sign * b.data[i];
+      INFO(name);
+      CHECK(differ == 0);
+    }
+    const auto a = grainflow::h5::read_dataset<double>(physical.id(), "/metrics/vy");
+    const auto b = grainflow::h5::read_dataset<double>(image.id(), "/metrics/vy");
+    for (std::size_t s = 0; s < 5; ++s) {
+      INFO("stage " << s);
+      CHECK(a.data[s * 8 + 2] == -b.data[s * 8 + 2]);  // bias
+      CHECK(a.data[s * 8 + 3] == b.data[s * 8 + 3]);   // RMSE
+      CHECK(a.data[s * 8 + 1] == b.data[s * 8 + 1]);   // coverage
+    }
+    // The facet centres in metres: 0.25 mm/px from the foot of the column at (8, 124) px.
+    const auto x = grainflow::h5::read_dataset<double>(physical.id(), "/grid/x");
+    const auto y = grainflow::h5::read_dataset<double>(physical.id(), "/grid/y");
+    const auto xm = grainflow::h5::read_dataset<double>(physical.id(), "/grid/x_m");
+    const auto ym = grainflow::h5::read_dataset<double>(physical.id(), "/grid/y_m");
+    for (std::size_t i = 0; i < x.data.size(); ++i) {
+      CHECK(xm.data[i] == Approx((x.data[i] - 8) * 0.25e-3).margin(1e-12));
+      CHECK(ym.data[i] == Approx((124 - y.data[i]) * 0.25e-3).margin(1e-12));
+    }
+  }
+  for (const char* axes : {"physical", "image"}) {
+    r = run_grainflow("compare -q --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +
+                      "cmp_rot_" + axes + ".h5' --align.rotation 3 --output.axes " + axes);
+    REQUIRE(r.exit_code == 0);
+  }
+  {
+    auto physical = grainflow::h5::open_grainflow_file(dir / "cmp_rot_physical.h5", "compare");
+    auto image = grainflow::h5::open_grainflow_file(dir / "cmp_rot_image.h5", "compare");
+    const auto a = grainflow::h5::read_dataset<double>(physical.id(), "/metrics/speed");
+    const auto b = grainflow::h5::read_dataset<double>(image.id(), "/metrics/speed");
+    // The components mix: sin 3 deg of a fall of up to 0.2 m/s moves into x.
+    const auto fx = grainflow::h5::read_dataset<float>(physical.id(), "/fields/dic_vx");
+    const auto gx = grainflow::h5::read_dataset<float>(image.id(), "/fields/dic_vx");
+    double largest = 0;
+    for (std::size_t i = 0; i < fx.data.size(); ++i)
+      largest = std::max(largest, static_cast<double>(std::abs(fx.data[i] - gx.data[i])));
+    CHECK(largest > 1e-3);
+    for (std::size_t s = 0; s < 5; ++s) {
+      INFO("stage " << s);
+      CHECK(a.data[s * 8] == b.data[s * 8]);
+      CHECK(a.data[s * 8 + 3] == Approx(b.data[s * 8 + 3]).epsilon(1e-9));  // speed RMSE
+    }
+  }
 
   // Inputs that do not fit together: each a clear error with exit code 3.
   r = run_grainflow("compare --dic " + d + "dic.h5' --sph " + d + "sim.h5' -o " + d +

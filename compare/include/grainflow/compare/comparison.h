@@ -7,8 +7,9 @@
 // docs/formats.md) with an XDMF sidecar, a JSON summary, and maps (DIC | SPH | difference per row
 // for vx, vy and |v|, one PNG per stage and an MP4/AVI of the series).
 //
-// Velocities are compared in image axes (x right, y down) in m/s, so the DIC's choice of
-// physical y direction does not matter.
+// Velocities are compared, and written, in the simulation's physical axes (metres, y up;
+// OutputAxes::physical) or in image axes (x right, y down; OutputAxes::image), in m/s;
+// either way the DIC run's own choice of physical y direction does not matter.
 //
 // Threading: run from one thread (HDF5); the resampling inside uses OpenMP.
 
@@ -62,8 +63,23 @@ struct MapParams {
 // (dic::magnitude_percentile), 1 where there is none or it is zero.
 double difference_limit(const std::vector<double>& differences, double percent);
 
+// The axes of the compared vector components and of the output's positions.
+enum class OutputAxes {
+  physical,  // the simulation's: metres, y up (the alignment's inverse applied)
+  image      // the camera image's: x right, y down (px positions)
+};
+// "physical" or "image", the `axes` attribute of every dataset that depends on it.
+const char* axes_name(OutputAxes axes);
+
+// A named set of grid points (row-major, 1 where it belongs) with metrics of its own.
+struct NamedRegion {
+  std::string name;
+  std::vector<std::uint8_t> points;
+};
+
 struct ComparisonParams {
   Alignment alignment;
+  OutputAxes axes = OutputAxes::physical;
   ResampleParams resample;
   MeasurementFilterParams filter;  // integration_k is taken from the DIC file
   std::vector<ProfileLine> profiles;
@@ -71,6 +87,8 @@ struct ComparisonParams {
   // Per grid point (row-major), 1 where it is compared; empty: every point. A point
   // outside counts as covered by neither side (metrics, coverage, `both`).
   std::vector<std::uint8_t> region;
+  // Named parts of the grid with metrics of their own (within `region`); they may overlap.
+  std::vector<NamedRegion> regions;
 };
 
 // The grid points whose centre lies on a non-zero pixel of `mask` (the grid's pixels: the
@@ -79,9 +97,21 @@ struct ComparisonParams {
 std::vector<std::uint8_t> region_from_mask(const std::filesystem::path& mask,
                                            const FacetLayout& layout);
 
+// The grid points whose centre lies, through the alignment, inside the rectangle
+// [x0, x1] x [y0, y1] of the simulation's axes [m].
+std::vector<std::uint8_t> region_from_box(const Alignment& alignment, const FacetLayout& layout,
+                                          double x0, double y0, double x1, double y1);
+
+// Metrics of one named region at one stage.
+struct RegionMetrics {
+  std::string name;
+  Metrics vx, vy, speed;
+};
+
 struct StageMetrics {
   double time = 0, sim_time = 0;
   Metrics vx, vy, speed;
+  std::vector<RegionMetrics> regions;  // in the order of ComparisonParams::regions
 };
 
 struct ComparisonSummary {
