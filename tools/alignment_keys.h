@@ -1,8 +1,9 @@
 #pragma once
 // The keys of the commands that put a measurement and a simulation on one grid (compare,
-// calibrate): align.*, the pixel size, origin, y direction and rotation, or control points
-// fitted to them, and the time offset, each defaulting to the measurement's own camera
-// calibration; and how the simulated field is resampled and filtered onto that grid.
+// calibrate): align.*, the pixel size (one, or one per axis), origin, y direction and
+// rotation, or control points fitted to them (similarity or affine), and the clock's
+// offset and rate, each defaulting to the measurement's own camera calibration; and how
+// the simulated field is resampled and filtered onto that grid.
 
 #include "grainflow/common/config.h"
 #include "grainflow/compare/alignment.h"
@@ -14,9 +15,11 @@ namespace grainflow::tools {
 void add_alignment_keys(config::Schema& s);
 
 // The alignment the keys give. Measured px files without a pixel size take the
-// alignment's as their calibration (dic.physical.metres_per_px). ConfigError naming the
-// key for align.points with align.scale, align.origin or align.rotation, or a count of
-// numbers that is not four per point; InputError for points that fix no mapping.
+// alignment's (mean) pixel size as their calibration (dic.physical.metres_per_px).
+// ConfigError naming the key for align.points with align.scale, align.scale_x,
+// align.scale_y, align.origin or align.rotation, or a count of numbers that is not four
+// per point; InputError naming align.points and align.model for points that fix no
+// mapping.
 compare::Alignment alignment_from_keys(const config::Config& c, compare::MeasurementSeries& dic);
 
 // The keys of how the simulated field is put on the measurement's grid: the resampling
