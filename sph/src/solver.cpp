@@ -183,7 +183,7 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     points.insert(points.end(), pts.begin(), pts.end());
   }
   walls_.assign(std::move(points), setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
-  compute_wall_coverage(layers);
+  walls_.compute_coverage(setup_.walls, kernel_, sp.spacing, layers);
   if (setup_.gas.enabled) {
     gas_ = std::make_unique<GasPhase>(setup_.gas, setup_.materials);
     if (accelerations_valid && gas_state) {
@@ -565,51 +565,6 @@ void Solver::extrapolate_wall_velocity() {
   }
 }
 
-// The references of a dummy's coverage (extrapolate_wall_stress): `full`, the kernel sum
-// of a lattice filling the material's half-space above the wall at the dummy's depth;
-// `fixed`, the kernel sum of the permanent walls' dummies that lie on the material side
-// of the dummy's wall line (the floor's dummies next to a side wall's), which continue
-// the stress field there as material would. Moving walls and gates change their
-// neighbourhood and are left out of `fixed`.
-void Solver::compute_wall_coverage(int layers) {
-  const std::size_t nw = walls_.points.size();
-  const double dx = setup_.params.spacing, support = kernel_.support();
-  wall_cover_.full.assign(nw, 0.0);
-  wall_cover_.fixed.assign(nw, 0.0);
-  std::vector<double> px(nw), py(nw);
-  for (std::size_t k = 0; k < nw; ++k) {
-    px[k] = walls_.points[k].x;
-    py[k] = walls_.points[k].y;
-  }
-  CellList cells;
-  cells.build(px.data(), py.data(), nw, support);
-  const int reach = layers + 1;
-  for (std::size_t k = 0; k < nw; ++k) {
-    const WallPoint& wp = walls_.points[k];
-    const Wall& wall = setup_.walls[static_cast<std::size_t>(wp.wall)];
-    const double depth = polyline_proximity(wall.points, {wp.x, wp.y}).distance;
-    double full = 0.0;
-    for (int j = 0; j <= reach; ++j)
-      for (int i = -reach; i <= reach; ++i)
-        full += kernel_value(kernel_, std::hypot(i * dx, depth + (j + 0.5) * dx));
-    wall_cover_.full[k] = full;
-    double fixed = 0.0;
-    cells.for_each_candidate(wp.x, wp.y, [&](std::uint32_t q) {
-      const WallPoint& o = walls_.points[q];
-      const Wall& other = setup_.walls[static_cast<std::size_t>(o.wall)];
-      if (q == k || other.motion.moves() || std::isfinite(other.removed_at))
-        return;
-      const double ex = o.x - wp.x, ey = o.y - wp.y;
-      if (ex * wp.nx + ey * wp.ny <= depth)
-        return;
-      const double r = std::hypot(ex, ey);
-      if (r < support)
-        fixed += kernel_value(kernel_, r);
-    });
-    wall_cover_.fixed[k] = fixed;
-  }
-}
-
 // Wall stress (after Adami, Hu & Adams 2012, eq. 27): the Shepard average σ̄ of the
 // neighbouring material's stress plus the hydrostatic increment to the wall particle.
 // Equilibrium across the wall, ∂σ_nn/∂n = −ρ b_n with b = g − a_w, gives the normal
@@ -691,9 +646,8 @@ void Solver::extrapolate_wall_stress() {
     }
     if (!wp.corner) {
       // The normal stress along the wall fades where the material does not cover the
-      // dummy's support (compute_wall_coverage): the free surface beyond an edge.
-      const double c =
-          std::min(1.0, (sw * sw / s_rel + wall_cover_.fixed[k]) / wall_cover_.full[k]);
+      // dummy's support (WallStage::compute_coverage): the free surface beyond an edge.
+      const double c = walls_.coverage(k, sw, s_rel);
       const double tx = -wp.ny, ty = wp.nx;
       const double s_tt = tx * tx * sxx + 2.0 * tx * ty * sxy + ty * ty * syy;
       const double d = (c - 1.0) * s_tt;

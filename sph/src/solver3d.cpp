@@ -303,6 +303,7 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
         points.push_back(q);
     }
   walls_.assign(std::move(points), setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
+  walls_.compute_coverage(setup_.walls_3d, kernel_, sp.spacing, layers);
   place_walls();
   if (!accelerations_valid)
     sort_particles();
@@ -532,12 +533,15 @@ void Solver3::extrapolate_wall_stress() {
   const SolverParams& sp = setup_.params;
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
+  std::vector<double> inv_rest_density(setup_.materials.size());
+  for (std::size_t m = 0; m < setup_.materials.size(); ++m)
+    inv_rest_density[m] = 1.0 / setup_.materials[m].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
     const std::uint32_t k = wall_rows_.used[a];
     const WallPoint3& wp = walls_.points[k];
-    double sw = 0.0, srho = 0.0;
+    double sw = 0.0, srho = 0.0, s_rel = 0.0;
     Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
     Eigen::Vector3d h(0.0, 0.0, 0.0);
     for (std::size_t q = rows.begin(a); q < rows.end(a); ++q) {
@@ -549,6 +553,7 @@ void Solver3::extrapolate_wall_stress() {
       s += w * sj;
       sw += w;
       srho += p_.density[j] * w;
+      s_rel += p_.density[j] * inv_rest_density[static_cast<std::size_t>(p_.material[j])] * w;
       // r from the particle to the wall point, x_w − x_j (the (dx, dy) of 2-D).
       h += p_.density[j] * w *
            Eigen::Vector3d(walls_.x[0][k] - p_.x[j], walls_.x[1][k] - p_.y[j],
@@ -579,6 +584,12 @@ void Solver3::extrapolate_wall_stress() {
     const double s_nn = nrm.dot(s * nrm);
     if (s_nn > 0.0)
       s -= s_nn * (nrm * nrm.transpose());
+    if (!wp.corner) {
+      // The normal stresses along the wall fade where the material does not cover the
+      // dummy's support (WallStage::compute_coverage), as in 2-D.
+      const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - nrm * nrm.transpose();
+      s += (walls_.coverage(k, sw, s_rel) - 1.0) * (tangent * s * tangent);
+    }
     walls_.s[XX][k] = s(0, 0);
     walls_.s[YY][k] = s(1, 1);
     walls_.s[ZZ][k] = s(2, 2);

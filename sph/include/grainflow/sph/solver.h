@@ -140,7 +140,6 @@ class Solver : public SolverCore<2> {
   void update_rates_and_stress(double dt);
   void extrapolate_wall_velocity();
   void extrapolate_wall_stress();
-  void compute_wall_coverage(int layers);
   void compute_accelerations(double dt);
   void prepare_pair_fields();
   bool axisymmetric() const { return setup_.params.geometry == Geometry::axisymmetric; }
@@ -165,11 +164,6 @@ class Solver : public SolverCore<2> {
   void release_free_grain(std::size_t i);
 
   double wall_reach_ = 0.0;  // support + dummy layer thickness
-  // Per wall point, the references of its coverage by material (compute_wall_coverage).
-  struct WallCoverage {
-    std::vector<double> full, fixed;
-  };
-  WallCoverage wall_cover_;
   std::vector<std::size_t> walls_cut_at_ends_;  // the walls that do not act beyond their ends
   // Per particle, bit w: beyond an end of wall w, which it then does not interact with
   // (set only where wall points are within the support).

@@ -16,6 +16,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "grainflow/sph/kernel.h"
 #include "grainflow/sph/walls.h"
 #include "grainflow/sph/walls3d.h"
 
@@ -40,15 +41,36 @@ struct WallStage {
   // that name wall points must then be rebuilt.
   bool place(const std::vector<WallType>& walls, double time);
   std::size_t size() const { return points.size(); }
+  // The references of each dummy's coverage by material, for the fading of its normal
+  // stress along the wall (the solvers' extrapolate_wall_stress): cover_full, the kernel
+  // sum of a lattice of spacing dx filling the half-space above the wall at the dummy's
+  // depth; cover_fixed, the kernel sum of the other dummies on the material side of the
+  // dummy's tangent plane (a floor's dummies next to a side wall's), which continue the
+  // stress field there as material would. Where a wall moves or a gate opens that
+  // neighbourhood changes: the dummies of such a wall and those with one of its dummies
+  // within the support do not fade (`fades` 0), as before the fading. Call after
+  // assign().
+  void compute_coverage(const std::vector<WallType>& walls, const Kernel& kernel, double dx,
+                        int layers);
+  // The coverage c ∈ [0, 1] of dummy k by material with the kernel sum `sw` and the sum
+  // `s_rel` of (ρ/ρ₀) W (the material's sum brought to rest density: sw²/s_rel).
+  double coverage(std::size_t k, double sw, double s_rel) const {
+    if (!fades[k])
+      return 1.0;
+    const double c = (sw * sw / s_rel + cover_fixed[k]) / cover_full[k];
+    return c < 1.0 ? c : 1.0;
+  }
 
   std::vector<Point> points;                             // rest position, normal, owner
   std::array<std::vector<double>, D> x;                  // current positions
   std::array<std::vector<double>, D> v;                  // extrapolated velocity
   std::array<std::vector<double>, kStressComponents> s;  // extrapolated stress
   std::vector<double> rho;                               // extrapolated density
-  std::vector<Vector> wall_d, wall_v, wall_a;  // per wall: displacement from rest, velocity,
-                                               // acceleration
-  std::vector<std::uint8_t> present;           // per wall: there at the time of place()
+  std::vector<Vector> wall_d, wall_v, wall_a;   // per wall: displacement from rest, velocity,
+                                                // acceleration
+  std::vector<std::uint8_t> present;            // per wall: there at the time of place()
+  std::vector<double> cover_full, cover_fixed;  // per point: compute_coverage()
+  std::vector<std::uint8_t> fades;
 
  private:
   bool placed_ = false;
