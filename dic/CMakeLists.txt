@@ -4,6 +4,7 @@ add_library(grainflow_dic
   src/bspline.cpp
   src/camera_file.cpp
   src/correlator.cpp
+  src/refined_facet.cpp
   src/eulerian.cpp
   src/facet_grid.cpp
   src/fft_correlator.cpp

@@ -10,6 +10,7 @@
 
 #include "grainflow/common/error.h"
 #include "grainflow/dic/integration_matrix.h"
+#include "refined_facet.h"
 
 namespace grainflow::dic {
 
@@ -118,65 +119,6 @@ std::vector<cv::Point2d> predictor_from(const Field& field) {
   return out;
 }
 
-// The split-facet test (after Poissant & Barthelat 2010, "A novel 'subset splitting'
-// procedure for digital image correlation on discontinuous displacement fields",
-// Exp. Mech. 50:353): the facet of w x h pixels at (x0, y0), refined to `full`, is cut into
-// its left and right and its top and bottom halves, each refined on its own at first
-// order (`halves`) from the facet's warp. Where the displacement is at most quadratic
-// across the facet, a first-order fit of a half of width w/2 centred at -w/4 gives
-//   m_L = a - b w/4 + u'' w^2/24,   s_L = b - u'' w/4   (and m_R, s_R with + signs)
-// against the facet's m = a + u'' w^2/24 and s = b (a, b, u'' the field's value, slope and
-// curvature at the centre; a second-order facet's m is its first-order equivalent), so
-//   (m_L + m_R)/2 = m,   m_R - m_L = s w/2,   (s_L + s_R)/2 = s
-// hold whatever the curvature. A discontinuity inside the facet breaks them. Returned is
-// the largest violation in px (the slopes' times the half's half-extent), infinite where
-// a half does not converge; a split whose half left the image is not tested.
-double split_discrepancy(const IcgnRefiner& halves, int x0, int y0, int w, int h,
-                         const IcgnResult& full) {
-  const double cx = x0 + 0.5 * (w - 1), cy = y0 + 0.5 * (h - 1);
-  const auto& p = full.p;
-  const auto& c = full.curvature;
-  // The facet's centre value as a first-order fit would give it (its curvature's bias).
-  const double mu = p[0] + (c[0] * w * w + c[2] * h * h) / 24.0;
-  const double mv = p[3] + (c[3] * w * w + c[5] * h * h) / 24.0;
-  struct Half {
-    int x0, y0, w, h;
-  };
-  const Half splits[2][2] = {{{x0, y0, w / 2, h}, {x0 + w / 2, y0, w - w / 2, h}},
-                             {{x0, y0, w, h / 2}, {x0, y0 + h / 2, w, h - h / 2}}};
-  double worst = 0;
-  for (const auto& pair : splits) {
-    IcgnResult r[2];
-    double dx[2], dy[2];
-    for (int k = 0; k < 2; ++k) {
-      const Half& half = pair[k];
-      dx[k] = half.x0 + 0.5 * (half.w - 1) - cx;
-      dy[k] = half.y0 + 0.5 * (half.h - 1) - cy;
-      const double u = mu + p[1] * dx[k] + p[2] * dy[k];
-      const double v = mv + p[4] * dx[k] + p[5] * dy[k];
-      r[k] = halves.refine(half.x0, half.y0, half.w, half.h, {u, p[1], p[2], v, p[4], p[5]});
-    }
-    // A half carried past the image's edge cannot be matched: that split tells nothing.
-    if (r[0].left_image || r[1].left_image)
-      continue;
-    if (!r[0].ok || !r[0].converged || !r[1].ok || !r[1].converged)
-      return std::numeric_limits<double>::infinity();
-    const double ddx = dx[1] - dx[0], ddy = dy[1] - dy[0];
-    const double ex = 0.25 * pair[0].w, ey = 0.25 * pair[0].h;
-    const double centre =
-        std::hypot(0.5 * (r[0].p[0] + r[1].p[0]) - mu, 0.5 * (r[0].p[3] + r[1].p[3]) - mv);
-    const double line = std::hypot(r[1].p[0] - r[0].p[0] - p[1] * ddx - p[2] * ddy,
-                                   r[1].p[3] - r[0].p[3] - p[4] * ddx - p[5] * ddy);
-    double slope = 0;
-    for (int j : {1, 2, 4, 5}) {
-      const double extent = j == 1 || j == 4 ? ex : ey;
-      slope = std::max(slope, std::abs(0.5 * (r[0].p[j] + r[1].p[j]) - p[j]) * extent);
-    }
-    worst = std::max({worst, centre, line, slope});
-  }
-  return worst;
-}
-
 }  // namespace
 
 Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
@@ -209,10 +151,7 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     }
     const IcgnReference reference_gradients(*reference_spline);
     const IcgnRefiner refiner(reference_gradients, *target_spline, params_.icgn);
-    // The split-facet test's halves, always at first order (split_discrepancy).
-    IcgnParams first_order = params_.icgn;
-    first_order.shape_function = ShapeFunction::first;
-    const IcgnRefiner halves(reference_gradients, *target_spline, first_order);
+    const IcgnRefiner halves(reference_gradients, *target_spline, split_halves(params_.icgn));
     const int fw = grid_.params().facet_width, fh = grid_.params().facet_height;
     const auto count = static_cast<std::ptrdiff_t>(field.size());
     // What the uncertainty needs of each converged facet (uncertainty.h); the 12 x 12
@@ -224,9 +163,7 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     std::vector<double> attenuation(field.size(), 1);
     const bool residual_noise = params_.uncertainty.noise_level < 0 &&
                                 params_.uncertainty.estimator == NoiseEstimator::residual;
-    // The residual estimate is a median: every n-th facet, at most about 4096 of them,
-    // pins it down to a percent and keeps its cost out of dense grids.
-    const std::size_t noise_stride = std::max<std::size_t>(1, field.size() / 4096);
+    const std::size_t noise_stride = noise_sample_stride(field.size());
     std::vector<unsigned char> noise_sample(field.size(), 0);
     std::vector<unsigned char> converged(field.size(), 0);
     const double split_limit = params_.validation.split_limit;
@@ -291,18 +228,13 @@ Field PairCorrelator::correlate(const cv::Mat& reference, const cv::Mat& target,
     for (std::ptrdiff_t i = 0; i < count; ++i) {
       if (!converged[i])
         continue;
+      const bool second = hessian_second.size() > 0 && field.shape_order[i] == 2;
       const DisplacementUncertainty sigma =
-          hessian_second.size() > 0 && field.shape_order[i] == 2
-              ? displacement_uncertainty_second_order(hessian_second[i], fw, fh, noise_reference,
-                                                      noise_target, ratio[i])
-              : displacement_uncertainty(hessian[i], fw, fh, noise_reference, noise_target,
-                                         ratio[i]);
+          refined_uncertainty(second ? hessian_second[i].data() : hessian[i].data(),
+                              second ? 2 : 1, fw, fh, noise_reference, noise_target, ratio[i]);
       field.sigma_u[i] = sigma.u;
       field.sigma_v[i] = sigma.v;
-      // The halves' disagreement is noise up to a few of the facet's uncertainties (each
-      // half has half the pixels).
-      if (split_limit > 0 && split[i] > std::max(split_limit, params_.validation.split_sigmas *
-                                                                  std::hypot(sigma.u, sigma.v)))
+      if (split_limit > 0 && splits_at_discontinuity(split[i], sigma, params_.validation))
         field.status[i] = FacetStatus::discontinuity;
     }
   } else {

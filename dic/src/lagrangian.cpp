@@ -11,6 +11,8 @@
 #include "grainflow/dic/fft_correlator.h"
 #include "grainflow/dic/icgn.h"
 #include "grainflow/dic/integration_matrix.h"
+#include "grainflow/dic/uncertainty.h"
+#include "refined_facet.h"
 
 namespace grainflow::dic {
 
@@ -94,8 +96,14 @@ struct Frame {
   cv::Mat image;
   BsplineImage spline;
   std::unique_ptr<IcgnReference> gradients;  // made when the frame becomes a reference
+  double noise = -1;  // the image's own noise estimate [grey levels], made when asked for
 
   Frame(const cv::Mat& frame, int pos) : position(pos), image(frame), spline(frame) {}
+  double image_noise() {
+    if (noise < 0)
+      noise = image_noise_level(image);
+    return noise;
+  }
   const IcgnReference& reference() {
     if (!gradients)
       gradients = std::make_unique<IcgnReference>(spline);
@@ -116,6 +124,10 @@ struct FacetState {
   Vec2 position = Vec2::Zero();         // material point at the last tracked stage [px]
   double zncc = 1;
   int stages_on_reference = 0;
+  // Standard uncertainty of the displacement since the reference at the last tracked stage,
+  // and the summed variances of the reference periods before it (independent increments).
+  Vec2 sigma = Vec2::Zero();
+  Vec2 variance_before = Vec2::Zero();
 };
 
 // A generation of facets: the sites (ix0 .. ix0 + nx - 1, iy0 .. iy0 + ny - 1) of the
@@ -137,10 +149,18 @@ bool textured(const cv::Mat& image, const cv::Rect& rect) {
   return !negligible_variance(deviation[0] * deviation[0], mean[0]);
 }
 
+// A facet's match at one stage, with what its uncertainty and the split-facet test need
+// (refined_facet.h).
 struct Match {
   bool ok = false;
   Params6 p{};
   double zncc = 0;
+  int reference = 0;       // the series position of the reference image it was matched on
+  IcgnResult fit;          // the converged refinement
+  double attenuation = 1;  // target_noise_attenuation, for the residual noise estimate
+  double split = 0;        // split_discrepancy (0 where the test is off)
+  Vec2 sigma = Vec2::Zero();
+  bool discontinuity = false;
 };
 
 }  // namespace
@@ -223,6 +243,8 @@ struct LagrangianTracker::Impl {
     f.warp = Mat3::Identity();
     f.reference = frame;
     f.stages_on_reference = 0;
+    f.variance_before += f.sigma.cwiseProduct(f.sigma);
+    f.sigma = Vec2::Zero();
     return true;
   }
 
@@ -238,6 +260,19 @@ struct LagrangianTracker::Impl {
     if (which.empty())
       return;
     const IcgnRefiner refiner(reference.reference(), target.spline, correlation.icgn);
+    const IcgnRefiner halves(reference.reference(), target.spline,
+                             split_halves(correlation.icgn));
+    const auto accept = [&](const FacetState& f, const IcgnResult& r, Match& m) {
+      m.ok = true;
+      m.p = r.p;
+      m.zncc = r.zncc;
+      m.reference = reference.position;
+      m.fit = r;
+      m.attenuation = target_noise_attenuation(m.p, f.x0 + 0.5 * (width - 1),
+                                               f.y0 + 0.5 * (height - 1), width, height);
+      if (correlation.validation.split_limit > 0)
+        m.split = split_discrepancy(halves, f.x0, f.y0, width, height, r);
+    };
     const auto count = static_cast<std::ptrdiff_t>(which.size());
     std::vector<Params6> predicted(which.size());
     std::vector<std::uint8_t> failed(which.size(), 0);
@@ -247,7 +282,7 @@ struct LagrangianTracker::Impl {
       predicted[k] = relative_params(f.increment * f.warp, rectangle_centre(f));
       const IcgnResult r = refiner.refine(f.x0, f.y0, width, height, predicted[k]);
       if (acceptable(r)) {
-        out[which[k]] = {true, r.p, r.zncc};
+        accept(f, r, out[which[k]]);
       } else {
         failed[k] = 1;
       }
@@ -282,7 +317,44 @@ struct LagrangianTracker::Impl {
       if (!acceptable(r))  // the predicted deformation may be what misleads it
         r = refiner.refine(f.x0, f.y0, width, height, {peak.u, 0, 0, peak.v, 0, 0});
       if (acceptable(r))
-        out[which[k]] = {true, r.p, r.zncc};
+        accept(f, r, out[which[k]]);
+    }
+  }
+
+  // Each match's standard uncertainty, from the noise of its two images, and the verdict of
+  // its split-facet test (as the Eulerian pair correlator does, refined_facet.h). The
+  // residual estimate of the noise is one median over all of the stage's matches: every
+  // image of a series comes from the same camera.
+  void assess(std::vector<Match>& matches, Frame& target) {
+    const UncertaintyParams& u = correlation.uncertainty;
+    double noise = u.noise_level;
+    const bool from_images = noise < 0 && u.estimator == NoiseEstimator::image;
+    if (noise < 0 && !from_images) {
+      std::vector<double> residual, ratio, attenuation;
+      for (const Match& m : matches) {
+        if (!m.ok)
+          continue;
+        residual.push_back(m.fit.residual_variance);
+        ratio.push_back(m.fit.intensity_ratio);
+        attenuation.push_back(m.attenuation);
+      }
+      const std::size_t stride = noise_sample_stride(residual.size());
+      std::vector<unsigned char> use(residual.size(), 0);
+      for (std::size_t k = 0; k < use.size(); k += stride)
+        use[k] = 1;
+      noise = residual_noise_level(residual, ratio, attenuation, use);
+    }
+    for (Match& m : matches) {
+      if (!m.ok)
+        continue;
+      const double noise_reference = from_images ? reference_frame(m.reference)->image_noise() : noise;
+      const double noise_target = from_images ? target.image_noise() : noise;
+      const DisplacementUncertainty sigma =
+          refined_uncertainty(m.fit.hessian.data(), m.fit.shape_order, width, height,
+                              noise_reference, noise_target, m.fit.intensity_ratio);
+      m.sigma = Vec2(sigma.u, sigma.v);
+      m.discontinuity = correlation.validation.split_limit > 0 &&
+                        splits_at_discontinuity(m.split, sigma, correlation.validation);
     }
   }
 
@@ -365,11 +437,15 @@ struct LagrangianTracker::Impl {
   // and deformation gradient.
   struct Outcome {
     std::vector<std::uint8_t> tracked, recovered;
+    std::vector<std::uint8_t> discontinuity;  // failed the split-facet test at this stage
+    std::vector<Vec2> sigma_reference;        // uncertainty of the displacement since the reference
     std::vector<Vec2> recovered_position;
     std::vector<Mat2> recovered_f;
     void resize(std::size_t n) {
       tracked.resize(n, 0);
       recovered.resize(n, 0);
+      discontinuity.resize(n, 0);
+      sigma_reference.resize(n, Vec2::Zero());
       recovered_position.resize(n, Vec2::Zero());
       recovered_f.resize(n, Mat2::Identity());
     }
@@ -477,7 +553,8 @@ TrackerCheckpoint LagrangianTracker::checkpoint() const {
     }
     c.facet_reals.insert(c.facet_reals.end(),
                          {f.position.x(), f.position.y(), m.previous_position[i].x(),
-                          m.previous_position[i].y(), f.zncc});
+                          m.previous_position[i].y(), f.zncc, f.sigma.x(), f.sigma.y(),
+                          f.variance_before.x(), f.variance_before.y()});
   }
   return c;
 }
@@ -537,6 +614,8 @@ void LagrangianTracker::resume(const TrackerCheckpoint& c,
     f.position = Vec2(r[26], r[27]);
     m.previous_position[i] = Vec2(r[28], r[29]);
     f.zncc = r[30];
+    f.sigma = Vec2(r[31], r[32]);
+    f.variance_before = Vec2(r[33], r[34]);
     if (f.state == State::tracked) {
       if (!m.rectangle_inside(f.x0, f.y0))
         bad("has a facet outside the image");
@@ -594,6 +673,7 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
     }
   }
   m.match(*m.previous, *current, retry, matches);
+  m.assess(matches, *current);
 
   Impl::Outcome outcome;
   outcome.resize(n);
@@ -608,11 +688,20 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
       f.state = State::lost;
       continue;
     }
+    // A facet across a discontinuity has no one warp: it is not tracked on with a wrong
+    // value but lost, and recovery may rebuild it from neighbours that agree.
+    if (matches[i].discontinuity) {
+      f.state = State::lost;
+      outcome.discontinuity[i] = 1;
+      continue;
+    }
     const Mat3 warp = absolute_warp(matches[i].p, m.rectangle_centre(f));
     f.increment = warp * f.warp.inverse();
     f.warp = warp;
     f.position = (warp * (m.rectangle_centre(f) + f.offset).homogeneous()).head<2>();
     f.zncc = matches[i].zncc;
+    f.sigma = matches[i].sigma;
+    outcome.sigma_reference[i] = f.sigma;
     ++f.stages_on_reference;
     tracked[i] = 1;
     ++tracked_count;
@@ -868,8 +957,12 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
                   &s.vx,  &s.vy,  &s.rate_xx, &s.rate_yy, &s.rate_xy, &s.vorticity}) {
     v->assign(n, kNaN);
   }
+  for (auto* v : {&s.sigma_ux, &s.sigma_uy, &s.sigma_ux_reference, &s.sigma_uy_reference})
+    v->assign(n, kNaN);
   s.zncc.assign(n, 0.0f);
   s.reference_stage.assign(n, -1);
+  const std::uint8_t* discontinuity = outcome.discontinuity.data() + gen.begin;
+  const Vec2* sigma_reference = outcome.sigma_reference.data() + gen.begin;
 
   // Positions and the facets' own deformation gradients.
   for (std::size_t i = 0; i < n; ++i) {
@@ -882,12 +975,23 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
       grad = f.warp.topLeftCorner<2, 2>() * f.f_reference;
       s.zncc[i] = static_cast<float>(f.zncc);
       s.reference_stage[i] = f.reference;
+      // Within a reference period the displacement is measured against one image: its
+      // uncertainty is the stage's own; the periods before it add in quadrature. (A
+      // reference moved to this stage has moved this stage's variance into
+      // variance_before already.)
+      const Vec2 total = f.variance_before + f.sigma.cwiseProduct(f.sigma);
+      s.sigma_ux[i] = std::sqrt(total.x());
+      s.sigma_uy[i] = std::sqrt(total.y());
+      s.sigma_ux_reference[i] = sigma_reference[i].x();
+      s.sigma_uy_reference[i] = sigma_reference[i].y();
     } else if (recovered[i]) {
       s.status[i] = FacetStatus::recovered;
       x = recovered_position[i];
       grad = recovered_f[i];
     } else {
-      if (f.state != State::inactive)
+      if (discontinuity[i])
+        s.status[i] = FacetStatus::discontinuity;
+      else if (f.state != State::inactive)
         s.status[i] = FacetStatus::lost;
       continue;
     }
@@ -924,6 +1028,10 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
     Field defined(gen.nx, gen.ny);
     for (std::size_t i = 0; i < n; ++i)
       defined.status[i] = std::isnan(s.ux[i]) ? FacetStatus::lost : FacetStatus::valid;
+    defined.spacing_x = grid.params().step_x;
+    defined.spacing_y = grid.params().step_y;
+    for (auto* v : {&s.sigma_ux, &s.sigma_uy, &s.sigma_ux_reference, &s.sigma_uy_reference})
+      apply_integration_matrix_uncertainty(*v, defined, correlation.integration_k, width, height);
     for (auto* v : {&s.ux, &s.uy, &s.fxx, &s.fxy, &s.fyx, &s.fyy})
       apply_integration_matrix(*v, defined, correlation.integration_k);
     for (std::size_t i = 0; i < n; ++i)

@@ -28,6 +28,18 @@ struct FloatField {
 // The single-precision stacks, in file order.
 const std::vector<FloatField>& float_fields() {
   static const std::vector<FloatField> fields{
+      {"sigma_u",
+       {"px", "standard uncertainty of the accumulated displacement u (NaN: none)"},
+       &TrackedField::sigma_ux},
+      {"sigma_v",
+       {"px", "standard uncertainty of the accumulated displacement v (NaN: none)"},
+       &TrackedField::sigma_uy},
+      {"sigma_u_reference",
+       {"px", "standard uncertainty of the displacement since the reference stage, x (NaN: none)"},
+       &TrackedField::sigma_ux_reference},
+      {"sigma_v_reference",
+       {"px", "standard uncertainty of the displacement since the reference stage, y (NaN: none)"},
+       &TrackedField::sigma_uy_reference},
       {"fxx", {"-", "deformation gradient dx/dX since stage 0"}, &TrackedField::fxx},
       {"fxy", {"-", "deformation gradient dx/dY since stage 0"}, &TrackedField::fxy},
       {"fyx", {"-", "deformation gradient dy/dX since stage 0"}, &TrackedField::fyx},

@@ -38,11 +38,13 @@ const SpecklePattern& pattern() {
   return p;
 }
 
-cv::Mat frame(const Motion& motion, int n) {
+// `noise`: additive Gaussian noise as a share of the range, drawn anew for every frame.
+cv::Mat frame(const Motion& motion, int n, double noise = 0) {
   CameraParams camera;
   camera.width = kWidth;
   camera.height = kHeight;
   camera.bit_depth = 16;
+  camera.noise_sigma = noise;
   cv::Mat out;
   render_frame(pattern(), motion, n, camera).convertTo(out, CV_32F);
   return out;
@@ -236,6 +238,116 @@ TEST_CASE("a sharp shear band: a recovered facet is right, or the facet stays lo
       recovered, rms, worst, run.stages.back().count(FacetStatus::lost));
   CHECK(run.stages.back().count(FacetStatus::lost) > 0);  // the band's facets are lost
   CHECK(rms <= 0.1);
+}
+
+TEST_CASE("a sharp shear band with the split-facet test: no valid facet off by 0.5 px",
+          "[lagrangian]") {
+  // The series above. Without the test the facets on a band edge are tracked on with a
+  // warp that fits neither side; with it they are flagged discontinuity and lost.
+  MotionParams mp;
+  mp.type = MotionParams::Type::shear_band;
+  mp.centre_x = 0.5 * (kWidth - 1);
+  mp.plug_velocity = 4.0;
+  mp.plug_width = 64;
+  mp.band_width = 6;
+  const Motion motion(mp);
+  struct Tally {
+    std::size_t valid = 0, flagged = 0, above = 0;
+    double worst = 0;
+  };
+  const auto run = [&](double split_limit) {
+    CorrelationParams c = correlation();
+    c.validation.split_limit = split_limit;
+    LagrangianTracker tracker(grid(), c, {}, physical(), StrainParams{});
+    tracker.start(frame(motion, 0), 0);
+    Tally t;
+    for (int n = 1; n < 12; ++n) {
+      const TrackedStage s = tracker.track(frame(motion, n), n);
+      t.flagged += s.count(FacetStatus::discontinuity);
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s.status[i] != FacetStatus::valid)
+          continue;
+        const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), n);
+        const double error = std::hypot(s.ux[i] - truth[0], s.uy[i] - truth[1]);
+        ++t.valid;
+        t.above += error > 0.5 ? 1 : 0;
+        t.worst = std::max(t.worst, error);
+      }
+    }
+    std::printf(
+        "sharp shear band, split_limit %.2f: %zu valid facet-stages (%zu off by more than "
+        "0.5 px, worst %.3f px), %zu flagged discontinuity\n",
+        split_limit, t.valid, t.above, t.worst, t.flagged);
+    return t;
+  };
+  const Tally before = run(0);
+  const Tally after = run(0.02);
+  CHECK(before.flagged == 0);
+  CHECK(after.flagged > 0);
+  CHECK(after.above == 0);
+  CHECK(after.worst <= 0.5);
+  CHECK(after.valid > before.valid / 2);  // the test flags the band, not the field
+}
+
+TEST_CASE("tracked facets' uncertainty covers their true error on a noisy translation",
+          "[lagrangian]") {
+  // 0.3 px per frame in x and 0.2 in y with 1 % noise, a reference update every 6 stages:
+  // the accumulated displacement's sigma adds the periods in quadrature. For a Gaussian
+  // error 95.4 % lie within +-2 sigma.
+  MotionParams mp;
+  mp.ux = 0.3;
+  mp.uy = 0.2;
+  const Motion motion(mp);
+  TrackingParams tracking;
+  tracking.update_every = 6;
+  LagrangianTracker tracker(grid(), correlation(), tracking, physical(), StrainParams{});
+  tracker.start(frame(motion, 0, 0.01), 0);
+  std::size_t samples = 0, within = 0, reference_samples = 0, first_within = 0;
+  double sigma_sum = 0, sigma_first = 0;
+  for (int n = 1; n <= 12; ++n) {
+    const TrackedStage s = tracker.track(frame(motion, n, 0.01), n);
+    double stage_sigma = 0;
+    std::size_t stage_count = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.status[i] != FacetStatus::valid) {
+        CHECK(std::isnan(s.sigma_ux[i]));
+        continue;
+      }
+      const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), n);
+      REQUIRE(s.sigma_ux[i] > 0);
+      REQUIRE(s.sigma_uy[i] > 0);
+      within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
+      within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
+      samples += 2;
+      stage_sigma += s.sigma_ux[i];
+      ++stage_count;
+      // In the first period the displacement is the one measured against stage 0.
+      if (n < 6) {
+        CHECK(s.sigma_ux[i] == Approx(s.sigma_ux_reference[i]).epsilon(1e-12));
+        first_within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
+        first_within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
+        reference_samples += 2;
+      }
+    }
+    REQUIRE(stage_count > 0);
+    if (n == 1)
+      sigma_first = stage_sigma / static_cast<double>(stage_count);
+    if (n == 12)
+      sigma_sum = stage_sigma / static_cast<double>(stage_count);
+  }
+  const double share = static_cast<double>(within) / static_cast<double>(samples);
+  std::printf(
+      "noisy translation (1 %%): %zu facet components, %.1f %% within +-2 sigma (%.1f %% in the "
+      "first reference period); mean sigma_ux %.4f px at stage 1, %.4f px at stage 12\n",
+      samples, 100 * share,
+      100 * static_cast<double>(first_within) / static_cast<double>(reference_samples),
+      sigma_first, sigma_sum);
+  CHECK(reference_samples > 0);
+  CHECK(share >= 0.90);
+  CHECK(share <= 0.98);
+  // Two reference periods finished by stage 12: about sqrt(2) times a period's sigma.
+  CHECK(sigma_sum > 1.25 * sigma_first);
+  CHECK(sigma_sum < 1.6 * sigma_first);
 }
 
 TEST_CASE("a facet occluded in a smooth flow is recovered from its neighbours", "[lagrangian]") {

@@ -28,6 +28,17 @@
 // but only where the recovered facet lies wholly inside the image: material that has
 // left the field of view stays lost and carries no values.
 //
+// Uncertainty and discontinuities (as in the Eulerian mode, refined_facet.h): each match
+// gets the standard uncertainty of its displacement since the reference stage from its
+// IC-GN Hessian and the image noise (uncertainty.h; the residual estimate one median over
+// the stage's matches). The accumulated displacement's uncertainty adds the reference
+// periods in quadrature: within a period every stage is measured against the same
+// reference image, so its uncertainty is that stage's own; at a reference update the
+// period's last value is frozen into the sum (the errors of different periods are
+// independent). With `validation.split_limit` > 0 a match whose halves disagree
+// (split-facet test) is not tracked on: the facet is flagged discontinuity at that stage,
+// lost from then on, and may be recovered like any lost facet.
+//
 // Seeding (optional, `seed`): material that enters the field of view, or a region whose
 // facets were lost, carries no facet. Every `seed_every` stages the sites of the reference
 // grid (ROI and mask as at stage 0) that no tracked or recovered facet lies near (no
@@ -95,7 +106,8 @@ std::string strain_source_name(TrackingParams::StrainSource source);
 
 // One generation of tracked facets at one stage, row-major ny x nx over the sites
 // (ix0 .. ix0 + nx - 1, iy0 .. iy0 + ny - 1) of the reference facet grid. Status: valid
-// (tracked), recovered, lost, or masked (never active: outside the ROI or mask, or a site
+// (tracked), recovered, lost, discontinuity (lost at this stage by the split-facet test), or
+// masked (never active: outside the ROI or mask, or a site
 // this generation did not seed). Displacement and deformation count from the stage the
 // generation was seeded at (`seeded`; the first stage for the reference grid). Values
 // of lost and masked facets are NaN, as are velocity and strain rate where they are not
@@ -109,6 +121,10 @@ struct TrackedField {
   std::vector<double> x0, y0;                     // reference position (the site) [px]
   std::vector<double> x, y;                       // current position of the material point [px]
   std::vector<double> ux, uy;                     // accumulated displacement since seeded [px]
+  std::vector<double> sigma_ux, sigma_uy;         // its standard uncertainty [px] (tracked only)
+  // The standard uncertainty of the displacement since the facet's reference stage, from
+  // this stage's IC-GN fit [px] (tracked only; 0 at the stage a facet is seeded).
+  std::vector<double> sigma_ux_reference, sigma_uy_reference;
   std::vector<double> fxx, fxy, fyx, fyy;         // deformation gradient since seeded [-]
   std::vector<double> exx, eyy, exy;              // Green-Lagrange strain [-]
   std::vector<double> eng_xx, eng_yy, eng_shear;  // engineering strain [-]
@@ -139,7 +155,7 @@ struct TrackerCheckpoint {
   static constexpr int kCounters = 3;             // last stage, stages since a field update / a seeding
   static constexpr int kIntsPerGeneration = 7;    // id, seeded, ix0, iy0, nx, ny, alive
   static constexpr int kIntsPerFacet = 6;         // state, tracked before, reference, x0, y0, stages on it
-  static constexpr int kRealsPerFacet = 31;       // origin, offset, F_ref, warp, increment, positions, zncc
+  static constexpr int kRealsPerFacet = 35;       // origin, offset, F_ref, warp, increment, positions, zncc, sigma, variance before
   std::int64_t stages = 0;  // stages finished when it was taken
   std::vector<std::int64_t> counters;
   std::vector<std::int32_t> generations, facet_ints;
