@@ -260,8 +260,7 @@ struct LagrangianTracker::Impl {
     if (which.empty())
       return;
     const IcgnRefiner refiner(reference.reference(), target.spline, correlation.icgn);
-    const IcgnRefiner halves(reference.reference(), target.spline,
-                             split_halves(correlation.icgn));
+    const IcgnRefiner halves(reference.reference(), target.spline, split_halves(correlation.icgn));
     const auto accept = [&](const FacetState& f, const IcgnResult& r, Match& m) {
       m.ok = true;
       m.p = r.p;
@@ -347,7 +346,8 @@ struct LagrangianTracker::Impl {
     for (Match& m : matches) {
       if (!m.ok)
         continue;
-      const double noise_reference = from_images ? reference_frame(m.reference)->image_noise() : noise;
+      const double noise_reference =
+          from_images ? reference_frame(m.reference)->image_noise() : noise;
       const double noise_target = from_images ? target.image_noise() : noise;
       const DisplacementUncertainty sigma =
           refined_uncertainty(m.fit.hessian.data(), m.fit.shape_order, width, height,

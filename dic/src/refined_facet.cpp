@@ -8,8 +8,8 @@
 namespace grainflow::dic {
 
 DisplacementUncertainty refined_uncertainty(const double* hessian, int shape_order, int width,
-                                            int height, double noise_reference,
-                                            double noise_target, double intensity_ratio) {
+                                            int height, double noise_reference, double noise_target,
+                                            double intensity_ratio) {
   if (shape_order == 2) {
     std::array<double, 144> h;
     std::copy_n(hessian, 144, h.begin());
@@ -18,8 +18,7 @@ DisplacementUncertainty refined_uncertainty(const double* hessian, int shape_ord
   }
   std::array<double, 36> h;
   std::copy_n(hessian, 36, h.begin());
-  return displacement_uncertainty(h, width, height, noise_reference, noise_target,
-                                  intensity_ratio);
+  return displacement_uncertainty(h, width, height, noise_reference, noise_target, intensity_ratio);
 }
 
 std::size_t noise_sample_stride(std::size_t facets) {
@@ -34,8 +33,8 @@ IcgnParams split_halves(const IcgnParams& params) {
 
 bool splits_at_discontinuity(double discrepancy, const DisplacementUncertainty& sigma,
                              const ValidationParams& validation) {
-  return discrepancy > std::max(validation.split_limit,
-                                validation.split_sigmas * std::hypot(sigma.u, sigma.v));
+  return discrepancy >
+         std::max(validation.split_limit, validation.split_sigmas * std::hypot(sigma.u, sigma.v));
 }
 
 double split_discrepancy(const IcgnRefiner& halves, int x0, int y0, int w, int h,
@@ -83,6 +82,5 @@ double split_discrepancy(const IcgnRefiner& halves, int x0, int y0, int w, int h
   }
   return worst;
 }
-
 
 }  // namespace grainflow::dic

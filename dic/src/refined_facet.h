@@ -17,8 +17,8 @@ namespace grainflow::dic {
 // leading 36 entries of `hessian` at first order, 144 at second, IcgnResult::hessian's
 // layout), the two images' noise [grey levels] and its intensity ratio.
 DisplacementUncertainty refined_uncertainty(const double* hessian, int shape_order, int width,
-                                            int height, double noise_reference,
-                                            double noise_target, double intensity_ratio);
+                                            int height, double noise_reference, double noise_target,
+                                            double intensity_ratio);
 
 // The residual noise estimate is a median: every n-th converged facet, at most about 4096
 // of them, pins it down to a percent and keeps its cost out of dense grids.

@@ -409,7 +409,7 @@ TEST_CASE("a Lagrangian result exports the moving material points", "[export]") 
   CHECK(text.rfind("stage [-], time [s], x [m], y [m], x0 [m], y0 [m], u [m], v [m], vx [m/s], "
                    "vy [m/s], exx [1/s], eyy [1/s], exy [1/s], vorticity [1/s], E_xx [-], "
                    "E_yy [-], E_xy [-], eng_xx [-], eng_yy [-], eng_shear [rad], zncc [-], "
-                   "reference_stage [-], status [-]\n",
+                   "reference_stage [-], status [-], sigma_u [m], sigma_v [m]\n",
                    0) == 0);
   std::istringstream rows(text.substr(text.find('\n') + 1));
   std::size_t last_stage_valid = 0;

@@ -155,7 +155,8 @@ struct TrackerCheckpoint {
   static constexpr int kCounters = 3;             // last stage, stages since a field update / a seeding
   static constexpr int kIntsPerGeneration = 7;    // id, seeded, ix0, iy0, nx, ny, alive
   static constexpr int kIntsPerFacet = 6;         // state, tracked before, reference, x0, y0, stages on it
-  static constexpr int kRealsPerFacet = 35;       // origin, offset, F_ref, warp, increment, positions, zncc, sigma, variance before
+  // origin, offset, F_ref, warp, increment, positions, zncc, sigma, variance before
+  static constexpr int kRealsPerFacet = 35;
   std::int64_t stages = 0;  // stages finished when it was taken
   std::vector<std::int64_t> counters;
   std::vector<std::int32_t> generations, facet_ints;
