@@ -448,8 +448,9 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   std::ifstream xmf(dir / "track.xmf");
   const std::string xml((std::istreambuf_iterator<char>(xmf)), std::istreambuf_iterator<char>());
   CHECK_THAT(xml, Catch::Contains("track.h5:/xdmf/000011/xy"));
-  // 12 stages: geometry, 2 vectors, 16 float fields, zncc, reference_stage, status.
-  CHECK(test::check_xdmf_file(dir / "track.xmf") == 12 * 22);
+  // 12 stages: geometry, 2 vectors, 20 float fields (4 uncertainties), zncc,
+  // reference_stage, status.
+  CHECK(test::check_xdmf_file(dir / "track.xmf") == 12 * 26);
   CHECK(fs::exists(dir / "track_stage_0011.csv"));
 
   r = run_grainflow("plot " + q(out) + " --stage 11 --quantity E_xx -o " + q(dir / "e.png"));
