@@ -5,6 +5,7 @@
 #endif
 
 #include <algorithm>
+#include <optional>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -658,10 +659,24 @@ ResumePoint find_resume_point(const config::Config& c, const RunOptions& o,
     r.state = read_snapshot_from(file, path, from);
     return r;
   }
-  // A failure snapshot holds the state the step broke down in: continue before it.
-  while (from > 0 && trigger(from) == "failure")
-    --from;
-  r.state = read_snapshot_from(file, path, from);
+  // A kill can land while HDF5 writes a snapshot's metadata, so that the stacks count a
+  // snapshot whose group did not reach the file whole: that one is not finished either.
+  std::optional<Snapshot> state;
+  while (!state) {
+    try {
+      state = read_snapshot_from(file, path, from);
+      // A failure snapshot holds the state the step broke down in: continue before it.
+      if (from > 0 && trigger(from) == "failure") {
+        state.reset();
+        --from;
+      }
+    } catch (const std::exception&) {
+      if (from == 0)
+        throw;
+      --from;
+    }
+  }
+  r.state = std::move(*state);
   r.state_kept = trigger(from) != "interrupt" && trigger(from) != "failure";
   r.keep = r.state_kept ? from + 1 : from;
   for (std::int32_t m : r.state.particles.material)
