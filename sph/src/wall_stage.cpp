@@ -73,20 +73,20 @@ void WallStage<D>::compute_coverage(const std::vector<WallType>& walls, const Ke
       const Point& o = points[q];
       if (q == k)
         return;
-      if (changes(walls[static_cast<std::size_t>(o.wall)]))
-        fades[k] = 0;
       double along = 0.0, r2 = 0.0;
       for (int c = 0; c < D; ++c) {
         const double e = rest(o, c) - rest(wp, c);
         along += e * (c == 0 ? wp.nx : c == 1 ? wp.ny : normal_z(wp));
         r2 += e * e;
       }
-      if (along <= d)
-        return;
       // hypot in 2-D: the sums of the plane-strain runs measured with it.
       const double r =
           D == 2 ? std::hypot(rest(o, 0) - rest(wp, 0), rest(o, 1) - rest(wp, 1)) : std::sqrt(r2);
-      if (r < support)
+      if (!(r < support))
+        return;
+      if (changes(walls[static_cast<std::size_t>(o.wall)]))
+        fades[k] = 0;
+      if (along > d)
         fixed += kernel_value(kernel, r);
     };
     if constexpr (D == 2)
