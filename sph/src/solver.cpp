@@ -581,9 +581,6 @@ void Solver::extrapolate_wall_stress() {
   const auto nw = static_cast<std::ptrdiff_t>(walls_.points.size());
   const double gx = setup_.params.gravity_x, gy = setup_.params.gravity_y;
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
-  std::vector<double> inv_rest_density(setup_.materials.size());
-  for (std::size_t m = 0; m < setup_.materials.size(); ++m)
-    inv_rest_density[m] = 1.0 / setup_.materials[m].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t kk = 0; kk < nw; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
@@ -602,7 +599,7 @@ void Solver::extrapolate_wall_stress() {
           syy += p_.syy[j] * w;
           sxy += p_.sxy[j] * w;
           srho += p_.density[j] * w;
-          s_rel += p_.density[j] * inv_rest_density[static_cast<std::size_t>(p_.material[j])] * w;
+          s_rel += p_.density[j] * inv_rest_density_[static_cast<std::size_t>(p_.material[j])] * w;
           hx += p_.density[j] * dx * w;
           hy += p_.density[j] * dy * w;
         });

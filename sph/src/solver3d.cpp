@@ -533,9 +533,6 @@ void Solver3::extrapolate_wall_stress() {
   const SolverParams& sp = setup_.params;
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
   const double rho0 = setup_.materials.empty() ? 1.0 : setup_.materials[0].density;
-  std::vector<double> inv_rest_density(setup_.materials.size());
-  for (std::size_t m = 0; m < setup_.materials.size(); ++m)
-    inv_rest_density[m] = 1.0 / setup_.materials[m].density;
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t aa = 0; aa < na; ++aa) {
     const auto a = static_cast<std::size_t>(aa);
@@ -553,7 +550,7 @@ void Solver3::extrapolate_wall_stress() {
       s += w * sj;
       sw += w;
       srho += p_.density[j] * w;
-      s_rel += p_.density[j] * inv_rest_density[static_cast<std::size_t>(p_.material[j])] * w;
+      s_rel += p_.density[j] * inv_rest_density_[static_cast<std::size_t>(p_.material[j])] * w;
       // r from the particle to the wall point, x_w − x_j (the (dx, dy) of 2-D).
       h += p_.density[j] * w *
            Eigen::Vector3d(walls_.x[0][k] - p_.x[j], walls_.x[1][k] - p_.y[j],

@@ -21,6 +21,9 @@ SolverCore<D>::SolverCore(SolverSetup setup, Particles particles, double time, s
   dp_ = std::move(table.cone);
   sound_speed_ = std::move(table.sound_speed);
   min_density_ = std::move(table.min_density);
+  inv_rest_density_.resize(setup_.materials.size());
+  for (std::size_t m = 0; m < setup_.materials.size(); ++m)
+    inv_rest_density_[m] = 1.0 / setup_.materials[m].density;
 }
 
 template <int D>

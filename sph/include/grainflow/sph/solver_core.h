@@ -142,6 +142,7 @@ class SolverCore {
   std::vector<DruckerPragerCoefficients> dp_;  // per material (unused for Krieg)
   std::vector<double> sound_speed_;            // per material
   std::vector<double> min_density_;            // per material, the density floor
+  std::vector<double> inv_rest_density_;       // per material, 1/ρ₀
 
   // The particles' cell list, of the last sort or candidate search.
   std::conditional_t<D == 2, CellList, CellList3> cells_;
