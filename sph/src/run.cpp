@@ -15,6 +15,8 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "grainflow/common/atomic_file.h"
 #include "grainflow/common/error.h"
@@ -493,7 +495,8 @@ class ResultWriter {
 };
 
 struct SeriesRow {
-  double runout = 0.0, height = 0.0, front = 0.0, gauge_mass = 0.0, gauge_fall = 0.0;
+  double runout = 0.0, height = 0.0, front = 0.0, mass_front = 0.0, gauge_mass = 0.0,
+         gauge_fall = 0.0;
 };
 
 // runout and height: the farthest and the highest particle's edge; front: the farthest
@@ -502,8 +505,14 @@ struct SeriesRow {
 // deposit does not move (a chain of grains on the floor, 4 neighbours each on the
 // lattice, counts up to its second-last grain).
 constexpr std::uint32_t kFrontNeighbours = 3;
-// In 3-D, runout and front are horizontal distances from the vertical axis x = z = 0 (the
-// runout radius of a column collapse).
+// mass_front: the edge of the particle at which the mass summed outwards from x = 0 (the
+// back wall, or the axis) reaches kMassFrontShare of the whole. Unlike front it does not
+// follow the deposit's thinnest tip: a continuum deposit tapers to a tongue one particle
+// thick, which each refinement resolves further out (docs/validation.md, "Column
+// collapse"), while the mass behind a fixed share converges.
+constexpr double kMassFrontShare = 0.99;
+// In 3-D, runout and the fronts are horizontal distances from the vertical axis x = z = 0
+// (the runout radius of a column collapse).
 template <class S>
 SeriesRow measure(const S& solver, const Gauge& gauge) {
   SeriesRow r;
@@ -512,9 +521,13 @@ SeriesRow measure(const S& solver, const Gauge& gauge) {
   r.runout = -1e300;
   r.height = -1e300;
   r.front = -1e300;
+  std::vector<std::pair<double, double>> reach_mass(p.size());
+  double total_mass = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double reach =
         p.dim == 3 ? std::sqrt(p.x[i] * p.x[i] + p.z[i] * p.z[i]) + half : p.x[i] + half;
+    reach_mass[i] = {reach, p.mass[i]};
+    total_mass += p.mass[i];
     r.runout = std::max(r.runout, reach);
     r.height = std::max(r.height, p.y[i] + half);
     if (solver.material_neighbours(i) >= kFrontNeighbours)
@@ -529,6 +542,14 @@ SeriesRow measure(const S& solver, const Gauge& gauge) {
     r.runout = r.height = 0.0;
   if (r.front == -1e300)
     r.front = 0.0;
+  std::sort(reach_mass.begin(), reach_mass.end());
+  double summed = 0.0;
+  for (const auto& [reach, mass] : reach_mass) {
+    summed += mass;
+    r.mass_front = reach;
+    if (summed >= kMassFrontShare * total_mass)
+      break;
+  }
   return r;
 }
 
@@ -778,7 +799,7 @@ std::string series_header(const SolverSetup& setup) {
   std::string h = std::string("time [s],dt [s],kinetic_energy [") + u.energy +
                   "],discharged_mass [" + u.mass +
                   "],runout [m],height [m],particles [-],gauge_fill [-],"
-                  "gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m]";
+                  "gauge_max_fall_speed [m/s],gas_max_pressure [Pa],front [m],mass_front [m]";
   for (const Wall& w : setup.walls)
     h += ",fx " + w.name + force + ",fy " + w.name + force;
   for (const Wall3& w : setup.walls_3d)
@@ -948,7 +969,8 @@ RunSummary run_solver(const Scenario& scenario, const config::Config& config,
     csv << solver->time() << ',' << solver->last_dt() << ',' << solver->kinetic_energy() << ','
         << solver->discharged_mass() << ',' << r.runout << ',' << r.height << ','
         << solver->particles().size() << ',' << fill << ',' << r.gauge_fall << ','
-        << (gas_of(*solver) ? gas_of(*solver)->max_pressure() : 0.0) << ',' << r.front;
+        << (gas_of(*solver) ? gas_of(*solver)->max_pressure() : 0.0) << ',' << r.front << ','
+        << r.mass_front;
     const auto loads = solver->wall_loads();
     for (const auto& f : loads.force)
       for (Eigen::Index c = 0; c < f.size(); ++c)

@@ -1,10 +1,14 @@
 // Running a scenario with output: snapshots, XDMF and CSV are written; a restart from a
 // snapshot reproduces the uninterrupted run bitwise; a restart from another scenario's
 // file is refused naming the key that differs.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
@@ -49,14 +53,56 @@ TEST_CASE("snapshots, sidecar and time series", "[sph][run]") {
   std::string header;
   std::getline(csv, header);
   CHECK_THAT(header, Catch::StartsWith("time [s],dt [s],kinetic_energy [J/m]"));
-  int rows = 0;
+  const auto split = [](const std::string& line) {
+    std::vector<std::string> fields;
+    std::stringstream in(line);
+    for (std::string f; std::getline(in, f, ',');)
+      fields.push_back(f);
+    return fields;
+  };
+  const std::vector<std::string> names = split(header);
+  const auto column_of = [&](const std::string& name) {
+    const auto at = std::find(names.begin(), names.end(), name);
+    REQUIRE(at != names.end());
+    return static_cast<std::size_t>(at - names.begin());
+  };
+  const std::size_t runout = column_of("runout [m]"), front = column_of("front [m]"),
+                    mass_front = column_of("mass_front [m]");
+  std::vector<std::vector<std::string>> rows;
   for (std::string line; std::getline(csv, line);)
-    ++rows;
-  CHECK(rows > 5);
+    rows.push_back(split(line));
+  CHECK(rows.size() > 5);
+  REQUIRE(!rows.empty());
+  // At the start the block of 10 columns (5 mm) reaches 50 mm; 99 % of its mass lies in
+  // all ten columns, so the mass front is the block's edge too.
+  CHECK(std::stod(rows.front()[mass_front]) == Approx(0.05).margin(1e-12));
+  CHECK(std::stod(rows.front()[front]) == Approx(0.05).margin(1e-12));
   const sph::Snapshot last = sph::read_snapshot("run_a.h5", -1);
   CHECK(last.count == s.snapshots);
   CHECK(last.time == s.time);
   CHECK(last.particles.size() == 200);
+  // At the end: the edge of the particle at which the mass summed from the back wall
+  // reaches 99 %, from the snapshot; never beyond the farthest particle (it may lie beyond
+  // the connected front, where the farthest grains are free).
+  std::vector<std::pair<double, double>> reach;
+  double total = 0.0;
+  for (std::size_t i = 0; i < last.particles.size(); ++i) {
+    reach.emplace_back(last.particles.x[i] + 0.0025, last.particles.mass[i]);
+    total += last.particles.mass[i];
+  }
+  std::sort(reach.begin(), reach.end());
+  double summed = 0.0, expected = 0.0;
+  for (const auto& [x, m] : reach) {
+    summed += m;
+    expected = x;
+    if (summed >= 0.99 * total)
+      break;
+  }
+  const double end_mass_front = std::stod(rows.back()[mass_front]);
+  CHECK(end_mass_front == Approx(expected).margin(1e-9));
+  CHECK(end_mass_front > 0.05);
+  CHECK(end_mass_front <= std::stod(rows.back()[runout]));
+  CHECK(std::stod(rows.back()[front]) <= std::stod(rows.back()[runout]));
 }
 
 TEST_CASE("restart from a snapshot equals the uninterrupted run", "[sph][run]") {
