@@ -4,14 +4,18 @@
 // shear across it, tracked with 1 and 2 threads, and the Eulerian mode (sliding pairs,
 // same facets, IC-GN) over the same frames as the peer measured in the same run.
 // Rendering the frames is not timed. Prints figures; never fails on a time.
+// --split-limit PX turns the split-facet test on in both modes (validation.split_limit),
+// to measure what it costs against a run without it.
 //
 //   OMP_PROC_BIND=true OMP_PLACES=cores build/bench/dic_tracking_bench [stages]
+//       [--split-limit PX]
 
 #include <omp.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -34,7 +38,19 @@ using namespace grainflow::bench;
 namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
-  const int stages = argc > 1 ? std::max(2, std::atoi(argv[1])) : 8;
+  int stages = 8;
+  double split_limit = 0.0;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--split-limit") == 0 && i + 1 < argc)
+      split_limit = std::atof(argv[++i]);
+    else if (argv[i][0] != '-')
+      stages = std::max(2, std::atoi(argv[i]));
+    else {
+      std::fprintf(stderr, "dic_tracking_bench: unknown option %s ([stages] --split-limit PX)\n",
+                   argv[i]);
+      return 2;
+    }
+  }
   // The facet field with a 50 px margin of material around it.
   constexpr int field_w = 420, field_h = 268, margin = 50;
   constexpr int width = field_w + 2 * margin, height = field_h + 2 * margin;
@@ -71,13 +87,15 @@ int main(int argc, char** argv) {
   const FacetGrid grid(cv::Size(width, height), gp);
   CorrelationParams cp;
   cp.search_margin = 8;
+  cp.validation.split_limit = split_limit;
   PhysicalParams physical;
   physical.fps = 2000;
   physical.metres_per_px = 1e-4;
   std::printf(
       "paper A test 8: %dx%d px facet field, 25x25 px facets at step 1: %zu facets, %d "
-      "stages\n",
-      field_w, field_h, grid.active_count(), stages);
+      "stages, split-facet test %s\n",
+      field_w, field_h, grid.active_count(), stages,
+      split_limit > 0 ? (std::to_string(split_limit) + " px").c_str() : "off");
 
   for (int threads : {1, 2}) {
     omp_set_num_threads(threads);
