@@ -340,10 +340,15 @@ StageComparison compare_stage(const MeasurementSeries& dic, const SimulationSeri
   out.metrics.time = dic.times[p];
   out.metrics.sim_time =
       sim.stable_ids ? stage_to_sim_time(params.alignment, dic.times[p]) : snapshot.time;
-  out.simulated = simulate_measurement(particle_field(snapshot), params.alignment, dic.layout,
-                                       params.resample, params.filter);
   out.measured = dic.load(p);
   MeasuredStage& measured = out.measured;
+  if (dic.moving) {
+    out.simulated = simulate_measurement_at(particle_field(snapshot), params.alignment, dic.layout,
+                                            measured.facets, params.resample, params.filter);
+  } else {
+    out.simulated = simulate_measurement(particle_field(snapshot), params.alignment, dic.layout,
+                                         params.resample, params.filter);
+  }
   // The measurement is timed by the stage clock: per simulated second its velocities are
   // 1/rate as large.
   if (params.alignment.time_rate != 1) {
@@ -490,6 +495,18 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
     if (line.samples < 2)
       throw ConfigError("profile '" + line.name + "': needs at least 2 samples");
   }
+  // Profiles and maps are drawn on the grid's fixed pixels, which a tracked facet leaves.
+  if (dic.moving) {
+    const char* key = !params.profiles.empty()      ? "profiles.lines"
+                      : !params.maps.folder.empty() ? "output.maps"
+                      : !params.maps.video.empty()  ? "output.video"
+                                                    : nullptr;
+    if (key) {
+      throw ConfigError(std::string(key) + ": not available for " + dic.name +
+                        ", a Lagrangian result (its facets move; profiles and maps need a "
+                        "fixed grid)");
+    }
+  }
 
   // The outputs are checked before the work (OutputError naming the path): a maps folder
   // under a file fails now, not after the comparison has been computed.
@@ -623,6 +640,24 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
            h5::Stack<double>(root, base + "/sph_speed", pdims,
                              {"m/s", "simulated speed (filtered) along the line"})});
     }
+    // Where a moving measurement's points stood at each stage.
+    std::vector<h5::Stack<double>> position_stacks;
+    if (dic.moving) {
+      position_stacks.emplace_back(root, "/fields/x", dims,
+                                   h5::Meta{"px", "compared position of the facet, column"});
+      position_stacks.emplace_back(root, "/fields/y", dims,
+                                   h5::Meta{"px", "compared position of the facet, row (down)"});
+      position_stacks.emplace_back(
+          root, "/fields/x_m", dims,
+          h5::Meta{"m", "compared position of the facet, the simulation's x (the alignment)"});
+      position_stacks.emplace_back(
+          root, "/fields/y_m", dims,
+          h5::Meta{"m", "compared position of the facet, the simulation's y (up; the alignment)"});
+      for (const char* name : {"x", "y"})
+        write_axes(root, std::string("/fields/") + name, OutputAxes::image);
+      for (const char* name : {"x_m", "y_m"})
+        write_axes(root, std::string("/fields/") + name, OutputAxes::physical);
+    }
     h5::Stack<double> sim_time_stack(root, "/stages/sim_time", {},
                                      {"s", "simulation time compared"});
     h5::Stack<std::int64_t> pair_stack(root, "/stages/dic_pair", {},
@@ -685,6 +720,36 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
                                                   : " (x, y, 0), the DIC run's physical axes") +
                                         ", NaN where not covered"});
         };
+        if (dic.moving) {
+          const double nan_m = std::numeric_limits<double>::quiet_NaN();
+          std::vector<double> px = measured.facets.x, py = measured.facets.y, xm(n), ym(n),
+                              xy(2 * n);
+          for (std::size_t i = 0; i < n; ++i) {
+            const bool known = std::isfinite(px[i]) && std::isfinite(py[i]);
+            const auto at = known ? pixel_to_sim(params.alignment, px[i], py[i])
+                                  : std::array<double, 2>{nan_m, nan_m};
+            xm[i] = at[0];
+            ym[i] = at[1];
+            // A viewer's bounds do not survive a NaN node: a facet without a position
+            // stays at its reference position there (its vectors are NaN).
+            const double gx = known ? px[i] : grid_x[i], gy = known ? py[i] : grid_y[i];
+            if (physical) {
+              const auto q = pixel_to_sim(params.alignment, gx, gy);
+              xy[2 * i] = q[0];
+              xy[2 * i + 1] = q[1];
+            } else {
+              dic::physical_position(dic.physical, gx, gy, &xy[2 * i]);
+            }
+          }
+          position_stacks[0].append(px.data());
+          position_stacks[1].append(py.data());
+          position_stacks[2].append(xm.data());
+          position_stacks[3].append(ym.data());
+          h5::write_dataset(root, group + "xy", xy.data(), {dims[0], dims[1], 2},
+                            {"m",
+                             "compared position (x, y) of the facet at this stage: the XDMF "
+                             "geometry; the reference position where it has none"});
+        }
         append_viewer(0, mvx, mvy, [&](std::size_t i) { return measured.usable[i] != 0; });
         append_viewer(1, simulated.vx, simulated.vy,
                       [&](std::size_t i) { return static_cast<bool>(simulated.covered[i]); });
@@ -718,7 +783,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
         profile_stacks[l].sph.append(sph_line.data());
       }
       sim_time_stack.append(&sim_t);
-      const auto pair_index = static_cast<std::int64_t>(p);
+      const auto pair_index =
+          dic.file_stages.empty() ? static_cast<std::int64_t>(p) : dic.file_stages[p];
       pair_stack.append(&pair_index);
       time_stack.append(&stage.time);
       progress.advance();
@@ -875,7 +941,8 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
       grid.time = summary.stages[s].time;
       grid.nx = dims[1];
       grid.ny = dims[0];
-      grid.geometry = {"/xdmf/xy", {dims[0], dims[1], 2}, "Float", 8};
+      grid.geometry = {
+          dic.moving ? group + "xy" : std::string("/xdmf/xy"), {dims[0], dims[1], 2}, "Float", 8};
       for (const char* name : kViewerVectors) {
         grid.attributes.push_back({name,
                                    xdmf::Attribute::Type::vector,

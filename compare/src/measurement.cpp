@@ -1,20 +1,87 @@
 #include "grainflow/compare/measurement.h"
 
+#include <cmath>
+#include <limits>
 #include <memory>
 
 #include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
 #include "grainflow/dic/result_reader.h"
 
 namespace grainflow::compare {
+namespace {
+
+bool usable_status(dic::FacetStatus s) {
+  return s == dic::FacetStatus::valid || s == dic::FacetStatus::replaced ||
+         s == dic::FacetStatus::recovered;
+}
+
+// Stage k (> 0) of a tracking result as the velocity between stages k-1 and k, at the
+// facets' mid-positions (measurement.h).
+MeasuredStage load_tracking_stage(const dic::DicResultReader& dic, std::size_t k) {
+  const std::size_t n = dic.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  MeasuredStage stage;
+  stage.vx = dic.field("vx", k);
+  stage.vy = dic.field("vy", k);
+  const auto status = dic.status(k);
+  const auto x0 = dic.field_as_stored("x", k - 1), y0 = dic.field_as_stored("y", k - 1);
+  const auto x1 = dic.field_as_stored("x", k), y1 = dic.field_as_stored("y", k);
+  stage.usable.assign(n, 0);
+  stage.facets.x.assign(n, nan);
+  stage.facets.y.assign(n, nan);
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool usable =
+        usable_status(status[i]) && std::isfinite(stage.vx[i]) && std::isfinite(stage.vy[i]);
+    if (std::isfinite(x0[i]) && std::isfinite(x1[i]) && std::isfinite(y0[i]) &&
+        std::isfinite(y1[i])) {
+      stage.facets.x[i] = 0.5 * (x0[i] + x1[i]);
+      stage.facets.y[i] = 0.5 * (y0[i] + y1[i]);
+    }
+    stage.usable[i] = usable && std::isfinite(stage.facets.x[i]);
+    if (!stage.usable[i])
+      stage.vx[i] = stage.vy[i] = 0;
+    else if (dic.physical().y_up)
+      stage.vy[i] = -stage.vy[i];  // to image axes
+  }
+  if (dic.has_field("fxx")) {
+    std::vector<double>* f[] = {&stage.facets.fxx, &stage.facets.fxy, &stage.facets.fyx,
+                                &stage.facets.fyy};
+    const char* names[] = {"fxx", "fxy", "fyx", "fyy"};
+    for (int c = 0; c < 4; ++c) {
+      const auto a = dic.field(names[c], k - 1), b = dic.field(names[c], k);
+      f[c]->resize(n);
+      for (std::size_t i = 0; i < n; ++i)
+        (*f[c])[i] = std::isfinite(a[i]) ? 0.5 * (a[i] + b[i]) : b[i];
+    }
+  }
+  if (dic.has_field("sigma_u_reference") && dic.has_field("sigma_v_reference") &&
+      dic.has_field("reference_stage")) {
+    const auto su1 = dic.field("sigma_u_reference", k), sv1 = dic.field("sigma_v_reference", k);
+    const auto su0 = dic.field("sigma_u_reference", k - 1),
+               sv0 = dic.field("sigma_v_reference", k - 1);
+    const auto reference0 = dic.field("reference_stage", k - 1);
+    const double previous = static_cast<double>(dic.frame_b()[k - 1]);
+    const double to_velocity = dic.physical().metres_per_px / std::abs(dic.dt()[k]);
+    stage.sigma_vx.assign(n, nan);
+    stage.sigma_vy.assign(n, nan);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!stage.usable[i])
+        continue;
+      // A reference moved to stage k-1 makes that stage's position the start of the
+      // period stage k is measured in.
+      const bool restarted = reference0[i] == previous;
+      stage.sigma_vx[i] = to_velocity * (restarted ? su1[i] : std::hypot(su1[i], su0[i]));
+      stage.sigma_vy[i] = to_velocity * (restarted ? sv1[i] : std::hypot(sv1[i], sv0[i]));
+    }
+  }
+  return stage;
+}
+
+}  // namespace
 
 MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   auto dic = std::make_shared<const dic::DicResultReader>(path);
-  if (dic->lagrangian()) {
-    // Its facets move with the material; the comparison resamples SPH onto a fixed grid.
-    throw InputError(path.string() +
-                     ": a Lagrangian result; compare needs the Eulerian mode's fixed grid "
-                     "(correlate --mode eulerian)");
-  }
   // Velocities are compared in m/s: a run correlated without a frame rate or a scale
   // holds px or frames, which no simulation can be set against.
   const dic::PhysicalParams& physical = dic->physical();
@@ -32,6 +99,9 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   }
   if (dic->pairs() == 0)
     throw InputError(path.string() + ": the DIC result holds no pairs");
+  if (dic->lagrangian() && dic->pairs() < 2)
+    throw InputError(path.string() +
+                     ": the Lagrangian result holds only its reference stage (no velocity)");
 
   MeasurementSeries m;
   m.name = path.string();
@@ -43,8 +113,21 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   m.layout.facet_height = dic->facet_height();
   m.integration_k = dic->integration_k();
   m.physical = physical;
-  m.times = dic->time();
   m.images = dic->series();
+  if (dic->lagrangian()) {
+    if (!dic->generations().empty())
+      log::warn(path.string(), ": its ", dic->generations().size(),
+                " seeded generations are not compared (only the facets of stage 0)");
+    m.moving = true;
+    for (std::size_t k = 1; k < dic->pairs(); ++k) {
+      m.times.push_back(0.5 * (dic->time()[k - 1] + dic->time()[k]));
+      m.frame_a.push_back(dic->frame_a()[k]);
+      m.file_stages.push_back(static_cast<std::int64_t>(k));
+    }
+    m.load = [dic](std::size_t stage) { return load_tracking_stage(*dic, stage + 1); };
+    return m;
+  }
+  m.times = dic->time();
   m.frame_a = dic->frame_a();
   m.load = [dic](std::size_t pair) {
     MeasuredStage stage;
@@ -57,9 +140,7 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
     }
     stage.usable.resize(status.size());
     for (std::size_t i = 0; i < status.size(); ++i) {
-      const bool usable = status[i] == dic::FacetStatus::valid ||
-                          status[i] == dic::FacetStatus::replaced ||
-                          status[i] == dic::FacetStatus::recovered;
+      const bool usable = usable_status(status[i]);
       stage.usable[i] = usable;
       if (!usable)
         stage.vx[i] = stage.vy[i] = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "grainflow/common/error.h"
@@ -125,6 +126,90 @@ SimulatedOnGrid simulate_measurement(const ParticleField& particles, const Align
       field.status[f] = out.covered[f] ? dic::FacetStatus::valid : dic::FacetStatus::masked;
     }
   }
+  dic::apply_integration_matrix(out.vx, field, filter.integration_k);
+  dic::apply_integration_matrix(out.vy, field, filter.integration_k);
+  return out;
+}
+
+SimulatedOnGrid simulate_measurement_at(const ParticleField& particles, const Alignment& alignment,
+                                        const FacetLayout& layout, const MovingFacets& facets,
+                                        const ResampleParams& resample_params,
+                                        const MeasurementFilterParams& filter) {
+  validate(alignment);
+  if (filter.sample_step < 1)
+    throw ConfigError("measurement filter sample step must be at least 1 px");
+  const std::size_t n = layout.size();
+  if (n == 0)
+    throw InputError("the DIC grid holds no facets");
+  if (facets.x.size() != n || facets.y.size() != n)
+    throw InputError("the moving facets do not match the DIC grid");
+  const bool deformed = facets.fxx.size() == n && facets.fxy.size() == n &&
+                        facets.fyx.size() == n && facets.fyy.size() == n;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  // The undeformed window's sample offsets, as the fixed-grid lattice samples a window.
+  const double half_w = 0.5 * (layout.facet_width - 1), half_h = 0.5 * (layout.facet_height - 1);
+  std::vector<double> xi, eta;
+  for (double b = -half_h; b <= half_h + 1e-9; b += filter.sample_step) {
+    for (double a = -half_w; a <= half_w + 1e-9; a += filter.sample_step) {
+      xi.push_back(a);
+      eta.push_back(b);
+    }
+  }
+  const std::size_t per_facet = xi.size();
+  std::vector<double> cx, cy, px, py;
+  std::vector<std::size_t> sampled;  // the facets with a position, in order
+  for (std::size_t f = 0; f < n; ++f) {
+    if (!std::isfinite(facets.x[f]) || !std::isfinite(facets.y[f]))
+      continue;
+    sampled.push_back(f);
+    cx.push_back(facets.x[f]);
+    cy.push_back(facets.y[f]);
+    double a = 1, b = 0, c = 0, d = 1;
+    if (deformed && std::isfinite(facets.fxx[f]) && std::isfinite(facets.fxy[f]) &&
+        std::isfinite(facets.fyx[f]) && std::isfinite(facets.fyy[f])) {
+      a = facets.fxx[f];
+      b = facets.fxy[f];
+      c = facets.fyx[f];
+      d = facets.fyy[f];
+    }
+    for (std::size_t k = 0; k < per_facet; ++k) {
+      px.push_back(facets.x[f] + a * xi[k] + b * eta[k]);
+      py.push_back(facets.y[f] + c * xi[k] + d * eta[k]);
+    }
+  }
+
+  SimulatedOnGrid out;
+  out.raw_vx.assign(n, nan);
+  out.raw_vy.assign(n, nan);
+  out.raw_covered.assign(n, 0);
+  out.vx.assign(n, 0.0);
+  out.vy.assign(n, 0.0);
+  out.covered.assign(n, 0);
+  const PointSamples centres = resample_pixels(particles, alignment, cx, cy, resample_params);
+  const PointSamples windows = resample_pixels(particles, alignment, px, py, resample_params);
+  dic::Field field(layout.nx(), layout.ny());
+  for (std::size_t s = 0; s < sampled.size(); ++s) {
+    const std::size_t f = sampled[s];
+    out.raw_vx[f] = centres.vx[s];
+    out.raw_vy[f] = centres.vy[s];
+    out.raw_covered[f] = centres.covered[s];
+    double c = 0, sx = 0, sy = 0;
+    for (std::size_t k = s * per_facet; k < (s + 1) * per_facet; ++k) {
+      if (!windows.covered[k])
+        continue;
+      c += 1;
+      sx += windows.vx[k];
+      sy += windows.vy[k];
+    }
+    if (c > 0 && c >= filter.min_covered_fraction * static_cast<double>(per_facet)) {
+      out.covered[f] = 1;
+      out.vx[f] = sx / c;
+      out.vy[f] = sy / c;
+    }
+  }
+  for (std::size_t f = 0; f < n; ++f)
+    field.status[f] = out.covered[f] ? dic::FacetStatus::valid : dic::FacetStatus::masked;
   dic::apply_integration_matrix(out.vx, field, filter.integration_k);
   dic::apply_integration_matrix(out.vy, field, filter.integration_k);
   return out;

@@ -14,3 +14,6 @@ add_dependencies(snapshot_plot_test grainflow)
 grainflow_add_test(NAME series_plot_test SOURCES series_plot_test.cpp LIBS grainflow::compare
                    LABELS integration TIMEOUT 60)
 add_dependencies(series_plot_test grainflow)
+grainflow_add_test(NAME measurement_test SOURCES measurement_test.cpp LIBS grainflow::compare
+                   LABELS integration TIMEOUT 120)
+add_dependencies(measurement_test grainflow)

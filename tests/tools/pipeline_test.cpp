@@ -71,6 +71,40 @@ TEST_CASE("simulate, render, correlate and compare a small column collapse", "[p
     CHECK(coverage > 0.5);  // most of the image is the column
     CHECK(rmse < 0.02);     // against falls of up to ~0.2 m/s
   }
+  // The same frames tracked (correlate --mode lagrangian) and compared on the moving
+  // facets: each stage's chord velocity at the facets' mid-positions and mid-time.
+  r = run_grainflow("correlate -q --mode lagrangian --images " + d + "f_%02d.png' --facet 24 " +
+                    "--step 12" + camera + "--camera.y_axis up --camera.start_time 0.01 -o " + d +
+                    "track.h5'");
+  REQUIRE(r.exit_code == 0);
+  r = run_grainflow("compare -q --dic " + d + "track.h5' --sph " + d + "sim.h5' -o " + d +
+                    "cmp_track.h5'");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("compared 5 stages"));
+  CHECK(grainflow::test::check_xdmf_file(dir / "cmp_track.xmf") == 5 * 5);
+  {
+    auto tracked = grainflow::h5::open_grainflow_file(dir / "cmp_track.h5", "compare");
+    const auto tvy = grainflow::h5::read_dataset<double>(tracked.id(), "/metrics/vy");
+    REQUIRE(tvy.dims == std::vector<hsize_t>{5, 8});
+    for (std::size_t s = 0; s < 5; ++s) {
+      const double coverage = tvy.data[s * 8 + 1], rmse = tvy.data[s * 8 + 3];
+      const double within = tvy.data[s * 8 + 7];
+      INFO("tracked stage " << s + 1 << ": coverage " << coverage << ", vy rmse " << rmse
+                            << " m/s, " << within << " within 2 sigma");
+      CHECK(coverage > 0.9);
+      // 0.0038-0.0083 m/s measured, the Eulerian grid's 0.0042-0.0083, against falls of up
+      // to ~0.2 m/s.
+      CHECK(rmse < 0.012);
+      CHECK(within > 0.5);
+    }
+  }
+  r = run_grainflow("compare -q --dic " + d + "track.h5' --sph " + d + "sim.h5' -o " + d +
+                    "cmp_track2.h5' --maps " + d + "track_maps'");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("output.maps: not available") &&
+                           Catch::Contains("a Lagrangian result"));
+  CHECK_FALSE(fs::exists(dir / "cmp_track2.h5"));
+
   const auto profile = grainflow::h5::dataset_dims(file.id(), "/profiles/line0/dic_speed");
   CHECK(profile == std::vector<hsize_t>{5, 101});
   // The profile as plot draws it: distance along the line (150 px at 0.25 mm/px), the

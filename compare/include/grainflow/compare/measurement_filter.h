@@ -43,4 +43,24 @@ SimulatedOnGrid simulate_measurement(const ParticleField& particles, const Align
                                      const FacetLayout& layout, const ResampleParams& resample,
                                      const MeasurementFilterParams& filter);
 
+// Lagrangian facets at one stage: where each facet of the grid (row-major, the layout's
+// ny x nx sites) stands now and how its window is deformed. A facet with a NaN position
+// is not sampled.
+struct MovingFacets {
+  std::vector<double> x, y;  // window centre [px]
+  // The window's deformation gradient (image axes): the window's pixel offset xi from its
+  // centre lies at (x, y) + F xi. Empty: undeformed.
+  std::vector<double> fxx, fxy, fyx, fyy;
+};
+
+// The same filter at moving facets: the SPH field resampled over each facet's deformed
+// window (every sample_step-th pixel of the undeformed facet, mapped through F), averaged
+// over the material there, then the k x k integration matrix over the grid's neighbours,
+// as the tracker applies it to its velocities. raw_* are the resampled values at the
+// window centres.
+SimulatedOnGrid simulate_measurement_at(const ParticleField& particles, const Alignment& alignment,
+                                        const FacetLayout& layout, const MovingFacets& facets,
+                                        const ResampleParams& resample,
+                                        const MeasurementFilterParams& filter);
+
 }  // namespace grainflow::compare
