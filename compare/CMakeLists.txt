@@ -6,9 +6,11 @@ add_library(grainflow_compare
   src/comparison.cpp
   src/external_measurement.cpp
   src/external_simulation.cpp
+  src/matio_reader.cpp
   src/measurement.cpp
   src/measurement_filter.cpp
   src/metrics.cpp
+  src/ncorr_mat.cpp
   src/pivlab_mat.cpp
   src/render.cpp
   src/render_series.cpp

@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "grainflow/common/error.h"
+#include "grainflow/common/log.h"
+#include "ncorr_mat.h"
 #include "pivlab_mat.h"
 #include "text_table.h"
 
@@ -226,11 +228,135 @@ std::size_t axis_index(const std::vector<double>& axis, double v) {
   return static_cast<std::size_t>(r);
 }
 
+// Metres per Ncorr unit, 0 for pixels; InputError for a unit that is not a length.
+double ncorr_metres_per_unit(const std::string& units, const std::string& where) {
+  const std::string u = detail::lower(units);
+  if (u.empty() || u == "pixels" || u == "pixel" || u == "px")
+    return 0;
+  if (u == "m")
+    return 1;
+  if (u == "cm")
+    return 1e-2;
+  if (u == "mm")
+    return 1e-3;
+  if (u == "um" || u == "micron" || u == "microns")
+    return 1e-6;
+  if (u == "in" || u == "inch" || u == "inches")
+    return 0.0254;
+  throw InputError(where + ": dispinfo.units '" + units +
+                   "' is not a length grainflow knows (pixels, m, cm, mm, um, in)");
+}
+
+// Ncorr's displacements from the reference image of points fixed in the reference image:
+// a Lagrangian measurement (measurement.h). Stage j is the motion from image j to image
+// j + 1 (image 0 the reference, with no displacement), at the points' mid-positions and
+// the mid-time; a point is usable where it is in the region of interest at both images.
+MeasurementSeries open_ncorr(const fs::path& path, const ExternalMeasurementParams& params) {
+  const std::string file = path.string();
+  const auto result = std::make_shared<const detail::NcorrResult>(detail::read_ncorr_mat(path));
+  const std::size_t images = result->frames.size() + 1;  // with the reference
+  if (params.y_up.value_or(false))
+    throw ConfigError(file + ": Ncorr's displacements are in image axes (y down), not " +
+                      "--dic.y_axis up");
+  if (params.mat_fields != "filtered")
+    throw ConfigError("dic.mat_fields is for PIVlab's MAT files; " + file + " is Ncorr's");
+  const double unit = ncorr_metres_per_unit(result->units, file);
+  double scale = unit * result->pixtounits;
+  if (unit > 0 && params.scale)
+    throw ConfigError(file + ": the file gives its scale (" + std::to_string(result->pixtounits) +
+                      " " + result->units + " per pixel); --dic.scale is for pixel data");
+  if (unit == 0) {
+    if (!params.scale)
+      throw ConfigError(file + ": the displacements are in pixels: give the object size of a " +
+                        "pixel (--dic.scale, mm/px)");
+    scale = *params.scale;
+  }
+  // The images' times: the reference's first.
+  std::vector<double> times;
+  if (!params.times.empty()) {
+    if (params.times.size() != images)
+      throw ConfigError("dic.times holds " + std::to_string(params.times.size()) + " times; " +
+                        file + " needs " + std::to_string(images) +
+                        " (the reference image's, then one per current image)");
+    times = params.times;
+  } else if (params.interval) {
+    for (std::size_t k = 0; k < images; ++k)
+      times.push_back(params.start_time + static_cast<double>(k) * *params.interval);
+  } else {
+    throw ConfigError(file + ": give the images' times (--dic.times, the reference image's " +
+                      "first, or --dic.interval and --dic.start_time, the reference's time)");
+  }
+  for (std::size_t k = 1; k < times.size(); ++k) {
+    if (!(times[k] > times[k - 1]))
+      throw ConfigError("dic.times: the image times must increase (" +
+                        std::to_string(times[k - 1]) + " then " + std::to_string(times[k]) + ")");
+  }
+  if (!result->roi_read)
+    log::warn(file,
+              ": no roi_ref_formatted mask could be read; points whose displacement is "
+              "exactly 0 are taken as outside the region of interest");
+
+  MeasurementSeries m;
+  m.name = file;
+  const double step = result->spacing + 1.0;
+  for (int c = 0; c < result->cols; ++c)
+    m.layout.centre_x.push_back(c * step);
+  for (int r = 0; r < result->rows; ++r)
+    m.layout.centre_y.push_back(r * step);
+  const double window = params.window.value_or(result->radius > 0 ? 2 * result->radius + 1 : step);
+  if (!(window > 0))
+    throw ConfigError("dic.window must be positive");
+  m.layout.facet_width = m.layout.facet_height = std::max(1, static_cast<int>(std::lround(window)));
+  m.integration_k = 1;
+  m.physical.fps_known = m.physical.scale_known = true;
+  m.physical.metres_per_px = scale;
+  m.physical.origin_x = m.physical.origin_y = 0;
+  m.physical.y_up = true;
+  m.moving = true;
+  for (std::size_t j = 0; j + 1 < images; ++j) {
+    m.times.push_back(0.5 * (times[j] + times[j + 1]));
+    m.file_stages.push_back(static_cast<std::int64_t>(j + 1));
+  }
+  const std::size_t n = static_cast<std::size_t>(result->rows) * result->cols;
+  m.load = [result, times, scale, n, cols = result->cols, step](std::size_t j) {
+    const detail::NcorrFrame& now = result->frames.at(j);
+    const detail::NcorrFrame* before = j > 0 ? &result->frames[j - 1] : nullptr;
+    const double to_velocity = scale / (times[j + 1] - times[j]);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    MeasuredStage stage;
+    stage.vx.assign(n, 0.0);
+    stage.vy.assign(n, 0.0);
+    stage.usable.assign(n, 0);
+    stage.facets.x.assign(n, nan);
+    stage.facets.y.assign(n, nan);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!now.inside[i] || (before && !before->inside[i]))
+        continue;
+      const double u0 = before ? before->u[i] : 0.0, v0 = before ? before->v[i] : 0.0;
+      stage.usable[i] = 1;
+      stage.vx[i] = (now.u[i] - u0) * to_velocity;
+      stage.vy[i] = (now.v[i] - v0) * to_velocity;
+      stage.facets.x[i] =
+          static_cast<double>(i % static_cast<std::size_t>(cols)) * step + 0.5 * (u0 + now.u[i]);
+      stage.facets.y[i] =
+          static_cast<double>(i / static_cast<std::size_t>(cols)) * step + 0.5 * (v0 + now.v[i]);
+    }
+    return stage;
+  };
+  return m;
+}
+
 }  // namespace
 
 MeasurementSeries open_external_measurement(const std::string& pattern,
                                             const ExternalMeasurementParams& params) {
   const std::vector<fs::path> files = detail::expand_file_series(pattern);
+  if (detail::is_mat_file(files[0]) && detail::is_ncorr_mat(files[0])) {
+    if (files.size() > 1)
+      throw InputError(pattern + ": names " + std::to_string(files.size()) +
+                       " files; an Ncorr analysis is one MAT file (" + files[0].string() + ")");
+    return open_ncorr(files[0], params);
+  }
   // The stages' tables: a text file of one table each, read when its stage is loaded; or
   // files that hold several stages (MAT files, every frame; Tecplot files of several zones,
   // every zone), all read here (a MAT file is read whole, as MATLAB reads it).

@@ -611,3 +611,118 @@ TEST_CASE("PIVlab MAT files: every frame, the chosen vectors, masked ones unusab
   CHECK(s.vy[i] == Approx((-0.2 + 0.002 * 60) * to_ms).epsilon(1e-12));
 }
 #endif
+
+#ifdef GRAINFLOW_HAVE_MATIO
+TEST_CASE("Ncorr MAT files: a Lagrangian measurement on the reference grid", "[compare]") {
+  const fs::path data = fs::path(GRAINFLOW_SOURCE_DIR) / "tests" / "compare" / "data";
+  // Image k displaced by u = k (0.8 + 0.01 y), v = k (-0.3 + 0.004 x) px (make_ncorr_mat.py);
+  // images 2 ms apart, the reference at 10 ms; 0.05 mm per pixel from the file.
+  compare::ExternalMeasurementParams p;
+  p.interval = 0.002;
+  p.start_time = 0.01;
+  const compare::MeasurementSeries m =
+      compare::open_external_measurement((data / "ncorr_series.mat").string(), p);
+  CHECK(m.moving);
+  REQUIRE(m.times.size() == 3);
+  CHECK(m.times[0] == Approx(0.011));
+  CHECK(m.times[2] == Approx(0.015));
+  CHECK(m.file_stages == std::vector<std::int64_t>{1, 2, 3});
+  REQUIRE(m.layout.nx() == 11);
+  REQUIRE(m.layout.ny() == 9);
+  CHECK(m.layout.centre_x.back() == 40);
+  CHECK(m.layout.centre_y.back() == 32);
+  CHECK(m.layout.facet_width == 21);  // the subsets' radius 10
+  CHECK(m.physical.metres_per_px == Approx(0.05e-3).epsilon(1e-12));
+  const double to_ms = 0.05e-3 / 0.002;  // px per image interval -> m/s
+  for (std::size_t j = 0; j < 3; ++j) {
+    const compare::MeasuredStage s = m.load(j);
+    std::size_t usable = 0;
+    double worst = 0, worst_position = 0;
+    for (std::size_t r = 0; r < 9; ++r) {
+      for (std::size_t c = 0; c < 11; ++c) {
+        const std::size_t i = r * 11 + c;
+        const double x = 4.0 * static_cast<double>(c), y = 4.0 * static_cast<double>(r);
+        if (!s.usable[i])
+          continue;
+        ++usable;
+        const double mid = static_cast<double>(j) + 0.5;  // images j and j + 1
+        worst = std::max({worst, std::abs(s.vx[i] - (0.8 + 0.01 * y) * to_ms),
+                          std::abs(s.vy[i] - (-0.3 + 0.004 * x) * to_ms)});
+        worst_position =
+            std::max({worst_position, std::abs(s.facets.x[i] - (x + mid * (0.8 + 0.01 * y))),
+                      std::abs(s.facets.y[i] - (y + mid * (-0.3 + 0.004 * x)))});
+      }
+    }
+    INFO("stage " << j);
+    // Column 0 is outside the region; the point (row 4, column 5) is out at image 2, so
+    // at stages 1 (images 1 to 2) and 2 (2 to 3).
+    CHECK(usable == (j == 0 ? 90u : 89u));
+    CHECK(s.usable[4 * 11 + 5] == (j == 0));
+    CHECK(worst < 1e-12);
+    CHECK(worst_position < 1e-12);
+    CHECK(s.sigma_vx.empty());  // Ncorr gives no uncertainty
+  }
+
+  // Against a simulation carrying the same motion (every point moves at its own constant
+  // velocity, linear in space): compared at the mid-positions, nothing is left.
+  compare::SimulationSeries sim;
+  sim.name = "linear motion";
+  sim.times = {0.01, 0.012, 0.014, 0.016};
+  const auto snapshot = [to_ms](double t) {
+    compare::ParticleSnapshot s;
+    s.time = t;
+    const double k = (t - 0.01) / 0.002;  // images since the reference
+    std::int64_t id = 0;
+    for (double y = -20; y <= 52; y += 1.0) {
+      for (double x = -20; x <= 60; x += 1.0) {
+        const double u = 0.8 + 0.01 * y, v = -0.3 + 0.004 * x;  // px per image
+        s.id.push_back(id++);
+        // Pixels to the simulation's metres: y up from the image's row 0.
+        s.x.push_back((x + k * u) * 0.05e-3);
+        s.y.push_back(-(y + k * v) * 0.05e-3);
+        s.vx.push_back(u * to_ms);
+        s.vy.push_back(-v * to_ms);
+        s.volume.push_back(0.05e-3 * 0.05e-3);
+      }
+    }
+    return s;
+  };
+  sim.load = [&](std::size_t k) { return snapshot(sim.times[k]); };
+  compare::ComparisonParams params;
+  compare::set_scale(params.alignment, 0.05e-3);
+  params.resample.smoothing_length = 1.3 * 0.05e-3;
+  const auto compared = compare::compare_stages(m, sim, params, {0, 1, 2});
+  for (const auto& s : compared) {
+    INFO("stage at " << s.metrics.time << " s: vx rmse " << s.metrics.vx.rmse << ", vy rmse "
+                     << s.metrics.vy.rmse << " m/s of about 0.02");
+    CHECK(s.metrics.vx.count >= 80);
+    CHECK(s.metrics.vx.rmse < 1e-9);
+    CHECK(s.metrics.vy.rmse < 1e-9);
+  }
+
+  // Ncorr's own class object for the region: the zero displacements outside mark it.
+  compare::ExternalMeasurementParams q;
+  q.interval = 0.002;
+  CHECK_THROWS_WITH(compare::open_external_measurement((data / "ncorr_object_roi.mat").string(), q),
+                    Catch::Contains("in pixels") && Catch::Contains("--dic.scale"));
+  q.scale = 1e-4;
+  const compare::MeasurementSeries o =
+      compare::open_external_measurement((data / "ncorr_object_roi.mat").string(), q);
+  const compare::MeasuredStage s = o.load(1);
+  std::size_t usable = 0;
+  for (const auto u : s.usable)
+    usable += u;
+  CHECK(usable == 90);
+  CHECK_FALSE(s.usable[0]);
+  CHECK(s.vx[11 + 1] == Approx((0.8 + 0.01 * 4) * 1e-4 / 0.002).epsilon(1e-12));
+  // The file's scale and --dic.scale together, and a wrong count of times, are refused.
+  p.scale = 1e-4;
+  CHECK_THROWS_WITH(compare::open_external_measurement((data / "ncorr_series.mat").string(), p),
+                    Catch::Contains("the file gives its scale"));
+  p.scale.reset();
+  p.interval.reset();
+  p.times = {0.01, 0.012, 0.014};
+  CHECK_THROWS_WITH(compare::open_external_measurement((data / "ncorr_series.mat").string(), p),
+                    Catch::Contains("needs 4 (the reference image's"));
+}
+#endif

@@ -4,7 +4,10 @@
 // DICe's solution files, grainflow's own `--csv` pair files) or a Tecplot ASCII file
 // (DaVis, PIVlab), or PIVlab's MAT-file export (one file holding every frame, or one file
 // per frame; read with libmatio; `mat_fields` picks its original, filtered or smoothed
-// vectors, and its typevector marks the masked ones). Read:
+// vectors, and its typevector marks the masked ones), or Ncorr's saved analysis (a MAT
+// file holding data_dic_save: a moving measurement, its points fixed in the reference
+// image, each stage the motion from one image to the next at the points' mid-positions;
+// measurement.h; `times` then holds the reference image's time first). Read:
 //   x, y                      the grid point, on a regular grid (missing points unusable)
 //   vx, vy   or   u, v        velocity, or displacement between the two frames of a pair
 //   valid / isvalid           optional: 0 marks an unusable vector
