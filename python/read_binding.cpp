@@ -451,6 +451,21 @@ py::dict read_compare(const std::filesystem::path& path) {
     }
   }
   r["profiles"] = profiles;
+  // Named regions (region.masks, region.boxes): /regions/<name>/vx, vy, speed, rows as
+  // /metrics.
+  py::dict regions;
+  if (h5::exists(file.id(), "/regions")) {
+    const h5::Handle group = h5::open_group(file.id(), "/regions");
+    for (const auto& info : h5::list_objects(group.get())) {
+      const std::string name = info.path.substr(1);
+      if (!info.is_group || name.find('/') != std::string::npos)
+        continue;
+      Group region = read_group(file.id(), "/regions/" + name);
+      region.data["units"] = region.units;
+      regions[name.c_str()] = region.data;
+    }
+  }
+  r["regions"] = regions;
   r["units"] = units;
   return r;
 }
@@ -532,7 +547,9 @@ as --sph.section).)");
       py::arg("path"),
       R"(A result of `grainflow compare`: x, y (the DIC grid [px]), time, sim_time, dic_pair;
 fields (dic_vx, sph_vx, diff_vx, both, ... stages x ny x nx [m/s]); metrics (vx, vy,
-speed: stages x 8, columns in metric_columns); profiles; units.)");
+speed: stages x 8, columns in metric_columns); regions (per named region: vx, vy, speed
+as metrics, and their units); profiles; units. A Lagrangian measurement's fields also hold
+x, y [px] and x_m, y_m [m], the compared positions per stage.)");
 }
 
 }  // namespace grainflow::python

@@ -25,7 +25,8 @@ def runs(tmp_path_factory):
     run("correlate", "-q", *dic, "--csv", "-o", d / "dic.h5")
     run("correlate", "-q", *dic, "--mode", "lagrangian", "-o", d / "track.h5")
     run("compare", "-q", "--dic", d / "dic.h5", "--sph", d / "sim.h5", "-o", d / "cmp.h5",
-        "--profiles.lines", "20,60,170,60")
+        "--profiles.lines", "20,60,170,60", "--region.boxes", "foot=0,0,0.02,0.01,top=0,0.01,0.04,0.03")
+    run("compare", "-q", "--dic", d / "track.h5", "--sph", d / "sim.h5", "-o", d / "cmp_track.h5")
     return d
 
 
@@ -134,6 +135,44 @@ def test_comparison(runs):
     both = f["both"] == 1
     np.testing.assert_allclose(f["diff_vx"][both], (f["dic_vx"] - f["sph_vx"])[both], atol=1e-6)
     assert c["profiles"]["line0"]["dic_speed"].shape == (PAIRS, 101)
+    # The named regions, each as /metrics, against the JSON's per-stage regions.
+    assert sorted(c["regions"]) == ["foot", "top"]
+    for name, region in c["regions"].items():
+        assert region["units"]["vy"] == "m/s"
+        assert region["vy"].shape == (PAIRS, 8)
+        for k, stage in enumerate(summary["per_stage"]):
+            for component in ("vx", "vy", "speed"):
+                for column, metric in enumerate(c["metric_columns"]):
+                    expected = stage["regions"][name][component][metric]
+                    got = region[component][k, column]
+                    if expected is None:
+                        assert np.isnan(got), (name, k, component, metric)
+                    else:
+                        assert got == pytest.approx(expected, rel=1e-8), (name, k, component, metric)
+    # The two boxes split the column's facets: their counts add up to at most the whole's.
+    counts = c["regions"]["foot"]["vy"][:, 0] + c["regions"]["top"]["vy"][:, 0]
+    assert np.all(counts <= c["metrics"]["vy"][:, 0])
+    assert np.all(c["regions"]["foot"]["vy"][:, 0] > 0)
+
+
+def test_tracking_comparison(runs):
+    """A Lagrangian result compared on its moving points: the positions per stage."""
+    c = grainflow.read_compare(runs / "cmp_track.h5")
+    assert c["regions"] == {}
+    stages = PAIRS  # the tracking file's stages 1..PAIRS (stage 0 holds no velocity)
+    assert c["metrics"]["vy"].shape == (stages, 8)
+    np.testing.assert_array_equal(c["dic_pair"], np.arange(1, PAIRS + 1))
+    f = c["fields"]
+    assert f["x"].shape == f["dic_vx"].shape and c["units"]["x_m"] == "m"
+    t = grainflow.read_tracking(runs / "track.h5")
+    both = f["both"] == 1
+    assert both.sum() > 0
+    # The compared positions are the tracked facets' mid-positions.
+    mid = 0.5 * (t["fields"]["x"][:-1] + t["fields"]["x"][1:])
+    np.testing.assert_allclose(f["x"][both], mid[both], atol=1e-9)
+    # The camera: 0.25 mm/px from the foot at (8, 124) px.
+    np.testing.assert_allclose(f["x_m"][both], (f["x"][both] - 8) * 0.25e-3, atol=1e-12)
+    assert np.all(c["metrics"]["vy"][:, 3] < 0.03)
 
 
 def test_any_file_and_bad_files(runs, tmp_path):
