@@ -83,6 +83,7 @@ config::Schema calibrate_schema() {
 
   add_alignment_keys(s);
   add_grid_keys(s);
+  add_named_region_keys(s);
   return s;
 }
 
@@ -190,11 +191,20 @@ void run_calibrate(const config::Config& c) {
   files.output("output.plot", p.plot);
   if (c.has("region.mask"))
     files.input("region.mask", c.string("region.mask"));
+  if (c.has("region.masks")) {
+    for (const std::string& entry : c.strings("region.masks")) {
+      const auto eq = entry.find('=');
+      if (eq != std::string::npos)
+        files.input("region.masks", entry.substr(eq + 1));
+    }
+  }
   files.check();
 
   compare::MeasurementSeries dic = compare::open_dic_result(c.string("measurement.file"));
   p.comparison.alignment = alignment_from_keys(c, dic);
   grid_params_from_keys(c, dic, 0.0, p.comparison);  // 0: each run's own h
+  // With named regions each weighs alike in the objective (calibrate.h).
+  named_regions_from_keys(c, dic, p.comparison);
   // Its objective is the same in either axes; its differences stay in image axes, as its
   // file documents them.
   p.comparison.axes = compare::OutputAxes::image;

@@ -126,12 +126,13 @@ struct ScratchRun {
 
 class Evaluator {
  public:
+  // part_speed[s][k]: the measured RMS speed of part k (objective_parts) at stage s.
   Evaluator(const MeasurementSeries& measurement, const CalibrationParams& params,
-            std::vector<std::size_t> stages, std::vector<double> stage_speed)
+            std::vector<std::size_t> stages, std::vector<std::vector<double>> part_speed)
       : measurement_(measurement),
         params_(params),
         stages_(std::move(stages)),
-        stage_speed_(std::move(stage_speed)) {
+        part_speed_(std::move(part_speed)) {
     const fs::path folder = params.output.parent_path();
     std::string name = ".";  // appended: "." + std::string&& trips GCC 12's -Wrestrict
     name += params.output.filename().string();
@@ -184,11 +185,9 @@ class Evaluator {
     }
     for (std::size_t s = 0; s < stages.size(); ++s) {
       const StageComparison& c = stages[s];
-      double normalised = 1;  // nothing compared: as if the simulation stood still
       double rmse = std::numeric_limits<double>::quiet_NaN();
       if (c.metrics.vx.count > 0) {
         rmse = std::hypot(c.metrics.vx.rmse, c.metrics.vy.rmse);
-        normalised = rmse / stage_speed_[s];
       } else if (check_overlap) {
         std::ostringstream message;
         message << "no spatial overlap: no facet of " << measurement_.name
@@ -199,7 +198,17 @@ class Evaluator {
         throw InputError(message.str());
       }
       e.stage_rmse.push_back(rmse);
-      e.objective += normalised * normalised;
+      // The whole grid, or each named region, weighs alike.
+      const std::vector<RegionMetrics>& regions = c.metrics.regions;
+      const std::size_t parts = regions.empty() ? 1 : regions.size();
+      for (std::size_t k = 0; k < parts; ++k) {
+        const Metrics& vx = regions.empty() ? c.metrics.vx : regions[k].vx;
+        const Metrics& vy = regions.empty() ? c.metrics.vy : regions[k].vy;
+        double normalised = 1;  // nothing compared: as if the simulation stood still
+        if (vx.count > 0)
+          normalised = std::hypot(vx.rmse, vy.rmse) / part_speed_[s][k];
+        e.objective += normalised * normalised;
+      }
       if (fields) {
         for (std::size_t i = 0; i < n; ++i) {
           if (!c.both[i])
@@ -218,7 +227,7 @@ class Evaluator {
   const MeasurementSeries& measurement_;
   const CalibrationParams& params_;
   std::vector<std::size_t> stages_;
-  std::vector<double> stage_speed_;
+  std::vector<std::vector<double>> part_speed_;
   fs::path scratch_;
 };
 
@@ -352,8 +361,10 @@ class CalibrationFile {
     const std::vector<hsize_t> sdims{stage_count};
     parameters_.emplace(root, "/evaluations/parameters", pdims,
                         h5::Meta{"scenario units", "parameters of each evaluation"});
-    objective_.emplace(root, "/evaluations/objective", std::vector<hsize_t>{},
-                       h5::Meta{"-", "sum over stages of (velocity RMSE / measured RMS speed)^2"});
+    objective_.emplace(
+        root, "/evaluations/objective", std::vector<hsize_t>{},
+        h5::Meta{"-",
+                 "sum over stages (and named regions) of (velocity RMSE / measured RMS speed)^2"});
     stage_rmse_.emplace(root, "/evaluations/stage_rmse", sdims,
                         h5::Meta{"m/s", "velocity RMSE per stage (NaN: nothing compared)"});
     seconds_.emplace(root, "/evaluations/seconds", std::vector<hsize_t>{},
@@ -586,26 +597,41 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       throw InputError(message.str());
     }
   }
-  // Each stage's measured RMS speed, which normalises its RMSE.
-  std::vector<double> speed;
+  // The parts of the objective: the compared grid, or each named region. Each stage's
+  // measured RMS speed in each part normalises that part's RMSE.
+  const std::vector<NamedRegion>& regions = params.comparison.regions;
+  for (const NamedRegion& region : regions) {
+    if (region.points.size() != measurement.layout.size())
+      throw ConfigError("region '" + region.name + "' does not match the grid");
+  }
+  const std::size_t parts = regions.empty() ? 1 : regions.size();
+  std::vector<std::vector<double>> speed;
   for (const std::size_t s : params.stages) {
     MeasuredStage m = measurement.load(s);
-    double sum = 0;
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < m.usable.size(); ++i) {
-      if (!m.usable[i] || (!params.comparison.region.empty() && !params.comparison.region[i]))
-        continue;
-      sum += m.vx[i] * m.vx[i] + m.vy[i] * m.vy[i];
-      ++count;
+    std::vector<double> stage_speed;
+    for (std::size_t k = 0; k < parts; ++k) {
+      double sum = 0;
+      std::size_t count = 0;
+      for (std::size_t i = 0; i < m.usable.size(); ++i) {
+        if (!m.usable[i] || (!params.comparison.region.empty() && !params.comparison.region[i]) ||
+            (!regions.empty() && !regions[k].points[i]))
+          continue;
+        sum += m.vx[i] * m.vx[i] + m.vy[i] * m.vy[i];
+        ++count;
+      }
+      if (count == 0 || !(sum > 0)) {
+        throw InputError(measurement.name + ": stage " + std::to_string(s) +
+                         (count == 0 ? " holds no usable facet" : " shows no motion") +
+                         (regions.empty() ? std::string(" in the compared region")
+                                          : " in region '" + regions[k].name +
+                                                "' (region.masks, region.boxes)") +
+                         ": it cannot weigh a simulation (objective.stages)");
+      }
+      // Per simulated second, as compare_stages gives the measurement.
+      stage_speed.push_back(std::sqrt(sum / static_cast<double>(count)) /
+                            params.comparison.alignment.time_rate);
     }
-    if (count == 0 || !(sum > 0)) {
-      throw InputError(measurement.name + ": stage " + std::to_string(s) +
-                       (count == 0 ? " holds no usable facet" : " shows no motion") +
-                       " in the compared region: it cannot weigh a simulation (objective.stages)");
-    }
-    // Per simulated second, as compare_stages gives the measurement.
-    speed.push_back(std::sqrt(sum / static_cast<double>(count)) /
-                    params.comparison.alignment.time_rate);
+    speed.push_back(std::move(stage_speed));
   }
   Evaluator eval(measurement, params, params.stages, speed);
 
@@ -754,14 +780,32 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         for (std::size_t i = 0; i < lin.common.size(); ++i)
           lin.common[i] = lin.common[i] && e.both[i];
       }
-      lin.weight.assign(stages, 0.0);
+      // Per point: its part's 1 / (V sqrt(points compared)), so that the squares sum to
+      // the objective; a point in several regions, the root of the sum of their squares.
+      lin.weight.assign(stages * n, 0.0);
       for (std::size_t s = 0; s < stages; ++s) {
-        std::size_t c = 0;
-        for (std::size_t i = 0; i < n; ++i)
-          c += lin.common[s * n + i];
-        if (c > 0)
-          lin.weight[s] = 1.0 / (speed[s] * std::sqrt(static_cast<double>(c)));
-        lin.rows += 2 * c;
+        for (std::size_t k = 0; k < parts; ++k) {
+          const auto in_part = [&](std::size_t i) {
+            return lin.common[s * n + i] && (regions.empty() || regions[k].points[i]);
+          };
+          std::size_t c = 0;
+          for (std::size_t i = 0; i < n; ++i)
+            c += in_part(i);
+          if (c == 0)
+            continue;
+          const double w = 1.0 / (speed[s][k] * std::sqrt(static_cast<double>(c)));
+          for (std::size_t i = 0; i < n; ++i) {
+            if (!in_part(i))
+              continue;
+            double& point = lin.weight[s * n + i];
+            point = regions.empty() ? w : std::hypot(point, w);
+          }
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!(lin.weight[s * n + i] > 0))
+            lin.common[s * n + i] = 0;  // in no region: not in the objective
+          lin.rows += 2 * lin.common[s * n + i];
+        }
       }
       const auto residual = [&](const Evaluation& e) {
         Eigen::VectorXd r(static_cast<Eigen::Index>(lin.rows));
@@ -770,8 +814,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
           for (std::size_t i = 0; i < n; ++i) {
             if (!lin.common[s * n + i])
               continue;
-            r[j++] = lin.weight[s] * e.differences[2 * (s * n + i)];
-            r[j++] = lin.weight[s] * e.differences[2 * (s * n + i) + 1];
+            r[j++] = lin.weight[s * n + i] * e.differences[2 * (s * n + i)];
+            r[j++] = lin.weight[s * n + i] * e.differences[2 * (s * n + i) + 1];
           }
         }
         return r;
@@ -838,7 +882,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       const Evaluation& e = stencil[0];
       const auto value = [&](std::size_t s, int ix, int iy, int c) {
         const std::size_t i = s * n + static_cast<std::size_t>(iy * nx + ix);
-        return weight[s] * e.differences[2 * i + static_cast<std::size_t>(c)];
+        return weight[i] * e.differences[2 * i + static_cast<std::size_t>(c)];
       };
       const auto in = [&](std::size_t s, int ix, int iy) {
         return common[s * n + static_cast<std::size_t>(iy * nx + ix)] != 0;

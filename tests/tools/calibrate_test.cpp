@@ -81,6 +81,83 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   INFO(r.output);
   CHECK(r.exit_code == 0);
 
+  // Named regions in the objective, each weighing alike: Σ_s Σ_r (RMSE_s,r / V_s,r)². One
+  // region around the whole grid gives the plain objective to the bit; two halves of the
+  // column give the sum checked here from compare's per-region metrics of the same first
+  // run and the measured RMS speed in each half, read from the DIC file.
+  {
+    const std::string one = " --optimiser.max_evaluations 1 --uncertainty.profile_points 0";
+    r = run("calibrate -q --config data/calibrate/calibrate.toml -o twin/whole.h5" + one +
+            " --region.boxes all=-1,-1,1,1");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const double plain = dataset(twin / "cal.h5", "/evaluations/objective")[0];
+    CHECK(dataset(twin / "whole.h5", "/evaluations/objective")[0] == plain);
+    const std::string halves = " --region.boxes left=0,0,0.03,0.05,right=0.03,0,0.2,0.05";
+    r = run("calibrate -q --config data/calibrate/calibrate.toml -o twin/halves.h5" + one + halves);
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const double with_regions = dataset(twin / "halves.h5", "/evaluations/objective")[0];
+    // BOBYQA's first point: the start moved to a trust radius from the bounds (25 deg).
+    const auto first = dataset(twin / "halves.h5", "/evaluations/parameters");
+    REQUIRE(first.size() == 2);
+    char values[160];
+    std::snprintf(values, sizeof values, " --material.friction_angle %.17g --walls.friction %.17g",
+                  first[0], first[1]);
+    r = run("simulate -q --config data/calibrate/column.toml" + std::string(values) +
+            " -o twin/start.h5");
+    REQUIRE(r.exit_code == 0);
+    r =
+        run("compare -q --dic twin/dic.h5 --sph twin/start.h5 -o twin/cmp_start.h5 "
+            "--filter.min_fraction 0.9" +
+            halves);
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    auto cmp = h5::open_grainflow_file(twin / "cmp_start.h5", "compare");
+    auto dic = h5::open_grainflow_file(twin / "dic.h5", "dic");
+    const auto xm = h5::read_dataset<double>(cmp.id(), "/grid/x_m").data;
+    const auto ym = h5::read_dataset<double>(cmp.id(), "/grid/y_m").data;
+    const auto vx = h5::read_dataset<float>(dic.id(), "/fields/vx");
+    const auto vy = h5::read_dataset<float>(dic.id(), "/fields/vy").data;
+    const auto status = h5::read_dataset<std::uint8_t>(dic.id(), "/fields/status").data;
+    const std::size_t stages = vx.dims[0], n = xm.size();
+    double expected = 0;
+    for (const char* name : {"left", "right"}) {
+      const double x0 = name[0] == 'l' ? 0.0 : 0.03, x1 = name[0] == 'l' ? 0.03 : 0.2;
+      const auto mx = h5::read_dataset<double>(cmp.id(), std::string("/regions/") + name + "/vx");
+      const auto my = h5::read_dataset<double>(cmp.id(), std::string("/regions/") + name + "/vy");
+      REQUIRE(mx.dims[0] == stages);
+      for (std::size_t s = 0; s < stages; ++s) {
+        double sum = 0;
+        std::size_t count = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::uint8_t code = status[s * n + i];
+          if ((code != 0 && code != 5 && code != 7) || xm[i] < x0 || xm[i] > x1 || ym[i] < 0 ||
+              ym[i] > 0.05)
+            continue;
+          sum += std::pow(vx.data[s * n + i], 2) + std::pow(vy[s * n + i], 2);
+          ++count;
+        }
+        REQUIRE(count > 0);
+        const double speed = std::sqrt(sum / static_cast<double>(count));
+        const double rmse = std::hypot(mx.data[s * 8 + 3], my.data[s * 8 + 3]);
+        expected += mx.data[s * 8] > 0 ? std::pow(rmse / speed, 2) : 1.0;
+      }
+    }
+    std::printf(
+        "objective at the start: %.6g plain, %.6g with the column's two halves "
+        "(%.6g from compare's metrics)\n",
+        plain, with_regions, expected);
+    CHECK(with_regions == Approx(expected).epsilon(1e-9));
+    CHECK(std::abs(with_regions - plain) > 1e-3 * plain);  // the halves weigh otherwise
+    // A region over the air ahead of the flow cannot weigh a simulation: refused, named.
+    r = run("calibrate -q --config data/calibrate/calibrate.toml -o twin/air.h5" + one +
+            " --region.boxes air=0.15,0.03,0.2,0.05");
+    CHECK(r.exit_code == 3);
+    CHECK_THAT(r.output, Catch::Contains("holds no usable facet in region 'air'"));
+    CHECK_FALSE(fs::exists(twin / "air.h5"));
+  }
+
   // Stopped by its budget, then resumed with the full one: bit for bit the uninterrupted
   // calibration.
   {

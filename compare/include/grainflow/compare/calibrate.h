@@ -8,7 +8,11 @@
 // Objective: Σ_s (RMSE_s / V_s)² over the chosen stages s, RMSE_s the velocity RMSE
 // sqrt(RMSE_vx² + RMSE_vy²) over the points both cover, V_s the measured RMS speed of the
 // stage (so every stage weighs alike, whatever its speed). A stage the simulation does
-// not cover at all counts 1, as if it had simulated rest.
+// not cover at all counts 1, as if it had simulated rest. With named regions
+// (ComparisonParams::regions) the sum runs over the stages and the regions, each with its
+// own RMSE and measured RMS speed, so that every region weighs alike, whatever its size
+// and speed: Σ_s Σ_r (RMSE_s,r / V_s,r)²; points outside every region do not count, and a
+// point in several regions counts in each.
 //
 // Polish: Gauss–Newton steps from BOBYQA's optimum, each kept where it lowers the
 // objective; a particle run's objective has small bumps that can hold BOBYQA's last,
@@ -57,7 +61,7 @@ struct CalibrationParams {
   std::vector<config::Override> scenario_overrides;  // on top of the file
   std::vector<CalibrationParameter> parameters;
   std::vector<std::size_t> stages;  // indices into the measurement's stages (all: every one)
-  ComparisonParams comparison;      // alignment, resampling, filter, region
+  ComparisonParams comparison;      // alignment, resampling, filter, region, named regions
   double tolerance = 1e-3;          // BOBYQA's step tolerance on the scaled parameters
   // BOBYQA's first trust region, scaled: wide, so that its first quadratic models span the
   // small bumps a particle simulation's objective has.
