@@ -24,8 +24,9 @@ using config::Kind;
 config::Schema compare_schema() {
   config::Schema s;
   s.required("input.dic", Kind::string,
-             "DIC result (grainflow correlate, .h5), or another tool's vector files (CSV/TXT or "
-             "Tecplot; one file, a printf pattern or a glob)")
+             "DIC result (grainflow correlate, .h5: Eulerian, or Lagrangian compared on its "
+             "moving facets), or another tool's vector files (CSV/TXT, Tecplot, PIVlab's or "
+             "Ncorr's .mat; one file, a printf pattern or a glob)")
       .cli_alias = "--dic";
   s.required("input.sph", Kind::string,
              "SPH result (grainflow simulate, .h5), or another solver's snapshots (.pvd; "
@@ -303,11 +304,13 @@ Subcommand make_compare_command() {
   command.name = "compare";
   command.summary = "Compare a DIC result with an SPH run on the DIC grid (error maps, metrics)";
   command.description =
-      "The simulated particle velocities are resampled onto the DIC facets (Shepard sum),\n"
-      "averaged over each facet window and passed through the same integration matrix as\n"
-      "the measurement, then subtracted (DIC - SPH). Pixels map to simulation coordinates\n"
-      "through the DIC run's camera calibration unless align.* says otherwise.\n"
+      "The simulated particle velocities are resampled onto the DIC facets (moving least\n"
+      "squares), averaged over each facet window and passed through the same integration\n"
+      "matrix as the measurement, then subtracted (DIC - SPH). Pixels map to simulation\n"
+      "coordinates through the DIC run's camera calibration unless align.* says otherwise.\n"
       "  grainflow compare --dic run.h5 --sph sim.h5 -o cmp.h5 --maps maps/\n"
+      "A Lagrangian result (correlate --mode lagrangian) is compared at its facets'\n"
+      "mid-positions and the middle of each stage interval (no maps or profiles).\n"
       "Other tools' data (docs/formats.md, \"Data from other tools\"): vector files per stage\n"
       "and another solver's snapshots, e.g.\n"
       "  grainflow compare --dic 'piv_%04d.csv' --dic.y_axis up --dic.interval 0.001 \\\n"

@@ -147,11 +147,18 @@ SimulatedOnGrid simulate_measurement_at(const ParticleField& particles, const Al
                         facets.fyx.size() == n && facets.fyy.size() == n;
   const double nan = std::numeric_limits<double>::quiet_NaN();
 
-  // The undeformed window's sample offsets, as the fixed-grid lattice samples a window.
-  const double half_w = 0.5 * (layout.facet_width - 1), half_h = 0.5 * (layout.facet_height - 1);
+  // The undeformed window's sample offsets, every sample_step-th pixel, centred on the
+  // window so that a coarser step does not shift it.
+  const auto offsets = [&](int size) {
+    const int count = (size - 1) / filter.sample_step + 1;
+    std::vector<double> v;
+    for (int k = 0; k < count; ++k)
+      v.push_back((k - 0.5 * (count - 1)) * filter.sample_step);
+    return v;
+  };
   std::vector<double> xi, eta;
-  for (double b = -half_h; b <= half_h + 1e-9; b += filter.sample_step) {
-    for (double a = -half_w; a <= half_w + 1e-9; a += filter.sample_step) {
+  for (const double b : offsets(layout.facet_height)) {
+    for (const double a : offsets(layout.facet_width)) {
       xi.push_back(a);
       eta.push_back(b);
     }

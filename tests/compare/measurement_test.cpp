@@ -161,7 +161,8 @@ TEST_CASE("the filter at moving facets reproduces a rigid rotation exactly", "[l
   FacetLayout layout;
   layout.centre_x = {40, 60, 80, 100, 120};
   layout.centre_y = {40, 60, 80, 100, 120};
-  layout.facet_width = 21;
+  // An even width: every second pixel of it must still be centred on the facet.
+  layout.facet_width = 20;
   layout.facet_height = 15;
   MovingFacets facets;
   const double c = std::cos(0.05), s = std::sin(0.05);

@@ -179,6 +179,12 @@ cuboid = [0.0, 0.0, 0.0, 0.05, 0.03, 0.02]
          os.path.join(d, "rdic.h5")])
     run([grainflow, "compare", "-q", "--dic", os.path.join(d, "rdic.h5"), "--sph",
          os.path.join(d, "sim.h5"), "-o", os.path.join(d, "cmp.h5")])
+    # A tracking result compared on its moving points: a geometry per stage.
+    run([grainflow, "correlate", "-q", "--mode", "lagrangian", "--images",
+         os.path.join(d, "r_%02d.png"), "--facet", "24", "--step", "12", *camera,
+         "--camera.y_axis", "up", "--camera.start_time", "0.005", "-o", os.path.join(d, "rtrack.h5")])
+    run([grainflow, "compare", "-q", "--dic", os.path.join(d, "rtrack.h5"), "--sph",
+         os.path.join(d, "sim.h5"), "-o", os.path.join(d, "cmp_track.h5")])
     return {
         # x extent of the geometry [m]: (columns - 1) * scale
         "synth": (os.path.join(d, "truth.xmf"), 95 * 0.5e-3),
@@ -187,6 +193,7 @@ cuboid = [0.0, 0.0, 0.0, 0.05, 0.03, 0.02]
         "sph": (os.path.join(d, "sim.xmf"), None),
         "sph3d": (os.path.join(d, "sim3d.xmf"), None),
         "compare": (os.path.join(d, "cmp.xmf"), None),
+        "compare_lagrangian": (os.path.join(d, "cmp_track.xmf"), None),
     }
 
 
