@@ -10,17 +10,18 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 # cairo: figures as SVG and PDF (dic/vector_figure.h). Optional: without it (or with
-# -DGRAINFLOW_CAIRO=OFF) `plot` writes PNG only and refuses .svg/.pdf, saying why.
+# -DGRAINFLOW_CAIRO=OFF) `plot` and `compare --maps` write PNG only and refuse .svg/.pdf
+# before any work, naming this option.
 option(GRAINFLOW_CAIRO "SVG and PDF figures through cairo, where it is installed" ON)
 if(GRAINFLOW_CAIRO)
   pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
 endif()
 if(CAIRO_FOUND)
-  message(STATUS "grainflow: cairo ${CAIRO_VERSION}: plot writes SVG and PDF figures")
+  message(STATUS "grainflow: cairo ${CAIRO_VERSION}: plot and compare write SVG and PDF figures")
 elseif(NOT GRAINFLOW_CAIRO)
-  message(STATUS "grainflow: cairo off (GRAINFLOW_CAIRO=OFF): plot writes PNG only")
+  message(STATUS "grainflow: cairo off (GRAINFLOW_CAIRO=OFF): plot and compare write PNG only")
 else()
-  message(STATUS "grainflow: cairo not found (Debian: libcairo2-dev): plot writes PNG only")
+  message(STATUS "grainflow: cairo not found (Debian: libcairo2-dev): plot and compare write PNG only")
 endif()
 # libmatio: PIVlab's MAT-file exports as measurements for `compare`
 # (compare/src/pivlab_mat.cpp). Optional: without it (or with -DGRAINFLOW_MATIO=OFF)

@@ -13,6 +13,7 @@
 #include "grainflow/compare/external_simulation.h"
 #include "grainflow/compare/measurement.h"
 #include "grainflow/compare/simulation_file.h"
+#include "grainflow/dic/vector_figure.h"
 #include "run_files.h"
 #include "subcommand.h"
 
@@ -33,7 +34,11 @@ config::Schema compare_schema() {
       .cli_alias = "--sph";
   s.required("output.file", Kind::string, "Comparison file (HDF5; .xmf and .json beside it)")
       .cli_alias = "-o,--output";
-  s.optional("output.maps", Kind::string, "Folder for one PNG map per stage").cli_alias = "--maps";
+  s.optional("output.maps", Kind::string,
+             "Folder for one map per stage (stage_NNNN.png, or .svg/.pdf with maps.format)")
+      .cli_alias = "--maps";
+  s.choice("maps.format", "png", {"png", "svg", "pdf"},
+           "File format of the maps: png, or svg and pdf (vector figures; builds with cairo)");
   s.optional("output.video", Kind::string, "Video of the maps (.mp4 or .avi)").cli_alias =
       "--video";
   auto& vfps = s.real("output.video_fps", 10.0, "Frame rate of the video", "1/s");
@@ -214,6 +219,14 @@ compare::SimulationSeries open_simulation_series(const config::Config& c) {
 }
 
 void run_compare(const config::Config& c) {
+  // Maps in a format this build cannot write are refused before any input is read.
+  const compare::MapFormat map_format = compare::map_format_from_name(c.string("maps.format"));
+  if (c.has("output.maps") && map_format != compare::MapFormat::png &&
+      !dic::vector_figures_available()) {
+    c.fail("maps.format",
+           dic::vector_figures_missing(std::filesystem::path(c.string("output.maps")) /
+                                       compare::map_file_name(0, map_format)));
+  }
   compare::MeasurementSeries dic = open_measurement(c);
   const compare::SimulationSeries sim = open_simulation_series(c);
   compare::ComparisonParams p;
@@ -233,6 +246,7 @@ void run_compare(const config::Config& c) {
   }
   if (c.has("output.maps"))
     p.maps.folder = c.string("output.maps");
+  p.maps.format = map_format;
   if (c.has("output.video"))
     p.maps.video = c.string("output.video");
   p.maps.video_fps = c.real("output.video_fps");
@@ -259,7 +273,8 @@ void run_compare(const config::Config& c) {
   files.output("the XDMF sidecar of output.file", sidecar_path(output, ".xmf"));
   files.output("the summary of output.file", sidecar_path(output, ".json"));
   if (!p.maps.folder.empty()) {
-    files.output_series("a map of output.maps", (p.maps.folder / "stage_%04d.png").string(), 0,
+    files.output_series("a map of output.maps",
+                        (p.maps.folder / ("stage_%04d." + c.string("maps.format"))).string(), 0,
                         static_cast<std::int64_t>(dic.times.size()));
   }
   files.output("output.video", p.maps.video);

@@ -423,11 +423,8 @@ void write_png(const fs::path& path, const cv::Mat& image) {
 void check_picture_extension(const config::Config& c, const std::string& output) {
   const std::string ext = lower_extension(output);
   if (dic::vector_format(output)) {
-    if (!dic::vector_figures_available()) {
-      c.fail("output.file", "'" + output +
-                                "': this grainflow was built without cairo (Debian: "
-                                "libcairo2-dev); it writes pictures as .png only");
-    }
+    if (!dic::vector_figures_available())
+      c.fail("output.file", dic::vector_figures_missing(output));
     return;
   }
   if (ext != ".png")
@@ -627,7 +624,7 @@ void run_snapshot_plot(const config::Config& c, const fs::path& input) {
 }
 
 // One line plot (a CSV time series, a comparison's profile) to output.file: PNG, or SVG
-// and PDF with the plot area embedded as a picture.
+// and PDF with the lines, legend and axes as vector paths.
 void write_line_plot(const config::Config& c, const fs::path& input,
                      const compare::SeriesColumns& data, const std::string& title,
                      const std::string& y_name) {
@@ -645,15 +642,12 @@ void write_line_plot(const config::Config& c, const fs::path& input,
   files.output("output.file", output);
   files.check();
   const OutputLock lock(output);
-  const cv::Mat panel = dic::render_line_panel(data.series, view);
   const dic::ColourScale unused;
   if (dic::vector_format(output)) {
-    dic::VectorPanel content;
-    content.size = panel.size();
-    content.raster = panel;
-    dic::write_vector_figure(output, {content}, unused, figure);
+    dic::write_vector_figure(output, {dic::line_vector_panel(data.series, view)}, unused, figure);
   } else {
-    write_png(output, dic::compose_figure({panel}, unused, figure));
+    write_png(output,
+              dic::compose_figure({dic::render_line_panel(data.series, view)}, unused, figure));
   }
   std::cout << "wrote " << output.string() << "\n";
 }
@@ -834,17 +828,19 @@ void run_plot(const config::Config& c) {
     figure.title = input.filename().string() + "  stage " + std::to_string(k) + "  frames " +
                    std::to_string(s.frame_a) + "-" + std::to_string(s.frame_b) +
                    "  t = " + format_time(s.time, result.physical());
-    const cv::Mat drawn = dic::render_field_panel(image, s.data, scale, panel, result.extent());
     cv::Mat picture;
-    if (writer || !vector)
-      picture = dic::compose_figure({drawn}, scale, figure);
+    if (writer || !vector) {
+      picture = dic::compose_figure(
+          {dic::render_field_panel(image, s.data, scale, panel, result.extent())}, scale, figure);
+    }
     if (output && (all || k == chosen)) {
       last = all ? stage_path(*output, k) : fs::path(*output);
       if (vector) {
-        dic::VectorPanel content;
-        content.size = drawn.size();
-        content.raster = drawn;
-        dic::write_vector_figure(last, {content}, scale, figure);
+        // The camera image under its colour map stays a picture; arrows, axes and the
+        // colour bar are drawn as paths.
+        dic::write_vector_figure(
+            last, {dic::field_vector_panel(image, s.data, scale, panel, result.extent())}, scale,
+            figure);
       } else {
         write_png(last, picture);
       }

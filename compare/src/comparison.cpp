@@ -22,6 +22,7 @@
 #include "grainflow/dic/facet_grid.h"
 #include "grainflow/dic/image_series.h"
 #include "grainflow/dic/plot.h"
+#include "grainflow/dic/vector_figure.h"
 
 namespace fs = std::filesystem;
 
@@ -277,14 +278,21 @@ struct MapRenderer {
   std::unique_ptr<AtomicOutput> video_out;
   std::vector<fs::path> written;
 
-  cv::Mat row(const cv::Mat& image, const std::vector<double>& measured,
-              const std::vector<double>& simulated, const std::vector<double>& difference,
-              const std::vector<std::uint8_t>& both, const std::string& label, bool signed_field) {
-    dic::PanelParams panel;
-    panel.arrows_every = 0;
-    dic::ColourScale values_scale{signed_field ? dic::Colormap::diverging : dic::Colormap::viridis,
-                                  signed_field ? -speed_max : 0.0, speed_max};
-    dic::ColourScale diff_scale{dic::Colormap::diverging, -difference_max, difference_max};
+  // One row of a stage's maps: DIC | SPH on the values' scale, then DIC - SPH on the
+  // differences', as two figures side by side; drawn as a picture or as vector figures.
+  struct Row {
+    std::array<dic::PanelData, 3> panels;
+    dic::ColourScale values_scale, diff_scale;
+    dic::FigureParams left, right;
+  };
+
+  Row row(const std::vector<double>& measured, const std::vector<double>& simulated,
+          const std::vector<double>& difference, const std::vector<std::uint8_t>& both,
+          const std::string& label, bool signed_field) const {
+    Row r;
+    r.values_scale = {signed_field ? dic::Colormap::diverging : dic::Colormap::viridis,
+                      signed_field ? -speed_max : 0.0, speed_max};
+    r.diff_scale = {dic::Colormap::diverging, -difference_max, difference_max};
     auto data = [&](const std::vector<double>& v, const std::string& title) {
       dic::PanelData d;
       d.grid = geometry;
@@ -293,31 +301,106 @@ struct MapRenderer {
       d.title = title;
       return d;
     };
-    const cv::Mat a =
-        dic::render_field_panel(image, data(measured, "DIC " + label), values_scale, panel);
-    const cv::Mat b =
-        dic::render_field_panel(image, data(simulated, "SPH " + label), values_scale, panel);
-    const cv::Mat c =
-        dic::render_field_panel(image, data(difference, "DIC - SPH " + label), diff_scale, panel);
-    dic::FigureParams left;
-    left.label = label;
-    left.units = "m/s";
-    left.title_height = 4;
-    left.axes = axes;
-    dic::FigureParams right = left;
-    right.label = "difference";
-    right.print_limits = true;
+    r.panels = {data(measured, "DIC " + label), data(simulated, "SPH " + label),
+                data(difference, "DIC - SPH " + label)};
+    r.left.label = label;
+    r.left.units = "m/s";
+    r.left.title_height = 4;
+    r.left.axes = axes;
+    r.right = r.left;
+    r.right.label = "difference";
+    r.right.print_limits = true;
+    return r;
+  }
+
+  static dic::PanelParams panel_params() {
+    dic::PanelParams panel;
+    panel.arrows_every = 0;
+    return panel;
+  }
+
+  static cv::Mat picture(const cv::Mat& image, const Row& r) {
+    const dic::PanelParams panel = panel_params();
+    const cv::Mat a = dic::render_field_panel(image, r.panels[0], r.values_scale, panel);
+    const cv::Mat b = dic::render_field_panel(image, r.panels[1], r.values_scale, panel);
+    const cv::Mat c = dic::render_field_panel(image, r.panels[2], r.diff_scale, panel);
     cv::Mat row_image;
-    cv::hconcat(dic::compose_figure({a, b}, values_scale, left),
-                dic::compose_figure({c}, diff_scale, right), row_image);
+    cv::hconcat(dic::compose_figure({a, b}, r.values_scale, r.left),
+                dic::compose_figure({c}, r.diff_scale, r.right), row_image);
     return row_image;
   }
+
+  // The rows under a title line of kTitleHeight px, as one picture.
+  static cv::Mat picture(const cv::Mat& image, const std::vector<Row>& rows,
+                         const std::string& title) {
+    std::vector<cv::Mat> pictures;
+    for (const Row& r : rows)
+      pictures.push_back(picture(image, r));
+    cv::Mat figure;
+    cv::vconcat(pictures, figure);
+    cv::Mat titled(figure.rows + kTitleHeight, figure.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+    figure.copyTo(titled(cv::Rect(0, kTitleHeight, figure.cols, figure.rows)));
+    cv::putText(titled, title, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, kTitleFont, cv::Scalar(0, 0, 0),
+                1, cv::LINE_AA);
+    return titled;
+  }
+
+  // The same page as SVG or PDF: the camera image under each colour map embedded as a
+  // picture, the titles, axes, colour bars and text as vector paths.
+  static void write_vector(const fs::path& path, const cv::Mat& image, const std::vector<Row>& rows,
+                           const std::string& title) {
+    const dic::PanelParams panel = panel_params();
+    std::vector<dic::VectorFigure> figures;
+    cv::Point at(0, kTitleHeight);
+    int width = 0;
+    for (const Row& r : rows) {
+      dic::VectorFigure left{{dic::field_vector_panel(image, r.panels[0], r.values_scale, panel),
+                              dic::field_vector_panel(image, r.panels[1], r.values_scale, panel)},
+                             r.values_scale,
+                             r.left,
+                             at};
+      const cv::Size left_size = dic::figure_size(left.panels[0].size, 2, r.left);
+      dic::VectorFigure right{{dic::field_vector_panel(image, r.panels[2], r.diff_scale, panel)},
+                              r.diff_scale,
+                              r.right,
+                              {at.x + left_size.width, at.y}};
+      const cv::Size right_size = dic::figure_size(right.panels[0].size, 1, r.right);
+      width = std::max(width, left_size.width + right_size.width);
+      at.y += std::max(left_size.height, right_size.height);
+      figures.push_back(std::move(left));
+      figures.push_back(std::move(right));
+    }
+    dic::write_vector_page(path, {width, at.y}, figures, {{title, {8, 20}, kTitleFont}});
+  }
+
+  static constexpr int kTitleHeight = 28;
+  static constexpr double kTitleFont = 0.55;
 };
 
 }  // namespace
 
 const char* axes_name(OutputAxes axes) {
   return axes == OutputAxes::physical ? "physical" : "image";
+}
+
+MapFormat map_format_from_name(const std::string& name) {
+  if (name == "png")
+    return MapFormat::png;
+  if (name == "svg")
+    return MapFormat::svg;
+  if (name == "pdf")
+    return MapFormat::pdf;
+  throw ConfigError("maps.format: '" + name + "' is not png, svg or pdf");
+}
+
+std::string map_format_name(MapFormat format) {
+  return format == MapFormat::png ? "png" : format == MapFormat::svg ? "svg" : "pdf";
+}
+
+std::string map_file_name(std::size_t pair, MapFormat format) {
+  char name[64];
+  std::snprintf(name, sizeof name, "stage_%04zu.%s", pair, map_format_name(format).c_str());
+  return name;
 }
 
 double difference_limit(const std::vector<double>& differences, double percent) {
@@ -493,8 +576,13 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
 
   // The outputs are checked before the work (OutputError naming the path): a maps folder
   // under a file fails now, not after the comparison has been computed.
-  if (!params.maps.folder.empty())
-    check_output_folder(params.maps.folder / "stage_0000.png");
+  if (!params.maps.folder.empty()) {
+    if (params.maps.format != MapFormat::png && !dic::vector_figures_available())
+      throw ConfigError(
+          "maps.format = " + map_format_name(params.maps.format) + ": " +
+          dic::vector_figures_missing(params.maps.folder / map_file_name(0, params.maps.format)));
+    check_output_folder(params.maps.folder / map_file_name(0, params.maps.format));
+  }
   if (!params.maps.video.empty())
     check_output_folder(params.maps.video);
 
@@ -806,13 +894,10 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
         ms[i] = std::hypot(mvx[i], mvy[i]);
         ss[i] = std::hypot(svx[i], svy[i]);
       }
-      cv::Mat figure;
-      cv::vconcat(
-          std::vector<cv::Mat>{
-              maps.row(image, mvx, svx, read("diff_vx"), both, "vx", true),
-              maps.row(image, mvy, svy, read("diff_vy"), both, y_label(params.axes), true),
-              maps.row(image, ms, ss, read("diff_speed"), both, "|v|", false)},
-          figure);
+      const std::vector<MapRenderer::Row> rows{
+          maps.row(mvx, svx, read("diff_vx"), both, "vx", true),
+          maps.row(mvy, svy, read("diff_vy"), both, y_label(params.axes), true),
+          maps.row(ms, ss, read("diff_speed"), both, "|v|", false)};
       std::ostringstream title;
       title.precision(4);
       // Short enough for the narrowest maps: the rule that chose the limits in a word.
@@ -822,19 +907,20 @@ ComparisonSummary run_comparison(const MeasurementSeries& dic, const SimulationS
             << (params.maps.difference_max ? std::string("fixed")
                                            : percentile_name(params.maps.difference_percentile))
             << ")";
-      cv::Mat titled(figure.rows + 28, figure.cols, CV_8UC3, cv::Scalar(255, 255, 255));
-      figure.copyTo(titled(cv::Rect(0, 28, figure.cols, figure.rows)));
-      cv::putText(titled, title.str(), {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0),
-                  1, cv::LINE_AA);
+      const bool vector = params.maps.format != MapFormat::png;
+      cv::Mat titled;
+      if (!vector || !params.maps.video.empty())
+        titled = MapRenderer::picture(image, rows, title.str());
       if (!params.maps.folder.empty()) {
-        char name[64];
-        std::snprintf(name, sizeof name, "stage_%04zu.png", pair);
-        const fs::path path = params.maps.folder / name;
-        AtomicOutput png(path);
-        if (!cv::imwrite(png.temp_path().string(), titled, {cv::IMWRITE_PNG_COMPRESSION, 6})) {
-          throw OutputError("cannot write map '" + path.string() + "'");
+        const fs::path path = params.maps.folder / map_file_name(pair, params.maps.format);
+        if (vector) {
+          MapRenderer::write_vector(path, image, rows, title.str());
+        } else {
+          AtomicOutput png(path);
+          if (!cv::imwrite(png.temp_path().string(), titled, {cv::IMWRITE_PNG_COMPRESSION, 6}))
+            throw OutputError("cannot write map '" + path.string() + "'");
+          png.commit();
         }
-        png.commit();
         summary.maps.push_back(path);
       }
       if (!params.maps.video.empty()) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -360,28 +361,83 @@ void draw_deformed_cells(cv::Mat& out, const PanelData& data, const ColourScale&
       }
     }
   }
-  if (params.arrows_every > 0 && data.facet_width > 0 && data.facet_height > 0) {
-    const double fx = 0.5 * (data.facet_width - 1), fy = 0.5 * (data.facet_height - 1);
-    const cv::Scalar colour(params.arrow_colour[0], params.arrow_colour[1], params.arrow_colour[2]);
-    for (int iy = 0; iy < g.ny; iy += params.arrows_every) {
-      for (int ix = 0; ix < g.nx; ix += params.arrows_every) {
-        const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
-                              static_cast<std::size_t>(ix);
-        if (!deformable(data, i))
-          continue;
-        const std::vector<cv::Point> outline{deformed(data, i, -fx, -fy),
-                                             deformed(data, i, fx, -fy), deformed(data, i, fx, fy),
-                                             deformed(data, i, -fx, fy)};
-        cv::polylines(out, outline, true, colour, 1, cv::LINE_AA, kShift);
-      }
-    }
-  }
 }
 
 }  // namespace
 
-cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
-                           const PanelParams& params, cv::Size size_if_empty) {
+std::vector<PanelArrow> panel_arrows(const PanelData& data, const PanelParams& params) {
+  check_panel_data(data);
+  std::vector<PanelArrow> arrows;
+  if (params.arrows_every <= 0 || data.arrow_u.empty())
+    return arrows;
+  const double s = params.arrow_scale > 0 ? params.arrow_scale
+                                          : automatic_arrow_scale(data, params.arrows_every);
+  if (!(s > 0))
+    return arrows;
+  const GridGeometry& g = data.grid;
+  const bool tracked = !data.x.empty();
+  for (int iy = 0; iy < g.ny; iy += params.arrows_every) {
+    for (int ix = 0; ix < g.nx; ix += params.arrows_every) {
+      const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
+                            static_cast<std::size_t>(ix);
+      if (data.valid[i] == 0 || !std::isfinite(data.arrow_u[i]) || !std::isfinite(data.arrow_v[i]))
+        continue;
+      const double dx = s * data.arrow_u[i], dy = s * data.arrow_v[i];
+      const double length = std::hypot(dx, dy);
+      if (length < 4.0)
+        continue;  // shorter, the head and the halo would draw a blot, not an arrow
+      const double x0 = tracked ? data.x[i] : g.x0 + ix * g.step_x;
+      const double y0 = tracked ? data.y[i] : g.y0 + iy * g.step_y;
+      if (!std::isfinite(x0) || !std::isfinite(y0))
+        continue;
+      arrows.push_back({{x0, y0}, {x0 + dx, y0 + dy}, std::clamp(5.0 / length, 0.15, 0.5)});
+    }
+  }
+  return arrows;
+}
+
+std::array<std::vector<cv::Point2d>, 2> arrow_strokes(const PanelArrow& arrow) {
+  // cv::arrowedLine's head: two strokes of tip * length at 45 degrees either side of the
+  // shaft, meeting at its end.
+  const double angle = std::atan2(arrow.from.y - arrow.to.y, arrow.from.x - arrow.to.x);
+  const double head = arrow.tip * std::hypot(arrow.to.x - arrow.from.x, arrow.to.y - arrow.from.y);
+  const double quarter = 0.25 * std::numbers::pi;
+  const cv::Point2d left(arrow.to.x + head * std::cos(angle + quarter),
+                         arrow.to.y + head * std::sin(angle + quarter));
+  const cv::Point2d right(arrow.to.x + head * std::cos(angle - quarter),
+                          arrow.to.y + head * std::sin(angle - quarter));
+  return {std::vector<cv::Point2d>{arrow.from, arrow.to},
+          std::vector<cv::Point2d>{left, arrow.to, right}};
+}
+
+std::vector<std::array<cv::Point2d, 4>> facet_outlines(const PanelData& data,
+                                                       const PanelParams& params) {
+  check_panel_data(data);
+  std::vector<std::array<cv::Point2d, 4>> outlines;
+  if (data.x.empty() || params.arrows_every <= 0 || data.facet_width <= 0 || data.facet_height <= 0)
+    return outlines;
+  const GridGeometry& g = data.grid;
+  const double fx = 0.5 * (data.facet_width - 1), fy = 0.5 * (data.facet_height - 1);
+  const auto corner = [&](std::size_t i, double dx, double dy) {
+    return cv::Point2d(data.x[i] + data.fxx[i] * dx + data.fxy[i] * dy,
+                       data.y[i] + data.fyx[i] * dx + data.fyy[i] * dy);
+  };
+  for (int iy = 0; iy < g.ny; iy += params.arrows_every) {
+    for (int ix = 0; ix < g.nx; ix += params.arrows_every) {
+      const std::size_t i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(g.nx) +
+                            static_cast<std::size_t>(ix);
+      if (deformable(data, i))
+        outlines.push_back(
+            {corner(i, -fx, -fy), corner(i, fx, -fy), corner(i, fx, fy), corner(i, -fx, fy)});
+    }
+  }
+  return outlines;
+}
+
+namespace {
+
+cv::Mat render_field(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
+                     const PanelParams& params, cv::Size size_if_empty, bool overlays) {
   validate(params);
   check_panel_data(data);
   cv::Mat out = display_image(image, params.stretch_percent, size_if_empty);
@@ -452,32 +508,23 @@ cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const Co
     }
   }
 
-  if (params.arrows_every > 0 && !data.arrow_u.empty()) {
-    const double s = params.arrow_scale > 0 ? params.arrow_scale
-                                            : automatic_arrow_scale(data, params.arrows_every);
-    const cv::Scalar halo(params.arrow_halo[0], params.arrow_halo[1], params.arrow_halo[2]);
-    const cv::Scalar colour(params.arrow_colour[0], params.arrow_colour[1], params.arrow_colour[2]);
-    // Halos first for every arrow, so that no halo covers a neighbouring arrow.
-    for (int pass = 0; pass < 2 && s > 0; ++pass) {
-      for (int iy = 0; iy < g.ny; iy += params.arrows_every) {
-        for (int ix = 0; ix < g.nx; ix += params.arrows_every) {
-          const std::size_t i = static_cast<std::size_t>(iy) * nx + static_cast<std::size_t>(ix);
-          if (data.valid[i] == 0 || !std::isfinite(data.arrow_u[i]) ||
-              !std::isfinite(data.arrow_v[i]))
-            continue;
-          const double dx = s * data.arrow_u[i], dy = s * data.arrow_v[i];
-          const double length = std::hypot(dx, dy);
-          if (length < 4.0)
-            continue;  // shorter, the head and the halo would draw a blot, not an arrow
-          const double x0 = tracked ? data.x[i] : g.x0 + ix * g.step_x;
-          const double y0 = tracked ? data.y[i] : g.y0 + iy * g.step_y;
-          if (!std::isfinite(x0) || !std::isfinite(y0))
-            continue;
-          const double tip = std::clamp(5.0 / length, 0.15, 0.5);
-          cv::arrowedLine(out, fixed_point(x0, y0), fixed_point(x0 + dx, y0 + dy),
-                          pass == 0 ? halo : colour, pass == 0 ? 3 : 1, cv::LINE_AA, kShift, tip);
-        }
-      }
+  if (!overlays)
+    return out;
+  const cv::Scalar ink(params.arrow_colour[0], params.arrow_colour[1], params.arrow_colour[2]);
+  for (const auto& outline : facet_outlines(data, params)) {
+    std::vector<cv::Point> corners;
+    for (const cv::Point2d& p : outline)
+      corners.push_back(fixed_point(p.x, p.y));
+    cv::polylines(out, corners, true, ink, 1, cv::LINE_AA, kShift);
+  }
+  const std::vector<PanelArrow> arrows = panel_arrows(data, params);
+  const cv::Scalar halo(params.arrow_halo[0], params.arrow_halo[1], params.arrow_halo[2]);
+  // Halos first for every arrow, so that no halo covers a neighbouring arrow.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const PanelArrow& arrow : arrows) {
+      cv::arrowedLine(out, fixed_point(arrow.from.x, arrow.from.y),
+                      fixed_point(arrow.to.x, arrow.to.y), pass == 0 ? halo : ink,
+                      pass == 0 ? 3 : 1, cv::LINE_AA, kShift, arrow.tip);
     }
   }
 
@@ -490,6 +537,18 @@ cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const Co
     put_text(out, data.title, cv::Point(4, 4 + text.height), params.font_scale, {0, 0, 0});
   }
   return out;
+}
+
+}  // namespace
+
+cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
+                           const PanelParams& params, cv::Size size_if_empty) {
+  return render_field(image, data, scale, params, size_if_empty, true);
+}
+
+cv::Mat render_field_underlay(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
+                              const PanelParams& params, cv::Size size_if_empty) {
+  return render_field(image, data, scale, params, size_if_empty, false);
 }
 
 std::vector<double> tick_values(double lower, double upper, int count) {
@@ -861,18 +920,14 @@ cv::Vec3b series_colour(std::size_t k) {
   return {c[0], c[1], c[2]};
 }
 
-cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView& view,
-                          double line_width, double font_scale) {
-  cv::Mat panel(view.size, CV_8UC3, cv::Scalar(255, 255, 255));
-  const int thickness = std::max(1, static_cast<int>(std::lround(line_width)));
+std::vector<LineRun> line_runs(const std::vector<LineSeries>& series, const LineView& view) {
+  std::vector<LineRun> runs;
   for (std::size_t k = 0; k < series.size(); ++k) {
-    const cv::Vec3b c = series_colour(k);
-    std::vector<cv::Point> run;
+    LineRun run{k, {}};
     const auto flush = [&] {
-      if (run.size() >= 2)
-        cv::polylines(panel, run, false, cv::Scalar(c[0], c[1], c[2]), thickness, cv::LINE_AA,
-                      kShift);
-      run.clear();
+      if (run.points.size() >= 2)
+        runs.push_back(run);
+      run.points.clear();
     };
     const LineSeries& line = series[k];
     for (std::size_t i = 0; i < line.x.size() && i < line.y.size(); ++i) {
@@ -880,10 +935,24 @@ cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView&
         flush();
         continue;
       }
-      const cv::Point2d p = view.pixel(line.x[i], line.y[i]);
-      run.push_back(fixed_point(p.x, p.y));
+      run.points.push_back(view.pixel(line.x[i], line.y[i]));
     }
     flush();
+  }
+  return runs;
+}
+
+cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView& view,
+                          double line_width, double font_scale) {
+  cv::Mat panel(view.size, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int thickness = std::max(1, static_cast<int>(std::lround(line_width)));
+  for (const LineRun& run : line_runs(series, view)) {
+    const cv::Vec3b c = series_colour(run.series);
+    std::vector<cv::Point> points;
+    for (const cv::Point2d& p : run.points)
+      points.push_back(fixed_point(p.x, p.y));
+    cv::polylines(panel, points, false, cv::Scalar(c[0], c[1], c[2]), thickness, cv::LINE_AA,
+                  kShift);
   }
   // The legend: a swatch and the name per series, in the upper-right corner.
   int width = 0;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <memory>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -32,17 +33,68 @@ std::optional<VectorFormat> vector_format(const std::filesystem::path& path) {
   return std::nullopt;
 }
 
+std::string vector_figures_missing(const std::filesystem::path& path) {
+  return "'" + path.string() +
+         "': this grainflow was built without cairo, so it writes pictures as .png only "
+         "(for .svg and .pdf, install libcairo2-dev and configure with -DGRAINFLOW_CAIRO=ON)";
+}
+
+VectorPanel field_vector_panel(const cv::Mat& image, const PanelData& data,
+                               const ColourScale& scale, const PanelParams& params,
+                               cv::Size size_if_empty) {
+  VectorPanel panel;
+  panel.raster = render_field_underlay(image, data, scale, params, size_if_empty);
+  panel.size = panel.raster.size();
+  panel.title = data.title;
+  panel.font_scale = params.font_scale;
+  for (const auto& outline : facet_outlines(data, params)) {
+    VectorPanel::Line line{{outline.begin(), outline.end()}, params.arrow_colour, 1};
+    line.points.push_back(outline.front());
+    panel.lines.push_back(std::move(line));
+  }
+  const std::vector<PanelArrow> arrows = panel_arrows(data, params);
+  // Halos first for every arrow, so that no halo covers a neighbouring arrow (as in the PNG).
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const PanelArrow& arrow : arrows) {
+      for (auto& stroke : arrow_strokes(arrow)) {
+        panel.lines.push_back({std::move(stroke),
+                               pass == 0 ? params.arrow_halo : params.arrow_colour,
+                               pass == 0 ? 3.0 : 1.0});
+      }
+    }
+  }
+  return panel;
+}
+
+VectorPanel line_vector_panel(const std::vector<LineSeries>& series, const LineView& view,
+                              double line_width, double font_scale) {
+  VectorPanel panel;
+  panel.size = view.size;
+  panel.font_scale = font_scale;
+  for (LineRun& run : line_runs(series, view))
+    panel.lines.push_back({std::move(run.points), series_colour(run.series), line_width});
+  for (std::size_t k = 0; k < series.size(); ++k)
+    panel.legend.push_back({series[k].name, series_colour(k), line_width});
+  return panel;
+}
+
+void write_vector_figure(const std::filesystem::path& path, const std::vector<VectorPanel>& panels,
+                         const ColourScale& scale, const FigureParams& params) {
+  if (panels.empty())
+    throw std::invalid_argument("write_vector_figure: no panel");
+  write_vector_page(path, figure_size(panels.front().size, static_cast<int>(panels.size()), params),
+                    {{panels, scale, params, {0, 0}}});
+}
+
 #ifndef GRAINFLOW_HAVE_CAIRO
 
 bool vector_figures_available() {
   return false;
 }
 
-void write_vector_figure(const std::filesystem::path& path, const std::vector<VectorPanel>&,
-                         const ColourScale&, const FigureParams&) {
-  throw ConfigError("'" + path.string() +
-                    "': this grainflow was built without cairo (Debian: libcairo2-dev), so it "
-                    "writes pictures as .png only");
+void write_vector_page(const std::filesystem::path& path, cv::Size,
+                       const std::vector<VectorFigure>&, const std::vector<VectorText>&) {
+  throw ConfigError(vector_figures_missing(path));
 }
 
 #else
@@ -80,6 +132,53 @@ void line(cairo_t* cr, double x0, double y0, double x1, double y1) {
   cairo_move_to(cr, x0, y0);
   cairo_line_to(cr, x1, y1);
   cairo_stroke(cr);
+}
+
+// render_field_panel()'s title box in vector form: the text in a white box in the corner.
+void draw_panel_title(cairo_t* cr, const VectorPanel& panel) {
+  cairo_set_font_size(cr, panel.font_scale * kPointsPerFontScale);
+  cairo_text_extents_t text;
+  cairo_text_extents(cr, panel.title.c_str(), &text);
+  cairo_font_extents_t font;
+  cairo_font_extents(cr, &font);
+  const double height = -text.y_bearing;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_rectangle(cr, 0, 0, text.x_advance + 8, height + font.descent + 8);
+  cairo_fill(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  show_text(cr, panel.title, 4, 4 + height);
+}
+
+// render_line_panel()'s legend in vector form: a swatch and the name per line, in a box in
+// the upper-right corner, left out where the panel is too small for it.
+void draw_legend(cairo_t* cr, const VectorPanel& panel) {
+  cairo_set_font_size(cr, 0.8 * panel.font_scale * kPointsPerFontScale);
+  double width = 0;
+  for (const auto& entry : panel.legend)
+    width = std::max(width, text_width(cr, entry.name));
+  cairo_font_extents_t font;
+  cairo_font_extents(cr, &font);
+  const double row = font.ascent + 8;
+  const double box_x = panel.size.width - width - 44, box_y = 6, box_w = width + 38;
+  const double box_h = static_cast<double>(panel.legend.size()) * row + 6;
+  if (box_x <= 0 || box_y + box_h >= panel.size.height)
+    return;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_rectangle(cr, box_x, box_y, box_w, box_h);
+  cairo_fill(cr);
+  cairo_set_source_rgb(cr, 160 / 255.0, 160 / 255.0, 160 / 255.0);
+  cairo_set_line_width(cr, 1);
+  cairo_rectangle(cr, box_x + 0.5, box_y + 0.5, box_w - 1, box_h - 1);
+  cairo_stroke(cr);
+  for (std::size_t k = 0; k < panel.legend.size(); ++k) {
+    const auto& entry = panel.legend[k];
+    const double y = box_y + 4 + static_cast<double>(k) * row + 0.5 * row;
+    set_colour(cr, entry.colour);
+    cairo_set_line_width(cr, entry.width);
+    line(cr, box_x + 6, y, box_x + 26, y);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    show_text(cr, entry.name, box_x + 32, y + 0.35 * font.ascent);
+  }
 }
 
 void draw_panel(cairo_t* cr, const VectorPanel& panel, cv::Point origin) {
@@ -127,6 +226,10 @@ void draw_panel(cairo_t* cr, const VectorPanel& panel, cv::Point origin) {
       cairo_line_to(cr, polyline.points[k].x + 0.5, polyline.points[k].y + 0.5);
     cairo_stroke(cr);
   }
+  if (!panel.title.empty())
+    draw_panel_title(cr, panel);
+  if (!panel.legend.empty())
+    draw_legend(cr, panel);
   cairo_restore(cr);
 }
 
@@ -247,23 +350,57 @@ cairo_status_t write_to_file(void* closure, const unsigned char* data, unsigned 
 
 }  // namespace
 
-void write_vector_figure(const std::filesystem::path& path, const std::vector<VectorPanel>& panels,
-                         const ColourScale& scale, const FigureParams& params) {
-  validate(params);
-  const auto format = vector_format(path);
-  if (!format)
-    throw ConfigError("'" + path.string() + "': vector figures are written as .svg or .pdf");
-  if (panels.empty())
-    throw std::invalid_argument("write_vector_figure: no panel");
-  const cv::Size panel = panels.front().size;
-  for (const auto& p : panels) {
+namespace {
+
+void check_figure(const VectorFigure& figure) {
+  validate(figure.params);
+  if (figure.panels.empty())
+    throw std::invalid_argument("write_vector_page: a figure without panels");
+  const cv::Size panel = figure.panels.front().size;
+  for (const auto& p : figure.panels) {
     if (p.size != panel ||
         (!p.raster.empty() && (p.raster.size() != panel || p.raster.type() != CV_8UC3)))
       throw std::invalid_argument(
-          "write_vector_figure: panels must all be of one size (BGR rasters)");
+          "write_vector_page: a figure's panels must all be of one size (BGR rasters)");
   }
-  const int n = static_cast<int>(panels.size());
+}
+
+void draw_figure(cairo_t* cr, const VectorFigure& figure) {
+  const FigureParams& params = figure.params;
+  const cv::Size panel = figure.panels.front().size;
+  const int n = static_cast<int>(figure.panels.size());
   const cv::Size size = figure_size(panel, n, params);
+  cairo_save(cr);
+  cairo_translate(cr, figure.at.x, figure.at.y);
+  set_colour(cr, params.background);
+  cairo_rectangle(cr, 0, 0, size.width, size.height);
+  cairo_fill(cr);
+  for (int k = 0; k < n; ++k)
+    draw_panel(cr, figure.panels[static_cast<std::size_t>(k)], panel_origin(panel, k, params));
+  if (!params.title.empty()) {
+    set_colour(cr, params.text_colour);
+    cairo_set_font_size(cr, params.font_scale * kPointsPerFontScale);
+    show_text(cr, params.title, params.margin, params.title_height - 9);
+  }
+  if (params.axes)
+    draw_axes(cr, panel, n, params);
+  if (params.colour_bar)
+    draw_colour_bar(cr, figure.scale, panel.height, params, panel_origin(panel, n, params));
+  cairo_restore(cr);
+}
+
+}  // namespace
+
+void write_vector_page(const std::filesystem::path& path, cv::Size size,
+                       const std::vector<VectorFigure>& figures,
+                       const std::vector<VectorText>& texts) {
+  const auto format = vector_format(path);
+  if (!format)
+    throw ConfigError("'" + path.string() + "': vector figures are written as .svg or .pdf");
+  if (figures.empty())
+    throw std::invalid_argument("write_vector_page: no figure");
+  for (const auto& figure : figures)
+    check_figure(figure);
 
   AtomicOutput out(path);
   std::FILE* file = std::fopen(out.temp_path().string().c_str(), "wb");
@@ -278,19 +415,15 @@ void write_vector_figure(const std::filesystem::path& path, const std::vector<Ve
     std::unique_ptr<cairo_t, CairoDeleter> cr(cairo_create(surface.get()));
     cairo_select_font_face(cr.get(), "sans-serif", CAIRO_FONT_SLANT_NORMAL,
                            CAIRO_FONT_WEIGHT_NORMAL);
-    set_colour(cr.get(), params.background);
+    set_colour(cr.get(), figures.front().params.background);
     cairo_paint(cr.get());
-    for (int k = 0; k < n; ++k)
-      draw_panel(cr.get(), panels[static_cast<std::size_t>(k)], panel_origin(panel, k, params));
-    if (!params.title.empty()) {
-      set_colour(cr.get(), params.text_colour);
-      cairo_set_font_size(cr.get(), params.font_scale * kPointsPerFontScale);
-      show_text(cr.get(), params.title, params.margin, params.title_height - 9);
+    for (const auto& figure : figures)
+      draw_figure(cr.get(), figure);
+    for (const auto& text : texts) {
+      set_colour(cr.get(), figures.front().params.text_colour);
+      cairo_set_font_size(cr.get(), text.font_scale * kPointsPerFontScale);
+      show_text(cr.get(), text.text, text.baseline.x, text.baseline.y);
     }
-    if (params.axes)
-      draw_axes(cr.get(), panel, n, params);
-    if (params.colour_bar)
-      draw_colour_bar(cr.get(), scale, panel.height, params, panel_origin(panel, n, params));
     status = cairo_status(cr.get());
     cairo_surface_finish(surface.get());
     if (status == CAIRO_STATUS_SUCCESS)

@@ -68,7 +68,7 @@ TEST_CASE("plot draws a CSV time series as lines in its columns' units", "[plot]
                               origin.x + static_cast<int>(std::lround(gap.x))) ==
         cv::Vec3b(255, 255, 255));
 
-  // The same plot as SVG where built with cairo (its plot area an embedded picture).
+  // The same plot as SVG where built with cairo: the curves as paths, no embedded picture.
   const fs::path svg = dir / "lines.svg";
   const auto vector =
       run_grainflow("plot " + csv.string() + " --series rise,fall -o " + svg.string());
@@ -79,8 +79,10 @@ TEST_CASE("plot draws a CSV time series as lines in its columns' units", "[plot]
     const std::string text((std::istreambuf_iterator<char>(in)), {});
     CHECK(text.rfind("<?xml", 0) == 0);
     CHECK(text.find("</svg>") != std::string::npos);
+    CHECK(text.find("<image") == std::string::npos);
   } else {
     CHECK(vector.exit_code == 2);
+    CHECK_THAT(vector.output, Catch::Contains("GRAINFLOW_CAIRO"));
   }
 
   const auto missing =

@@ -238,7 +238,8 @@ TEST_CASE("plot writes an SPH snapshot as SVG and PDF where built with cairo",
   if (!dic::vector_figures_available()) {
     // Without cairo: a configuration error that says so, and no file.
     CHECK(to_svg.exit_code == 2);
-    CHECK_THAT(to_svg.output, Catch::Contains("speed.svg") && Catch::Contains("cairo"));
+    CHECK_THAT(to_svg.output, Catch::Contains("speed.svg") && Catch::Contains("cairo") &&
+                                  Catch::Contains("-DGRAINFLOW_CAIRO=ON"));
     CHECK(!fs::exists(svg));
     CHECK(to_pdf.exit_code == 2);
     return;

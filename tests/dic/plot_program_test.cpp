@@ -262,7 +262,8 @@ TEST_CASE("plot writes a stage as SVG or PDF in the PNG's layout where built wit
   const auto to_pdf = run_grainflow("plot " + run_file() + " --stage 1 -o " + pdf.string());
   if (!vector_figures_available()) {
     CHECK(to_svg.exit_code == 2);
-    CHECK_THAT(to_svg.output, Catch::Contains("stage1.svg") && Catch::Contains("cairo"));
+    CHECK_THAT(to_svg.output, Catch::Contains("stage1.svg") && Catch::Contains("cairo") &&
+                                  Catch::Contains("GRAINFLOW_CAIRO"));
     CHECK(!fs::exists(svg));
     return;
   }
@@ -280,6 +281,14 @@ TEST_CASE("plot writes a stage as SVG or PDF in the PNG's layout where built wit
        at = text.find("<image", at + 1))
     ++images;
   CHECK(images == 1);
+  // The arrows are paths over it: per arrow a halo 3 pt wide for its shaft and one for its
+  // head (cairo leaves out a head that lies wholly beyond the panel's edge).
+  std::size_t halos = 0;
+  for (std::size_t at = text.find("stroke-width:3;"); at != std::string::npos;
+       at = text.find("stroke-width:3;", at + 1))
+    ++halos;
+  INFO(halos << " arrow halo strokes");
+  CHECK(halos >= 4);
   CHECK(text.find("</svg>") != std::string::npos);
   std::ifstream pdf_in(pdf, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(pdf_in)), {});

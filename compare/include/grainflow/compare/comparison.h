@@ -47,8 +47,17 @@ struct ProfileLine {
   int samples = 101;
 };
 
+// The maps' files: pictures, or vector figures (SVG, PDF) where the build has cairo
+// (dic/vector_figure.h), with the camera image under each colour map embedded as a picture.
+enum class MapFormat { png, svg, pdf };
+MapFormat map_format_from_name(const std::string& name);  // ConfigError naming the value
+std::string map_format_name(MapFormat format);
+// "stage_0007.svg": pair 7's map in the maps folder.
+std::string map_file_name(std::size_t pair, MapFormat format);
+
 struct MapParams {
-  std::filesystem::path folder;  // empty: no PNG maps
+  std::filesystem::path folder;       // empty: no maps
+  MapFormat format = MapFormat::png;  // svg or pdf: ConfigError in a build without cairo
   std::filesystem::path video;   // empty: no video
   double video_fps = 10;
   std::optional<double> speed_max;       // colour limit of |v| (and of +-vx, vy) [m/s]

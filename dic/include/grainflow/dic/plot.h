@@ -17,6 +17,7 @@
 //
 // Threading: free functions on values; no shared state, safe to call from any thread.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -114,6 +115,24 @@ double automatic_arrow_scale(const PanelData& data, int arrows_every);
 // arrows of valid facets, then the panel title.
 cv::Mat render_field_panel(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
                            const PanelParams& params, cv::Size size_if_empty = {});
+// The picture under what render_field_panel() draws on top: the image and the colour map
+// only (no arrows, outlines or title), for a vector figure that draws those as lines.
+cv::Mat render_field_underlay(const cv::Mat& image, const PanelData& data, const ColourScale& scale,
+                              const PanelParams& params, cv::Size size_if_empty = {});
+
+// What render_field_panel() draws over the colour map, in panel pixels, shared by the
+// raster and the vector figure: the arrows (from the facet centre to its tip; `tip` is
+// the head's length as a fraction of the arrow's), each drawn as arrow_strokes() (the
+// shaft, then the head's two strokes through the tip, as cv::arrowedLine draws them),
+// and a tracked field's traced facet outlines (closed quadrilaterals).
+struct PanelArrow {
+  cv::Point2d from, to;
+  double tip = 0.3;
+};
+std::vector<PanelArrow> panel_arrows(const PanelData& data, const PanelParams& params);
+std::array<std::vector<cv::Point2d>, 2> arrow_strokes(const PanelArrow& arrow);
+std::vector<std::array<cv::Point2d, 4>> facet_outlines(const PanelData& data,
+                                                       const PanelParams& params);
 
 // Axes along the left and bottom edges of a figure's panels, in object units: image pixel
 // (x, y) lies at ((x - origin_x) * units_per_px, (y - origin_y) * units_per_px), the
@@ -244,6 +263,13 @@ struct LineView {
 LineView fit_line_view(const std::vector<LineSeries>& series, cv::Size size);
 // Series k's colour: the colour-blind-safe palette of Okabe & Ito (2008), in turn.
 cv::Vec3b series_colour(std::size_t k);
+// The polylines of the series in the view's pixels, one per stretch between NaNs (of at
+// least two points), for the raster and the vector plot alike.
+struct LineRun {
+  std::size_t series = 0;  // index into the series, for series_colour()
+  std::vector<cv::Point2d> points;
+};
+std::vector<LineRun> line_runs(const std::vector<LineSeries>& series, const LineView& view);
 cv::Mat render_line_panel(const std::vector<LineSeries>& series, const LineView& view,
                           double line_width = 2, double font_scale = 0.5);
 // Axes for a panel drawn through `view`.
