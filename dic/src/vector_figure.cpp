@@ -34,9 +34,11 @@ std::optional<VectorFormat> vector_format(const std::filesystem::path& path) {
 }
 
 std::string vector_figures_missing(const std::filesystem::path& path) {
-  return "'" + path.string() +
-         "': this grainflow was built without cairo, so it writes pictures as .png only "
-         "(for .svg and .pdf, install libcairo2-dev and configure with -DGRAINFLOW_CAIRO=ON)";
+  std::string text = "'";  // appended: "'" + std::string&& trips GCC 12's -Wrestrict
+  text += path.string();
+  text += "': this grainflow was built without cairo, so it writes pictures as .png only "
+          "(for .svg and .pdf, install libcairo2-dev and configure with -DGRAINFLOW_CAIRO=ON)";
+  return text;
 }
 
 VectorPanel field_vector_panel(const cv::Mat& image, const PanelData& data,
