@@ -1,9 +1,11 @@
-# The `grainflow` Python module: a thin binding of the libraries (correlation, synthetic
-# series, the result readers), built for the interpreter cmake/GrainflowPython.cmake found.
+# The `grainflow` Python module: a thin binding of the libraries (correlation of a pair and
+# of a series, synthetic series, the result readers), built for the interpreter
+# cmake/GrainflowPython.cmake found.
 pybind11_add_module(grainflow_python MODULE NO_EXTRAS
   module.cpp
   arrays.cpp
   correlate_binding.cpp
+  series_binding.cpp
   synth_binding.cpp
   read_binding.cpp
 )

@@ -8,5 +8,6 @@ namespace grainflow::python {
 void bind_correlate(pybind11::module_& m);  // correlate_binding.cpp
 void bind_synth(pybind11::module_& m);      // synth_binding.cpp
 void bind_readers(pybind11::module_& m);    // read_binding.cpp
+void bind_series(pybind11::module_& m);     // series_binding.cpp
 
 }  // namespace grainflow::python

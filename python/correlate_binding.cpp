@@ -16,6 +16,7 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "correlation_settings.h"
 #include "grainflow/common/error.h"
 #include "grainflow/dic/correlator.h"
 #include "grainflow/dic/facet_grid.h"
@@ -25,29 +26,25 @@ namespace grainflow::python {
 
 namespace {
 
-using Size = std::variant<int, std::array<int, 2>>;
-
 std::array<int, 2> width_height(const Size& size) {
   if (const int* square = std::get_if<int>(&size))
     return {*square, *square};
   return std::get<std::array<int, 2>>(size);
 }
 
-void require(bool ok, const std::string& argument, const std::string& what) {
+void require(bool ok, const std::string& function, const std::string& argument,
+             const std::string& what) {
   if (!ok)
-    throw py::value_error("correlate: " + argument + " " + what);
+    throw py::value_error(function + ": " + argument + " " + what);
 }
-
-struct CorrelateArguments {
-  dic::FacetGridParams grid;
-  dic::CorrelationParams correlation;
-  cv::Mat mask;
-};
 
 // The range checks of `grainflow correlate`'s schema (tools/cmd_correlate.cpp), named by
 // the arguments; what the libraries check themselves (a facet larger than the region, an
 // even integration_k) they report as ConfigError.
-void check(const CorrelateArguments& a) {
+void check(const std::string& function, const CorrelationSettings& a) {
+  const auto require = [&](bool ok, const std::string& argument, const std::string& what) {
+    python::require(ok, function, argument, what);
+  };
   const auto& g = a.grid;
   const auto& c = a.correlation;
   require(
@@ -75,6 +72,60 @@ void check(const CorrelateArguments& a) {
     previous = size;
   }
 }
+
+}  // namespace
+
+CorrelationSettings correlation_settings(
+    const std::string& function, const Size& facet, const Size& step,
+    std::optional<std::array<int, 4>> roi, std::optional<py::array> mask, double min_fraction,
+    int search_margin, std::vector<int> coarse_facets, int pass_margin, const std::string& subpixel,
+    const std::string& refine, int max_iterations, double tolerance,
+    const std::string& shape_function, double min_zncc, double min_peak_ratio, bool median_test,
+    double median_threshold, double median_epsilon, bool replace_outliers, int integration_k,
+    std::optional<double> noise_level, const std::string& noise_estimator, int threads) {
+  CorrelationSettings a;
+  const auto [fw, fh] = width_height(facet);
+  const auto [sx, sy] = width_height(step);
+  a.grid.facet_width = fw;
+  a.grid.facet_height = fh;
+  a.grid.step_x = sx;
+  a.grid.step_y = sy;
+  if (roi) {
+    const auto& r = *roi;
+    require(r[2] >= 1 && r[3] >= 1, function, "roi", "width and height must be at least 1 px");
+    a.grid.roi = cv::Rect(r[0], r[1], r[2], r[3]);
+  }
+  a.grid.min_active_fraction = min_fraction;
+  if (mask)
+    a.mask = mask_image(*mask, "mask");
+  auto& c = a.correlation;
+  c.search_margin = search_margin;
+  c.coarse_facets = std::move(coarse_facets);
+  c.pass_margin = pass_margin;
+  c.subpixel = dic::subpixel_method_from_name(subpixel);
+  c.refinement = dic::refinement_from_name(refine);
+  c.icgn.max_iterations = max_iterations;
+  c.icgn.tolerance = tolerance;
+  c.icgn.shape_function = dic::shape_function_from_name(shape_function);
+  c.validation.min_zncc = min_zncc;
+  c.validation.min_peak_ratio = min_peak_ratio;
+  c.validation.median_test = median_test;
+  c.validation.median_threshold = median_threshold;
+  c.validation.median_epsilon = median_epsilon;
+  c.validation.replace_outliers = replace_outliers;
+  c.integration_k = integration_k;
+  if (noise_level) {
+    require(*noise_level >= 0, function, "noise_level", "must not be negative");
+    c.uncertainty.noise_level = *noise_level;
+  }
+  c.uncertainty.estimator = dic::noise_estimator_from_name(noise_estimator);
+  require(threads >= 0 && threads <= 1024, function, "threads", "must be 0 (all cores) to 1024");
+  check(function, a);
+  dic::set_facet_threads(threads);
+  return a;
+}
+
+namespace {
 
 template <class T>
 py::array_t<T> grid_array(const std::vector<T>& values, const dic::Field& field) {
@@ -121,8 +172,7 @@ py::dict field_dict(const dic::Field& field, const dic::FacetGrid& grid, bool re
   return r;
 }
 
-py::dict correlate(const py::array& reference, const py::array& target, CorrelateArguments a) {
-  check(a);
+py::dict correlate(const py::array& reference, const py::array& target, CorrelationSettings a) {
   const cv::Mat f = grey_image(reference, "reference");
   const cv::Mat g = grey_image(target, "target");
   if (f.size() != g.size()) {
@@ -146,8 +196,21 @@ py::dict correlate(const py::array& reference, const py::array& target, Correlat
 }  // namespace
 
 void bind_correlate(py::module_& m) {
-  m.def(
-      "correlate",
+  static const std::string doc =
+      std::string(
+          R"(Correlates a pair of grey images (2-D uint8, uint16, float32 or float64 arrays of one
+size) with the engine of `grainflow correlate`, one pair of its Eulerian mode.
+
+)") + kCorrelationSettingsDoc +
+      R"(
+
+Returns a dict of ny x nx arrays: x, y (facet centres), u, v (displacement from reference
+to target, v down) [px], status (0 valid, see status_legend), active, zncc, peak_ratio;
+with refine='icgn' also dudx, dudy, dvdx, dvdy, iterations, shape_order (1 or 2), sigma_u,
+sigma_v [px] (NaN
+where none is known) and noise_level; units (name -> unit).)";
+  def_with_correlation_settings(
+      m, "correlate",
       [](const py::array& reference, const py::array& target, const Size& facet, const Size& step,
          std::optional<std::array<int, 4>> roi, std::optional<py::array> mask, double min_fraction,
          int search_margin, std::vector<int> coarse_facets, int pass_margin,
@@ -156,73 +219,15 @@ void bind_correlate(py::module_& m) {
          double min_peak_ratio, bool median_test, double median_threshold, double median_epsilon,
          bool replace_outliers, int integration_k, std::optional<double> noise_level,
          const std::string& noise_estimator, int threads) {
-        CorrelateArguments a;
-        const auto [fw, fh] = width_height(facet);
-        const auto [sx, sy] = width_height(step);
-        a.grid.facet_width = fw;
-        a.grid.facet_height = fh;
-        a.grid.step_x = sx;
-        a.grid.step_y = sy;
-        if (roi) {
-          const auto& r = *roi;
-          require(r[2] >= 1 && r[3] >= 1, "roi", "width and height must be at least 1 px");
-          a.grid.roi = cv::Rect(r[0], r[1], r[2], r[3]);
-        }
-        a.grid.min_active_fraction = min_fraction;
-        if (mask)
-          a.mask = mask_image(*mask, "mask");
-        auto& c = a.correlation;
-        c.search_margin = search_margin;
-        c.coarse_facets = std::move(coarse_facets);
-        c.pass_margin = pass_margin;
-        c.subpixel = dic::subpixel_method_from_name(subpixel);
-        c.refinement = dic::refinement_from_name(refine);
-        c.icgn.max_iterations = max_iterations;
-        c.icgn.tolerance = tolerance;
-        c.icgn.shape_function = dic::shape_function_from_name(shape_function);
-        c.validation.min_zncc = min_zncc;
-        c.validation.min_peak_ratio = min_peak_ratio;
-        c.validation.median_test = median_test;
-        c.validation.median_threshold = median_threshold;
-        c.validation.median_epsilon = median_epsilon;
-        c.validation.replace_outliers = replace_outliers;
-        c.integration_k = integration_k;
-        if (noise_level) {
-          require(*noise_level >= 0, "noise_level", "must not be negative");
-          c.uncertainty.noise_level = *noise_level;
-        }
-        c.uncertainty.estimator = dic::noise_estimator_from_name(noise_estimator);
-        require(threads >= 0 && threads <= 1024, "threads", "must be 0 (all cores) to 1024");
-        dic::set_facet_threads(threads);
-        return correlate(reference, target, std::move(a));
+        return correlate(reference, target,
+                         correlation_settings(
+                             "correlate", facet, step, roi, std::move(mask), min_fraction,
+                             search_margin, std::move(coarse_facets), pass_margin, subpixel, refine,
+                             max_iterations, tolerance, shape_function, min_zncc, min_peak_ratio,
+                             median_test, median_threshold, median_epsilon, replace_outliers,
+                             integration_k, noise_level, noise_estimator, threads));
       },
-      R"(Correlates a pair of grey images (2-D uint8, uint16, float32 or float64 arrays of one
-size) with the engine of `grainflow correlate`, one pair of its Eulerian mode.
-
-facet: W or (W, H) [px]; step: S or (SX, SY) [px]; roi: (x, y, w, h) [px]; mask: 2-D array,
-non-zero = material; subpixel: gaussian, parabolic or gaussian_2d; refine: icgn or none;
-shape_function: IC-GN's first, second or auto (second order where the field curves);
-validation: min_zncc, min_peak_ratio, median_test, median_threshold, median_epsilon [px],
-replace_outliers; integration_k: the k x k integration matrix (odd, 1: off); noise_level:
-the images' noise [grey levels] for sigma_u, sigma_v (None: estimated per pair by
-noise_estimator, residual or image); threads: facet threads (0: all cores).
-
-Returns a dict of ny x nx arrays: x, y (facet centres), u, v (displacement from reference
-to target, v down) [px], status (0 valid, see status_legend), active, zncc, peak_ratio;
-with refine='icgn' also dudx, dudy, dvdx, dvdy, iterations, shape_order (1 or 2), sigma_u,
-sigma_v [px] (NaN
-where none is known) and noise_level; units (name -> unit).)",
-      py::arg("reference"), py::arg("target"), py::kw_only(), py::arg("facet") = 32,
-      py::arg("step") = 16, py::arg("roi") = py::none(), py::arg("mask") = py::none(),
-      py::arg("min_fraction") = 0.5, py::arg("search_margin") = 16,
-      py::arg("coarse_facets") = std::vector<int>{}, py::arg("pass_margin") = 4,
-      py::arg("subpixel") = "gaussian", py::arg("refine") = "icgn", py::arg("max_iterations") = 20,
-      py::arg("tolerance") = 1e-3, py::arg("shape_function") = "first", py::arg("min_zncc") = 0.6,
-      py::arg("min_peak_ratio") = 1.0, py::arg("median_test") = true,
-      py::arg("median_threshold") = 2.0, py::arg("median_epsilon") = 0.1,
-      py::arg("replace_outliers") = false, py::arg("integration_k") = 1,
-      py::arg("noise_level") = py::none(), py::arg("noise_estimator") = "residual",
-      py::arg("threads") = 0);
+      doc.c_str(), py::arg("reference"), py::arg("target"), py::kw_only());
 }
 
 }  // namespace grainflow::python

@@ -29,6 +29,7 @@ PYBIND11_MODULE(grainflow, m) {
   py::register_exception<grainflow::OutputError>(m, "OutputError", PyExc_OSError);
 
   grainflow::python::bind_correlate(m);
+  grainflow::python::bind_series(m);
   grainflow::python::bind_synth(m);
   grainflow::python::bind_readers(m);
 }

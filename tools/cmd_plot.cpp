@@ -334,6 +334,16 @@ class SourceFrames {
     // The series exactly as correlate read it (start, end, stride), so that the stage's
     // frame numbers, positions in that series, address the same files.
     dic::ImageSeriesParams params = result.series();
+    if (result.images().empty()) {
+      if (required_)
+        throw InputError(result.path().string() +
+                         " names no source images (correlated from "
+                         "frames in memory)");
+      log::info("plot: ", result.path().string(),
+                " names no source images (correlated from frames in memory): drawing on a "
+                "grey background");
+      return;
+    }
     std::string failure;
     for (const fs::path& candidate : candidates(result)) {
       params.source = candidate.string();

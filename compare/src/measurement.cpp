@@ -44,7 +44,9 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   m.integration_k = dic->integration_k();
   m.physical = physical;
   m.times = dic->time();
-  m.images = dic->series();
+  // A run correlated from frames in memory (Python) names no images: maps on grey.
+  if (!dic->images().empty())
+    m.images = dic->series();
   m.frame_a = dic->frame_a();
   m.load = [dic](std::size_t pair) {
     MeasuredStage stage;

@@ -184,7 +184,27 @@ ImageSeries::ImageSeries(const ImageSeriesParams& params) : max_image_mb_(params
   size_ = first.size();
 }
 
+ImageSeries ImageSeries::from_frames(std::vector<cv::Mat> frames, const std::string& label) {
+  if (frames.empty())
+    throw InputError(label + ": no frame");
+  ImageSeries series;
+  series.kind_ = Kind::memory;
+  series.frames_ = std::move(frames);
+  for (std::size_t i = 0; i < series.frames_.size(); ++i)
+    series.names_.push_back(label + " frame " + std::to_string(i));
+  // The checks every frame gets when it is read, on all of them now: the caller hands
+  // over the whole series at once.
+  for (int i = 0; i < series.size(); ++i) {
+    const cv::Mat frame = series.read(i);
+    if (i == 0)
+      series.size_ = frame.size();
+  }
+  return series;
+}
+
 std::vector<std::string> ImageSeries::files() const {
+  if (kind_ == Kind::memory)
+    return {};
   if (camera_)
     return camera_->files();
   return container_.empty() ? files_ : std::vector<std::string>{container_};
@@ -233,6 +253,9 @@ cv::Mat ImageSeries::read(int i) {
       }
       case Kind::camera:
         raw = camera_->read(pages_[static_cast<std::size_t>(i)]);
+        break;
+      case Kind::memory:
+        raw = frames_[static_cast<std::size_t>(i)];
         break;
     }
   } catch (const cv::Exception&) {

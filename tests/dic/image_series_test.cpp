@@ -133,3 +133,31 @@ TEST_CASE("corrupt frames and frames of another size are InputErrors naming the 
   p.source = (dir / "junk.tif").string();
   CHECK_THROWS_AS(ImageSeries(p), grainflow::InputError);
 }
+
+TEST_CASE("frames in memory are a series that names no file", "[image_series]") {
+  std::vector<cv::Mat> frames;
+  for (int n = 0; n < 3; ++n)
+    frames.push_back(frame16(n));
+  ImageSeries series = ImageSeries::from_frames(frames, "stack");
+  CHECK(series.kind() == ImageSeries::Kind::memory);
+  CHECK(series.size() == 3);
+  CHECK(series.frame_size() == cv::Size(32, 24));
+  CHECK(series.bit_depth() == 16);
+  CHECK(series.files().empty());
+  CHECK(series.name(2) == "stack frame 2");
+  const cv::Mat second = series.read(1);
+  REQUIRE(second.type() == CV_32F);
+  CHECK(second.at<float>(5, 7) == static_cast<float>(frames[1].at<std::uint16_t>(5, 7)));
+  // The series reads a copy: changing what it returned leaves the frame as it was.
+  cv::Mat changed = series.read(1);
+  changed.setTo(0);
+  CHECK(series.read(1).at<float>(5, 7) == second.at<float>(5, 7));
+
+  CHECK_THROWS_AS(ImageSeries::from_frames({}, "stack"), grainflow::InputError);
+  std::vector<cv::Mat> mixed{frame16(0), cv::Mat(24, 30, CV_16U, cv::Scalar(1))};
+  CHECK_THROWS_WITH(ImageSeries::from_frames(mixed, "stack"),
+                    Catch::Contains("stack frame 1") && Catch::Contains("30x24"));
+  std::vector<cv::Mat> depths{frame16(0), cv::Mat(24, 32, CV_8U, cv::Scalar(1))};
+  CHECK_THROWS_WITH(ImageSeries::from_frames(depths, "stack"),
+                    Catch::Contains("8-bit") && Catch::Contains("16-bit"));
+}

@@ -14,3 +14,8 @@ def test_example_runs():
         bias, scatter = map(float, re.search(axis + r": bias (\S+) px, scatter (\S+) px",
                                              result.stdout).groups())
         assert abs(bias) < 0.01 and scatter < 0.02
+    # The series in m/s: 1 px/frame is 0.1 m/s there, so the same bounds times 0.1.
+    for axis in ("vx", "vy"):
+        bias, scatter = map(float, re.search(axis + r": bias (\S+) m/s, scatter (\S+) m/s",
+                                             result.stdout).groups())
+        assert abs(bias) < 0.001 and scatter < 0.002

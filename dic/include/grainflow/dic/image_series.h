@@ -10,7 +10,9 @@
 //   - a high-speed camera recording: Photron FASTCAM (.cih or .cihx header, given or found
 //     beside the .mraw of the same name) or Phantom (.cine); start/end/stride are positions
 //     in the file, and its header's frame rate, trigger-relative frame numbers and bit depth
-//     are kept in camera() (docs/formats.md says which variants are read).
+//     are kept in camera() (docs/formats.md says which variants are read);
+//   - frames already in memory (from_frames(): a NumPy stack handed over from Python),
+//     which the series holds and which name no file.
 // 8- and 16-bit grey are kept at full precision (CV_32F grey levels, 0..255 or 0..65535);
 // colour is converted to grey (BT.601); a camera's 10..16-bit grey levels are kept as
 // stored (0..4095 for 12 bits). A missing or corrupt frame, or one whose size or bit depth
@@ -62,7 +64,7 @@ struct CameraInfo {
 
 class ImageSeries {
  public:
-  enum class Kind { pattern, glob, multipage, video, camera };
+  enum class Kind { pattern, glob, multipage, video, camera, memory };
 
   // Resolves the frame list and reads the first frame (its size and depth define the
   // series). InputError when nothing matches, a listed file is missing or not a regular
@@ -72,6 +74,9 @@ class ImageSeries {
   ~ImageSeries();
   ImageSeries(ImageSeries&&) noexcept;
   ImageSeries& operator=(ImageSeries&&) noexcept;
+  // A series of frames in memory (grey CV_8U, CV_16U or CV_32F, one size and depth), frame
+  // i named "<label> frame i". InputError for no frame or one of another size or depth.
+  static ImageSeries from_frames(std::vector<cv::Mat> frames, const std::string& label);
 
   Kind kind() const { return kind_; }
   int size() const { return static_cast<int>(names_.size()); }
@@ -82,7 +87,7 @@ class ImageSeries {
 
   // The files the series reads: one per frame (pattern, glob), the one container
   // (multi-page TIFF, video, cine) or a header and its data (.cih and .mraw); for checking
-  // that no output of a run overwrites them.
+  // that no output of a run overwrites them. None for frames in memory.
   std::vector<std::string> files() const;
   // Set for a camera file (Kind::camera), empty otherwise.
   const std::optional<CameraInfo>& camera() const { return camera_info_; }
@@ -91,6 +96,7 @@ class ImageSeries {
 
  private:
   struct Video;
+  ImageSeries() = default;
   Kind kind_ = Kind::pattern;
   std::vector<std::string> names_;  // per frame: what to report
   std::vector<std::string> files_;  // per frame: the file to open (pattern, glob)
@@ -101,6 +107,7 @@ class ImageSeries {
   std::unique_ptr<Video> video_;
   std::unique_ptr<CameraFile> camera_;
   std::optional<CameraInfo> camera_info_;
+  std::vector<cv::Mat> frames_;  // Kind::memory
   double max_image_mb_ = 1024;
 };
 
