@@ -103,8 +103,10 @@ if(GRAINFLOW_SYSTEM_PYTHON)
   set_tests_properties(export_readers_test PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
                                                       TIMEOUT 300)
 endif()
-# An SPH snapshot's SVG figure read back by Python's XML parser: one disc per particle.
-# Skipped (exit 77) where grainflow was built without cairo.
+# Vector figures read back: an SPH snapshot (one disc per particle), a line plot (curves,
+# no picture), a DIC stage (arrows as paths) and compare's maps as SVG and PDF (nine
+# pictures, six colour bars). Skipped (exit 77) where grainflow was built without cairo,
+# after checking plot's and compare's refusals.
 if(GRAINFLOW_SYSTEM_PYTHON)
   add_test(NAME svg_figure_test
            COMMAND ${GRAINFLOW_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/svg_figure_test.py
