@@ -113,7 +113,9 @@ MeasurementSeries open_dic_result(const std::filesystem::path& path) {
   m.layout.facet_height = dic->facet_height();
   m.integration_k = dic->integration_k();
   m.physical = physical;
-  m.images = dic->series();
+  // A run correlated from frames in memory (Python) names no images: maps on grey.
+  if (!dic->images().empty())
+    m.images = dic->series();
   if (dic->lagrangian()) {
     if (!dic->generations().empty())
       log::warn(path.string(), ": its ", dic->generations().size(),
