@@ -318,10 +318,18 @@ double lattice_mass(const Material& m, double dx, double x, Geometry geometry) {
   return m.density * dx * dx * (geometry == Geometry::axisymmetric ? 2.0 * std::numbers::pi * x : 1.0);
 }
 
+// The whole spacings in a length: a length within a thousandth of a spacing of a whole
+// number of them holds that number, so that a spacing written to seven digits (0.001666667
+// for a 50 mm column 30 particles across) does not lose a row, as a plain floor did (29
+// across: a column 3.3 % narrower than given), and as the centre-inside rule of the
+// custom blocks and of 3-D never did.
+long lattice_count(double length, double dx) {
+  return static_cast<long>(std::floor(length / dx + 1e-3));
+}
+
 void fill_block(Particles& p, double x0, double y0, double w, double h, double dx,
                 const Material& m, Geometry geometry) {
-  const auto nx = static_cast<long>(std::floor(w / dx + 1e-9));
-  const auto ny = static_cast<long>(std::floor(h / dx + 1e-9));
+  const long nx = lattice_count(w, dx), ny = lattice_count(h, dx);
   for (long j = 0; j < ny; ++j)
     for (long i = 0; i < nx; ++i) {
       const double x = x0 + (static_cast<double>(i) + 0.5) * dx;
@@ -340,7 +348,8 @@ constexpr double kMaxParticles = 2e7;
 
 void check_particle_count(const Config& c, const std::string& size_key, double w, double h,
                           double dx) {
-  const double n = std::floor(w / dx + 1e-9) * std::floor(h / dx + 1e-9);
+  const double n =
+      static_cast<double>(lattice_count(w, dx)) * static_cast<double>(lattice_count(h, dx));
   if (n > kMaxParticles) {
     c.fail("particles.spacing", "would fill " + size_key + " with " + number(n) +
                                     " particles, more than " + number(kMaxParticles) +

@@ -1,5 +1,6 @@
 // The scenario files resolve and build; bad input ends in a ConfigError naming the key.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -347,6 +348,24 @@ void check_same(const sph::Scenario& a, const sph::Scenario& b) {
 }
 
 }  // namespace
+
+TEST_CASE("a spacing written to seven digits fills whole rows", "[sph][scenario]") {
+  // 50 mm / 0.001666667 m = 29.99998 spacings: 30 across, as the custom blocks' and the 3-D
+  // fill's centre-inside rule gives (a plain floor gave 29, a column 3.3 % narrower).
+  const sph::Scenario s = sph::build_scenario(resolve(
+      "column_collapse.toml", {{"particles.spacing", "0.001666667", ""},
+                               {"column.width", "0.05", ""},
+                               {"column.height", "0.05", ""}}));
+  CHECK(s.particles.size() == 900);
+  const double right = *std::max_element(s.particles.x.begin(), s.particles.x.end());
+  CHECK(right + 0.5 * 0.001666667 == Approx(0.05).margin(1e-6));
+  // A length a whole spacing short of the next row still holds one row less.
+  const sph::Scenario short_column = sph::build_scenario(resolve(
+      "column_collapse.toml", {{"particles.spacing", "0.001666667", ""},
+                               {"column.width", "0.0499", ""},
+                               {"column.height", "0.05", ""}}));
+  CHECK(short_column.particles.size() == 29 * 30);
+}
 
 TEST_CASE("the bundled rigs are custom rigs: the same walls and particles", "[sph][scenario]") {
   check_same(custom(kCustomColumn), sph::build_scenario(resolve("column_collapse.toml", {})));
