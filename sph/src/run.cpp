@@ -511,6 +511,35 @@ constexpr std::uint32_t kFrontNeighbours = 3;
 // thick, which each refinement resolves further out (docs/validation.md, "Column
 // collapse"), while the mass behind a fixed share converges.
 constexpr double kMassFrontShare = 0.99;
+
+// The reach of the first particle, in order of reach, at which the mass summed from the
+// nearest reaches kMassFrontShare of `total`: the farthest twentieth of the particles sorted
+// (selected in linear time; a full sort of a million particles every row cost more than the
+// row's other work), scanned from the far end for the mass beyond the front, and the whole
+// sorted where that twentieth holds too little of the mass.
+double mass_front(std::vector<std::pair<double, double>>& reach_mass, double total) {
+  const std::size_t n = reach_mass.size();
+  if (n == 0)
+    return 0.0;
+  const double beyond = (1.0 - kMassFrontShare) * total;
+  for (std::size_t tail : {std::min(n, std::max<std::size_t>(64, n / 20)), n}) {
+    const auto first = reach_mass.end() - static_cast<std::ptrdiff_t>(tail);
+    std::nth_element(reach_mass.begin(), first, reach_mass.end());
+    std::sort(first, reach_mass.end());
+    // The mass beyond particle k, summed from the far end, until particle k-1 would add more
+    // than `beyond`: k is then the first whose mass from the nearest reaches the share.
+    double after = 0.0;
+    std::size_t k = n - 1;
+    const std::size_t start = n - tail;
+    while (k > start && after + reach_mass[k].second <= beyond) {
+      after += reach_mass[k].second;
+      --k;
+    }
+    if (k > start || start == 0 || after + reach_mass[k].second > beyond)
+      return reach_mass[k].first;
+  }
+  return reach_mass.front().first;
+}
 // In 3-D, runout and the fronts are horizontal distances from the vertical axis x = z = 0
 // (the runout radius of a column collapse).
 template <class S>
@@ -542,14 +571,7 @@ SeriesRow measure(const S& solver, const Gauge& gauge) {
     r.runout = r.height = 0.0;
   if (r.front == -1e300)
     r.front = 0.0;
-  std::sort(reach_mass.begin(), reach_mass.end());
-  double summed = 0.0;
-  for (const auto& [reach, mass] : reach_mass) {
-    summed += mass;
-    r.mass_front = reach;
-    if (summed >= kMassFrontShare * total_mass)
-      break;
-  }
+  r.mass_front = mass_front(reach_mass, total_mass);
   return r;
 }
 

@@ -25,6 +25,7 @@
 #include "grainflow/sph/run.h"
 #include "grainflow/sph/scenario.h"
 #include "scenario_files.h"
+#include "series_csv.h"
 
 using namespace grainflow;
 using config::Config;
@@ -34,14 +35,6 @@ namespace {
 
 sph::Scenario build(const std::string& file, std::vector<Override> overrides) {
   return sph::build_scenario(sph::test::resolve_scenario(file, std::move(overrides)));
-}
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::stringstream in(line);
-  for (std::string f; std::getline(in, f, ',');)
-    fields.push_back(f);
-  return fields;
 }
 
 }  // namespace
@@ -113,20 +106,12 @@ TEST_CASE("axisymmetric column collapse of granular MOP at a = 0.5", "[sph][axis
   const sph::RunSummary summary = sph::run_simulation(s, c, o);
   CHECK(summary.particles == s.particles.size());
   // The last row of the time series: front and height by their names; the units.
-  std::ifstream csv(o.series);
-  std::string header, line, last;
-  std::getline(csv, header);
-  while (std::getline(csv, line))
-    last = line;
-  CHECK_THAT(header, Catch::Contains("kinetic_energy [J]") &&
-                         Catch::Contains("discharged_mass [kg]") &&
-                         Catch::Contains("fy floor [N]") && Catch::Contains("base_load [N]"));
-  const std::vector<std::string> names = split(header), values = split(last);
-  auto column = [&](const std::string& name) {
-    const auto at = std::find(names.begin(), names.end(), name);
-    REQUIRE(at != names.end());
-    return std::stod(values.at(static_cast<std::size_t>(at - names.begin())));
-  };
+  const sph::test::SeriesCsv csv(o.series);
+  // The units of an axisymmetric run's columns: the whole body's.
+  for (const char* name :
+       {"kinetic_energy [J]", "discharged_mass [kg]", "fy floor [N]", "base_load [N]"})
+    CHECK(csv.column(name) < csv.names.size());
+  auto column = [&](const std::string& name) { return csv.last(name); };
   const double front = column("front [m]"), top = column("height [m]");
   const double runout = (front - ri) / ri, law = 1.24 * a;
   INFO("(r - ri)/ri = " << runout << " (Lube et al. 2004: " << law << "), h/ri = " << top / ri

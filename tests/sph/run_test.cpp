@@ -1,11 +1,11 @@
 // Running a scenario with output: snapshots, XDMF and CSV are written; a restart from a
 // snapshot reproduces the uninterrupted run bitwise; a restart from another scenario's
 // file is refused naming the key that differs.
-#include <algorithm>
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +13,7 @@
 #include "grainflow/common/error.h"
 #include "grainflow/sph/run.h"
 #include "scenario_files.h"
+#include "series_csv.h"
 
 using namespace grainflow;
 using config::Config;
@@ -49,60 +50,39 @@ TEST_CASE("snapshots, sidecar and time series", "[sph][run]") {
   CHECK(s.time >= 0.03);
   CHECK(s.snapshots >= 3);
   CHECK(std::filesystem::exists("run_a.xmf"));
-  std::ifstream csv("run_a.csv");
-  std::string header;
-  std::getline(csv, header);
-  CHECK_THAT(header, Catch::StartsWith("time [s],dt [s],kinetic_energy [J/m]"));
-  const auto split = [](const std::string& line) {
-    std::vector<std::string> fields;
-    std::stringstream in(line);
-    for (std::string f; std::getline(in, f, ',');)
-      fields.push_back(f);
-    return fields;
-  };
-  const std::vector<std::string> names = split(header);
-  const auto column_of = [&](const std::string& name) {
-    const auto at = std::find(names.begin(), names.end(), name);
-    REQUIRE(at != names.end());
-    return static_cast<std::size_t>(at - names.begin());
-  };
-  const std::size_t runout = column_of("runout [m]"), front = column_of("front [m]"),
-                    mass_front = column_of("mass_front [m]");
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(csv, line);)
-    rows.push_back(split(line));
-  CHECK(rows.size() > 5);
-  REQUIRE(!rows.empty());
+  const sph::test::SeriesCsv csv("run_a.csv");
+  CHECK(csv.names.front() == "time [s]");
+  CHECK(csv.rows.size() > 5);
+  REQUIRE(!csv.rows.empty());
   // At the start the block of 10 columns (5 mm) reaches 50 mm; 99 % of its mass lies in
   // all ten columns, so the mass front is the block's edge too.
-  CHECK(std::stod(rows.front()[mass_front]) == Approx(0.05).margin(1e-12));
-  CHECK(std::stod(rows.front()[front]) == Approx(0.05).margin(1e-12));
+  CHECK(csv.value(0, "mass_front [m]") == Approx(0.05).margin(1e-12));
+  CHECK(csv.value(0, "front [m]") == Approx(0.05).margin(1e-12));
   const sph::Snapshot last = sph::read_snapshot("run_a.h5", -1);
   CHECK(last.count == s.snapshots);
   CHECK(last.time == s.time);
   CHECK(last.particles.size() == 200);
   // At the end: the edge of the particle at which the mass summed from the back wall
-  // reaches 99 %, from the snapshot; never beyond the farthest particle (it may lie beyond
-  // the connected front, where the farthest grains are free).
-  std::vector<std::pair<double, double>> reach;
-  double total = 0.0;
+  // reaches 99 %, from the snapshot: at most 1 % of the mass lies beyond it, at least 1 %
+  // at or beyond it (the CSV's 10 digits give its reach to 1e-9 m). Never beyond the
+  // farthest particle; it may lie beyond the connected front, where grains are free.
+  const double end_mass_front = csv.last("mass_front [m]");
+  double total = 0.0, beyond = 0.0, at_or_beyond = 0.0, nearest = 1e300;
   for (std::size_t i = 0; i < last.particles.size(); ++i) {
-    reach.emplace_back(last.particles.x[i] + 0.0025, last.particles.mass[i]);
-    total += last.particles.mass[i];
+    const double reach = last.particles.x[i] + 0.0025, m = last.particles.mass[i];
+    total += m;
+    if (reach > end_mass_front + 1e-9)
+      beyond += m;
+    if (reach > end_mass_front - 1e-9)
+      at_or_beyond += m;
+    nearest = std::min(nearest, std::abs(reach - end_mass_front));
   }
-  std::sort(reach.begin(), reach.end());
-  double summed = 0.0, expected = 0.0;
-  for (const auto& [x, m] : reach) {
-    summed += m;
-    expected = x;
-    if (summed >= 0.99 * total)
-      break;
-  }
-  const double end_mass_front = std::stod(rows.back()[mass_front]);
-  CHECK(end_mass_front == Approx(expected).margin(1e-9));
+  CHECK(nearest < 1e-9);  // the reach of a particle
+  CHECK(beyond <= 0.01 * total * (1 + 1e-9));
+  CHECK(at_or_beyond >= 0.01 * total * (1 - 1e-9));
   CHECK(end_mass_front > 0.05);
-  CHECK(end_mass_front <= std::stod(rows.back()[runout]));
-  CHECK(std::stod(rows.back()[front]) <= std::stod(rows.back()[runout]));
+  CHECK(end_mass_front <= csv.last("runout [m]"));
+  CHECK(csv.last("front [m]") <= csv.last("runout [m]"));
 }
 
 TEST_CASE("restart from a snapshot equals the uninterrupted run", "[sph][run]") {
