@@ -220,8 +220,13 @@ void run_calibrate(const config::Config& c) {
               r.polish_steps, r.polish_steps == 1 ? "" : "s", r.objective);
   const std::size_t n = p.parameters.size();
   for (std::size_t k = 0; k < n; ++k) {
-    if (r.converged)
-      std::printf("  %s = %.6g +- %.3g\n", p.parameters[k].key.c_str(), r.best[k], r.sigma[k]);
+    if (r.converged && std::isnan(r.sigma_measurement[k]))
+      std::printf("  %s = %.6g +- %.3g (residual; the measurement gives no uncertainty)\n",
+                  p.parameters[k].key.c_str(), r.best[k], r.sigma[k]);
+    else if (r.converged)
+      std::printf("  %s = %.6g +- %.3g (residual %.3g, measurement noise %.3g)\n",
+                  p.parameters[k].key.c_str(), r.best[k], r.sigma[k], r.sigma_residual[k],
+                  r.sigma_measurement[k]);
     else
       std::printf("  %s = %.6g (best so far)\n", p.parameters[k].key.c_str(), r.best[k]);
   }

@@ -428,6 +428,18 @@ class CalibrationFile {
     if (r.converged) {
       h5::write_dataset(root, "/result/sigma", r.sigma.data(), pdims,
                         {"scenario units", "standard uncertainty of each parameter"});
+      h5::write_dataset(root, "/result/sigma_residual", r.sigma_residual.data(), pdims,
+                        {"scenario units",
+                         "the residual's part of sigma: s^2 (J^T J)^-1, widened by the residual's "
+                         "autocorrelation"});
+      h5::write_dataset(root, "/result/sigma_measurement", r.sigma_measurement.data(), pdims,
+                        {"scenario units",
+                         "the measurement noise's part of sigma: (J^T J)^-1 J^T Sigma J (J^T J)^-1 "
+                         "(NaN: the measurement gives no uncertainty)"});
+      h5::write_attribute(group.get(), "measured_points",
+                          static_cast<std::int64_t>(r.measured_points));
+      h5::write_attribute(group.get(), "unmeasured_points",
+                          static_cast<std::int64_t>(r.unmeasured_points));
       h5::write_dataset(root, "/result/correlation", r.correlation.data(), {p, p},
                         {"-", "correlation of the parameters' errors"});
       h5::write_attribute(group.get(), "residual_rms", r.residual_rms);
@@ -554,6 +566,107 @@ void write_plot(const fs::path& path, const CalibrationParams& params, const Cal
   out.commit();
 }
 
+// The correlation of two facets' errors d grid steps apart along one axis: the share of
+// the window's pixels they have in common, 1 − |d| step / width, and after a k × k
+// integration matrix the correlation of two such means (the DIC's model of its own
+// integration, docs/validation.md). Index d = 0, 1, ... up to the last non-zero one.
+std::vector<double> overlap_correlation(double step, int width, int k) {
+  const int half = (std::max(k, 1) - 1) / 2;
+  const auto raw = [&](int a) {
+    return a == 0 ? 1.0 : std::max(0.0, 1.0 - std::abs(a) * step / static_cast<double>(width));
+  };
+  const auto pooled = [&](int d) {
+    double sum = 0;
+    for (int u = -half; u <= half; ++u) {
+      for (int v = -half; v <= half; ++v)
+        sum += raw(d + u - v);
+    }
+    return sum;
+  };
+  std::vector<double> rho;
+  const double centre = pooled(0);
+  for (int d = 0; d == 0 || rho.back() > 0; ++d)
+    rho.push_back(pooled(d) / centre);
+  rho.pop_back();
+  return rho;
+}
+
+// Jᵀ Σ J of the residual's Jacobian `j` (rows: stage, common point, component) and the
+// covariance Σ of the weighted measured velocities, w σ per point, correlated between
+// overlapping facets (overlap_correlation) of one stage and component; `independent` the
+// same with Σ diagonal. Points without a measured σ are left out and counted.
+struct MeasurementNoise {
+  Eigen::MatrixXd correlated, independent;
+  std::size_t points = 0, missing = 0;
+};
+
+MeasurementNoise measurement_noise_moments(const MeasurementSeries& measurement, std::size_t stages,
+                                           const std::vector<std::uint8_t>& common,
+                                           const std::vector<double>& weight,
+                                           const std::vector<std::vector<double>>& sigma,
+                                           const Eigen::MatrixXd& j) {
+  const FacetLayout& layout = measurement.layout;
+  const int nx = layout.nx(), ny = layout.ny();
+  const std::size_t n = layout.size();
+  const Eigen::Index q = j.cols();
+  const auto step = [](const std::vector<double>& centres) {
+    return centres.size() > 1 ? std::abs(centres[1] - centres[0])
+                              : std::numeric_limits<double>::infinity();
+  };
+  const std::vector<double> rho_x =
+      overlap_correlation(step(layout.centre_x), layout.facet_width, measurement.integration_k);
+  const std::vector<double> rho_y =
+      overlap_correlation(step(layout.centre_y), layout.facet_height, measurement.integration_k);
+  MeasurementNoise out;
+  out.correlated = Eigen::MatrixXd::Zero(q, q);
+  out.independent = Eigen::MatrixXd::Zero(q, q);
+  // Per point and component the row of J scaled by the point's w σ (0: not compared or no
+  // σ), then Σ_i Σ_j ρ_ij g_i g_jᵀ over neighbours within the correlation's reach.
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(2 * n), q);
+  const auto reach_x = static_cast<int>(rho_x.size()), reach_y = static_cast<int>(rho_y.size());
+  Eigen::Index row = 0;
+  for (std::size_t s = 0; s < stages; ++s) {
+    g.setZero();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!common[s * n + i])
+        continue;
+      for (std::size_t c = 0; c < 2; ++c, ++row) {
+        const double sd = sigma[s][2 * i + c];
+        if (!std::isfinite(sd)) {
+          ++out.missing;
+          continue;
+        }
+        ++out.points;
+        g.row(static_cast<Eigen::Index>(2 * i + c)) = weight[s * n + i] * sd * j.row(row);
+      }
+    }
+    out.independent += g.transpose() * g;
+    for (int iy = 0; iy < ny; ++iy) {
+      for (int ix = 0; ix < nx; ++ix) {
+        const auto i = static_cast<std::size_t>(iy * nx + ix);
+        for (int dy = -(reach_y - 1); dy < reach_y; ++dy) {
+          const int jy = iy + dy;
+          if (jy < 0 || jy >= ny)
+            continue;
+          for (int dx = -(reach_x - 1); dx < reach_x; ++dx) {
+            const int jx = ix + dx;
+            if (jx < 0 || jx >= nx)
+              continue;
+            const double rho = rho_x[static_cast<std::size_t>(std::abs(dx))] *
+                               rho_y[static_cast<std::size_t>(std::abs(dy))];
+            const auto k = static_cast<std::size_t>(jy * nx + jx);
+            for (std::size_t c = 0; c < 2; ++c) {
+              out.correlated += rho * g.row(static_cast<Eigen::Index>(2 * i + c)).transpose() *
+                                g.row(static_cast<Eigen::Index>(2 * k + c));
+            }
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 CalibrationResult calibrate(const MeasurementSeries& measurement,
@@ -606,8 +719,21 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   }
   const std::size_t parts = regions.empty() ? 1 : regions.size();
   std::vector<std::vector<double>> speed;
+  // The measurement's standard uncertainty per stage and point (vx, vy interleaved), per
+  // simulated second as the speeds; NaN where the measurement gives none.
+  std::vector<std::vector<double>> measured_sigma;
   for (const std::size_t s : params.stages) {
     MeasuredStage m = measurement.load(s);
+    {
+      const std::size_t n = m.usable.size();
+      const bool given = m.sigma_vx.size() == n && m.sigma_vy.size() == n;
+      std::vector<double> sigma(2 * n, std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t i = 0; given && i < n; ++i) {
+        sigma[2 * i] = m.sigma_vx[i] / params.comparison.alignment.time_rate;
+        sigma[2 * i + 1] = m.sigma_vy[i] / params.comparison.alignment.time_rate;
+      }
+      measured_sigma.push_back(std::move(sigma));
+    }
     std::vector<double> stage_speed;
     for (std::size_t k = 0; k < parts; ++k) {
       double sum = 0;
@@ -928,25 +1054,59 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       if (jacobian.col(static_cast<Eigen::Index>(k)).squaredNorm() > 0)
         moving.push_back(static_cast<Eigen::Index>(k));
     }
-    result.sigma.assign(p, std::numeric_limits<double>::infinity());
-    result.correlation.assign(p * p, std::numeric_limits<double>::quiet_NaN());
+    const double inf = std::numeric_limits<double>::infinity();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    result.sigma.assign(p, inf);
+    result.sigma_residual.assign(p, inf);
+    result.sigma_measurement.assign(p, nan);
+    result.correlation.assign(p * p, nan);
     if (!moving.empty()) {
-      Eigen::MatrixXd j(jacobian.rows(), static_cast<Eigen::Index>(moving.size()));
-      for (std::size_t a = 0; a < moving.size(); ++a)
-        j.col(static_cast<Eigen::Index>(a)) = jacobian.col(moving[a]);
-      const Eigen::MatrixXd normal = j.transpose() * j;
-      const Eigen::MatrixXd covariance =
-          result.independence * s2 * normal.completeOrthogonalDecomposition().pseudoInverse();
-      for (std::size_t a = 0; a < moving.size(); ++a) {
-        const auto ka = static_cast<std::size_t>(moving[a]);
-        const double var = covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a));
-        result.sigma[ka] = var > 0 ? std::sqrt(var) : std::numeric_limits<double>::infinity();
-        for (std::size_t b = 0; b < moving.size(); ++b) {
-          const auto kb = static_cast<std::size_t>(moving[b]);
-          const double vb = covariance(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
-          result.correlation[ka * p + kb] =
-              covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) /
-              std::sqrt(var * vb);
+      const auto q = static_cast<Eigen::Index>(moving.size());
+      Eigen::MatrixXd j(jacobian.rows(), q);
+      for (Eigen::Index a = 0; a < q; ++a)
+        j.col(a) = jacobian.col(moving[static_cast<std::size_t>(a)]);
+      const Eigen::MatrixXd inverse =
+          (j.transpose() * j).completeOrthogonalDecomposition().pseudoInverse();
+      const Eigen::MatrixXd residual_part = result.independence * s2 * inverse;
+      // The measurement's own noise carried through the least-squares estimate by the
+      // sandwich (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹ (Seber & Wild 1989, §2.1), Σ the covariance of
+      // the weighted measured velocities. A pixel two facets share carries the same noise
+      // into both: their errors correlate by the share of pixels in common, the model the
+      // DIC's own k × k integration uses (docs/validation.md), carried through that
+      // integration here as well. Components and stages are taken as independent.
+      const MeasurementNoise noise =
+          measurement_noise_moments(measurement, stages, common, weight, measured_sigma, j);
+      result.measured_points = noise.points;
+      result.unmeasured_points = noise.missing;
+      Eigen::MatrixXd covariance = residual_part;
+      Eigen::MatrixXd measurement_part;
+      if (noise.points > 0) {
+        measurement_part = inverse * noise.correlated * inverse;
+        covariance += measurement_part;
+        const Eigen::MatrixXd independent = inverse * noise.independent * inverse;
+        for (Eigen::Index a = 0; a < q; ++a) {
+          log::info(
+              "calibrate: ",
+              params.parameters[static_cast<std::size_t>(moving[static_cast<std::size_t>(a)])].key,
+              ": measurement part ", std::sqrt(std::max(0.0, measurement_part(a, a))), " (",
+              std::sqrt(std::max(0.0, independent(a, a))), " were the facets' errors independent)");
+        }
+      }
+      if (noise.missing > 0)
+        log::warn("calibrate: ", noise.missing, " of ", noise.missing + noise.points,
+                  " compared points carry no measurement uncertainty: the measurement part "
+                  "leaves them out");
+      const auto root = [&](double var) { return var > 0 ? std::sqrt(var) : inf; };
+      for (Eigen::Index a = 0; a < q; ++a) {
+        const auto ka = static_cast<std::size_t>(moving[static_cast<std::size_t>(a)]);
+        const double var = covariance(a, a);
+        result.sigma[ka] = root(var);
+        result.sigma_residual[ka] = root(residual_part(a, a));
+        if (noise.points > 0)
+          result.sigma_measurement[ka] = std::sqrt(std::max(0.0, measurement_part(a, a)));
+        for (Eigen::Index b = 0; b < q; ++b) {
+          const auto kb = static_cast<std::size_t>(moving[static_cast<std::size_t>(b)]);
+          result.correlation[ka * p + kb] = covariance(a, b) / std::sqrt(var * covariance(b, b));
         }
       }
     }
@@ -1007,6 +1167,18 @@ CalibrationResult read_calibration_result(const fs::path& path) {
   if (r.converged) {
     r.sigma = h5::read_dataset<double>(root, "/result/sigma").data;
     r.correlation = h5::read_dataset<double>(root, "/result/correlation").data;
+    // Version 1 files hold the residual's part alone.
+    if (h5::exists(root, "/result/sigma_measurement")) {
+      r.sigma_residual = h5::read_dataset<double>(root, "/result/sigma_residual").data;
+      r.sigma_measurement = h5::read_dataset<double>(root, "/result/sigma_measurement").data;
+      r.measured_points =
+          static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "measured_points"));
+      r.unmeasured_points =
+          static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "unmeasured_points"));
+    } else {
+      r.sigma_residual = r.sigma;
+      r.sigma_measurement.assign(r.sigma.size(), std::numeric_limits<double>::quiet_NaN());
+    }
     r.residual_rms = h5::read_real_attribute(group.get(), "residual_rms");
     r.independence = h5::read_real_attribute(group.get(), "independence");
     const std::vector<double> rho = h5::read_reals_attribute(group.get(), "autocorrelation");

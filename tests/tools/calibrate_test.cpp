@@ -2,7 +2,8 @@
 // known material parameters, filmed (render) and measured (correlate), then calibrated
 // from a wrong start. The recovered values must lie near the truth and the truth within
 // their reported uncertainty; a calibration stopped by its evaluation budget and resumed
-// must end bit for bit where the uninterrupted one does.
+// must end bit for bit where the uninterrupted one does; the image noise's part of the
+// uncertainty must grow with the noise.
 
 #include <unistd.h>
 
@@ -73,6 +74,19 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   CHECK(std::abs(best[1] - kTrueWall) < 0.03);
   CHECK(std::abs(best[0] - kTrueFriction) < 2 * sigma[0]);
   CHECK(std::abs(best[1] - kTrueWall) < 2 * sigma[1]);
+  // The uncertainty's two parts: σ² is their sum, and the 1 % image noise's part is small
+  // against the residual's (docs/validation.md: 0.023° against 1.24°).
+  const auto sigma_residual = dataset(twin / "cal.h5", "/result/sigma_residual");
+  const auto sigma_noise = dataset(twin / "cal.h5", "/result/sigma_measurement");
+  REQUIRE(sigma_residual.size() == 2);
+  REQUIRE(sigma_noise.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    CHECK(sigma[k] * sigma[k] ==
+          Approx(sigma_residual[k] * sigma_residual[k] + sigma_noise[k] * sigma_noise[k])
+              .epsilon(1e-12));
+    CHECK(sigma_noise[k] > 0);
+    CHECK(sigma_noise[k] < 0.2 * sigma_residual[k]);
+  }
   CHECK(fs::exists(twin / "cal_best.h5"));
   CHECK(fs::file_size(twin / "cal_objective.png") > 1000);
 
@@ -158,6 +172,56 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     CHECK_FALSE(fs::exists(twin / "air.h5"));
   }
 
+  // The same film with 3 % image noise: the DIC's σ grows with it, and so must the
+  // measurement's part of the parameters' uncertainty. A short calibration from the 1 %
+  // optimum (first step and tolerance 0.05 of the bounds, no polish, no profile: 11 runs)
+  // keeps the Jacobian where the 1 % one was taken; the part is expected about three
+  // times as large (4.3 and 4.6 times from the full calibrations, docs/validation.md).
+  {
+    r =
+        run("render -q twin/truth.h5 --camera.width 420 --camera.height 100 --scale 0.5 "
+            "--camera.origin 10,90 --fps 100 --time.start 0.04 -n 11 -o 'twin/noisy_%02d.png' "
+            "--camera.noise 0.03 --truth twin/noisy_truth.h5");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    r =
+        run("correlate -q --images 'twin/noisy_%02d.png' --facet 24 --step 12 --scale 0.5 "
+            "--camera.origin 10,90 --fps 100 --camera.y_axis up --camera.start_time 0.04 "
+            "-o twin/dic_noisy.h5");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    char toml[1024];
+    std::snprintf(toml, sizeof toml,
+                  "[scenario]\nfile = \"data/calibrate/column.toml\"\n"
+                  "[measurement]\nfile = \"twin/dic_noisy.h5\"\n"
+                  "[[parameters]]\nkey = \"material.friction_angle\"\nlower = 20.0\n"
+                  "upper = 40.0\nstart = %.17g\n"
+                  "[[parameters]]\nkey = \"walls.friction\"\nlower = 0.1\nupper = 0.8\n"
+                  "start = %.17g\n"
+                  "[optimiser]\ntolerance = 0.05\ninitial_step = 0.05\npolish_steps = 0\n"
+                  "[uncertainty]\nprofile_points = 0\n[filter]\nmin_fraction = 0.9\n",
+                  best[0], best[1]);
+    {
+      std::FILE* f = std::fopen((twin / "noisy.toml").c_str(), "w");
+      REQUIRE(f);
+      std::fputs(toml, f);
+      std::fclose(f);
+    }
+    r = run("calibrate -q --config twin/noisy.toml -o twin/noisy.h5");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const auto noisy = dataset(twin / "noisy.h5", "/result/sigma_measurement");
+    REQUIRE(noisy.size() == 2);
+    std::printf(
+        "measurement part of the uncertainty, 1 %% -> 3 %% image noise: friction angle %.4g -> "
+        "%.4g deg, wall friction %.4g -> %.4g\n",
+        sigma_noise[0], noisy[0], sigma_noise[1], noisy[1]);
+    for (std::size_t k = 0; k < 2; ++k) {
+      CHECK(noisy[k] > 1.5 * sigma_noise[k]);
+      CHECK(noisy[k] < 8 * sigma_noise[k]);
+    }
+  }
+
   // Stopped by its budget, then resumed with the full one: bit for bit the uninterrupted
   // calibration.
   {
@@ -172,8 +236,9 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     REQUIRE(r.exit_code == 0);
     CHECK_THAT(r.output, Catch::Contains("8 replayed"));
     for (const char* name :
-         {"/result/best", "/result/sigma", "/result/correlation", "/result/stage_rmse",
-          "/result/profile_objective", "/evaluations/parameters", "/evaluations/objective"}) {
+         {"/result/best", "/result/sigma", "/result/sigma_residual", "/result/sigma_measurement",
+          "/result/correlation", "/result/stage_rmse", "/result/profile_objective",
+          "/evaluations/parameters", "/evaluations/objective"}) {
       INFO(name);
       const auto a = dataset(twin / "cal.h5", name);
       const auto b = dataset(twin / "part.h5", name);

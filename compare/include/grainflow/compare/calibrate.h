@@ -27,6 +27,20 @@
 // next): the covariance is scaled by the variance inflation of the residual's measured
 // lag-one autocorrelations along x, y and the stages, Π (1 + ρ) / (1 − ρ).
 //
+// The measurement's own noise, carried into the parameters: where the measurement gives a
+// standard uncertainty per point (a grainflow DIC result's sigma_vx, sigma_vy), the
+// covariance of the least-squares estimate due to it is the sandwich
+// (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹ (Seber & Wild 1989, §2.1), Σ the covariance of the weighted
+// measured velocities: (w σ)² on its diagonal, w the point's weight in the residual; two
+// facets whose windows overlap share pixels and so noise, correlated by the share of
+// pixels in common (1 − |Δx|/w)(1 − |Δy|/h), carried through the DIC's k × k integration
+// matrix (the model of the DIC's own σ after integration); the two components and the
+// stages are taken as independent. The residual's autocorrelation widening does not
+// apply to this part: it measures the structure of the misfit, whose noise share this
+// part already holds. The reported covariance is the sum of the two parts. The residual
+// part already contains the noise's share of the misfit, so the sum counts it twice: it
+// errs on the wide side, by about √2 where the noise dominates the residual.
+//
 // Every evaluation is appended to the calibration file (docs/formats.md, kind
 // "calibration") and flushed, so an interrupted calibration resumes: recorded points are
 // replayed without simulating (BOBYQA is deterministic, so it follows the same path) and
@@ -49,7 +63,8 @@
 namespace grainflow::compare {
 
 // 1: /evaluations, /curvature, /result (docs/formats.md).
-inline constexpr int kCalibrationFormatVersion = 1;
+// 2: /result/sigma_residual, /result/sigma_measurement; /result/sigma their sum's root.
+inline constexpr int kCalibrationFormatVersion = 2;
 
 struct CalibrationParameter {
   std::string key;  // a real-valued scenario key ("material.friction_angle")
@@ -93,6 +108,12 @@ struct CalibrationResult {
   // Standard uncertainty of each parameter (infinite where the velocity field does not
   // determine it) and their correlation (p × p, row-major); empty without convergence.
   std::vector<double> sigma, correlation;
+  // The two parts of sigma² (each infinite or NaN where sigma is): the residual's,
+  // s² (JᵀJ)⁻¹ widened by `independence`, and the measurement noise's through the
+  // sandwich (NaN where the measurement gives no uncertainty).
+  std::vector<double> sigma_residual, sigma_measurement;
+  std::size_t measured_points = 0;    // compared velocity components with a measured σ
+  std::size_t unmeasured_points = 0;  // and without one (left out of the measurement part)
   double residual_rms = 0;  // s, the normalised residual's standard deviation
   double independence = 1;  // grid points per independent error, Π (1 + ρ) / (1 − ρ)
   std::array<double, 3> autocorrelation{};  // ρ of the residual along x, y, the stages
