@@ -220,7 +220,10 @@ void run_calibrate(const config::Config& c) {
               r.polish_steps, r.polish_steps == 1 ? "" : "s", r.objective);
   const std::size_t n = p.parameters.size();
   for (std::size_t k = 0; k < n; ++k) {
-    if (r.converged && std::isnan(r.sigma_measurement[k]))
+    if (r.converged && !std::isfinite(r.sigma[k]))
+      std::printf("  %s = %.6g (not determined by the measurement)\n", p.parameters[k].key.c_str(),
+                  r.best[k]);
+    else if (r.converged && std::isnan(r.sigma_measurement[k]))
       std::printf("  %s = %.6g +- %.3g (residual; the measurement gives no uncertainty)\n",
                   p.parameters[k].key.c_str(), r.best[k], r.sigma[k]);
     else if (r.converged)

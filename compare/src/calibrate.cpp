@@ -568,8 +568,9 @@ void write_plot(const fs::path& path, const CalibrationParams& params, const Cal
 
 // The correlation of two facets' errors d grid steps apart along one axis: the share of
 // the window's pixels they have in common, 1 − |d| step / width, and after a k × k
-// integration matrix the correlation of two such means (the DIC's model of its own
-// integration, docs/validation.md). Index d = 0, 1, ... up to the last non-zero one.
+// integration matrix the correlation of two such means (the model by which the DIC pools
+// its own σ, dic/uncertainty.h; the grid's edges, where a block is cut, are not told
+// apart). Index d = 0, 1, ... up to the last non-zero one.
 std::vector<double> overlap_correlation(double step, int width, int k) {
   const int half = (std::max(k, 1) - 1) / 2;
   const auto raw = [&](int a) {
