@@ -80,6 +80,12 @@ config::Schema calibrate_schema() {
                             "Evaluations along each parameter's bounds for the plot (0: none)");
   profile.min = 0;
   profile.max = 1000;
+  auto& parallel = s.integer("uncertainty.parallel_runs", 1,
+                             "Simulations at once for the Jacobian's stencil and the profile, "
+                             "whose runs are independent (each with its own solver.threads; the "
+                             "result is the same bits as one after another)");
+  parallel.min = 1;
+  parallel.max = 64;
 
   add_alignment_keys(s);
   add_grid_keys(s);
@@ -90,7 +96,7 @@ config::Schema calibrate_schema() {
 // The keys that do not change a calibration's result: a resume may give them anew.
 bool is_result_key(const std::string& key) {
   return key != "optimiser.max_evaluations" && key != "restart.resume" &&
-         key.rfind("output.", 0) != 0;
+         key != "uncertainty.parallel_runs" && key.rfind("output.", 0) != 0;
 }
 
 std::string number(double v) {
@@ -159,6 +165,7 @@ void run_calibrate(const config::Config& c) {
   p.curvature_step = c.real("uncertainty.step");
   p.polish_steps = c.integer("optimiser.polish_steps");
   p.profile_points = c.integer("uncertainty.profile_points");
+  p.parallel_runs = c.integer("uncertainty.parallel_runs");
   if (p.profile_points == 1)
     c.fail("uncertainty.profile_points", "0 (no plot) or at least 2");
   p.output = c.string("output.file");
@@ -177,7 +184,8 @@ void run_calibrate(const config::Config& c) {
     if (const auto d = config::first_difference(before, c, is_result_key)) {
       c.fail(d->key, "cannot resume " + p.output.string() + ": " + d->key + " was " + d->value +
                          " in the calibration begun, " + d->other_value +
-                         " now (only optimiser.max_evaluations and output.* may differ)");
+                         " now (only optimiser.max_evaluations, uncertainty.parallel_runs and "
+                         "output.* may differ)");
     }
   };
 

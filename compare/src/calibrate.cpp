@@ -8,11 +8,13 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <future>
 #include <limits>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 
 #include "grainflow/common/atomic_file.h"
@@ -166,11 +168,16 @@ class Evaluator {
     sph::run_simulation(scenario, config, options);
   }
 
-  Evaluation evaluate(const std::vector<double>& values, bool fields, bool check_overlap) const {
+  // `slot`: which of the runs at once (its own scratch file).
+  Evaluation evaluate(const std::vector<double>& values, bool fields, bool check_overlap,
+                      std::size_t slot = 0) const {
     const auto start = std::chrono::steady_clock::now();
-    ScratchRun run{scratch_, sidecar_path(scratch_, ".xmf"), sidecar_path(scratch_, ".csv")};
-    simulate(values, scratch_);
-    const SimulationSeries sim = open_simulation(scratch_);
+    fs::path scratch = scratch_;
+    if (slot > 0)
+      scratch.replace_extension(std::to_string(slot) + ".h5");
+    ScratchRun run{scratch, sidecar_path(scratch, ".xmf"), sidecar_path(scratch, ".csv")};
+    simulate(values, scratch);
+    const SimulationSeries sim = open_simulation(scratch);
     ComparisonParams comparison = params_.comparison;
     if (!(comparison.resample.smoothing_length > 0))
       comparison.resample.smoothing_length = sim.smoothing_length;
@@ -723,8 +730,10 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   // The measurement's standard uncertainty per stage and point (vx, vy interleaved), per
   // simulated second as the speeds; NaN where the measurement gives none.
   std::vector<std::vector<double>> measured_sigma;
+  auto stage_cache = std::make_shared<std::map<std::size_t, MeasuredStage>>();
   for (const std::size_t s : params.stages) {
     MeasuredStage m = measurement.load(s);
+    stage_cache->emplace(s, m);
     {
       const std::size_t n = m.usable.size();
       const bool given = m.sigma_vx.size() == n && m.sigma_vy.size() == n;
@@ -760,7 +769,22 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     }
     speed.push_back(std::move(stage_speed));
   }
-  Evaluator eval(measurement, params, params.stages, speed);
+  // The chosen stages held in memory: every run compares with them, and runs at once must
+  // not share the measurement's file (measurement.h: one thread).
+  MeasurementSeries held = measurement;
+  held.load = [stage_cache](std::size_t s) { return stage_cache->at(s); };
+  Evaluator eval(held, params, params.stages, speed);
+  std::size_t runs_at_once =
+      static_cast<std::size_t>(std::max<std::int64_t>(1, params.parallel_runs));
+  if (runs_at_once > 1) {
+    hbool_t threadsafe = 0;
+    if (H5is_library_threadsafe(&threadsafe) < 0 || !threadsafe) {
+      log::warn(
+          "calibrate: this HDF5 library is not thread-safe: the runs of "
+          "uncertainty.parallel_runs go one after another");
+      runs_at_once = 1;
+    }
+  }
 
   // Scenario TOML without the calibration's own output: what a resume must agree with.
   const std::string scenario_toml = start_config.to_toml();
@@ -784,11 +808,14 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     }
     return v;
   };
+  // Evaluations run ahead by `prefetch` below: not replayed when looked up.
+  std::set<std::pair<Kind, std::vector<double>>> prefetched;
   // The recorded evaluation at `values` of `kind`, or a new one (simulated and appended).
   const auto lookup = [&](Kind kind, const std::vector<double>& values, bool first) {
     Table& table = tables[static_cast<std::size_t>(kind)];
     if (const auto it = table.find(values); it != table.end()) {
-      ++result.replayed;
+      if (prefetched.erase({kind, values}) == 0)
+        ++result.replayed;
       return it->second;
     }
     if (interrupt_requested())
@@ -801,6 +828,53 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     ++result.simulated;
     simulated_seconds.push_back(e.seconds);
     return e;
+  };
+
+  // The evaluations of `kind` at `points` not yet recorded, `runs_at_once` simulations at a
+  // time, then recorded in the order given: the file and every result are those of
+  // running them one after another (each run is deterministic, whatever runs beside it).
+  const auto prefetch = [&](Kind kind, const std::vector<std::vector<double>>& points) {
+    if (runs_at_once < 2)
+      return;
+    Table& table = tables[static_cast<std::size_t>(kind)];
+    std::vector<std::vector<double>> missing;
+    for (const std::vector<double>& values : points) {
+      if (table.find(values) == table.end() &&
+          std::find(missing.begin(), missing.end(), values) == missing.end())
+        missing.push_back(values);
+    }
+    for (std::size_t first = 0; first < missing.size(); first += runs_at_once) {
+      if (interrupt_requested())
+        throw Interrupted("interrupted: " + params.output.string() +
+                          " holds every evaluation "
+                          "so far; rerun with --resume to continue");
+      const std::size_t last = std::min(missing.size(), first + runs_at_once);
+      std::vector<std::future<Evaluation>> running;
+      for (std::size_t i = first; i < last; ++i) {
+        running.push_back(std::async(std::launch::async, [&, i] {
+          return eval.evaluate(missing[i], kind == Kind::curvature, false, i - first);
+        }));
+      }
+      std::vector<Evaluation> done;
+      std::exception_ptr error;
+      for (auto& f : running) {
+        try {
+          done.push_back(f.get());
+        } catch (...) {
+          if (!error)
+            error = std::current_exception();
+        }
+      }
+      if (error)
+        std::rethrow_exception(error);
+      for (Evaluation& e : done) {
+        file.append(kind, e);
+        ++result.simulated;
+        simulated_seconds.push_back(e.seconds);
+        prefetched.insert({kind, e.parameters});
+        table[e.parameters] = std::move(e);
+      }
+    }
   };
 
   double best_objective = std::numeric_limits<double>::infinity();
@@ -889,7 +963,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         const auto& q = params.parameters[k];
         centre[k] = (values[k] - q.lower) / (q.upper - q.lower);
       }
-      lin.stencil.push_back(lookup(Kind::curvature, values, false));
+      std::vector<std::vector<double>> points{values};
       std::vector<double> spans(p);
       for (std::size_t k = 0; k < p; ++k) {
         std::vector<double> up = centre, down = centre;
@@ -899,9 +973,12 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         vu[k] = physical(up)[k];
         vd[k] = physical(down)[k];
         spans[k] = vu[k] - vd[k];
-        lin.stencil.push_back(lookup(Kind::curvature, vu, false));
-        lin.stencil.push_back(lookup(Kind::curvature, vd, false));
+        points.push_back(vu);
+        points.push_back(vd);
       }
+      prefetch(Kind::curvature, points);
+      for (const std::vector<double>& point : points)
+        lin.stencil.push_back(lookup(Kind::curvature, point, false));
       lin.common.assign(stages * n, 1);
       for (const Evaluation& e : lin.stencil) {
         for (std::size_t i = 0; i < lin.common.size(); ++i)
@@ -1123,6 +1200,17 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       const auto points = static_cast<std::size_t>(params.profile_points);
       result.profile_values.assign(p, {});
       result.profile_objective.assign(p, {});
+      {
+        std::vector<std::vector<double>> along;
+        for (std::size_t k = 0; k < p; ++k) {
+          for (std::size_t i = 0; i < points; ++i) {
+            std::vector<double> y = centre;
+            y[k] = static_cast<double>(i) / static_cast<double>(points - 1);
+            along.push_back(physical(y));
+          }
+        }
+        prefetch(Kind::profile, along);
+      }
       for (std::size_t k = 0; k < p; ++k) {
         for (std::size_t i = 0; i < points; ++i) {
           std::vector<double> y = centre;

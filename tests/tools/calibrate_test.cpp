@@ -223,7 +223,7 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
   }
 
   // Stopped by its budget, then resumed with the full one: bit for bit the uninterrupted
-  // calibration.
+  // calibration, also with the resumed part's stencil and profile run two at a time.
   {
     r =
         run("calibrate --config data/calibrate/calibrate.toml -o twin/part.h5 "
@@ -231,7 +231,9 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     CHECK_THAT(r.output, Catch::Contains("not converged after 8 evaluations"));
-    r = run("calibrate --config data/calibrate/calibrate.toml -o twin/part.h5 --resume");
+    r =
+        run("calibrate --config data/calibrate/calibrate.toml -o twin/part.h5 --resume "
+            "--uncertainty.parallel_runs 2");
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
     CHECK_THAT(r.output, Catch::Contains("8 replayed"));

@@ -46,8 +46,11 @@
 // replayed without simulating (BOBYQA is deterministic, so it follows the same path) and
 // the result is bit for bit that of an uninterrupted calibration.
 //
-// Threading: one calibration per process at a time (HDF5, the solver's OpenMP threads);
-// evaluations run one after another.
+// Threading: one calibration per process at a time (HDF5, the solver's OpenMP threads).
+// The optimiser's evaluations run one after another; the Jacobian's stencil and the
+// profile run `parallel_runs` simulations at once (std::async, each its own scratch file;
+// only with a thread-safe HDF5 library, else one after another), recorded in the order a
+// sequential calibration records them, so the file and the result are the same bits.
 
 #include <array>
 #include <cstdint>
@@ -85,6 +88,9 @@ struct CalibrationParams {
   double curvature_step = 0.02;           // central-difference step, scaled
   std::int64_t polish_steps = 3;          // Gauss–Newton steps after BOBYQA (0: none)
   std::int64_t profile_points = 9;        // objective along each parameter's bounds (0: none)
+  // Simulations at once for the Jacobian's stencil and the profile, whose runs do not
+  // depend on each other (1: one after another); each run keeps its own solver.threads.
+  std::int64_t parallel_runs = 1;
   std::filesystem::path output;           // the calibration file (HDF5)
   std::filesystem::path best_simulation;  // the best run's simulation file
   std::filesystem::path plot;             // PNG of the objective along each parameter
