@@ -855,18 +855,20 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
           return eval.evaluate(missing[i], kind == Kind::curvature, false, i - first);
         }));
       }
+      // Every run is waited for; those before the first that failed are kept, as one
+      // after another would have kept them.
       std::vector<Evaluation> done;
       std::exception_ptr error;
       for (auto& f : running) {
         try {
-          done.push_back(f.get());
+          Evaluation e = f.get();
+          if (!error)
+            done.push_back(std::move(e));
         } catch (...) {
           if (!error)
             error = std::current_exception();
         }
       }
-      if (error)
-        std::rethrow_exception(error);
       for (Evaluation& e : done) {
         file.append(kind, e);
         ++result.simulated;
@@ -874,6 +876,8 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         prefetched.insert({kind, e.parameters});
         table[e.parameters] = std::move(e);
       }
+      if (error)
+        std::rethrow_exception(error);
     }
   };
 
