@@ -1151,9 +1151,10 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
           (j.transpose() * j).completeOrthogonalDecomposition().pseudoInverse();
       const Eigen::MatrixXd residual_part = result.independence * s2 * inverse;
       // The measurement's own noise carried through the least-squares estimate by the
-      // sandwich (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹ (Seber & Wild 1989, §2.1), Σ the covariance of
-      // the weighted measured velocities. A pixel two facets share carries the same noise
-      // into both: their errors correlate by the share of pixels in common, the model the
+      // sandwich (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹, the covariance A Σ Aᵀ of the linearised estimate
+      // A r with A = (JᵀJ)⁻¹ Jᵀ (Seber & Wild 1989, Nonlinear Regression), Σ the
+      // covariance of the weighted measured velocities. A pixel two facets share carries the same
+      // noise into both: their errors correlate by the share of pixels in common, the model the
       // DIC's own k × k integration uses (docs/validation.md), carried through that
       // integration here as well. Components and stages are taken as independent.
       const MeasurementNoise noise =

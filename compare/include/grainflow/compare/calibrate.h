@@ -30,8 +30,9 @@
 // The measurement's own noise, carried into the parameters: where the measurement gives a
 // standard uncertainty per point (a grainflow DIC result's sigma_vx, sigma_vy), the
 // covariance of the least-squares estimate due to it is the sandwich
-// (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹ (Seber & Wild 1989, §2.1), Σ the covariance of the weighted
-// measured velocities: (w σ)² on its diagonal, w the point's weight in the residual; two
+// (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹, the covariance A Σ Aᵀ of the linearised estimate A r with
+// A = (JᵀJ)⁻¹ Jᵀ (Seber & Wild 1989, Nonlinear Regression), Σ the covariance of the
+// weighted measured velocities: (w σ)² on its diagonal, w the point's weight in the residual; two
 // facets whose windows overlap share pixels and so noise, correlated by the share of
 // pixels in common (1 − |Δx|/w)(1 − |Δy|/h), carried through the DIC's k × k integration
 // matrix (the model of the DIC's own σ after integration); the two components and the
