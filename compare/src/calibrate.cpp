@@ -8,11 +8,13 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <future>
 #include <limits>
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 
 #include "grainflow/common/atomic_file.h"
@@ -166,11 +168,16 @@ class Evaluator {
     sph::run_simulation(scenario, config, options);
   }
 
-  Evaluation evaluate(const std::vector<double>& values, bool fields, bool check_overlap) const {
+  // `slot`: which of the runs at once (its own scratch file).
+  Evaluation evaluate(const std::vector<double>& values, bool fields, bool check_overlap,
+                      std::size_t slot = 0) const {
     const auto start = std::chrono::steady_clock::now();
-    ScratchRun run{scratch_, sidecar_path(scratch_, ".xmf"), sidecar_path(scratch_, ".csv")};
-    simulate(values, scratch_);
-    const SimulationSeries sim = open_simulation(scratch_);
+    fs::path scratch = scratch_;
+    if (slot > 0)
+      scratch.replace_extension(std::to_string(slot) + ".h5");
+    ScratchRun run{scratch, sidecar_path(scratch, ".xmf"), sidecar_path(scratch, ".csv")};
+    simulate(values, scratch);
+    const SimulationSeries sim = open_simulation(scratch);
     ComparisonParams comparison = params_.comparison;
     if (!(comparison.resample.smoothing_length > 0))
       comparison.resample.smoothing_length = sim.smoothing_length;
@@ -428,6 +435,18 @@ class CalibrationFile {
     if (r.converged) {
       h5::write_dataset(root, "/result/sigma", r.sigma.data(), pdims,
                         {"scenario units", "standard uncertainty of each parameter"});
+      h5::write_dataset(root, "/result/sigma_residual", r.sigma_residual.data(), pdims,
+                        {"scenario units",
+                         "the residual's part of sigma: s^2 (J^T J)^-1, widened by the residual's "
+                         "autocorrelation"});
+      h5::write_dataset(root, "/result/sigma_measurement", r.sigma_measurement.data(), pdims,
+                        {"scenario units",
+                         "the measurement noise's part of sigma: (J^T J)^-1 J^T Sigma J (J^T J)^-1 "
+                         "(NaN: the measurement gives no uncertainty)"});
+      h5::write_attribute(group.get(), "measured_points",
+                          static_cast<std::int64_t>(r.measured_points));
+      h5::write_attribute(group.get(), "unmeasured_points",
+                          static_cast<std::int64_t>(r.unmeasured_points));
       h5::write_dataset(root, "/result/correlation", r.correlation.data(), {p, p},
                         {"-", "correlation of the parameters' errors"});
       h5::write_attribute(group.get(), "residual_rms", r.residual_rms);
@@ -554,6 +573,108 @@ void write_plot(const fs::path& path, const CalibrationParams& params, const Cal
   out.commit();
 }
 
+// The correlation of two facets' errors d grid steps apart along one axis: the share of
+// the window's pixels they have in common, 1 − |d| step / width, and after a k × k
+// integration matrix the correlation of two such means (the model by which the DIC pools
+// its own σ, dic/uncertainty.h; the grid's edges, where a block is cut, are not told
+// apart). Index d = 0, 1, ... up to the last non-zero one.
+std::vector<double> overlap_correlation(double step, int width, int k) {
+  const int half = (std::max(k, 1) - 1) / 2;
+  const auto raw = [&](int a) {
+    return a == 0 ? 1.0 : std::max(0.0, 1.0 - std::abs(a) * step / static_cast<double>(width));
+  };
+  const auto pooled = [&](int d) {
+    double sum = 0;
+    for (int u = -half; u <= half; ++u) {
+      for (int v = -half; v <= half; ++v)
+        sum += raw(d + u - v);
+    }
+    return sum;
+  };
+  std::vector<double> rho;
+  const double centre = pooled(0);
+  for (int d = 0; d == 0 || rho.back() > 0; ++d)
+    rho.push_back(pooled(d) / centre);
+  rho.pop_back();
+  return rho;
+}
+
+// Jᵀ Σ J of the residual's Jacobian `j` (rows: stage, common point, component) and the
+// covariance Σ of the weighted measured velocities, w σ per point, correlated between
+// overlapping facets (overlap_correlation) of one stage and component; `independent` the
+// same with Σ diagonal. Points without a measured σ are left out and counted.
+struct MeasurementNoise {
+  Eigen::MatrixXd correlated, independent;
+  std::size_t points = 0, missing = 0;
+};
+
+MeasurementNoise measurement_noise_moments(const MeasurementSeries& measurement, std::size_t stages,
+                                           const std::vector<std::uint8_t>& common,
+                                           const std::vector<double>& weight,
+                                           const std::vector<std::vector<double>>& sigma,
+                                           const Eigen::MatrixXd& j) {
+  const FacetLayout& layout = measurement.layout;
+  const int nx = layout.nx(), ny = layout.ny();
+  const std::size_t n = layout.size();
+  const Eigen::Index q = j.cols();
+  const auto step = [](const std::vector<double>& centres) {
+    return centres.size() > 1 ? std::abs(centres[1] - centres[0])
+                              : std::numeric_limits<double>::infinity();
+  };
+  const std::vector<double> rho_x =
+      overlap_correlation(step(layout.centre_x), layout.facet_width, measurement.integration_k);
+  const std::vector<double> rho_y =
+      overlap_correlation(step(layout.centre_y), layout.facet_height, measurement.integration_k);
+  MeasurementNoise out;
+  out.correlated = Eigen::MatrixXd::Zero(q, q);
+  out.independent = Eigen::MatrixXd::Zero(q, q);
+  // Per point and component the row of J scaled by the point's w σ (0: not compared or no
+  // σ), then Σ_i Σ_j ρ_ij g_i g_jᵀ over neighbours within the correlation's reach.
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(2 * n), q);
+  const auto reach_x = static_cast<int>(rho_x.size()), reach_y = static_cast<int>(rho_y.size());
+  Eigen::Index row = 0;
+  for (std::size_t s = 0; s < stages; ++s) {
+    g.setZero();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!common[s * n + i])
+        continue;
+      for (std::size_t c = 0; c < 2; ++c, ++row) {
+        const double sd = sigma[s][2 * i + c];
+        if (!std::isfinite(sd)) {
+          ++out.missing;
+          continue;
+        }
+        ++out.points;
+        g.row(static_cast<Eigen::Index>(2 * i + c)) = weight[s * n + i] * sd * j.row(row);
+      }
+    }
+    out.independent += g.transpose() * g;
+    for (int iy = 0; iy < ny; ++iy) {
+      for (int ix = 0; ix < nx; ++ix) {
+        const auto i = static_cast<std::size_t>(iy * nx + ix);
+        for (int dy = -(reach_y - 1); dy < reach_y; ++dy) {
+          const int jy = iy + dy;
+          if (jy < 0 || jy >= ny)
+            continue;
+          for (int dx = -(reach_x - 1); dx < reach_x; ++dx) {
+            const int jx = ix + dx;
+            if (jx < 0 || jx >= nx)
+              continue;
+            const double rho = rho_x[static_cast<std::size_t>(std::abs(dx))] *
+                               rho_y[static_cast<std::size_t>(std::abs(dy))];
+            const auto k = static_cast<std::size_t>(jy * nx + jx);
+            for (std::size_t c = 0; c < 2; ++c) {
+              out.correlated += rho * g.row(static_cast<Eigen::Index>(2 * i + c)).transpose() *
+                                g.row(static_cast<Eigen::Index>(2 * k + c));
+            }
+          }
+        }
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 CalibrationResult calibrate(const MeasurementSeries& measurement,
@@ -606,8 +727,23 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   }
   const std::size_t parts = regions.empty() ? 1 : regions.size();
   std::vector<std::vector<double>> speed;
+  // The measurement's standard uncertainty per stage and point (vx, vy interleaved), per
+  // simulated second as the speeds; NaN where the measurement gives none.
+  std::vector<std::vector<double>> measured_sigma;
+  auto stage_cache = std::make_shared<std::map<std::size_t, MeasuredStage>>();
   for (const std::size_t s : params.stages) {
     MeasuredStage m = measurement.load(s);
+    stage_cache->emplace(s, m);
+    {
+      const std::size_t n = m.usable.size();
+      const bool given = m.sigma_vx.size() == n && m.sigma_vy.size() == n;
+      std::vector<double> sigma(2 * n, std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t i = 0; given && i < n; ++i) {
+        sigma[2 * i] = m.sigma_vx[i] / params.comparison.alignment.time_rate;
+        sigma[2 * i + 1] = m.sigma_vy[i] / params.comparison.alignment.time_rate;
+      }
+      measured_sigma.push_back(std::move(sigma));
+    }
     std::vector<double> stage_speed;
     for (std::size_t k = 0; k < parts; ++k) {
       double sum = 0;
@@ -633,7 +769,22 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     }
     speed.push_back(std::move(stage_speed));
   }
-  Evaluator eval(measurement, params, params.stages, speed);
+  // The chosen stages held in memory: every run compares with them, and runs at once must
+  // not share the measurement's file (measurement.h: one thread).
+  MeasurementSeries held = measurement;
+  held.load = [stage_cache](std::size_t s) { return stage_cache->at(s); };
+  Evaluator eval(held, params, params.stages, speed);
+  std::size_t runs_at_once =
+      static_cast<std::size_t>(std::max<std::int64_t>(1, params.parallel_runs));
+  if (runs_at_once > 1) {
+    hbool_t threadsafe = 0;
+    if (H5is_library_threadsafe(&threadsafe) < 0 || !threadsafe) {
+      log::warn(
+          "calibrate: this HDF5 library is not thread-safe: the runs of "
+          "uncertainty.parallel_runs go one after another");
+      runs_at_once = 1;
+    }
+  }
 
   // Scenario TOML without the calibration's own output: what a resume must agree with.
   const std::string scenario_toml = start_config.to_toml();
@@ -657,11 +808,14 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     }
     return v;
   };
+  // Evaluations run ahead by `prefetch` below: not replayed when looked up.
+  std::set<std::pair<Kind, std::vector<double>>> prefetched;
   // The recorded evaluation at `values` of `kind`, or a new one (simulated and appended).
   const auto lookup = [&](Kind kind, const std::vector<double>& values, bool first) {
     Table& table = tables[static_cast<std::size_t>(kind)];
     if (const auto it = table.find(values); it != table.end()) {
-      ++result.replayed;
+      if (prefetched.erase({kind, values}) == 0)
+        ++result.replayed;
       return it->second;
     }
     if (interrupt_requested())
@@ -674,6 +828,57 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     ++result.simulated;
     simulated_seconds.push_back(e.seconds);
     return e;
+  };
+
+  // The evaluations of `kind` at `points` not yet recorded, `runs_at_once` simulations at a
+  // time, then recorded in the order given: the file and every result are those of
+  // running them one after another (each run is deterministic, whatever runs beside it).
+  const auto prefetch = [&](Kind kind, const std::vector<std::vector<double>>& points) {
+    if (runs_at_once < 2)
+      return;
+    Table& table = tables[static_cast<std::size_t>(kind)];
+    std::vector<std::vector<double>> missing;
+    for (const std::vector<double>& values : points) {
+      if (table.find(values) == table.end() &&
+          std::find(missing.begin(), missing.end(), values) == missing.end())
+        missing.push_back(values);
+    }
+    for (std::size_t first = 0; first < missing.size(); first += runs_at_once) {
+      if (interrupt_requested())
+        throw Interrupted("interrupted: " + params.output.string() +
+                          " holds every evaluation "
+                          "so far; rerun with --resume to continue");
+      const std::size_t last = std::min(missing.size(), first + runs_at_once);
+      std::vector<std::future<Evaluation>> running;
+      for (std::size_t i = first; i < last; ++i) {
+        running.push_back(std::async(std::launch::async, [&, i] {
+          return eval.evaluate(missing[i], kind == Kind::curvature, false, i - first);
+        }));
+      }
+      // Every run is waited for; those before the first that failed are kept, as one
+      // after another would have kept them.
+      std::vector<Evaluation> done;
+      std::exception_ptr error;
+      for (auto& f : running) {
+        try {
+          Evaluation e = f.get();
+          if (!error)
+            done.push_back(std::move(e));
+        } catch (...) {
+          if (!error)
+            error = std::current_exception();
+        }
+      }
+      for (Evaluation& e : done) {
+        file.append(kind, e);
+        ++result.simulated;
+        simulated_seconds.push_back(e.seconds);
+        prefetched.insert({kind, e.parameters});
+        table[e.parameters] = std::move(e);
+      }
+      if (error)
+        std::rethrow_exception(error);
+    }
   };
 
   double best_objective = std::numeric_limits<double>::infinity();
@@ -762,7 +967,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         const auto& q = params.parameters[k];
         centre[k] = (values[k] - q.lower) / (q.upper - q.lower);
       }
-      lin.stencil.push_back(lookup(Kind::curvature, values, false));
+      std::vector<std::vector<double>> points{values};
       std::vector<double> spans(p);
       for (std::size_t k = 0; k < p; ++k) {
         std::vector<double> up = centre, down = centre;
@@ -772,9 +977,12 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
         vu[k] = physical(up)[k];
         vd[k] = physical(down)[k];
         spans[k] = vu[k] - vd[k];
-        lin.stencil.push_back(lookup(Kind::curvature, vu, false));
-        lin.stencil.push_back(lookup(Kind::curvature, vd, false));
+        points.push_back(vu);
+        points.push_back(vd);
       }
+      prefetch(Kind::curvature, points);
+      for (const std::vector<double>& point : points)
+        lin.stencil.push_back(lookup(Kind::curvature, point, false));
       lin.common.assign(stages * n, 1);
       for (const Evaluation& e : lin.stencil) {
         for (std::size_t i = 0; i < lin.common.size(); ++i)
@@ -928,25 +1136,60 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       if (jacobian.col(static_cast<Eigen::Index>(k)).squaredNorm() > 0)
         moving.push_back(static_cast<Eigen::Index>(k));
     }
-    result.sigma.assign(p, std::numeric_limits<double>::infinity());
-    result.correlation.assign(p * p, std::numeric_limits<double>::quiet_NaN());
+    const double inf = std::numeric_limits<double>::infinity();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    result.sigma.assign(p, inf);
+    result.sigma_residual.assign(p, inf);
+    result.sigma_measurement.assign(p, nan);
+    result.correlation.assign(p * p, nan);
     if (!moving.empty()) {
-      Eigen::MatrixXd j(jacobian.rows(), static_cast<Eigen::Index>(moving.size()));
-      for (std::size_t a = 0; a < moving.size(); ++a)
-        j.col(static_cast<Eigen::Index>(a)) = jacobian.col(moving[a]);
-      const Eigen::MatrixXd normal = j.transpose() * j;
-      const Eigen::MatrixXd covariance =
-          result.independence * s2 * normal.completeOrthogonalDecomposition().pseudoInverse();
-      for (std::size_t a = 0; a < moving.size(); ++a) {
-        const auto ka = static_cast<std::size_t>(moving[a]);
-        const double var = covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a));
-        result.sigma[ka] = var > 0 ? std::sqrt(var) : std::numeric_limits<double>::infinity();
-        for (std::size_t b = 0; b < moving.size(); ++b) {
-          const auto kb = static_cast<std::size_t>(moving[b]);
-          const double vb = covariance(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
-          result.correlation[ka * p + kb] =
-              covariance(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) /
-              std::sqrt(var * vb);
+      const auto q = static_cast<Eigen::Index>(moving.size());
+      Eigen::MatrixXd j(jacobian.rows(), q);
+      for (Eigen::Index a = 0; a < q; ++a)
+        j.col(a) = jacobian.col(moving[static_cast<std::size_t>(a)]);
+      const Eigen::MatrixXd inverse =
+          (j.transpose() * j).completeOrthogonalDecomposition().pseudoInverse();
+      const Eigen::MatrixXd residual_part = result.independence * s2 * inverse;
+      // The measurement's own noise carried through the least-squares estimate by the
+      // sandwich (JᵀJ)⁻¹ Jᵀ Σ J (JᵀJ)⁻¹, the covariance A Σ Aᵀ of the linearised estimate
+      // A r with A = (JᵀJ)⁻¹ Jᵀ (Seber & Wild 1989, Nonlinear Regression), Σ the
+      // covariance of the weighted measured velocities. A pixel two facets share carries the same
+      // noise into both: their errors correlate by the share of pixels in common, the model the
+      // DIC's own k × k integration uses (docs/validation.md), carried through that
+      // integration here as well. Components and stages are taken as independent.
+      const MeasurementNoise noise =
+          measurement_noise_moments(measurement, stages, common, weight, measured_sigma, j);
+      result.measured_points = noise.points;
+      result.unmeasured_points = noise.missing;
+      Eigen::MatrixXd covariance = residual_part;
+      Eigen::MatrixXd measurement_part;
+      if (noise.points > 0) {
+        measurement_part = inverse * noise.correlated * inverse;
+        covariance += measurement_part;
+        const Eigen::MatrixXd independent = inverse * noise.independent * inverse;
+        for (Eigen::Index a = 0; a < q; ++a) {
+          log::info(
+              "calibrate: ",
+              params.parameters[static_cast<std::size_t>(moving[static_cast<std::size_t>(a)])].key,
+              ": measurement part ", std::sqrt(std::max(0.0, measurement_part(a, a))), " (",
+              std::sqrt(std::max(0.0, independent(a, a))), " were the facets' errors independent)");
+        }
+      }
+      if (noise.missing > 0)
+        log::warn("calibrate: ", noise.missing, " of ", noise.missing + noise.points,
+                  " compared points carry no measurement uncertainty: the measurement part "
+                  "leaves them out");
+      const auto root = [&](double var) { return var > 0 ? std::sqrt(var) : inf; };
+      for (Eigen::Index a = 0; a < q; ++a) {
+        const auto ka = static_cast<std::size_t>(moving[static_cast<std::size_t>(a)]);
+        const double var = covariance(a, a);
+        result.sigma[ka] = root(var);
+        result.sigma_residual[ka] = root(residual_part(a, a));
+        if (noise.points > 0)
+          result.sigma_measurement[ka] = std::sqrt(std::max(0.0, measurement_part(a, a)));
+        for (Eigen::Index b = 0; b < q; ++b) {
+          const auto kb = static_cast<std::size_t>(moving[static_cast<std::size_t>(b)]);
+          result.correlation[ka * p + kb] = covariance(a, b) / std::sqrt(var * covariance(b, b));
         }
       }
     }
@@ -962,6 +1205,17 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       const auto points = static_cast<std::size_t>(params.profile_points);
       result.profile_values.assign(p, {});
       result.profile_objective.assign(p, {});
+      {
+        std::vector<std::vector<double>> along;
+        for (std::size_t k = 0; k < p; ++k) {
+          for (std::size_t i = 0; i < points; ++i) {
+            std::vector<double> y = centre;
+            y[k] = static_cast<double>(i) / static_cast<double>(points - 1);
+            along.push_back(physical(y));
+          }
+        }
+        prefetch(Kind::profile, along);
+      }
       for (std::size_t k = 0; k < p; ++k) {
         for (std::size_t i = 0; i < points; ++i) {
           std::vector<double> y = centre;
@@ -1007,6 +1261,18 @@ CalibrationResult read_calibration_result(const fs::path& path) {
   if (r.converged) {
     r.sigma = h5::read_dataset<double>(root, "/result/sigma").data;
     r.correlation = h5::read_dataset<double>(root, "/result/correlation").data;
+    // Version 1 files hold the residual's part alone.
+    if (h5::exists(root, "/result/sigma_measurement")) {
+      r.sigma_residual = h5::read_dataset<double>(root, "/result/sigma_residual").data;
+      r.sigma_measurement = h5::read_dataset<double>(root, "/result/sigma_measurement").data;
+      r.measured_points =
+          static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "measured_points"));
+      r.unmeasured_points =
+          static_cast<std::size_t>(h5::read_integer_attribute(group.get(), "unmeasured_points"));
+    } else {
+      r.sigma_residual = r.sigma;
+      r.sigma_measurement.assign(r.sigma.size(), std::numeric_limits<double>::quiet_NaN());
+    }
     r.residual_rms = h5::read_real_attribute(group.get(), "residual_rms");
     r.independence = h5::read_real_attribute(group.get(), "independence");
     const std::vector<double> rho = h5::read_reals_attribute(group.get(), "autocorrelation");
