@@ -2,11 +2,15 @@
 // and strain-rate fields (Eulerian mode). Reads the configuration, builds the library's
 // parameter structs, runs the pairs and writes the result file.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "correlate_tracking.h"
 #include "grainflow/common/atomic_file.h"
@@ -354,6 +358,24 @@ Setup read_setup(const config::Config& c) {
   return s;
 }
 
+// The shortest and longest interval between consecutive times (0, 0 for fewer than two).
+std::pair<double, double> interval_range(const std::vector<double>& times) {
+  if (times.size() < 2)
+    return {0, 0};
+  double shortest = times[1] - times[0], longest = shortest;
+  for (std::size_t k = 2; k < times.size(); ++k) {
+    shortest = std::min(shortest, times[k] - times[k - 1]);
+    longest = std::max(longest, times[k] - times[k - 1]);
+  }
+  return {shortest, longest};
+}
+
+std::string seconds(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
 // A camera file's header knows the frame rate and when its frames were taken: they are the
 // defaults of camera.fps and camera.start_time, so that a run on a .cihx or .cine counts in
 // seconds from the trigger without being told the rate again, and in the file's own rate
@@ -378,17 +400,31 @@ void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
                                 ? camera->times.front()
                                 : static_cast<double>(camera->frame_numbers.front()) / physical.fps;
     }
-    // Velocities take the frames as evenly spaced at 1/fps; time stamps that say otherwise
-    // (a cine's time block) are reported, not silently ignored.
-    if (camera->times_recorded) {
-      const double dt = physical.stride / physical.fps;
-      for (std::size_t k = 1; k < camera->times.size(); ++k) {
-        const double step = camera->times[k] - camera->times[k - 1];
-        if (std::abs(step - dt) > 0.01 * dt) {
-          log::warn("correlate: the time stamps of '", header, "' are ", step, " s apart at frame ",
-                    k, ", not ", dt, " s (1/fps x stride): times and velocities assume ",
-                    physical.fps, " fps");
-          break;
+    // A cine's time block says when each frame was taken: with the header's rate (no
+    // camera.fps given) those stamps are the clock of times and velocities, so that a dropped
+    // frame or a changed rate does not scale the velocities of its pairs. A rate given by the
+    // user is the clock it asks for; stamps that disagree with it are reported.
+    if (camera->times_recorded && fps_from_file) {
+      physical.frame_times = camera->times;
+      const auto [shortest, longest] = interval_range(camera->times);
+      log::info("correlate: times and velocities from the time stamps of '", header, "' (",
+                camera->times.size() > 1
+                    ? "frames " + seconds(shortest) + " to " + seconds(longest) + " s apart"
+                    : std::string("one frame"),
+                ")");
+    } else {
+      log::info("correlate: times and velocities from the frame rate, ", physical.fps, " fps");
+      if (camera->times_recorded) {
+        const double dt = physical.stride / physical.fps;
+        for (std::size_t k = 1; k < camera->times.size(); ++k) {
+          const double step = camera->times[k] - camera->times[k - 1];
+          if (std::abs(step - dt) > 0.01 * dt) {
+            log::warn("correlate: the time stamps of '", header, "' are ", step,
+                      " s apart at frame ", k, ", not ", dt,
+                      " s (1/fps x stride): times and velocities assume ", physical.fps,
+                      " fps (camera.fps given); without it they follow the stamps");
+            break;
+          }
         }
       }
     }

@@ -14,6 +14,7 @@
 
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
+#include "phantom_lut.h"
 
 namespace grainflow::dic {
 
@@ -408,11 +409,12 @@ void CameraFile::open_cine(const std::string& path) {
   // A positive biHeight is a bottom-up bitmap, as in Windows' BITMAPINFOHEADER.
   bottom_up_ = height > 0;
   if (bi_compression == kPacked10) {
-    throw fail(
-        "biCompression 256 (packed 10-bit, a non-linear code) is not read: save the cine "
-        "uncompressed from the camera software");
-  }
-  if (bi_compression == kPacked12) {
+    // Rows top first whatever biHeight says: the two public readers of packed cines
+    // (pycine's raw.py, and NASA's uPSP CineReader, checked there against camera
+    // recordings) read packed frames unflipped.
+    packing_ = Packing::p10_big;
+    bottom_up_ = false;
+  } else if (bi_compression == kPacked12) {
     packing_ = Packing::u12_big;
     if ((static_cast<std::int64_t>(width) * size_.height) % 2)
       throw fail("packed 12-bit frames with an odd number of pixels are not read");
@@ -444,8 +446,8 @@ void CameraFile::open_cine(const std::string& path) {
     throw fail("SETUP FrameRate is 0: no frame rate");
   info_.fps = fps;
   const auto real_bpp = little(setup + kSetupRealBpp, 4);
-  info_.bit_depth = packing_ == Packing::u8          ? 8
-                    : packing_ == Packing::u12_big   ? 12
+  info_.bit_depth = packing_ == Packing::u8                                        ? 8
+                    : packing_ == Packing::u12_big || packing_ == Packing::p10_big ? 12
                     : real_bpp > 8 && real_bpp <= 16 ? static_cast<int>(real_bpp)
                                                      : 16;
 
@@ -505,6 +507,8 @@ std::uint64_t CameraFile::frame_bytes() const {
       return pixels;
     case Packing::u12_big:
       return pixels / 2 * 3;
+    case Packing::p10_big:
+      return (pixels * 10 + 7) / 8;  // one bit stream through the frame, its last byte padded
     case Packing::u16_little:
       return pixels * 2;
   }
@@ -555,6 +559,17 @@ cv::Mat CameraFile::read(int k) {
     auto* q = out.ptr<std::uint16_t>();
     for (std::size_t i = 0; i < pixels; ++i, p += 2)
       q[i] = static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+  } else if (packing_ == Packing::p10_big) {
+    // Four pixels in five bytes, most significant bits first, one stream through the whole
+    // frame (a row of a width that is not a multiple of 4 ends inside a byte):
+    // AAAAAAAA AABBBBBB BBBBCCCC CCCCCCDD DDDDDDDD. Every code spans two bytes, the last one's
+    // included, so the two bytes read are always inside the frame.
+    auto* q = out.ptr<std::uint16_t>();
+    for (std::size_t i = 0; i < pixels; ++i) {
+      const std::size_t bit = 10 * i;
+      const unsigned pair = (static_cast<unsigned>(p[bit / 8]) << 8) | p[bit / 8 + 1];
+      q[i] = kPhantomLinearLut[(pair >> (6 - bit % 8)) & 0x3ffu];
+    }
   } else {
     // Two pixels in three bytes, most significant bits first: AAAAAAAA AAAABBBB BBBBBBBB.
     auto* q = out.ptr<std::uint16_t>();

@@ -5,7 +5,9 @@
 //     8-bit, 16-bit little-endian, or 12-bit packed big-endian, 2 pixels in 3 bytes;
 //   - Phantom: a .cine (CINEFILEHEADER, BITMAPINFOHEADER, SETUP, tagged blocks, a table of
 //     64-bit image offsets, each image behind an annotation block), grey, uncompressed 8 or
-//     16 bits, or 12-bit packed (biCompression 1024).
+//     16 bits, 12-bit packed (biCompression 1024), or 10-bit packed (biCompression 256: 4
+//     pixels in 5 bytes, most significant bits first, decoded to 12-bit linear grey levels
+//     through Phantom's table, phantom_lut.h).
 // The header is parsed and checked against the file's size when the file is opened, so that
 // a missing field, a variant that is not read or a truncated file is an InputError naming
 // the file and the field before any frame is correlated.
@@ -47,7 +49,7 @@ class CameraFile {
   cv::Mat read(int k);
 
  private:
-  enum class Packing { u8, u16_little, u12_big };
+  enum class Packing { u8, u16_little, u12_big, p10_big };
   void open_photron(const std::string& path);
   void open_cine(const std::string& path);
   void open_data();

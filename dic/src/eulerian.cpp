@@ -1,6 +1,7 @@
 #include "grainflow/dic/eulerian.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "grainflow/common/error.h"
@@ -78,9 +79,14 @@ void physical_coordinates(const FacetGrid& grid, const PhysicalParams& physical,
 Kinematics kinematics(const Field& field, const FacetGrid& grid, const FramePair& pair,
                       const PhysicalParams& physical, const StrainParams& strain) {
   Kinematics k;
-  const double frame_dt = physical.stride / physical.fps;
-  k.dt = (pair.second - pair.first) * frame_dt;
-  k.time = physical.start_time + 0.5 * (pair.first + pair.second) * frame_dt;
+  if (physical.frame_times.empty()) {
+    const double frame_dt = physical.stride / physical.fps;
+    k.dt = (pair.second - pair.first) * frame_dt;
+    k.time = physical.start_time + 0.5 * (pair.first + pair.second) * frame_dt;
+  } else {
+    k.dt = frame_interval(physical, pair.first, pair.second);
+    k.time = 0.5 * (frame_time(physical, pair.first) + frame_time(physical, pair.second));
+  }
   const double to_velocity = physical.metres_per_px / k.dt;
   k.vx.resize(field.size());
   k.vy.resize(field.size());
@@ -128,6 +134,29 @@ std::string velocity_unit(const PhysicalParams& physical) {
 }
 std::string rate_unit(const PhysicalParams& physical) {
   return "1/" + time_unit(physical);
+}
+
+double frame_time(const PhysicalParams& physical, int position) {
+  if (physical.frame_times.empty())
+    return physical.start_time + position * physical.stride / physical.fps;
+  assert(position >= 0 && static_cast<std::size_t>(position) < physical.frame_times.size());
+  return physical.start_time +
+         (physical.frame_times[static_cast<std::size_t>(position)] - physical.frame_times.front());
+}
+
+double frame_interval(const PhysicalParams& physical, int a, int b) {
+  if (physical.frame_times.empty())
+    return (b - a) * physical.stride / physical.fps;
+  assert(a >= 0 && b >= 0 &&
+         static_cast<std::size_t>(std::max(a, b)) < physical.frame_times.size());
+  // The stamps' own difference, not that of two times offset by start_time, which would
+  // round away digits of a microsecond interval an hour after the trigger.
+  return physical.frame_times[static_cast<std::size_t>(b)] -
+         physical.frame_times[static_cast<std::size_t>(a)];
+}
+
+std::string clock_name(const PhysicalParams& physical) {
+  return physical.frame_times.empty() ? "frame rate" : "time stamps";
 }
 
 void physical_position(const PhysicalParams& physical, double x, double y, double* xy) {

@@ -224,9 +224,7 @@ struct LagrangianTracker::Impl {
     return x0 >= 0 && y0 >= 0 && x0 + width <= size.width && y0 + height <= size.height;
   }
 
-  double stage_time(int position) const {
-    return physical.start_time + position * physical.stride / physical.fps;
-  }
+  double stage_time(int position) const { return frame_time(physical, position); }
 
   // Makes the facet's current state (at the stage whose image is `frame`) its new
   // reference: the pixel rectangle nearest to the material point, undeformed. False (and
@@ -785,7 +783,7 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
     }
   }
 
-  const double dt = (position - m.previous->position) * m.physical.stride / m.physical.fps;
+  const double dt = frame_interval(m.physical, m.previous->position, position);
   TrackedStage stage = m.make_stage(position, dt, outcome);
   stage.reference_updates = updates;
   stage.seeded_facets = seeded;

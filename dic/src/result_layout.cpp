@@ -38,6 +38,7 @@ void write_calibration(hid_t root, const FacetGrid& grid, const PhysicalParams& 
   h5::write_attribute(root, "origin", std::vector<double>{physical.origin_x, physical.origin_y});
   h5::write_attribute(root, "y_axis", std::string(physical.y_up ? "up" : "down"));
   h5::write_attribute(root, "start_time", physical.start_time);
+  h5::write_attribute(root, "clock", clock_name(physical));
   h5::write_attribute(root, "length_unit", length_unit(physical));
   h5::write_attribute(root, "time_unit", time_unit(physical));
   const auto& gp = grid.params();

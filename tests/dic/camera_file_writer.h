@@ -34,14 +34,16 @@ struct PhotronRecording {
 
 struct CineRecording {
   std::vector<cv::Mat> frames;     // CV_8U for 8 bits, CV_16U otherwise
-  int bits = 16;                   // biBitCount 8 or 16; 12: packed 12-bit (biCompression 1024)
+  // biBitCount 8 or 16; 12: packed 12-bit (biCompression 1024); 10: packed 10-bit
+  // (biCompression 256), the frames holding the 10-bit codes (< 1024)
+  int bits = 16;
   int real_bpp = 12;               // SETUP.RealBPP
   double fps = 2000;               // SETUP.FrameRate (rounded) and dFrameRate
   std::int32_t first_image = -10;  // FirstImageNo: frames before the trigger are negative
   bool bottom_up = true;           // biHeight > 0: the bottom row first
   std::vector<double> times;       // not empty: a time-only block, seconds after TriggerTime
   std::uint16_t compression = 0;
-  std::uint32_t bi_compression = 0;  // set for 12 bits by the writer; others to test refusals
+  std::uint32_t bi_compression = 0;  // set for 10 and 12 bits by the writer; others: refusals
   std::size_t cut_bytes = 0;         // bytes cut off the end of the file
 };
 
@@ -57,8 +59,9 @@ inline void put_at(std::string& out, std::size_t at, std::uint64_t value, int by
     out[at + static_cast<std::size_t>(i)] = static_cast<char>((value >> (8 * i)) & 0xff);
 }
 
-// Pixels row by row: 8-bit bytes, 16-bit little-endian, or 12-bit two pixels in three bytes,
-// most significant bits first; `bottom_up` writes the last row first.
+// Pixels row by row: 8-bit bytes, 16-bit little-endian, 12-bit two pixels in three bytes, or
+// 10-bit four pixels in five, most significant bits first; `bottom_up` writes the last row
+// first.
 inline std::string pixel_bytes(const cv::Mat& frame, int bits, bool bottom_up) {
   std::vector<std::uint16_t> values;
   for (int i = 0; i < frame.rows; ++i) {
@@ -74,6 +77,21 @@ inline std::string pixel_bytes(const cv::Mat& frame, int bits, bool bottom_up) {
   } else if (bits == 16) {
     for (std::uint16_t v : values)
       put(out, v, 2);
+  } else if (bits == 10) {
+    // One bit stream through the frame, most significant bit first, the last byte padded
+    // with zeros.
+    std::uint32_t acc = 0;
+    int held = 0;
+    for (std::uint16_t v : values) {
+      acc = (acc << 10) | (v & 0x3ffu);
+      held += 10;
+      while (held >= 8) {
+        held -= 8;
+        out.push_back(static_cast<char>((acc >> held) & 0xff));
+      }
+    }
+    if (held > 0)
+      out.push_back(static_cast<char>((acc << (8 - held)) & 0xff));
   } else {
     for (std::size_t i = 0; i + 1 < values.size(); i += 2) {
       out.push_back(static_cast<char>(values[i] >> 4));
@@ -169,9 +187,9 @@ inline void write_cine(const std::filesystem::path& path, const CineRecording& r
   using namespace camera_writer_detail;
   const int width = r.frames.front().cols, height = r.frames.front().rows;
   const std::size_t count = r.frames.size();
-  const std::uint32_t bi_compression = r.bits == 12 ? 1024 : r.bi_compression;
+  const std::uint32_t bi_compression = r.bits == 12 ? 1024 : r.bits == 10 ? 256 : r.bi_compression;
   const std::size_t frame_bytes =
-      static_cast<std::size_t>(width) * height * static_cast<std::size_t>(r.bits) / 8;
+      (static_cast<std::size_t>(width) * height * static_cast<std::size_t>(r.bits) + 7) / 8;
   constexpr std::size_t kSetupBytes = 13484;
   const std::size_t off_setup = 44 + 40;
   const std::size_t time_block = r.times.empty() ? 0 : 8 + 8 * count;
@@ -197,7 +215,7 @@ inline void write_cine(const std::filesystem::path& path, const CineRecording& r
   put(out, static_cast<std::uint32_t>(width), 4);
   put(out, static_cast<std::uint32_t>(r.bottom_up ? height : -height), 4);
   put(out, 1, 2);                                                  // biPlanes
-  put(out, r.bits == 12 ? 16 : static_cast<unsigned>(r.bits), 2);  // biBitCount
+  put(out, r.bits == 12 || r.bits == 10 ? 16 : static_cast<unsigned>(r.bits), 2);  // biBitCount
   put(out, bi_compression, 4);
   put(out, frame_bytes, 4);  // biSizeImage
   out.resize(off_setup, '\0');
@@ -237,7 +255,9 @@ inline void write_cine(const std::filesystem::path& path, const CineRecording& r
     put(out, kAnnotationBytes, 4);
     out.append(16, 'a');
     put(out, frame_bytes, 4);
-    out += pixel_bytes(frame, r.bits, r.bottom_up);
+    // Packed 10-bit rows top first whatever biHeight says, as the public readers of such
+    // cines take them (docs/formats.md).
+    out += pixel_bytes(frame, r.bits, r.bottom_up && r.bits != 10);
   }
   out.resize(out.size() - std::min(r.cut_bytes, out.size()));
   write_file(path, out);

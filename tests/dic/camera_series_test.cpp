@@ -167,6 +167,50 @@ TEST_CASE("Phantom .cine, 16-bit bottom-up with a time block", "[camera]") {
   CHECK(series.files() == std::vector<std::string>{(dir / "rec.cine").string()});
 }
 
+// Packed 10-bit: codes of Phantom's companding curve, 4 pixels in 5 bytes through the whole
+// frame. A width of 7 makes rows end inside a byte, so that a reader that restarts each row
+// at a byte boundary, or that drops the padding bits wrongly, is seen. The expected grey
+// levels are entries of Vision Research's table as pycine (linLUT.py) and NASA's uPSP reader
+// (CineReader.cpp) publish it.
+TEST_CASE("Phantom .cine, packed 10-bit of an odd width, through Phantom's table", "[camera]") {
+  const fs::path dir = scratch("cine10");
+  const std::vector<std::pair<int, float>> table = {
+      {0, 2},     {1, 5},     {14, 17},    {64, 64},     {100, 98},    {255, 288},   {256, 290},
+      {511, 994}, {512, 998}, {767, 2261}, {1000, 3947}, {1014, 4064}, {1015, 4095}, {1023, 4095},
+      {13, 17},   {200, 204}, {150, 145},  {160, 156},   {63, 63},     {2, 6},       {1022, 4095}};
+  CineRecording r;
+  r.bits = 10;
+  r.bottom_up = true;  // biHeight > 0 as a camera writes it; the packed rows are top first
+  for (int k = 0; k < 2; ++k) {
+    cv::Mat codes(3, 7, CV_16U);
+    for (int i = 0; i < 21; ++i)  // the second frame shifted by 5 entries of the table
+      codes.at<std::uint16_t>(i / 7, i % 7) =
+          static_cast<std::uint16_t>(table[static_cast<std::size_t>((i + 5 * k) % 21)].first);
+    r.frames.push_back(codes);
+  }
+  grainflow::test::write_cine(dir / "p10.cine", r);
+  // 21 pixels of 10 bits: 26.25 bytes, so 27 per image.
+  CHECK(fs::file_size(dir / "p10.cine") == 44 + 40 + 13484 + 2 * 8 + 2 * (24 + 27));
+  ImageSeries series = open(dir / "p10.cine");
+  REQUIRE(series.size() == 2);
+  CHECK(series.frame_size() == cv::Size(7, 3));
+  CHECK(series.bit_depth() == 12);
+  for (int k = 0; k < 2; ++k) {
+    const cv::Mat grey = series.read(k);
+    for (int i = 0; i < 21; ++i) {
+      const auto& [code, level] = table[static_cast<std::size_t>((i + 5 * k) % 21)];
+      INFO("frame " << k << ", pixel " << i << ", code " << code);
+      CHECK(grey.at<float>(i / 7, i % 7) == level);
+    }
+  }
+  // The image size rounds up: a frame 3 bytes short is cut, not read with stale bytes.
+  r.cut_bytes = 3;
+  grainflow::test::write_cine(dir / "cut.cine", r);
+  ImageSeries cut = open(dir / "cut.cine");
+  CHECK_THROWS_WITH(cut.read(1), Catch::Contains("'" + (dir / "cut.cine").string() +
+                                                 "' frame 1: truncated (24 of 27 bytes)"));
+}
+
 TEST_CASE("Phantom .cine, 8-bit top-down, and packed 12-bit, without time stamps", "[camera]") {
   const fs::path dir = scratch("cine8");
   CineRecording r8;
@@ -285,11 +329,12 @@ TEST_CASE("bad camera files are InputErrors naming the file and the field", "[ca
     grainflow::test::write_cine(dir / "jpeg.cine", r);
     CHECK_THAT(error_of(dir / "jpeg.cine"), Catch::Contains("Compression 1 (JPEG) is not read"));
   }
-  SECTION("a packed 10-bit cine") {
+  SECTION("a cine of another biCompression") {
     CineRecording r = cine;
-    r.bi_compression = 256;
-    grainflow::test::write_cine(dir / "p10.cine", r);
-    CHECK_THAT(error_of(dir / "p10.cine"), Catch::Contains("biCompression 256 (packed 10-bit"));
+    r.bi_compression = 512;
+    grainflow::test::write_cine(dir / "p512.cine", r);
+    CHECK_THAT(error_of(dir / "p512.cine"), Catch::Contains((dir / "p512.cine").string()) &&
+                                                Catch::Contains("biCompression 512 is not read"));
   }
   SECTION("a colour cine") {
     CineRecording r = cine;

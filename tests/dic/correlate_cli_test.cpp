@@ -222,6 +222,177 @@ TEST_CASE("correlate reads a Photron 12-bit .mraw with the frame rate of its hea
   CHECK(std::abs(sum_vx / n - kUx * px_to_velocity) < 0.01 * px_to_velocity);
 }
 
+namespace {
+
+// A 16-bit cine of the translation rendered at the given frame numbers of the motion (kUx,
+// kUy px per 1/2000 s), with a time block stamping each frame at number / 2000 s when
+// `stamped`.
+fs::path write_translation_cine(const fs::path& path, const std::vector<int>& numbers,
+                                bool stamped) {
+  dic::SpeckleParams speckle;
+  speckle.width = 192;
+  speckle.height = 160;
+  speckle.seed = 5;
+  const dic::SpecklePattern pattern(speckle);
+  dic::MotionParams motion;
+  motion.ux = kUx;
+  motion.uy = kUy;
+  dic::CameraParams camera;
+  camera.width = 192;
+  camera.height = 160;
+  camera.bit_depth = 16;
+  test::CineRecording recording;
+  recording.bits = 16;
+  recording.real_bpp = 16;
+  recording.fps = 2000;
+  recording.first_image = 0;
+  for (int n : numbers) {
+    recording.frames.push_back(dic::render_frame(pattern, dic::Motion(motion), n, camera));
+    if (stamped)
+      recording.times.push_back(n / 2000.0);
+  }
+  test::write_cine(path, recording);
+  return path;
+}
+
+// Mean of a stage's valid facets of `name`, and how many there were.
+std::pair<double, std::size_t> valid_mean(const h5::File& file, const std::string& name,
+                                          std::size_t stage) {
+  const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", stage);
+  const auto values = h5::read_stack_entry<double>(file.id(), name, stage);
+  double sum = 0;
+  std::size_t valid = 0;
+  for (std::size_t i = 0; i < status.size(); ++i) {
+    if (status.data[i] == 0) {
+      sum += values.data[i];
+      ++valid;
+    }
+  }
+  return {valid ? sum / static_cast<double>(valid) : std::nan(""), valid};
+}
+
+}  // namespace
+
+// A Phantom cine whose clock skipped a frame: frames 0, 1, 2, 4, 5 of a constant-velocity
+// translation, each stamped with its true time. The pair (2, 4) moves twice as far in twice
+// the time; with the stamps as the clock its velocity is the same as the others', where the
+// frame rate alone would double it. The same run tracked (Lagrangian) takes the same clock.
+TEST_CASE("correlate takes a cine's time stamps as the clock of its velocities",
+          "[cli][dic][camera]") {
+  const fs::path dir = scratch("cine_clock");
+  const fs::path cine = write_translation_cine(dir / "skip.cine", {0, 1, 2, 4, 5}, true);
+  const double velocity = kUx * 0.5e-3 * 2000;  // [m/s]: kUx px per 1/2000 s at 0.5 mm/px
+  {
+    const fs::path out = dir / "skip.h5";
+    const auto r = run_grainflow("correlate --images " + q(cine) +
+                                 " --facet 32 --step 16 --scale 0.5 -o " + q(out));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK_THAT(r.output, Catch::Contains("from the time stamps of '" + cine.string() + "'"));
+    CHECK_THAT(r.output, Catch::Contains("0.0005 to 0.001 s apart"));
+    h5::File file = h5::open_grainflow_file(out, "dic");
+    CHECK(h5::read_string_attribute(file.id(), "clock") == "time stamps");
+    const auto dt = h5::read_dataset<double>(file.id(), "/stages/dt");
+    const auto time = h5::read_dataset<double>(file.id(), "/stages/time");
+    REQUIRE(dt.size() == 4);
+    // TIME64 counts 2^-32 s: the stamps' differences are exact to 1e-9 s.
+    CHECK(dt.data[1] == Approx(0.5e-3).margin(1e-9));
+    CHECK(dt.data[2] == Approx(1e-3).margin(1e-9));
+    CHECK(dt.data[3] == Approx(0.5e-3).margin(1e-9));
+    CHECK(time.data[2] == Approx(3.0 / 2000).margin(1e-9));  // midpoint of 2/2000 and 4/2000 s
+    CHECK(time.data[3] == Approx(4.5 / 2000).margin(1e-9));
+    for (std::size_t stage : {1u, 2u, 3u}) {
+      INFO("pair " << stage);
+      const auto [u, valid_u] = valid_mean(file, "/fields/u", stage);
+      const auto [vx, valid] = valid_mean(file, "/fields/vx", stage);
+      REQUIRE(valid >= 70);  // of 99
+      // Displacement of the pair: 2 kUx over the skipped frame, else kUx, within the
+      // 0.01 px bias bound of the PNG series above.
+      const double frames = stage == 2 ? 2 : 1;
+      CHECK(std::abs(u - frames * kUx) < 0.01);
+      // Velocity = displacement / true dt: the same for every pair, within 0.01 px of
+      // displacement over its dt (0.005 m/s of 0.3 m/s for the long pair, 0.01 for the others).
+      CHECK(std::abs(vx - velocity) < 0.01 / frames * 0.5e-3 * 2000);
+    }
+  }
+  {
+    const fs::path out = dir / "skip_track.h5";
+    const auto r = run_grainflow("correlate --mode lagrangian --images " + q(cine) +
+                                 " --facet 32 --step 16 --scale 0.5 -o " + q(out));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    h5::File file = h5::open_grainflow_file(out, "dic");
+    CHECK(h5::read_string_attribute(file.id(), "clock") == "time stamps");
+    const auto dt = h5::read_dataset<double>(file.id(), "/stages/dt");
+    const auto time = h5::read_dataset<double>(file.id(), "/stages/time");
+    REQUIRE(dt.size() == 5);
+    CHECK(dt.data[3] == Approx(1e-3).margin(1e-9));  // stage 3 is frame 4, after frame 2
+    CHECK(time.data[3] == Approx(4.0 / 2000).margin(1e-9));
+    CHECK(time.data[4] == Approx(5.0 / 2000).margin(1e-9));
+    const auto [vx, valid] = valid_mean(file, "/fields/vx", 3);
+    REQUIRE(valid >= 50);
+    CHECK(std::abs(vx - velocity) < 0.01 / 2 * 0.5e-3 * 2000);  // 0.01 px over 2 frames
+  }
+  {
+    // A frame rate given by the user is the clock it asks for: the pair over the gap then
+    // takes its displacement as made in one frame, and the stamps that disagree are named.
+    const fs::path out = dir / "skip_fps.h5";
+    const auto r = run_grainflow("correlate --images " + q(cine) +
+                                 " --facet 32 --step 16 --scale 0.5 --fps 2000 -o " + q(out));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK_THAT(r.output, Catch::Contains("from the frame rate, 2000 fps"));
+    CHECK_THAT(r.output, Catch::Contains("apart at frame 3"));
+    h5::File file = h5::open_grainflow_file(out, "dic");
+    CHECK(h5::read_string_attribute(file.id(), "clock") == "frame rate");
+    const auto dt = h5::read_dataset<double>(file.id(), "/stages/dt");
+    CHECK(dt.data[2] == 1.0 / 2000);
+    const auto [vx, valid] = valid_mean(file, "/fields/vx", 2);
+    CHECK(std::abs(vx - 2 * velocity) < 0.01 * 0.5e-3 * 2000);
+  }
+}
+
+// An even clock gives what the frame rate gave before: the same frames with and without a
+// time block stamped 1/fps apart have the same dt, times and velocities, to the 2^-32 s
+// resolution of a stamp (5e-7 of 1/2000 s).
+TEST_CASE("a cine's even time stamps give the velocities of its frame rate", "[cli][dic][camera]") {
+  const fs::path dir = scratch("cine_even");
+  const std::vector<int> numbers = {0, 1, 2, 3};
+  const fs::path stamped = write_translation_cine(dir / "stamped.cine", numbers, true);
+  const fs::path plain = write_translation_cine(dir / "plain.cine", numbers, false);
+  for (const fs::path& cine : {stamped, plain}) {
+    const auto r =
+        run_grainflow("correlate --images " + q(cine) + " --facet 32 --step 16 --scale 0.5 -o " +
+                      q(fs::path(cine).replace_extension(".h5")));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+  }
+  h5::File a = h5::open_grainflow_file(dir / "stamped.h5", "dic");
+  h5::File b = h5::open_grainflow_file(dir / "plain.h5", "dic");
+  CHECK(h5::read_string_attribute(a.id(), "clock") == "time stamps");
+  CHECK(h5::read_string_attribute(b.id(), "clock") == "frame rate");
+  const auto dt_a = h5::read_dataset<double>(a.id(), "/stages/dt");
+  const auto dt_b = h5::read_dataset<double>(b.id(), "/stages/dt");
+  const auto time_a = h5::read_dataset<double>(a.id(), "/stages/time");
+  const auto time_b = h5::read_dataset<double>(b.id(), "/stages/time");
+  REQUIRE(dt_a.size() == 3);
+  REQUIRE(dt_b.size() == 3);
+  for (std::size_t k = 0; k < 3; ++k) {
+    CHECK(dt_b.data[k] == 0.5e-3);
+    CHECK(dt_a.data[k] == Approx(dt_b.data[k]).epsilon(1e-6));
+    CHECK(time_a.data[k] == Approx(time_b.data[k]).margin(1e-9));
+    const auto vx_a = h5::read_stack_entry<double>(a.id(), "/fields/vx", k);
+    const auto vx_b = h5::read_stack_entry<double>(b.id(), "/fields/vx", k);
+    REQUIRE(vx_a.size() == vx_b.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < vx_a.size(); ++i) {
+      if (std::isfinite(vx_b.data[i]) && vx_b.data[i] != 0)
+        worst = std::max(worst, std::abs(vx_a.data[i] / vx_b.data[i] - 1));
+    }
+    CHECK(worst < 2e-6);
+  }
+}
+
 TEST_CASE("correlate pairing schemes and a region of interest", "[cli][dic]") {
   const fs::path dir = scratch("pairs");
   write_series(dir, 5);

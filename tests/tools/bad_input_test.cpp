@@ -376,15 +376,15 @@ std::vector<Case> bad_input_cases() {
       correlate + "--images '{d}/rec.mraw'", kInput,
       "Photron header '{d}/rec.cih': 'Color Bit' is 24: unsupported bit depth");
   add(
-      cam, "packed 10-bit cine",
+      cam, "cine of an unknown biCompression",
       [](const fs::path& d) {
         grainflow::test::CineRecording r;
         r.frames = camera_frames(3);
-        r.bi_compression = 256;
+        r.bi_compression = 512;
         grainflow::test::write_cine(d / "rec.cine", r);
       },
       correlate + "--images '{d}/rec.cine'", kInput,
-      "Phantom cine '{d}/rec.cine': biCompression 256 (packed 10-bit");
+      "Phantom cine '{d}/rec.cine': biCompression 512 is not read");
   add(
       cam, "cine cut inside its second frame",
       [](const fs::path& d) {

@@ -5,9 +5,11 @@
 //   disjoint  (0, d), (d + 1, 2d + 1), ...              no frame is used twice
 //   fixed     (r, b) for every b != r with |b - r| a multiple of d: all against frame r
 //             (frames before r give a negative dt and the velocity keeps its sign)
-// Velocity = displacement * scale / dt with dt = (b - a) * stride / fps (stride: the
-// image series' frame stride), in m/s; strain-rate components and vorticity from the
-// local plane fit of strain.h over the physical velocity, in 1/s.
+// Velocity = displacement * scale / dt with dt = t(b) - t(a), the frames' times: their
+// camera's own time stamps where the series has them (PhysicalParams::frame_times: a
+// Phantom cine's time block), else t(n) = n * stride / fps (stride: the image series' frame
+// stride), in m/s; strain-rate components and vorticity from the local plane fit of
+// strain.h over the physical velocity, in 1/s.
 //
 // Physical coordinates: x_m = (x - origin_x) * scale, y_m = (y - origin_y) * scale with
 // y down (as the image) or, with y_up, y_m = (origin_y - y) * scale and vy = -v * scale/dt.
@@ -54,7 +56,20 @@ struct PhysicalParams {
   // that times are counted in frames (lengths in px), and the units below say so.
   bool fps_known = true;
   bool scale_known = true;
+  // Per position in the series, the time the camera stamped on the frame [s]; empty: the
+  // frames are stride / fps apart. Where set, the time of position n is
+  // start_time + frame_times[n] - frame_times[0] and a pair's dt the difference of its
+  // frames' stamps, so that a dropped frame or a changed rate gives the true velocity.
+  std::vector<double> frame_times;
 };
+
+// The time of the frame at `position` in the series [s]: start_time plus its time since the
+// first frame, from the stamps or from the frame rate.
+double frame_time(const PhysicalParams& physical, int position);
+// Time from the frame at position `a` to the one at `b` [s] (negative for b before a).
+double frame_interval(const PhysicalParams& physical, int a, int b);
+// "time stamps" where frame_times are set, else "frame rate": the clock the times came from.
+std::string clock_name(const PhysicalParams& physical);
 
 // The units of a run's physical quantities: length "m" or "px", time "s" or "frame",
 // velocity "m/s", "m/frame", "px/s" or "px/frame", strain rate "1/s" or "1/frame".

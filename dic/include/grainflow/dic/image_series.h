@@ -15,7 +15,8 @@
 //     which the series holds and which name no file.
 // 8- and 16-bit grey are kept at full precision (CV_32F grey levels, 0..255 or 0..65535);
 // colour is converted to grey (BT.601); a camera's 10..16-bit grey levels are kept as
-// stored (0..4095 for 12 bits). A missing or corrupt frame, or one whose size or bit depth
+// stored (0..4095 for 12 bits; a packed 10-bit cine's codes become Phantom's 12-bit linear
+// levels). A missing or corrupt frame, or one whose size or bit depth
 // differs from the first, is an InputError naming the file (and page or frame); so is a
 // camera file whose header lacks a field, declares a variant that is not read, or
 // promises more frames than the file holds (the message names the file and the field).
@@ -56,7 +57,8 @@ struct CameraInfo {
   int bit_depth = 0;   // significant bits per pixel (8, 10, 12, 14 or 16)
   // Per frame of the series: its number counted from the trigger (frame 0; negative before
   // it), and its time from the trigger [s]: the file's time stamp where it has one (a
-  // Phantom time block, times_recorded), else frame number / fps.
+  // Phantom time block, times_recorded: correlate's clock, eulerian.h), else frame number /
+  // fps.
   std::vector<std::int64_t> frame_numbers;
   std::vector<double> times;
   bool times_recorded = false;
