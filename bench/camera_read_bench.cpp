@@ -1,7 +1,9 @@
 // Read speed of a high-speed camera recording through ImageSeries: the same speckle frames
 // as a Photron 12-bit packed .mraw (with its .cihx), a Phantom 16-bit .cine and a series of
 // 16-bit TIFFs, each read from first to last frame into CV_32F grey levels, as correlate
-// reads them. Prints frames/s and MB/s of file read; never fails on a time.
+// reads them, and their 10-bit codes as a packed 10-bit .cine (decoded through Phantom's
+// table, so to other grey levels). Prints frames/s and MB/s of file read; never fails on a
+// time.
 //
 // The files are written just before they are read, so they come from the page cache: the
 // figures are the decoders' cost, not the disk's.
@@ -95,20 +97,28 @@ int main(int argc, char** argv) {
   test::PhotronRecording photron;
   photron.xml = true;
   photron.fps = 20000;
-  test::CineRecording cine;
-  cine.fps = 20000;
+  test::CineRecording cine, cine10;
+  cine.fps = cine10.fps = 20000;
+  cine10.bits = 10;
   for (int n = 0; n < frames; ++n) {
     const cv::Mat frame = wide(cv::Rect(n, 0, size, size)).clone();
     photron.frames.push_back(frame);
     cine.frames.push_back(frame);
+    // Its 10-bit codes: the table turns them into other grey levels than the 12-bit ones, so
+    // this source is timed but left out of the comparison.
+    cv::Mat codes;
+    frame.convertTo(codes, CV_16U, 0.25);
+    cine10.frames.push_back(codes);
     char name[32];
     std::snprintf(name, sizeof name, "f_%04d.tif", n);
     cv::imwrite((dir / name).string(), frame);
   }
   const fs::path cihx = test::write_photron(dir / "rec", photron);
   test::write_cine(dir / "rec.cine", cine);
+  test::write_cine(dir / "rec10.cine", cine10);
   photron.frames.clear();
   cine.frames.clear();
+  cine10.frames.clear();
 
   std::printf("%d frames of %dx%d px, 12-bit grey levels, read from the page cache\n", frames,
               size, size);
@@ -118,18 +128,20 @@ int main(int argc, char** argv) {
   const std::pair<const char*, std::string> sources[] = {
       {"Photron .mraw 12-bit packed", cihx.string()},
       {"Phantom .cine 16-bit", (dir / "rec.cine").string()},
-      {"16-bit TIFF files", (dir / "f_%04d.tif").string()}};
+      {"16-bit TIFF files", (dir / "f_%04d.tif").string()},
+      {"Phantom .cine 10-bit packed", (dir / "rec10.cine").string()}};
   for (const auto& [label, source] : sources) {
     double checksum = 0;
     read_all(source, checksum);  // warm-up: every file in the page cache
     const Figures f = read_all(source, checksum);
     if (label == sources[0].first)
       reference = checksum;
-    same = same && checksum == reference;
+    if (label != sources[3].first)
+      same = same && checksum == reference;
     std::printf("%-28s %10.1f %10.1f %14.2f\n", label, f.frames_per_s, f.mb_per_s,
                 f.cpu_per_frame_ms);
   }
-  std::printf("same grey levels from every source: %s\n", same ? "yes" : "NO");
+  std::printf("same grey levels from every 12-bit source: %s\n", same ? "yes" : "NO");
   fs::remove_all(dir);
   return 0;
 }
