@@ -226,9 +226,9 @@ namespace {
 
 // A 16-bit cine of the translation rendered at the given frame numbers of the motion (kUx,
 // kUy px per 1/2000 s), with a time block stamping each frame at number / 2000 s when
-// `stamped`.
-fs::path write_translation_cine(const fs::path& path, const std::vector<int>& numbers,
-                                bool stamped) {
+// `stamped`; `bits` 10: packed 10-bit, the rendering quantised to 10-bit codes.
+fs::path write_translation_cine(const fs::path& path, const std::vector<int>& numbers, bool stamped,
+                                int bits = 16) {
   dic::SpeckleParams speckle;
   speckle.width = 192;
   speckle.height = 160;
@@ -242,12 +242,15 @@ fs::path write_translation_cine(const fs::path& path, const std::vector<int>& nu
   camera.height = 160;
   camera.bit_depth = 16;
   test::CineRecording recording;
-  recording.bits = 16;
-  recording.real_bpp = 16;
+  recording.bits = bits;
+  recording.real_bpp = bits;
   recording.fps = 2000;
   recording.first_image = 0;
   for (int n : numbers) {
-    recording.frames.push_back(dic::render_frame(pattern, dic::Motion(motion), n, camera));
+    cv::Mat frame = dic::render_frame(pattern, dic::Motion(motion), n, camera);
+    if (bits == 10)
+      frame.convertTo(frame, CV_16U, 1023.0 / 65535.0);
+    recording.frames.push_back(frame);
     if (stamped)
       recording.times.push_back(n / 2000.0);
   }
@@ -390,6 +393,28 @@ TEST_CASE("a cine's even time stamps give the velocities of its frame rate", "[c
         worst = std::max(worst, std::abs(vx_a.data[i] / vx_b.data[i] - 1));
     }
     CHECK(worst < 2e-6);
+  }
+}
+
+// A packed 10-bit cine as correlate's input: Phantom's table turns the codes into 12-bit
+// levels by a curve that is not linear, the same in both frames of a pair, so the speckle
+// still gives the motion within the bias bound of the 16-bit series above.
+TEST_CASE("correlate reads a packed 10-bit cine", "[cli][dic][camera]") {
+  const fs::path dir = scratch("cine10");
+  const fs::path cine = write_translation_cine(dir / "p10.cine", {0, 1, 2}, false, 10);
+  const fs::path out = dir / "p10.h5";
+  const auto r = run_grainflow("correlate --images " + q(cine) +
+                               " --facet 32 --step 16 --scale 0.5 -o " + q(out));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  h5::File file = h5::open_grainflow_file(out, "dic");
+  for (std::size_t stage : {0u, 1u}) {
+    INFO("pair " << stage);
+    const auto [u, valid] = valid_mean(file, "/fields/u", stage);
+    const auto [v, valid_v] = valid_mean(file, "/fields/v", stage);
+    REQUIRE(valid >= 70);  // of 99
+    CHECK(std::abs(u - kUx) < 0.01);
+    CHECK(std::abs(v - kUy) < 0.01);
   }
 }
 
