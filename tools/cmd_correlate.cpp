@@ -405,6 +405,17 @@ void take_camera_timing(const config::Config& c, const dic::ImageSeries& series,
     // frame or a changed rate does not scale the velocities of its pairs. A rate given by the
     // user is the clock it asks for; stamps that disagree with it are reported.
     if (camera->times_recorded && fps_from_file) {
+      // A stamp that does not advance would give a pair no time to move in (an infinite
+      // velocity) or one backwards in time: the clock is broken, and the run says where.
+      for (std::size_t k = 1; k < camera->times.size(); ++k) {
+        if (!(camera->times[k] > camera->times[k - 1])) {
+          throw InputError("Phantom cine '" + header + "': the time stamp of frame " +
+                           std::to_string(k) + " (" + seconds(camera->times[k]) +
+                           " s) is not after that of frame " + std::to_string(k - 1) + " (" +
+                           seconds(camera->times[k - 1]) +
+                           " s): give camera.fps (--fps) to time the frames by the rate");
+        }
+      }
       physical.frame_times = camera->times;
       const auto [shortest, longest] = interval_range(camera->times);
       log::info("correlate: times and velocities from the time stamps of '", header, "' (",

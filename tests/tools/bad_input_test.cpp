@@ -386,6 +386,17 @@ std::vector<Case> bad_input_cases() {
       correlate + "--images '{d}/rec.cine'", kInput,
       "Phantom cine '{d}/rec.cine': biCompression 512 is not read");
   add(
+      cam, "cine whose time stamps stand still",
+      [](const fs::path& d) {
+        grainflow::test::CineRecording r;
+        r.frames = camera_frames(3);
+        r.times = {0.0, 0.0005, 0.0005};
+        grainflow::test::write_cine(d / "rec.cine", r);
+      },
+      correlate + "--images '{d}/rec.cine'", kInput,
+      "Phantom cine '{d}/rec.cine': the time stamp of frame 2 (0.0005 s) is not after that of "
+      "frame 1 (0.0005 s)");
+  add(
       cam, "cine cut inside its second frame",
       [](const fs::path& d) {
         grainflow::test::CineRecording r;
