@@ -179,6 +179,12 @@ EulerianAnalysis::EulerianAnalysis(ImageSeries& series, const FacetGrid& grid,
     throw ConfigError("frame rate must be positive");
   if (!(physical.metres_per_px > 0))
     throw ConfigError("scale must be positive");
+  if (!physical.frame_times.empty() &&
+      physical.frame_times.size() != static_cast<std::size_t>(series.size())) {
+    throw ConfigError("image series from '" + series.name(0) +
+                      "': " + std::to_string(physical.frame_times.size()) + " frame times for " +
+                      std::to_string(series.size()) + " frames");
+  }
   frame(pairs_.front().first);
   frame(pairs_.front().second);
 }
