@@ -253,7 +253,9 @@ py::dict read_dic(const std::filesystem::path& path,
   r["facet"] = std::vector<int>{reader.facet_width(), reader.facet_height()};
   r["integration_k"] = reader.integration_k();
   r["images"] = reader.images();
-  r["camera"] = camera(reader.physical());
+  py::dict cam = camera(reader.physical());
+  cam["clock"] = reader.clock();
+  r["camera"] = cam;
   py::dict units;
   r["x"] = to_array(reader.x(), {ny, nx});
   r["y"] = to_array(reader.y(), {ny, nx});

@@ -57,6 +57,8 @@ DicResultReader::DicResultReader(const std::filesystem::path& path)
     physical_.fps_known = h5::read_string_attribute(root, "time_unit") != "frame";
   images_ = h5::read_string_attribute(root, "images");
   config_ = h5::read_string_attribute(root, "config");
+  if (h5::has_attribute(root, "clock"))
+    clock_ = h5::read_string_attribute(root, "clock");
   complete_ = h5::read_integer_attribute(root, "complete") != 0;
   lagrangian_ = h5::has_attribute(root, "mode") &&
                 h5::read_string_attribute(root, "mode") == "lagrangian";

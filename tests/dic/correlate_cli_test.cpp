@@ -15,6 +15,7 @@
 #include "../tools/xdmf_check.h"
 #include "camera_file_writer.h"
 #include "grainflow/common/h5.h"
+#include "grainflow/dic/result_reader.h"
 #include "grainflow/dic/synth.h"
 
 namespace fs = std::filesystem;
@@ -295,6 +296,7 @@ TEST_CASE("correlate takes a cine's time stamps as the clock of its velocities",
     CHECK_THAT(r.output, Catch::Contains("0.0005 to 0.001 s apart"));
     h5::File file = h5::open_grainflow_file(out, "dic");
     CHECK(h5::read_string_attribute(file.id(), "clock") == "time stamps");
+    CHECK(dic::DicResultReader(out).clock() == "time stamps");
     const auto dt = h5::read_dataset<double>(file.id(), "/stages/dt");
     const auto time = h5::read_dataset<double>(file.id(), "/stages/time");
     REQUIRE(dt.size() == 4);
@@ -348,6 +350,7 @@ TEST_CASE("correlate takes a cine's time stamps as the clock of its velocities",
     CHECK_THAT(r.output, Catch::Contains("apart at frame 3"));
     h5::File file = h5::open_grainflow_file(out, "dic");
     CHECK(h5::read_string_attribute(file.id(), "clock") == "frame rate");
+    CHECK(dic::DicResultReader(out).clock() == "frame rate");
     const auto dt = h5::read_dataset<double>(file.id(), "/stages/dt");
     CHECK(dt.data[2] == 1.0 / 2000);
     const auto [vx, valid] = valid_mean(file, "/fields/vx", 2);

@@ -49,6 +49,7 @@ def test_dic_result_matches_the_program(runs):
     cam = d["camera"]
     assert cam["fps"] == 1000 and cam["scale"] == pytest.approx(0.25e-3)
     assert cam["origin"] == [8, 124] and cam["y_axis"] == "up"
+    assert cam["clock"] == "frame rate"  # image files carry no time stamps
     np.testing.assert_allclose(d["time"], 0.01 + (np.arange(PAIRS) + 0.5) / 1000, atol=1e-12)
     np.testing.assert_allclose(d["dt"], 1e-3, rtol=1e-12)
     assert d["facet"] == [24, 24]

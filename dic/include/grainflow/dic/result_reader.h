@@ -34,6 +34,10 @@ class DicResultReader {
   int integration_k() const { return integration_k_; }
   const PhysicalParams& physical() const { return physical_; }
   const std::string& images() const { return images_; }
+  // The clock the times and velocities came from, the root attribute `clock`: "time
+  // stamps" (the camera file's per-frame stamps) or "frame rate" (also for files written
+  // before the attribute).
+  const std::string& clock() const { return clock_; }
   // The image series the run read (source, start, end, stride), to find a pair's images:
   // frame_a()/frame_b() are positions in it.
   const ImageSeriesParams& series() const { return series_; }
@@ -88,7 +92,7 @@ class DicResultReader {
   std::vector<std::int64_t> frame_a_, frame_b_;
   PhysicalParams physical_;
   ImageSeriesParams series_;
-  std::string images_, config_;
+  std::string images_, config_, clock_ = "frame rate";
   bool complete_ = false;
   bool lagrangian_ = false;
   std::vector<Generation> generations_;
