@@ -35,8 +35,9 @@ fs::path scratch(const std::string& name) {
   return dir;
 }
 
-// Frames f_000.png ... of a translation, 192x160 px.
-void write_series(const fs::path& dir, int frames) {
+// Frame n of the tests' translation (kUx, kUy px per frame), 192x160 px, rendered at
+// `bit_depth` (8 or 16) bits.
+cv::Mat translation_frame(int n, int bit_depth = 8) {
   dic::SpeckleParams speckle;
   speckle.width = 192;
   speckle.height = 160;
@@ -48,11 +49,33 @@ void write_series(const fs::path& dir, int frames) {
   dic::CameraParams camera;
   camera.width = 192;
   camera.height = 160;
+  camera.bit_depth = bit_depth;
+  return dic::render_frame(pattern, dic::Motion(motion), n, camera);
+}
+
+// Frames f_000.png ... of the translation.
+void write_series(const fs::path& dir, int frames) {
   for (int n = 0; n < frames; ++n) {
     char name[32];
     std::snprintf(name, sizeof name, "f_%03d.png", n);
-    cv::imwrite((dir / name).string(), dic::render_frame(pattern, dic::Motion(motion), n, camera));
+    cv::imwrite((dir / name).string(), translation_frame(n));
   }
+}
+
+// Mean of a stage's valid facets of `name`, and how many there were.
+std::pair<double, std::size_t> valid_mean(const h5::File& file, const std::string& name,
+                                          std::size_t stage) {
+  const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", stage);
+  const auto values = h5::read_stack_entry<double>(file.id(), name, stage);
+  double sum = 0;
+  std::size_t valid = 0;
+  for (std::size_t i = 0; i < status.size(); ++i) {
+    if (status.data[i] == 0) {
+      sum += values.data[i];
+      ++valid;
+    }
+  }
+  return {valid ? sum / static_cast<double>(valid) : std::nan(""), valid};
 }
 
 // Quoted for the shell (built by appending: GCC 12 misreports "'" + s + "'" as overlapping).
@@ -164,26 +187,13 @@ TEST_CASE("correlate records the shape function of every facet", "[cli][dic]") {
 TEST_CASE("correlate reads a Photron 12-bit .mraw with the frame rate of its header",
           "[cli][dic][camera]") {
   const fs::path dir = scratch("mraw");
-  dic::SpeckleParams speckle;
-  speckle.width = 192;
-  speckle.height = 160;
-  speckle.seed = 5;
-  const dic::SpecklePattern pattern(speckle);
-  dic::MotionParams motion;
-  motion.ux = kUx;
-  motion.uy = kUy;
-  dic::CameraParams camera;
-  camera.width = 192;
-  camera.height = 160;
-  camera.bit_depth = 16;
   test::PhotronRecording recording;
   recording.xml = true;
   recording.fps = 5000;
   recording.start_frame = -2;
   for (int n = 0; n < 3; ++n) {
     cv::Mat twelve;  // the 16-bit rendering to 12 bits, as the camera would quantise it
-    dic::render_frame(pattern, dic::Motion(motion), n, camera)
-        .convertTo(twelve, CV_16U, 4095.0 / 65535.0);
+    translation_frame(n, 16).convertTo(twelve, CV_16U, 4095.0 / 65535.0);
     recording.frames.push_back(twelve);
   }
   const fs::path header = test::write_photron(dir / "rec", recording);
@@ -200,27 +210,15 @@ TEST_CASE("correlate reads a Photron 12-bit .mraw with the frame rate of its hea
   const auto time = h5::read_dataset<double>(file.id(), "/stages/time");
   REQUIRE(time.size() == 2);
   CHECK(time.data[0] == Approx(-1.5 / 5000));  // midpoint of frames -2 and -1 of the trigger
-  const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", 1);
-  const auto u = h5::read_stack_entry<float>(file.id(), "/fields/u", 1);
-  const auto v = h5::read_stack_entry<float>(file.id(), "/fields/v", 1);
-  const auto vx = h5::read_stack_entry<float>(file.id(), "/fields/vx", 1);
-  double sum_u = 0, sum_v = 0, sum_vx = 0;
-  std::size_t valid = 0;
-  for (std::size_t i = 0; i < status.size(); ++i) {
-    if (status.data[i] != 0)
-      continue;
-    ++valid;
-    sum_u += u.data[i];
-    sum_v += v.data[i];
-    sum_vx += vx.data[i];
-  }
+  const auto [u, valid] = valid_mean(file, "/fields/u", 1);
+  const auto [v, valid_v] = valid_mean(file, "/fields/v", 1);
+  const auto [vx, valid_vx] = valid_mean(file, "/fields/vx", 1);
   REQUIRE(valid >= 70);  // of 99, as for the PNG series
-  const auto n = static_cast<double>(valid);
   // The bias of the mean [px], as bounded above for each facet.
-  CHECK(std::abs(sum_u / n - kUx) < 0.01);
-  CHECK(std::abs(sum_v / n - kUy) < 0.01);
+  CHECK(std::abs(u - kUx) < 0.01);
+  CHECK(std::abs(v - kUy) < 0.01);
   const double px_to_velocity = 0.5e-3 * 5000;  // scale [m/px] x fps from the header
-  CHECK(std::abs(sum_vx / n - kUx * px_to_velocity) < 0.01 * px_to_velocity);
+  CHECK(std::abs(vx - kUx * px_to_velocity) < 0.01 * px_to_velocity);
 }
 
 namespace {
@@ -230,25 +228,13 @@ namespace {
 // `stamped`; `bits` 10: packed 10-bit, the rendering quantised to 10-bit codes.
 fs::path write_translation_cine(const fs::path& path, const std::vector<int>& numbers, bool stamped,
                                 int bits = 16) {
-  dic::SpeckleParams speckle;
-  speckle.width = 192;
-  speckle.height = 160;
-  speckle.seed = 5;
-  const dic::SpecklePattern pattern(speckle);
-  dic::MotionParams motion;
-  motion.ux = kUx;
-  motion.uy = kUy;
-  dic::CameraParams camera;
-  camera.width = 192;
-  camera.height = 160;
-  camera.bit_depth = 16;
   test::CineRecording recording;
   recording.bits = bits;
   recording.real_bpp = bits;
   recording.fps = 2000;
   recording.first_image = 0;
   for (int n : numbers) {
-    cv::Mat frame = dic::render_frame(pattern, dic::Motion(motion), n, camera);
+    cv::Mat frame = translation_frame(n, 16);
     if (bits == 10)
       frame.convertTo(frame, CV_16U, 1023.0 / 65535.0);
     recording.frames.push_back(frame);
@@ -257,22 +243,6 @@ fs::path write_translation_cine(const fs::path& path, const std::vector<int>& nu
   }
   test::write_cine(path, recording);
   return path;
-}
-
-// Mean of a stage's valid facets of `name`, and how many there were.
-std::pair<double, std::size_t> valid_mean(const h5::File& file, const std::string& name,
-                                          std::size_t stage) {
-  const auto status = h5::read_stack_entry<std::uint8_t>(file.id(), "/fields/status", stage);
-  const auto values = h5::read_stack_entry<double>(file.id(), name, stage);
-  double sum = 0;
-  std::size_t valid = 0;
-  for (std::size_t i = 0; i < status.size(); ++i) {
-    if (status.data[i] == 0) {
-      sum += values.data[i];
-      ++valid;
-    }
-  }
-  return {valid ? sum / static_cast<double>(valid) : std::nan(""), valid};
 }
 
 }  // namespace
