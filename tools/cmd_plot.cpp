@@ -62,7 +62,8 @@ bool tracking_only(const std::string& quantity) {
   return quantity.rfind("E_", 0) == 0 || quantity.rfind("eng_", 0) == 0;
 }
 // The standard uncertainties (dic/uncertainty.h): fields of Eulerian results since file
-// format 3; magnitudes, drawn on a perceptual map.
+// format 3, of tracking files (sigma_vx, sigma_vy since their format 3); magnitudes, drawn
+// on a perceptual map.
 bool uncertainty(const std::string& quantity) {
   return quantity.rfind("sigma_", 0) == 0;
 }
@@ -95,10 +96,10 @@ config::Schema plot_schema() {
   s.boolean("plot.all", false, "Draw every stage (output.file is then a printf pattern)");
   s.string("plot.quantity", "speed",
            "Quantity in colour: speed |v|, displacement u/v, velocity vx/vy, strain rate, "
-           "vorticity, the standard uncertainty sigma_u/sigma_v [px] or sigma_vx/sigma_vy of "
-           "an Eulerian result; of a Lagrangian result also Green-Lagrange E_* and engineering "
-           "eng_* strain; of an SPH snapshot speed, vx, vy, vz, p, q, sxx, syy, sxy, szz, sxz, "
-           "syz, density, eps_p, volumetric_strain or material")
+           "vorticity, the standard uncertainty sigma_u/sigma_v [px] (of a Lagrangian result: of "
+           "the accumulated displacement) or sigma_vx/sigma_vy; of a Lagrangian result also "
+           "Green-Lagrange E_* and engineering eng_* strain; of an SPH snapshot speed, vx, vy, vz, "
+           "p, q, sxx, syy, sxy, szz, sxz, syz, density, eps_p, volumetric_strain or material")
       .cli_alias = "--quantity";
   std::vector<std::string> maps{"auto"};
   for (const auto& name : dic::colormap_names())
@@ -210,15 +211,17 @@ class ResultReader {
       throw InputError(path().string() + ": '" + quantity +
                        "' is a field of Lagrangian results; this one is Eulerian");
     }
-    if (uncertainty(quantity)) {
+    if (uncertainty(quantity) && !file_.has_field(quantity)) {
+      const bool velocity = quantity == "sigma_vx" || quantity == "sigma_vy";
       if (file_.lagrangian()) {
-        throw InputError(path().string() + ": '" + quantity +
-                         "' is a field of Eulerian results; this one is Lagrangian");
-      }
-      if (!file_.has_field(quantity)) {
         throw InputError(path().string() + ": no '" + quantity +
-                         "': the file was written before uncertainties were stored (format 3)");
+                         (velocity ? "': the tracking file was written before it stored the "
+                                     "velocity's uncertainty (format 3)"
+                                   : "': the tracking file was written before uncertainties "
+                                     "were stored"));
       }
+      throw InputError(path().string() + ": no '" + quantity +
+                       "': the file was written before uncertainties were stored (format 3)");
     }
     Stage s;
     s.time = file_.time()[index];

@@ -7,6 +7,7 @@
 #include "grainflow/common/error.h"
 #include "grainflow/common/log.h"
 #include "grainflow/dic/result_reader.h"
+#include "grainflow/dic/uncertainty.h"
 
 namespace grainflow::compare {
 namespace {
@@ -55,8 +56,18 @@ MeasuredStage load_tracking_stage(const dic::DicResultReader& dic, std::size_t k
         (*f[c])[i] = std::isfinite(a[i]) ? 0.5 * (a[i] + b[i]) : b[i];
     }
   }
-  if (dic.has_field("sigma_u_reference") && dic.has_field("sigma_v_reference") &&
-      dic.has_field("reference_stage")) {
+  if (dic.has_field("sigma_vx") && dic.has_field("sigma_vy")) {
+    // Written by the tracker (tracking files of format 3).
+    stage.sigma_vx = dic.field("sigma_vx", k);
+    stage.sigma_vy = dic.field("sigma_vy", k);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!stage.usable[i])
+        stage.sigma_vx[i] = stage.sigma_vy[i] = nan;
+    }
+  } else if (dic.has_field("sigma_u_reference") && dic.has_field("sigma_v_reference") &&
+             dic.has_field("reference_stage")) {
+    // An older file: the same rule from the stored per-reference uncertainties, where the
+    // reference stages tell whether the two positions were measured on one reference.
     const auto su1 = dic.field("sigma_u_reference", k), sv1 = dic.field("sigma_v_reference", k);
     const auto su0 = dic.field("sigma_u_reference", k - 1),
                sv0 = dic.field("sigma_v_reference", k - 1);
@@ -68,11 +79,11 @@ MeasuredStage load_tracking_stage(const dic::DicResultReader& dic, std::size_t k
     for (std::size_t i = 0; i < n; ++i) {
       if (!stage.usable[i])
         continue;
-      // A reference moved to stage k-1 makes that stage's position the start of the
-      // period stage k is measured in.
-      const bool restarted = reference0[i] == previous;
-      stage.sigma_vx[i] = to_velocity * (restarted ? su1[i] : std::hypot(su1[i], su0[i]));
-      stage.sigma_vy[i] = to_velocity * (restarted ? sv1[i] : std::hypot(sv1[i], sv0[i]));
+      const bool same_reference = reference0[i] != previous;
+      stage.sigma_vx[i] =
+          dic::tracked_velocity_uncertainty(su1[i], su0[i], same_reference, to_velocity);
+      stage.sigma_vy[i] =
+          dic::tracked_velocity_uncertainty(sv1[i], sv0[i], same_reference, to_velocity);
     }
   }
   return stage;

@@ -437,6 +437,10 @@ struct LagrangianTracker::Impl {
     std::vector<std::uint8_t> tracked, recovered;
     std::vector<std::uint8_t> discontinuity;  // failed the split-facet test at this stage
     std::vector<Vec2> sigma_reference;        // uncertainty of the displacement since the reference
+    // The velocity's uncertainty (tracked_velocity_uncertainty): the previous stage's
+    // sigma_reference, and whether this stage was matched on the reference it was.
+    std::vector<Vec2> sigma_before;
+    std::vector<std::uint8_t> same_reference;
     std::vector<Vec2> recovered_position;
     std::vector<Mat2> recovered_f;
     void resize(std::size_t n) {
@@ -444,6 +448,8 @@ struct LagrangianTracker::Impl {
       recovered.resize(n, 0);
       discontinuity.resize(n, 0);
       sigma_reference.resize(n, Vec2::Zero());
+      sigma_before.resize(n, Vec2::Zero());
+      same_reference.resize(n, 0);
       recovered_position.resize(n, Vec2::Zero());
       recovered_f.resize(n, Mat2::Identity());
     }
@@ -698,6 +704,8 @@ TrackedStage LagrangianTracker::track(const cv::Mat& frame, int position) {
     f.warp = warp;
     f.position = (warp * (m.rectangle_centre(f) + f.offset).homogeneous()).head<2>();
     f.zncc = matches[i].zncc;
+    outcome.sigma_before[i] = f.sigma;
+    outcome.same_reference[i] = matches[i].reference != m.previous->position ? 1 : 0;
     f.sigma = matches[i].sigma;
     outcome.sigma_reference[i] = f.sigma;
     ++f.stages_on_reference;
@@ -955,12 +963,15 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
                   &s.vx,  &s.vy,  &s.rate_xx, &s.rate_yy, &s.rate_xy, &s.vorticity}) {
     v->assign(n, kNaN);
   }
-  for (auto* v : {&s.sigma_ux, &s.sigma_uy, &s.sigma_ux_reference, &s.sigma_uy_reference})
+  for (auto* v : {&s.sigma_ux, &s.sigma_uy, &s.sigma_ux_reference, &s.sigma_uy_reference,
+                  &s.sigma_vx, &s.sigma_vy})
     v->assign(n, kNaN);
   s.zncc.assign(n, 0.0f);
   s.reference_stage.assign(n, -1);
   const std::uint8_t* discontinuity = outcome.discontinuity.data() + gen.begin;
   const Vec2* sigma_reference = outcome.sigma_reference.data() + gen.begin;
+  const Vec2* sigma_before = outcome.sigma_before.data() + gen.begin;
+  const std::uint8_t* same_reference = outcome.same_reference.data() + gen.begin;
 
   // Positions and the facets' own deformation gradients.
   for (std::size_t i = 0; i < n; ++i) {
@@ -1013,6 +1024,10 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
       const Vec2 mid = 0.5 * (state[i].position + last_position[i]);
       s.vx[i] = d.x() * to_velocity;
       s.vy[i] = (physical.y_up ? -d.y() : d.y()) * to_velocity;
+      s.sigma_vx[i] = tracked_velocity_uncertainty(sigma_reference[i].x(), sigma_before[i].x(),
+                                                   same_reference[i] != 0, to_velocity);
+      s.sigma_vy[i] = tracked_velocity_uncertainty(sigma_reference[i].y(), sigma_before[i].y(),
+                                                   same_reference[i] != 0, to_velocity);
       mid_x[i] = (mid.x() - physical.origin_x) * physical.metres_per_px;
       const double my = (mid.y() - physical.origin_y) * physical.metres_per_px;
       mid_y[i] = physical.y_up ? -my : my;
@@ -1036,6 +1051,10 @@ TrackedField LagrangianTracker::Impl::make_field(const Generation& gen, double d
       defined.status[i] = moving[i] ? FacetStatus::valid : FacetStatus::lost;
     for (auto* v : {&s.vx, &s.vy})
       apply_integration_matrix(*v, defined, correlation.integration_k);
+    // The velocity's sigma is averaged over the facets its value is: those tracked at both
+    // stages.
+    for (auto* v : {&s.sigma_vx, &s.sigma_vy})
+      apply_integration_matrix_uncertainty(*v, defined, correlation.integration_k, width, height);
   }
   for (std::size_t i = 0; i < n; ++i) {
     if (std::isnan(s.ux[i]))

@@ -117,7 +117,7 @@ Stage read_stage(const DicResultReader& r, std::size_t index) {
     s.columns.push_back({"sigma_u", length, true, false, scaled("sigma_u", scale)});
     s.columns.push_back({"sigma_v", length, true, false, scaled("sigma_v", scale)});
   }
-  // A tracking file has no velocity uncertainty.
+  // A tracking file has them since its format 3.
   if (r.has_field("sigma_vx")) {
     s.columns.push_back({"sigma_vx", velocity, true, false, field("sigma_vx")});
     s.columns.push_back({"sigma_vy", velocity, true, false, field("sigma_vy")});

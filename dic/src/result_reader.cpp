@@ -11,10 +11,11 @@
 namespace grainflow::dic {
 
 namespace {
-// The newest layout of a "dic" file this reader knows (the writer's kFormatVersion in
-// result_file.cpp; docs/formats.md).
-// 2 added /xdmf; 3 added the uncertainties (/fields/sigma_*, /stages/noise_level); the
-// other /fields are as in 1.
+// The newest layout of a "dic" file this reader knows (the writers' kFormatVersion in
+// result_file.cpp and tracking_file.cpp; docs/formats.md).
+// Eulerian: 2 added /xdmf; 3 added the uncertainties (/fields/sigma_*, /stages/noise_level);
+// the other /fields are as in 1. Lagrangian: 2 added /xdmf; 3 added the velocity's
+// uncertainty (/fields/sigma_vx, sigma_vy).
 constexpr int kNewestFormatVersion = 3;
 }  // namespace
 

@@ -16,8 +16,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// 2: the /xdmf stacks (interleaved geometry, 3-component vectors).
-constexpr int kFormatVersion = 2;
+// 2: the /xdmf stacks (interleaved geometry, 3-component vectors); 3: the velocity's
+// uncertainty /fields/sigma_vx, sigma_vy.
+constexpr int kFormatVersion = 3;
 
 struct FloatField {
   const char* name;
@@ -40,6 +41,8 @@ const std::vector<FloatField>& float_fields() {
       {"sigma_v_reference",
        {"px", "standard uncertainty of the displacement since the reference stage, y (NaN: none)"},
        &TrackedField::sigma_uy_reference},
+      {"sigma_vx", {"m/s", "standard uncertainty of vx (NaN: none)"}, &TrackedField::sigma_vx},
+      {"sigma_vy", {"m/s", "standard uncertainty of vy (NaN: none)"}, &TrackedField::sigma_vy},
       {"fxx", {"-", "deformation gradient dx/dX since stage 0"}, &TrackedField::fxx},
       {"fxy", {"-", "deformation gradient dx/dY since stage 0"}, &TrackedField::fxy},
       {"fyx", {"-", "deformation gradient dy/dX since stage 0"}, &TrackedField::fyx},
@@ -606,20 +609,24 @@ void write_stage_csv(const fs::path& path, const TrackedStage& stage,
   std::string text =
       "x0 [px], y0 [px], x [px], y [px], ux [px], uy [px], exx [-], eyy [-], exy [-], vx [" +
       velocity_units + "], vy [" + velocity_units +
-      "], zncc [-], reference [-], status [-], generation [-]\n";
+      "], zncc [-], reference [-], status [-], generation [-], sigma_u [px], sigma_v [px], "
+      "sigma_vx [" +
+      velocity_units + "], sigma_vy [" + velocity_units + "]\n";
   std::size_t rows = stage.size();
   for (const TrackedField& g : stage.generations)
     rows += g.size();
-  text.reserve(text.size() + rows * 170);
+  text.reserve(text.size() + rows * 220);
   char line[512];
   const auto write = [&](const TrackedField& s) {
     for (std::size_t i = 0; i < s.size(); ++i) {
       std::snprintf(
           line, sizeof line,
-          "%.1f, %.1f, %.4f, %.4f, %.4f, %.4f, %.6g, %.6g, %.6g, %.9g, %.9g, %.5f, %d, %d, %d\n",
-          s.x0[i], s.y0[i], s.x[i], s.y[i], s.ux[i], s.uy[i], s.exx[i], s.eyy[i], s.exy[i],
-          s.vx[i], s.vy[i], static_cast<double>(s.zncc[i]), s.reference_stage[i],
-          static_cast<int>(s.status[i]), s.generation);
+          "%.1f, %.1f, %.4f, %.4f, %.4f, %.4f, %.6g, %.6g, %.6g, %.9g, %.9g, %.5f, %d, %d, %d, "
+          "%.6g, %.6g, %.6g, %.6g\n",
+          s.x0[i], s.y0[i], s.x[i], s.y[i], s.ux[i], s.uy[i], s.exx[i], s.eyy[i], s.exy[i], s.vx[i],
+          s.vy[i], static_cast<double>(s.zncc[i]), s.reference_stage[i],
+          static_cast<int>(s.status[i]), s.generation, s.sigma_ux[i], s.sigma_uy[i], s.sigma_vx[i],
+          s.sigma_vy[i]);
       text += line;
     }
   };

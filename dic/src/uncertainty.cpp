@@ -299,4 +299,9 @@ void apply_integration_matrix_uncertainty(std::vector<double>& sigma, const Fiel
   sigma.swap(out);
 }
 
+double tracked_velocity_uncertainty(double sigma_now, double sigma_before, bool same_reference,
+                                    double to_velocity) {
+  return to_velocity * (same_reference ? std::hypot(sigma_now, sigma_before) : sigma_now);
+}
+
 }  // namespace grainflow::dic

@@ -294,6 +294,44 @@ TEST_CASE("a tracking result compared with rigid motions gives the tracker's own
       CHECK(stage.data.back() == frames - 1);
       CHECK(grainflow::h5::exists(file.id(), "/xdmf/000005/xy"));
 
+      // The tracker's own velocity sigma (tracking files of format 3) and the one a file of
+      // format 2 gets from its per-reference uncertainties: one rule, the same comparison.
+      const fs::path older = case_dir / "track_format2.h5";
+      fs::copy_file(case_dir / "track.h5", older, fs::copy_options::overwrite_existing);
+      {
+        grainflow::h5::File f(older, grainflow::h5::File::Mode::read_write);
+        for (const char* name : {"/fields/sigma_vx", "/fields/sigma_vy"})
+          REQUIRE(H5Ldelete(f.id(), name, H5P_DEFAULT) >= 0);
+        grainflow::h5::write_attribute(f.id(), "grainflow_format_version", std::int64_t{2});
+      }
+      const MeasurementSeries derived = open_dic_result(older);
+      std::size_t with_sigma = 0;
+      for (std::size_t k = 0; k < measured.times.size(); ++k) {
+        const MeasuredStage a = measured.load(k), b = derived.load(k);
+        REQUIRE(a.sigma_vx.size() == a.usable.size());
+        REQUIRE(b.sigma_vx.size() == a.usable.size());
+        for (std::size_t i = 0; i < a.usable.size(); ++i) {
+          if (!a.usable[i]) {
+            CHECK(std::isnan(a.sigma_vx[i]));
+            CHECK(std::isnan(b.sigma_vx[i]));
+            continue;
+          }
+          // float32 in the file against float32 inputs to the same formula.
+          CHECK(a.sigma_vx[i] == Approx(b.sigma_vx[i]).epsilon(1e-6));
+          CHECK(a.sigma_vy[i] == Approx(b.sigma_vy[i]).epsilon(1e-6));
+          with_sigma += a.sigma_vx[i] > 0 ? 1 : 0;
+        }
+      }
+      CHECK(with_sigma == truth.count);
+      const ComparisonSummary again = run_comparison(derived, simulation_of(c.motion, frames),
+                                                     params, case_dir / "cmp_format2.h5", "");
+      REQUIRE(again.stages.size() == summary.stages.size());
+      for (std::size_t k = 0; k < again.stages.size(); ++k) {
+        CHECK(again.stages[k].vx.within_2_sigma == summary.stages[k].vx.within_2_sigma);
+        CHECK(again.stages[k].vy.within_2_sigma == summary.stages[k].vy.within_2_sigma);
+        CHECK(again.stages[k].speed.within_2_sigma == summary.stages[k].speed.within_2_sigma);
+      }
+
       // Profiles and maps need a fixed grid.
       params.profiles.push_back({"line0", 10, 10, 100, 100, 11});
       CHECK_THROWS_WITH(

@@ -617,9 +617,9 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   std::ifstream xmf(dir / "track.xmf");
   const std::string xml((std::istreambuf_iterator<char>(xmf)), std::istreambuf_iterator<char>());
   CHECK_THAT(xml, Catch::Contains("track.h5:/xdmf/000011/xy"));
-  // 12 stages: geometry, 2 vectors, 20 float fields (4 uncertainties), zncc,
+  // 12 stages: geometry, 2 vectors, 22 float fields (6 uncertainties), zncc,
   // reference_stage, status.
-  CHECK(test::check_xdmf_file(dir / "track.xmf") == 12 * 26);
+  CHECK(test::check_xdmf_file(dir / "track.xmf") == 12 * 28);
   CHECK(fs::exists(dir / "track_stage_0011.csv"));
 
   r = run_grainflow("plot " + q(out) + " --stage 11 --quantity E_xx -o " + q(dir / "e.png"));
@@ -674,7 +674,8 @@ TEST_CASE("the Lagrangian mode tracks facets, writes the deforming grid and plot
   std::ifstream csv(dir / "seeded_stage_0011.csv");
   std::string header;
   std::getline(csv, header);
-  CHECK_THAT(header, Catch::EndsWith("generation [-]"));
+  CHECK_THAT(header, Catch::EndsWith("generation [-], sigma_u [px], sigma_v [px], "
+                                     "sigma_vx [m/s], sigma_vy [m/s]"));
   r = run_grainflow("plot " + q(dir / "seeded.h5") + " --stage 11 -o " + q(dir / "s.png"));
   INFO(r.output);
   CHECK(r.exit_code == 0);

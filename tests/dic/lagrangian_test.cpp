@@ -293,7 +293,9 @@ TEST_CASE("tracked facets' uncertainty covers their true error on a noisy transl
           "[lagrangian]") {
   // 0.3 px per frame in x and 0.2 in y with 1 % noise, a reference update every 6 stages:
   // the accumulated displacement's sigma adds the periods in quadrature. For a Gaussian
-  // error 95.4 % lie within +-2 sigma.
+  // error 95.4 % lie within +-2 sigma. The velocity (the chord between two stages) has its
+  // own sigma: the two stages' sigma since the reference in quadrature, or this stage's
+  // alone after the reference moved to the previous one (stages 7 and 13 here).
   MotionParams mp;
   mp.ux = 0.3;
   mp.uy = 0.2;
@@ -301,53 +303,128 @@ TEST_CASE("tracked facets' uncertainty covers their true error on a noisy transl
   TrackingParams tracking;
   tracking.update_every = 6;
   LagrangianTracker tracker(grid(), correlation(), tracking, physical(), StrainParams{});
-  tracker.start(frame(motion, 0, 0.01), 0);
+  TrackedStage before = tracker.start(frame(motion, 0, 0.01), 0);
+  // The exact velocity [m/s]: px per frame times metres per px times frames per second.
+  const double to_velocity = physical().metres_per_px * physical().fps;
+  const double true_vx = mp.ux * to_velocity, true_vy = mp.uy * to_velocity;
   std::size_t samples = 0, within = 0, reference_samples = 0, first_within = 0;
+  // The velocity's tallies: [0] within a reference period, [1] after a reference update.
+  std::size_t velocity_samples[2] = {}, velocity_within[2] = {};
+  double velocity_sigma[2] = {}, velocity_error[2] = {};
   double sigma_sum = 0, sigma_first = 0;
-  for (int n = 1; n <= 12; ++n) {
+  for (int n = 1; n <= 13; ++n) {
     const TrackedStage s = tracker.track(frame(motion, n, 0.01), n);
     double stage_sigma = 0;
     std::size_t stage_count = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
+      if (std::isnan(s.vx[i])) {
+        CHECK(std::isnan(s.sigma_vx[i]));
+        CHECK(std::isnan(s.sigma_vy[i]));
+      }
       if (s.status[i] != FacetStatus::valid) {
         CHECK(std::isnan(s.sigma_ux[i]));
         continue;
       }
-      const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), n);
-      REQUIRE(s.sigma_ux[i] > 0);
-      REQUIRE(s.sigma_uy[i] > 0);
-      within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
-      within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
-      samples += 2;
-      stage_sigma += s.sigma_ux[i];
-      ++stage_count;
-      // In the first period the displacement is the one measured against stage 0.
-      if (n < 6) {
-        CHECK(s.sigma_ux[i] == Approx(s.sigma_ux_reference[i]).epsilon(1e-12));
-        first_within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
-        first_within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
-        reference_samples += 2;
+      if (n <= 12) {
+        const auto truth = motion.displacement(grid().centre_x(i), grid().centre_y(i), n);
+        REQUIRE(s.sigma_ux[i] > 0);
+        REQUIRE(s.sigma_uy[i] > 0);
+        within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
+        within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
+        samples += 2;
+        stage_sigma += s.sigma_ux[i];
+        ++stage_count;
+        // In the first period the displacement is the one measured against stage 0.
+        if (n < 6) {
+          CHECK(s.sigma_ux[i] == Approx(s.sigma_ux_reference[i]).epsilon(1e-12));
+          first_within += std::abs(s.ux[i] - truth[0]) <= 2 * s.sigma_ux[i] ? 1 : 0;
+          first_within += std::abs(s.uy[i] - truth[1]) <= 2 * s.sigma_uy[i] ? 1 : 0;
+          reference_samples += 2;
+        }
       }
+      if (std::isnan(s.vx[i]))
+        continue;
+      REQUIRE(s.sigma_vx[i] > 0);
+      REQUIRE(s.sigma_vy[i] > 0);
+      const bool moved = before.reference_stage[i] == before.stage;
+      const int b = moved ? 1 : 0;
+      velocity_within[b] += std::abs(s.vx[i] - true_vx) <= 2 * s.sigma_vx[i] ? 1 : 0;
+      velocity_within[b] += std::abs(s.vy[i] - true_vy) <= 2 * s.sigma_vy[i] ? 1 : 0;
+      velocity_samples[b] += 2;
+      velocity_sigma[b] += s.sigma_vx[i] * s.sigma_vx[i] + s.sigma_vy[i] * s.sigma_vy[i];
+      velocity_error[b] +=
+          (s.vx[i] - true_vx) * (s.vx[i] - true_vx) + (s.vy[i] - true_vy) * (s.vy[i] - true_vy);
+      // The rule, from the two stages' own sigma since the reference.
+      const double expected =
+          moved ? s.sigma_ux_reference[i]
+                : std::hypot(s.sigma_ux_reference[i], before.sigma_ux_reference[i]);
+      CHECK(s.sigma_vx[i] == Approx(expected * to_velocity).epsilon(1e-12));
     }
-    REQUIRE(stage_count > 0);
-    if (n == 1)
-      sigma_first = stage_sigma / static_cast<double>(stage_count);
-    if (n == 12)
-      sigma_sum = stage_sigma / static_cast<double>(stage_count);
+    if (n <= 12) {
+      REQUIRE(stage_count > 0);
+      if (n == 1)
+        sigma_first = stage_sigma / static_cast<double>(stage_count);
+      if (n == 12)
+        sigma_sum = stage_sigma / static_cast<double>(stage_count);
+    }
+    before = s;
   }
   const double share = static_cast<double>(within) / static_cast<double>(samples);
+  const auto ratio = [](double a, double b) { return a / b; };
+  const auto rms = [](double sum, std::size_t count) {
+    return std::sqrt(sum / static_cast<double>(count));
+  };
+  const std::size_t all_velocity = velocity_samples[0] + velocity_samples[1];
+  const double velocity_share = ratio(static_cast<double>(velocity_within[0] + velocity_within[1]),
+                                      static_cast<double>(all_velocity));
+  const double rms_sigma = rms(velocity_sigma[0] + velocity_sigma[1], all_velocity);
+  const double rms_error = rms(velocity_error[0] + velocity_error[1], all_velocity);
   std::printf(
       "noisy translation (1 %%): %zu facet components, %.1f %% within +-2 sigma (%.1f %% in the "
       "first reference period); mean sigma_ux %.4f px at stage 1, %.4f px at stage 12\n",
       samples, 100 * share,
       100 * static_cast<double>(first_within) / static_cast<double>(reference_samples),
       sigma_first, sigma_sum);
+  for (int b = 0; b < 2; ++b) {
+    std::printf(
+        "  velocity %s: %zu components, %.1f %% within +-2 sigma_v; RMS sigma_v %.3g m/s, RMS "
+        "error %.3g m/s\n",
+        b == 0 ? "within a reference period" : "after a reference update", velocity_samples[b],
+        100 * ratio(static_cast<double>(velocity_within[b]),
+                    static_cast<double>(velocity_samples[b])),
+        rms(velocity_sigma[b], velocity_samples[b]), rms(velocity_error[b], velocity_samples[b]));
+  }
+  std::printf(
+      "  velocity, all: %zu components, %.1f %% within +-2 sigma_v; RMS sigma_v %.3g m/s, RMS "
+      "error %.3g m/s\n",
+      all_velocity, 100 * velocity_share, rms_sigma, rms_error);
   CHECK(reference_samples > 0);
   CHECK(share >= 0.90);
   CHECK(share <= 0.98);
   // Two reference periods finished by stage 12: about sqrt(2) times a period's sigma.
   CHECK(sigma_sum > 1.25 * sigma_first);
   CHECK(sigma_sum < 1.6 * sigma_first);
+  // Both branches of the rule were taken. After a reference update the chord starts at the
+  // reference itself and sigma_v is the stage's own: calibrated like the Eulerian pair's.
+  // Within a period the two positions share their reference image's noise, which cancels
+  // in the chord while the rule adds it twice: sigma_v errs high, by about sqrt(2) when
+  // the two images' noise weigh alike.
+  CHECK(velocity_samples[1] > 0);
+  CHECK(velocity_samples[0] > velocity_samples[1]);
+  CHECK(velocity_share >= 0.95);
+  CHECK(velocity_share <= 0.995);
+  const double after_update =
+      static_cast<double>(velocity_within[1]) / static_cast<double>(velocity_samples[1]);
+  CHECK(after_update >= 0.92);
+  CHECK(after_update <= 0.98);
+  const double rms_after = ratio(rms(velocity_sigma[1], velocity_samples[1]),
+                                 rms(velocity_error[1], velocity_samples[1]));
+  CHECK(rms_after > 0.9);
+  CHECK(rms_after < 1.15);
+  const double rms_within = ratio(rms(velocity_sigma[0], velocity_samples[0]),
+                                  rms(velocity_error[0], velocity_samples[0]));
+  CHECK(rms_within > 1.2);
+  CHECK(rms_within < 1.6);
 }
 
 TEST_CASE("a facet occluded in a smooth flow is recovered from its neighbours", "[lagrangian]") {

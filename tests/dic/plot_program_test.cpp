@@ -254,6 +254,72 @@ TEST_CASE("plot draws the standard uncertainty; a file without it still reads", 
   CHECK(current.noise_level()[1] > 0.1);
 }
 
+TEST_CASE("plot draws a tracking file's uncertainties where its material is", "[plot][program]") {
+  make_series();
+  const fs::path track = kDir / "track.h5";
+  const auto correlate =
+      run_grainflow("correlate --mode lagrangian --images '" + (kDir / "frame_%03d.png").string() +
+                    "' --facet 32 --step 16 --fps 4000 --scale 0.1 -o " + track.string());
+  INFO(correlate.output);
+  REQUIRE(correlate.exit_code == 0);
+  const DicResultReader reader(track);
+  REQUIRE(reader.lagrangian());
+  REQUIRE(reader.pairs() == 4);
+  const cv::Mat frame = cv::imread((kDir / "frame_002.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat base = display_image(frame, 0.5);
+  const auto& viridis = colormap_lut(Colormap::viridis);
+  for (const char* quantity : {"sigma_u", "sigma_v", "sigma_vx", "sigma_vy"}) {
+    INFO(quantity);
+    REQUIRE(reader.has_field(quantity));
+    const fs::path png = kDir / (std::string("track_") + quantity + ".png");
+    const auto result = run_grainflow("plot " + track.string() + " --stage 2 --quantity " +
+                                      quantity + " --arrows-every 0 -o " + png.string());
+    INFO(result.output);
+    REQUIRE(result.exit_code == 0);
+    const cv::Mat picture = cv::imread(png.string(), cv::IMREAD_COLOR);
+    REQUIRE(picture.size() == kPicture);
+    // The static material left of the band: its facets are drawn at their current
+    // positions in viridis (a magnitude), where the stage's values are known.
+    const auto x = reader.field("x", 2), y = reader.field("y", 2);
+    const auto values = reader.field(quantity, 2);
+    const auto status = reader.status(2);
+    std::size_t drawn = 0;
+    for (std::size_t i = 0; i < reader.size(); ++i) {
+      if (status[i] != FacetStatus::valid || !std::isfinite(values[i]) || x[i] > 40)
+        continue;
+      const int px = static_cast<int>(std::lround(x[i])), py = static_cast<int>(std::lround(y[i]));
+      const cv::Vec3d colour = overlay_colour(picture.at<cv::Vec3b>(kPanel.y + py, kPanel.x + px),
+                                              base.at<cv::Vec3b>(py, px), 0.6);
+      double nearest = 1e9;
+      for (const auto& entry : viridis)
+        nearest = std::min(nearest, distance(colour, entry));
+      CHECK(nearest < 25);
+      ++drawn;
+    }
+    CHECK(drawn >= 8);
+  }
+
+  // A tracking file of format 2 had no velocity uncertainty: its other fields still draw.
+  const fs::path old = kDir / "track_format2.h5";
+  fs::copy_file(track, old, fs::copy_options::overwrite_existing);
+  {
+    grainflow::h5::File file(old, grainflow::h5::File::Mode::read_write);
+    for (const char* name : {"/fields/sigma_vx", "/fields/sigma_vy"})
+      REQUIRE(H5Ldelete(file.id(), name, H5P_DEFAULT) >= 0);
+    grainflow::h5::write_attribute(file.id(), "grainflow_format_version", std::int64_t{2});
+  }
+  const auto sigma_u = run_grainflow("plot " + old.string() + " --stage 2 --quantity sigma_u -o " +
+                                     (kDir / "old_track_sigma_u.png").string());
+  CHECK(sigma_u.exit_code == 0);
+  const auto sigma_vx =
+      run_grainflow("plot " + old.string() + " --stage 2 --quantity sigma_vx -o " +
+                    (kDir / "old_track_sigma_vx.png").string());
+  CHECK(sigma_vx.exit_code == 3);
+  CHECK_THAT(sigma_vx.output, Catch::Contains("track_format2.h5") && Catch::Contains("sigma_vx") &&
+                                  Catch::Contains("format 3"));
+  CHECK_FALSE(fs::exists(kDir / "old_track_sigma_vx.png"));
+}
+
 TEST_CASE("plot writes a stage as SVG or PDF in the PNG's layout where built with cairo",
           "[plot][program]") {
   make_series();

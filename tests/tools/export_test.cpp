@@ -409,7 +409,8 @@ TEST_CASE("a Lagrangian result exports the moving material points", "[export]") 
   CHECK(text.rfind("stage [-], time [s], x [m], y [m], x0 [m], y0 [m], u [m], v [m], vx [m/s], "
                    "vy [m/s], exx [1/s], eyy [1/s], exy [1/s], vorticity [1/s], E_xx [-], "
                    "E_yy [-], E_xy [-], eng_xx [-], eng_yy [-], eng_shear [rad], zncc [-], "
-                   "reference_stage [-], status [-], sigma_u [m], sigma_v [m]\n",
+                   "reference_stage [-], status [-], sigma_u [m], sigma_v [m], sigma_vx [m/s], "
+                   "sigma_vy [m/s]\n",
                    0) == 0);
   std::istringstream rows(text.substr(text.find('\n') + 1));
   std::size_t last_stage_valid = 0;
@@ -456,14 +457,21 @@ TEST_CASE("a Lagrangian result exports the moving material points", "[export]") 
   CHECK(h5::dataset_dims(f.id(), "x0") == std::vector<hsize_t>{7, 5});
   CHECK(h5::dataset_dims(f.id(), "E_xx") == std::vector<hsize_t>{4, 7, 5});
   const auto u = h5::read_dataset<double>(f.id(), "u").data;
+  const auto sigma_vx = h5::read_dataset<double>(f.id(), "sigma_vx").data;
   const auto stored = r.field_as_stored("u", 3);
+  const auto stored_sigma = r.field_as_stored("sigma_vx", 3);
   const auto codes = r.status(3);
+  std::size_t with_sigma = 0;
   for (std::size_t iy = 0; iy < 5; ++iy) {
     for (std::size_t ix = 0; ix < 7; ++ix) {
       const std::size_t i = iy * 7 + ix, m = 3 * 35 + ix * 5 + iy;
       CHECK((usable(codes[i]) ? u[m] == stored[i] * r.physical().metres_per_px : std::isnan(u[m])));
+      // The velocity's uncertainty [m/s], NaN where the facet is not usable or has none.
+      CHECK(same(sigma_vx[m], usable(codes[i]) ? stored_sigma[i] : std::nan(""), 0.0));
+      with_sigma += std::isfinite(sigma_vx[m]) ? 1 : 0;
     }
   }
+  CHECK(with_sigma > 20);
 }
 
 // MATLAB's view of the file through matio (its `matdump`, built with HDF5), a reader of

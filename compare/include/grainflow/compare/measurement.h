@@ -61,8 +61,10 @@ struct MeasurementSeries {
 // the mid-time (t[k-1] + t[k])/2 and at the facets' mid-positions, with the windows
 // deformed by the mean of the two stages' deformation gradients. Facets tracked at both
 // stages are usable (the tracker gives no velocity elsewhere); seeded generations are not
-// read. The velocity's uncertainty follows the tracker's rule (docs/validation.md): within
-// one reference period both positions are measured against one image, so
+// read. The velocity's uncertainty is the tracker's own (`sigma_vx`, `sigma_vy`, tracking
+// files of format 3); an older file's is derived by the same rule
+// (dic::tracked_velocity_uncertainty) from its per-reference uncertainties: within one
+// reference period both positions are measured against one image, so
 // σ_v = |Δt|⁻¹ scale √(σ_ref,k² + σ_ref,k−1²), treating their errors as independent; where
 // the reference moved to stage k-1, stage k is measured from it and σ_v = |Δt|⁻¹ scale
 // σ_ref,k.

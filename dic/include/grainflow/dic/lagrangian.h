@@ -35,7 +35,11 @@
 // periods in quadrature: within a period every stage is measured against the same
 // reference image, so its uncertainty is that stage's own; at a reference update the
 // period's last value is frozen into the sum (the errors of different periods are
-// independent). With `validation.split_limit` > 0 a match whose halves disagree
+// independent). The velocity's uncertainty comes from the two stages' uncertainties
+// since the reference (tracked_velocity_uncertainty, uncertainty.h): in quadrature where
+// both were measured against one reference image, this stage's alone where it was matched
+// on a reference moved to the previous stage; after the k x k matrix, averaged over the
+// facets the velocity is. With `validation.split_limit` > 0 a match whose halves disagree
 // (split-facet test) is not tracked on: the facet is flagged discontinuity at that stage,
 // lost from then on, and may be recovered like any lost facet.
 //
@@ -129,6 +133,9 @@ struct TrackedField {
   std::vector<double> exx, eyy, exy;              // Green-Lagrange strain [-]
   std::vector<double> eng_xx, eng_yy, eng_shear;  // engineering strain [-]
   std::vector<double> vx, vy;                     // velocity (n-1, n) [m/s], physical axes
+  // Its standard uncertainty [m/s] (tracked_velocity_uncertainty, uncertainty.h; NaN where
+  // the velocity is).
+  std::vector<double> sigma_vx, sigma_vy;
   std::vector<double> rate_xx, rate_yy, rate_xy, vorticity;  // [1/s]
   std::vector<float> zncc;
   std::vector<std::int32_t> reference_stage;  // the facet's reference image (-1: none)

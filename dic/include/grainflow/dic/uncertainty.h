@@ -136,4 +136,16 @@ DisplacementUncertainty displacement_uncertainty_second_order(
 void apply_integration_matrix_uncertainty(std::vector<double>& sigma, const Field& field, int k,
                                           int facet_width, int facet_height);
 
+// The standard uncertainty of a tracked facet's velocity (lagrangian.h): the chord from its
+// position at the previous stage to this one over their time apart, `to_velocity` =
+// length unit per px / |dt|. `sigma_now`, `sigma_before`: the standard uncertainties of
+// the two positions' displacements since their reference stage [px]. Where both were
+// measured against the same reference image (`same_reference`) their errors are taken as
+// independent, to_velocity * sqrt(sigma_now^2 + sigma_before^2), which errs high: they
+// share that image's noise. Where this stage was matched on a reference moved to the
+// previous stage, that position is the reference itself: to_velocity * sigma_now.
+// docs/formats.md, "Lagrangian results".
+double tracked_velocity_uncertainty(double sigma_now, double sigma_before, bool same_reference,
+                                    double to_velocity);
+
 }  // namespace grainflow::dic
