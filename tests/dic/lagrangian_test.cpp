@@ -295,7 +295,7 @@ TEST_CASE("tracked facets' uncertainty covers their true error on a noisy transl
   // the accumulated displacement's sigma adds the periods in quadrature. For a Gaussian
   // error 95.4 % lie within +-2 sigma. The velocity (the chord between two stages) has its
   // own sigma: the two stages' sigma since the reference in quadrature, or this stage's
-  // alone after the reference moved to the previous one (stages 7 and 13 here).
+  // alone where the chord starts at its reference image (stages 1, 7 and 13 here).
   MotionParams mp;
   mp.ux = 0.3;
   mp.uy = 0.2;
