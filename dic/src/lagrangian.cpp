@@ -438,7 +438,8 @@ struct LagrangianTracker::Impl {
     std::vector<std::uint8_t> discontinuity;  // failed the split-facet test at this stage
     std::vector<Vec2> sigma_reference;        // uncertainty of the displacement since the reference
     // The velocity's uncertainty (tracked_velocity_uncertainty): the previous stage's
-    // sigma_reference, and whether this stage was matched on the reference it was.
+    // sigma_reference, and whether this stage was matched on the reference that stage was
+    // measured against (not on one moved to it).
     std::vector<Vec2> sigma_before;
     std::vector<std::uint8_t> same_reference;
     std::vector<Vec2> recovered_position;
