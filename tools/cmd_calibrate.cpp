@@ -48,6 +48,12 @@ config::Schema calibrate_schema() {
            "The parameters to identify ([[parameters]] blocks: key, lower, upper, start)");
   s.optional("objective.stages", Kind::real_list,
              "The measurement's stages (indices from 0) compared (default: every one)");
+  auto& window = s.integer("objective.window", 1,
+                           "Consecutive stages whose mean velocities are compared as one (1: "
+                           "each stage alone; more for a flow whose particle-scale motion is "
+                           "chaotic, docs/validation.md)");
+  window.min = 1;
+  window.max = 1000000;
 
   auto& tolerance = s.real("optimiser.tolerance", 1e-3,
                            "Stop when BOBYQA's steps are below this share of each parameter's "
@@ -159,6 +165,7 @@ void run_calibrate(const config::Config& c) {
       p.stages.push_back(static_cast<std::size_t>(s));
     }
   }
+  p.window = c.integer("objective.window");
   p.tolerance = c.real("optimiser.tolerance");
   p.initial_step = c.real("optimiser.initial_step");
   p.max_evaluations = c.integer("optimiser.max_evaluations");

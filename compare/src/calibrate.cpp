@@ -115,6 +115,71 @@ void validate_parameters(const std::vector<CalibrationParameter>& parameters) {
 }
 
 // A simulation file removed when its evaluation is done with it.
+// Consecutive groups of `window` of `stages` chosen stages, as positions into their list;
+// the last group holds the remainder.
+std::vector<std::vector<std::size_t>> stage_windows(std::size_t stages, std::size_t window) {
+  std::vector<std::vector<std::size_t>> windows;
+  for (std::size_t first = 0; first < stages; first += window) {
+    windows.emplace_back();
+    for (std::size_t s = first; s < std::min(stages, first + window); ++s)
+      windows.back().push_back(s);
+  }
+  return windows;
+}
+
+// One window of stages as one comparison (calibrate.h, "Windows"): per point the mean
+// measured and simulated velocity over the window's stages where both cover it, kept
+// where that is at least half of them, and the metrics compare_stages gives a stage.
+StageComparison window_comparison(const std::vector<StageComparison>& stages,
+                                  const std::vector<std::size_t>& window,
+                                  const std::vector<NamedRegion>& regions) {
+  const std::size_t n = stages[window.front()].both.size();
+  StageComparison w;
+  w.measured.vx.assign(n, 0.0);
+  w.measured.vy.assign(n, 0.0);
+  w.measured.usable.assign(n, 0);
+  w.simulated.vx.assign(n, 0.0);
+  w.simulated.vy.assign(n, 0.0);
+  w.simulated.covered.assign(n, 0);
+  w.both.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t count = 0;
+    double mx = 0, my = 0, sx = 0, sy = 0;
+    for (const std::size_t s : window) {
+      const StageComparison& c = stages[s];
+      if (!c.both[i])
+        continue;
+      ++count;
+      mx += c.measured.vx[i];
+      my += c.measured.vy[i];
+      sx += c.simulated.vx[i];
+      sy += c.simulated.vy[i];
+    }
+    if (count == 0 || 2 * count < window.size())
+      continue;
+    const double inv = 1.0 / static_cast<double>(count);
+    w.measured.vx[i] = mx * inv;
+    w.measured.vy[i] = my * inv;
+    w.simulated.vx[i] = sx * inv;
+    w.simulated.vy[i] = sy * inv;
+    w.measured.usable[i] = w.simulated.covered[i] = w.both[i] = 1;
+  }
+  const auto& m = w.measured;
+  const auto& sim = w.simulated;
+  w.metrics.vx = compare_fields(m.vx, sim.vx, m.usable, sim.covered, nullptr);
+  w.metrics.vy = compare_fields(m.vy, sim.vy, m.usable, sim.covered, nullptr);
+  for (const NamedRegion& region : regions) {
+    std::vector<std::uint8_t> in(n);
+    for (std::size_t i = 0; i < n; ++i)
+      in[i] = w.both[i] && region.points[i];
+    RegionMetrics r{region.name, {}, {}, {}};
+    r.vx = compare_fields(m.vx, sim.vx, in, in, nullptr);
+    r.vy = compare_fields(m.vy, sim.vy, in, in, nullptr);
+    w.metrics.regions.push_back(std::move(r));
+  }
+  return w;
+}
+
 struct ScratchRun {
   fs::path file, sidecar, series;
   ~ScratchRun() {
@@ -128,12 +193,15 @@ struct ScratchRun {
 
 class Evaluator {
  public:
-  // part_speed[s][k]: the measured RMS speed of part k (objective_parts) at stage s.
+  // part_speed[w][k]: the measured RMS speed of part k (the grid or a named region) in
+  // window w of `windows` (positions into `stages`; one stage each without windows).
   Evaluator(const MeasurementSeries& measurement, const CalibrationParams& params,
-            std::vector<std::size_t> stages, std::vector<std::vector<double>> part_speed)
+            std::vector<std::size_t> stages, std::vector<std::vector<std::size_t>> windows,
+            std::vector<std::vector<double>> part_speed)
       : measurement_(measurement),
         params_(params),
         stages_(std::move(stages)),
+        windows_(std::move(windows)),
         part_speed_(std::move(part_speed)) {
     const fs::path folder = params.output.parent_path();
     std::string name = ".";  // appended: "." + std::string&& trips GCC 12's -Wrestrict
@@ -181,8 +249,13 @@ class Evaluator {
     ComparisonParams comparison = params_.comparison;
     if (!(comparison.resample.smoothing_length > 0))
       comparison.resample.smoothing_length = sim.smoothing_length;
-    const std::vector<StageComparison> stages =
-        compare_stages(measurement_, sim, comparison, stages_);
+    std::vector<StageComparison> stages = compare_stages(measurement_, sim, comparison, stages_);
+    if (windows_.size() != stages.size()) {
+      std::vector<StageComparison> windowed;
+      for (const std::vector<std::size_t>& window : windows_)
+        windowed.push_back(window_comparison(stages, window, comparison.regions));
+      stages = std::move(windowed);
+    }
     Evaluation e;
     e.parameters = values;
     const std::size_t n = measurement_.layout.size();
@@ -197,10 +270,12 @@ class Evaluator {
         rmse = std::hypot(c.metrics.vx.rmse, c.metrics.vy.rmse);
       } else if (check_overlap) {
         std::ostringstream message;
+        const std::size_t first = stages_[windows_[s].front()];
         message << "no spatial overlap: no facet of " << measurement_.name
-                << " lies in the simulated material at stage " << stages_[s]
-                << " (t = " << measurement_.times[stages_[s]]
-                << " s) with the start parameters (check align.scale, align.origin, "
+                << " lies in the simulated material at stage " << first << " (t = "
+                << measurement_.times[first] << " s"
+                << (windows_[s].size() > 1 ? ", the first of its objective.window" : "")
+                << ") with the start parameters (check align.scale, align.origin, "
                    "align.y_axis, align.time_offset, align.time_rate and objective.stages)";
         throw InputError(message.str());
       }
@@ -234,6 +309,7 @@ class Evaluator {
   const MeasurementSeries& measurement_;
   const CalibrationParams& params_;
   std::vector<std::size_t> stages_;
+  std::vector<std::vector<std::size_t>> windows_;
   std::vector<std::vector<double>> part_speed_;
   fs::path scratch_;
 };
@@ -698,12 +774,19 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   }
   if (!(params.max_evaluations >= 1))
     throw ConfigError("optimiser.max_evaluations: at least 1");
+  if (!(params.window >= 1) || static_cast<std::size_t>(params.window) > params.stages.size())
+    throw ConfigError("objective.window: " + std::to_string(params.window) +
+                      " stages per window, with " + std::to_string(params.stages.size()) +
+                      " stages chosen (objective.stages): from 1 to " +
+                      std::to_string(params.stages.size()));
+  const std::vector<std::vector<std::size_t>> windows =
+      stage_windows(params.stages.size(), static_cast<std::size_t>(params.window));
 
   // The scenario at the start: its own errors now, and the time it covers.
   std::vector<double> start(p);
   for (std::size_t k = 0; k < p; ++k)
     start[k] = params.parameters[k].start;
-  Evaluator evaluator(measurement, params, params.stages, {});
+  Evaluator evaluator(measurement, params, params.stages, windows, {});
   const config::Config start_config = evaluator.scenario_config(start, {});
   const sph::Scenario start_scenario = sph::build_scenario(start_config);
   for (const std::size_t s : params.stages) {
@@ -726,54 +809,93 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
       throw ConfigError("region '" + region.name + "' does not match the grid");
   }
   const std::size_t parts = regions.empty() ? 1 : regions.size();
-  std::vector<std::vector<double>> speed;
-  // The measurement's standard uncertainty per stage and point (vx, vy interleaved), per
-  // simulated second as the speeds; NaN where the measurement gives none.
-  std::vector<std::vector<double>> measured_sigma;
   auto stage_cache = std::make_shared<std::map<std::size_t, MeasuredStage>>();
-  for (const std::size_t s : params.stages) {
-    MeasuredStage m = measurement.load(s);
-    stage_cache->emplace(s, m);
-    {
-      const std::size_t n = m.usable.size();
-      const bool given = m.sigma_vx.size() == n && m.sigma_vy.size() == n;
-      std::vector<double> sigma(2 * n, std::numeric_limits<double>::quiet_NaN());
-      for (std::size_t i = 0; given && i < n; ++i) {
-        sigma[2 * i] = m.sigma_vx[i] / params.comparison.alignment.time_rate;
-        sigma[2 * i + 1] = m.sigma_vy[i] / params.comparison.alignment.time_rate;
+  for (const std::size_t s : params.stages)
+    stage_cache->emplace(s, measurement.load(s));
+  // Per window and part the measured RMS speed, which normalises that part's RMSE; per
+  // window the measurement's standard uncertainty per point (vx, vy interleaved, NaN where
+  // the measurement gives none), both per simulated second as compare_stages gives the
+  // speeds. A window's point is its stages' mean where the measurement has at least half
+  // of them (window_comparison's rule, of the measurement alone).
+  const double rate = params.comparison.alignment.time_rate;
+  std::vector<std::vector<double>> speed;
+  std::vector<std::vector<double>> measured_sigma;
+  for (const std::vector<std::size_t>& window : windows) {
+    const std::size_t n = measurement.layout.size();
+    std::vector<double> vx(n, 0.0), vy(n, 0.0), variance(2 * n, 0.0);
+    std::vector<std::size_t> count(n, 0);
+    bool given = true;
+    for (const std::size_t w : window) {
+      const MeasuredStage& m = stage_cache->at(params.stages[w]);
+      given = given && m.sigma_vx.size() == m.usable.size() && m.sigma_vy.size() == m.usable.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!m.usable[i] || (!params.comparison.region.empty() && !params.comparison.region[i]))
+          continue;
+        ++count[i];
+        vx[i] += m.vx[i];
+        vy[i] += m.vy[i];
+        if (given) {
+          variance[2 * i] += m.sigma_vx[i] * m.sigma_vx[i];
+          variance[2 * i + 1] += m.sigma_vy[i] * m.sigma_vy[i];
+        }
       }
-      measured_sigma.push_back(std::move(sigma));
     }
-    std::vector<double> stage_speed;
+    std::vector<double> sigma(2 * n, std::numeric_limits<double>::quiet_NaN());
+    std::vector<std::uint8_t> in(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (count[i] == 0 || 2 * count[i] < window.size())
+        continue;
+      in[i] = 1;
+      if (window.size() == 1) {
+        // One stage: its own values (the bits of a calibration without windows).
+        const MeasuredStage& m = stage_cache->at(params.stages[window.front()]);
+        if (given) {
+          sigma[2 * i] = m.sigma_vx[i] / rate;
+          sigma[2 * i + 1] = m.sigma_vy[i] / rate;
+        }
+        continue;
+      }
+      const double inv = 1.0 / static_cast<double>(count[i]);
+      vx[i] *= inv;
+      vy[i] *= inv;
+      if (given) {
+        sigma[2 * i] = std::sqrt(variance[2 * i]) * inv / rate;
+        sigma[2 * i + 1] = std::sqrt(variance[2 * i + 1]) * inv / rate;
+      }
+    }
+    measured_sigma.push_back(std::move(sigma));
+    const std::size_t first = params.stages[window.front()];
+    std::vector<double> window_speed;
     for (std::size_t k = 0; k < parts; ++k) {
       double sum = 0;
-      std::size_t count = 0;
-      for (std::size_t i = 0; i < m.usable.size(); ++i) {
-        if (!m.usable[i] || (!params.comparison.region.empty() && !params.comparison.region[i]) ||
-            (!regions.empty() && !regions[k].points[i]))
+      std::size_t points = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!in[i] || (!regions.empty() && !regions[k].points[i]))
           continue;
-        sum += m.vx[i] * m.vx[i] + m.vy[i] * m.vy[i];
-        ++count;
+        sum += vx[i] * vx[i] + vy[i] * vy[i];
+        ++points;
       }
-      if (count == 0 || !(sum > 0)) {
-        throw InputError(measurement.name + ": stage " + std::to_string(s) +
-                         (count == 0 ? " holds no usable facet" : " shows no motion") +
-                         (regions.empty() ? std::string(" in the compared region")
-                                          : " in region '" + regions[k].name +
-                                                "' (region.masks, region.boxes)") +
-                         ": it cannot weigh a simulation (objective.stages)");
+      if (points == 0 || !(sum > 0)) {
+        throw InputError(
+            measurement.name + ": stage " + std::to_string(first) +
+            (window.size() > 1 ? " and the " + std::to_string(window.size() - 1) +
+                                     " after it in its objective.window"
+                               : std::string()) +
+            (window.size() > 1 ? (points == 0 ? " hold no usable facet" : " show no motion")
+                               : (points == 0 ? " holds no usable facet" : " shows no motion")) +
+            (regions.empty() ? std::string(" in the compared region")
+                             : " in region '" + regions[k].name + "' (region.masks, region.boxes)") +
+            ": it cannot weigh a simulation (objective.stages)");
       }
-      // Per simulated second, as compare_stages gives the measurement.
-      stage_speed.push_back(std::sqrt(sum / static_cast<double>(count)) /
-                            params.comparison.alignment.time_rate);
+      window_speed.push_back(std::sqrt(sum / static_cast<double>(points)) / rate);
     }
-    speed.push_back(std::move(stage_speed));
+    speed.push_back(std::move(window_speed));
   }
   // The chosen stages held in memory: every run compares with them, and runs at once must
   // not share the measurement's file (measurement.h: one thread).
   MeasurementSeries held = measurement;
   held.load = [stage_cache](std::size_t s) { return stage_cache->at(s); };
-  Evaluator eval(held, params, params.stages, speed);
+  Evaluator eval(held, params, params.stages, windows, speed);
   std::size_t runs_at_once =
       static_cast<std::size_t>(std::max<std::int64_t>(1, params.parallel_runs));
   if (runs_at_once > 1) {
@@ -790,7 +912,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   const std::string scenario_toml = start_config.to_toml();
   Table tables[kKinds];
   bool already_complete = false;
-  CalibrationFile file(params, params.stages.size(), measurement.layout.size(), scenario_toml,
+  CalibrationFile file(params, windows.size(), measurement.layout.size(), scenario_toml,
                        tables, already_complete);
   if (already_complete) {
     CalibrationResult r = read_calibration_result(params.output);
@@ -949,7 +1071,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
   result.stage_rmse = best_rmse;
 
   if (result.converged) {
-    const std::size_t n = measurement.layout.size(), stages = params.stages.size();
+    const std::size_t n = measurement.layout.size(), stages = windows.size();
     // The residual vector and its Jacobian at `values`, by central differences on the
     // points every run of the stencil covers.
     struct Linearisation {

@@ -170,6 +170,79 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     CHECK(r.exit_code == 3);
     CHECK_THAT(r.output, Catch::Contains("holds no usable facet in region 'air'"));
     CHECK_FALSE(fs::exists(twin / "air.h5"));
+
+    // Windows of 3 stages (calibrate.h, "Windows"): each term of the objective compares the
+    // mean velocities over its stages, checked here from compare's per-stage fields of the
+    // same first run and the measured speeds read from the DIC file: windows [0, 2],
+    // [3, 5], [6, 8] and [9], a point counted where both cover it at half of its stages
+    // or more (the measured speed: where the DIC has it at half of them or more).
+    r = run("calibrate -q --config data/calibrate/calibrate.toml -o twin/windows.h5" + one +
+            " --objective.window 3");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const double windowed = dataset(twin / "windows.h5", "/evaluations/objective")[0];
+    CHECK(dataset(twin / "windows.h5", "/evaluations/stage_rmse").size() == 4);
+    r = run(
+        "compare -q --dic twin/dic.h5 --sph twin/start.h5 -o twin/cmp_plain.h5 "
+        "--filter.min_fraction 0.9");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    auto plain_cmp = h5::open_grainflow_file(twin / "cmp_plain.h5", "compare");
+    const auto both = h5::read_dataset<std::uint8_t>(plain_cmp.id(), "/fields/both").data;
+    const auto dvx = h5::read_dataset<double>(plain_cmp.id(), "/fields/dic_vx").data;
+    const auto dvy = h5::read_dataset<double>(plain_cmp.id(), "/fields/dic_vy").data;
+    const auto svx = h5::read_dataset<double>(plain_cmp.id(), "/fields/sph_vx").data;
+    const auto svy = h5::read_dataset<double>(plain_cmp.id(), "/fields/sph_vy").data;
+    REQUIRE(both.size() == stages * n);
+    double expected_windows = 0;
+    for (std::size_t w0 = 0; w0 < stages; w0 += 3) {
+      const std::size_t last = std::min(stages, w0 + 3), size = last - w0;
+      double misfit = 0, speed = 0;
+      std::size_t compared = 0, measured = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        double m[2] = {0, 0}, sim[2] = {0, 0}, d[2] = {0, 0};
+        std::size_t c = 0, u = 0;
+        for (std::size_t s = w0; s < last; ++s) {
+          const std::size_t k = s * n + i;
+          const std::uint8_t code = status[k];
+          if (code == 0 || code == 5 || code == 7) {
+            ++u;
+            d[0] += vx.data[k];
+            d[1] += vy[k];
+          }
+          if (!both[k])
+            continue;
+          ++c;
+          m[0] += dvx[k];
+          m[1] += dvy[k];
+          sim[0] += svx[k];
+          sim[1] += svy[k];
+        }
+        if (u > 0 && 2 * u >= size) {
+          speed += (d[0] * d[0] + d[1] * d[1]) / static_cast<double>(u * u);
+          ++measured;
+        }
+        if (c > 0 && 2 * c >= size) {
+          misfit += (std::pow(m[0] - sim[0], 2) + std::pow(m[1] - sim[1], 2)) /
+                    static_cast<double>(c * c);
+          ++compared;
+        }
+      }
+      REQUIRE(compared > 0);
+      REQUIRE(measured > 0);
+      expected_windows += (misfit / static_cast<double>(compared)) /
+                          (speed / static_cast<double>(measured));
+    }
+    std::printf("objective at the start with windows of 3 stages: %.6g (%.6g from compare's fields)\n",
+                windowed, expected_windows);
+    CHECK(windowed == Approx(expected_windows).epsilon(1e-6));
+    CHECK(std::abs(windowed - plain) > 1e-3 * plain);
+    // A window longer than the stages chosen: refused, naming the key.
+    r = run("calibrate -q --config data/calibrate/calibrate.toml -o twin/long.h5" + one +
+            " --objective.window 11");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("objective.window"));
+    CHECK_FALSE(fs::exists(twin / "long.h5"));
   }
 
   // The same film with 3 % image noise: the DIC's σ grows with it, and so must the

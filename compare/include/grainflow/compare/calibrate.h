@@ -14,6 +14,17 @@
 // and speed: Σ_s Σ_r (RMSE_s,r / V_s,r)²; points outside every region do not count, and a
 // point in several regions counts in each.
 //
+// Windows (CalibrationParams::window > 1): the stages are taken in consecutive groups of
+// `window` (the last holds the remainder), and each group counts as one stage of the sums
+// above, with per point the mean measured and the mean simulated velocity over the
+// group's stages where both cover it (the point counted where that is at least half of
+// them). A flow whose particle-scale motion is chaotic (a stream falling into a die)
+// decorrelates between runs that differ in the last digit of a parameter: stage by stage
+// its misfit then has a floor that hides the parameters' effect, while the mean flow over
+// a few stages is what the parameters determine (docs/validation.md, "paper A's rig").
+// The measured σ of a window mean is √(Σ σ²)/n over the stages it averages (stages taken
+// as independent).
+//
 // Polish: Gauss–Newton steps from BOBYQA's optimum, each kept where it lowers the
 // objective; a particle run's objective has small bumps that can hold BOBYQA's last,
 // small trust region, which the stencil's secant slopes step over.
@@ -80,6 +91,7 @@ struct CalibrationParams {
   std::vector<config::Override> scenario_overrides;  // on top of the file
   std::vector<CalibrationParameter> parameters;
   std::vector<std::size_t> stages;  // indices into the measurement's stages (all: every one)
+  std::int64_t window = 1;          // stages averaged into one term of the objective (above)
   ComparisonParams comparison;      // alignment, resampling, filter, region, named regions
   double tolerance = 1e-3;          // BOBYQA's step tolerance on the scaled parameters
   // BOBYQA's first trust region, scaled: wide, so that its first quadratic models span the
@@ -105,7 +117,7 @@ struct CalibrationParams {
 struct CalibrationResult {
   std::vector<double> best;        // the parameters at the optimum, the scenario's units
   double objective = 0;            // there [-]
-  std::vector<double> stage_rmse;  // velocity RMSE per chosen stage there [m/s]
+  std::vector<double> stage_rmse;  // velocity RMSE per chosen stage (window) there [m/s]
   bool converged = false;          // the tolerance was met (not the evaluation budget)
   std::string stop_reason;
   std::size_t evaluations = 0;   // of the optimiser
@@ -131,8 +143,8 @@ struct CalibrationResult {
 };
 
 // ConfigError naming the key for a parameter that is not a real-valued key of the
-// scenario, bounds that exclude the start or leave the key's range, and a stage the
-// measurement does not have; InputError for a stage outside the simulated time or a
+// scenario, bounds that exclude the start or leave the key's range, a stage the
+// measurement does not have and a window longer than the chosen stages; InputError for a stage outside the simulated time or a
 // measurement that does not overlap the simulation after alignment (naming align.*).
 CalibrationResult calibrate(const MeasurementSeries& measurement, const CalibrationParams& params);
 
