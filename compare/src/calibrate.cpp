@@ -441,6 +441,9 @@ class CalibrationFile {
     std::vector<std::int64_t> stage_index(params.stages.begin(), params.stages.end());
     h5::write_dataset(root, "/objective/stages", stage_index.data(), {stage_index.size()},
                       {"-", "the measurement's stages the objective compares"});
+    const std::int64_t window = params.window;
+    h5::write_dataset(root, "/objective/window", &window, {1},
+                      {"-", "consecutive stages per term of the objective (objective.window)"});
     const std::vector<hsize_t> sdims{stage_count};
     parameters_.emplace(root, "/evaluations/parameters", pdims,
                         h5::Meta{"scenario units", "parameters of each evaluation"});
