@@ -217,6 +217,7 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
   setup.domain = {-0.05, 0.3, -0.05, 0.1, -0.05, 0.07};
   Particles p = cuboid(0.02, 0.02, 0.02, dx, m);
   test::set_lithostatic(p, 0.02, 0.5, g * std::cos(th));
+  const double weight = mass_of(p) * g;
   Solver3 solver(setup, std::move(p));
   auto centre = [&] {
     double s = 0.0;
@@ -227,6 +228,8 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
   // Least squares of x̄ against (1, t, t²/2) after the first 20 ms (settling).
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  double normal = 0.0, drag = 0.0, base = 0.0;
+  int samples = 0;
   while (solver.time() < 0.1) {
     solver.step();
     const double t = solver.time();
@@ -235,7 +238,23 @@ TEST_CASE("a 3-D block slides down an incline by Coulomb's law", "[sph][3d]") {
     const Eigen::Vector3d b(1.0, t, 0.5 * t * t);
     a += b * b.transpose();
     rhs += b * centre();
+    const auto loads = solver.wall_loads();
+    normal += -loads.force[0].y();
+    drag += loads.force[0].x();
+    base += loads.base;
+    ++samples;
   }
+  normal /= samples;
+  drag /= samples;
+  base /= samples;
+  // The floor's loads (the CSV's wall forces and base_load): the weight's normal part
+  // pressing on it, μ times that dragging it down the slope, and the floor, facing up,
+  // carries all of it as its base load.
+  INFO("floor: normal " << normal << " N (weight cos theta " << weight * std::cos(th)
+                        << "), drag " << drag << " N, base load " << base << " N");
+  CHECK(normal == Approx(weight * std::cos(th)).epsilon(0.05));
+  CHECK(drag / normal == Approx(mu).epsilon(0.05));
+  CHECK(base == Approx(normal).epsilon(1e-9));
   const double fitted = a.ldlt().solve(rhs)(2);
   const double expected = g * (std::sin(th) - mu * std::cos(th));
   INFO("a = " << fitted << " m/s^2, g (sin - mu cos) = " << expected);
