@@ -31,9 +31,23 @@ double kozeny_carman_permeability(double grain_diameter, double solid_fraction) 
          (180.0 * solid_fraction * solid_fraction);
 }
 
-GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materials)
+namespace {
+
+// The particles' coordinate and velocity along an axis.
+const std::vector<double>& coordinate(const Particles& p, int axis) {
+  return axis == 0 ? p.x : axis == 1 ? p.y : p.z;
+}
+const std::vector<double>& velocity(const Particles& p, int axis) {
+  return axis == 0 ? p.vx : axis == 1 ? p.vy : p.vz;
+}
+
+}  // namespace
+
+template <int D>
+DarcyGas<D>::DarcyGas(const GasParams& params, const std::vector<Material>& materials)
     : params_(params) {
-  if (!(params.cell > 0.0) || !(params.x_max > params.x_min) || !(params.y_max > params.y_min))
+  if (!(params.cell > 0.0) || !(params.x_max > params.x_min) || !(params.y_max > params.y_min) ||
+      (D == 3 && !(params.z_max > params.z_min)))
     throw std::invalid_argument("gas phase: the grid needs a cell size > 0 and a box");
   if (!(params.viscosity > 0.0))
     throw std::invalid_argument("gas phase: the viscosity must be > 0");
@@ -48,126 +62,281 @@ GasPhase::GasPhase(const GasParams& params, const std::vector<Material>& materia
     max_fraction_ = std::min(max_fraction_, 1.3 * m.density / m.grain_density);
   }
   size_ = params.cell;
-  x0_ = params.x_min;
-  y0_ = params.y_min;
-  nx_ = std::max(1L, std::lround((params.x_max - params.x_min) / size_));
-  ny_ = std::max(1L, std::lround((params.y_max - params.y_min) / size_));
-  const auto n = static_cast<std::size_t>(nx_ * ny_);
+  const double lo[3] = {params.x_min, params.y_min, params.z_min};
+  const double hi[3] = {params.x_max, params.y_max, params.z_max};
+  std::size_t n = 1;
+  for (std::size_t a = 0; a < D; ++a) {
+    origin_[static_cast<Eigen::Index>(a)] = lo[a];
+    n_[a] = std::max(1L, std::lround((hi[a] - lo[a]) / size_));
+    n *= static_cast<std::size_t>(n_[a]);
+  }
   phi_.assign(n, 0.0);
-  jx_.assign(n, 0.0);
-  jy_.assign(n, 0.0);
   diameter_sum_.assign(n, 0.0);
   p_.assign(n, 0.0);
-  blocked_x_.assign(n, 0);
-  blocked_y_.assign(n, 0);
-  wall_speed_x_.assign(n, 0.0);
-  wall_speed_y_.assign(n, 0.0);
+  for (std::size_t a = 0; a < D; ++a) {
+    j_[a].assign(n, 0.0);
+    blocked_[a].assign(n, 0);
+    wall_speed_[a].assign(n, 0.0);
+  }
   matrix_.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
 }
 
-bool GasPhase::open_x(long i, long j) const {
-  return i >= 0 && i + 1 < nx_ && j >= 0 && j < ny_ && !blocked_x_[cell(i, j)];
+template <int D>
+typename DarcyGas<D>::Vector DarcyGas<D>::centre(const Index& c) const {
+  Vector x;
+  for (std::size_t a = 0; a < D; ++a)
+    x[static_cast<Eigen::Index>(a)] =
+        origin_[static_cast<Eigen::Index>(a)] + (static_cast<double>(c[a]) + 0.5) * size_;
+  return x;
 }
 
-bool GasPhase::open_y(long i, long j) const {
-  return i >= 0 && i < nx_ && j >= 0 && j + 1 < ny_ && !blocked_y_[cell(i, j)];
+template <int D>
+bool DarcyGas<D>::open(int axis, const Index& lo) const {
+  for (std::size_t a = 0; a < D; ++a)
+    if (lo[a] < 0 || lo[a] + (static_cast<int>(a) == axis ? 1 : 0) >= n_[a])
+      return false;
+  return !blocked_[static_cast<std::size_t>(axis)][cell(lo)];
 }
 
-void GasPhase::block_faces(const std::vector<Wall>& walls,
-                           const std::vector<Eigen::Vector2d>& wall_d,
-                           const std::vector<Eigen::Vector2d>& wall_v) {
-  std::fill(blocked_x_.begin(), blocked_x_.end(), 0);
-  std::fill(blocked_y_.begin(), blocked_y_.end(), 0);
-  std::fill(wall_speed_x_.begin(), wall_speed_x_.end(), 0.0);
-  std::fill(wall_speed_y_.begin(), wall_speed_y_.end(), 0.0);
-  const auto centre = [&](long i, long j) {
-    return Eigen::Vector2d(x0_ + (static_cast<double>(i) + 0.5) * size_,
-                           y0_ + (static_cast<double>(j) + 0.5) * size_);
-  };
+template <int D>
+bool DarcyGas<D>::reachable(const Index& from, const Index& to, unsigned axes) const {
+  if (axes == 0)
+    return true;
+  for (int a = 0; a < D; ++a) {
+    if (!(axes & (1u << a)))
+      continue;
+    const auto s = static_cast<std::size_t>(a);
+    Index next = from;
+    next[s] = to[s];
+    Index lo = from;
+    lo[s] = std::min(from[s], to[s]);
+    if (open(a, lo) && reachable(next, to, axes & ~(1u << a)))
+      return true;
+  }
+  return false;
+}
+
+template <int D>
+std::size_t DarcyGas<D>::face_count(int axis) const {
+  std::size_t n = 1;
+  for (int a = 0; a < D; ++a)
+    n *= static_cast<std::size_t>(n_[static_cast<std::size_t>(a)] + (a == axis ? 1 : 0));
+  return n;
+}
+
+template <int D>
+std::size_t DarcyGas<D>::face(int axis, const Index& f) const {
+  long k = 0;
+  for (int a = D - 1; a >= 0; --a)
+    k = k * (n_[static_cast<std::size_t>(a)] + (a == axis ? 1 : 0)) +
+        f[static_cast<std::size_t>(a)];
+  return static_cast<std::size_t>(k);
+}
+
+template <>
+void DarcyGas<2>::block_faces(const std::vector<Wall>& walls,
+                              const std::vector<Eigen::Vector2d>& wall_d,
+                              const std::vector<Eigen::Vector2d>& wall_v) {
+  for (std::size_t a = 0; a < 2; ++a) {
+    std::fill(blocked_[a].begin(), blocked_[a].end(), 0);
+    std::fill(wall_speed_[a].begin(), wall_speed_[a].end(), 0.0);
+  }
   const auto index = [&](double v, double origin) {
     return static_cast<long>(std::floor((v - origin) / size_ - 0.5));
   };
+  const long nx = n_[0], ny = n_[1];
   for (std::size_t w = 0; w < walls.size(); ++w) {
     const auto& pts = walls[w].points;
     for (std::size_t s = 0; s + 1 < pts.size(); ++s) {
       const Eigen::Vector2d a = pts[s] + wall_d[w], b = pts[s + 1] + wall_d[w];
       // The faces whose centre-to-centre segments can meet ab: one cell beyond its box.
-      const long i0 = std::max(0L, index(std::min(a.x(), b.x()), x0_));
-      const long i1 = std::min(nx_ - 1, index(std::max(a.x(), b.x()), x0_) + 1);
-      const long j0 = std::max(0L, index(std::min(a.y(), b.y()), y0_));
-      const long j1 = std::min(ny_ - 1, index(std::max(a.y(), b.y()), y0_) + 1);
+      const long i0 = std::max(0L, index(std::min(a.x(), b.x()), origin_.x()));
+      const long i1 = std::min(nx - 1, index(std::max(a.x(), b.x()), origin_.x()) + 1);
+      const long j0 = std::max(0L, index(std::min(a.y(), b.y()), origin_.y()));
+      const long j1 = std::min(ny - 1, index(std::max(a.y(), b.y()), origin_.y()) + 1);
       for (long j = j0; j <= j1; ++j)
         for (long i = i0; i <= i1; ++i) {
-          if (i + 1 < nx_ && segments_cross(centre(i, j), centre(i + 1, j), a, b)) {
-            blocked_x_[cell(i, j)] = 1;
-            wall_speed_x_[cell(i, j)] = wall_v[w].x();
+          const std::size_t c = cell({i, j});
+          if (i + 1 < nx && segments_cross(centre({i, j}), centre({i + 1, j}), a, b)) {
+            blocked_[0][c] = 1;
+            wall_speed_[0][c] = wall_v[w].x();
           }
-          if (j + 1 < ny_ && segments_cross(centre(i, j), centre(i, j + 1), a, b)) {
-            blocked_y_[cell(i, j)] = 1;
-            wall_speed_y_[cell(i, j)] = wall_v[w].y();
+          if (j + 1 < ny && segments_cross(centre({i, j}), centre({i, j + 1}), a, b)) {
+            blocked_[1][c] = 1;
+            wall_speed_[1][c] = wall_v[w].y();
           }
         }
     }
   }
 }
 
-void GasPhase::deposit(const Particles& p) {
+template <>
+void DarcyGas<3>::block_faces(const std::vector<Wall3>& walls,
+                              const std::vector<Eigen::Vector3d>& wall_d,
+                              const std::vector<Eigen::Vector3d>& wall_v) {
+  const double h = size_;
+  // A face is closed by a solid its centre-to-centre segment meets: a centre inside it
+  // (a distance ≤ 0: a point on the surface counts as inside), or the solid between two
+  // centres outside it (a plate thinner than a cell). A signed distance changes by at
+  // most the length moved, so centres whose distances add up to more than a cell have
+  // none of the solid between them; otherwise the segment is walked in steps of the
+  // distance to the surface, which never step over it (at least 10⁻³ of a cell, so that
+  // a segment grazing the surface ends). Distances are needed only within two cells of
+  // the surface (a mesh's search stops there; a centre deep inside a solid then reads
+  // as outside, but every face from it to the surface's cells is closed, and the cells
+  // inside a solid get no source from a fixed one).
+  const double within = 2.0 * h;
+  const auto mark = [&](std::size_t w, std::array<std::vector<char>, 3>& blocked, bool set_speed) {
+    const Wall3& wall = walls[w];
+    const Eigen::Vector3d d = wall_d[w];
+    // The cells whose faces the solid can close: a cell beyond its box where it is bounded.
+    Index lo{0, 0, 0}, hi{n_[0] - 1, n_[1] - 1, n_[2] - 1};
+    const bool bounded = (wall.shape == Wall3::Shape::box || wall.shape == Wall3::Shape::mesh) &&
+                         !wall.material_inside;
+    if (bounded) {
+      const Eigen::Vector3d bmin =
+          (wall.shape == Wall3::Shape::box ? wall.min : wall.mesh->min()) + d;
+      const Eigen::Vector3d bmax =
+          (wall.shape == Wall3::Shape::box ? wall.max : wall.mesh->max()) + d;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const auto e = static_cast<Eigen::Index>(a);
+        lo[a] = std::max(0L, static_cast<long>(std::floor((bmin[e] - origin_[e]) / h - 0.5)) - 1);
+        hi[a] = std::min(n_[a] - 1,
+                         static_cast<long>(std::floor((bmax[e] - origin_[e]) / h - 0.5)) + 2);
+        if (lo[a] > hi[a])
+          return;
+      }
+    }
+    const long sx = hi[0] - lo[0] + 1, sy = hi[1] - lo[1] + 1, sz = hi[2] - lo[2] + 1;
+    std::vector<double> dist(static_cast<std::size_t>(sx * sy * sz));
+    const auto at = [&](long i, long j, long k) -> double& {
+      return dist[static_cast<std::size_t>(((k - lo[2]) * sy + (j - lo[1])) * sx + (i - lo[0]))];
+    };
+    for (long k = lo[2]; k <= hi[2]; ++k)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long i = lo[0]; i <= hi[0]; ++i)
+          at(i, j, k) = surface_distance(wall, centre({i, j, k}) - d, within).distance;
+    const auto meets = [&](const Eigen::Vector3d& a, double da, double db, int axis) {
+      if (!(da > 0.0) || !(db > 0.0))
+        return true;
+      if (da + db > h)
+        return false;
+      for (double t = da; t < h - db;) {
+        Eigen::Vector3d s = a;
+        s[axis] += t;
+        const double ds = surface_distance(wall, s - d, within).distance;
+        if (!(ds > 0.0))
+          return true;
+        t += std::max(ds, 1e-3 * h);
+      }
+      return false;
+    };
+    for (long k = lo[2]; k <= hi[2]; ++k)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long i = lo[0]; i <= hi[0]; ++i) {
+          const Index c{i, j, k};
+          const double dc = at(i, j, k);
+          const std::size_t ci = cell(c);
+          for (int axis = 0; axis < 3; ++axis) {
+            Index up = c;
+            up[static_cast<std::size_t>(axis)] += 1;
+            if (up[static_cast<std::size_t>(axis)] > hi[static_cast<std::size_t>(axis)])
+              continue;
+            if (!meets(centre(c), dc, at(up[0], up[1], up[2]), axis))
+              continue;
+            blocked[static_cast<std::size_t>(axis)][ci] = 1;
+            if (set_speed)
+              wall_speed_[static_cast<std::size_t>(axis)][ci] = wall_v[w][axis];
+          }
+        }
+  };
+  // The fixed solids close the same faces at every solve; a moving one's swept volume
+  // is its speed through the faces it closes.
+  if (!fixed_found_) {
+    for (std::size_t a = 0; a < 3; ++a)
+      fixed_blocked_[a].assign(phi_.size(), 0);
+    for (std::size_t w = 0; w < walls.size(); ++w)
+      if (!walls[w].motion.moves())
+        mark(w, fixed_blocked_, false);
+    fixed_found_ = true;
+  }
+  for (std::size_t a = 0; a < 3; ++a) {
+    blocked_[a] = fixed_blocked_[a];
+    std::fill(wall_speed_[a].begin(), wall_speed_[a].end(), 0.0);
+  }
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    if (walls[w].motion.moves())
+      mark(w, blocked_, true);
+}
+
+template <int D>
+void DarcyGas<D>::deposit(const Particles& p) {
   std::fill(phi_.begin(), phi_.end(), 0.0);
-  std::fill(jx_.begin(), jx_.end(), 0.0);
-  std::fill(jy_.begin(), jy_.end(), 0.0);
+  for (std::size_t a = 0; a < D; ++a)
+    std::fill(j_[a].begin(), j_[a].end(), 0.0);
   std::fill(diameter_sum_.begin(), diameter_sum_.end(), 0.0);
-  const double inv_area = 1.0 / (size_ * size_);
+  double cell_volume = 1.0;
+  for (int a = 0; a < D; ++a)
+    cell_volume *= size_;
+  const double inv_volume = 1.0 / cell_volume;
+  constexpr int kCorners = 1 << D;
   for (std::size_t k = 0; k < p.size(); ++k) {
-    const long oi = static_cast<long>(std::floor((p.x[k] - x0_) / size_));
-    const long oj = static_cast<long>(std::floor((p.y[k] - y0_) / size_));
-    if (oi < 0 || oi >= nx_ || oj < 0 || oj >= ny_)
+    Index own{}, base{};
+    double frac[D];
+    bool inside = true;
+    for (std::size_t a = 0; a < D; ++a) {
+      const double x = coordinate(p, static_cast<int>(a))[k];
+      const double o = origin_[static_cast<Eigen::Index>(a)];
+      own[a] = static_cast<long>(std::floor((x - o) / size_));
+      inside = inside && own[a] >= 0 && own[a] < n_[a];
+      const double g = (x - o) / size_ - 0.5;
+      base[a] = static_cast<long>(std::floor(g));
+      frac[a] = g - static_cast<double>(base[a]);
+    }
+    if (!inside)
       continue;
-    const double gx = (p.x[k] - x0_) / size_ - 0.5, gy = (p.y[k] - y0_) / size_ - 0.5;
-    const long i0 = static_cast<long>(std::floor(gx)), j0 = static_cast<long>(std::floor(gy));
-    const double fx = gx - static_cast<double>(i0), fy = gy - static_cast<double>(j0);
-    // Bilinear weights, kept to the cells reachable from the particle's own cell without
-    // crossing a wall: powder inside a die wall does not leak into the cells behind it.
-    long ci[4], cj[4];
-    double w[4];
+    // Bi- or trilinear weights, kept to the cells reachable from the particle's own cell
+    // without crossing a wall: powder inside a die wall does not leak into the cells
+    // behind it.
+    Index corner[kCorners];
+    double w[kCorners];
     double sum = 0.0;
-    for (int q = 0; q < 4; ++q) {
-      ci[q] = i0 + (q & 1);
-      cj[q] = j0 + (q >> 1);
-      w[q] = ((q & 1) ? fx : 1.0 - fx) * ((q >> 1) ? fy : 1.0 - fy);
-      const long di = ci[q] - oi, dj = cj[q] - oj;
-      const long lo_i = std::min(oi, ci[q]), lo_j = std::min(oj, cj[q]);
-      bool reachable = ci[q] >= 0 && ci[q] < nx_ && cj[q] >= 0 && cj[q] < ny_;
-      if (reachable && di != 0 && dj != 0)
-        reachable =
-            (open_x(lo_i, oj) && open_y(ci[q], lo_j)) || (open_y(oi, lo_j) && open_x(lo_i, cj[q]));
-      else if (reachable && di != 0)
-        reachable = open_x(lo_i, oj);
-      else if (reachable && dj != 0)
-        reachable = open_y(oi, lo_j);
-      if (!reachable)
+    for (int q = 0; q < kCorners; ++q) {
+      w[q] = 1.0;
+      unsigned axes = 0;
+      bool in_grid = true;
+      for (std::size_t a = 0; a < D; ++a) {
+        const bool upper = (q >> a) & 1;
+        corner[q][a] = base[a] + (upper ? 1 : 0);
+        w[q] *= upper ? frac[a] : 1.0 - frac[a];
+        in_grid = in_grid && corner[q][a] >= 0 && corner[q][a] < n_[a];
+        if (corner[q][a] != own[a])
+          axes |= 1u << a;
+      }
+      if (!in_grid || !reachable(own, corner[q], axes))
         w[q] = 0.0;
       sum += w[q];
     }
     if (!(sum > 0.0))
       continue;
     const auto mat = static_cast<std::size_t>(p.material[k]);
-    const double vs = p.mass[k] * inv_grain_density_[mat] * inv_area;
-    for (int q = 0; q < 4; ++q) {
+    const double vs = p.mass[k] * inv_grain_density_[mat] * inv_volume;
+    for (int q = 0; q < kCorners; ++q) {
       if (w[q] == 0.0)
         continue;
-      const std::size_t c = cell(ci[q], cj[q]);
+      const std::size_t c = cell(corner[q]);
       const double f = vs * w[q] / sum;
       phi_[c] += f;
-      jx_[c] += f * p.vx[k];
-      jy_[c] += f * p.vy[k];
+      for (std::size_t a = 0; a < D; ++a)
+        j_[a][c] += f * velocity(p, static_cast<int>(a))[k];
       diameter_sum_[c] += f * grain_diameter_[mat];
     }
   }
 }
 
-void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
-                     const std::vector<Eigen::Vector2d>& wall_d,
-                     const std::vector<Eigen::Vector2d>& wall_v) {
+template <int D>
+void DarcyGas<D>::solve(const Particles& p, const std::vector<WallType>& walls,
+                        const std::vector<Vector>& wall_d, const std::vector<Vector>& wall_v) {
   block_faces(walls, wall_d, wall_v);
   deposit(p);
   const std::size_t n = phi_.size();
@@ -190,13 +359,15 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
     const double phi = phi_[a] + phi_[b];
     return phi > 0.0 ? (j[a] + j[b]) / phi : 0.0;
   };
+  // Each face's equation divided by its area over the centres' distance (h in plane
+  // strain per unit depth, h² / h in 3-D): κ Δp against the swept u h.
   const double h = size_;
   std::vector<Eigen::Triplet<double>> t;
-  t.reserve(5 * n);
+  t.reserve((2 * D + 1) * n);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
   std::vector<double> diag(n, 0.0);
-  const auto face = [&](std::size_t a, std::size_t b, bool blocked, double wall_speed,
-                        const std::vector<double>& j) {
+  const auto add_face = [&](std::size_t a, std::size_t b, bool blocked, double wall_speed,
+                            const std::vector<double>& j) {
     double coef = 0.0, u = wall_speed;
     if (!blocked) {
       coef = 2.0 * kappa[a] * kappa[b] / (kappa[a] + kappa[b]);
@@ -210,27 +381,33 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
     rhs[static_cast<Eigen::Index>(a)] -= u * h;
     rhs[static_cast<Eigen::Index>(b)] += u * h;
   };
-  for (long j = 0; j < ny_; ++j)
-    for (long i = 0; i < nx_; ++i) {
-      const std::size_t c = cell(i, j);
-      if (i + 1 < nx_)
-        face(c, cell(i + 1, j), blocked_x_[c] != 0, wall_speed_x_[c], jx_);
-      if (j + 1 < ny_)
-        face(c, cell(i, j + 1), blocked_y_[c] != 0, wall_speed_y_[c], jy_);
-      // The grid's edges are at atmospheric pressure, half a cell from the centre.
-      const auto edge = [&](double u_out) {
-        diag[c] += 2.0 * kappa[c];
-        rhs[static_cast<Eigen::Index>(c)] -= u_out * h;
-      };
-      if (i == 0)
-        edge(-solid_velocity(jx_, c, c));
-      if (i == nx_ - 1)
-        edge(solid_velocity(jx_, c, c));
-      if (j == 0)
-        edge(-solid_velocity(jy_, c, c));
-      if (j == ny_ - 1)
-        edge(solid_velocity(jy_, c, c));
+  // The cells in storage order (x fastest), each with its faces to the neighbours above.
+  Index idx{};
+  std::array<std::size_t, D> stride{};
+  stride[0] = 1;
+  for (std::size_t a = 1; a < D; ++a)
+    stride[a] = stride[a - 1] * static_cast<std::size_t>(n_[a - 1]);
+  for (std::size_t c = 0; c < n; ++c) {
+    for (std::size_t a = 0; a < D; ++a)
+      if (idx[a] + 1 < n_[a])
+        add_face(c, c + stride[a], blocked_[a][c] != 0, wall_speed_[a][c], j_[a]);
+    // The grid's outer faces are at atmospheric pressure, half a cell from the centre.
+    const auto edge = [&](double u_out) {
+      diag[c] += 2.0 * kappa[c];
+      rhs[static_cast<Eigen::Index>(c)] -= u_out * h;
+    };
+    for (std::size_t a = 0; a < D; ++a) {
+      if (idx[a] == 0)
+        edge(-solid_velocity(j_[a], c, c));
+      if (idx[a] == n_[a] - 1)
+        edge(solid_velocity(j_[a], c, c));
     }
+    for (std::size_t a = 0; a < D; ++a) {
+      if (++idx[a] < n_[a])
+        break;
+      idx[a] = 0;
+    }
+  }
   // A cell walled in on every side would make the system singular: a conductance far
   // below any real one ties it to the atmosphere.
   const double tie =
@@ -254,72 +431,91 @@ void GasPhase::solve(const Particles& p, const std::vector<Wall>& walls,
   // through the powder's smeared edge into the open-air cell beyond, so the grains at a
   // falling plug's lower edge feel the same drag as those inside it; and where the
   // powder slides along its free surface it is zero, as it should be.
-  flux_x_.assign(n + static_cast<std::size_t>(ny_), 0.0);  // face (i, j): left of cell (i, j)
-  flux_y_.assign(n + static_cast<std::size_t>(nx_), 0.0);  // face (i, j): below cell (i, j)
   const auto darcy = [&](std::size_t a, std::size_t b) {
     return -2.0 * kappa[a] * kappa[b] / (kappa[a] + kappa[b]) * (p_[b] - p_[a]) / h;
   };
-  for (long j = 0; j < ny_; ++j)
-    for (long i = 0; i <= nx_; ++i) {
-      double f = 0.0;
-      if (i == 0 || i == nx_) {
-        const std::size_t c = cell(i == 0 ? 0 : nx_ - 1, j);
-        f = (i == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
-      } else if (open_x(i - 1, j)) {
-        f = darcy(cell(i - 1, j), cell(i, j));
+  for (int axis = 0; axis < D; ++axis) {
+    const auto s = static_cast<std::size_t>(axis);
+    flux_[s].assign(face_count(axis), 0.0);
+    Index f{};
+    for (std::size_t q = 0; q < flux_[s].size(); ++q) {
+      double value = 0.0;
+      if (f[s] == 0 || f[s] == n_[s]) {
+        Index c = f;
+        c[s] = f[s] == 0 ? 0 : n_[s] - 1;
+        value = (f[s] == 0 ? -1.0 : 1.0) * 2.0 * kappa[cell(c)] * p_[cell(c)] / h;
+      } else {
+        Index lo = f;
+        lo[s] -= 1;
+        if (open(axis, lo))
+          value = darcy(cell(lo), cell(f));
       }
-      flux_x_[static_cast<std::size_t>(j * (nx_ + 1) + i)] = f;
-    }
-  for (long j = 0; j <= ny_; ++j)
-    for (long i = 0; i < nx_; ++i) {
-      double f = 0.0;
-      if (j == 0 || j == ny_) {
-        const std::size_t c = cell(i, j == 0 ? 0 : ny_ - 1);
-        f = (j == 0 ? -1.0 : 1.0) * 2.0 * kappa[c] * p_[c] / h;
-      } else if (open_y(i, j - 1)) {
-        f = darcy(cell(i, j - 1), cell(i, j));
+      flux_[s][face(axis, f)] = value;
+      for (std::size_t a = 0; a < D; ++a) {
+        if (++f[a] < n_[a] + (a == s ? 1 : 0))
+          break;
+        f[a] = 0;
       }
-      flux_y_[static_cast<std::size_t>(j * nx_ + i)] = f;
     }
+  }
 }
 
-Eigen::Vector2d GasPhase::relative_flux(double x, double y) const {
-  const double gx = (x - x0_) / size_, gy = (y - y0_) / size_;
-  const long i = static_cast<long>(std::floor(gx)), j = static_cast<long>(std::floor(gy));
-  if (i < 0 || i >= nx_ || j < 0 || j >= ny_)
-    return Eigen::Vector2d::Zero();
-  const double fx = gx - static_cast<double>(i), fy = gy - static_cast<double>(j);
-  const auto fxs = [&](long a) { return flux_x_[static_cast<std::size_t>(j * (nx_ + 1) + a)]; };
-  const auto fys = [&](long b) { return flux_y_[static_cast<std::size_t>(b * nx_ + i)]; };
-  return {(1.0 - fx) * fxs(i) + fx * fxs(i + 1), (1.0 - fy) * fys(j) + fy * fys(j + 1)};
+template <int D>
+typename DarcyGas<D>::Vector DarcyGas<D>::relative_flux(const Vector& x) const {
+  Index c{};
+  double frac[D];
+  for (std::size_t a = 0; a < D; ++a) {
+    const auto e = static_cast<Eigen::Index>(a);
+    const double g = (x[e] - origin_[e]) / size_;
+    c[a] = static_cast<long>(std::floor(g));
+    if (c[a] < 0 || c[a] >= n_[a])
+      return Vector::Zero();
+    frac[a] = g - static_cast<double>(c[a]);
+  }
+  Vector r;
+  for (int axis = 0; axis < D; ++axis) {
+    const auto s = static_cast<std::size_t>(axis);
+    Index up = c;
+    up[s] += 1;
+    const std::vector<double>& f = flux_[s];
+    r[axis] = (1.0 - frac[s]) * f[face(axis, c)] + frac[s] * f[face(axis, up)];
+  }
+  return r;
 }
 
-Eigen::Vector2d GasPhase::acceleration(double x, double y, double density,
-                                       std::size_t material) const {
+template <int D>
+typename DarcyGas<D>::Vector DarcyGas<D>::acceleration(const Vector& x, double density,
+                                                       std::size_t material) const {
   // Darcy's drag on the solid per unit volume of mixture is ε (u_g − u_s) / (k/μ), with
   // k at the particle's own packing (the grid's φ is smeared at the powder's edge).
   const double phi = std::min(density * inv_grain_density_[material], max_fraction_);
   const double kappa = kozeny_carman_permeability(grain_diameter_[material],
                                                   std::max(phi, params_.min_solid_fraction)) /
                        params_.viscosity;
-  return relative_flux(x, y) / (kappa * density);
+  return relative_flux(x) / (kappa * density);
 }
 
-Eigen::Vector2d GasPhase::pressure_gradient(double x, double y) const {
-  const double gx = (x - x0_) / size_, gy = (y - y0_) / size_;
-  const long i = static_cast<long>(std::floor(gx)), j = static_cast<long>(std::floor(gy));
-  if (i < 0 || i >= nx_ || j < 0 || j >= ny_)
-    return Eigen::Vector2d::Zero();
-  const double fx = gx - static_cast<double>(i), fy = gy - static_cast<double>(j);
-  const double pc = p_[cell(i, j)];
+template <int D>
+typename DarcyGas<D>::Vector DarcyGas<D>::pressure_gradient(const Vector& x) const {
+  Index c{};
+  double frac[D];
+  for (std::size_t a = 0; a < D; ++a) {
+    const auto e = static_cast<Eigen::Index>(a);
+    const double g = (x[e] - origin_[e]) / size_;
+    c[a] = static_cast<long>(std::floor(g));
+    if (c[a] < 0 || c[a] >= n_[a])
+      return Vector::Zero();
+    frac[a] = g - static_cast<double>(c[a]);
+  }
+  const double pc = p_[cell(c)];
   // One-sided gradients on the cell's faces: to the neighbour where the face is open, to
   // the atmosphere half a cell away on the grid's edge, none through a wall.
-  const auto side = [&](bool edge, bool open, double neighbour, double sign, double& g) {
+  const auto side = [&](bool edge, bool open_face, double neighbour, double sign, double& g) {
     if (edge) {
       g = sign * (0.0 - pc) / (0.5 * size_);
       return true;
     }
-    if (open) {
+    if (open_face) {
       g = sign * (neighbour - pc) / size_;
       return true;
     }
@@ -330,38 +526,57 @@ Eigen::Vector2d GasPhase::pressure_gradient(double x, double y) const {
       return (1.0 - f) * lo + f * hi;
     return has_lo ? lo : has_hi ? hi : 0.0;
   };
-  double gl = 0.0, gr = 0.0, gb = 0.0, gt = 0.0;
-  const bool l = side(i == 0, open_x(i - 1, j), i > 0 ? p_[cell(i - 1, j)] : 0.0, -1.0, gl);
-  const bool r = side(i == nx_ - 1, open_x(i, j), i + 1 < nx_ ? p_[cell(i + 1, j)] : 0.0, 1.0, gr);
-  const bool b = side(j == 0, open_y(i, j - 1), j > 0 ? p_[cell(i, j - 1)] : 0.0, -1.0, gb);
-  const bool t = side(j == ny_ - 1, open_y(i, j), j + 1 < ny_ ? p_[cell(i, j + 1)] : 0.0, 1.0, gt);
-  return {blend(l, gl, r, gr, fx), blend(b, gb, t, gt, fy)};
+  Vector r;
+  for (int axis = 0; axis < D; ++axis) {
+    const auto s = static_cast<std::size_t>(axis);
+    Index below = c, above = c;
+    below[s] -= 1;
+    above[s] += 1;
+    double g_lo = 0.0, g_hi = 0.0;
+    const bool lo =
+        side(c[s] == 0, open(axis, below), c[s] > 0 ? p_[cell(below)] : 0.0, -1.0, g_lo);
+    const bool hi =
+        side(c[s] == n_[s] - 1, open(axis, c), c[s] + 1 < n_[s] ? p_[cell(above)] : 0.0, 1.0, g_hi);
+    r[axis] = blend(lo, g_lo, hi, g_hi, frac[s]);
+  }
+  return r;
 }
 
-std::vector<double> GasPhase::state() const {
-  std::vector<double> s(flux_x_);
-  s.insert(s.end(), flux_y_.begin(), flux_y_.end());
+template <int D>
+std::vector<double> DarcyGas<D>::state() const {
+  std::vector<double> s;
+  for (const auto& f : flux_)
+    s.insert(s.end(), f.begin(), f.end());
   s.insert(s.end(), p_.begin(), p_.end());
   return s;
 }
 
-void GasPhase::restore(const std::vector<double>& state) {
-  const auto n = static_cast<std::size_t>(nx_ * ny_);
-  const std::size_t fx = n + static_cast<std::size_t>(ny_), fy = n + static_cast<std::size_t>(nx_);
-  if (state.size() != fx + fy + n)
+template <int D>
+void DarcyGas<D>::restore(const std::vector<double>& state) {
+  std::size_t expected = p_.size();
+  for (int a = 0; a < D; ++a)
+    expected += face_count(a);
+  if (state.size() != expected)
     throw std::invalid_argument("gas phase: a stored state of " + std::to_string(state.size()) +
                                 " values does not fit this grid");
-  flux_x_.assign(state.begin(), state.begin() + static_cast<std::ptrdiff_t>(fx));
-  flux_y_.assign(state.begin() + static_cast<std::ptrdiff_t>(fx),
-                 state.begin() + static_cast<std::ptrdiff_t>(fx + fy));
-  p_.assign(state.begin() + static_cast<std::ptrdiff_t>(fx + fy), state.end());
+  auto at = state.begin();
+  for (int a = 0; a < D; ++a) {
+    const auto count = static_cast<std::ptrdiff_t>(face_count(a));
+    flux_[static_cast<std::size_t>(a)].assign(at, at + count);
+    at += count;
+  }
+  p_.assign(at, state.end());
 }
 
-double GasPhase::max_pressure() const {
+template <int D>
+double DarcyGas<D>::max_pressure() const {
   double m = 0.0;
   for (double v : p_)
     m = std::max(m, v);
   return m;
 }
+
+template class DarcyGas<2>;
+template class DarcyGas<3>;
 
 }  // namespace grainflow::sph

@@ -125,12 +125,12 @@ const char* shape_name(Wall3::Shape shape) {
   return "plane";
 }
 
-// The gas phase of a run (none in 3-D).
+// The gas phase of a run, or nullptr.
 const GasPhase* gas_of(const Solver& s) {
   return s.gas();
 }
-const GasPhase* gas_of(const Solver3&) {
-  return nullptr;
+const GasPhase3* gas_of(const Solver3& s) {
+  return s.gas();
 }
 
 // A solver continuing from a snapshot's state.
@@ -140,7 +140,7 @@ void emplace_from(std::optional<Solver>& solver, const Scenario& scenario, Snaps
 }
 void emplace_from(std::optional<Solver3>& solver, const Scenario& scenario, Snapshot& snap) {
   solver.emplace(scenario.setup, std::move(snap.particles), snap.time, snap.step,
-                 snap.discharged_mass, true);
+                 snap.discharged_mass, true, &snap.gas_state);
 }
 
 xdmf::Grid snapshot_grid(std::size_t index, double time, hsize_t n, int dim) {
@@ -283,9 +283,12 @@ class ResultWriter {
     h5::write_attribute(file_.id(), "dimensions", std::int64_t{s.particles.dim});
     h5::write_attribute(file_.id(), "stiffness_scale", s.stiffness_scale);
     if (s.setup.gas.enabled) {
-      // Where the snapshots' gas_pressure cells lie: rows from y_min, columns from x_min.
+      // Where the snapshots' gas_pressure cells lie: rows from y_min, columns from x_min
+      // (in 3-D layers from z_min).
       h5::write_attribute(file_.id(), "gas_x_min", s.setup.gas.x_min);
       h5::write_attribute(file_.id(), "gas_y_min", s.setup.gas.y_min);
+      if (s.particles.dim == 3)
+        h5::write_attribute(file_.id(), "gas_z_min", s.setup.gas.z_min);
       h5::write_attribute(file_.id(), "gas_cell", s.setup.gas.cell);
     }
     for (std::size_t w = 0; w < s.setup.walls.size(); ++w) {
@@ -388,7 +391,7 @@ class ResultWriter {
         (walls_.moving ? walls_.vertices.size() * (3 * sizeof(double) + 3 * sizeof(float)) : 0);
     for (const Field& f : fields(p))
       bytes += f.data->size() * sizeof(double);
-    if (const GasPhase* gas = gas_of(solver))
+    if (const auto* gas = gas_of(solver))
       bytes += (gas->state().size() + gas->pressure().size()) * sizeof(double);
     file_.reserve(bytes + bytes / 4 + (std::uint64_t{1} << 16));
     const std::string group = snapshot_group(count_);
@@ -437,14 +440,20 @@ class ResultWriter {
       h5::write_dataset(file_.id(), group + "/wall_velocity", velocity.data(), {nv, 3},
                         {"m/s", "wall velocity at the surface vertices"});
     }
-    if (const GasPhase* gas = gas_of(solver)) {
+    if (const auto* gas = gas_of(solver)) {
       const std::vector<double> state = gas->state();
       h5::write_dataset(file_.id(), group + "/gas_state", state.data(), {state.size()},
                         {"-", "gas phase between solves: face fluxes [m/s] and pressure [Pa]"});
+      // [ny, nx] in plane strain, [nz, ny, nx] in 3-D: x fastest.
+      std::vector<hsize_t> shape;
+      for (int a = gas->dimensions - 1; a >= 0; --a)
+        shape.push_back(static_cast<hsize_t>(gas->cells(a)));
       h5::write_dataset(
-          file_.id(), group + "/gas_pressure", gas->pressure().data(),
-          {static_cast<hsize_t>(gas->cells_y()), static_cast<hsize_t>(gas->cells_x())},
-          {"Pa", "gauge pressure of the air in the pores, by cell row from y_min"});
+          file_.id(), group + "/gas_pressure", gas->pressure().data(), shape,
+          {"Pa", gas->dimensions == 3 ? "gauge pressure of the air in the pores, by cell layer "
+                                        "from z_min and row from y_min"
+                                      : "gauge pressure of the air in the pores, by cell row from "
+                                        "y_min"});
     }
     h5::write_attribute(g.get(), "time", solver.time());
     h5::write_attribute(g.get(), "step", solver.step_count());

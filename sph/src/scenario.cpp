@@ -139,6 +139,20 @@ Schema scenario_schema() {
   s.integer("gas.every", 10, "steps between solves of the gas pressure", "-").min = 1.0;
   s.real("gas.cell", 0.0, "cell size of the gas pressure grid (0: twice particles.spacing)", "m")
       .min = 0.0;
+  for (const auto& [key, text] :
+       {std::pair{"gas.x_min",
+                  "the gas grid's box: its lowest x (unset: the domain's; "
+                  "die_filling: the die and a shoe width either side of it)"},
+        std::pair{"gas.x_max", "the gas grid's box: its highest x (unset as gas.x_min)"},
+        std::pair{"gas.y_min",
+                  "the gas grid's box: its lowest y (unset: the domain's; "
+                  "die_filling: below the die's floor)"},
+        std::pair{"gas.y_max",
+                  "the gas grid's box: its highest y (unset: the domain's; "
+                  "die_filling: the middle of the shoe's head space)"},
+        std::pair{"gas.z_min", "3d: the gas grid's lowest z (needed with gas.enabled in 3d)"},
+        std::pair{"gas.z_max", "3d: the gas grid's highest z (needed with gas.enabled in 3d)"}})
+    s.optional(key, Kind::real, text, "m");
   s.real("walls.friction", 0.6, "Coulomb friction coefficient between material and walls", "-")
       .min = 0.0;
 
@@ -383,6 +397,38 @@ void check_wall_extent(const Config& c, const Scenario& s) {
 double gas_cell(const Config& c, double dx) {
   const double cell = c.real("gas.cell");
   return cell > 0.0 ? cell : 2.0 * dx;
+}
+
+// The gas grid of a run: `box` unless the gas.* keys give its sides; in 3-D gas.z_min and
+// gas.z_max are needed (the domain's depth is rarely where the air is at rest).
+GasParams gas_params(const Config& c, const Domain& box, double dx, bool three_d) {
+  GasParams g;
+  g.enabled = true;
+  g.viscosity = c.real("gas.viscosity");
+  g.every = static_cast<int>(c.integer("gas.every"));
+  g.cell = gas_cell(c, dx);
+  g.x_min = c.has("gas.x_min") ? c.real("gas.x_min") : box.x_min;
+  g.x_max = c.has("gas.x_max") ? c.real("gas.x_max") : box.x_max;
+  g.y_min = c.has("gas.y_min") ? c.real("gas.y_min") : box.y_min;
+  g.y_max = c.has("gas.y_max") ? c.real("gas.y_max") : box.y_max;
+  if (!(g.x_min < g.x_max))
+    c.fail(c.has("gas.x_max") ? "gas.x_max" : "gas.x_min", "must be above gas.x_min");
+  if (!(g.y_min < g.y_max))
+    c.fail(c.has("gas.y_max") ? "gas.y_max" : "gas.y_min", "must be above gas.y_min");
+  double cells = (g.x_max - g.x_min) * (g.y_max - g.y_min) / (g.cell * g.cell);
+  if (three_d) {
+    for (const char* key : {"gas.z_min", "gas.z_max"})
+      if (!c.has(key))
+        c.fail(key, "a 3d gas grid needs its depth: gas.z_min and gas.z_max");
+    g.z_min = c.real("gas.z_min");
+    g.z_max = c.real("gas.z_max");
+    if (!(g.z_min < g.z_max))
+      c.fail("gas.z_max", "must be above gas.z_min");
+    cells *= (g.z_max - g.z_min) / g.cell;
+  }
+  if (cells > 1e6)
+    c.fail("gas.cell", "gives " + number(cells) + " gas cells, more than 1e6");
+  return g;
 }
 
 Wall wall(std::string name, std::vector<Eigen::Vector2d> points, double friction) {
@@ -893,8 +939,11 @@ void build_3d(const Config& c, Scenario& s, const Material& m, double g_normal) 
     s.setup.domain = {d[0], d[1], d[2], d[3], dz[0], dz[1]};
     const config::Tables& walls = c.tables("rig.walls");
     const std::filesystem::path folder = c.source_file().parent_path();
-    for (std::size_t k = 0; k < walls.size(); ++k)
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+      if (walls[k]->has("removed_at") && c.boolean("gas.enabled"))
+        walls[k]->fail("removed_at", "a gate is not supported with gas.enabled");
       s.setup.walls_3d.push_back(wall_3d(*walls[k], k, mu, folder));
+    }
     for (const auto& t : c.tables("rig.outlets")) {
       if (!t->has("cuboid"))
         t->fail(t->has("box") ? "box" : "cuboid", "an outlet of a 3d rig is a cuboid");
@@ -1022,16 +1071,19 @@ Scenario build_scenario(const Config& c) {
 
   if (c.string("scenario.geometry") == "3d") {
     sp.geometry = Geometry::three_d;
-    if (c.boolean("gas.enabled"))
-      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
     if (c.real("walls.depth") > 0.0)
       c.fail("walls.depth", "front and back faces are a plane-strain model; a 3d rig has walls");
     build_3d(c, s, m, -sp.gravity_y);
+    if (c.boolean("gas.enabled"))
+      s.setup.gas = gas_params(c, s.setup.domain, dx, true);
     return s;
   }
 
   if (c.string("column.symmetry") != "full")
     c.fail("column.symmetry", "a 3d key in a 2-D scenario (scenario.geometry)");
+  for (const char* key : {"gas.z_min", "gas.z_max"})
+    if (c.has(key))
+      c.fail(key, "a 3d key in a 2-D scenario (scenario.geometry)");
 
   std::string fill_key;
   double surface = 0.0;  // free-surface height of the initial fill
@@ -1196,18 +1248,7 @@ Scenario build_scenario(const Config& c) {
   if (c.boolean("gas.enabled")) {
     if (s.type != "die_filling")
       gas_box = s.setup.domain;
-    GasParams& g = s.setup.gas;
-    g.enabled = true;
-    g.viscosity = c.real("gas.viscosity");
-    g.every = static_cast<int>(c.integer("gas.every"));
-    g.cell = gas_cell(c, dx);
-    g.x_min = gas_box.x_min;
-    g.x_max = gas_box.x_max;
-    g.y_min = gas_box.y_min;
-    g.y_max = gas_box.y_max;
-    const double cells = (g.x_max - g.x_min) * (g.y_max - g.y_min) / (g.cell * g.cell);
-    if (cells > 1e6)
-      c.fail("gas.cell", "gives " + number(cells) + " gas cells, more than 1e6");
+    s.setup.gas = gas_params(c, gas_box, dx, false);
   }
   check_wall_extent(c, s);
   if (axisymmetric && !s.setup.outlets.empty())

@@ -904,7 +904,7 @@ void Solver::compute_accelerations(double dt) {
     }
     if (gas) {
       const Eigen::Vector2d a_gas =
-          gas->acceleration(xi, yi, rho_i, static_cast<std::size_t>(mat[i]));
+          gas->acceleration(Eigen::Vector2d(xi, yi), rho_i, static_cast<std::size_t>(mat[i]));
       ax += a_gas.x();
       ay += a_gas.y();
     }

@@ -256,7 +256,8 @@ void filter_rows(const Kernel& kernel, const CandidateRows& cand, std::size_t n,
 }  // namespace
 
 Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64_t step,
-                 double discharged_mass, bool accelerations_valid)
+                 double discharged_mass, bool accelerations_valid,
+                 const std::vector<double>* gas_state)
     : SolverCore<3>(std::move(setup), std::move(particles), time, step, discharged_mass) {
   const SolverParams& sp = setup_.params;
   if (sp.geometry != Geometry::three_d || p_.dim != 3)
@@ -304,6 +305,17 @@ Solver3::Solver3(SolverSetup setup, Particles particles, double time, std::int64
     }
   walls_.assign(std::move(points), setup_.materials.empty() ? 1.0 : setup_.materials[0].density);
   walls_.compute_coverage(setup_.walls_3d, kernel_, sp.spacing, layers);
+  if (setup_.gas.enabled) {
+    for (const Wall3& w : setup_.walls_3d)
+      if (std::isfinite(w.removed_at))
+        throw std::invalid_argument("wall '" + w.name +
+                                    "': a gate is not supported with the gas phase");
+    gas_ = std::make_unique<GasPhase3>(setup_.gas, setup_.materials);
+    if (accelerations_valid && gas_state) {
+      gas_->restore(*gas_state);
+      gas_solved_ = true;
+    }
+  }
   place_walls();
   if (!accelerations_valid)
     sort_particles();
@@ -739,6 +751,11 @@ void Solver3::compute_accelerations(double dt) {
   const MomentumConstants k{
       {h, eta2, sp.viscosity_alpha, sp.viscosity_beta}, inv_wdx, sp.artificial_stress > 0.0};
   const Eigen::Vector3d g(sp.gravity_x, sp.gravity_y, sp.gravity_z);
+  if (gas_ && (!gas_solved_ || step_ % std::max(setup_.gas.every, 1) == 0)) {
+    gas_->solve(p_, setup_.walls_3d, walls_.wall_d, walls_.wall_v);
+    gas_solved_ = true;
+  }
+  const GasPhase3* gas = gas_.get();
 #pragma omp parallel for schedule(static)
   for (std::ptrdiff_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -751,6 +768,9 @@ void Solver3::compute_accelerations(double dt) {
       const WallTerm wt = wall_term(i, dt, [](std::uint32_t, const Eigen::Vector3d&) {});
       a += wt.a + wt.friction;
     }
+    if (gas)
+      a += gas->acceleration(Eigen::Vector3d(p_.x[i], p_.y[i], p_.z[i]), p_.density[i],
+                             static_cast<std::size_t>(p_.material[i]));
     a += g - sp.damping * Eigen::Vector3d(pair_[i].vx, pair_[i].vy, pair_[i].vz);
     p_.ax[i] = a.x();
     p_.ay[i] = a.y();

@@ -182,3 +182,33 @@ TEST_CASE("a restart file of another scenario is refused", "[sph][run]") {
     CHECK_THAT(msg, Catch::Contains("material.friction_angle"));
   }
 }
+
+// The same in 3-D: the 3-D die filling (in air as bundled) at dx = 4 mm, restarted at
+// step 101, between two gas solves.
+TEST_CASE("a 3-D restart with the gas phase equals the uninterrupted run", "[sph][run][3d]") {
+  const auto die = [](const std::string& out, std::vector<Override> extra) {
+    std::vector<Override> o = {{"output.file", out, "-o"},
+                               {"particles.spacing", "0.004", ""},
+                               {"time.end", "0.12", ""},
+                               {"output.snapshot_every", "101", ""},
+                               {"output.snapshot_interval", "0", ""}};
+    o.insert(o.end(), extra.begin(), extra.end());
+    return Config::resolve(sph::scenario_schema(), kScenarios / "die_filling_3d.toml", o);
+  };
+  run(die("gas3d_full.h5", {}));
+  run(die("gas3d_second.h5",
+          {{"restart.file", "gas3d_full.h5", ""}, {"restart.snapshot", "1", ""}}));
+  const sph::Snapshot a = sph::read_snapshot("gas3d_full.h5", -1);
+  const sph::Snapshot b = sph::read_snapshot("gas3d_second.h5", -1);
+  REQUIRE(sph::read_snapshot("gas3d_full.h5", 1).step == 101);  // between two solves
+  REQUIRE(a.particles.dim == 3);
+  REQUIRE_FALSE(a.gas_state.empty());
+  CHECK(a.step == b.step);
+  CHECK(a.gas_state == b.gas_state);
+  REQUIRE(a.particles.size() == b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    REQUIRE(a.particles.x[i] == b.particles.x[i]);
+    REQUIRE(a.particles.z[i] == b.particles.z[i]);
+    REQUIRE(a.particles.vy[i] == b.particles.vy[i]);
+  }
+}

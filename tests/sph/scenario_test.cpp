@@ -112,6 +112,17 @@ TEST_CASE("bad scenarios name the key", "[sph][scenario]") {
              Catch::Contains("material.grain_density"));
   CHECK_THAT(error_of("die_filling.toml", {{"walls.depth", "0", "--walls.depth"}}),
              Catch::Contains("walls.side_friction"));
+  // The gas grid's depth is a 3d key, and a 3d gas grid needs it.
+  CHECK_THAT(error_of("die_filling.toml", {{"gas.z_min", "-0.01", "--gas.z_min"}}),
+             Catch::Contains("gas.z_min") && Catch::Contains("3d key"));
+  CHECK_THAT(error_of("column_collapse_3d.toml", {{"gas.enabled", "true", ""},
+                                                  {"material.grain_density", "2650", ""},
+                                                  {"material.grain_diameter", "4e-4", ""}}),
+             Catch::Contains("gas.z_min") && Catch::Contains("depth"));
+  CHECK_THAT(error_of("die_filling_3d.toml", {{"gas.z_max", "-0.01", "--gas.z_max"}}),
+             Catch::Contains("gas.z_max"));
+  CHECK_THAT(error_of("die_filling.toml", {{"gas.x_max", "-1", "--gas.x_max"}}),
+             Catch::Contains("gas.x_max"));
   // A K₀ outside the yield cone (φ 30°: 0.465 to 2.87), an inclined floor steeper than
   // 90°, a gate that opens after the run.
   CHECK_THAT(error_of(column, {{"initial.k0", "0.3", "--initial.k0"}}),
@@ -234,6 +245,29 @@ TEST_CASE("paper A's rig is in air, between faces", "[sph][scenario]") {
   CHECK(die.setup.side_faces.moving_wall == 1);
   // Off for the other scenarios unless asked for.
   CHECK_FALSE(sph::build_scenario(resolve("column_collapse.toml", {})).setup.gas.enabled);
+}
+
+TEST_CASE("the 3-D die filling is in air, its grid's faces on the rig's surfaces",
+          "[sph][scenario][3d]") {
+  const sph::Scenario die = sph::build_scenario(resolve("die_filling_3d.toml", {}));
+  const sph::GasParams& g = die.setup.gas;
+  CHECK(g.enabled);
+  REQUIRE(g.cell == Approx(0.004));
+  // The plate's top, the die's walls (x 55 and 75 mm) and its faces (z 0 and 20 mm) lie
+  // on cell faces, whole numbers of cells from the grid's corner.
+  const auto on_face = [&](double v, double origin) {
+    return std::abs(std::remainder(v - origin, g.cell)) < 1e-9;
+  };
+  CHECK(on_face(0.0, g.y_min));
+  CHECK(on_face(0.055, g.x_min));
+  CHECK(on_face(0.075, g.x_min));
+  CHECK(on_face(0.0, g.z_min));
+  CHECK(on_face(0.02, g.z_min));
+  CHECK(g.y_min < -0.024);  // below the die's floor
+  CHECK(g.z_min < -0.004);  // open air beyond the shoe's faces
+  CHECK(g.z_max > 0.024);
+  CHECK(g.y_max > 0.03);  // in the shoe's head space
+  CHECK(g.y_max < 0.055);
 }
 
 TEST_CASE("missing material parameters name the key", "[sph][scenario]") {

@@ -38,7 +38,9 @@
 // gradient's material part is summed as each row is built, and the momentum sum reads
 // each neighbour's fields as one record of three cache lines.
 //
-// Not yet in 3-D: the gas phase (docs/sph.md, "3-D").
+// With the gas phase on (gas.h), the air's Darcy drag acts on every particle as in 2-D,
+// from the relative flux of a 3-D grid whose faces the solids close; it is solved every
+// `gas.every` steps and held in between.
 //
 // Determinism: every loop gathers over its neighbours in one fixed order (the cell
 // list's, stable in particle index) and writes only its own particle, so results are
@@ -51,9 +53,11 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "grainflow/sph/cell_list.h"
+#include "grainflow/sph/gas.h"
 #include "grainflow/sph/kernel.h"
 #include "grainflow/sph/material.h"
 #include "grainflow/sph/particles.h"
@@ -94,8 +98,10 @@ struct alignas(64) PairField3 {
 
 class Solver3 : public SolverCore<3> {
  public:
+  // A restart passes the snapshot's gas state when the gas phase is on, as in 2-D.
   Solver3(SolverSetup setup, Particles particles, double time = 0.0, std::int64_t step = 0,
-          double discharged_mass = 0.0, bool accelerations_valid = false);
+          double discharged_mass = 0.0, bool accelerations_valid = false,
+          const std::vector<double>* gas_state = nullptr);
 
   void step();
 
@@ -112,6 +118,8 @@ class Solver3 : public SolverCore<3> {
     double base = 0.0;
   };
   WallLoads wall_loads() const;
+  // The gas phase, or nullptr when it is off.
+  const GasPhase3* gas() const { return gas_.get(); }
 
  private:
   // What 3-D adds to the wall stage: the points of the walls that are there, and the
@@ -153,6 +161,8 @@ class Solver3 : public SolverCore<3> {
   std::vector<double> volume_;                    // m/ρ at the start of the step
   std::vector<std::array<double, 9>> l_material_;  // Lᵢ from the material rows, row-major
   std::vector<double> rate_;  // dρ/dt of the step, applied after the stress update
+  std::unique_ptr<GasPhase3> gas_;
+  bool gas_solved_ = false;  // the gas holds a solve (or a restored state)
 };
 
 }  // namespace grainflow::sph
