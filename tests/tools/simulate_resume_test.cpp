@@ -1,6 +1,7 @@
 // `grainflow simulate --resume`: a run killed with SIGKILL leaves a file that opens and
 // holds every finished snapshot; resumed, the snapshots, the time series and the XDMF
-// sidecar end bit for bit equal to an uninterrupted run's. Ctrl-C stops after the
+// sidecar end bit for bit equal to an uninterrupted run's; so does a 3-D run in air,
+// whose gas phase is held between its solves (the snapshots' gas_state). Ctrl-C stops after the
 // current step with exit code 130, the state saved and the hint to resume; the resumed
 // run again equals the uninterrupted one (the snapshot written on SIGINT is off the
 // schedule and is dropped). A file of another run is refused naming the key.
@@ -60,12 +61,12 @@ std::size_t snapshots_in(const fs::path& file) {
 // steps. A SIGKILL inside the flush itself, a fraction of a millisecond per snapshot, can
 // still leave a file that does not open (docs/formats.md); polling on the row alone, this
 // test landed there about once in 30 runs.
-test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t rows) {
+test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t rows,
+                                const std::vector<std::string>& args) {
   fs::create_directories(output.parent_path());
   const fs::path csv = fs::path(output).replace_extension(".csv");
   const fs::path xmf = fs::path(output).replace_extension(".xmf");
-  const pid_t pid =
-      test::start_grainflow(simulate_args(output), fs::path(output).replace_extension(".log"));
+  const pid_t pid = test::start_grainflow(args, fs::path(output).replace_extension(".log"));
   REQUIRE(pid > 0);
   const std::string last = snapshot_group(rows - 1);
   const bool started = test::wait_until(
@@ -80,8 +81,47 @@ test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t 
   return status;
 }
 
-void check_equal_to_full_run(const fs::path& resumed) {
-  const fs::path full = full_run();
+test::ExitStatus signal_mid_run(const fs::path& output, int signal, std::size_t rows) {
+  return signal_mid_run(output, signal, rows, simulate_args(output));
+}
+
+// The 3-D die filling as bundled, in air, at dx 4 mm (420 particles): a snapshot and a
+// time-series row every 25 steps, between the gas's solves (every 10) or on one.
+std::vector<std::string> die_3d_args(const fs::path& output) {
+  const fs::path scenario =
+      fs::path(GRAINFLOW_SOURCE_DIR) / "data" / "scenarios" / "die_filling_3d.toml";
+  return {"simulate",
+          "-q",
+          "--config",
+          scenario.string(),
+          "--particles.spacing",
+          "0.004",
+          "--time.end",
+          "0.15",
+          "--output.snapshot_interval",
+          "0",
+          "--output.snapshot_every",
+          "25",
+          "--output.series_every",
+          "25",
+          "--solver.threads",
+          "1",
+          "-o",
+          output.string()};
+}
+
+const fs::path& full_run_3d() {
+  static const fs::path out = [] {
+    const fs::path o = scratch() / "full_3d" / "run.h5";
+    const auto r = run_grainflow(grainflow::test::quoted_arguments(die_3d_args(o)));
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    return o;
+  }();
+  return out;
+}
+
+void check_equal_to_full_run(const fs::path& resumed, const fs::path& full = full_run()) {
   CHECK(test::differing_datasets(full, resumed, "/snapshots").empty());
   CHECK(test::differing_datasets(full, resumed, "/walls").empty());
   CHECK(test::read_text(fs::path(full).replace_extension(".csv")) ==
@@ -204,4 +244,26 @@ TEST_CASE("simulate --resume refuses a time series with other columns", "[cli][s
   CHECK_THAT(r.output, Catch::Contains("its columns are not the ones this version writes"));
   // The series is left as it was.
   CHECK(test::read_text(csv) == text);
+}
+
+TEST_CASE("a 3-D run in air killed mid-run resumes to the uninterrupted result",
+          "[cli][sph][resume][3d]") {
+  const fs::path full = full_run_3d();
+  {
+    h5::File file(full, h5::File::Mode::read);
+    REQUIRE(h5::read_integer_attribute(file.id(), "dimensions") == 3);
+    REQUIRE(h5::dataset_dims(file.id(), snapshot_group(1) + "gas_pressure").size() == 3);
+  }
+  const fs::path part = scratch() / "killed_3d" / "run.h5";
+  const test::ExitStatus status = signal_mid_run(part, SIGKILL, 12, die_3d_args(part));
+  REQUIRE(status.signal == SIGKILL);
+  const std::size_t finished = snapshots_in(part);
+  CHECK(finished >= 11);
+  CHECK(finished < snapshots_in(full));
+  auto resume = die_3d_args(part);
+  resume.push_back("--resume");
+  const auto r = run_grainflow(grainflow::test::quoted_arguments(resume));
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  check_equal_to_full_run(part, full);
 }
