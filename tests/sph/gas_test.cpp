@@ -8,7 +8,9 @@
 // And in 3-D (a cubic grid, walls that are solids):
 //   4. A bed uniform through the depth of a closed channel gives the plane-strain grid's
 //      pressures in every layer.
-//   5. A plug released above the closed bottom of a frictionless square tube falls at the
+//   5. A plate thinner than a cell, between two rows of cell centres, closes the faces
+//      across it as a wall through them does.
+//   6. A plug released above the closed bottom of a frictionless square tube falls at the
 //      same terminal speed; a solid block sweeping through open air makes no pressure.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -232,6 +234,52 @@ TEST_CASE("3-D: a bed uniform through the depth gives the plane-strain pressures
   const Eigen::Vector2d inside2 = plane.pressure_gradient({0.011, bottom + 0.5 * length});
   CHECK(inside.y() == Approx(inside2.y()).epsilon(1e-9));
   CHECK(std::abs(inside.z()) < 1e-9 * std::abs(inside2.y()));
+}
+
+TEST_CASE("3-D: a plate thinner than a cell between two cell centres closes the faces",
+          "[gas][3d]") {
+  const Material m = sand_grains();
+  constexpr double v = 0.1, bottom = 0.01, length = 0.04, dx = 0.001, cell = 0.002;
+  constexpr double depth = 0.008;
+  const GasParams g = grid_3d(0.07, depth, cell);
+  Particles p = cuboid({0.0, bottom, 0.0}, {kWidth, length, depth}, dx, m);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.vy[i] = -v;
+  // The tube with its floor at y = 0, on the cell faces between the rows of centres at
+  // y = ±1 mm ...
+  GasPhase3 floored(g, {m});
+  floored.solve(p, {tube(kWidth, depth, 0.0)}, kAtRest3, kAtRest3);
+  // ... and open below, closed instead by a plate 0.8 mm thick between those centres,
+  // 0.6 mm from either: neither centre is inside it.
+  Wall3 open_tube = tube(kWidth, depth, 0.0);
+  open_tube.min.y() = -1.0;
+  Wall3 plate;
+  plate.name = "plate";
+  plate.shape = Wall3::Shape::box;
+  plate.material_inside = false;
+  plate.min = {-0.001, -0.0004, -0.001};
+  plate.max = {kWidth + 0.001, 0.0004, depth + 0.001};
+  const std::vector<Eigen::Vector3d> rest2{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  GasPhase3 plated(g, {m});
+  plated.solve(p, {open_tube, plate}, rest2, rest2);
+  // Without the plate the air escapes through the grid's lower edge.
+  GasPhase3 open(g, {m});
+  open.solve(p, {open_tube}, kAtRest3, kAtRest3);
+  const double largest = floored.max_pressure();
+  REQUIRE(largest == Approx(v * length / bed_conductance()).epsilon(0.08));
+  double worst = 0.0;
+  const long nx = floored.cells_x(), ny = floored.cells_y();
+  for (long k = 1; k <= 4; ++k)
+    for (long j = 1; j < ny; ++j)
+      for (long i = 2; i < nx - 2; ++i) {
+        const auto c = static_cast<std::size_t>((k * ny + j) * nx + i);
+        worst = std::max(worst, std::abs(plated.pressure()[c] - floored.pressure()[c]));
+      }
+  INFO("floored tube " << largest << " Pa; with the plate " << plated.max_pressure()
+                       << " Pa (largest difference " << worst << " Pa); open "
+                       << open.max_pressure() << " Pa");
+  CHECK(worst < 1e-9 * largest);
+  CHECK(open.max_pressure() < 0.5 * largest);
 }
 
 TEST_CASE("3-D: a solid block sweeping through open air makes no pressure", "[gas][3d]") {
