@@ -367,7 +367,7 @@ void DarcyGas<D>::solve(const Particles& p, const std::vector<WallType>& walls,
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
   std::vector<double> diag(n, 0.0);
   const auto add_face = [&](std::size_t a, std::size_t b, bool blocked, double wall_speed,
-                            const std::vector<double>& j) {
+                            const std::vector<double>& j, bool in_pattern) {
     double coef = 0.0, u = wall_speed;
     if (!blocked) {
       coef = 2.0 * kappa[a] * kappa[b] / (kappa[a] + kappa[b]);
@@ -375,9 +375,14 @@ void DarcyGas<D>::solve(const Particles& p, const std::vector<WallType>& walls,
     }
     diag[a] += coef;
     diag[b] += coef;
-    // Kept even when zero, so that every step's matrix has the same pattern.
-    t.emplace_back(static_cast<int>(a), static_cast<int>(b), -coef);
-    t.emplace_back(static_cast<int>(b), static_cast<int>(a), -coef);
+    // Kept even when zero, so that every step's matrix has the same pattern; in 3-D a
+    // face a fixed solid closes is zero at every solve and left out, so that the cells
+    // inside the solids do not tie the rest together (the open region's factor alone
+    // is about a third of the whole box's).
+    if (in_pattern) {
+      t.emplace_back(static_cast<int>(a), static_cast<int>(b), -coef);
+      t.emplace_back(static_cast<int>(b), static_cast<int>(a), -coef);
+    }
     rhs[static_cast<Eigen::Index>(a)] -= u * h;
     rhs[static_cast<Eigen::Index>(b)] += u * h;
   };
@@ -390,7 +395,8 @@ void DarcyGas<D>::solve(const Particles& p, const std::vector<WallType>& walls,
   for (std::size_t c = 0; c < n; ++c) {
     for (std::size_t a = 0; a < D; ++a)
       if (idx[a] + 1 < n_[a])
-        add_face(c, c + stride[a], blocked_[a][c] != 0, wall_speed_[a][c], j_[a]);
+        add_face(c, c + stride[a], blocked_[a][c] != 0, wall_speed_[a][c], j_[a],
+                 D == 2 || !fixed_blocked_[a][c]);
     // The grid's outer faces are at atmospheric pressure, half a cell from the centre.
     const auto edge = [&](double u_out) {
       diag[c] += 2.0 * kappa[c];

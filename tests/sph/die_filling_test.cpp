@@ -194,8 +194,8 @@ TEST_CASE("the passing shoe's walls do not drag the die's material below their e
 // die's pocket and the shoe as STL meshes, the shoe and its faces moving, in air) at
 // dx 2.5 mm (1,920 particles, 8 across the die), the shoe at 400 mm/s with 10 m/s²: it
 // completes with no particle inside a wall, the mass conserved, the material carried
-// along by the shoe and some of it in the die. Measured: fill ratio 0.545 (0.552 dry);
-// the no-penetration safeguard put back a particle found behind a wall 292 times
+// along by the shoe and some of it in the die. Measured: fill ratio 0.550 (0.552 dry);
+// the no-penetration safeguard put back a particle found behind a wall 280 times
 // (docs/sph.md, "The safeguard").
 TEST_CASE("3-D die filling with mesh walls and a moving shoe", "[sph][die][3d]") {
   sph::Scenario s = sph::build_scenario(
