@@ -550,6 +550,19 @@ TEST_CASE("3d custom rigs: moving walls and bad tables", "[sph][scenario][3d]") 
              Catch::Contains("rig.walls[2].points") && Catch::Contains("2-D wall"));
   CHECK_THAT(custom_error(rig + "[[rig.walls]]\nshape = \"box\"\nmin = [0.0, 0.0, 0.0]\n"),
              Catch::Contains("rig.walls[2].shape") && Catch::Contains("needs max"));
+  // In air: the grid takes the domain's x and y and the keys' depth; a gate is refused.
+  const std::vector<Override> air = {{"gas.enabled", "true", ""},
+                                     {"material.grain_density", "2650", ""},
+                                     {"material.grain_diameter", "4e-4", ""},
+                                     {"gas.z_min", "-0.01", ""},
+                                     {"gas.z_max", "0.06", ""}};
+  const sph::GasParams g = custom(rig, air).setup.gas;
+  CHECK(g.enabled);
+  CHECK(g.x_min == -0.05);
+  CHECK(g.y_max == 0.2);
+  CHECK(g.z_max == 0.06);
+  CHECK_THAT(custom_error(rig + kPusher + "removed_at = 0.1\n", air),
+             Catch::Contains("rig.walls[2].removed_at") && Catch::Contains("gas"));
 }
 
 namespace {
