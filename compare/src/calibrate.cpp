@@ -114,7 +114,6 @@ void validate_parameters(const std::vector<CalibrationParameter>& parameters) {
   }
 }
 
-// A simulation file removed when its evaluation is done with it.
 // Consecutive groups of `window` of `stages` chosen stages, as positions into their list;
 // the last group holds the remainder.
 std::vector<std::vector<std::size_t>> stage_windows(std::size_t stages, std::size_t window) {
@@ -180,6 +179,7 @@ StageComparison window_comparison(const std::vector<StageComparison>& stages,
   return w;
 }
 
+// A simulation file removed when its evaluation is done with it.
 struct ScratchRun {
   fs::path file, sidecar, series;
   ~ScratchRun() {
@@ -250,7 +250,7 @@ class Evaluator {
     if (!(comparison.resample.smoothing_length > 0))
       comparison.resample.smoothing_length = sim.smoothing_length;
     std::vector<StageComparison> stages = compare_stages(measurement_, sim, comparison, stages_);
-    if (windows_.size() != stages.size()) {
+    if (params_.window > 1) {
       std::vector<StageComparison> windowed;
       for (const std::vector<std::size_t>& window : windows_)
         windowed.push_back(window_comparison(stages, window, comparison.regions));
