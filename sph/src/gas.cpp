@@ -467,17 +467,24 @@ void DarcyGas<D>::solve(const Particles& p, const std::vector<WallType>& walls,
 }
 
 template <int D>
-typename DarcyGas<D>::Vector DarcyGas<D>::relative_flux(const Vector& x) const {
-  Index c{};
-  double frac[D];
+bool DarcyGas<D>::locate(const Vector& x, Index& c, double frac[D]) const {
   for (std::size_t a = 0; a < D; ++a) {
     const auto e = static_cast<Eigen::Index>(a);
     const double g = (x[e] - origin_[e]) / size_;
     c[a] = static_cast<long>(std::floor(g));
     if (c[a] < 0 || c[a] >= n_[a])
-      return Vector::Zero();
+      return false;
     frac[a] = g - static_cast<double>(c[a]);
   }
+  return true;
+}
+
+template <int D>
+typename DarcyGas<D>::Vector DarcyGas<D>::relative_flux(const Vector& x) const {
+  Index c{};
+  double frac[D];
+  if (!locate(x, c, frac))
+    return Vector::Zero();
   Vector r;
   for (int axis = 0; axis < D; ++axis) {
     const auto s = static_cast<std::size_t>(axis);
@@ -505,14 +512,8 @@ template <int D>
 typename DarcyGas<D>::Vector DarcyGas<D>::pressure_gradient(const Vector& x) const {
   Index c{};
   double frac[D];
-  for (std::size_t a = 0; a < D; ++a) {
-    const auto e = static_cast<Eigen::Index>(a);
-    const double g = (x[e] - origin_[e]) / size_;
-    c[a] = static_cast<long>(std::floor(g));
-    if (c[a] < 0 || c[a] >= n_[a])
-      return Vector::Zero();
-    frac[a] = g - static_cast<double>(c[a]);
-  }
+  if (!locate(x, c, frac))
+    return Vector::Zero();
   const double pc = p_[cell(c)];
   // One-sided gradients on the cell's faces: to the neighbour where the face is open, to
   // the atmosphere half a cell away on the grid's edge, none through a wall.

@@ -124,6 +124,9 @@ class DarcyGas {
     return static_cast<std::size_t>(k);
   }
   Vector centre(const Index& c) const;
+  // The cell holding x and x's fraction of the way across it along each axis; false
+  // outside the grid.
+  bool locate(const Vector& x, Index& c, double frac[D]) const;
   void block_faces(const std::vector<WallType>& walls, const std::vector<Vector>& wall_d,
                    const std::vector<Vector>& wall_v);
   void deposit(const Particles& p);
