@@ -1039,7 +1039,8 @@ Scenario build_scenario(const Config& c) {
       c.fail("scenario.geometry",
              "die_filling is plane strain only (a fill shoe over a die is not axisymmetric)");
     if (c.boolean("gas.enabled"))
-      c.fail("gas.enabled", "the gas phase is plane strain only (scenario.geometry)");
+      c.fail("gas.enabled",
+             "the gas phase runs in plane strain and 3-D, not in axisymmetry (scenario.geometry)");
     if (c.real("walls.depth") > 0.0)
       c.fail("walls.depth", "front and back faces exist in plane strain only (scenario.geometry)");
     if (incline != 0.0)

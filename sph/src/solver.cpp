@@ -167,7 +167,8 @@ Solver::Solver(SolverSetup setup, Particles particles, double time, std::int64_t
     : SolverCore<2>(std::move(setup), std::move(particles), time, step, discharged_mass) {
   const SolverParams& sp = setup_.params;
   if (axisymmetric() && (setup_.gas.enabled || setup_.side_faces.depth > 0.0))
-    throw std::invalid_argument("the gas phase and the side faces' friction are plane strain only");
+    throw std::invalid_argument(
+        "the gas phase and the side faces' friction are not available in axisymmetry");
   const int layers = static_cast<int>(std::ceil(kernel_.support() / sp.spacing));
   wall_reach_ = kernel_.support() + layers * sp.spacing;
   for (std::size_t w = 0; w < setup_.walls.size(); ++w)
