@@ -332,4 +332,44 @@ typename Axes<D>::Vector coulomb_friction(const typename Axes<D>::Vector& a_wall
   return -a_f * slip / speed;
 }
 
+// The walls' loads (Solver::wall_loads, Solver3::wall_loads), in particle order on one
+// thread: every particle of the bulk with wall points in its support books the reaction
+// of its wall pair forces on their walls (−m a) and, for the points facing up (normal
+// within 45° of +y), adds m a_y to the base load (the downward force on the floors); the
+// reaction of its Coulomb friction is shared among its wall points by their kernel
+// weights, so that a particle over the edge between two walls loads both. `rows` are the
+// particles' wall rows (offset, count, index, w), `points` the wall points (wall, ny),
+// `bulk(i)` whether particle i carries stress, and `term(i, on_pair)` evaluates its wall
+// term, calling on_pair(point, acceleration) for each pair, and returns its friction.
+template <int D, class Rows, class Points, class Bulk, class Term>
+void book_wall_loads(std::size_t n, const std::vector<double>& mass, const Rows& rows,
+                     const Points& points, Bulk&& bulk, Term&& term,
+                     std::vector<typename Axes<D>::Vector>& force, double& base) {
+  using Vector = typename Axes<D>::Vector;
+  const auto facing_up = [&](std::uint32_t k) { return points[k].ny > std::sqrt(0.5); };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (rows.count[i] == 0 || !bulk(i))
+      continue;
+    const double m = mass[i];
+    const Vector friction = term(i, [&](std::uint32_t k, const Vector& a) {
+      force[static_cast<std::size_t>(points[k].wall)] -= m * a;
+      if (facing_up(k))
+        base += m * a.y();
+    });
+    const std::size_t begin = rows.offset[i], end = begin + rows.count[i];
+    double weight = 0.0;
+    for (std::size_t q = begin; q < end; ++q)
+      weight += rows.w[q];
+    if (!(weight > 0.0) || friction.isZero(0.0))
+      continue;
+    for (std::size_t q = begin; q < end; ++q) {
+      const std::uint32_t k = rows.index[q];
+      const double share = m * rows.w[q] / weight;
+      force[static_cast<std::size_t>(points[k].wall)] -= share * friction;
+      if (facing_up(k))
+        base += share * friction.y();
+    }
+  }
+}
+
 }  // namespace grainflow::sph::steps

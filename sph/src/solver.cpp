@@ -728,33 +728,14 @@ Solver::WallLoads Solver::wall_loads() const {
   WallLoads loads;
   loads.force.assign(setup_.walls.size(), Eigen::Vector2d::Zero());
   const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
-  // A floor's point: its normal within 45° of +y.
-  const auto facing_up = [](const WallPoint& wp) { return wp.ny > std::sqrt(0.5); };
-  // In index order on one thread: the same sums for any thread count. Only the
-  // particles near a wall do any work.
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (wall_nb_.count[i] == 0 || !in_bulk(i))
-      continue;
-    const double m = p_.mass[i];
-    const WallTerm t = wall_term(i, dt, [&](std::uint32_t k, double ax, double ay) {
-      const WallPoint& wp = walls_.points[k];
-      loads.force[static_cast<std::size_t>(wp.wall)] -= m * Eigen::Vector2d(ax, ay);
-      if (facing_up(wp))
-        loads.base += m * ay;
-    });
-    if (t.weight <= 0.0 || (t.friction_x == 0.0 && t.friction_y == 0.0))
-      continue;
-    // The friction's reaction, shared among the wall points by their kernel weights.
-    const std::size_t wbase = wall_nb_.offset[i], wend = wbase + wall_nb_.count[i];
-    for (std::size_t q = wbase; q < wend; ++q) {
-      const WallPoint& wp = walls_.points[wall_nb_.index[q]];
-      const double share = m * wall_nb_.w[q] / t.weight;
-      loads.force[static_cast<std::size_t>(wp.wall)] -=
-          share * Eigen::Vector2d(t.friction_x, t.friction_y);
-      if (facing_up(wp))
-        loads.base += share * t.friction_y;
-    }
-  }
+  steps::book_wall_loads<2>(
+      p_.size(), p_.mass, wall_nb_, walls_.points, [&](std::size_t i) { return in_bulk(i); },
+      [&](std::size_t i, const auto& on_pair) {
+        const WallTerm t = wall_term(
+            i, dt, [&](std::uint32_t k, double ax, double ay) { on_pair(k, {ax, ay}); });
+        return Eigen::Vector2d(t.friction_x, t.friction_y);
+      },
+      loads.force, loads.base);
   return loads;
 }
 

@@ -783,35 +783,10 @@ Solver3::WallLoads Solver3::wall_loads() const {
   WallLoads loads;
   loads.force.assign(setup_.walls_3d.size(), Eigen::Vector3d::Zero());
   const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
-  // A floor's point: its normal within 45° of +y. The load is the downward force on them.
-  const auto facing_up = [](const WallPoint3& wp) { return wp.ny > std::sqrt(0.5); };
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!in_bulk(i))
-      continue;
-    const double m = p_.mass[i];
-    const WallTerm t = wall_term(i, dt, [&](std::uint32_t k, const Eigen::Vector3d& a) {
-      const WallPoint3& wp = walls_.points[k];
-      loads.force[static_cast<std::size_t>(wp.wall)] -= m * a;
-      if (facing_up(wp))
-        loads.base += m * a.y();
-    });
-    if (t.friction.isZero(0.0))
-      continue;
-    // The friction's reaction, shared among the wall points by their kernel weights, as in
-    // 2-D: a particle over the edge between two walls loads both.
-    double weight = 0.0;
-    for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q)
-      weight += wall_nb_.w[q];
-    if (!(weight > 0.0))
-      continue;
-    for (std::size_t q = wall_nb_.begin(i); q < wall_nb_.end(i); ++q) {
-      const WallPoint3& wp = walls_.points[wall_nb_.index[q]];
-      const double share = m * wall_nb_.w[q] / weight;
-      loads.force[static_cast<std::size_t>(wp.wall)] -= share * t.friction;
-      if (facing_up(wp))
-        loads.base += share * t.friction.y();
-    }
-  }
+  steps::book_wall_loads<3>(
+      p_.size(), p_.mass, wall_nb_, walls_.points, [&](std::size_t i) { return in_bulk(i); },
+      [&](std::size_t i, const auto& on_pair) { return wall_term(i, dt, on_pair).friction; },
+      loads.force, loads.base);
   return loads;
 }
 

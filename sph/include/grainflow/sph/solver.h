@@ -18,7 +18,7 @@
 // re-sorting, total mass and kinetic energy), the wall stage (wall_stage.h), the Verlet
 // candidate rows with their staleness test (verlet.h), and as templates on the dimension
 // or on the number type the density floor, the free grains' release, the walls' Coulomb
-// friction, and of the momentum pair sums Monaghan's viscosity and the artificial-stress
+// friction and the loads it and the dummies put on each wall, and of the momentum pair sums Monaghan's viscosity and the artificial-stress
 // factor.
 //
 // Density floor: ρ ≥ f ρ₀ (solver.min_density, f = 0.8). Where a particle's neighbours

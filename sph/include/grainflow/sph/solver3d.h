@@ -15,10 +15,11 @@
 // particles around each dummy), and the core the 2-D solver shares (solver_core.h:
 // the particles, the clock, the leapfrog, outlets, the domain check, re-sorting).
 // The other parts of the step that depend on the geometry only through the number of
-// dimensions (the density floor, the free grains' release, the walls' Coulomb friction,
-// the Verlet candidate rows with their staleness test (verlet.h), and of the momentum
-// pair sums Monaghan's viscosity and the artificial-stress factor) are one source with
-// the 2-D solver too, templates on the dimension or on the number type.
+// dimensions (the density floor, the free grains' release, the walls' Coulomb friction
+// and the walls' loads, the Verlet candidate rows with their staleness test (verlet.h),
+// and of the momentum pair sums Monaghan's viscosity and the artificial-stress factor)
+// are one source with the 2-D solver too, templates on the dimension or on the number
+// type.
 //
 // Free grains (fewer than min_neighbours material neighbours in the support) carry no
 // stress, take no part in the dummy boundary, and touch a wall as rigid grains of
