@@ -42,7 +42,17 @@ TEST_CASE("calibrate recovers the friction angle and the floor's friction of a t
     return grainflow::test::run_shell("cd '" + dir.string() + "' && '" + GRAINFLOW_BINARY + "' " +
                                       arguments + " 2>&1");
   };
-  auto r = run("simulate -q --config data/calibrate/column.toml -o twin/truth.h5");
+  // The bundled paper A files (docs/validation.md, "Paper A's rig") stay valid: the scenario
+  // runs, and the calibration, whose keys are checked first, stops at its missing film.
+  auto r = run("simulate -q --config data/calibrate/paper_a_die.toml --time.end 0.0005 "
+               "-o paper_a/truth.h5");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  r = run("calibrate --config data/calibrate/paper_a.toml -o paper_a/cal.h5");
+  INFO(r.output);
+  CHECK(r.exit_code == 3);
+  CHECK_THAT(r.output, Catch::Contains("paper_a/dic.h5"));
+  r = run("simulate -q --config data/calibrate/column.toml -o twin/truth.h5");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   r =
