@@ -126,6 +126,12 @@ std::vector<std::vector<std::size_t>> stage_windows(std::size_t stages, std::siz
   return windows;
 }
 
+// Whether a point seen at `count` of a window's `size` stages counts in the window: at
+// half of them or more (calibrate.h, "Windows").
+bool counts_in_window(std::size_t count, std::size_t size) {
+  return count > 0 && 2 * count >= size;
+}
+
 // One window of stages as one comparison (calibrate.h, "Windows"): per point the mean
 // measured and simulated velocity over the window's stages where both cover it, kept
 // where that is at least half of them, and the metrics compare_stages gives a stage.
@@ -154,7 +160,7 @@ StageComparison window_comparison(const std::vector<StageComparison>& stages,
       sx += c.simulated.vx[i];
       sy += c.simulated.vy[i];
     }
-    if (count == 0 || 2 * count < window.size())
+    if (!counts_in_window(count, window.size()))
       continue;
     const double inv = 1.0 / static_cast<double>(count);
     w.measured.vx[i] = mx * inv;
@@ -846,7 +852,7 @@ CalibrationResult calibrate(const MeasurementSeries& measurement,
     std::vector<double> sigma(2 * n, std::numeric_limits<double>::quiet_NaN());
     std::vector<std::uint8_t> in(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      if (count[i] == 0 || 2 * count[i] < window.size())
+      if (!counts_in_window(count[i], window.size()))
         continue;
       in[i] = 1;
       if (window.size() == 1) {
