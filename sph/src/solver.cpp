@@ -727,7 +727,7 @@ Solver::WallTerm Solver::wall_term(std::size_t i, double dt, OnPair&& on_pair) c
 Solver::WallLoads Solver::wall_loads() const {
   WallLoads loads;
   loads.force.assign(setup_.walls.size(), Eigen::Vector2d::Zero());
-  const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
+  const double dt = forces_dt();
   steps::book_wall_loads<2>(
       p_.size(), p_.mass, wall_nb_, walls_.points, [&](std::size_t i) { return in_bulk(i); },
       [&](std::size_t i, const auto& on_pair) {

@@ -782,7 +782,7 @@ void Solver3::compute_accelerations(double dt) {
 Solver3::WallLoads Solver3::wall_loads() const {
   WallLoads loads;
   loads.force.assign(setup_.walls_3d.size(), Eigen::Vector3d::Zero());
-  const double dt = force_dt_ > 0.0 ? force_dt_ : stable_dt();
+  const double dt = forces_dt();
   steps::book_wall_loads<3>(
       p_.size(), p_.mass, wall_nb_, walls_.points, [&](std::size_t i) { return in_bulk(i); },
       [&](std::size_t i, const auto& on_pair) { return wall_term(i, dt, on_pair).friction; },

@@ -119,6 +119,9 @@ class SolverCore {
   double begin_step();
   // The closing half kick with the new accelerations.
   void end_step(double dt);
+  // The Δt of the last accelerations, or the CFL step before any (the walls' friction
+  // caps, which wall_loads() evaluates again).
+  double forces_dt() const { return force_dt_ > 0.0 ? force_dt_ : stable_dt(); }
   // Whether this step re-sorts the particles by cell (solver.resort_every).
   bool resort_due() const;
   // Whether the candidate rows may have missed a pair (verlet.h).
